@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(volcast VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+# -Wno-restrict: GCC 12 false positive inside std::string (GCC bug 105329).
+add_compile_options(-Wall -Wextra -Wno-missing-field-initializers -Wno-restrict)
+
+option(VOLCAST_BUILD_TESTS "Build the tests" ON)
+option(VOLCAST_BUILD_BENCH "Build the benchmarks" ON)
+
+find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
+find_package(glm REQUIRED)
+find_package(OpenImageIO REQUIRED)
+# Debian 12's OpenImageIO config names /usr/include/opencv4 as an include folder although we need none of
+# OpenCV; drop the folders that do not exist rather than install OpenCV's headers.
+get_target_property(_oiio_includes OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
+set(_oiio_existing)
+foreach(_dir IN LISTS _oiio_includes)
+  if(EXISTS "${_dir}")
+    list(APPEND _oiio_existing "${_dir}")
+  endif()
+endforeach()
+set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_existing}")
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)
+
+include(cmake/Shaders.cmake)
+
+# The rooms, in the order of their one-way doors: core <- scene, volume, gpu <- render <- cli; output <- core.
+add_subdirectory(src/core)
+add_subdirectory(src/scene)
+add_subdirectory(src/volume)
+add_subdirectory(src/gpu)
+add_subdirectory(glsl)
+add_subdirectory(src/render)
+add_subdirectory(src/output)
+add_subdirectory(src/batch)
+add_subdirectory(cli)
+
+if(VOLCAST_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VOLCAST_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

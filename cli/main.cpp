@@ -1,0 +1,110 @@
+// volcast: the command line. Parses arguments, wires the rooms together, and maps errors to exit codes:
+// 0 success, 1 runtime failure (no device, out of memory, a failed write), 2 bad input or usage.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <new>
+#include <string>
+
+#include "batch/render_job.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "gpu/context.h"
+#include "scene/parse.h"
+
+namespace {
+
+constexpr int kExitRuntime = 1;
+constexpr int kExitInput = 2;
+
+int run_devices(const std::string& selector) {
+    const auto choice = volcast::gpu::survey_devices(selector);
+    if (choice.verdicts.empty()) {
+        std::printf("no Vulkan devices (install a driver, e.g. mesa-vulkan-drivers for lavapipe)\n");
+        return kExitRuntime;
+    }
+    for (const auto& v : choice.verdicts) {
+        std::printf("%s [%u] %s (%s), driver %s\n    %s\n", v.chosen ? "*" : " ", v.candidate.index,
+                    v.candidate.name.c_str(), volcast::gpu::to_string(v.candidate.kind).c_str(),
+                    v.candidate.driver.c_str(), v.reason.c_str());
+    }
+    return choice.chosen >= 0 ? 0 : kExitRuntime;
+}
+
+int run_render(const std::string& scene_file, const volcast::batch::JobOptions& options) {
+    const auto scene = volcast::scene::load_scene(scene_file);
+    const auto result = volcast::batch::render_scene(scene, options);
+    const double msamples = double(result.samples) * 1e-6;
+    char line[256];
+    std::snprintf(line, sizeof line, "%ux%u, dispatch %.1f ms, total %.1f ms, %.1f M samples (%.0f M samples/s)",
+                  scene.render.width, scene.render.height, result.timing.dispatch_ms, result.timing.total_ms,
+                  msamples, result.timing.dispatch_ms > 0 ? msamples / (result.timing.dispatch_ms * 1e-3) : 0.0);
+    volcast::log::info(std::string("rendered ") + line);
+    std::printf("%s\n", result.image.string().c_str());   // where the image went, for scripts
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"volcast: batch volume rendering through Vulkan compute"};
+    app.set_version_flag("--version", std::string("volcast ") + VOLCAST_VERSION);
+    app.require_subcommand(1);
+    app.fallthrough();   // -v and -q work after the subcommand too: `volcast render -q scene.json`
+    bool verbose = false, quiet = false;
+    app.add_flag("-v,--verbose", verbose, "Say more: volume statistics, kernel variant");
+    app.add_flag("-q,--quiet", quiet, "Only errors and warnings");
+
+    std::string scene_file;
+    volcast::batch::JobOptions options;
+    std::string output_path;
+    auto* render = app.add_subcommand("render", "Render a scene to EXR or PNG");
+    render->add_option("scene", scene_file, "Scene file (JSON)")->required();
+    render->add_option("-o,--output", output_path, "Write here instead of the scene's output.path");
+    render->add_option("--device", options.device_selector, "Device: index, name substring, cpu or gpu");
+    render->add_flag("--vk-validation", options.validation,
+                     "Run under the Khronos validation layer; any message fails the render");
+
+    std::string validate_file;
+    auto* validate = app.add_subcommand("validate", "Check a scene without rendering");
+    validate->add_option("scene", validate_file, "Scene file (JSON)")->required();
+
+    std::string device_selector;
+    auto* devices = app.add_subcommand("devices", "List Vulkan devices and which one a render would use");
+    devices->add_option("--device", device_selector, "Device selector to judge against");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e);
+        return code == 0 ? 0 : kExitInput;
+    }
+    volcast::log::set_level(quiet ? volcast::log::Level::quiet
+                                  : verbose ? volcast::log::Level::verbose : volcast::log::Level::normal);
+
+    try {
+        if (*render) {
+            if (!output_path.empty()) options.output_override = output_path;
+            return run_render(scene_file, options);
+        }
+        if (*validate) {
+            const auto scene = volcast::scene::load_scene(validate_file);
+            std::printf("%s: valid (version %d)\n", validate_file.c_str(), scene.version);
+            return 0;
+        }
+        if (*devices) return run_devices(device_selector);
+    } catch (const volcast::InputError& e) {
+        std::fprintf(stderr, "volcast: error: %s\n", e.what());
+        return kExitInput;
+    } catch (const volcast::RuntimeError& e) {
+        std::fprintf(stderr, "volcast: error: %s\n", e.what());
+        return kExitRuntime;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "volcast: error: out of memory; try a smaller volume or output size\n");
+        return kExitRuntime;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "volcast: error: internal: %s\n", e.what());
+        return kExitRuntime;
+    }
+    return 0;
+}

@@ -1,0 +1,59 @@
+#version 450
+// Direct volume rendering: the emission-absorption integral along each pixel's chord through the box.
+// Midpoint quadrature: the chord is cut into steps of length h (the last one shorter, ending exactly at
+// the box exit); each step is classified once at its centre and integrated exactly as a homogeneous
+// segment: it transmits f = exp(-kappa h) and emits rgb (1 - f). Exact for a homogeneous medium
+// (I = rgb (1 - exp(-kappa L))) and second order in h otherwise. One volume fetch per step.
+#extension GL_GOOGLE_include_directive : require
+
+#include "shared/layout.h"
+#include "lib/camera.glsl"
+#include "lib/box.glsl"
+
+layout(local_size_x_id = VC_SPEC_LOCAL_SIZE_X, local_size_y_id = VC_SPEC_LOCAL_SIZE_Y) in;
+layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
+layout(constant_id = VC_SPEC_EARLY_TERMINATION) const bool EARLY_TERMINATION = true;
+layout(constant_id = VC_SPEC_TF_SEGMENTS) const int TF_SEGMENTS = 0;
+
+layout(std140, binding = VC_BINDING_PARAMS) uniform Params { DvrParams p; };
+layout(std140, binding = VC_BINDING_TF_SEGMENTS) uniform Segments { TfSegments tf; };
+layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
+layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
+layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
+
+#include "lib/classify.glsl"
+
+void main() {
+    uvec2 pixel = gl_GlobalInvocationID.xy;
+    if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
+
+    Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
+    vec3 radiance = vec3(0.0);
+    float transmittance = 1.0;
+
+    float t0, t1;
+    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1)) {
+        // March in texture space: tc(t) = tc_origin + t * tc_dir.
+        vec3 tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
+        vec3 tc_dir = ray.dir * p.inv_extent.xyz;
+        float h = p.march.x;
+        float chord = t1 - t0;
+        uint full_steps = uint(chord / h);
+        for (uint i = 0u; i < full_steps; ++i) {
+            vec4 c = classify(texture(volume_texture, tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir).r);
+            float f = exp2(-c.w * h);
+            radiance += (transmittance * (1.0 - f)) * c.rgb;
+            transmittance *= f;
+            if (EARLY_TERMINATION && transmittance < p.march.y) break;
+        }
+        float rest = chord - float(full_steps) * h;
+        if (rest > 0.0 && !(EARLY_TERMINATION && transmittance < p.march.y)) {
+            vec4 c = classify(texture(volume_texture, tc_origin + (t1 - 0.5 * rest) * tc_dir).r);
+            float f = exp2(-c.w * rest);
+            radiance += (transmittance * (1.0 - f)) * c.rgb;
+            transmittance *= f;
+        }
+    }
+    imageStore(output_image, ivec2(pixel),
+               vec4(radiance + transmittance * p.background.rgb, 1.0 - transmittance + transmittance * p.background.a));
+}

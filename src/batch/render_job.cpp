@@ -1,0 +1,79 @@
+#include "batch/render_job.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+
+#include "core/error.h"
+#include "core/hash.h"
+#include "core/log.h"
+#include "gpu/context.h"
+#include "output/image_writer.h"
+#include "render/scene_volume.h"
+
+namespace volcast::batch {
+namespace {
+
+std::string settings_json(const scene::Scene& scene, const render::Renderer& renderer) {
+    const auto& r = scene.render;
+    nlohmann::json j;
+    j["mode"] = "dvr";
+    j["width"] = r.width;
+    j["height"] = r.height;
+    j["step"] = r.step;
+    j["step_world"] = renderer.step_world();
+    j["early_termination"] = renderer.early_termination();
+    j["projection"] = scene.camera.projection == scene::Projection::perspective ? "perspective" : "orthographic";
+    j["background"] = {r.background.r, r.background.g, r.background.b, r.background.a};
+    return j.dump();
+}
+
+}  // namespace
+
+std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume) {
+    ContentHash hash;
+    hash.add(scene.canonical_json);
+    hash.add(volume.origin);
+    hash.add(volume.dims.data(), sizeof volume.dims);
+    hash.add(&volume.spacing, sizeof volume.spacing);
+    hash.add(volume.voxels.data(), volume.voxels.size());
+    return hash.hex();
+}
+
+JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
+    const volume::Volume volume = render::load_scene_volume(scene.volume);
+    log::detail("volume " + volume.origin + ": " + std::to_string(volume.dims[0]) + "x" +
+                std::to_string(volume.dims[1]) + "x" + std::to_string(volume.dims[2]) + " " +
+                std::string(to_string(volume.type)) + ", values " + std::to_string(volume.min_value) + " .. " +
+                std::to_string(volume.max_value));
+
+    gpu::Context context({options.device_selector, options.validation});
+    const auto& device = context.device_info();
+    log::info("device: " + device.name + " (" + gpu::to_string(device.kind) + "), driver " + device.driver);
+
+    render::Renderer renderer(context, volume, scene.transfer_function, scene.render, scene.camera.projection);
+    JobResult result;
+    result.device = device.name + " / " + device.driver;
+    result.scene_hash = scene_hash(scene, volume);
+    Frame frame = renderer.render(scene.camera, &result.timing);
+    result.samples = renderer.count_samples(scene.camera);
+
+    if (options.validation) {
+        const auto messages = context.validation_messages();
+        if (!messages.empty())
+            throw RuntimeError("Vulkan validation reported " + std::to_string(messages.size()) +
+                               " message(s); first: " + messages.front());
+    }
+
+    result.image = options.output_override ? *options.output_override : scene.output.path;
+    output::WriteOptions write;
+    write.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
+    write.metadata = {{"version", VOLCAST_VERSION},
+                      {"device", result.device},
+                      {"scene_hash", result.scene_hash},
+                      {"settings", settings_json(scene, renderer)}};
+    output::write_image(frame, result.image, write);
+    return result;
+}
+
+}  // namespace volcast::batch

@@ -1,0 +1,34 @@
+#pragma once
+// One scene, start to finish: load its volume, bring up the device, render, write the image with its
+// provenance (version, device, scene hash, settings). Frame sequences will grow here.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "render/renderer.h"
+#include "scene/scene.h"
+#include "volume/volume.h"
+
+namespace volcast::batch {
+
+struct JobOptions {
+    std::string device_selector;
+    bool validation = false;                              // Khronos validation; any message fails the job
+    std::optional<std::filesystem::path> output_override; // --output
+};
+
+struct JobResult {
+    std::filesystem::path image;
+    std::string device;
+    render::FrameTiming timing;
+    std::uint64_t samples = 0;
+    std::string scene_hash;
+};
+
+JobResult render_scene(const scene::Scene& scene, const JobOptions& options);
+
+// Hash of the canonical scene and the voxels it reads: equal hashes mean the same image.
+std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume);
+
+}  // namespace volcast::batch

@@ -1,0 +1,48 @@
+#pragma once
+// A compute pipeline with its descriptor set: SPIR-V plus specialization constants in, a dispatchable
+// object out. The binding list is the kernel's interface; the caller keeps its meaning.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <vulkan/vulkan.h>
+
+#include "gpu/context.h"
+#include "gpu/resources.h"
+
+namespace volcast::gpu {
+
+struct SpecializationConstant {
+    std::uint32_t id;
+    std::uint32_t value;   // bools as 0/1, floats bit-cast
+};
+
+class ComputePipeline {
+public:
+    ComputePipeline(Context& context, std::span<const std::uint32_t> spirv,
+                    std::span<const VkDescriptorType> bindings,
+                    std::span<const SpecializationConstant> constants);
+    ~ComputePipeline();
+    ComputePipeline(const ComputePipeline&) = delete;
+    ComputePipeline& operator=(const ComputePipeline&) = delete;
+
+    void bind_buffer(std::uint32_t binding, const Buffer& buffer);
+    void bind_sampled_image(std::uint32_t binding, const Image& image);
+    void bind_storage_image(std::uint32_t binding, const Image& image);
+
+    // Binds the pipeline and its set and records the dispatch.
+    void record_dispatch(VkCommandBuffer cmd, std::uint32_t groups_x, std::uint32_t groups_y,
+                         std::uint32_t groups_z = 1) const;
+
+private:
+    VkDevice device_;
+    std::vector<VkDescriptorType> bindings_;
+    VkShaderModule module_ = VK_NULL_HANDLE;
+    VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+    VkPipelineLayout layout_ = VK_NULL_HANDLE;
+    VkPipeline pipeline_ = VK_NULL_HANDLE;
+    VkDescriptorPool pool_ = VK_NULL_HANDLE;
+    VkDescriptorSet set_ = VK_NULL_HANDLE;
+};
+
+}  // namespace volcast::gpu

@@ -1,0 +1,190 @@
+#include "gpu/resources.h"
+
+#include <cstring>
+#include <utility>
+
+#include "core/error.h"
+
+namespace volcast::gpu {
+
+std::size_t texel_size(VkFormat format) {
+    switch (format) {
+        case VK_FORMAT_R8_UNORM: return 1;
+        case VK_FORMAT_R16_UNORM: return 2;
+        case VK_FORMAT_R32_SFLOAT: return 4;
+        case VK_FORMAT_R32G32B32A32_SFLOAT: return 16;
+        default: throw RuntimeError("internal: texel size of an unexpected VkFormat");
+    }
+}
+
+bool format_supports(const Context& context, VkFormat format, VkFormatFeatureFlags features) {
+    VkFormatProperties fp;
+    vkGetPhysicalDeviceFormatProperties(context.physical_device(), format, &fp);
+    return (fp.optimalTilingFeatures & features) == features;
+}
+
+// ---- Buffer ----
+
+Buffer::Buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage)
+    : device_(context.device()), size_(size) {
+    VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    info.size = size;
+    info.usage = usage;
+    info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    check(vkCreateBuffer(device_, &info, nullptr, &buffer_), "vkCreateBuffer");
+    VkMemoryRequirements req;
+    vkGetBufferMemoryRequirements(device_, buffer_, &req);
+    VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    alloc.allocationSize = req.size;
+    alloc.memoryTypeIndex = context.memory_type(
+        req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+    try {
+        check(vkAllocateMemory(device_, &alloc, nullptr, &memory_), "vkAllocateMemory (buffer)");
+        check(vkBindBufferMemory(device_, buffer_, memory_, 0), "vkBindBufferMemory");
+        void* mapped = nullptr;
+        check(vkMapMemory(device_, memory_, 0, VK_WHOLE_SIZE, 0, &mapped), "vkMapMemory");
+        mapped_ = static_cast<std::byte*>(mapped);
+    } catch (...) {
+        release();
+        throw;
+    }
+}
+
+Buffer::~Buffer() { release(); }
+
+Buffer::Buffer(Buffer&& other) noexcept { *this = std::move(other); }
+
+Buffer& Buffer::operator=(Buffer&& other) noexcept {
+    if (this != &other) {
+        release();
+        device_ = std::exchange(other.device_, VK_NULL_HANDLE);
+        buffer_ = std::exchange(other.buffer_, VK_NULL_HANDLE);
+        memory_ = std::exchange(other.memory_, VK_NULL_HANDLE);
+        size_ = std::exchange(other.size_, 0);
+        mapped_ = std::exchange(other.mapped_, nullptr);
+    }
+    return *this;
+}
+
+void Buffer::release() {
+    if (!device_) return;
+    if (buffer_) vkDestroyBuffer(device_, buffer_, nullptr);
+    if (memory_) vkFreeMemory(device_, memory_, nullptr);  // unmaps implicitly
+    buffer_ = VK_NULL_HANDLE;
+    memory_ = VK_NULL_HANDLE;
+    mapped_ = nullptr;
+}
+
+// ---- Image ----
+
+Image::Image(Context& context, const ImageDesc& desc, bool with_linear_sampler)
+    : device_(context.device()), desc_(desc) {
+    VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+    info.imageType = desc.type;
+    info.format = desc.format;
+    info.extent = {desc.width, desc.height, desc.depth};
+    info.mipLevels = 1;
+    info.arrayLayers = 1;
+    info.samples = VK_SAMPLE_COUNT_1_BIT;
+    info.tiling = VK_IMAGE_TILING_OPTIMAL;
+    info.usage = desc.usage;
+    info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    info.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    try {
+        check(vkCreateImage(device_, &info, nullptr, &image_), "vkCreateImage");
+        VkMemoryRequirements req;
+        vkGetImageMemoryRequirements(device_, image_, &req);
+        VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+        alloc.allocationSize = req.size;
+        alloc.memoryTypeIndex = context.memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+        check(vkAllocateMemory(device_, &alloc, nullptr, &memory_), "vkAllocateMemory (image)");
+        check(vkBindImageMemory(device_, image_, memory_, 0), "vkBindImageMemory");
+
+        VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+        view.image = image_;
+        view.viewType = desc.type == VK_IMAGE_TYPE_3D   ? VK_IMAGE_VIEW_TYPE_3D
+                        : desc.type == VK_IMAGE_TYPE_2D ? VK_IMAGE_VIEW_TYPE_2D
+                                                        : VK_IMAGE_VIEW_TYPE_1D;
+        view.format = desc.format;
+        view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        check(vkCreateImageView(device_, &view, nullptr, &view_), "vkCreateImageView");
+
+        if (with_linear_sampler) {
+            // Texel centres sit at (i + 0.5) / n, which is exactly the contract's voxel-centre placement;
+            // clamp-to-edge gives the contract's clamp inside the box.
+            VkSamplerCreateInfo s{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+            s.magFilter = VK_FILTER_LINEAR;
+            s.minFilter = VK_FILTER_LINEAR;
+            s.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+            s.addressModeU = s.addressModeV = s.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+            s.maxLod = 0.0f;
+            check(vkCreateSampler(device_, &s, nullptr, &sampler_), "vkCreateSampler");
+        }
+    } catch (...) {
+        release();
+        throw;
+    }
+}
+
+Image::~Image() { release(); }
+
+Image::Image(Image&& other) noexcept { *this = std::move(other); }
+
+Image& Image::operator=(Image&& other) noexcept {
+    if (this != &other) {
+        release();
+        device_ = std::exchange(other.device_, VK_NULL_HANDLE);
+        image_ = std::exchange(other.image_, VK_NULL_HANDLE);
+        memory_ = std::exchange(other.memory_, VK_NULL_HANDLE);
+        view_ = std::exchange(other.view_, VK_NULL_HANDLE);
+        sampler_ = std::exchange(other.sampler_, VK_NULL_HANDLE);
+        desc_ = other.desc_;
+    }
+    return *this;
+}
+
+void Image::release() {
+    if (!device_) return;
+    if (sampler_) vkDestroySampler(device_, sampler_, nullptr);
+    if (view_) vkDestroyImageView(device_, view_, nullptr);
+    if (image_) vkDestroyImage(device_, image_, nullptr);
+    if (memory_) vkFreeMemory(device_, memory_, nullptr);
+    sampler_ = VK_NULL_HANDLE;
+    view_ = VK_NULL_HANDLE;
+    image_ = VK_NULL_HANDLE;
+    memory_ = VK_NULL_HANDLE;
+}
+
+void Image::upload(Context& context, std::span<const std::byte> texels, VkImageLayout final_layout) {
+    const VkDeviceSize expected =
+        VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
+    if (texels.size() != expected) throw RuntimeError("internal: image upload size mismatch");
+    Buffer staging(context, expected, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    std::memcpy(staging.mapped(), texels.data(), texels.size());
+
+    context.submit_and_wait([&](VkCommandBuffer cmd) {
+        VkImageMemoryBarrier to_dst{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+        to_dst.srcAccessMask = 0;
+        to_dst.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        to_dst.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+        to_dst.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        to_dst.srcQueueFamilyIndex = to_dst.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        to_dst.image = image_;
+        to_dst.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr,
+                             0, nullptr, 1, &to_dst);
+        VkBufferImageCopy region{};
+        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        region.imageExtent = {desc_.width, desc_.height, desc_.depth};
+        vkCmdCopyBufferToImage(cmd, staging.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+        VkImageMemoryBarrier to_final = to_dst;
+        to_final.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        to_final.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+        to_final.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        to_final.newLayout = final_layout;
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
+                             nullptr, 0, nullptr, 1, &to_final);
+    });
+}
+
+}  // namespace volcast::gpu

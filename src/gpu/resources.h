@@ -1,0 +1,76 @@
+#pragma once
+// Move-only owners of Vulkan memory objects. Each is destroyed before the Context that made it.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <vulkan/vulkan.h>
+
+#include "gpu/context.h"
+
+namespace volcast::gpu {
+
+// A host-visible, coherent buffer: staging uploads, readbacks and uniform parameters.
+class Buffer {
+public:
+    Buffer() = default;
+    Buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage);
+    ~Buffer();
+    Buffer(Buffer&& other) noexcept;
+    Buffer& operator=(Buffer&& other) noexcept;
+
+    VkBuffer handle() const { return buffer_; }
+    VkDeviceSize size() const { return size_; }
+    std::byte* mapped() const { return mapped_; }
+
+private:
+    void release();
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkBuffer buffer_ = VK_NULL_HANDLE;
+    VkDeviceMemory memory_ = VK_NULL_HANDLE;
+    VkDeviceSize size_ = 0;
+    std::byte* mapped_ = nullptr;
+};
+
+struct ImageDesc {
+    VkImageType type = VK_IMAGE_TYPE_3D;
+    VkFormat format = VK_FORMAT_R32_SFLOAT;
+    std::uint32_t width = 1, height = 1, depth = 1;
+    VkImageUsageFlags usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+};
+
+// A device-local image with one view; optionally a linear, clamp-to-edge sampler for trilinear lookups.
+class Image {
+public:
+    Image() = default;
+    Image(Context& context, const ImageDesc& desc, bool with_linear_sampler);
+    ~Image();
+    Image(Image&& other) noexcept;
+    Image& operator=(Image&& other) noexcept;
+
+    VkImage handle() const { return image_; }
+    VkImageView view() const { return view_; }
+    VkSampler sampler() const { return sampler_; }
+    const ImageDesc& desc() const { return desc_; }
+
+    // Copies tightly packed texels into the image and leaves it in `final_layout`.
+    void upload(Context& context, std::span<const std::byte> texels, VkImageLayout final_layout);
+
+private:
+    void release();
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkImage image_ = VK_NULL_HANDLE;
+    VkDeviceMemory memory_ = VK_NULL_HANDLE;
+    VkImageView view_ = VK_NULL_HANDLE;
+    VkSampler sampler_ = VK_NULL_HANDLE;
+    ImageDesc desc_;
+};
+
+// Bytes per texel of the formats volcast uses.
+std::size_t texel_size(VkFormat format);
+
+// Whether `format` supports `features` in optimal tiling on this device.
+bool format_supports(const Context& context, VkFormat format, VkFormatFeatureFlags features);
+
+}  // namespace volcast::gpu

@@ -1,0 +1,127 @@
+#include "output/image_writer.h"
+
+#include <OpenImageIO/imageio.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <system_error>
+#include <vector>
+
+#include "core/error.h"
+
+namespace volcast::output {
+namespace {
+
+std::string lower_extension(const std::filesystem::path& path) {
+    std::string ext = path.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    return ext;
+}
+
+// A sibling of the target, so the final rename never crosses file systems. It keeps the extension
+// because OpenImageIO picks the format from it.
+std::filesystem::path temporary_sibling(const std::filesystem::path& path) {
+    static std::atomic<unsigned> counter{0};
+    const std::string name = "." + path.stem().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
+                             std::to_string(counter++) + path.extension().string();
+    return path.parent_path() / name;
+}
+
+struct Pixels {
+    OIIO::ImageSpec spec;
+    std::vector<float> floats;             // EXR
+    std::vector<unsigned char> bytes;      // PNG
+};
+
+Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
+    std::vector<std::string> names = {"R", "G", "B", "A"};
+    for (const auto& [name, plane] : frame.aovs) names.push_back(name);
+    const std::size_t channels = names.size();
+    Pixels px;
+    px.spec = OIIO::ImageSpec(int(frame.width), int(frame.height), int(channels),
+                              options.float_pixels ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
+    px.spec.channelnames = names;
+    px.spec.alpha_channel = 3;
+    // AOVs are measurements (depth, values): always full float.
+    std::vector<OIIO::TypeDesc> formats(channels, px.spec.format);
+    for (std::size_t c = 4; c < channels; ++c) formats[c] = OIIO::TypeDesc::FLOAT;
+    px.spec.channelformats = formats;
+    px.spec.attribute("compression", "zip");
+    const std::size_t n = std::size_t(frame.width) * frame.height;
+    px.floats.resize(n * channels);
+    for (std::size_t i = 0; i < n; ++i) {
+        for (int c = 0; c < 4; ++c) px.floats[i * channels + std::size_t(c)] = frame.rgba[i][c];
+        std::size_t c = 4;
+        for (const auto& [name, plane] : frame.aovs) px.floats[i * channels + c++] = plane[i];
+    }
+    return px;
+}
+
+Pixels png_pixels(const Frame& frame) {
+    Pixels px;
+    px.spec = OIIO::ImageSpec(int(frame.width), int(frame.height), 4, OIIO::TypeDesc::UINT8);
+    px.spec.alpha_channel = 3;
+    px.spec.attribute("oiio:ColorSpace", "sRGB");
+    // Our bytes are already straight alpha; without this OpenImageIO would un-premultiply them again.
+    px.spec.attribute("oiio:UnassociatedAlpha", 1);
+    const std::size_t n = std::size_t(frame.width) * frame.height;
+    px.bytes.resize(n * 4);
+    for (std::size_t i = 0; i < n; ++i) {
+        const glm::vec4 c = frame.rgba[i];
+        const float a = std::clamp(c.a, 0.0f, 1.0f);
+        // PNG wants straight alpha: undo the premultiplication where there is coverage.
+        const float inv = a > 0.0f ? 1.0f / a : 0.0f;
+        for (int k = 0; k < 3; ++k) px.bytes[i * 4 + std::size_t(k)] = encode_srgb8(c[k] * inv);
+        px.bytes[i * 4 + 3] = static_cast<unsigned char>(std::lround(a * 255.0f));
+    }
+    return px;
+}
+
+}  // namespace
+
+unsigned char encode_srgb8(float linear) {
+    if (!(linear > 0.0f)) return 0;   // also NaN
+    if (linear >= 1.0f) return 255;
+    const double v = linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(double(linear), 1.0 / 2.4) - 0.055;
+    return static_cast<unsigned char>(std::lround(v * 255.0));
+}
+
+void write_image(const Frame& frame, const std::filesystem::path& path, const WriteOptions& options) {
+    const std::string ext = lower_extension(path);
+    if (ext != ".exr" && ext != ".png")
+        throw InputError(path.string() + ": unknown image format \"" + ext + "\" (use .exr or .png)");
+    std::error_code ec;
+    if (!path.parent_path().empty()) {
+        std::filesystem::create_directories(path.parent_path(), ec);
+        if (ec) throw RuntimeError(path.string() + ": cannot create folder " + path.parent_path().string() + ": " +
+                                   ec.message());
+    }
+
+    Pixels px = ext == ".exr" ? exr_pixels(frame, options) : png_pixels(frame);
+    for (const auto& [key, value] : options.metadata) px.spec.attribute("volcast:" + key, value);
+    px.spec.attribute("Software", "volcast");
+
+    const std::filesystem::path temp = temporary_sibling(path);
+    auto fail = [&](const std::string& why) {
+        std::filesystem::remove(temp, ec);
+        throw RuntimeError(path.string() + ": cannot write image: " + why);
+    };
+    auto out = OIIO::ImageOutput::create(temp.string());
+    if (!out) fail(OIIO::geterror());
+    if (!out->open(temp.string(), px.spec)) fail(out->geterror());
+    const bool wrote = ext == ".exr" ? out->write_image(OIIO::TypeDesc::FLOAT, px.floats.data())
+                                     : out->write_image(OIIO::TypeDesc::UINT8, px.bytes.data());
+    if (!wrote) {
+        const std::string why = out->geterror();
+        out->close();
+        fail(why);
+    }
+    if (!out->close()) fail(out->geterror());
+    out.reset();
+    std::filesystem::rename(temp, path, ec);
+    if (ec) fail(ec.message());
+}
+
+}  // namespace volcast::output

@@ -1,0 +1,25 @@
+#pragma once
+// Frames to image files through OpenImageIO, written to a temporary name in the target folder and renamed,
+// so no half-written image is ever left behind. The format follows the extension:
+//   .exr  linear premultiplied RGBA (half, or float on request) plus AOV planes as float channels;
+//   .png  8-bit sRGB, straight (un-premultiplied) alpha.
+#include <filesystem>
+#include <map>
+#include <string>
+
+#include "core/frame.h"
+
+namespace volcast::output {
+
+struct WriteOptions {
+    bool float_pixels = false;                     // EXR: float32 instead of half
+    std::map<std::string, std::string> metadata;   // recorded in the header as "volcast:<key>"
+};
+
+// Throws RuntimeError naming the file when it cannot be written; the target is untouched then.
+void write_image(const Frame& frame, const std::filesystem::path& path, const WriteOptions& options);
+
+// The 8-bit sRGB code of a linear value in [0, 1] (clamped).
+unsigned char encode_srgb8(float linear);
+
+}  // namespace volcast::output

@@ -1,0 +1,85 @@
+#include "render/classification.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <glm/common.hpp>
+
+namespace volcast::render {
+
+glm::dvec4 evaluate_transfer_function(const scene::TransferFunction& tf, double value) {
+    const auto& pts = tf.points;
+    auto as_vec = [](const scene::ControlPoint& p) { return glm::dvec4(p.rgb, p.alpha); };
+    if (value <= pts.front().value) return as_vec(pts.front());
+    if (value >= pts.back().value) return as_vec(pts.back());
+    // First point strictly above `value`; its predecessor is at or below it.
+    const auto upper = std::upper_bound(pts.begin(), pts.end(), value,
+                                        [](double v, const scene::ControlPoint& p) { return v < p.value; });
+    const auto& hi = *upper;
+    const auto& lo = *(upper - 1);
+    const double span = hi.value - lo.value;   // > 0: lo.value <= value < hi.value
+    const double w = (value - lo.value) / span;
+    return glm::mix(as_vec(lo), as_vec(hi), w);
+}
+
+double extinction(const scene::TransferFunction& tf, double alpha) {
+    const double a = std::clamp(alpha, 0.0, 1.0 - 1e-6);
+    return -std::log1p(-a) / tf.opacity_unit;
+}
+
+TransferTable make_transfer_table(const scene::TransferFunction& tf, std::size_t resolution) {
+    TransferTable table;
+    table.first_value = tf.points.front().value;
+    table.last_value = tf.points.back().value;
+    const double range = table.last_value - table.first_value;
+    const std::size_t n = range > 0.0 ? std::max<std::size_t>(resolution, 2) : 1;
+    table.entries.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double v = n > 1 ? table.first_value + range * double(i) / double(n - 1) : table.first_value;
+        const glm::dvec4 c = evaluate_transfer_function(tf, v);
+        table.entries[i] = glm::vec4(glm::dvec3(c), extinction(tf, c.a) / std::numbers::ln2);
+    }
+    if (n > 1) {
+        // Entry i holds value first + i * range / (n-1).
+        table.coordinate_scale = double(n - 1) / range;
+        table.coordinate_offset = -table.first_value * table.coordinate_scale;
+    } else {
+        table.coordinate_scale = 0.0;
+        table.coordinate_offset = 0.0;
+    }
+    return table;
+}
+
+TransferPieces transfer_pieces(const scene::TransferFunction& tf) {
+    TransferPieces out;
+    const auto& pts = tf.points;
+    out.base = glm::dvec4(pts.front().rgb, pts.front().alpha);
+    const double range = pts.back().value - pts.front().value;
+    const double step_width = 1e-7 * std::max({range, std::abs(pts.front().value), 1e-30});
+    for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+        TransferPiece piece;
+        piece.start = pts[i].value;
+        const double width = pts[i + 1].value - pts[i].value;
+        piece.inv_width = 1.0 / (width > 0.0 ? width : step_width);
+        piece.shift = width > 0.0 ? 0.0 : 1.0;
+        piece.delta = glm::dvec4(pts[i + 1].rgb, pts[i + 1].alpha) - glm::dvec4(pts[i].rgb, pts[i].alpha);
+        out.pieces.push_back(piece);
+    }
+    return out;
+}
+
+double max_emission(const scene::TransferFunction& tf) {
+    double m = 0.0;
+    for (const auto& p : tf.points) m = std::max({m, p.rgb.r, p.rgb.g, p.rgb.b});
+    return m;
+}
+
+double early_termination_threshold(const scene::TransferFunction& tf, const scene::RenderSettings& settings) {
+    if (settings.early_termination) return *settings.early_termination;
+    const glm::dvec4& bg = settings.background;
+    const double bound = std::max({1.0, max_emission(tf), bg.r, bg.g, bg.b, bg.a});
+    return 5e-4 / bound;
+}
+
+}  // namespace volcast::render

@@ -1,0 +1,263 @@
+#include "render/renderer.h"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+
+#include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
+
+#include "core/error.h"
+
+namespace volcast::shaders {
+extern const std::span<const std::uint32_t> dvr;
+}
+
+namespace volcast::render {
+namespace {
+
+constexpr std::uint32_t kLocalSize = 8;
+// Entries in the TF table across the TF's value range: a kink falls between entries at most 1/4095 of
+// the range away from where it should be; finer tables buy nothing visible and cost cache.
+constexpr std::size_t kTableResolution = 4096;
+
+struct CameraBasis {
+    glm::dvec3 forward, right, true_up;
+    double u_scale, v_scale;
+};
+
+CameraBasis basis_of(const scene::Camera& c, std::uint32_t width, std::uint32_t height) {
+    CameraBasis b;
+    b.forward = glm::normalize(c.target - c.eye);
+    b.right = glm::normalize(glm::cross(b.forward, c.up));
+    b.true_up = glm::cross(b.right, b.forward);
+    const double aspect = double(width) / double(height);
+    const double half = c.projection == scene::Projection::perspective
+                            ? std::tan(glm::radians(c.fov_y_degrees) * 0.5)
+                            : c.ortho_height * 0.5;
+    b.u_scale = aspect * half;
+    b.v_scale = half;
+    return b;
+}
+
+double ms_since(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
+                   const scene::RenderSettings& settings, scene::Projection projection)
+    : context_(context), settings_(settings), extent_(volume.extent()) {
+    const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
+    step_world_ = settings.step * min_spacing;
+    early_termination_ = early_termination_threshold(tf, settings);
+    variant_ = {settings.mode, projection, early_termination_ > 0.0};
+
+    volume_ = upload_volume(context, volume);
+
+    table_ = make_transfer_table(tf, kTableResolution);
+    opacity_unit_ = tf.opacity_unit;
+    const TransferPieces pieces = transfer_pieces(tf);
+    tf_segments_ = pieces.pieces.size() <= VC_MAX_TF_SEGMENTS ? std::uint32_t(pieces.pieces.size()) : 0u;
+    gpu_layout::TfSegments segments{};
+    segments.base = glm::vec4(pieces.base);
+    for (std::uint32_t i = 0; i < tf_segments_; ++i) {
+        // Fold texel -> data value into each ramp, in double, so the kernel does one fma per piece.
+        const TransferPiece& piece = pieces.pieces[i];
+        segments.ramp[i] = glm::vec4(float(volume_.value_scale * piece.inv_width),
+                                     float((volume_.value_offset - piece.start) * piece.inv_width + piece.shift),
+                                     0.0f, 0.0f);
+        segments.delta[i] = glm::vec4(piece.delta);
+    }
+    segments_ = gpu::Buffer(context, sizeof segments, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    std::memcpy(segments_.mapped(), &segments, sizeof segments);
+    table_buffer_ = gpu::Buffer(context, table_.entries.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    std::memcpy(table_buffer_.mapped(), table_.entries.data(), table_.entries.size() * sizeof(glm::vec4));
+
+    gpu::ImageDesc out_desc;
+    out_desc.type = VK_IMAGE_TYPE_2D;
+    out_desc.format = VK_FORMAT_R32G32B32A32_SFLOAT;
+    out_desc.width = settings.width;
+    out_desc.height = settings.height;
+    out_desc.usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+    output_image_ = gpu::Image(context, out_desc, false);
+
+    params_ = gpu::Buffer(context, sizeof(gpu_layout::DvrParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    readback_ = gpu::Buffer(context, VkDeviceSize(settings.width) * settings.height * sizeof(glm::vec4),
+                            VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+
+    const std::array<VkDescriptorType, 5> bindings = {
+        VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
+        VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,  // VC_BINDING_VOLUME
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_TF_TABLE
+        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_OUTPUT
+        VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_TF_SEGMENTS
+    };
+    static_assert(VC_BINDING_PARAMS == 0 && VC_BINDING_VOLUME == 1 && VC_BINDING_TF_TABLE == 2 &&
+                  VC_BINDING_OUTPUT == 3 && VC_BINDING_TF_SEGMENTS == 4);
+    const std::array<gpu::SpecializationConstant, 5> constants = {{
+        {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
+        {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
+        {VC_SPEC_ORTHOGRAPHIC, variant_.projection == scene::Projection::orthographic ? 1u : 0u},
+        {VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u},
+        {VC_SPEC_TF_SEGMENTS, tf_segments_},
+    }};
+    pipeline_ = std::make_unique<gpu::ComputePipeline>(context, shaders::dvr, bindings, constants);
+    pipeline_->bind_buffer(VC_BINDING_PARAMS, params_);
+    pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image);
+    pipeline_->bind_buffer(VC_BINDING_TF_TABLE, table_buffer_);
+    pipeline_->bind_storage_image(VC_BINDING_OUTPUT, output_image_);
+    pipeline_->bind_buffer(VC_BINDING_TF_SEGMENTS, segments_);
+
+    if (context.timestamps_supported()) {
+        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        info.queryCount = 2;
+        gpu::check(vkCreateQueryPool(context.device(), &info, nullptr, &timestamps_), "vkCreateQueryPool");
+    }
+
+    // Warm-up: a 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one.
+    context_.submit_and_wait([&](VkCommandBuffer cmd) {
+        VkImageMemoryBarrier to_general{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+        to_general.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        to_general.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+        to_general.newLayout = VK_IMAGE_LAYOUT_GENERAL;
+        to_general.srcQueueFamilyIndex = to_general.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        to_general.image = output_image_.handle();
+        to_general.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
+                             nullptr, 0, nullptr, 1, &to_general);
+        pipeline_->record_dispatch(cmd, 1, 1);
+    });
+}
+
+Renderer::~Renderer() {
+    if (timestamps_) vkDestroyQueryPool(context_.device(), timestamps_, nullptr);
+}
+
+gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
+                                  glm::dvec3 extent, double step_world, double early_termination,
+                                  double opacity_unit, const GpuVolume& volume, const TransferTable& table) {
+    const CameraBasis b = basis_of(camera, settings.width, settings.height);
+    gpu_layout::DvrParams p{};
+    p.eye = glm::vec4(glm::vec3(camera.eye), 0.0f);
+    p.right = glm::vec4(glm::vec3(b.right), float(b.u_scale));
+    p.true_up = glm::vec4(glm::vec3(b.true_up), float(b.v_scale));
+    p.forward = glm::vec4(glm::vec3(b.forward), 0.0f);
+    p.box_min = glm::vec4(glm::vec3(-extent * 0.5), 0.0f);
+    p.box_max = glm::vec4(glm::vec3(extent * 0.5), 0.0f);
+    p.inv_extent = glm::vec4(glm::vec3(1.0 / extent), 0.0f);
+    // texel -> data value -> table coordinate, folded in double precision.
+    const double to_table_scale = volume.value_scale * table.coordinate_scale;
+    const double to_table_offset = volume.value_offset * table.coordinate_scale + table.coordinate_offset;
+    p.classify = glm::vec4(float(to_table_scale), float(to_table_offset), float(volume.value_scale),
+                           float(volume.value_offset));
+    p.background = glm::vec4(settings.background);
+    p.march = glm::vec4(float(step_world), float(early_termination), float(table.entries.size() - 1),
+                        float(1.0 / opacity_unit));
+    p.image = glm::uvec4(settings.width, settings.height, 0u, 0u);
+    return p;
+}
+
+void Renderer::write_params(const scene::Camera& camera) {
+    const gpu_layout::DvrParams p =
+        make_params(camera, settings_, extent_, step_world_, early_termination_, opacity_unit_, volume_, table_);
+    std::memcpy(params_.mapped(), &p, sizeof p);
+}
+
+Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing) {
+    const auto start = std::chrono::steady_clock::now();
+    write_params(camera);
+    const std::uint32_t w = settings_.width, h = settings_.height;
+    context_.submit_and_wait([&](VkCommandBuffer cmd) {
+        VkImageMemoryBarrier barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+        barrier.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+        barrier.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        barrier.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;   // every texel is overwritten
+        barrier.newLayout = VK_IMAGE_LAYOUT_GENERAL;
+        barrier.srcQueueFamilyIndex = barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        barrier.image = output_image_.handle();
+        barrier.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
+                             nullptr, 0, nullptr, 1, &barrier);
+        if (timestamps_) {
+            vkCmdResetQueryPool(cmd, timestamps_, 0, 2);
+            vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, 0);
+        }
+        pipeline_->record_dispatch(cmd, (w + kLocalSize - 1) / kLocalSize, (h + kLocalSize - 1) / kLocalSize);
+        if (timestamps_) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timestamps_, 1);
+
+        barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        barrier.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+        barrier.oldLayout = VK_IMAGE_LAYOUT_GENERAL;
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
+                             nullptr, 0, nullptr, 1, &barrier);
+        VkBufferImageCopy region{};
+        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        region.imageExtent = {w, h, 1};
+        vkCmdCopyImageToBuffer(cmd, output_image_.handle(), VK_IMAGE_LAYOUT_GENERAL, readback_.handle(), 1, &region);
+        VkBufferMemoryBarrier to_host{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
+        to_host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        to_host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        to_host.srcQueueFamilyIndex = to_host.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        to_host.buffer = readback_.handle();
+        to_host.size = VK_WHOLE_SIZE;
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1,
+                             &to_host, 0, nullptr);
+    });
+    const double gpu_done_ms = ms_since(start);
+
+    Frame frame;
+    frame.width = w;
+    frame.height = h;
+    frame.rgba.resize(std::size_t(w) * h);
+    std::memcpy(frame.rgba.data(), readback_.mapped(), frame.rgba.size() * sizeof(glm::vec4));
+
+    if (timing) {
+        timing->dispatch_ms = gpu_done_ms;
+        if (timestamps_) {
+            std::uint64_t ticks[2] = {0, 0};
+            if (vkGetQueryPoolResults(context_.device(), timestamps_, 0, 2, sizeof ticks, ticks, sizeof(ticks[0]),
+                                      VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
+                timing->dispatch_ms = double(ticks[1] - ticks[0]) * context_.timestamp_period_ns() * 1e-6;
+        }
+        timing->total_ms = ms_since(start);
+    }
+    return frame;
+}
+
+std::uint64_t Renderer::count_samples(const scene::Camera& camera) const {
+    const CameraBasis b = basis_of(camera, settings_.width, settings_.height);
+    const glm::dvec3 lo = -extent_ * 0.5, hi = extent_ * 0.5;
+    std::uint64_t total = 0;
+    for (std::uint32_t py = 0; py < settings_.height; ++py) {
+        for (std::uint32_t px = 0; px < settings_.width; ++px) {
+            const double u = (2.0 * (px + 0.5) / settings_.width - 1.0) * b.u_scale;
+            const double v = (1.0 - 2.0 * (py + 0.5) / settings_.height) * b.v_scale;
+            glm::dvec3 origin = camera.eye, dir;
+            if (camera.projection == scene::Projection::orthographic) {
+                origin += u * b.right + v * b.true_up;
+                dir = b.forward;
+            } else {
+                dir = glm::normalize(b.forward + u * b.right + v * b.true_up);
+            }
+            double t0 = 0.0, t1 = INFINITY;
+            bool hit = true;
+            for (int a = 0; a < 3 && hit; ++a) {
+                if (dir[a] == 0.0) {
+                    hit = origin[a] >= lo[a] && origin[a] <= hi[a];
+                } else {
+                    const double ta = (lo[a] - origin[a]) / dir[a], tb = (hi[a] - origin[a]) / dir[a];
+                    t0 = std::max(t0, std::min(ta, tb));
+                    t1 = std::min(t1, std::max(ta, tb));
+                }
+            }
+            if (hit && t0 < t1) total += std::uint64_t(std::ceil((t1 - t0) / step_world_));
+        }
+    }
+    return total;
+}
+
+}  // namespace volcast::render

@@ -1,0 +1,529 @@
+#include "scene/json_document.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include "core/error.h"
+
+namespace volcast::scene {
+
+namespace {
+
+using nlohmann::json;
+
+bool is_digit(char c) { return c >= '0' && c <= '9'; }
+bool is_whitespace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }  // RFC 8259 ws
+bool is_continuation(unsigned char c) { return (c & 0xC0) == 0x80; }
+
+// How a character appears in a message: 'x' when printable ASCII, U+XXXX or byte 0xNN otherwise.
+std::string describe_byte(char c) {
+    auto byte = static_cast<unsigned char>(c);
+    char buffer[16];
+    if (byte >= 0x20 && byte < 0x7F) {
+        std::snprintf(buffer, sizeof buffer, "'%c'", c);
+    } else if (byte < 0x80) {
+        std::snprintf(buffer, sizeof buffer, "U+%04X", byte);
+    } else {
+        std::snprintf(buffer, sizeof buffer, "byte 0x%02X", byte);
+    }
+    return buffer;
+}
+
+void append_utf8(std::string& out, std::uint32_t code_point) {
+    if (code_point < 0x80) {
+        out += static_cast<char>(code_point);
+    } else if (code_point < 0x800) {
+        out += static_cast<char>(0xC0 | (code_point >> 6));
+        out += static_cast<char>(0x80 | (code_point & 0x3F));
+    } else if (code_point < 0x10000) {
+        out += static_cast<char>(0xE0 | (code_point >> 12));
+        out += static_cast<char>(0x80 | ((code_point >> 6) & 0x3F));
+        out += static_cast<char>(0x80 | (code_point & 0x3F));
+    } else {
+        out += static_cast<char>(0xF0 | (code_point >> 18));
+        out += static_cast<char>(0x80 | ((code_point >> 12) & 0x3F));
+        out += static_cast<char>(0x80 | ((code_point >> 6) & 0x3F));
+        out += static_cast<char>(0x80 | (code_point & 0x3F));
+    }
+}
+
+// Splits a JSON pointer into unescaped reference tokens; nullopt when it is malformed.
+std::optional<std::vector<std::string>> split_pointer(std::string_view pointer) {
+    std::vector<std::string> tokens;
+    if (pointer.empty()) return tokens;
+    if (pointer.front() != '/') return std::nullopt;
+    std::size_t pos = 1;
+    while (true) {
+        std::size_t end = std::min(pointer.find('/', pos), pointer.size());
+        std::string token;
+        for (std::size_t i = pos; i < end; ++i) {
+            if (pointer[i] != '~') {
+                token += pointer[i];
+            } else if (i + 1 < end && (pointer[i + 1] == '0' || pointer[i + 1] == '1')) {
+                token += pointer[++i] == '0' ? '~' : '/';
+            } else {
+                return std::nullopt;
+            }
+        }
+        tokens.push_back(std::move(token));
+        if (end == pointer.size()) return tokens;
+        pos = end + 1;
+    }
+}
+
+// An array index token per RFC 6901: "0" or digits without a leading zero.
+std::optional<std::size_t> parse_index(const std::string& token) {
+    if (token.empty() || (token.size() > 1 && token[0] == '0')) return std::nullopt;
+    std::size_t index = 0;
+    auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), index);
+    if (ec != std::errc() || end != token.data() + token.size()) return std::nullopt;
+    return index;
+}
+
+std::string parent_of(std::string_view pointer) {
+    return std::string(pointer.substr(0, pointer.rfind('/') == std::string_view::npos ? 0 : pointer.rfind('/')));
+}
+
+std::string format_location(const std::string& origin, const SourceLocation& at) {
+    return origin + ":" + std::to_string(at.line) + ":" + std::to_string(at.column);
+}
+
+}  // namespace
+
+// Recursive descent over the text, depth-limited by kMaxJsonDepth. Records the byte offset of every value
+// and key while parsing; line and column are derived from a table of line starts.
+class JsonParser {
+public:
+    JsonParser(std::string_view text, JsonDocument& document) : text_(text), document_(document) {
+        line_starts_.push_back(0);
+        for (std::size_t i = 0; i < text_.size(); ++i) {
+            if (text_[i] == '\n') line_starts_.push_back(i + 1);
+        }
+    }
+
+    void run() {
+        // RFC 8259 section 8.1 lets a parser ignore a byte order mark; editors on Windows like to write one.
+        if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
+        skip_whitespace();
+        if (at_end()) fail(pos_, "empty document, expected a JSON value");
+        std::string pointer;
+        document_.root_ = parse_value(pointer, 0);
+        skip_whitespace();
+        if (!at_end()) fail(pos_, "unexpected " + describe_byte(peek()) + " after the JSON value");
+    }
+
+private:
+    std::string_view text_;
+    JsonDocument& document_;
+    std::size_t pos_ = 0;
+    std::vector<std::size_t> line_starts_;
+
+    bool at_end() const { return pos_ >= text_.size(); }
+    char peek() const { return text_[pos_]; }
+
+    SourceLocation locate(std::size_t offset) const {
+        auto line = std::upper_bound(line_starts_.begin(), line_starts_.end(), offset) - 1;
+        std::size_t column = 1;
+        for (std::size_t i = *line; i < offset && i < text_.size(); ++i) {
+            if (!is_continuation(static_cast<unsigned char>(text_[i]))) ++column;
+        }
+        return {static_cast<std::size_t>(line - line_starts_.begin()) + 1, column, offset};
+    }
+
+    [[noreturn]] void fail(std::size_t offset, const std::string& what) const {
+        throw InputError(format_location(document_.origin_, locate(offset)) + ": malformed JSON: " + what +
+                         " (byte offset " + std::to_string(offset) + ")");
+    }
+
+    void skip_whitespace() {
+        while (!at_end() && is_whitespace(peek())) ++pos_;
+    }
+
+    void expect_more(const char* expected) const {
+        if (at_end()) fail(pos_, std::string("unexpected end of input, expected ") + expected);
+    }
+
+    json parse_value(std::string& pointer, std::size_t depth) {
+        expect_more("a JSON value");
+        document_.values_[pointer] = locate(pos_);
+        char c = peek();
+        switch (c) {
+            case '{': return parse_object(pointer, depth + 1);
+            case '[': return parse_array(pointer, depth + 1);
+            case '"': return json(parse_string());
+            case 't': return parse_literal("true", json(true));
+            case 'f': return parse_literal("false", json(false));
+            case 'n': return parse_literal("null", json(nullptr));
+            default: break;
+        }
+        if (c == '-' || is_digit(c)) return parse_number();
+        if (text_.substr(pos_, 3) == "NaN") fail(pos_, "NaN is not valid JSON");
+        if (text_.substr(pos_, 8) == "Infinity") fail(pos_, "Infinity is not valid JSON");
+        if (c == '\'') fail(pos_, "strings must be in double quotes");
+        if (c == '/') fail(pos_, "comments are not allowed in JSON");
+        fail(pos_, "unexpected " + describe_byte(c) + ", expected a JSON value");
+    }
+
+    json parse_literal(std::string_view word, json value) {
+        if (text_.substr(pos_, word.size()) != word) {
+            fail(pos_, "invalid literal, expected \"" + std::string(word) + "\"");
+        }
+        pos_ += word.size();
+        return value;
+    }
+
+    void check_depth(std::size_t depth) const {
+        if (depth > kMaxJsonDepth) {
+            fail(pos_, "nesting deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+        }
+    }
+
+    json parse_object(std::string& pointer, std::size_t depth) {
+        check_depth(depth);
+        ++pos_;  // '{'
+        json object = json::object();
+        skip_whitespace();
+        expect_more("a key or '}'");
+        if (peek() == '}') {
+            ++pos_;
+            return object;
+        }
+        while (true) {
+            skip_whitespace();
+            expect_more("a key in double quotes");
+            if (peek() == '}') fail(pos_, "trailing comma before '}'");
+            if (peek() != '"') {
+                fail(pos_, "unexpected " + describe_byte(peek()) + ", expected a key in double quotes");
+            }
+            std::size_t key_offset = pos_;
+            std::string key = parse_string();
+            std::size_t parent_size = pointer.size();
+            pointer = pointer_append(pointer, key);
+            if (object.contains(key)) {
+                SourceLocation first = document_.keys_.at(pointer);
+                fail(key_offset, "duplicate key \"" + key + "\", first defined at line " +
+                                     std::to_string(first.line) + ", column " + std::to_string(first.column));
+            }
+            document_.keys_[pointer] = locate(key_offset);
+            skip_whitespace();
+            expect_more("':'");
+            if (peek() != ':') fail(pos_, "unexpected " + describe_byte(peek()) + ", expected ':' after the key");
+            ++pos_;
+            skip_whitespace();
+            object[key] = parse_value(pointer, depth);
+            pointer.resize(parent_size);
+            skip_whitespace();
+            expect_more("',' or '}'");
+            if (peek() == '}') {
+                ++pos_;
+                return object;
+            }
+            if (peek() != ',') fail(pos_, "unexpected " + describe_byte(peek()) + ", expected ',' or '}'");
+            ++pos_;
+        }
+    }
+
+    json parse_array(std::string& pointer, std::size_t depth) {
+        check_depth(depth);
+        ++pos_;  // '['
+        json array = json::array();
+        skip_whitespace();
+        expect_more("a JSON value or ']'");
+        if (peek() == ']') {
+            ++pos_;
+            return array;
+        }
+        while (true) {
+            skip_whitespace();
+            expect_more("a JSON value");
+            if (peek() == ']') fail(pos_, "trailing comma before ']'");
+            std::size_t parent_size = pointer.size();
+            pointer = pointer_append(pointer, array.size());
+            array.push_back(parse_value(pointer, depth));
+            pointer.resize(parent_size);
+            skip_whitespace();
+            expect_more("',' or ']'");
+            if (peek() == ']') {
+                ++pos_;
+                return array;
+            }
+            if (peek() != ',') fail(pos_, "unexpected " + describe_byte(peek()) + ", expected ',' or ']'");
+            ++pos_;
+        }
+    }
+
+    std::uint32_t parse_hex4() {
+        std::size_t start = pos_;
+        if (text_.size() - pos_ < 4) fail(start, "incomplete \\u escape, expected 4 hex digits");
+        std::uint32_t value = 0;
+        auto [end, ec] = std::from_chars(text_.data() + pos_, text_.data() + pos_ + 4, value, 16);
+        if (ec != std::errc() || end != text_.data() + pos_ + 4) {
+            fail(start, "invalid \\u escape, expected 4 hex digits");
+        }
+        pos_ += 4;
+        return value;
+    }
+
+    // One code point of raw UTF-8, validated (no overlong forms, no surrogates, at most U+10FFFF).
+    void copy_utf8(std::string& out) {
+        std::size_t start = pos_;
+        auto lead = static_cast<unsigned char>(text_[pos_]);
+        std::size_t length = 0;
+        std::uint32_t code_point = 0;
+        std::uint32_t minimum = 0;
+        if (lead >= 0xC2 && lead <= 0xDF) {
+            length = 2, code_point = lead & 0x1F, minimum = 0x80;
+        } else if (lead >= 0xE0 && lead <= 0xEF) {
+            length = 3, code_point = lead & 0x0F, minimum = 0x800;
+        } else if (lead >= 0xF0 && lead <= 0xF4) {
+            length = 4, code_point = lead & 0x07, minimum = 0x10000;
+        } else {
+            fail(start, "invalid UTF-8 (" + describe_byte(text_[pos_]) + ")");
+        }
+        if (text_.size() - pos_ < length) fail(start, "invalid UTF-8 (truncated sequence)");
+        for (std::size_t i = 1; i < length; ++i) {
+            auto byte = static_cast<unsigned char>(text_[pos_ + i]);
+            if (!is_continuation(byte)) fail(start, "invalid UTF-8 (" + describe_byte(text_[pos_ + i]) + ")");
+            code_point = (code_point << 6) | (byte & 0x3F);
+        }
+        if (code_point < minimum || code_point > 0x10FFFF || (code_point >= 0xD800 && code_point <= 0xDFFF)) {
+            fail(start, "invalid UTF-8 (overlong, surrogate or out-of-range sequence)");
+        }
+        out.append(text_.substr(pos_, length));
+        pos_ += length;
+    }
+
+    std::string parse_string() {
+        ++pos_;  // opening '"'
+        std::string out;
+        while (true) {
+            if (at_end()) fail(pos_, "unexpected end of input inside a string");
+            char c = peek();
+            auto byte = static_cast<unsigned char>(c);
+            if (c == '"') {
+                ++pos_;
+                return out;
+            }
+            if (byte < 0x20) fail(pos_, "unescaped control character " + describe_byte(c) + " in a string");
+            if (byte >= 0x80) {
+                copy_utf8(out);
+                continue;
+            }
+            if (c != '\\') {
+                out += c;
+                ++pos_;
+                continue;
+            }
+            std::size_t escape_start = pos_;
+            ++pos_;
+            if (at_end()) fail(pos_, "unexpected end of input inside a string");
+            char e = peek();
+            ++pos_;
+            switch (e) {
+                case '"': out += '"'; break;
+                case '\\': out += '\\'; break;
+                case '/': out += '/'; break;
+                case 'b': out += '\b'; break;
+                case 'f': out += '\f'; break;
+                case 'n': out += '\n'; break;
+                case 'r': out += '\r'; break;
+                case 't': out += '\t'; break;
+                case 'u': {
+                    std::uint32_t unit = parse_hex4();
+                    if (unit >= 0xDC00 && unit <= 0xDFFF) fail(escape_start, "lone low surrogate in \\u escape");
+                    if (unit >= 0xD800 && unit <= 0xDBFF) {
+                        // UTF-16 surrogate pair (RFC 8259 section 7): a high half must be followed by a low half.
+                        if (text_.substr(pos_, 2) != "\\u") fail(escape_start, "lone high surrogate in \\u escape");
+                        pos_ += 2;
+                        std::uint32_t low = parse_hex4();
+                        if (low < 0xDC00 || low > 0xDFFF) fail(escape_start, "lone high surrogate in \\u escape");
+                        unit = 0x10000 + ((unit - 0xD800) << 10) + (low - 0xDC00);
+                    }
+                    append_utf8(out, unit);
+                    break;
+                }
+                default: fail(escape_start, "invalid escape \\" + std::string(1, e) + " in a string");
+            }
+        }
+    }
+
+    json parse_number() {
+        std::size_t start = pos_;
+        bool negative = false;
+        if (peek() == '-') {
+            negative = true;
+            ++pos_;
+            if (text_.substr(pos_, 8) == "Infinity") fail(start, "-Infinity is not valid JSON");
+            if (at_end() || !is_digit(peek())) fail(pos_, "expected a digit after '-'");
+        }
+        std::size_t int_start = pos_;
+        if (peek() == '0') {
+            ++pos_;
+            if (!at_end() && is_digit(peek())) fail(start, "leading zeros are not allowed in numbers");
+        } else {
+            while (!at_end() && is_digit(peek())) ++pos_;
+        }
+        std::size_t int_end = pos_;
+        bool is_integer = true;
+        if (!at_end() && peek() == '.') {
+            is_integer = false;
+            ++pos_;
+            if (at_end() || !is_digit(peek())) fail(pos_, "expected a digit after the decimal point");
+            while (!at_end() && is_digit(peek())) ++pos_;
+        }
+        long long exponent = 0;
+        if (!at_end() && (peek() == 'e' || peek() == 'E')) {
+            is_integer = false;
+            ++pos_;
+            bool exponent_negative = false;
+            if (!at_end() && (peek() == '+' || peek() == '-')) exponent_negative = text_[pos_++] == '-';
+            if (at_end() || !is_digit(peek())) fail(pos_, "expected a digit in the exponent");
+            while (!at_end() && is_digit(peek())) {
+                exponent = std::min<long long>(exponent * 10 + (peek() - '0'), 1'000'000'000);
+                ++pos_;
+            }
+            if (exponent_negative) exponent = -exponent;
+        }
+        std::string_view literal = text_.substr(start, pos_ - start);
+        if (is_integer) {
+            std::int64_t value = 0;
+            auto [end, ec] = std::from_chars(literal.data(), literal.data() + literal.size(), value);
+            if (ec == std::errc() && end == literal.data() + literal.size()) return json(value);
+        }
+        double value = 0;
+        auto [end, ec] = std::from_chars(literal.data(), literal.data() + literal.size(), value);
+        if (ec == std::errc::result_out_of_range) {
+            // Out of range is either overflow (an error) or underflow (the nearest double is zero).
+            // The decimal magnitude tells which: digits before the point count up, the exponent adds.
+            std::size_t first_nonzero = int_start;
+            while (first_nonzero < int_end && text_[first_nonzero] == '0') ++first_nonzero;
+            long long magnitude = static_cast<long long>(int_end - first_nonzero) + exponent;
+            if (magnitude > 0) fail(start, "number " + std::string(literal) + " is too large for a double");
+            return json(negative ? -0.0 : 0.0);
+        }
+        if (ec != std::errc() || end != literal.data() + literal.size() || !std::isfinite(value)) {
+            fail(start, "number " + std::string(literal) + " cannot be represented");
+        }
+        return json(value);
+    }
+};
+
+JsonDocument JsonDocument::parse(std::string_view text, std::string origin) {
+    JsonDocument document;
+    document.origin_ = std::move(origin);
+    JsonParser(text, document).run();
+    return document;
+}
+
+const nlohmann::json* JsonDocument::find(std::string_view pointer) const {
+    auto tokens = split_pointer(pointer);
+    if (!tokens) return nullptr;
+    const json* node = &root_;
+    for (const std::string& token : *tokens) {
+        if (node->is_object()) {
+            auto it = node->find(token);
+            if (it == node->end()) return nullptr;
+            node = &*it;
+        } else if (node->is_array()) {
+            auto index = parse_index(token);
+            if (!index || *index >= node->size()) return nullptr;
+            node = &(*node)[*index];
+        } else {
+            return nullptr;
+        }
+    }
+    return node;
+}
+
+std::optional<SourceLocation> JsonDocument::location(std::string_view pointer) const {
+    auto it = values_.find(std::string(pointer));
+    if (it == values_.end()) return std::nullopt;
+    return it->second;
+}
+
+std::optional<SourceLocation> JsonDocument::key_location(std::string_view pointer) const {
+    auto it = keys_.find(std::string(pointer));
+    if (it == keys_.end()) return std::nullopt;
+    return it->second;
+}
+
+std::string JsonDocument::where(std::string_view pointer) const {
+    // Walk outwards: the nearest value that was patched or parsed decides.
+    std::string current(pointer);
+    while (true) {
+        if (auto label = labels_.find(current); label != labels_.end()) return label->second;
+        if (auto at = values_.find(current); at != values_.end()) return format_location(origin_, at->second);
+        if (current.empty()) return origin_;
+        current = parent_of(current);
+    }
+}
+
+std::string JsonDocument::where_key(std::string_view pointer) const {
+    if (auto at = keys_.find(std::string(pointer)); at != keys_.end()) return format_location(origin_, at->second);
+    return where(pointer);
+}
+
+void JsonDocument::set(std::string_view pointer, nlohmann::json value, std::string label) {
+    auto tokens = split_pointer(pointer);
+    if (!tokens) throw InputError(label + ": \"" + std::string(pointer) + "\" is not a valid JSON pointer");
+    json* node = &root_;
+    std::string resolved;   // the pointer with "-" replaced by the index it appends at
+    for (const std::string& token : *tokens) {
+        if (node->is_null()) *node = json::object();   // a missing enclosing object is created
+        if (node->is_object()) {
+            resolved = pointer_append(resolved, token);
+            node = &(*node)[token];
+        } else if (node->is_array()) {
+            std::optional<std::size_t> index = token == "-" ? std::optional(node->size()) : parse_index(token);
+            if (!index || *index > node->size()) {
+                throw InputError(label + ": " + (resolved.empty() ? "/" : resolved) + " has no element \"" + token +
+                                 "\" (array of " + std::to_string(node->size()) + ")");
+            }
+            if (*index == node->size()) node->push_back(nullptr);
+            resolved = pointer_append(resolved, *index);
+            node = &(*node)[*index];
+        } else {
+            throw InputError(label + ": " + (resolved.empty() ? "/" : resolved) + " is a " + node->type_name() +
+                             ", not an object or array");
+        }
+    }
+    *node = std::move(value);
+
+    // Forget what the text said about the replaced value and everything inside it.
+    auto inside = [&resolved](const std::string& key) {
+        return key == resolved || (key.size() > resolved.size() && key.compare(0, resolved.size(), resolved) == 0 &&
+                                   key[resolved.size()] == '/');
+    };
+    for (auto* map : {&values_, &keys_}) {
+        std::erase_if(*map, [&](const auto& entry) { return inside(entry.first); });
+    }
+    std::erase_if(labels_, [&](const auto& entry) { return inside(entry.first); });
+    labels_[resolved] = std::move(label);
+}
+
+std::string pointer_append(std::string_view parent, std::string_view key) {
+    std::string out(parent);
+    out.reserve(parent.size() + key.size() + 1);
+    out += '/';
+    for (char c : key) {
+        if (c == '~') {
+            out += "~0";
+        } else if (c == '/') {
+            out += "~1";
+        } else {
+            out += c;
+        }
+    }
+    return out;
+}
+
+std::string pointer_append(std::string_view parent, std::size_t index) {
+    return std::string(parent) + "/" + std::to_string(index);
+}
+
+}  // namespace volcast::scene

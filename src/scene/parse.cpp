@@ -1,0 +1,598 @@
+// Scene format v1 (docs/scene-format.md) in three steps: parse (JsonDocument) -> validate -> fill Scene.
+// Validation and filling happen in one pass over a small reader layer: ObjectReader knows the keys an
+// object may have, reports unknown ones with a did-you-mean hint, and checks at the end that every key
+// present was consumed; Node's typed getters return values or throw with the value's location.
+#include "scene/parse.h"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <initializer_list>
+#include <iterator>
+#include <limits>
+#include <optional>
+#include <span>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "core/error.h"
+#include "scene/json_document.h"
+
+namespace volcast::scene {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// ---------------------------------------------------------------------------------------------------------
+// Words for messages
+
+// The shortest form that reads back as the same double; plain digits where they stay short ("2000000",
+// not "2e+06"), scientific only for the very large and very small.
+std::string format_number(double value) {
+    char buffer[400];
+    double magnitude = std::abs(value);
+    bool plain = magnitude == 0 || (magnitude >= 1e-4 && magnitude < 1e15);
+    auto [end, ec] = plain ? std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::fixed)
+                           : std::to_chars(buffer, buffer + sizeof buffer, value);
+    return ec == std::errc() ? std::string(buffer, end) : std::to_string(value);
+}
+
+std::string in_quotes(std::string_view text) { return "\"" + std::string(text) + "\""; }
+
+std::string lowercase(std::string_view text) {
+    std::string out(text);
+    std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return std::tolower(c); });
+    return out;
+}
+
+// What a value is, for "expected X, got Y".
+std::string describe(const json& value) {
+    switch (value.type()) {
+        case json::value_t::object: return "an object";
+        case json::value_t::array: return "an array";
+        case json::value_t::string: {
+            // Long strings are cut: the message should point at the value, not repeat it.
+            const auto& text = value.get_ref<const std::string&>();
+            json shown = text.size() > 60 ? json(text.substr(0, 57) + "...") : value;
+            return "the string " + shown.dump(-1, ' ', false, json::error_handler_t::replace);
+        }
+        case json::value_t::boolean: return value.get<bool>() ? "true" : "false";
+        case json::value_t::null: return "null";
+        default: return "the number " + value.dump();
+    }
+}
+
+// Optimal string alignment distance: Levenshtein plus adjacent transpositions ("unit8" -> "uint8" is 1).
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+    std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+    for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+    for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+            d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) {
+                d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+            }
+        }
+    }
+    return d[a.size()][b.size()];
+}
+
+// The closest candidate, if it is close enough to be a plausible typo (about a third of its letters).
+std::optional<std::string_view> closest(std::string_view word, std::span<const std::string_view> candidates) {
+    std::optional<std::string_view> best;
+    std::size_t best_distance = std::numeric_limits<std::size_t>::max();
+    std::string lower = lowercase(word);
+    for (std::string_view candidate : candidates) {
+        std::size_t distance = edit_distance(lower, candidate);
+        std::size_t allowed = std::max<std::size_t>(1, (candidate.size() + 1) / 3);
+        if (distance <= allowed && distance < best_distance) {
+            best = candidate;
+            best_distance = distance;
+        }
+    }
+    return best;
+}
+
+std::string list_of(std::span<const std::string_view> names) {
+    std::string out;
+    for (std::string_view name : names) out += (out.empty() ? "" : ", ") + in_quotes(name);
+    return out;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The reader layer
+
+// A value in the document with its pointer; the typed getters throw InputError at its location.
+class Node {
+public:
+    Node(const JsonDocument& document, std::string pointer, const json& value)
+        : document_(&document), pointer_(std::move(pointer)), value_(&value) {}
+
+    const json& value() const { return *value_; }
+    const std::string& pointer() const { return pointer_; }
+    const JsonDocument& document() const { return *document_; }
+
+    // "FILE:LINE:COL: /pointer: what"; the root reads as "/".
+    [[noreturn]] void fail(const std::string& what) const { fail_at(document_->where(pointer_), what); }
+    [[noreturn]] void fail_at_key(const std::string& what) const { fail_at(document_->where_key(pointer_), what); }
+
+    Node element(std::size_t index) const {
+        return Node(*document_, pointer_append(pointer_, index), (*value_)[index]);
+    }
+
+    double number() const {
+        if (!value_->is_number()) fail("expected a number, got " + describe(*value_));
+        double number = value_->get<double>();
+        if (!std::isfinite(number)) fail("expected a finite number");
+        return number;
+    }
+
+    // JSON has one number type, so 2.0 is accepted as the integer 2; 1.5 is not.
+    std::int64_t integer() const {
+        if (value_->is_number_integer() && !value_->is_number_unsigned()) return value_->get<std::int64_t>();
+        if (value_->is_number_unsigned()) {
+            auto number = value_->get<std::uint64_t>();
+            if (number <= static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
+                return static_cast<std::int64_t>(number);
+            }
+        } else if (value_->is_number_float()) {
+            double number = value_->get<double>();
+            // 2^63 is the first double outside int64; the comparison keeps the cast defined.
+            if (std::isfinite(number) && std::floor(number) == number && std::abs(number) < 9.2233720368547758e18) {
+                return static_cast<std::int64_t>(number);
+            }
+        }
+        fail("expected an integer, got " + describe(*value_));
+    }
+
+    std::int64_t integer_in(std::int64_t lo, std::int64_t hi) const {
+        std::int64_t number = integer();
+        if (number < lo || number > hi) {
+            fail("must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (got " +
+                 std::to_string(number) + ")");
+        }
+        return number;
+    }
+
+    double positive() const {
+        double number = this->number();
+        if (!(number > 0)) fail("must be > 0 (got " + format_number(number) + ")");
+        return number;
+    }
+
+    std::string string() const {
+        if (!value_->is_string()) fail("expected a string, got " + describe(*value_));
+        return value_->get<std::string>();
+    }
+
+    std::string nonempty_string() const {
+        std::string text = string();
+        if (text.empty()) fail("must not be empty");
+        return text;
+    }
+
+    // An array of exactly `count` elements.
+    std::size_t array(std::size_t count, const char* of) const {
+        if (!value_->is_array()) fail("expected an array of " + std::to_string(count) + " " + of + ", got " + describe(*value_));
+        if (value_->size() != count) {
+            fail("expected an array of " + std::to_string(count) + " " + of + ", got " +
+                 std::to_string(value_->size()) + " element" + (value_->size() == 1 ? "" : "s"));
+        }
+        return count;
+    }
+
+    glm::dvec3 vec3() const {
+        array(3, "numbers");
+        return {element(0).number(), element(1).number(), element(2).number()};
+    }
+
+private:
+    [[noreturn]] void fail_at(const std::string& where, const std::string& what) const {
+        throw InputError(where + ": " + (pointer_.empty() ? "/" : pointer_) + ": " + what);
+    }
+
+    const JsonDocument* document_;
+    std::string pointer_;
+    const json* value_;
+};
+
+// An object with a fixed set of allowed keys. Construction reports the first unknown key (in the order of
+// the text) with a did-you-mean hint; getters mark keys consumed; finish() reports any key present that
+// the schema path taken did not read (e.g. "endian" on a procedural volume).
+class ObjectReader {
+public:
+    ObjectReader(Node node, std::initializer_list<std::string_view> allowed)
+        : node_(std::move(node)), allowed_(allowed) {
+        if (!node_.value().is_object()) node_.fail("expected an object, got " + describe(node_.value()));
+        std::optional<Node> first_unknown;
+        std::size_t first_offset = std::numeric_limits<std::size_t>::max();
+        for (const auto& [key, value] : node_.value().items()) {
+            if (std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end()) continue;
+            Node member = member_node(key);
+            auto at = node_.document().key_location(member.pointer());
+            std::size_t offset = at ? at->offset : 0;
+            if (!first_unknown || offset < first_offset) {
+                first_unknown = member;
+                first_offset = offset;
+            }
+        }
+        if (first_unknown) {
+            std::string key = unescaped(first_unknown->pointer());
+            auto hint = closest(key, allowed_);
+            first_unknown->fail_at_key("unknown key " + in_quotes(key) +
+                                       (hint ? " (did you mean " + in_quotes(*hint) + "?)"
+                                             : "; known keys here: " + list_of(allowed_)));
+        }
+    }
+
+    const Node& node() const { return node_; }
+    [[noreturn]] void fail(const std::string& what) const { node_.fail(what); }
+
+    bool has(std::string_view key) const { return node_.value().contains(key); }
+
+    std::optional<Node> optional(std::string_view key) {
+        if (!has(key)) return std::nullopt;
+        consumed_.emplace_back(key);
+        return member_node(key);
+    }
+
+    // A missing key is reported at the enclosing object; `why` explains when the need is conditional.
+    Node required(std::string_view key, const std::string& why = "") {
+        if (!has(key)) fail("missing required key " + in_quotes(key) + (why.empty() ? "" : " (" + why + ")"));
+        return *optional(key);
+    }
+
+    // A key that is allowed in general but wrong in this case, reported at the key.
+    void reject(std::string_view key, const std::string& why) const {
+        if (has(key)) member_node(key).fail_at_key(in_quotes(key) + " is not allowed here: " + why);
+    }
+
+    void finish() const {
+        for (const auto& [key, value] : node_.value().items()) {
+            if (std::find(consumed_.begin(), consumed_.end(), key) == consumed_.end()) {
+                member_node(key).fail_at_key("key " + in_quotes(key) + " does not apply here");
+            }
+        }
+    }
+
+private:
+    Node member_node(std::string_view key) const {
+        return Node(node_.document(), pointer_append(node_.pointer(), key), node_.value().at(std::string(key)));
+    }
+
+    // The last reference token of a pointer, with ~1 and ~0 undone.
+    static std::string unescaped(const std::string& pointer) {
+        std::string token = pointer.substr(pointer.rfind('/') + 1);
+        std::string out;
+        for (std::size_t i = 0; i < token.size(); ++i) {
+            if (token[i] == '~' && i + 1 < token.size()) {
+                out += token[++i] == '0' ? '~' : '/';
+            } else {
+                out += token[i];
+            }
+        }
+        return out;
+    }
+
+    Node node_;
+    std::vector<std::string_view> allowed_;
+    std::vector<std::string> consumed_;
+};
+
+// A string that must be one of a few names, mapped to an enum past the parser.
+template <class E>
+struct Named {
+    std::string_view name;
+    E value;
+};
+
+template <class E, std::size_t N>
+E choice(const Node& node, const std::array<Named<E>, N>& names, const char* what) {
+    std::string text = node.string();
+    std::array<std::string_view, N> candidates;
+    for (std::size_t i = 0; i < N; ++i) {
+        if (names[i].name == text) return names[i].value;
+        candidates[i] = names[i].name;
+    }
+    auto hint = closest(text, candidates);
+    node.fail(std::string("unknown ") + what + " " + in_quotes(text) +
+              (hint ? " (did you mean " + in_quotes(*hint) + "?)" : "") + "; expected one of " + list_of(candidates));
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Schema v1
+
+// Adding a mode ("mip", "iso") is one line here plus its enum value in scene.h.
+constexpr std::array<Named<Mode>, 1> kModes{{{"dvr", Mode::dvr}}};
+
+constexpr std::array<Named<Procedural>, 3> kProcedurals{{
+    {"sphere", Procedural::sphere}, {"blobs", Procedural::blobs}, {"marschner_lobb", Procedural::marschner_lobb}}};
+
+constexpr std::array<Named<VoxelType>, 8> kVoxelTypes{{
+    {to_string(VoxelType::uint8), VoxelType::uint8}, {to_string(VoxelType::int8), VoxelType::int8},
+    {to_string(VoxelType::uint16), VoxelType::uint16}, {to_string(VoxelType::int16), VoxelType::int16},
+    {to_string(VoxelType::uint32), VoxelType::uint32}, {to_string(VoxelType::int32), VoxelType::int32},
+    {to_string(VoxelType::float32), VoxelType::float32}, {to_string(VoxelType::float64), VoxelType::float64}}};
+
+constexpr std::array<Named<Endian>, 2> kEndians{{{"little", Endian::little}, {"big", Endian::big}}};
+
+constexpr std::array<Named<Projection>, 2> kProjections{{
+    {"perspective", Projection::perspective}, {"orthographic", Projection::orthographic}}};
+
+constexpr std::array<Named<PixelType>, 2> kPixelTypes{{{"half", PixelType::half}, {"float", PixelType::float32}}};
+
+// The image sizes we accept; bounds the framebuffer a typo can ask for (16384^2 RGBA float is 4 GiB).
+constexpr std::int64_t kMaxImageSize = 16384;
+// A step of more than a thousand voxels skips whole volumes; it is a typo, not a setting.
+constexpr double kMaxStep = 1e3;
+// Background radiance bound: large enough for HDR work, small enough to stay far from half-float overflow.
+constexpr double kMaxBackground = 1e6;
+
+fs::path resolve(const fs::path& base, const std::string& name) {
+    fs::path path(name);
+    // Normalized so messages and printed output paths read "out/head.exr", not "scenes/../out/head.exr".
+    return (path.is_absolute() ? path : base / path).lexically_normal();
+}
+
+bool is_nifti(const std::string& name) {
+    std::string lower = lowercase(name);
+    return lower.ends_with(".nii") || lower.ends_with(".nii.gz");
+}
+
+std::array<std::int64_t, 3> read_dims(const Node& node) {
+    node.array(3, "integers");
+    std::array<std::int64_t, 3> dims{};
+    for (std::size_t i = 0; i < 3; ++i) {
+        Node element = node.element(i);
+        dims[i] = element.integer();
+        if (dims[i] < 1) element.fail("dims must be >= 1 (got " + std::to_string(dims[i]) + ")");
+    }
+    return dims;
+}
+
+glm::dvec3 read_spacing(const Node& node) {
+    node.array(3, "numbers");
+    glm::dvec3 spacing;
+    for (int i = 0; i < 3; ++i) spacing[i] = node.element(i).positive();
+    return spacing;
+}
+
+void check_version(const Node& root) {
+    // Checked before unknown keys: a newer file's new keys are better explained by its version.
+    if (!root.value().is_object() || !root.value().contains("version")) return;
+    Node version(root.document(), "/version", root.value().at("version"));
+    const json& value = version.value();
+    bool is_one = value.is_number() && !value.is_boolean() && value.get<double>() == 1.0;
+    if (!is_one) {
+        version.fail("unsupported scene version " + (value.is_number() ? value.dump() : "(" + describe(value) + ")") +
+                     "; only version 1 is known");
+    }
+}
+
+VolumeSpec read_volume(ObjectReader volume, const fs::path& base) {
+    VolumeSpec spec;
+    auto file = volume.optional("file");
+    auto procedural = volume.optional("procedural");
+    if (file && procedural) {
+        procedural->fail_at_key("give either \"file\" or \"procedural\", not both");
+    }
+    if (!file && !procedural) volume.fail("missing required key \"file\" or \"procedural\" (exactly one)");
+
+    if (procedural) {
+        spec.kind = VolumeKind::procedural;
+        spec.procedural = choice(*procedural, kProcedurals, "procedural volume");
+        for (std::string_view key : {"type", "endian", "offset"}) {
+            volume.reject(key, "it applies to raw files; procedural volumes take \"dims\" and \"spacing\" only");
+        }
+        spec.dims = read_dims(volume.required("dims"));
+        if (auto spacing = volume.optional("spacing")) spec.spacing = read_spacing(*spacing);
+    } else {
+        std::string name = file->nonempty_string();
+        spec.file = resolve(base, name);
+        if (is_nifti(name)) {
+            spec.kind = VolumeKind::nifti;
+            for (std::string_view key : {"dims", "type", "spacing", "endian", "offset"}) {
+                volume.reject(key, "dims, type and spacing come from the NIfTI header");
+            }
+        } else {
+            spec.kind = VolumeKind::raw;
+            spec.dims = read_dims(volume.required("dims", "a raw file needs its dims"));
+            spec.type = choice(volume.required("type", "a raw file needs its voxel type"), kVoxelTypes, "voxel type");
+            if (auto spacing = volume.optional("spacing")) spec.spacing = read_spacing(*spacing);
+            if (auto endian = volume.optional("endian")) spec.endian = choice(*endian, kEndians, "byte order");
+            if (auto offset = volume.optional("offset")) {
+                spec.offset = static_cast<std::uint64_t>(
+                    offset->integer_in(0, std::numeric_limits<std::int64_t>::max()));
+            }
+        }
+    }
+    volume.finish();
+    return spec;
+}
+
+ControlPoint read_control_point(const Node& node) {
+    node.array(5, "numbers [value, r, g, b, a]");
+    ControlPoint point;
+    point.value = node.element(0).number();
+    static constexpr const char* kChannels[] = {"red", "green", "blue"};
+    for (int c = 0; c < 3; ++c) {
+        Node channel = node.element(1 + c);
+        point.rgb[c] = channel.number();
+        if (point.rgb[c] < 0) channel.fail(std::string(kChannels[c]) + " must be >= 0 (got " + format_number(point.rgb[c]) + ")");
+    }
+    Node alpha = node.element(4);
+    point.alpha = alpha.number();
+    if (point.alpha < 0 || point.alpha > 1) alpha.fail("alpha must be in [0, 1] (got " + format_number(point.alpha) + ")");
+    return point;
+}
+
+TransferFunction read_transfer_function(ObjectReader tf) {
+    TransferFunction out;
+    Node points = tf.required("points");
+    if (!points.value().is_array()) points.fail("expected an array of control points, got " + describe(points.value()));
+    if (points.value().empty()) points.fail("needs at least one control point [value, r, g, b, a]");
+    for (std::size_t i = 0; i < points.value().size(); ++i) {
+        Node node = points.element(i);
+        ControlPoint point = read_control_point(node);
+        if (!out.points.empty() && point.value < out.points.back().value) {
+            node.fail("values must be non-decreasing (" + format_number(point.value) + " after " +
+                      format_number(out.points.back().value) + ")");
+        }
+        out.points.push_back(point);
+    }
+    if (auto unit = tf.optional("opacity_unit")) out.opacity_unit = unit->positive();
+    tf.finish();
+    return out;
+}
+
+Camera read_camera(ObjectReader camera) {
+    Camera out;
+    Node eye = camera.required("eye");
+    Node target = camera.required("target");
+    out.eye = eye.vec3();
+    out.target = target.vec3();
+    std::optional<Node> up = camera.optional("up");
+    if (up) out.up = up->vec3();
+    if (auto projection = camera.optional("projection")) out.projection = choice(*projection, kProjections, "projection");
+
+    if (out.projection == Projection::perspective) {
+        camera.reject("ortho_height", "it applies to orthographic cameras; perspective cameras take \"fov_y\"");
+        if (auto fov = camera.optional("fov_y")) {
+            out.fov_y_degrees = fov->number();
+            if (!(out.fov_y_degrees > 0 && out.fov_y_degrees < 180)) {
+                fov->fail("fov_y must be in (0, 180) degrees (got " + format_number(out.fov_y_degrees) + ")");
+            }
+        }
+    } else {
+        camera.reject("fov_y", "it applies to perspective cameras; orthographic cameras take \"ortho_height\"");
+        out.ortho_height = camera.required("ortho_height", "an orthographic camera needs it").positive();
+    }
+    camera.finish();
+
+    // The contract's basis: forward = normalize(target - eye), right = normalize(cross(forward, up)).
+    // Lengths that overflow or underflow a double would make those normalizations NaN downstream.
+    glm::dvec3 view = out.target - out.eye;
+    if (view == glm::dvec3(0.0)) target.fail("target equals eye; the camera needs a view direction");
+    double view_length = glm::length(view);
+    if (!std::isfinite(view_length)) target.fail("target is too far from eye");
+    if (view_length == 0) target.fail("target is too close to eye");
+    const Node& up_node = up ? *up : camera.node();
+    double up_length = glm::length(out.up);
+    if (out.up == glm::dvec3(0.0)) up_node.fail("up must not be the zero vector");
+    if (up_length == 0) up_node.fail("up is too short to normalize");
+    if (!std::isfinite(up_length)) up_node.fail("up is too long");
+    // 1e-6: below this the right vector is numerically meaningless (the contract calls parallel up an error).
+    if (glm::length(glm::cross(glm::normalize(view), glm::normalize(out.up))) < 1e-6) {
+        up_node.fail("up is parallel to the view direction (target - eye)");
+    }
+    return out;
+}
+
+RenderSettings read_render(ObjectReader render) {
+    RenderSettings out;
+    if (auto mode = render.optional("mode")) out.mode = choice(*mode, kModes, "render mode");
+    if (auto width = render.optional("width")) out.width = static_cast<std::uint32_t>(width->integer_in(1, kMaxImageSize));
+    if (auto height = render.optional("height")) out.height = static_cast<std::uint32_t>(height->integer_in(1, kMaxImageSize));
+    if (auto step = render.optional("step")) {
+        out.step = step->positive();
+        if (out.step > kMaxStep) step->fail("step must be <= " + format_number(kMaxStep) + " (got " + format_number(out.step) + ")");
+    }
+    if (auto background = render.optional("background")) {
+        background->array(4, "numbers [r, g, b, a]");
+        for (std::size_t i = 0; i < 4; ++i) {
+            Node channel = background->element(i);
+            double value = channel.number();
+            double hi = i == 3 ? 1.0 : kMaxBackground;
+            if (value < 0 || value > hi) {
+                channel.fail(std::string(i == 3 ? "alpha" : "channel") + " must be in [0, " + format_number(hi) +
+                             "] (got " + format_number(value) + ")");
+            }
+            out.background[static_cast<int>(i)] = value;
+        }
+    }
+    if (auto early = render.optional("early_termination")) {
+        double value = early->number();
+        if (!(value >= 0 && value < 1)) early->fail("early_termination must be in [0, 1) (got " + format_number(value) + ")");
+        out.early_termination = value;
+    }
+    render.finish();
+    return out;
+}
+
+OutputSpec read_output(ObjectReader output, const fs::path& base) {
+    OutputSpec out;
+    Node path = output.required("path");
+    std::string name = path.nonempty_string();
+    out.path = resolve(base, name);
+    std::string extension = lowercase(fs::path(name).extension().string());
+    if (extension == ".exr") {
+        out.format = ImageFormat::exr;
+    } else if (extension == ".png") {
+        out.format = ImageFormat::png;
+    } else {
+        path.fail("unsupported image extension " + in_quotes(fs::path(name).extension().string()) +
+                  "; use .exr or .png");
+    }
+    if (out.format == ImageFormat::png) {
+        output.reject("pixel_type", "pixel_type applies to EXR output only");
+    } else if (auto pixel_type = output.optional("pixel_type")) {
+        out.pixel_type = choice(*pixel_type, kPixelTypes, "pixel type");
+    }
+    output.finish();
+    return out;
+}
+
+// Validates the document and fills the Scene. Separate from parsing so that a patched document
+// (JsonDocument::set) takes the same path.
+Scene build_scene(const JsonDocument& document, const fs::path& origin) {
+    Node root_node(document, "", document.root());
+    if (!root_node.value().is_object()) root_node.fail("a scene must be a JSON object, got " + describe(root_node.value()));
+    check_version(root_node);
+    ObjectReader root(root_node, {"version", "volume", "transfer_function", "camera", "render", "output"});
+    fs::path base = origin.parent_path();
+
+    Scene scene;
+    scene.source = origin;
+    if (root.optional("version")) scene.version = 1;   // check_version accepted it
+    scene.volume = read_volume(ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian", "offset"}), base);
+    scene.transfer_function = read_transfer_function(ObjectReader(root.required("transfer_function"), {"points", "opacity_unit"}));
+    scene.camera = read_camera(ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
+    if (auto render = root.optional("render")) {
+        scene.render = read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination"}));
+    }
+    scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
+    root.finish();
+    scene.canonical_json = document.root().dump();
+    return scene;
+}
+
+}  // namespace
+
+Scene load_scene(const fs::path& file) {
+    std::error_code ec;
+    if (!fs::exists(file, ec)) throw InputError(file.string() + ": scene file not found");
+    if (fs::is_directory(file, ec)) throw InputError(file.string() + ": is a directory, not a scene file");
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw InputError(file.string() + ": cannot open the scene file for reading");
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (in.bad()) throw InputError(file.string() + ": cannot read the scene file");
+    return parse_scene(text.str(), file);
+}
+
+Scene parse_scene(std::string_view text, const fs::path& origin) {
+    return build_scene(JsonDocument::parse(text, origin.string()), origin);
+}
+
+}  // namespace volcast::scene

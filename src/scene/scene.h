@@ -1,0 +1,85 @@
+#pragma once
+// The scene model: plain structs, parsed from JSON and validated, knowing nothing of Vulkan or voxels.
+// The contract these fields obey is written in docs/scene-format.md.
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "core/voxel_type.h"
+
+namespace volcast::scene {
+
+enum class VolumeKind : std::uint8_t { raw, nifti, procedural };
+enum class Procedural : std::uint8_t { sphere, blobs, marschner_lobb };
+
+struct VolumeSpec {
+    VolumeKind kind = VolumeKind::raw;
+    std::filesystem::path file;              // raw, nifti: resolved against the scene file's folder
+    std::array<std::int64_t, 3> dims{};      // raw, procedural (nifti: from the header)
+    VoxelType type = VoxelType::uint8;       // raw
+    Endian endian = Endian::little;          // raw
+    std::uint64_t offset = 0;                // raw: bytes to skip before the voxels
+    glm::dvec3 spacing{1.0};                 // raw, procedural (nifti: from the header)
+    Procedural procedural = Procedural::sphere;
+};
+
+struct ControlPoint {
+    double value = 0;        // data units: values as stored, after NIfTI scaling
+    glm::dvec3 rgb{0.0};     // >= 0, may exceed 1
+    double alpha = 0;        // [0, 1]
+};
+
+struct TransferFunction {
+    std::vector<ControlPoint> points;   // non-decreasing values; two equal values make a step
+    double opacity_unit = 1.0;          // world length over which alpha is reached: kappa = -ln(1-a)/unit
+};
+
+enum class Projection : std::uint8_t { perspective, orthographic };
+
+struct Camera {
+    glm::dvec3 eye{0.0};
+    glm::dvec3 target{0.0};
+    glm::dvec3 up{0.0, 0.0, 1.0};
+    Projection projection = Projection::perspective;
+    double fov_y_degrees = 36.0;    // perspective
+    double ortho_height = 1.0;      // orthographic, world units
+};
+
+enum class Mode : std::uint8_t { dvr };
+
+struct RenderSettings {
+    Mode mode = Mode::dvr;
+    std::uint32_t width = 512;
+    std::uint32_t height = 512;
+    double step = 0.5;                           // in units of the smallest voxel spacing
+    glm::dvec4 background{0.0};                  // premultiplied RGBA, composited under the volume
+    std::optional<double> early_termination;     // transmittance below which a ray stops; 0 = off
+};
+
+enum class ImageFormat : std::uint8_t { exr, png };
+enum class PixelType : std::uint8_t { half, float32 };
+
+struct OutputSpec {
+    std::filesystem::path path;      // resolved against the scene file's folder
+    ImageFormat format = ImageFormat::exr;   // follows the extension
+    PixelType pixel_type = PixelType::half;  // EXR only
+};
+
+struct Scene {
+    int version = 1;
+    std::filesystem::path source;    // the scene file ("<string>" when parsed from text)
+    VolumeSpec volume;
+    TransferFunction transfer_function;
+    Camera camera;
+    RenderSettings render;
+    OutputSpec output;
+    std::string canonical_json;      // the parsed document, re-serialized: the basis of the scene hash
+};
+
+}  // namespace volcast::scene

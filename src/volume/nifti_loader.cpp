@@ -1,0 +1,337 @@
+// NIfTI-1 single files (.nii, .nii.gz) holding one 3-D volume. Field offsets follow nifti1.h; every
+// header complaint names the byte offset of the field, so a user can check it with a hex dump.
+// The affine (qform / sform) is deliberately not applied: the scene contract centres the box on the
+// origin and orders voxels by index, so only dims, spacing and scaling matter here.
+#include <zlib.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cerrno>
+#include <climits>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <optional>
+#include <string>
+#include <system_error>
+
+#include "core/error.h"
+#include "volume/volume.h"
+
+namespace volcast::volume {
+namespace {
+
+constexpr std::size_t header_bytes = 348;          // sizeof(nifti_1_header)
+constexpr std::uint64_t min_vox_offset = 352;      // header + the 4-byte extension flag
+constexpr std::int32_t nifti2_header_bytes = 540;  // recognised only to say it is not NIfTI-1
+
+// Byte offsets of the fields we read (nifti1.h).
+constexpr std::size_t at_sizeof_hdr = 0;
+constexpr std::size_t at_dim = 40;         // short dim[8]
+constexpr std::size_t at_datatype = 70;    // short
+constexpr std::size_t at_pixdim = 76;      // float pixdim[8]
+constexpr std::size_t at_vox_offset = 108; // float
+constexpr std::size_t at_scl_slope = 112;  // float
+constexpr std::size_t at_scl_inter = 116;  // float
+constexpr std::size_t at_magic = 344;      // char magic[4]
+
+constexpr Endian host_endian = std::endian::native == std::endian::little ? Endian::little : Endian::big;
+
+struct GzCloser {
+    void operator()(gzFile_s* f) const { gzclose(f); }
+};
+using GzFile = std::unique_ptr<gzFile_s, GzCloser>;
+
+// The 348 header bytes and the byte order they were written in.
+struct Header {
+    std::array<std::byte, header_bytes> bytes{};
+    Endian endian = host_endian;
+
+    template <class T>
+    T get(std::size_t at) const {
+        std::array<std::byte, sizeof(T)> field;
+        std::memcpy(field.data(), bytes.data() + at, sizeof(T));
+        to_host_byte_order(field, sizeof(T), endian);
+        T value;
+        std::memcpy(&value, field.data(), sizeof(T));
+        return value;
+    }
+};
+
+std::optional<VoxelType> voxel_type_from_nifti(std::int16_t code) {
+    switch (code) {
+        case 2: return VoxelType::uint8;
+        case 4: return VoxelType::int16;
+        case 8: return VoxelType::int32;
+        case 16: return VoxelType::float32;
+        case 64: return VoxelType::float64;
+        case 256: return VoxelType::int8;
+        case 512: return VoxelType::uint16;
+        case 768: return VoxelType::uint32;
+        default: return std::nullopt;
+    }
+}
+
+// Names for the NIfTI datatypes we reject, so the message says what the file holds.
+const char* nifti_type_name(std::int16_t code) {
+    switch (code) {
+        case 0: return "unknown";
+        case 1: return "binary";
+        case 32: return "complex64";
+        case 128: return "RGB24";
+        case 1024: return "int64";
+        case 1280: return "uint64";
+        case 1536: return "float128";
+        case 1792: return "complex128";
+        case 2048: return "complex256";
+        case 2304: return "RGBA32";
+        default: return "not a NIfTI-1 datatype";
+    }
+}
+
+std::string printable(const std::byte* bytes, std::size_t n) {
+    std::string text;
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto c = static_cast<unsigned char>(bytes[i]);
+        if (c >= 0x20 && c < 0x7f && c != '\\' && c != '"') {
+            text += static_cast<char>(c);
+        } else {
+            static constexpr char hex[] = "0123456789abcdef";
+            text += "\\x";
+            text += hex[c >> 4];
+            text += hex[c & 15];
+        }
+    }
+    return text;
+}
+
+// Reads from a .nii or .nii.gz (zlib reads plain files transparently) and keeps count of the
+// decompressed bytes, because for .gz that count is the only file size there is.
+class Reader {
+public:
+    explicit Reader(const std::filesystem::path& file) : name_(file.string()) {
+        std::error_code ec;
+        if (std::filesystem::is_directory(file, ec)) {
+            throw InputError(name_ + ": is a directory, not a NIfTI file");
+        }
+        errno = 0;
+        file_.reset(gzopen(name_.c_str(), "rb"));
+        if (!file_) {
+            throw InputError(name_ + ": cannot open: " +
+                             (errno != 0 ? std::generic_category().message(errno) : "out of memory"));
+        }
+        gzbuffer(file_.get(), 1u << 18);  // fewer, larger reads for big volumes
+    }
+
+    // Reads up to n bytes; returns how many arrived (fewer only at the end of the data).
+    std::uint64_t read(void* into, std::uint64_t n) {
+        auto* out = static_cast<unsigned char*>(into);
+        std::uint64_t got = 0;
+        while (got < n) {
+            constexpr std::uint64_t chunk = 1u << 30;  // gzread counts in unsigned int
+            const auto want = static_cast<unsigned>(std::min(n - got, chunk));
+            const int r = gzread(file_.get(), out + got, want);
+            if (r < 0) {
+                position_ += got;
+                fail_read();
+            }
+            got += static_cast<std::uint64_t>(r);
+            if (static_cast<unsigned>(r) < want) break;
+        }
+        position_ += got;
+        return got;
+    }
+
+    // "is 1000 bytes" or "decompresses to 1000 bytes", for size messages.
+    std::string size_phrase(std::uint64_t bytes) const {
+        const bool compressed = gzdirect(file_.get()) == 0;
+        return (compressed ? "decompresses to " : "is ") + std::to_string(bytes) + " bytes";
+    }
+
+    // zlib checks a .gz stream's CRC only on reaching its end, so read on to the end: a corrupt
+    // stream that happened to inflate to the right length is still caught.
+    void verify_to_end() {
+        if (gzdirect(file_.get()) != 0) return;  // a plain file has no checksum
+        std::array<unsigned char, 4096> rest;
+        while (gzread(file_.get(), rest.data(), rest.size()) > 0) {
+        }
+        int code = Z_OK;
+        gzerror(file_.get(), &code);
+        if (code != Z_OK) fail_read();
+    }
+
+    std::uint64_t position() const { return position_; }
+    const std::string& name() const { return name_; }
+
+    // A read that came up short: if zlib saw a fault (a cut-off or corrupt .gz), say so too.
+    std::string fault() const {
+        int code = Z_OK;
+        const char* message = gzerror(file_.get(), &code);
+        if (code == Z_OK) return "";
+        return " (" + zlib_message(code, message) + ")";
+    }
+
+private:
+    [[noreturn]] void fail_read() const {
+        int code = Z_OK;
+        const char* message = gzerror(file_.get(), &code);
+        // zlib reports a fault per call, not per byte, so the offset is where the failed read began.
+        throw InputError(name_ + ": cannot read the data after byte " + std::to_string(position_) + ": " +
+                         zlib_message(code, message));
+    }
+
+    std::string zlib_message(int code, const char* message) const {
+        if (code == Z_ERRNO) return std::generic_category().message(errno);
+        std::string text = message ? message : "unknown zlib error";
+        // zlib prefixes the path; the caller already names the file.
+        if (text.rfind(name_ + ": ", 0) == 0) text.erase(0, name_.size() + 2);
+        return text;
+    }
+
+    std::string name_;
+    GzFile file_;
+    std::uint64_t position_ = 0;
+};
+
+Header read_header(Reader& reader) {
+    Header header;
+    const std::uint64_t got = reader.read(header.bytes.data(), header_bytes);
+    const std::string& name = reader.name();
+    if (got < header_bytes) {
+        throw InputError(name + ": file " + reader.size_phrase(got) + ", too short for the " +
+                         std::to_string(header_bytes) + "-byte NIfTI-1 header" + reader.fault());
+    }
+    // sizeof_hdr is 348 in the writer's byte order: the one reliable byte-order mark in NIfTI-1.
+    const Endian other = host_endian == Endian::little ? Endian::big : Endian::little;
+    header.endian = host_endian;
+    const auto as_host = header.get<std::int32_t>(at_sizeof_hdr);
+    header.endian = other;
+    const auto as_other = header.get<std::int32_t>(at_sizeof_hdr);
+    if (as_host == static_cast<std::int32_t>(header_bytes)) {
+        header.endian = host_endian;
+    } else if (as_other == static_cast<std::int32_t>(header_bytes)) {
+        header.endian = other;
+    } else if (as_host == nifti2_header_bytes || as_other == nifti2_header_bytes) {
+        throw InputError(name + ": byte 0: sizeof_hdr is 540, a NIfTI-2 header; volcast reads NIfTI-1");
+    } else {
+        const std::string swapped =
+            as_other == as_host ? "" : " (byte-swapped " + std::to_string(as_other) + ")";
+        throw InputError(name + ": byte 0: sizeof_hdr is " + std::to_string(as_host) + swapped +
+                         ", not 348: not a NIfTI-1 file");
+    }
+
+    const std::byte* magic = header.bytes.data() + at_magic;
+    if (std::memcmp(magic, "n+1\0", 4) == 0) return header;
+    if (std::memcmp(magic, "ni1\0", 4) == 0) {
+        throw InputError(name + ": byte 344: magic is \"ni1\", a header whose voxels live in a separate "
+                         ".img file; volcast reads single-file NIfTI-1 (.nii or .nii.gz) only, so convert "
+                         "the .hdr/.img pair to one .nii first");
+    }
+    throw InputError(name + ": byte 344: magic is \"" + printable(magic, 4) +
+                     "\", not \"n+1\\x00\": not a single-file NIfTI-1 image");
+}
+
+}  // namespace
+
+Volume load_nifti(const std::filesystem::path& file) {
+    Reader reader(file);
+    const std::string& name = reader.name();
+    const Header header = read_header(reader);
+    const auto field = [&](std::size_t at) { return name + ": byte " + std::to_string(at) + ": "; };
+
+    const auto rank = header.get<std::int16_t>(at_dim);
+    if (rank < 3 || rank > 7) {
+        throw InputError(field(at_dim) + "dim[0] is " + std::to_string(rank) +
+                         "; volcast reads single 3-D volumes (dim[0] from 3 to 7, with dim[4..] all 1)");
+    }
+    std::array<std::int64_t, 3> dims{};
+    for (int axis = 0; axis < 3; ++axis) dims[axis] = header.get<std::int16_t>(at_dim + 2 * (axis + 1));
+    // dim[n] past dim[0] are unused by definition, so only the declared ones must be 1.
+    for (int n = 4; n <= rank; ++n) {
+        const auto extra = header.get<std::int16_t>(at_dim + 2 * n);
+        if (extra != 1) {
+            throw InputError(field(at_dim + 2 * n) + "dim[" + std::to_string(n) + "] is " +
+                             std::to_string(extra) +
+                             "; volcast reads single 3-D volumes (every dim past dim[3] must be 1)");
+        }
+    }
+
+    const auto code = header.get<std::int16_t>(at_datatype);
+    const std::optional<VoxelType> type = voxel_type_from_nifti(code);
+    if (!type) {
+        throw InputError(field(at_datatype) + "datatype " + std::to_string(code) + " (" +
+                         nifti_type_name(code) +
+                         ") is not supported; volcast reads uint8, int8, uint16, int16, uint32, int32, "
+                         "float32 and float64");
+    }
+    // bitpix (byte 72) is redundant with datatype and known to be wrong in some writers; ignored.
+    const std::size_t width = voxel_size(*type);
+    const std::size_t count = checked_voxel_count(dims, width, field(at_dim + 2) + "dim[1..3]");
+    const std::uint64_t data_bytes = static_cast<std::uint64_t>(count) * width;
+
+    glm::dvec3 spacing{};
+    for (int axis = 0; axis < 3; ++axis) {
+        const std::size_t at = at_pixdim + 4 * static_cast<std::size_t>(axis + 1);
+        const auto p = header.get<float>(at);
+        if (!std::isfinite(p) || p == 0.0f) {
+            throw InputError(field(at) + "pixdim[" + std::to_string(axis + 1) + "] is " +
+                             std::to_string(p) + "; voxel spacing must be non-zero and finite");
+        }
+        spacing[axis] = std::fabs(static_cast<double>(p));  // a negative pixdim only flips the affine
+    }
+
+    const auto vox_offset = header.get<float>(at_vox_offset);
+    if (!std::isfinite(vox_offset) || vox_offset < static_cast<float>(min_vox_offset) ||
+        vox_offset != std::floor(vox_offset) || vox_offset > static_cast<float>(max_volume_bytes)) {
+        throw InputError(field(at_vox_offset) + "vox_offset is " + std::to_string(vox_offset) +
+                         "; a single-file NIfTI-1 needs a whole number of bytes, at least " +
+                         std::to_string(min_vox_offset));
+    }
+    const auto data_start = static_cast<std::uint64_t>(vox_offset);
+
+    // NIfTI-1: a slope of 0 (or not a number) means the stored values are the data.
+    const auto slope = header.get<float>(at_scl_slope);
+    const auto inter = header.get<float>(at_scl_inter);
+    double scale = 1.0;
+    double offset = 0.0;
+    if (std::isfinite(slope) && slope != 0.0f) {
+        if (!std::isfinite(inter)) {
+            throw InputError(field(at_scl_inter) + "scl_inter is " + std::to_string(inter) +
+                             " while scl_slope is " + std::to_string(slope) + "; it must be finite");
+        }
+        scale = slope;
+        offset = inter;
+    }
+
+    // Only now, with every size known and checked, does the file's length matter.
+    const std::uint64_t needed = data_start + data_bytes;
+    const auto too_short = [&](std::uint64_t have) {
+        return InputError(name + ": file " + reader.size_phrase(have) + ", but dims " +
+                          dims_string(dims) + " of " + std::string(to_string(*type)) + " at vox_offset " +
+                          std::to_string(data_start) + " need " + std::to_string(needed) + " bytes" +
+                          reader.fault());
+    };
+    // Skip the extensions between the header and the voxels.
+    std::array<std::byte, 4096> skip;
+    while (reader.position() < data_start) {
+        const std::uint64_t want = std::min<std::uint64_t>(skip.size(), data_start - reader.position());
+        if (reader.read(skip.data(), want) < want) throw too_short(reader.position());
+    }
+
+    Volume volume;
+    volume.dims = dims;
+    volume.spacing = spacing;
+    volume.type = *type;
+    volume.scale = scale;
+    volume.offset = offset;
+    volume.origin = name;
+    volume.voxels.resize(static_cast<std::size_t>(data_bytes));
+    if (reader.read(volume.voxels.data(), data_bytes) < data_bytes) throw too_short(reader.position());
+    reader.verify_to_end();
+    to_host_byte_order(volume.voxels, width, header.endian);
+    finish_volume(volume);
+    return volume;
+}
+
+}  // namespace volcast::volume

@@ -1,0 +1,80 @@
+// Raw voxels: the scene names the layout (dims, type, byte order, header offset); the file must hold
+// exactly that many bytes, so a wrong layout fails here instead of rendering garbage.
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <system_error>
+
+#include "core/error.h"
+#include "volume/volume.h"
+
+namespace volcast::volume {
+namespace {
+
+struct FileCloser {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+std::string os_reason(int error) { return std::generic_category().message(error); }
+
+}  // namespace
+
+Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
+    const std::string name = file.string();
+    for (int axis = 0; axis < 3; ++axis) {
+        if (!(std::isfinite(layout.spacing[axis]) && layout.spacing[axis] > 0.0)) {
+            throw InputError(name + ": spacing along " + "xyz"[axis] + " is " +
+                             std::to_string(layout.spacing[axis]) + "; it must be positive and finite");
+        }
+    }
+    // Sizes first: a layout that cannot be right never reaches the allocator or the disk.
+    const std::size_t width = voxel_size(layout.type);
+    const std::size_t count = checked_voxel_count(layout.dims, width, name);
+    const std::uint64_t data_bytes = static_cast<std::uint64_t>(count) * width;  // <= max_volume_bytes
+    std::uint64_t needed = 0;
+    if (__builtin_add_overflow(layout.offset, data_bytes, &needed)) {
+        throw InputError(name + ": offset " + std::to_string(layout.offset) + " plus " +
+                         std::to_string(data_bytes) + " bytes of voxels overflows a 64-bit size");
+    }
+
+    std::error_code ec;
+    if (std::filesystem::is_directory(file, ec)) {
+        throw InputError(name + ": is a directory, not a raw file");
+    }
+    File f(std::fopen(name.c_str(), "rb"));
+    if (!f) throw InputError(name + ": cannot open: " + os_reason(errno));
+    const std::uintmax_t size = std::filesystem::file_size(file, ec);
+    if (ec) throw InputError(name + ": cannot read its size: " + ec.message());
+    if (size != needed) {
+        throw InputError(name + ": file is " + std::to_string(size) + " bytes, but dims " +
+                         dims_string(layout.dims) + " of " + std::string(to_string(layout.type)) +
+                         " at offset " + std::to_string(layout.offset) + " need " + std::to_string(needed) +
+                         " bytes");
+    }
+
+    Volume volume;
+    volume.dims = layout.dims;
+    volume.spacing = layout.spacing;
+    volume.type = layout.type;
+    volume.origin = name;
+    volume.voxels.resize(static_cast<std::size_t>(data_bytes));
+    if (fseeko(f.get(), static_cast<off_t>(layout.offset), SEEK_SET) != 0) {
+        throw InputError(name + ": cannot seek to offset " + std::to_string(layout.offset) + ": " +
+                         os_reason(errno));
+    }
+    const std::size_t got = std::fread(volume.voxels.data(), 1, volume.voxels.size(), f.get());
+    if (got != volume.voxels.size()) {
+        const std::string why = std::ferror(f.get()) ? os_reason(errno) : "the file ended early";
+        throw InputError(name + ": read " + std::to_string(got) + " of " + std::to_string(data_bytes) +
+                         " voxel bytes from offset " + std::to_string(layout.offset) + ": " + why);
+    }
+    to_host_byte_order(volume.voxels, width, layout.endian);
+    finish_volume(volume);
+    return volume;
+}
+
+}  // namespace volcast::volume

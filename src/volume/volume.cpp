@@ -1,0 +1,190 @@
+// The Volume accessors and the checks every loader shares: sizes before allocation, finiteness and
+// value range after loading.
+#include "volume/volume.h"
+
+#include <bit>
+#include <cassert>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+
+#include "core/error.h"
+
+namespace volcast::volume {
+namespace {
+
+// Calls `f` with a value of the C++ type that stores `type`, so loops over voxels are typed once.
+template <class F>
+decltype(auto) with_stored_type(VoxelType type, F&& f) {
+    switch (type) {
+        case VoxelType::uint8: return f(std::uint8_t{});
+        case VoxelType::int8: return f(std::int8_t{});
+        case VoxelType::uint16: return f(std::uint16_t{});
+        case VoxelType::int16: return f(std::int16_t{});
+        case VoxelType::uint32: return f(std::uint32_t{});
+        case VoxelType::int32: return f(std::int32_t{});
+        case VoxelType::float32: return f(float{});
+        case VoxelType::float64: return f(double{});
+    }
+    return f(std::uint8_t{});  // unreachable for a valid enum
+}
+
+template <class T>
+T load_at(const std::byte* voxels, std::size_t index) {
+    T value;
+    std::memcpy(&value, voxels + index * sizeof(T), sizeof(T));  // voxels need not be aligned for T
+    return value;
+}
+
+std::uint16_t byte_swapped(std::uint16_t v) { return __builtin_bswap16(v); }
+std::uint32_t byte_swapped(std::uint32_t v) { return __builtin_bswap32(v); }
+std::uint64_t byte_swapped(std::uint64_t v) { return __builtin_bswap64(v); }
+
+template <class U>
+void swap_each(std::byte* data, std::size_t n) {
+    for (std::size_t e = 0; e < n; ++e) {
+        U v;
+        std::memcpy(&v, data + e * sizeof(U), sizeof(U));
+        v = byte_swapped(v);
+        std::memcpy(data + e * sizeof(U), &v, sizeof(U));
+    }
+}
+
+std::string index_text(const Volume& volume, std::size_t index) {
+    const auto nx = static_cast<std::size_t>(volume.dims[0]);
+    const auto ny = static_cast<std::size_t>(volume.dims[1]);
+    return "(" + std::to_string(index % nx) + ", " + std::to_string(index / nx % ny) + ", " +
+           std::to_string(index / (nx * ny)) + "), linear index " + std::to_string(index);
+}
+
+}  // namespace
+
+std::size_t Volume::voxel_count() const {
+    return static_cast<std::size_t>(dims[0]) * static_cast<std::size_t>(dims[1]) *
+           static_cast<std::size_t>(dims[2]);
+}
+
+double Volume::stored(std::size_t index) const {
+    assert((index + 1) * voxel_size(type) <= voxels.size());
+    return with_stored_type(type, [&](auto tag) {
+        return static_cast<double>(load_at<decltype(tag)>(voxels.data(), index));
+    });
+}
+
+double Volume::value(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    assert(i >= 0 && i < dims[0] && j >= 0 && j < dims[1] && k >= 0 && k < dims[2]);
+    const auto index = static_cast<std::size_t>(i + dims[0] * (j + dims[1] * k));  // x fastest
+    return scale * stored(index) + offset;
+}
+
+std::string dims_string(std::array<std::int64_t, 3> dims) {
+    return std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]);
+}
+
+std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes,
+                                const std::string& what) {
+    for (int axis = 0; axis < 3; ++axis) {
+        if (dims[axis] < 1) {
+            throw InputError(what + ": dims " + dims_string(dims) +
+                             " are invalid: every dimension must be at least 1 (axis " +
+                             "xyz"[axis] + " is " + std::to_string(dims[axis]) + ")");
+        }
+    }
+    std::uint64_t count = 1;
+    std::uint64_t bytes = 0;
+    const bool overflow =
+        __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[0]), &count) ||
+        __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[1]), &count) ||
+        __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[2]), &count) ||
+        __builtin_mul_overflow(count, static_cast<std::uint64_t>(voxel_bytes), &bytes);
+    if (overflow) {
+        throw InputError(what + ": dims " + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
+                         "-byte voxels overflow a 64-bit byte count");
+    }
+    if (bytes > max_volume_bytes || count > std::numeric_limits<std::size_t>::max()) {
+        throw InputError(what + ": dims " + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
+                         "-byte voxels need " + std::to_string(bytes) + " bytes, more than the limit of " +
+                         std::to_string(max_volume_bytes) + " bytes (16 GiB)");
+    }
+    return static_cast<std::size_t>(count);
+}
+
+void finish_volume(Volume& volume) {
+    const std::size_t count = volume.voxel_count();
+    if (volume.voxels.size() != count * voxel_size(volume.type)) {
+        // A loader bug, not bad input: the array does not match the dims it claims.
+        throw std::logic_error(volume.origin + ": voxel array is " + std::to_string(volume.voxels.size()) +
+                               " bytes for dims " + dims_string(volume.dims) + " of " +
+                               std::string(to_string(volume.type)));
+    }
+    if (count == 0) {
+        volume.min_value = volume.max_value = 0.0;
+        return;
+    }
+    // Range over the stored numbers in their own type; the (affine) scaling is applied to the ends.
+    double lo = 0.0;
+    double hi = 0.0;
+    with_stored_type(volume.type, [&](auto tag) {
+        using T = decltype(tag);
+        const std::byte* data = volume.voxels.data();
+        T stored_lo = std::numeric_limits<T>::max();
+        T stored_hi = std::numeric_limits<T>::lowest();
+        std::size_t bad = 0;
+        std::size_t first_bad = 0;
+        for (std::size_t index = 0; index < count; ++index) {
+            const T v = load_at<T>(data, index);
+            if constexpr (std::is_floating_point_v<T>) {
+                if (!std::isfinite(v)) {
+                    if (bad++ == 0) first_bad = index;
+                    continue;
+                }
+            }
+            stored_lo = v < stored_lo ? v : stored_lo;
+            stored_hi = v > stored_hi ? v : stored_hi;
+        }
+        if (bad > 0) {
+            throw InputError(volume.origin + ": " + std::to_string(bad) + " of " +
+                             std::to_string(count) + " voxels are NaN or infinite; the first is at " +
+                             index_text(volume, first_bad));
+        }
+        lo = static_cast<double>(stored_lo);
+        hi = static_cast<double>(stored_hi);
+    });
+    double a = volume.scale * lo + volume.offset;
+    double b = volume.scale * hi + volume.offset;
+    if (a > b) std::swap(a, b);  // a negative scale reverses the range
+    if (!std::isfinite(a) || !std::isfinite(b)) {
+        throw InputError(volume.origin + ": scaling the stored range [" + std::to_string(lo) + ", " +
+                         std::to_string(hi) + "] by " + std::to_string(volume.scale) + " plus " +
+                         std::to_string(volume.offset) + " gives values that are not finite");
+    }
+    volume.min_value = a;
+    volume.max_value = b;
+}
+
+void to_host_byte_order(std::span<std::byte> bytes, std::size_t width, Endian stored_as) {
+    const Endian host = std::endian::native == std::endian::little ? Endian::little : Endian::big;
+    if (stored_as == host || width <= 1) return;
+    assert(bytes.size() % width == 0);
+    std::byte* data = bytes.data();
+    const std::size_t n = bytes.size() / width;
+    // The widths voxels come in get a byte-swap instruction; anything else the generic loop.
+    switch (width) {
+        case 2: return swap_each<std::uint16_t>(data, n);
+        case 4: return swap_each<std::uint32_t>(data, n);
+        case 8: return swap_each<std::uint64_t>(data, n);
+        default:
+            for (std::size_t e = 0; e < n; ++e) {
+                std::byte* element = data + e * width;
+                for (std::size_t lo = 0, hi = width - 1; lo < hi; ++lo, --hi) {
+                    std::swap(element[lo], element[hi]);
+                }
+            }
+    }
+}
+
+}  // namespace volcast::volume

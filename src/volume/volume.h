@@ -1,0 +1,70 @@
+#pragma once
+// A volume on the host: dims, spacing and voxels in their native type, x fastest, host byte order.
+// Data values are `scale * stored + offset` (NIfTI scl_slope / scl_inter; 1 and 0 otherwise).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "core/voxel_type.h"
+
+namespace volcast::volume {
+
+struct Volume {
+    std::array<std::int64_t, 3> dims{};
+    glm::dvec3 spacing{1.0};
+    VoxelType type = VoxelType::float32;
+    std::vector<std::byte> voxels;          // dims[0]*dims[1]*dims[2]*voxel_size(type) bytes
+    double scale = 1.0;
+    double offset = 0.0;
+    double min_value = 0.0;                 // data units, over all voxels
+    double max_value = 0.0;
+    std::string origin;                     // where it came from, for messages and metadata
+
+    std::size_t voxel_count() const;
+    double stored(std::size_t index) const;                       // the stored number, as double
+    double value(std::int64_t i, std::int64_t j, std::int64_t k) const;  // data units
+    glm::dvec3 extent() const { return glm::dvec3(dims[0], dims[1], dims[2]) * spacing; }
+};
+
+struct RawLayout {
+    std::array<std::int64_t, 3> dims{};
+    VoxelType type = VoxelType::uint8;
+    Endian endian = Endian::little;
+    std::uint64_t offset = 0;
+    glm::dvec3 spacing{1.0};
+};
+
+enum class ProceduralKind : std::uint8_t { sphere, blobs, marschner_lobb };
+
+// Each loader validates everything before it allocates (checked 64-bit sizes), rejects non-finite
+// voxels (naming their count and the first index) and fills min_value / max_value.
+// Errors are InputError naming the file and, where it helps, the byte offset.
+Volume load_raw(const std::filesystem::path& file, const RawLayout& layout);
+Volume load_nifti(const std::filesystem::path& file);   // .nii or .nii.gz
+Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, glm::dvec3 spacing);
+
+// The largest voxel array a loader will allocate: 16 GiB, well past any GPU's 3D-image limit, so a
+// corrupt header fails with a message instead of an allocation the machine cannot make.
+inline constexpr std::uint64_t max_volume_bytes = std::uint64_t{1} << 34;
+
+// Checks dims (each >= 1) and returns the voxel count, throwing InputError on overflow or when
+// count * `voxel_bytes` exceeds `max_volume_bytes`. `what` names the source in the message.
+std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes,
+                                const std::string& what);
+
+// Fills min/max and throws InputError if any voxel is NaN or infinite.
+void finish_volume(Volume& volume);
+
+// "256x256x128", the way messages and origins spell dims.
+std::string dims_string(std::array<std::int64_t, 3> dims);
+
+// Brings `bytes` (whole elements of `width` bytes, stored in `stored_as` order) into host byte order.
+void to_host_byte_order(std::span<std::byte> bytes, std::size_t width, Endian stored_as);
+
+}  // namespace volcast::volume

@@ -1,0 +1,31 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit tests: no GPU needed.
+add_executable(volcast_unit_tests
+  unit/test_json_document.cpp unit/test_scene_parse.cpp unit/test_volume.cpp unit/test_device_choice.cpp
+  unit/test_classification.cpp unit/test_layout.cpp unit/test_image_writer.cpp)
+target_link_libraries(volcast_unit_tests PRIVATE volcast_scene volcast_volume volcast_render volcast_output
+  volcast_kernels volcast_layout OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB GTest::gtest_main)
+gtest_discover_tests(volcast_unit_tests DISCOVERY_TIMEOUT 60)
+
+# The independent CPU reference renderer: written from the contract, shares no math with glsl/.
+add_library(volcast_reference STATIC reference/reference.cpp)
+target_include_directories(volcast_reference PUBLIC reference)
+target_link_libraries(volcast_reference PUBLIC volcast_scene volcast_volume)
+add_executable(volcast_reference_tests reference/test_reference.cpp)
+target_link_libraries(volcast_reference_tests PRIVATE volcast_reference GTest::gtest_main)
+gtest_discover_tests(volcast_reference_tests DISCOVERY_TIMEOUT 60)
+
+# GPU tests: lavapipe or a real GPU, always under the validation layer.
+add_executable(volcast_gpu_tests gpu/test_dvr.cpp gpu/test_head.cpp)
+target_link_libraries(volcast_gpu_tests PRIVATE volcast_render volcast_reference GTest::gtest_main)
+gtest_discover_tests(volcast_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
+
+# End-to-end: the real CLI on real scene files.
+add_executable(volcast_e2e_tests e2e/test_cli.cpp)
+target_link_libraries(volcast_e2e_tests PRIVATE OpenImageIO::OpenImageIO GTest::gtest_main)
+target_compile_definitions(volcast_e2e_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
+  VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes")
+add_dependencies(volcast_e2e_tests volcast)
+gtest_discover_tests(volcast_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e)

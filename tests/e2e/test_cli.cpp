@@ -1,0 +1,266 @@
+// End-to-end: the real volcast binary on real scene files, as a user or a CI script runs it.
+#include <gtest/gtest.h>
+
+#include <OpenImageIO/imageio.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliResult {
+    int code = -1;
+    std::string output;   // stdout and stderr together
+};
+
+CliResult run(const std::string& args) {
+    const std::string command = std::string(VOLCAST_CLI) + " " + args + " 2>&1";
+    CliResult r;
+    FILE* pipe = popen(command.c_str(), "r");
+    if (!pipe) return r;
+    std::array<char, 4096> buffer;
+    while (std::fgets(buffer.data(), int(buffer.size()), pipe)) r.output += buffer.data();
+    const int status = pclose(pipe);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+class Cli : public ::testing::Test {
+protected:
+    void SetUp() override {
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        dir_ = fs::temp_directory_path() / ("volcast-e2e-" + std::string(info->name()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_ / "out");
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+
+    fs::path write(const std::string& name, const std::string& text) {
+        std::ofstream(dir_ / name, std::ios::binary) << text;
+        return dir_ / name;
+    }
+    template <typename T>
+    fs::path write_raw(const std::string& name, const std::vector<T>& voxels) {
+        std::ofstream f(dir_ / name, std::ios::binary);
+        f.write(reinterpret_cast<const char*>(voxels.data()), std::streamsize(voxels.size() * sizeof(T)));
+        return dir_ / name;
+    }
+    bool out_is_empty() const { return fs::is_empty(dir_ / "out"); }
+
+    fs::path dir_;
+};
+
+// A complete small scene; `volume` and `extra` vary per test.
+std::string scene(const std::string& volume, const std::string& output = "out/frame.exr",
+                  const std::string& render = R"("width": 48, "height": 32, "step": 0.5)") {
+    return R"({
+  "version": 1,
+  "volume": )" + volume + R"(,
+  "transfer_function": {"points": [[0, 0,0,0,0], [0.3, 0.2,0.4,1,0.1], [1, 1,0.8,0.5,0.8]], "opacity_unit": 4},
+  "camera": {"eye": [60, -70, 40], "target": [0, 0, 0], "up": [0, 0, 1], "fov_y": 35},
+  "render": {)" + render + R"(},
+  "output": {"path": ")" + output + R"("}
+})";
+}
+
+const std::string kBlobs = R"({"procedural": "blobs", "dims": [32, 32, 32]})";
+
+void expect_input_error(const CliResult& r, const std::vector<std::string>& needles) {
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("volcast: error: "), std::string::npos) << r.output;
+    for (const auto& n : needles) EXPECT_NE(r.output.find(n), std::string::npos) << "missing '" << n << "' in: " << r.output;
+}
+
+}  // namespace
+
+TEST_F(Cli, RendersExrWithProvenanceUnderValidation) {
+    const auto file = write("blobs.json", scene(kBlobs));
+    const CliResult r = run("render --vk-validation " + file.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find("device: "), std::string::npos) << "every render logs its device";
+    EXPECT_EQ(r.output.find("validation"), std::string::npos) << r.output;
+    const fs::path image = dir_ / "out" / "frame.exr";
+    ASSERT_TRUE(fs::exists(image));
+    EXPECT_NE(r.output.find(image.string()), std::string::npos) << "prints where the image went";
+
+    auto in = OIIO::ImageInput::open(image.string());
+    ASSERT_TRUE(in);
+    EXPECT_EQ(in->spec().width, 48);
+    EXPECT_EQ(in->spec().height, 32);
+    EXPECT_EQ(in->spec().get_string_attribute("volcast:scene_hash").size(), 16u);
+    EXPECT_FALSE(in->spec().get_string_attribute("volcast:device").empty());
+    EXPECT_NE(in->spec().get_string_attribute("volcast:settings").find("\"step\":0.5"), std::string::npos);
+    std::vector<float> px(48 * 32 * 4);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data()));
+    double alpha_sum = 0.0;
+    for (std::size_t i = 3; i < px.size(); i += 4) alpha_sum += px[i];
+    EXPECT_GT(alpha_sum, 10.0) << "the blobs should cover part of the frame";
+    EXPECT_EQ(px[3], 0.0f) << "the corner ray misses the volume: transparent background";
+}
+
+TEST_F(Cli, SameSceneSameHashAndPngOutput) {
+    const auto file = write("blobs.json", scene(kBlobs, "out/frame.png"));
+    ASSERT_EQ(run("render -q " + file.string()).code, 0);
+    const fs::path image = dir_ / "out" / "frame.png";
+    ASSERT_TRUE(fs::exists(image));
+    auto in = OIIO::ImageInput::open(image.string());
+    ASSERT_TRUE(in);
+    EXPECT_EQ(in->spec().nchannels, 4);
+    EXPECT_EQ(in->spec().format, OIIO::TypeDesc::UINT8);
+    const std::string hash = in->spec().get_string_attribute("volcast:scene_hash");
+    in->close();
+    // --output overrides the path (relative to the working directory) and keeps the scene hash.
+    const fs::path other = dir_ / "elsewhere.png";
+    ASSERT_EQ(run("render -q " + file.string() + " -o " + other.string()).code, 0);
+    auto again = OIIO::ImageInput::open(other.string());
+    ASSERT_TRUE(again);
+    EXPECT_EQ(again->spec().get_string_attribute("volcast:scene_hash"), hash);
+}
+
+TEST_F(Cli, ValidateAndDevices) {
+    const auto file = write("blobs.json", scene(kBlobs));
+    const CliResult v = run("validate " + file.string());
+    EXPECT_EQ(v.code, 0) << v.output;
+    EXPECT_NE(v.output.find("valid"), std::string::npos);
+    EXPECT_TRUE(out_is_empty()) << "validate renders nothing";
+    const CliResult d = run("devices");
+    EXPECT_EQ(d.code, 0) << d.output;
+    EXPECT_NE(d.output.find("* ["), std::string::npos) << "marks the chosen device: " << d.output;
+    EXPECT_NE(d.output.find("chosen"), std::string::npos);
+}
+
+TEST_F(Cli, BundledScenesValidate) {
+    int count = 0;
+    for (const auto& entry : fs::directory_iterator(VOLCAST_SCENES)) {
+        if (entry.path().extension() != ".json") continue;
+        const CliResult r = run("validate " + entry.path().string());
+        EXPECT_EQ(r.code, 0) << entry.path() << ": " << r.output;
+        ++count;
+    }
+    EXPECT_GE(count, 3);
+}
+
+TEST_F(Cli, DemoHeadRenders) {
+    const fs::path demo = fs::path(VOLCAST_SCENES) / "head.json";
+    const fs::path image = dir_ / "out" / "head.png";
+    const CliResult r = run("render " + demo.string() + " -o " + image.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    auto in = OIIO::ImageInput::open(image.string());
+    ASSERT_TRUE(in);
+    EXPECT_EQ(in->spec().width, 512);
+    std::vector<unsigned char> px(512 * 512 * 4);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px.data()));
+    std::size_t covered = 0;
+    for (std::size_t i = 3; i < px.size(); i += 4) covered += px[i] > 128;
+    EXPECT_GT(covered, 512u * 512u / 10u) << "the head should fill a good part of the frame";
+    EXPECT_LT(covered, 512u * 512u * 9u / 10u);
+}
+
+// ---- bad input: exit code 2, a message that names the problem, no output file ----
+
+TEST_F(Cli, MissingSceneFile) {
+    expect_input_error(run("render " + (dir_ / "nope.json").string()), {"nope.json"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, MalformedJsonNamesLineAndColumn) {
+    const auto file = write("bad.json", "{\n  \"version\": 1,\n  \"volume\": {\"procedural\": \"blobs\",,}\n}");
+    expect_input_error(run("render " + file.string()), {"bad.json:3:", "byte offset"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, UnknownKeyWithDidYouMean) {
+    std::string text = scene(R"({"procedural": "blobs", "dims": [32, 32, 32], "spcing": [1, 1, 1]})");
+    const auto file = write("typo.json", text);
+    expect_input_error(run("render " + file.string()), {"typo.json:", "/volume/spcing", "did you mean \"spacing\""});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, WrongTypeAndOutOfRange) {
+    const auto wrong = write("type.json", scene(kBlobs, "out/frame.exr", R"("width": "wide")"));
+    expect_input_error(run("render " + wrong.string()), {"type.json:", "/render/width"});
+    const auto range = write("range.json", scene(kBlobs, "out/frame.exr", R"("step": -1)"));
+    expect_input_error(run("render " + range.string()), {"range.json:", "/render/step"});
+    const auto version = write("version.json", std::string(R"({"version": 2})"));
+    expect_input_error(run("render " + version.string()), {"/version"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, TransferFunctionOrderNamesThePoint) {
+    std::string text = scene(kBlobs);
+    const std::string from = "[0.3, 0.2,0.4,1,0.1], [1,";
+    text.replace(text.find(from), from.size(), "[0.3, 0.2,0.4,1,0.1], [0.2,");
+    const auto file = write("tf.json", text);
+    expect_input_error(run("render " + file.string()), {"/transfer_function/points/2", "non-decreasing"});
+}
+
+TEST_F(Cli, UpParallelToViewIsAnError) {
+    std::string text = scene(kBlobs);
+    const std::string from = R"("up": [0, 0, 1])";
+    text.replace(text.find(from), from.size(), R"("up": [-60, 70, -40])");
+    expect_input_error(run("render " + write("up.json", text).string()), {"/camera/up"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, MissingVolumeFile) {
+    const auto file = write("s.json", scene(R"({"file": "absent.raw", "dims": [4, 4, 4], "type": "uint8"})"));
+    expect_input_error(run("render " + file.string()), {"absent.raw"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, RawSizeMismatchSaysBothNumbers) {
+    write_raw("v.raw", std::vector<std::uint16_t>(100, 7));
+    const auto file = write("s.json", scene(R"({"file": "v.raw", "dims": [10, 10, 10], "type": "uint16"})"));
+    expect_input_error(run("render " + file.string()), {"v.raw", "200", "2000"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, BadDimsAreRejectedBeforeAllocating) {
+    write_raw("v.raw", std::vector<std::uint8_t>(8, 1));
+    for (const std::string dims : {"[0, 2, 2]", "[-2, 2, 2]", "[4294967296, 4294967296, 4294967296]"}) {
+        const auto file = write("s.json", scene(R"({"file": "v.raw", "type": "uint8", "dims": )" + dims + "}"));
+        const CliResult r = run("render " + file.string());
+        expect_input_error(r, {"dims"});
+        EXPECT_TRUE(out_is_empty()) << dims;
+    }
+}
+
+TEST_F(Cli, NonFiniteVoxelsNameCountAndFirstIndex) {
+    std::vector<float> voxels(4 * 4 * 4, 0.5f);
+    voxels[1 + 4 * (2 + 4 * 3)] = std::numeric_limits<float>::quiet_NaN();   // (1, 2, 3)
+    voxels[63] = std::numeric_limits<float>::infinity();
+    write_raw("v.raw", voxels);
+    const auto file = write("s.json", scene(R"({"file": "v.raw", "dims": [4, 4, 4], "type": "float32"})"));
+    expect_input_error(run("render " + file.string()), {"v.raw", "2 of 64 voxels are NaN or infinite", "(1, 2, 3)"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, BadOutputExtension) {
+    const auto file = write("s.json", scene(kBlobs, "out/frame.tiff"));
+    expect_input_error(run("render " + file.string()), {"/output/path"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, UsageErrorsExit2) {
+    EXPECT_EQ(run("").code, 2);
+    EXPECT_EQ(run("render").code, 2);
+    EXPECT_EQ(run("render --no-such-flag x.json").code, 2);
+    EXPECT_EQ(run("--version").code, 0);
+}
+
+TEST_F(Cli, NoMatchingDeviceIsARuntimeError) {
+    const auto file = write("s.json", scene(kBlobs));
+    const CliResult r = run("render --device no-such-device-anywhere " + file.string());
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("volcast devices"), std::string::npos) << r.output;
+    EXPECT_TRUE(out_is_empty());
+}

@@ -1,0 +1,185 @@
+// DVR on the GPU against closed forms and against the independent CPU reference (tests/reference).
+#include <cstdio>
+
+#include "gpu_test.h"
+#include "reference.h"
+
+using namespace volcast;
+using volcast::testing::GpuTest;
+
+namespace {
+
+scene::TransferFunction constant_tf(glm::dvec3 rgb, double alpha, double opacity_unit) {
+    scene::TransferFunction tf;
+    tf.points = {{0.0, rgb, alpha}, {2.0, rgb, alpha}};
+    tf.opacity_unit = opacity_unit;
+    return tf;
+}
+
+scene::RenderSettings settings(std::uint32_t w, std::uint32_t h, double step = 0.5) {
+    scene::RenderSettings s;
+    s.width = w;
+    s.height = h;
+    s.step = step;
+    return s;
+}
+
+struct CameraCase {
+    const char* name;
+    scene::Camera camera;
+};
+
+std::vector<CameraCase> homogeneous_cameras() {
+    std::vector<CameraCase> cases;
+    scene::Camera persp;
+    persp.eye = {30, -22, 14};
+    persp.fov_y_degrees = 40;
+    cases.push_back({"perspective", persp});
+    scene::Camera ortho;
+    ortho.projection = scene::Projection::orthographic;
+    ortho.eye = {-20, -17, 9};
+    ortho.target = {0, 0, 0};
+    ortho.ortho_height = 30;
+    cases.push_back({"orthographic", ortho});
+    scene::Camera inside;
+    inside.eye = {2, -3, 1};
+    inside.target = {5, 4, -2};
+    inside.fov_y_degrees = 90;
+    cases.push_back({"inside", inside});
+    // Axis-aligned orthographic rays; row 10 lies exactly in the face plane z = +8 (v' = 43/64 * 16 = 10.75).
+    scene::Camera grazing;
+    grazing.projection = scene::Projection::orthographic;
+    grazing.eye = {-20, 0, 8 - 10.75};
+    grazing.target = {0, 0, 8 - 10.75};
+    grazing.up = {0, 0, 1};
+    grazing.ortho_height = 32;
+    cases.push_back({"grazing", grazing});
+    return cases;
+}
+
+}  // namespace
+
+TEST_F(GpuTest, HomogeneousBoxMatchesClosedForm) {
+    const auto volume = volcast::testing::constant_volume({16, 16, 16}, {1, 1, 1}, 1.0f);
+    const glm::dvec3 rgb(0.9, 0.6, 0.3);
+    const glm::dvec4 bg(0.1, 0.2, 0.05, 0.5);
+    for (double kappa : {1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0}) {
+        // a = 1/2 everywhere, so kappa = ln 2 / opacity_unit.
+        const auto tf = constant_tf(rgb, 0.5, std::log(2.0) / kappa);
+        for (const auto& [name, camera] : homogeneous_cameras()) {
+            auto s = settings(64, 48);
+            s.background = bg;
+            const Frame frame = render(volume, tf, s, camera);
+            double max_err = 0.0;
+            int grazing_rays = 0;
+            for (std::uint32_t py = 0; py < s.height; ++py)
+                for (std::uint32_t px = 0; px < s.width; ++px) {
+                    const auto ray = reference::pixel_ray(camera, s.width, s.height, px, py);
+                    const double len = reference::box_chord(ray, volume.extent()).length();
+                    const double T = std::exp(-kappa * len);
+                    const glm::dvec4 expected(rgb * (1.0 - T) + T * glm::dvec3(bg), 1.0 - T + T * bg.a);
+                    for (int c = 0; c < 4; ++c)
+                        max_err = std::max(max_err, std::abs(double(frame.at(px, py)[c]) - expected[c]));
+                    if (std::string(name) == "grazing" && py == 10 && len > 15.9) ++grazing_rays;
+                }
+            EXPECT_LE(max_err, 2e-3) << name << " kappa " << kappa;
+            if (std::string(name) == "grazing") {
+                EXPECT_GT(grazing_rays, 0) << "row 10 should lie in the face";
+            }
+        }
+    }
+}
+
+namespace {
+
+struct Comparison {
+    double rmse, max_abs;
+};
+
+Comparison against_reference(const Frame& gpu, const Frame& ref, const char* what) {
+    const auto e = volcast::testing::compare(gpu, ref);
+    std::printf("[ figures ] %s: RMSE %.3g, max abs error %.3g\n", what, e.rmse, e.max_abs);
+    EXPECT_EQ(e.nonfinite, 0u) << what;
+    return {e.rmse, e.max_abs};
+}
+
+scene::TransferFunction blobs_tf() {
+    scene::TransferFunction tf;
+    tf.points = {{0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4},
+                 {1.2, {1, 1, 1}, 0.9}};
+    tf.opacity_unit = 4.0;
+    return tf;
+}
+
+}  // namespace
+
+TEST_F(GpuTest, BlobsMatchReference) {
+    const auto volume = volume::make_procedural(volume::ProceduralKind::blobs, {64, 64, 64}, {1, 1, 1});
+    scene::Camera camera;
+    camera.eye = {80, -95, 60};
+    camera.fov_y_degrees = 35;
+    const auto s = settings(96, 96);
+    const auto tf = blobs_tf();
+    const Frame gpu = render(volume, tf, s, camera);
+    const Frame ref = reference::render_dvr(camera, tf, s, volume);
+    const auto e = against_reference(gpu, ref, "blobs 64^3 96x96 step 0.5");
+    // Measured 3.4e-5 / 5.7e-4 on lavapipe; the bounds leave room for 8-bit filter weights on GPUs.
+    EXPECT_LE(e.rmse, 3e-4);
+    EXPECT_LE(e.max_abs, 5e-3);
+}
+
+TEST_F(GpuTest, AnisotropicNonCubicVolumeMatchesReference) {
+    const auto volume = volume::make_procedural(volume::ProceduralKind::blobs, {300, 20, 7}, {1, 1, 3});
+    scene::Camera camera;
+    camera.eye = {120, -260, 150};
+    camera.fov_y_degrees = 40;
+    const auto s = settings(128, 64);
+    const auto tf = blobs_tf();
+    const Frame gpu = render(volume, tf, s, camera);
+    const Frame ref = reference::render_dvr(camera, tf, s, volume);
+    const auto e = against_reference(gpu, ref, "blobs 300x20x7 spacing 1,1,3 128x64");
+    // Measured 4.7e-5 / 1.5e-3 on lavapipe.
+    EXPECT_LE(e.rmse, 3e-4);
+    EXPECT_LE(e.max_abs, 8e-3);
+}
+
+TEST_F(GpuTest, ErrorFallsAsStepShrinks) {
+    const auto volume = volume::make_procedural(volume::ProceduralKind::marschner_lobb, {41, 41, 41}, {1, 1, 1});
+    scene::TransferFunction tf;
+    tf.points = {{0.0, {0.1, 0.2, 0.8}, 0.0}, {0.5, {0.9, 0.8, 0.2}, 0.3}, {1.0, {1, 0.3, 0.2}, 0.8}};
+    tf.opacity_unit = 3.0;
+    scene::Camera camera;
+    camera.eye = {50, -60, 40};
+    camera.fov_y_degrees = 40;
+    auto s = settings(64, 64);
+    s.early_termination = 0.0;   // measure the quadrature alone
+    const Frame ref = reference::render_dvr(camera, tf, s, volume);
+    double previous = 1e9;
+    std::vector<double> errors;
+    for (double step : {0.5, 0.25, 0.125}) {
+        s.step = step;
+        const auto e = volcast::testing::compare(render(volume, tf, s, camera), ref);
+        std::printf("[ figures ] marschner_lobb step %.3f: RMSE %.3g, max %.3g\n", step, e.rmse, e.max_abs);
+        EXPECT_LT(e.rmse, previous) << "step " << step;
+        previous = e.rmse;
+        errors.push_back(e.rmse);
+    }
+    // Second-order quadrature (measured: 4x per halving): each halving must at least halve the error.
+    EXPECT_LT(errors[1], 0.5 * errors[0]);
+    EXPECT_LT(errors[2], 0.5 * errors[1]);
+}
+
+TEST_F(GpuTest, DefaultEarlyTerminationCostsLessThan1e3) {
+    const auto volume = volume::make_procedural(volume::ProceduralKind::blobs, {64, 64, 64}, {1, 1, 1});
+    auto tf = blobs_tf();
+    tf.opacity_unit = 0.5;   // dense, so rays do terminate early
+    scene::Camera camera;
+    camera.eye = {80, -95, 60};
+    auto s = settings(64, 64);
+    s.background = {0.2, 0.3, 0.4, 1.0};
+    const Frame with = render(volume, tf, s, camera);
+    s.early_termination = 0.0;
+    const Frame without = render(volume, tf, s, camera);
+    const auto e = volcast::testing::compare(with, without);
+    EXPECT_LT(e.max_abs, 1e-3);
+}

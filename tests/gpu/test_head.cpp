@@ -1,0 +1,36 @@
+// The demo's real data, the Colin27 MRI head, on the GPU against the CPU reference.
+#include <cstdio>
+#include <filesystem>
+
+#include "gpu_test.h"
+#include "reference.h"
+
+using namespace volcast;
+using volcast::testing::GpuTest;
+
+namespace {
+const char* kHead = "/usr/share/mricron/templates/ch2.nii.gz";
+}
+
+TEST_F(GpuTest, Colin27HeadMatchesReference) {
+    if (!std::filesystem::exists(kHead)) FAIL() << kHead << " is missing: install the Debian package mricron-data";
+    const auto volume = volume::load_nifti(kHead);
+    scene::TransferFunction tf;   // the demo scene's transfer function (scenes/head.json)
+    tf.points = {{0, {0, 0, 0}, 0},         {30, {0, 0, 0}, 0},           {50, {0.9, 0.6, 0.5}, 0.1},
+                 {85, {0.9, 0.75, 0.65}, 0.15}, {110, {1.0, 0.95, 0.9}, 0.6}, {255, {1, 1, 1}, 0.95}};
+    tf.opacity_unit = 3.0;
+    scene::Camera camera;
+    camera.eye = {160, 330, 110};   // closer than the demo: more of the frame is head
+    camera.fov_y_degrees = 36;
+    scene::RenderSettings s;
+    s.width = 96;
+    s.height = 96;
+    const Frame gpu = render(volume, tf, s, camera);
+    const Frame ref = reference::render_dvr(camera, tf, s, volume);
+    const auto e = volcast::testing::compare(gpu, ref);
+    std::printf("[ figures ] Colin27 head 96x96 step 0.5: RMSE %.3g, max abs error %.3g\n", e.rmse, e.max_abs);
+    EXPECT_EQ(e.nonfinite, 0u);
+    // Measured 4.0e-4 / 3.3e-3 on lavapipe.
+    EXPECT_LE(e.rmse, 2e-3);
+    EXPECT_LE(e.max_abs, 2e-2);
+}

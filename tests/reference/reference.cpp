@@ -1,0 +1,608 @@
+// The CPU reference renderer. Written from the scene contract only; it must not share math with glsl/.
+//
+// Method (per ray):
+//  1. The chord [t0, t1] through the closed box (slab test; a ray lying in a face plane is inside).
+//  2. The chord is cut at every plane through voxel centres, x = -extent/2 + (m + 0.5) * spacing for
+//     m = 0 .. n-1, and at the box faces. Between two cuts every axis stays in one cell (or in the
+//     clamp-to-edge margin), so the trilinear interpolant along the ray is one cubic polynomial v(u) of
+//     the local parameter u in [0, 1]. It is built exactly from the 8 corner values.
+//  3. The transfer function is smooth (linear) between its control-point values, and kappa has one more
+//     kink where a(v) reaches the clamp 1 - 1e-6. Each cubic piece is cut again where v(u) crosses any of
+//     these break values: the cubic is split at its critical points into monotone segments and each
+//     crossing is found by bisection to the last bit. Splitting at the roots (rather than hoping enough
+//     sub-intervals smear a kink or a step) keeps the integrand analytic on every interval, which is what
+//     makes Gauss quadrature converge spectrally; steps (equal values) become exact jumps.
+//  4. On each smooth interval the pair (tau, I) obeys tau' = kappa, I' = rgb kappa exp(-tau). It is
+//     advanced by the 8-stage Gauss-Legendre collocation method: tau at the nodes from the integrated
+//     Lagrange interpolant of kappa (the matrix `collocation` below), I from the Gauss weights. Because
+//     kappa does not depend on tau, this is explicit, and it is the Gauss Runge-Kutta method of order 16
+//     at interval ends. An interval is halved while kappa * length > Options::max_optical_depth (keeps
+//     exp(-tau) resolved: relative error ~1.7e-23 d^17) or while the Legendre coefficients of kappa on it
+//     are too large (near-singular log where a(v) approaches 1): the degree 6-7 tail, extrapolated by
+//     its geometric decay where that is fast and taken as is where it is not, times the interval length
+//     and the transmittance in front, is held below Options::tolerance. Measured: default vs. 8-64x
+//     forced refinement agree to <= 4e-12 in RGBA on random data, opacity units 0.002 .. 100.
+//  5. The ray stops when the transmittance times the brightest colour is below Options::negligible
+//     (1e-16): whatever lies behind cannot change the result. render.early_termination is not used.
+#include "reference.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <string>
+#include <thread>
+
+#include <glm/geometric.hpp>
+
+#include "core/error.h"
+
+namespace volcast::reference {
+namespace {
+
+// The contract's clamp on interpolated alpha, so that kappa stays finite.
+constexpr double kAlphaMax = 1.0 - 1e-6;
+constexpr int kNodes = 8;
+// Halving an interval 40 times leaves ~1e-12 of a voxel: far below any feature a cubic piece can carry.
+constexpr int kMaxDepth = 40;
+// Node evaluations allowed per cubic piece before splitting stops: a guard against pathological inputs
+// (or tolerances below rounding) turning the bisection tree exponential. Normal pieces use 1-20.
+constexpr int kPieceBudget = 4096;
+
+// Gauss-Legendre rule on [0, 1], the collocation matrix of the Gauss Runge-Kutta method and the rows that
+// turn node values into Legendre coefficients 4..7.
+struct GaussRule {
+    double x[kNodes];
+    double w[kNodes];
+    double collocation[kNodes][kNodes];   // integral from 0 to x[i] of the Lagrange basis polynomial j
+    double legendre[4][kNodes];           // coefficient k = 4 + r of sum_k c_k P_k(2x - 1)
+
+    GaussRule() {
+        // Nodes on [-1, 1] by Newton's method on P_8 (standard starting guesses, converged to 1 ulp).
+        for (int i = 0; i < kNodes; ++i) {
+            double z = std::cos(std::numbers::pi * (i + 0.75) / (kNodes + 0.5));
+            double dp = 0;
+            for (int iter = 0; iter < 100; ++iter) {
+                double p0 = 1, p1 = 0;
+                for (int n = 1; n <= kNodes; ++n) {
+                    const double p2 = p1;
+                    p1 = p0;
+                    p0 = ((2.0 * n - 1) * z * p1 - (n - 1.0) * p2) / n;
+                }
+                dp = kNodes * (z * p0 - p1) / (z * z - 1);
+                const double dz = p0 / dp;
+                z -= dz;
+                if (std::abs(dz) < 1e-17) break;
+            }
+            x[kNodes - 1 - i] = 0.5 * (1 + z);
+            w[kNodes - 1 - i] = 1.0 / ((1 - z * z) * dp * dp);   // 2/((1-z^2)P'^2) halved for [0, 1]
+        }
+        auto lagrange = [&](int j, double y) {
+            double l = 1;
+            for (int m = 0; m < kNodes; ++m)
+                if (m != j) l *= (y - x[m]) / (x[j] - x[m]);
+            return l;
+        };
+        for (int i = 0; i < kNodes; ++i)
+            for (int j = 0; j < kNodes; ++j) {
+                double s = 0;   // exact: the integrand has degree 7
+                for (int q = 0; q < kNodes; ++q) s += w[q] * lagrange(j, x[i] * x[q]);
+                collocation[i][j] = x[i] * s;
+            }
+        for (int i = 0; i < kNodes; ++i) {
+            const double z = 2 * x[i] - 1;
+            double p[kNodes];
+            p[0] = 1;
+            p[1] = z;
+            for (int n = 2; n < kNodes; ++n) p[n] = ((2.0 * n - 1) * z * p[n - 1] - (n - 1.0) * p[n - 2]) / n;
+            for (int r = 0; r < 4; ++r) legendre[r][i] = (2.0 * (4 + r) + 1) * w[i] * p[4 + r];
+        }
+    }
+};
+
+const GaussRule& gauss() {
+    static const GaussRule rule;
+    return rule;
+}
+
+// The transfer function, flattened for evaluation, with the data values where it is not smooth.
+struct PreparedTf {
+    std::vector<double> values;
+    std::vector<glm::dvec3> rgb;
+    std::vector<double> alpha;
+    std::vector<double> breaks;   // sorted: control-point values and where a(v) crosses kAlphaMax
+    double inv_unit = 1;
+    double max_rgb = 0;
+
+    explicit PreparedTf(const scene::TransferFunction& tf) {
+        if (!(tf.opacity_unit > 0) || !std::isfinite(tf.opacity_unit))
+            throw InputError("reference: transfer_function.opacity_unit must be a positive length, got " +
+                             std::to_string(tf.opacity_unit));
+        inv_unit = 1.0 / tf.opacity_unit;
+        for (std::size_t k = 0; k < tf.points.size(); ++k) {
+            const scene::ControlPoint& p = tf.points[k];
+            if (k > 0 && p.value < tf.points[k - 1].value)
+                throw InputError("reference: transfer_function points must be non-decreasing in value");
+            values.push_back(p.value);
+            rgb.push_back(p.rgb);
+            alpha.push_back(p.alpha);
+            breaks.push_back(p.value);
+            max_rgb = std::max({max_rgb, p.rgb.r, p.rgb.g, p.rgb.b});
+            if (k > 0) {
+                const double a0 = tf.points[k - 1].alpha, a1 = p.alpha;
+                if ((a0 - kAlphaMax) * (a1 - kAlphaMax) < 0 && p.value > tf.points[k - 1].value) {
+                    const double s = (kAlphaMax - a0) / (a1 - a0);
+                    breaks.push_back(tf.points[k - 1].value + s * (p.value - tf.points[k - 1].value));
+                }
+            }
+        }
+        std::sort(breaks.begin(), breaks.end());
+        breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
+    }
+
+    Classified at(double v) const {
+        const std::size_t n = values.size();
+        if (n == 0) return {};
+        std::size_t k0, k1;
+        double s = 0;
+        if (v < values.front()) {
+            k0 = k1 = 0;
+        } else if (v >= values.back()) {
+            k0 = k1 = n - 1;
+        } else {
+            // values[k0] <= v < values[k1]: the last point at v wins, so steps are right-continuous.
+            k1 = std::size_t(std::upper_bound(values.begin(), values.end(), v) - values.begin());
+            k0 = k1 - 1;
+            s = (v - values[k0]) / (values[k1] - values[k0]);
+        }
+        Classified c;
+        c.rgb = rgb[k0] + s * (rgb[k1] - rgb[k0]);
+        c.alpha = std::clamp(alpha[k0] + s * (alpha[k1] - alpha[k0]), 0.0, kAlphaMax);
+        return c;
+    }
+
+    double kappa(double clamped_alpha) const { return -std::log1p(-clamped_alpha) * inv_unit; }
+
+    // True when a(v) == 0 for every v in [lo, hi]: a is linear between points, so checking both ends and
+    // every point inside (both sides of a step are points) is exact.
+    bool transparent_on(double lo, double hi) const {
+        if (at(lo).alpha != 0 || at(hi).alpha != 0) return false;
+        auto first = std::lower_bound(values.begin(), values.end(), lo);
+        for (auto it = first; it != values.end() && *it <= hi; ++it)
+            if (alpha[std::size_t(it - values.begin())] != 0) return false;
+        return true;
+    }
+};
+
+struct CameraBasis {
+    glm::dvec3 eye, forward, right, true_up;
+    scene::Projection projection;
+    double tan_half_fov, half_ortho;
+};
+
+CameraBasis make_basis(const scene::Camera& camera) {
+    const glm::dvec3 view = camera.target - camera.eye;
+    if (!(glm::length(view) > 0))
+        throw InputError("reference: camera eye and target coincide; there is no view direction");
+    CameraBasis b;
+    b.eye = camera.eye;
+    b.forward = glm::normalize(view);
+    const glm::dvec3 side = glm::cross(b.forward, camera.up);
+    // Relative to |up|: below this the cross product is rounding noise and `right` would be arbitrary.
+    if (!(glm::length(side) > 1e-12 * glm::length(camera.up)))
+        throw InputError("reference: camera up is parallel to the view direction");
+    b.right = glm::normalize(side);
+    b.true_up = glm::cross(b.right, b.forward);
+    b.projection = camera.projection;
+    b.tan_half_fov = std::tan(camera.fov_y_degrees * std::numbers::pi / 360.0);
+    b.half_ortho = camera.ortho_height / 2;
+    return b;
+}
+
+Ray basis_ray(const CameraBasis& b, std::uint32_t width, std::uint32_t height, std::uint32_t px,
+              std::uint32_t py) {
+    // The contract's pixel formula, literally.
+    const double aspect = double(width) / double(height);
+    const double sx = 2.0 * (px + 0.5) / width - 1.0;
+    const double sy = 1.0 - 2.0 * (py + 0.5) / height;
+    Ray ray;
+    if (b.projection == scene::Projection::perspective) {
+        const double u = sx * aspect * b.tan_half_fov;
+        const double v = sy * b.tan_half_fov;
+        ray.origin = b.eye;
+        ray.direction = glm::normalize(b.forward + u * b.right + v * b.true_up);
+    } else {
+        ray.origin = b.eye + (sx * aspect * b.half_ortho) * b.right + (sy * b.half_ortho) * b.true_up;
+        ray.direction = b.forward;
+    }
+    return ray;
+}
+
+using Cubic = std::array<double, 4>;   // c0 + c1 u + c2 u^2 + c3 u^3
+
+double eval(const Cubic& p, double u) { return p[0] + u * (p[1] + u * (p[2] + u * p[3])); }
+
+// a + f (b - a) with f(u) = f0 + df u, for polynomials a, b of degree < `degree` (the result has `degree`).
+Cubic lerp(const Cubic& a, const Cubic& b, double f0, double df, int degree) {
+    Cubic r{};
+    for (int k = 0; k < degree; ++k) {
+        const double d = b[k] - a[k];
+        r[k] += a[k] + f0 * d;
+        r[k + 1] += df * d;
+    }
+    return r;
+}
+
+// Integrates one ray. Holds the running optical depth and radiance between intervals.
+class RayIntegrator {
+public:
+    RayIntegrator(const Field& field, const PreparedTf& tf, const Options& options)
+        : field_(field), tf_(tf), options_(options), rule_(gauss()) {
+        stop_below_ = options.negligible / std::max(1.0, tf.max_rgb);
+    }
+
+    glm::dvec4 run(const Ray& ray, double* transmittance);
+
+private:
+    void piece(const Ray& ray, double ta, double tb);
+    void smooth_interval(const Cubic& p, double u0, double u1, double length, int depth);
+
+    const Field& field_;
+    const PreparedTf& tf_;
+    const Options& options_;
+    const GaussRule& rule_;
+    double stop_below_ = 0;
+
+    double tau_ = 0;
+    glm::dvec3 radiance_{0.0};
+    bool done_ = false;
+    int evaluations_ = 0;   // in the current piece
+    std::vector<double> cuts_;
+    std::vector<double> u_cuts_;
+};
+
+glm::dvec4 RayIntegrator::run(const Ray& ray, double* transmittance) {
+    tau_ = 0;
+    radiance_ = glm::dvec3(0.0);
+    done_ = false;
+    const glm::dvec3 extent = field_.extent();
+    const Chord chord = box_chord(ray, extent);
+    if (chord.length() > 0 && !tf_.values.empty()) {
+        cuts_.clear();
+        cuts_.push_back(chord.t0);
+        const auto& dims = field_.dims();
+        const glm::dvec3 spacing = field_.spacing();
+        for (int a = 0; a < 3; ++a) {
+            const double d = ray.direction[a];
+            if (d == 0) continue;
+            // Continuous voxel coordinate g(t): voxel centre m sits at g = m.
+            auto g = [&](double t) { return (ray.origin[a] + t * d + extent[a] / 2) / spacing[a] - 0.5; };
+            const double g0 = g(chord.t0), g1 = g(chord.t1);
+            const double lo = std::min(g0, g1), hi = std::max(g0, g1);
+            const double m_first = std::max(0.0, std::floor(lo) + 1);
+            const double m_last = std::min(double(dims[a] - 1), std::ceil(hi) - 1);
+            for (double m = m_first; m <= m_last; ++m) {
+                const double t = ((m + 0.5) * spacing[a] - extent[a] / 2 - ray.origin[a]) / d;
+                if (t > chord.t0 && t < chord.t1) cuts_.push_back(t);
+            }
+        }
+        cuts_.push_back(chord.t1);
+        std::sort(cuts_.begin(), cuts_.end());
+        for (std::size_t c = 0; c + 1 < cuts_.size() && !done_; ++c)
+            if (cuts_[c + 1] > cuts_[c]) piece(ray, cuts_[c], cuts_[c + 1]);
+    }
+    const double t_end = std::exp(-tau_);
+    if (transmittance) *transmittance = t_end;
+    return glm::dvec4(radiance_, -std::expm1(-tau_));
+}
+
+void RayIntegrator::piece(const Ray& ray, double ta, double tb) {
+    const auto& dims = field_.dims();
+    const glm::dvec3 spacing = field_.spacing();
+    const glm::dvec3 extent = field_.extent();
+    const double tm = 0.5 * (ta + tb);
+    std::int64_t i0[3], i1[3];
+    double f0[3], df[3];
+    for (int a = 0; a < 3; ++a) {
+        auto g = [&](double t) {
+            return (ray.origin[a] + t * ray.direction[a] + extent[a] / 2) / spacing[a] - 0.5;
+        };
+        const double gm = g(tm);
+        const std::int64_t n = dims[a];
+        if (n == 1 || gm <= 0) {   // clamp-to-edge margin (or a single layer): constant along this axis
+            i0[a] = i1[a] = 0;
+            f0[a] = df[a] = 0;
+        } else if (gm >= double(n - 1)) {
+            i0[a] = i1[a] = n - 1;
+            f0[a] = df[a] = 0;
+        } else {
+            i0[a] = std::clamp<std::int64_t>(std::int64_t(std::floor(gm)), 0, n - 2);
+            i1[a] = i0[a] + 1;
+            const double ga = g(ta) - double(i0[a]);
+            f0[a] = ga;
+            df[a] = (g(tb) - double(i0[a])) - ga;
+        }
+    }
+    double corner[2][2][2];   // [z][y][x]
+    double lo = INFINITY, hi = -INFINITY;
+    for (int z = 0; z < 2; ++z)
+        for (int y = 0; y < 2; ++y)
+            for (int x = 0; x < 2; ++x) {
+                const double c = field_.voxel(x ? i1[0] : i0[0], y ? i1[1] : i0[1], z ? i1[2] : i0[2]);
+                corner[z][y][x] = c;
+                lo = std::min(lo, c);
+                hi = std::max(hi, c);
+            }
+    // The trilinear value is a convex combination of the corners: if the TF is transparent over their
+    // range, nothing is emitted or absorbed here.
+    if (tf_.transparent_on(lo, hi)) return;
+
+    Cubic line[2][2], plane[2];
+    for (int z = 0; z < 2; ++z) {
+        for (int y = 0; y < 2; ++y)
+            line[z][y] = lerp(Cubic{corner[z][y][0]}, Cubic{corner[z][y][1]}, f0[0], df[0], 1);
+        plane[z] = lerp(line[z][0], line[z][1], f0[1], df[1], 2);
+    }
+    const Cubic p = lerp(plane[0], plane[1], f0[2], df[2], 3);
+
+    // Monotone segments of the cubic: cut at the roots of p' in (0, 1).
+    double seg[4] = {0, 0, 0, 0};
+    int nseg = 1;
+    {
+        const double A = 3 * p[3], B = 2 * p[2], C = p[1];
+        double r[2];
+        int nr = 0;
+        if (A == 0) {
+            if (B != 0) r[nr++] = -C / B;
+        } else {
+            const double disc = B * B - 4 * A * C;
+            if (disc > 0) {
+                const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+                r[nr++] = q / A;
+                if (q != 0) r[nr++] = C / q;
+            }
+        }
+        if (nr == 2 && r[0] > r[1]) std::swap(r[0], r[1]);
+        for (int k = 0; k < nr; ++k)
+            if (r[k] > 0 && r[k] < 1) seg[nseg++] = r[k];
+        seg[nseg] = 1;
+    }
+    u_cuts_.clear();
+    u_cuts_.push_back(0);
+    for (int s = 0; s < nseg; ++s) {
+        const double ua = seg[s], ub = seg[s + 1];
+        const double pa = eval(p, ua), pb = eval(p, ub);
+        const double vlo = std::min(pa, pb), vhi = std::max(pa, pb);
+        auto it = std::upper_bound(tf_.breaks.begin(), tf_.breaks.end(), vlo);
+        for (; it != tf_.breaks.end() && *it < vhi; ++it) {
+            const double b = *it;
+            const bool rising = pb > pa;
+            double l = ua, h = ub;
+            for (int iter = 0; iter < 200; ++iter) {   // bisection to the last representable bit
+                const double mid = 0.5 * (l + h);
+                if (mid <= l || mid >= h) break;
+                if ((eval(p, mid) < b) == rising) l = mid; else h = mid;
+            }
+            u_cuts_.push_back(0.5 * (l + h));
+        }
+        if (s + 1 < nseg) u_cuts_.push_back(ub);
+    }
+    u_cuts_.push_back(1);
+    std::sort(u_cuts_.begin(), u_cuts_.end());
+
+    const double length = tb - ta;
+    evaluations_ = 0;
+    const int parts = std::max(1, options_.min_subdivisions);
+    for (std::size_t c = 0; c + 1 < u_cuts_.size() && !done_; ++c) {
+        const double u0 = u_cuts_[c], u1 = u_cuts_[c + 1];
+        if (!(u1 > u0)) continue;
+        for (int k = 0; k < parts && !done_; ++k)
+            smooth_interval(p, u0 + (u1 - u0) * k / parts, u0 + (u1 - u0) * (k + 1) / parts, length, 0);
+    }
+}
+
+void RayIntegrator::smooth_interval(const Cubic& p, double u0, double u1, double length, int depth) {
+    const double h = (u1 - u0) * length;
+    double kappa[kNodes];
+    glm::dvec3 rgb[kNodes];
+    double kappa_max = 0;
+    for (int i = 0; i < kNodes; ++i) {
+        const Classified c = tf_.at(eval(p, u0 + (u1 - u0) * rule_.x[i]));
+        kappa[i] = c.alpha > 0 ? tf_.kappa(c.alpha) : 0.0;
+        rgb[i] = c.rgb;
+        kappa_max = std::max(kappa_max, kappa[i]);
+    }
+    // On a smooth interval a(v(u)) is a cubic in u; zero at 8 nodes means zero throughout.
+    if (kappa_max == 0) return;
+
+    bool split = false;
+    if (depth < kMaxDepth && ++evaluations_ < kPieceBudget) {
+        if (kappa_max * h > options_.max_optical_depth) {
+            split = true;
+        } else {
+            double coef[4];
+            for (int r = 0; r < 4; ++r) {
+                coef[r] = 0;
+                for (int i = 0; i < kNodes; ++i) coef[r] += rule_.legendre[r][i] * kappa[i];
+            }
+            const double head = std::abs(coef[0]) + std::abs(coef[1]);   // degrees 4, 5
+            const double tail = std::abs(coef[2]) + std::abs(coef[3]);   // degrees 6, 7
+            // The tail, extrapolated along its geometric decay to the degrees the rule neglects (it is
+            // exact to degree 15, ~8 degrees past the tail). When the decay is too slow to extrapolate
+            // (near-singular log) the tail itself is the estimate, and halving shrinks it. Judged in
+            // absolute optical depth behind the current transmittance, so rounding noise in kappa (from
+            // cancellation in v - v_k) never forces endless splitting.
+            const double ratio = head > 0 ? std::min(1.0, std::sqrt(tail / head)) : 1.0;
+            const double decay = ratio <= 0.5 ? std::pow(ratio, 8) : 1.0;
+            split = h * tail * decay * std::exp(-tau_) > options_.tolerance;
+        }
+    }
+    if (split) {
+        const double um = 0.5 * (u0 + u1);
+        smooth_interval(p, u0, um, length, depth + 1);
+        if (!done_) smooth_interval(p, um, u1, length, depth + 1);
+        return;
+    }
+
+    // One step of the 8-stage Gauss-Legendre Runge-Kutta method for tau' = kappa, I' = rgb kappa e^-tau.
+    double dtau = 0;
+    glm::dvec3 emitted(0.0);
+    for (int i = 0; i < kNodes; ++i) {
+        double tau_i = 0;
+        for (int j = 0; j < kNodes; ++j) tau_i += rule_.collocation[i][j] * kappa[j];
+        emitted += (rule_.w[i] * kappa[i] * std::exp(-h * tau_i)) * rgb[i];
+        dtau += rule_.w[i] * kappa[i];
+    }
+    radiance_ += (h * std::exp(-tau_)) * emitted;
+    tau_ += h * dtau;
+    if (std::exp(-tau_) < stop_below_) done_ = true;
+}
+
+template <class T>
+double read_as_double(const std::byte* at) {
+    T v;
+    std::memcpy(&v, at, sizeof v);
+    return double(v);
+}
+
+double decode(VoxelType type, const std::byte* at) {
+    switch (type) {
+        case VoxelType::uint8: return read_as_double<std::uint8_t>(at);
+        case VoxelType::int8: return read_as_double<std::int8_t>(at);
+        case VoxelType::uint16: return read_as_double<std::uint16_t>(at);
+        case VoxelType::int16: return read_as_double<std::int16_t>(at);
+        case VoxelType::uint32: return read_as_double<std::uint32_t>(at);
+        case VoxelType::int32: return read_as_double<std::int32_t>(at);
+        case VoxelType::float32: return read_as_double<float>(at);
+        case VoxelType::float64: return read_as_double<double>(at);
+    }
+    return 0;
+}
+
+}  // namespace
+
+Ray pixel_ray(const scene::Camera& camera, std::uint32_t width, std::uint32_t height, std::uint32_t px,
+              std::uint32_t py) {
+    if (width == 0 || height == 0) throw InputError("reference: image width and height must be >= 1");
+    return basis_ray(make_basis(camera), width, height, px, py);
+}
+
+Chord box_chord(const Ray& ray, glm::dvec3 extent) {
+    Chord chord{0.0, INFINITY};
+    for (int a = 0; a < 3; ++a) {
+        const double lo = -extent[a] / 2, hi = extent[a] / 2;
+        const double o = ray.origin[a], d = ray.direction[a];
+        if (d == 0) {
+            if (o < lo || o > hi) return Chord{};   // parallel and outside the slab (closed: == is inside)
+            continue;
+        }
+        double ta = (lo - o) / d, tb = (hi - o) / d;
+        if (ta > tb) std::swap(ta, tb);
+        chord.t0 = std::max(chord.t0, ta);
+        chord.t1 = std::min(chord.t1, tb);
+    }
+    if (!(chord.t1 >= chord.t0) || !std::isfinite(chord.t1)) return Chord{};
+    return chord;
+}
+
+Classified classify(const scene::TransferFunction& tf, double value) { return PreparedTf(tf).at(value); }
+
+double extinction(const scene::TransferFunction& tf, double value) {
+    const PreparedTf prepared(tf);
+    return prepared.kappa(prepared.at(value).alpha);
+}
+
+Field::Field(const volume::Volume& volume) : dims_(volume.dims), spacing_(volume.spacing) {
+    std::size_t count = 1;
+    for (std::int64_t n : dims_) {
+        if (n < 1) throw InputError("reference: volume '" + volume.origin + "' has a dimension below 1");
+        count *= std::size_t(n);
+    }
+    for (int a = 0; a < 3; ++a)
+        if (!(spacing_[a] > 0) || !std::isfinite(spacing_[a]))
+            throw InputError("reference: volume '" + volume.origin + "' has a non-positive spacing");
+    const std::size_t size = voxel_size(volume.type);
+    if (volume.voxels.size() != count * size)
+        throw InputError("reference: volume '" + volume.origin + "' holds " +
+                         std::to_string(volume.voxels.size()) + " bytes, dims and type need " +
+                         std::to_string(count * size));
+    values_.resize(count);
+    for (std::size_t n = 0; n < count; ++n)
+        values_[n] = volume.scale * decode(volume.type, volume.voxels.data() + n * size) + volume.offset;
+}
+
+double Field::sample(glm::dvec3 world) const {
+    const glm::dvec3 e = extent();
+    std::int64_t i0[3], i1[3];
+    double f[3];
+    for (int a = 0; a < 3; ++a) {
+        const std::int64_t n = dims_[a];
+        const double g = std::clamp((world[a] + e[a] / 2) / spacing_[a] - 0.5, 0.0, double(n - 1));
+        if (n == 1) {
+            i0[a] = i1[a] = 0;
+            f[a] = 0;
+            continue;
+        }
+        i0[a] = std::min<std::int64_t>(std::int64_t(std::floor(g)), n - 2);
+        i1[a] = i0[a] + 1;
+        f[a] = g - double(i0[a]);
+    }
+    double v = 0;
+    for (int z = 0; z < 2; ++z)
+        for (int y = 0; y < 2; ++y)
+            for (int x = 0; x < 2; ++x) {
+                const double w = (x ? f[0] : 1 - f[0]) * (y ? f[1] : 1 - f[1]) * (z ? f[2] : 1 - f[2]);
+                v += w * voxel(x ? i1[0] : i0[0], y ? i1[1] : i0[1], z ? i1[2] : i0[2]);
+            }
+    return v;
+}
+
+glm::dvec4 integrate_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf,
+                         const Options& options, double* transmittance) {
+    const PreparedTf prepared(tf);
+    RayIntegrator integrator(field, prepared, options);
+    return integrator.run(ray, transmittance);
+}
+
+glm::dvec4 shade_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf,
+                     glm::dvec4 background, const Options& options) {
+    double t_end = 1;
+    const glm::dvec4 c = integrate_ray(ray, field, tf, options, &t_end);
+    return c + t_end * background;
+}
+
+Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
+                 const scene::RenderSettings& settings, const Field& field, const Options& options) {
+    if (settings.width == 0 || settings.height == 0)
+        throw InputError("reference: image width and height must be >= 1");
+    const CameraBasis basis = make_basis(camera);
+    const PreparedTf prepared(tf);
+    Frame frame;
+    frame.width = settings.width;
+    frame.height = settings.height;
+    frame.rgba.assign(std::size_t(settings.width) * settings.height, glm::vec4(0.0f));
+
+    auto rows = [&](std::uint32_t first, std::uint32_t stride) {
+        RayIntegrator integrator(field, prepared, options);
+        for (std::uint32_t py = first; py < settings.height; py += stride)
+            for (std::uint32_t px = 0; px < settings.width; ++px) {
+                double t_end = 1;
+                const glm::dvec4 c =
+                    integrator.run(basis_ray(basis, settings.width, settings.height, px, py), &t_end);
+                frame.rgba[std::size_t(py) * settings.width + px] = glm::vec4(c + t_end * settings.background);
+            }
+    };
+    const std::uint32_t threads = std::uint32_t(std::clamp(options.threads, 1, 64));
+    std::vector<std::thread> pool;
+    for (std::uint32_t k = 1; k < threads; ++k) pool.emplace_back(rows, k, threads);
+    rows(0, threads);   // interleaved rows balance the load between threads
+    for (std::thread& t : pool) t.join();
+    return frame;
+}
+
+Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
+                 const scene::RenderSettings& settings, const volume::Volume& volume, const Options& options) {
+    return render_dvr(camera, tf, settings, Field(volume), options);
+}
+
+}  // namespace volcast::reference

@@ -1,0 +1,108 @@
+#pragma once
+// The independent CPU reference renderer: the oracle that judges the GPU kernels.
+//
+// Written from the scene contract (docs/scene-format.md) alone, in double precision, sharing no math with
+// glsl/. It integrates the emission-absorption integral along each ray's whole chord through the closed
+// box, to far better than float32 precision, and ignores render.step and render.early_termination: it is
+// the exact answer a march approximates. See reference.cpp for the method and its error budget.
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "core/frame.h"
+#include "scene/scene.h"
+#include "volume/volume.h"
+
+namespace volcast::reference {
+
+struct Options {
+    // A node interval is split until the extinction times its length is at most this: Gauss-Legendre with
+    // 8 nodes integrates exp(-kappa s) over an optical depth d with relative error ~1.7e-23 d^17
+    // (the 2n-th derivative remainder), i.e. < 1e-17 at d = 2.
+    double max_optical_depth = 2.0;
+    // Accepted local optical-depth error of one node interval, weighted by the transmittance in front of
+    // it; estimated from the degree 6-7 Legendre coefficients of kappa on the interval. 1e-12 left 2e-10
+    // errors next to alpha = 1; 1e-14 costs ~10% more time and leaves ~2e-12.
+    double tolerance = 1e-14;
+    // Every smooth interval is first cut into this many equal parts (1 = none): only to check convergence.
+    int min_subdivisions = 1;
+    // The ray stops once transmittance * max(1, brightest rgb) is below this: what is left cannot matter.
+    double negligible = 1e-16;
+    int threads = 2;
+};
+
+struct Ray {
+    glm::dvec3 origin{0.0};
+    glm::dvec3 direction{0.0, 0.0, 1.0};   // unit length: t is a world distance
+};
+
+// The part [t0, t1] of a ray inside the closed box, clipped to t >= 0. Empty when t1 < t0.
+struct Chord {
+    double t0 = 0.0;
+    double t1 = -1.0;
+    bool empty() const { return t1 < t0; }
+    double length() const { return empty() ? 0.0 : t1 - t0; }
+};
+
+// The ray through the centre of pixel (px, py), py = 0 the top row, exactly as the contract writes it.
+// Throws InputError when the camera has no view direction or `up` is parallel to it.
+Ray pixel_ray(const scene::Camera& camera, std::uint32_t width, std::uint32_t height, std::uint32_t px,
+              std::uint32_t py);
+
+// The chord of `ray` through the closed box of size `extent` centred on the origin. A ray lying in a face
+// plane is inside; a ray that only touches an edge or corner has a zero-length chord.
+Chord box_chord(const Ray& ray, glm::dvec3 extent);
+
+struct Classified {
+    glm::dvec3 rgb{0.0};
+    double alpha = 0.0;   // clamped to [0, 1 - 1e-6]
+};
+
+// The transfer function at a data value: piecewise linear, clamped outside the first and last point.
+// At a step (two equal values) the function is right-continuous: the value takes the later point.
+Classified classify(const scene::TransferFunction& tf, double value);
+// kappa(v) = -ln(1 - a(v)) / opacity_unit, per world length.
+double extinction(const scene::TransferFunction& tf, double value);
+
+// The volume in data units (scale * stored + offset) as doubles, reconstructed trilinearly between voxel
+// centres with clamp-to-edge inside the box.
+class Field {
+public:
+    explicit Field(const volume::Volume& volume);   // throws InputError on bad dims or a short voxel buffer
+
+    double voxel(std::int64_t i, std::int64_t j, std::int64_t k) const {
+        return values_[std::size_t((k * dims_[1] + j) * dims_[0] + i)];
+    }
+    // Trilinear reconstruction at a world point (meaningful inside the box; clamps outside it).
+    double sample(glm::dvec3 world) const;
+
+    const std::array<std::int64_t, 3>& dims() const { return dims_; }
+    glm::dvec3 spacing() const { return spacing_; }
+    glm::dvec3 extent() const { return glm::dvec3(dims_[0], dims_[1], dims_[2]) * spacing_; }
+
+private:
+    std::array<std::int64_t, 3> dims_{};
+    glm::dvec3 spacing_{1.0};
+    std::vector<double> values_;
+};
+
+// One ray's premultiplied RGBA over its chord, without background: rgb = I, alpha = 1 - T_end.
+// `transmittance`, if given, receives T_end (more precise than 1 - alpha when T_end is near 1).
+glm::dvec4 integrate_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf,
+                         const Options& options = {}, double* transmittance = nullptr);
+
+// integrate_ray with the background composited under it: out = I + T_end * bg, all four channels.
+glm::dvec4 shade_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf,
+                     glm::dvec4 background, const Options& options = {});
+
+// The whole image: width, height and background from `settings`; step and early termination are ignored.
+Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
+                 const scene::RenderSettings& settings, const volume::Volume& volume,
+                 const Options& options = {});
+Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
+                 const scene::RenderSettings& settings, const Field& field, const Options& options = {});
+
+}  // namespace volcast::reference

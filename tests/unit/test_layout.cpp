@@ -1,0 +1,76 @@
+// The parameter block is declared once (glsl/shared/layout.h); this reads the member offsets glslang
+// actually emitted for the kernel and holds the C++ struct to them, member by member.
+#include <gtest/gtest.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <span>
+#include <string>
+
+#include "shared/layout.h"
+
+namespace volcast::shaders {
+extern const std::span<const std::uint32_t> dvr;
+}
+
+namespace {
+
+struct SpirvStruct {
+    std::map<std::uint32_t, std::string> member_names;
+    std::map<std::uint32_t, std::uint32_t> member_offsets;
+};
+
+std::string literal_string(std::span<const std::uint32_t> words) {
+    std::string s;
+    for (std::uint32_t w : words)
+        for (int b = 0; b < 4; ++b) {
+            const char c = char((w >> (8 * b)) & 0xff);
+            if (c == 0) return s;
+            s += c;
+        }
+    return s;
+}
+
+SpirvStruct find_struct(std::span<const std::uint32_t> spirv, const std::string& name) {
+    constexpr std::uint32_t kOpName = 5, kOpMemberName = 6, kOpMemberDecorate = 72, kDecorationOffset = 35;
+    std::uint32_t id = 0;
+    for (int pass = 0; pass < 2; ++pass) {
+        SpirvStruct found;
+        for (std::size_t i = 5; i < spirv.size();) {
+            const std::uint32_t count = spirv[i] >> 16, op = spirv[i] & 0xffff;
+            if (count == 0) break;
+            const auto args = spirv.subspan(i + 1, count - 1);
+            if (pass == 0 && op == kOpName && literal_string(args.subspan(1)) == name) id = args[0];
+            if (pass == 1 && op == kOpMemberName && args[0] == id) found.member_names[args[1]] = literal_string(args.subspan(2));
+            if (pass == 1 && op == kOpMemberDecorate && args[0] == id && args[2] == kDecorationOffset)
+                found.member_offsets[args[1]] = args[3];
+            i += count;
+        }
+        if (pass == 1) return found;
+    }
+    return {};
+}
+
+}  // namespace
+
+TEST(Layout, DvrParamsOffsetsMatchCompiledKernel) {
+    using volcast::gpu_layout::DvrParams;
+    ASSERT_EQ(volcast::shaders::dvr[0], 0x07230203u) << "not SPIR-V";
+    const SpirvStruct s = find_struct(volcast::shaders::dvr, "DvrParams");
+    const std::map<std::string, std::size_t> host = {
+        {"eye", offsetof(DvrParams, eye)},           {"right", offsetof(DvrParams, right)},
+        {"true_up", offsetof(DvrParams, true_up)},   {"forward", offsetof(DvrParams, forward)},
+        {"box_min", offsetof(DvrParams, box_min)},   {"box_max", offsetof(DvrParams, box_max)},
+        {"inv_extent", offsetof(DvrParams, inv_extent)}, {"classify", offsetof(DvrParams, classify)},
+        {"background", offsetof(DvrParams, background)}, {"march", offsetof(DvrParams, march)},
+        {"image", offsetof(DvrParams, image)},
+    };
+    ASSERT_EQ(s.member_names.size(), host.size()) << "GLSL and C++ DvrParams have different member counts";
+    ASSERT_EQ(s.member_offsets.size(), host.size());
+    for (const auto& [index, member] : s.member_names) {
+        ASSERT_TRUE(host.count(member)) << "GLSL member " << member << " unknown to C++";
+        EXPECT_EQ(s.member_offsets.at(index), host.at(member)) << member;
+    }
+    EXPECT_EQ(sizeof(DvrParams), 11u * 16u);
+}

@@ -1,0 +1,399 @@
+// Scene format v1: defaults, every key's checks, and the shape of every message
+// ("FILE:LINE:COL: /json/pointer: what is wrong").
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "scene/parse.h"
+
+namespace volcast::scene {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const char* const kMinimal = R"({
+  "volume": {"procedural": "sphere", "dims": [8, 8, 8]},
+  "transfer_function": {"points": [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]},
+  "camera": {"eye": [0, -3, 0], "target": [0, 0, 0]},
+  "output": {"path": "out.exr"}
+})";
+
+const fs::path kOrigin = "scenes/head.json";
+
+// The minimal scene with `edit` applied, pretty-printed (so locations exist but are not asserted).
+std::string scene_with(const std::function<void(json&)>& edit) {
+    json scene = json::parse(kMinimal);
+    edit(scene);
+    return scene.dump(2);
+}
+
+// The message parse_scene throws for `text`, or "" when it is accepted.
+std::string error_of(const std::string& text) {
+    try {
+        parse_scene(text, kOrigin);
+    } catch (const InputError& error) {
+        return error.what();
+    }
+    return "";
+}
+
+// Whether `message` starts with "scenes/head.json:LINE:COL: POINTER: ".
+bool has_prefix(const std::string& message, const std::string& pointer) {
+    const std::string file = kOrigin.string() + ":";
+    if (message.rfind(file, 0) != 0) return false;
+    std::size_t pos = file.size();
+    for (int number = 0; number < 2; ++number) {   // "LINE:" then "COL:"
+        std::size_t end = message.find_first_not_of("0123456789", pos);
+        if (end == pos || end == std::string::npos || message[end] != ':') return false;
+        pos = end + 1;
+    }
+    return message.compare(pos, pointer.size() + 3, " " + pointer + ": ") == 0;
+}
+
+// Asserts that the message starts with "scenes/head.json:LINE:COL: POINTER: " and contains `what`.
+void expect_error(const std::string& text, const std::string& pointer, const std::string& what) {
+    std::string message = error_of(text);
+    EXPECT_TRUE(has_prefix(message, pointer)) << "pointer " << pointer << "\nmessage: " << message;
+    EXPECT_NE(message.find(what), std::string::npos) << "expected: " << what << "\nmessage: " << message;
+}
+
+TEST(SceneParse, MinimalSceneTakesTheDefaults) {
+    Scene scene = parse_scene(kMinimal, kOrigin);
+    EXPECT_EQ(scene.version, 1);
+    EXPECT_EQ(scene.source, kOrigin);
+    EXPECT_EQ(scene.volume.kind, VolumeKind::procedural);
+    EXPECT_EQ(scene.volume.procedural, Procedural::sphere);
+    EXPECT_EQ(scene.volume.dims, (std::array<std::int64_t, 3>{8, 8, 8}));
+    EXPECT_EQ(scene.volume.spacing, glm::dvec3(1.0));
+    ASSERT_EQ(scene.transfer_function.points.size(), 2u);
+    EXPECT_EQ(scene.transfer_function.points[1].rgb, glm::dvec3(1.0));
+    EXPECT_EQ(scene.transfer_function.points[1].alpha, 1.0);
+    EXPECT_EQ(scene.transfer_function.opacity_unit, 1.0);
+    EXPECT_EQ(scene.camera.eye, glm::dvec3(0, -3, 0));
+    EXPECT_EQ(scene.camera.up, glm::dvec3(0, 0, 1));
+    EXPECT_EQ(scene.camera.projection, Projection::perspective);
+    EXPECT_EQ(scene.camera.fov_y_degrees, 36.0);
+    EXPECT_EQ(scene.render.mode, Mode::dvr);
+    EXPECT_EQ(scene.render.width, 512u);
+    EXPECT_EQ(scene.render.height, 512u);
+    EXPECT_EQ(scene.render.step, 0.5);
+    EXPECT_EQ(scene.render.background, glm::dvec4(0.0));
+    EXPECT_FALSE(scene.render.early_termination.has_value());
+    EXPECT_EQ(scene.output.path, fs::path("scenes/out.exr"));
+    EXPECT_EQ(scene.output.format, ImageFormat::exr);
+    EXPECT_EQ(scene.output.pixel_type, PixelType::half);
+}
+
+TEST(SceneParse, EveryKeyReachesTheScene) {
+    Scene scene = parse_scene(R"({
+      "version": 1,
+      "volume": {"file": "data/ct.raw", "dims": [4, 5, 6], "type": "int16", "spacing": [0.5, 0.5, 2],
+                 "endian": "big", "offset": 352},
+      "transfer_function": {"points": [[-1000, 0, 0, 0, 0], [0, 2.5, 1, 0.5, 0.25], [0, 1, 1, 1, 1]],
+                            "opacity_unit": 0.1},
+      "camera": {"eye": [1, 2, 3], "target": [0, 0, 0], "up": [0, 1, 0], "projection": "orthographic",
+                 "ortho_height": 4},
+      "render": {"mode": "dvr", "width": 64, "height": 32.0, "step": 0.25, "background": [0.1, 0.2, 0.3, 1],
+                 "early_termination": 0.01},
+      "output": {"path": "/abs/frame.EXR", "pixel_type": "float"}
+    })", kOrigin);
+    EXPECT_EQ(scene.volume.kind, VolumeKind::raw);
+    EXPECT_EQ(scene.volume.file, fs::path("scenes/data/ct.raw"));
+    EXPECT_EQ(scene.volume.dims, (std::array<std::int64_t, 3>{4, 5, 6}));
+    EXPECT_EQ(scene.volume.type, VoxelType::int16);
+    EXPECT_EQ(scene.volume.spacing, glm::dvec3(0.5, 0.5, 2));
+    EXPECT_EQ(scene.volume.endian, Endian::big);
+    EXPECT_EQ(scene.volume.offset, 352u);
+    ASSERT_EQ(scene.transfer_function.points.size(), 3u);   // equal values make a step
+    EXPECT_EQ(scene.transfer_function.points[1].rgb, glm::dvec3(2.5, 1, 0.5));
+    EXPECT_EQ(scene.transfer_function.points[1].alpha, 0.25);
+    EXPECT_EQ(scene.transfer_function.opacity_unit, 0.1);
+    EXPECT_EQ(scene.camera.up, glm::dvec3(0, 1, 0));
+    EXPECT_EQ(scene.camera.projection, Projection::orthographic);
+    EXPECT_EQ(scene.camera.ortho_height, 4.0);
+    EXPECT_EQ(scene.render.width, 64u);
+    EXPECT_EQ(scene.render.height, 32u);   // 32.0 is the integer 32
+    EXPECT_EQ(scene.render.step, 0.25);
+    EXPECT_EQ(scene.render.background, glm::dvec4(0.1, 0.2, 0.3, 1));
+    ASSERT_TRUE(scene.render.early_termination.has_value());
+    EXPECT_EQ(*scene.render.early_termination, 0.01);
+    EXPECT_EQ(scene.output.path, fs::path("/abs/frame.EXR"));   // absolute paths stay
+    EXPECT_EQ(scene.output.format, ImageFormat::exr);
+    EXPECT_EQ(scene.output.pixel_type, PixelType::float32);
+}
+
+TEST(SceneParse, UnknownKeyIsReportedAtTheKeyWithAHint) {
+    const std::string text =
+        "{\n"
+        "  \"volume\": {\"procedural\": \"sphere\", \"dims\": [8, 8, 8],\n"
+        "             \"spcing\": [1, 1, 1]},\n"
+        "  \"transfer_function\": {\"points\": [[0, 0, 0, 0, 0]]},\n"
+        "  \"camera\": {\"eye\": [0, -3, 0], \"target\": [0, 0, 0]},\n"
+        "  \"output\": {\"path\": \"out.exr\"}\n"
+        "}";
+    EXPECT_EQ(error_of(text),
+              "scenes/head.json:3:14: /volume/spcing: unknown key \"spcing\" (did you mean \"spacing\"?)");
+}
+
+TEST(SceneParse, UnknownKeyWithoutACloseMatchListsTheKnownKeys) {
+    expect_error(scene_with([](json& s) { s["output"]["colour_space"] = "srgb"; }), "/output/colour_space",
+                 "unknown key \"colour_space\"; known keys here: \"path\", \"pixel_type\"");
+    expect_error(scene_with([](json& s) { s["camara"] = json::object(); }), "/camara",
+                 "unknown key \"camara\" (did you mean \"camera\"?)");
+}
+
+TEST(SceneParse, MissingKeyIsReportedAtTheEnclosingObject) {
+    const std::string text =
+        "{\n"
+        "  \"volume\": {\"procedural\": \"sphere\", \"dims\": [8, 8, 8]},\n"
+        "  \"transfer_function\": {\"points\": [[0, 0, 0, 0, 0]]},\n"
+        "  \"camera\": {\"eye\": [0, -3, 0]},\n"
+        "  \"output\": {\"path\": \"out.exr\"}\n"
+        "}";
+    EXPECT_EQ(error_of(text), "scenes/head.json:4:13: /camera: missing required key \"target\"");
+    EXPECT_EQ(error_of(R"({"volume": {"procedural": "sphere", "dims": [8, 8, 8]}})"),
+              "scenes/head.json:1:1: /: missing required key \"transfer_function\"");
+}
+
+TEST(SceneParse, WrongTypesAreReportedAtTheValue) {
+    expect_error(scene_with([](json& s) { s["volume"]["dims"] = "8"; }), "/volume/dims",
+                 "expected an array of 3 integers, got the string \"8\"");
+    expect_error(scene_with([](json& s) { s["volume"]["dims"] = {8, 8}; }), "/volume/dims",
+                 "expected an array of 3 integers, got 2 elements");
+    expect_error(scene_with([](json& s) { s["volume"]["dims"][1] = 1.5; }), "/volume/dims/1",
+                 "expected an integer, got the number 1.5");
+    expect_error(scene_with([](json& s) { s["camera"]["eye"][2] = true; }), "/camera/eye/2",
+                 "expected a number, got true");
+    expect_error(scene_with([](json& s) { s["camera"] = json::array(); }), "/camera", "expected an object, got an array");
+    expect_error(scene_with([](json& s) { s["output"]["path"] = 3; }), "/output/path", "expected a string");
+    expect_error("[1, 2]", "/", "a scene must be a JSON object, got an array");
+}
+
+TEST(SceneParse, Version) {
+    EXPECT_EQ(error_of(scene_with([](json& s) { s["version"] = 1; })), "");
+    expect_error(scene_with([](json& s) { s["version"] = 2; }), "/version",
+                 "unsupported scene version 2; only version 1 is known");
+    expect_error(scene_with([](json& s) { s["version"] = "1"; }), "/version",
+                 "unsupported scene version (the string \"1\"); only version 1 is known");
+    // A newer file's new keys are explained by its version, not reported as unknown.
+    expect_error(scene_with([](json& s) {
+                     s["version"] = 2;
+                     s["lights"] = json::array();
+                 }),
+                 "/version", "only version 1 is known");
+}
+
+TEST(SceneParse, VolumeNeedsExactlyOneSource) {
+    expect_error(scene_with([](json& s) { s["volume"]["file"] = "a.raw"; }), "/volume/procedural",
+                 "give either \"file\" or \"procedural\", not both");
+    expect_error(scene_with([](json& s) { s["volume"] = {{"dims", {1, 1, 1}}}; }), "/volume",
+                 "missing required key \"file\" or \"procedural\"");
+    expect_error(scene_with([](json& s) { s["volume"]["procedural"] = "spheres"; }), "/volume/procedural",
+                 "unknown procedural volume \"spheres\" (did you mean \"sphere\"?)");
+    expect_error(scene_with([](json& s) { s["volume"]["type"] = "uint8"; }), "/volume/type",
+                 "\"type\" is not allowed here: it applies to raw files");
+    expect_error(scene_with([](json& s) { s["volume"].erase("dims"); }), "/volume", "missing required key \"dims\"");
+}
+
+TEST(SceneParse, RawVolumeChecks) {
+    auto raw = [](json& s) { s["volume"] = {{"file", "ct.raw"}, {"dims", {2, 2, 2}}, {"type", "uint8"}}; };
+    Scene scene = parse_scene(scene_with(raw), kOrigin);
+    EXPECT_EQ(scene.volume.kind, VolumeKind::raw);
+    EXPECT_EQ(scene.volume.endian, Endian::little);
+    EXPECT_EQ(scene.volume.offset, 0u);
+
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["type"] = "unit8"; }), "/volume/type",
+                 "unknown voxel type \"unit8\" (did you mean \"uint8\"?); expected one of \"uint8\", \"int8\"");
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"].erase("type"); }), "/volume",
+                 "missing required key \"type\"");
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["dims"][2] = 0; }), "/volume/dims/2",
+                 "dims must be >= 1 (got 0)");
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["spacing"] = {1, -1, 1}; }), "/volume/spacing/1",
+                 "must be > 0 (got -1)");
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["endian"] = "middle"; }), "/volume/endian",
+                 "unknown byte order \"middle\"");
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["offset"] = -4; }), "/volume/offset",
+                 "must be an integer in [0, ");
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["file"] = ""; }), "/volume/file", "must not be empty");
+}
+
+TEST(SceneParse, NiftiTakesOnlyAFile) {
+    Scene scene = parse_scene(scene_with([](json& s) { s["volume"] = {{"file", "Brain.NII.GZ"}}; }), kOrigin);
+    EXPECT_EQ(scene.volume.kind, VolumeKind::nifti);
+    EXPECT_EQ(scene.volume.file, fs::path("scenes/Brain.NII.GZ"));
+    EXPECT_EQ(parse_scene(scene_with([](json& s) { s["volume"] = {{"file", "b.nii"}}; }), kOrigin).volume.kind,
+              VolumeKind::nifti);
+    expect_error(scene_with([](json& s) { s["volume"] = {{"file", "b.nii"}, {"spacing", {1, 1, 1}}}; }),
+                 "/volume/spacing", "dims, type and spacing come from the NIfTI header");
+}
+
+TEST(SceneParse, PathsResolveAgainstTheSceneFolder) {
+    Scene nested = parse_scene(scene_with([](json& s) {
+                                   s["volume"] = {{"file", "../data/v.nii"}};
+                                   s["output"]["path"] = "renders/f.png";
+                               }),
+                               "/work/scenes/a.json");
+    EXPECT_EQ(nested.volume.file, fs::path("/work/data/v.nii"));
+    EXPECT_EQ(nested.output.path, fs::path("/work/scenes/renders/f.png"));
+    Scene bare = parse_scene(scene_with([](json& s) { s["volume"] = {{"file", "v.nii"}}; }), "a.json");
+    EXPECT_EQ(bare.volume.file, fs::path("v.nii"));
+    Scene absolute = parse_scene(scene_with([](json& s) { s["volume"] = {{"file", "/data/v.nii"}}; }), kOrigin);
+    EXPECT_EQ(absolute.volume.file, fs::path("/data/v.nii"));
+}
+
+TEST(SceneParse, TransferFunctionChecks) {
+    const std::string text =
+        "{\n"
+        "  \"volume\": {\"procedural\": \"blobs\", \"dims\": [8, 8, 8]},\n"
+        "  \"transfer_function\": {\"points\": [\n"
+        "    [0.0, 0, 0, 0, 0],\n"
+        "    [0.5, 1, 0, 0, 0.1],\n"
+        "    [0.9, 1, 1, 0, 0.5],\n"
+        "    [0.8, 1, 1, 1, 1]]},\n"
+        "  \"camera\": {\"eye\": [0, -3, 0], \"target\": [0, 0, 0]},\n"
+        "  \"output\": {\"path\": \"out.exr\"}\n"
+        "}";
+    EXPECT_EQ(error_of(text),
+              "scenes/head.json:7:5: /transfer_function/points/3: values must be non-decreasing (0.8 after 0.9)");
+
+    expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1] = {1, 1, 1, 1}; }),
+                 "/transfer_function/points/1", "expected an array of 5 numbers [value, r, g, b, a], got 4 elements");
+    expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1][2] = -0.5; }),
+                 "/transfer_function/points/1/2", "green must be >= 0 (got -0.5)");
+    expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1][4] = 1.5; }),
+                 "/transfer_function/points/1/4", "alpha must be in [0, 1] (got 1.5)");
+    expect_error(scene_with([](json& s) { s["transfer_function"]["points"] = json::array(); }),
+                 "/transfer_function/points", "needs at least one control point");
+    expect_error(scene_with([](json& s) { s["transfer_function"]["opacity_unit"] = 0; }),
+                 "/transfer_function/opacity_unit", "must be > 0 (got 0)");
+    Scene rgb_above_one = parse_scene(scene_with([](json& s) { s["transfer_function"]["points"][1][1] = 7; }), kOrigin);
+    EXPECT_EQ(rgb_above_one.transfer_function.points[1].rgb.r, 7.0);
+}
+
+TEST(SceneParse, CameraChecks) {
+    expect_error(scene_with([](json& s) { s["camera"]["target"] = {0, -3, 0}; }), "/camera/target",
+                 "target equals eye");
+    expect_error(scene_with([](json& s) { s["camera"]["up"] = {0, 2, 0}; }), "/camera/up",
+                 "up is parallel to the view direction");
+    expect_error(scene_with([](json& s) { s["camera"]["up"] = {0, 0, 0}; }), "/camera/up", "up must not be the zero vector");
+    // Default up parallel to the view: reported at the camera, since the key is absent.
+    expect_error(scene_with([](json& s) { s["camera"]["eye"] = {0, 0, 5}; }), "/camera",
+                 "up is parallel to the view direction");
+    expect_error(scene_with([](json& s) { s["camera"]["fov_y"] = 180; }), "/camera/fov_y",
+                 "fov_y must be in (0, 180) degrees (got 180)");
+    expect_error(scene_with([](json& s) { s["camera"]["ortho_height"] = 2; }), "/camera/ortho_height",
+                 "\"ortho_height\" is not allowed here: it applies to orthographic cameras");
+    expect_error(scene_with([](json& s) { s["camera"]["projection"] = "orthographic"; }), "/camera",
+                 "missing required key \"ortho_height\"");
+    expect_error(scene_with([](json& s) {
+                     s["camera"]["projection"] = "orthographic";
+                     s["camera"]["ortho_height"] = 2;
+                     s["camera"]["fov_y"] = 30;
+                 }),
+                 "/camera/fov_y", "it applies to perspective cameras");
+    expect_error(scene_with([](json& s) { s["camera"]["projection"] = "orthgraphic"; }), "/camera/projection",
+                 "(did you mean \"orthographic\"?)");
+}
+
+TEST(SceneParse, RenderChecks) {
+    expect_error(scene_with([](json& s) { s["render"]["width"] = 0; }), "/render/width",
+                 "must be an integer in [1, 16384] (got 0)");
+    expect_error(scene_with([](json& s) { s["render"]["height"] = 16385; }), "/render/height", "got 16385");
+    expect_error(scene_with([](json& s) { s["render"]["width"] = 100.5; }), "/render/width", "expected an integer");
+    expect_error(scene_with([](json& s) { s["render"]["step"] = 0; }), "/render/step", "must be > 0");
+    expect_error(scene_with([](json& s) { s["render"]["step"] = 1e4; }), "/render/step", "step must be <= 1000");
+    expect_error(scene_with([](json& s) { s["render"]["background"] = {0, 0, 0}; }), "/render/background",
+                 "expected an array of 4 numbers");
+    expect_error(scene_with([](json& s) { s["render"]["background"] = {0, 0, 0, 1.5}; }), "/render/background/3",
+                 "alpha must be in [0, 1]");
+    expect_error(scene_with([](json& s) { s["render"]["background"] = {2e6, 0, 0, 1}; }), "/render/background/0",
+                 "channel must be in [0, 1000000] (got 2000000)");
+    expect_error(scene_with([](json& s) { s["render"]["early_termination"] = 1; }), "/render/early_termination",
+                 "must be in [0, 1)");
+    expect_error(scene_with([](json& s) { s["render"]["mode"] = "mip"; }), "/render/mode",
+                 "unknown render mode \"mip\"; expected one of \"dvr\"");
+    Scene off = parse_scene(scene_with([](json& s) { s["render"]["early_termination"] = 0; }), kOrigin);
+    ASSERT_TRUE(off.render.early_termination.has_value());
+    EXPECT_EQ(*off.render.early_termination, 0.0);
+}
+
+TEST(SceneParse, OutputChecks) {
+    Scene png = parse_scene(scene_with([](json& s) { s["output"]["path"] = "f_####.PNG"; }), kOrigin);
+    EXPECT_EQ(png.output.format, ImageFormat::png);
+    expect_error(scene_with([](json& s) { s["output"]["path"] = "f.tiff"; }), "/output/path",
+                 "unsupported image extension \".tiff\"; use .exr or .png");
+    expect_error(scene_with([](json& s) { s["output"]["path"] = "noextension"; }), "/output/path",
+                 "unsupported image extension");
+    expect_error(scene_with([](json& s) {
+                     s["output"]["path"] = "f.png";
+                     s["output"]["pixel_type"] = "half";
+                 }),
+                 "/output/pixel_type", "pixel_type applies to EXR output only");
+    expect_error(scene_with([](json& s) { s["output"]["pixel_type"] = "float32"; }), "/output/pixel_type",
+                 "unknown pixel type \"float32\" (did you mean \"float\"?)");
+    expect_error(scene_with([](json& s) { s["output"].erase("path"); }), "/output", "missing required key \"path\"");
+}
+
+TEST(SceneParse, MalformedJsonAndDuplicateKeysNameTheFile) {
+    EXPECT_EQ(error_of("{\n  \"volume\": {,}\n}"),
+              "scenes/head.json:2:14: malformed JSON: unexpected ',', expected a key in double quotes (byte offset 15)");
+    std::string duplicate = error_of("{\"output\": {\"path\": \"a.exr\", \"path\": \"b.exr\"}}");
+    EXPECT_NE(duplicate.find("scenes/head.json:1:30: malformed JSON: duplicate key \"path\""), std::string::npos)
+        << duplicate;
+}
+
+TEST(SceneParse, CanonicalJsonIgnoresFormattingAndKeyOrder) {
+    Scene a = parse_scene(kMinimal, kOrigin);
+    Scene b = parse_scene(json::parse(kMinimal).dump(), "elsewhere/b.json");
+    EXPECT_EQ(a.canonical_json, b.canonical_json);
+    EXPECT_EQ(a.canonical_json.find('\n'), std::string::npos);
+    EXPECT_LT(a.canonical_json.find("\"camera\""), a.canonical_json.find("\"volume\""));   // keys sorted
+    Scene c = parse_scene(scene_with([](json& s) { s["render"]["width"] = 64; }), kOrigin);
+    EXPECT_NE(a.canonical_json, c.canonical_json);
+}
+
+TEST(SceneParse, LoadSceneReadsAFileAndNamesItInErrors) {
+    fs::path folder = fs::temp_directory_path() / ("volcast_scene_test_" + std::to_string(::getpid()));
+    fs::create_directories(folder);
+    fs::path file = folder / "s.json";
+    {
+        std::ofstream out(file);
+        out << scene_with([](json& s) { s["volume"] = {{"file", "v.nii"}}; });
+    }
+    Scene scene = load_scene(file);
+    EXPECT_EQ(scene.source, file);
+    EXPECT_EQ(scene.volume.file, folder / "v.nii");
+
+    {
+        std::ofstream out(file);
+        out << "{\"volume\": 1}";
+    }
+    try {
+        load_scene(file);
+        ADD_FAILURE() << "a number is not a volume";
+    } catch (const InputError& error) {
+        EXPECT_EQ(std::string(error.what()), file.string() + ":1:12: /volume: expected an object, got the number 1");
+    }
+
+    fs::path missing = folder / "missing.json";
+    try {
+        load_scene(missing);
+        ADD_FAILURE() << "a missing file must fail";
+    } catch (const InputError& error) {
+        EXPECT_NE(std::string(error.what()).find(missing.string()), std::string::npos) << error.what();
+        EXPECT_NE(std::string(error.what()).find("not found"), std::string::npos) << error.what();
+    }
+    EXPECT_THROW(load_scene(folder), InputError);   // a directory
+    fs::remove_all(folder);
+}
+
+}  // namespace
+}  // namespace volcast::scene
