@@ -62,9 +62,8 @@ void plain_march(benchmark::State& state) {
     render::Renderer renderer(ctx, v, s.transfer_function, s.render, s.camera.projection);
     const std::uint64_t samples = renderer.count_samples(s.camera);
     render::GpuVolume gv = render::upload_volume(ctx, v);
-    const auto table = render::make_transfer_table(s.transfer_function, 2);
-    const auto params_value = render::make_params(s.camera, s.render, v.extent(), renderer.step_world(), 0.0,
-                                                  s.transfer_function.opacity_unit, gv, table);
+    const auto table = render::make_step_table(s.transfer_function, 2, 0.5);
+    const auto params_value = render::make_params(s.camera, s.render, v.extent(), renderer.step_world(), 0.0, gv, table);
     gpu::Buffer params(ctx, sizeof params_value, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     std::memcpy(params.mapped(), &params_value, sizeof params_value);
     gpu::ImageDesc out_desc;

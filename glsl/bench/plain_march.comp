@@ -26,7 +26,7 @@ void main() {
         vec3 tc_dir = ray.dir * p.inv_extent.xyz;
         uint steps = uint(ceil((t1 - t0) / p.march.x));
         for (uint i = 0u; i < steps; ++i)
-            sum += texture(volume_texture, tc_origin + min(t0 + (float(i) + 0.5) * p.march.x, t1) * tc_dir).r;
+            sum += textureLod(volume_texture, tc_origin + min(t0 + (float(i) + 0.5) * p.march.x, t1) * tc_dir, 0.0).r;
     }
     imageStore(output_image, ivec2(pixel), vec4(sum));
 }

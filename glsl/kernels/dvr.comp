@@ -3,7 +3,8 @@
 // Midpoint quadrature: the chord is cut into steps of length h (the last one shorter, ending exactly at
 // the box exit); each step is classified once at its centre and integrated exactly as a homogeneous
 // segment: it transmits f = exp(-kappa h) and emits rgb (1 - f). Exact for a homogeneous medium
-// (I = rgb (1 - exp(-kappa L))) and second order in h otherwise. One volume fetch per step.
+// (I = rgb (1 - exp(-kappa L))) and second order in h otherwise. Per sample: one volume fetch, one
+// table lookup, a handful of multiply-adds.
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/layout.h"
@@ -13,10 +14,8 @@
 layout(local_size_x_id = VC_SPEC_LOCAL_SIZE_X, local_size_y_id = VC_SPEC_LOCAL_SIZE_Y) in;
 layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 layout(constant_id = VC_SPEC_EARLY_TERMINATION) const bool EARLY_TERMINATION = true;
-layout(constant_id = VC_SPEC_TF_SEGMENTS) const int TF_SEGMENTS = 0;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { DvrParams p; };
-layout(std140, binding = VC_BINDING_TF_SEGMENTS) uniform Segments { TfSegments tf; };
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
@@ -38,20 +37,21 @@ void main() {
         vec3 tc_dir = ray.dir * p.inv_extent.xyz;
         float h = p.march.x;
         float chord = t1 - t0;
-        uint full_steps = uint(chord / h);
+        uint full_steps = uint(chord * p.march.w);
+        // textureLod, not texture: with an explicit level lavapipe skips its level-of-detail work
+        // (measured 10-15% of the frame).
         for (uint i = 0u; i < full_steps; ++i) {
-            vec4 c = classify(texture(volume_texture, tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir).r);
-            float f = exp2(-c.w * h);
-            radiance += (transmittance * (1.0 - f)) * c.rgb;
-            transmittance *= f;
+            vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir, 0.0).r);
+            radiance += transmittance * step.rgb;
+            transmittance *= step.w;
             if (EARLY_TERMINATION && transmittance < p.march.y) break;
         }
         float rest = chord - float(full_steps) * h;
         if (rest > 0.0 && !(EARLY_TERMINATION && transmittance < p.march.y)) {
-            vec4 c = classify(texture(volume_texture, tc_origin + (t1 - 0.5 * rest) * tc_dir).r);
-            float f = exp2(-c.w * rest);
-            radiance += (transmittance * (1.0 - f)) * c.rgb;
-            transmittance *= f;
+            vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t1 - 0.5 * rest) * tc_dir, 0.0).r);
+            step = shorten_step(step, rest);
+            radiance += transmittance * step.rgb;
+            transmittance *= step.w;
         }
     }
     imageStore(output_image, ivec2(pixel),

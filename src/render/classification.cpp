@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 #include <glm/common.hpp>
 
@@ -28,7 +27,7 @@ double extinction(const scene::TransferFunction& tf, double alpha) {
     return -std::log1p(-a) / tf.opacity_unit;
 }
 
-TransferTable make_transfer_table(const scene::TransferFunction& tf, std::size_t resolution) {
+TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step) {
     TransferTable table;
     table.first_value = tf.points.front().value;
     table.last_value = tf.points.back().value;
@@ -38,7 +37,8 @@ TransferTable make_transfer_table(const scene::TransferFunction& tf, std::size_t
     for (std::size_t i = 0; i < n; ++i) {
         const double v = n > 1 ? table.first_value + range * double(i) / double(n - 1) : table.first_value;
         const glm::dvec4 c = evaluate_transfer_function(tf, v);
-        table.entries[i] = glm::vec4(glm::dvec3(c), extinction(tf, c.a) / std::numbers::ln2);
+        const double f = std::exp(-extinction(tf, c.a) * step);
+        table.entries[i] = glm::vec4(glm::dvec3(c) * (1.0 - f), f);
     }
     if (n > 1) {
         // Entry i holds value first + i * range / (n-1).
@@ -49,24 +49,6 @@ TransferTable make_transfer_table(const scene::TransferFunction& tf, std::size_t
         table.coordinate_offset = 0.0;
     }
     return table;
-}
-
-TransferPieces transfer_pieces(const scene::TransferFunction& tf) {
-    TransferPieces out;
-    const auto& pts = tf.points;
-    out.base = glm::dvec4(pts.front().rgb, pts.front().alpha);
-    const double range = pts.back().value - pts.front().value;
-    const double step_width = 1e-7 * std::max({range, std::abs(pts.front().value), 1e-30});
-    for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
-        TransferPiece piece;
-        piece.start = pts[i].value;
-        const double width = pts[i + 1].value - pts[i].value;
-        piece.inv_width = 1.0 / (width > 0.0 ? width : step_width);
-        piece.shift = width > 0.0 ? 0.0 : 1.0;
-        piece.delta = glm::dvec4(pts[i + 1].rgb, pts[i + 1].alpha) - glm::dvec4(pts[i].rgb, pts[i].alpha);
-        out.pieces.push_back(piece);
-    }
-    return out;
 }
 
 double max_emission(const scene::TransferFunction& tf) {

@@ -17,32 +17,22 @@ glm::dvec4 evaluate_transfer_function(const scene::TransferFunction& tf, double 
 // Extinction per world unit: -ln(1 - a) / opacity_unit, a clamped to 1 - 1e-6.
 double extinction(const scene::TransferFunction& tf, double alpha);
 
-// The TF as a sum of clamped linear ramps over data values, for exact evaluation in the kernel:
-// rgba(v) = base + sum_i clamp((v - start_i) * inv_width_i + shift_i, 0, 1) * delta_i.
-struct TransferPiece {
-    double start = 0.0;       // data value where the piece starts
-    double inv_width = 0.0;   // 1 / (end - start); a step gets a ramp 1e-7 of the range wide
-    double shift = 0.0;       // 1 for a step, so the later point wins at the step value itself
-    glm::dvec4 delta{0.0};    // rgba change across the piece
-};
-struct TransferPieces {
-    glm::dvec4 base{0.0};     // rgba of the first point
-    std::vector<TransferPiece> pieces;
-};
-TransferPieces transfer_pieces(const scene::TransferFunction& tf);
-
+// One march step of length h through a homogeneous medium, tabulated over data values: entry i holds
+// (rgb (1 - f), f) with f = exp(-kappa h) at value first + i * (last - first) / (n - 1). The kernel
+// looks up the nearest entry, so a value is off by at most half an entry: with 65536 entries that is
+// 8e-6 of the TF's range, far below what a float march resolves.
 struct TransferTable {
-    std::vector<glm::vec4> entries;   // (rgb, -log2(1 - a) / opacity_unit) at evenly spaced data values
+    std::vector<glm::vec4> entries;
     double first_value = 0.0;         // data value at entry 0
     double last_value = 0.0;          // data value at the last entry
-    // Fractional entry index of a data value: x = value * coordinate_scale + coordinate_offset, clamped
-    // to [0, n-1] and interpolated linearly between entries floor(x) and floor(x) + 1.
+    // Fractional entry index of a data value: x = value * coordinate_scale + coordinate_offset; the
+    // nearest entry is round(x) clamped to [0, n-1].
     double coordinate_scale = 0.0;
     double coordinate_offset = 0.0;
 };
 
-// `resolution` entries across [first point value, last point value].
-TransferTable make_transfer_table(const scene::TransferFunction& tf, std::size_t resolution);
+// `resolution` entries across [first point value, last point value], for steps of `step` world units.
+TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step);
 
 // The largest emitted colour component of the TF (bounds what one unit of opacity can contribute).
 double max_emission(const scene::TransferFunction& tf);

@@ -18,9 +18,8 @@ namespace volcast::render {
 namespace {
 
 constexpr std::uint32_t kLocalSize = 8;
-// Entries in the TF table across the TF's value range: a kink falls between entries at most 1/4095 of
-// the range away from where it should be; finer tables buy nothing visible and cost cache.
-constexpr std::size_t kTableResolution = 4096;
+// Entries in the step table across the TF's value range (see TransferTable): 1 MiB, nearest lookup.
+constexpr std::size_t kTableResolution = 65536;
 
 struct CameraBasis {
     glm::dvec3 forward, right, true_up;
@@ -57,22 +56,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     volume_ = upload_volume(context, volume);
 
-    table_ = make_transfer_table(tf, kTableResolution);
-    opacity_unit_ = tf.opacity_unit;
-    const TransferPieces pieces = transfer_pieces(tf);
-    tf_segments_ = pieces.pieces.size() <= VC_MAX_TF_SEGMENTS ? std::uint32_t(pieces.pieces.size()) : 0u;
-    gpu_layout::TfSegments segments{};
-    segments.base = glm::vec4(pieces.base);
-    for (std::uint32_t i = 0; i < tf_segments_; ++i) {
-        // Fold texel -> data value into each ramp, in double, so the kernel does one fma per piece.
-        const TransferPiece& piece = pieces.pieces[i];
-        segments.ramp[i] = glm::vec4(float(volume_.value_scale * piece.inv_width),
-                                     float((volume_.value_offset - piece.start) * piece.inv_width + piece.shift),
-                                     0.0f, 0.0f);
-        segments.delta[i] = glm::vec4(piece.delta);
-    }
-    segments_ = gpu::Buffer(context, sizeof segments, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-    std::memcpy(segments_.mapped(), &segments, sizeof segments);
+    table_ = make_step_table(tf, kTableResolution, step_world_);
+
     table_buffer_ = gpu::Buffer(context, table_.entries.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     std::memcpy(table_buffer_.mapped(), table_.entries.data(), table_.entries.size() * sizeof(glm::vec4));
 
@@ -88,28 +73,25 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     readback_ = gpu::Buffer(context, VkDeviceSize(settings.width) * settings.height * sizeof(glm::vec4),
                             VK_BUFFER_USAGE_TRANSFER_DST_BIT);
 
-    const std::array<VkDescriptorType, 5> bindings = {
+    const std::array<VkDescriptorType, 4> bindings = {
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
         VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,  // VC_BINDING_VOLUME
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_TF_TABLE
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_OUTPUT
-        VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_TF_SEGMENTS
     };
     static_assert(VC_BINDING_PARAMS == 0 && VC_BINDING_VOLUME == 1 && VC_BINDING_TF_TABLE == 2 &&
-                  VC_BINDING_OUTPUT == 3 && VC_BINDING_TF_SEGMENTS == 4);
-    const std::array<gpu::SpecializationConstant, 5> constants = {{
+                  VC_BINDING_OUTPUT == 3);
+    const std::array<gpu::SpecializationConstant, 4> constants = {{
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
         {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
         {VC_SPEC_ORTHOGRAPHIC, variant_.projection == scene::Projection::orthographic ? 1u : 0u},
         {VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u},
-        {VC_SPEC_TF_SEGMENTS, tf_segments_},
     }};
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, shaders::dvr, bindings, constants);
     pipeline_->bind_buffer(VC_BINDING_PARAMS, params_);
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image);
     pipeline_->bind_buffer(VC_BINDING_TF_TABLE, table_buffer_);
     pipeline_->bind_storage_image(VC_BINDING_OUTPUT, output_image_);
-    pipeline_->bind_buffer(VC_BINDING_TF_SEGMENTS, segments_);
 
     if (context.timestamps_supported()) {
         VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
@@ -139,7 +121,7 @@ Renderer::~Renderer() {
 
 gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                   glm::dvec3 extent, double step_world, double early_termination,
-                                  double opacity_unit, const GpuVolume& volume, const TransferTable& table) {
+                                  const GpuVolume& volume, const TransferTable& table) {
     const CameraBasis b = basis_of(camera, settings.width, settings.height);
     gpu_layout::DvrParams p{};
     p.eye = glm::vec4(glm::vec3(camera.eye), 0.0f);
@@ -149,21 +131,21 @@ gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::Rend
     p.box_min = glm::vec4(glm::vec3(-extent * 0.5), 0.0f);
     p.box_max = glm::vec4(glm::vec3(extent * 0.5), 0.0f);
     p.inv_extent = glm::vec4(glm::vec3(1.0 / extent), 0.0f);
-    // texel -> data value -> table coordinate, folded in double precision.
+    // texel -> data value -> table index, folded in double precision; + 0.5 so truncation rounds.
     const double to_table_scale = volume.value_scale * table.coordinate_scale;
-    const double to_table_offset = volume.value_offset * table.coordinate_scale + table.coordinate_offset;
+    const double to_table_offset = volume.value_offset * table.coordinate_scale + table.coordinate_offset + 0.5;
     p.classify = glm::vec4(float(to_table_scale), float(to_table_offset), float(volume.value_scale),
                            float(volume.value_offset));
     p.background = glm::vec4(settings.background);
-    p.march = glm::vec4(float(step_world), float(early_termination), float(table.entries.size() - 1),
-                        float(1.0 / opacity_unit));
+    p.march = glm::vec4(float(step_world), float(early_termination), float(double(table.entries.size()) - 0.5),
+                        float(1.0 / step_world));
     p.image = glm::uvec4(settings.width, settings.height, 0u, 0u);
     return p;
 }
 
 void Renderer::write_params(const scene::Camera& camera) {
     const gpu_layout::DvrParams p =
-        make_params(camera, settings_, extent_, step_world_, early_termination_, opacity_unit_, volume_, table_);
+        make_params(camera, settings_, extent_, step_world_, early_termination_, volume_, table_);
     std::memcpy(params_.mapped(), &p, sizeof p);
 }
 

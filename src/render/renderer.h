@@ -33,7 +33,7 @@ struct KernelVariant {
 // The parameter block for one frame: camera basis in double precision, then rounded once to float.
 gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                   glm::dvec3 extent, double step_world, double early_termination,
-                                  double opacity_unit, const GpuVolume& volume, const TransferTable& table);
+                                  const GpuVolume& volume, const TransferTable& table);
 
 class Renderer {
 public:
@@ -49,7 +49,6 @@ public:
     const KernelVariant& variant() const { return variant_; }
     double early_termination() const { return early_termination_; }
     double step_world() const { return step_world_; }
-    std::uint32_t tf_segments() const { return tf_segments_; }
 
     // Samples the kernel takes for this camera without early termination (host-side count of the same
     // chords and steps), for throughput figures.
@@ -67,9 +66,6 @@ private:
     GpuVolume volume_;
     TransferTable table_;
     gpu::Buffer table_buffer_;
-    gpu::Buffer segments_;
-    double opacity_unit_ = 1.0;
-    std::uint32_t tf_segments_ = 0;   // TF pieces evaluated exactly; 0 = the kernel reads the table
     gpu::Image output_image_;
     gpu::Buffer params_;
     gpu::Buffer readback_;

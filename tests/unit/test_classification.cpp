@@ -34,16 +34,25 @@ TEST(Classification, ExtinctionFollowsContractWithClamp) {
     EXPECT_NEAR(render::extinction(tf, 1.0), -std::log(1e-6) / 2.0, 1e-9);
 }
 
-TEST(Classification, TableCoordinatesHitEntries) {
+TEST(Classification, StepTableHoldsOneHomogeneousStepPerValue) {
     const auto tf = ramp();
-    const auto table = render::make_transfer_table(tf, 201);
+    const double h = 0.5;
+    const auto table = render::make_step_table(tf, 201, h);
     ASSERT_EQ(table.entries.size(), 201u);
     // Entry i holds value i (range 0..200).
     for (int i : {0, 37, 150, 200}) EXPECT_NEAR(i * table.coordinate_scale + table.coordinate_offset, i, 1e-12);
     const auto c = render::evaluate_transfer_function(tf, 150);
-    const double w = render::extinction(tf, c.a) / std::log(2.0);
-    EXPECT_NEAR(table.entries[150].w, w, 1e-5 * w);
-    EXPECT_NEAR(table.entries[150].x, c.r, 1e-6);
+    const double f = std::exp(-render::extinction(tf, c.a) * h);
+    EXPECT_NEAR(table.entries[150].w, f, 1e-7);
+    EXPECT_NEAR(table.entries[150].x, c.r * (1.0 - f), 1e-6);
+    EXPECT_FLOAT_EQ(table.entries[0].w, 1.0f);   // transparent: transmits everything, emits nothing
+    EXPECT_FLOAT_EQ(table.entries[0].x, 0.0f);
+    // A single-valued TF still gives a usable (constant) table.
+    scene::TransferFunction flat;
+    flat.points = {{5, {1, 1, 1}, 0.5}};
+    const auto one = render::make_step_table(flat, 65536, h);
+    ASSERT_EQ(one.entries.size(), 1u);
+    EXPECT_EQ(one.coordinate_scale, 0.0);
 }
 
 TEST(Classification, DefaultEarlyTerminationBoundsTheError) {
@@ -54,21 +63,4 @@ TEST(Classification, DefaultEarlyTerminationBoundsTheError) {
     EXPECT_GT(eps, 0.0);
     s.early_termination = 0.0;
     EXPECT_EQ(render::early_termination_threshold(tf, s), 0.0);
-}
-
-TEST(Classification, PiecesReproduceTheTransferFunction) {
-    const auto tf = ramp();
-    const auto pieces = render::transfer_pieces(tf);
-    ASSERT_EQ(pieces.pieces.size(), 3u);
-    auto eval = [&](double v) {
-        glm::dvec4 rgba = pieces.base;
-        for (const auto& p : pieces.pieces)
-            rgba += std::clamp((v - p.start) * p.inv_width + p.shift, 0.0, 1.0) * p.delta;
-        return rgba;
-    };
-    for (double v : {-10.0, 0.0, 12.5, 50.0, 99.0, 99.99, 100.0, 100.5, 150.0, 200.0, 300.0}) {
-        const auto want = render::evaluate_transfer_function(tf, v);
-        const auto got = eval(v);
-        for (int c = 0; c < 4; ++c) EXPECT_NEAR(got[c], want[c], 1e-9) << "value " << v << " channel " << c;
-    }
 }
