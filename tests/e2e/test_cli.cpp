@@ -159,8 +159,10 @@ TEST_F(Cli, DemoHeadRenders) {
     EXPECT_EQ(in->spec().width, 512);
     std::vector<unsigned char> px(512 * 512 * 4);
     ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px.data()));
+    // The demo composites over an opaque dark background: the head is where the frame is bright.
     std::size_t covered = 0;
-    for (std::size_t i = 3; i < px.size(); i += 4) covered += px[i] > 128;
+    for (std::size_t i = 0; i < px.size(); i += 4) covered += px[i] > 100;
+    EXPECT_EQ(px[3], 255) << "opaque background";
     EXPECT_GT(covered, 512u * 512u / 10u) << "the head should fill a good part of the frame";
     EXPECT_LT(covered, 512u * 512u * 9u / 10u);
 }
