@@ -22,8 +22,9 @@ struct CliResult {
     std::string output;   // stdout and stderr together
 };
 
-CliResult run(const std::string& args) {
-    const std::string command = std::string(VOLCAST_CLI) + " " + args + " 2>&1";
+// `env` is prefixed to the command line, e.g. "VK_ICD_FILENAMES=/nowhere.json".
+CliResult run(const std::string& args, const std::string& env = "") {
+    const std::string command = (env.empty() ? "" : "env " + env + " ") + std::string(VOLCAST_CLI) + " " + args + " 2>&1";
     CliResult r;
     FILE* pipe = popen(command.c_str(), "r");
     if (!pipe) return r;
@@ -264,5 +265,24 @@ TEST_F(Cli, NoMatchingDeviceIsARuntimeError) {
     const CliResult r = run("render --device no-such-device-anywhere " + file.string());
     EXPECT_EQ(r.code, 1) << r.output;
     EXPECT_NE(r.output.find("volcast devices"), std::string::npos) << r.output;
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, NoVulkanDriverIsARuntimeErrorThatSaysWhatToDo) {
+    const auto file = write("s.json", scene(kBlobs));
+    // An ICD list that names no driver: the loader then finds no Vulkan implementation at all.
+    const std::string no_driver = "VK_ICD_FILENAMES=" + (dir_ / "no-such-icd.json").string() +
+                                  " VK_DRIVER_FILES=" + (dir_ / "no-such-icd.json").string();
+    const CliResult r = run("render " + file.string(), no_driver);
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("mesa-vulkan-drivers"), std::string::npos) << r.output;
+    EXPECT_TRUE(out_is_empty());
+    EXPECT_EQ(run("devices", no_driver).code, 1);
+}
+
+TEST_F(Cli, UnreadableVolumeFile) {
+    fs::create_directories(dir_ / "folder.raw");   // exists, but is no file
+    const auto file = write("s.json", scene(R"({"file": "folder.raw", "dims": [4, 4, 4], "type": "uint8"})"));
+    expect_input_error(run("render " + file.string()), {"folder.raw"});
     EXPECT_TRUE(out_is_empty());
 }

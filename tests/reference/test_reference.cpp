@@ -572,29 +572,5 @@ TEST(General, NoNaNOnGrazingAndInsideCameras) {
 
 // A brain-sized render for timing, not part of the regular run:
 //   ./test_reference --gtest_also_run_disabled_tests --gtest_filter='*Speed*'
-TEST(DISABLED_Speed, Brain181x217x181At128) {
-    const auto vol = make_volume({181, 217, 181}, {1, 1, 1}, [](glm::dvec3 p) {
-        const double r = glm::length(p / glm::dvec3(80, 95, 80));
-        return std::max(0.0, 1 - r) * (1 + 0.3 * std::sin(p.x / 7) * std::cos(p.y / 5) * std::sin(p.z / 9));
-    });
-    TransferFunction tf;
-    tf.points = {ControlPoint{0.05, {0, 0, 0}, 0}, ControlPoint{0.2, {1, 0.6, 0.4}, 0.02},
-                 ControlPoint{0.5, {1, 1, 0.8}, 0.1}, ControlPoint{1.0, {1, 1, 1}, 0.4}};
-    tf.opacity_unit = 1;
-    Camera cam = looking({300, -400, 200}, {0, 0, 0}, {0, 0, 1}, Projection::perspective);
-    cam.fov_y_degrees = 30;
-    RenderSettings settings;
-    settings.width = settings.height = 128;
-    const Field field(vol);
-    const auto start = std::chrono::steady_clock::now();
-    const Frame f = render_dvr(cam, tf, settings, field);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    double mean_alpha = 0;
-    for (const glm::vec4& c : f.rgba) mean_alpha += c.a;
-    std::printf("128x128 of 181x217x181: %.2f s (2 threads), mean alpha %.3f\n", seconds,
-                mean_alpha / f.rgba.size());
-    EXPECT_GT(mean_alpha, 0);
-}
-
 }  // namespace
 }  // namespace volcast::reference
