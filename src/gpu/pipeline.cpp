@@ -10,6 +10,15 @@ ComputePipeline::ComputePipeline(Context& context, std::span<const std::uint32_t
                                  std::span<const VkDescriptorType> bindings,
                                  std::span<const SpecializationConstant> constants)
     : device_(context.device()), bindings_(bindings.begin(), bindings.end()) {
+    try {
+        build(spirv, constants);
+    } catch (...) {
+        release();
+        throw;
+    }
+}
+
+void ComputePipeline::build(std::span<const std::uint32_t> spirv, std::span<const SpecializationConstant> constants) {
     VkShaderModuleCreateInfo module_info{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     module_info.codeSize = spirv.size_bytes();
     module_info.pCode = spirv.data();
@@ -63,12 +72,19 @@ ComputePipeline::ComputePipeline(Context& context, std::span<const std::uint32_t
     check(vkAllocateDescriptorSets(device_, &alloc, &set_), "vkAllocateDescriptorSets");
 }
 
-ComputePipeline::~ComputePipeline() {
+ComputePipeline::~ComputePipeline() { release(); }
+
+void ComputePipeline::release() {
     if (pool_) vkDestroyDescriptorPool(device_, pool_, nullptr);
     if (pipeline_) vkDestroyPipeline(device_, pipeline_, nullptr);
     if (layout_) vkDestroyPipelineLayout(device_, layout_, nullptr);
     if (set_layout_) vkDestroyDescriptorSetLayout(device_, set_layout_, nullptr);
     if (module_) vkDestroyShaderModule(device_, module_, nullptr);
+    pool_ = VK_NULL_HANDLE;
+    pipeline_ = VK_NULL_HANDLE;
+    layout_ = VK_NULL_HANDLE;
+    set_layout_ = VK_NULL_HANDLE;
+    module_ = VK_NULL_HANDLE;
 }
 
 void ComputePipeline::bind_buffer(std::uint32_t binding, const Buffer& buffer) {

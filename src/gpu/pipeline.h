@@ -35,6 +35,9 @@ public:
                          std::uint32_t groups_z = 1) const;
 
 private:
+    void build(std::span<const std::uint32_t> spirv, std::span<const SpecializationConstant> constants);
+    void release();   // destroys what exists; safe on a partly built pipeline
+
     VkDevice device_;
     std::vector<VkDescriptorType> bindings_;
     VkShaderModule module_ = VK_NULL_HANDLE;

@@ -25,25 +25,29 @@ bool format_supports(const Context& context, VkFormat format, VkFormatFeatureFla
 
 // ---- Buffer ----
 
-Buffer::Buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage)
+Buffer::Buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage, MemoryLocation location)
     : device_(context.device()), size_(size) {
+    const bool host_visible = location == MemoryLocation::host_visible;
     VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
     info.size = size;
-    info.usage = usage;
+    info.usage = host_visible ? usage : usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
     info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
     check(vkCreateBuffer(device_, &info, nullptr, &buffer_), "vkCreateBuffer");
     VkMemoryRequirements req;
     vkGetBufferMemoryRequirements(device_, buffer_, &req);
     VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     alloc.allocationSize = req.size;
-    alloc.memoryTypeIndex = context.memory_type(
-        req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
     try {
+        alloc.memoryTypeIndex = context.memory_type(
+            req.memoryTypeBits, host_visible ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+                                             : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
         check(vkAllocateMemory(device_, &alloc, nullptr, &memory_), "vkAllocateMemory (buffer)");
         check(vkBindBufferMemory(device_, buffer_, memory_, 0), "vkBindBufferMemory");
-        void* mapped = nullptr;
-        check(vkMapMemory(device_, memory_, 0, VK_WHOLE_SIZE, 0, &mapped), "vkMapMemory");
-        mapped_ = static_cast<std::byte*>(mapped);
+        if (host_visible) {
+            void* mapped = nullptr;
+            check(vkMapMemory(device_, memory_, 0, VK_WHOLE_SIZE, 0, &mapped), "vkMapMemory");
+            mapped_ = static_cast<std::byte*>(mapped);
+        }
     } catch (...) {
         release();
         throw;
@@ -51,6 +55,28 @@ Buffer::Buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage)
 }
 
 Buffer::~Buffer() { release(); }
+
+void Buffer::upload(Context& context, std::span<const std::byte> bytes) {
+    if (bytes.size() > size_) throw RuntimeError("internal: buffer upload larger than the buffer");
+    if (mapped_) {
+        std::memcpy(mapped_, bytes.data(), bytes.size());
+        return;
+    }
+    Buffer staging(context, bytes.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    std::memcpy(staging.mapped(), bytes.data(), bytes.size());
+    context.submit_and_wait([&](VkCommandBuffer cmd) {
+        const VkBufferCopy region{0, 0, bytes.size()};
+        vkCmdCopyBuffer(cmd, staging.handle(), buffer_, 1, &region);
+        VkBufferMemoryBarrier to_shader{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
+        to_shader.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        to_shader.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+        to_shader.srcQueueFamilyIndex = to_shader.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        to_shader.buffer = buffer_;
+        to_shader.size = VK_WHOLE_SIZE;
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
+                             1, &to_shader, 0, nullptr);
+    });
+}
 
 Buffer::Buffer(Buffer&& other) noexcept { *this = std::move(other); }
 

@@ -11,18 +11,26 @@
 
 namespace volcast::gpu {
 
-// A host-visible, coherent buffer: staging uploads, readbacks and uniform parameters.
+enum class MemoryLocation : std::uint8_t {
+    host_visible,   // mapped and coherent: staging, readbacks, parameters rewritten every frame
+    device_local,   // read by kernels many times per frame: filled once through upload()
+};
+
 class Buffer {
 public:
     Buffer() = default;
-    Buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage);
+    Buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage,
+           MemoryLocation location = MemoryLocation::host_visible);
     ~Buffer();
     Buffer(Buffer&& other) noexcept;
     Buffer& operator=(Buffer&& other) noexcept;
 
     VkBuffer handle() const { return buffer_; }
     VkDeviceSize size() const { return size_; }
-    std::byte* mapped() const { return mapped_; }
+    std::byte* mapped() const { return mapped_; }   // null for device-local memory
+
+    // Copies `bytes` to the start of the buffer (through a staging buffer when it is not mapped).
+    void upload(Context& context, std::span<const std::byte> bytes);
 
 private:
     void release();

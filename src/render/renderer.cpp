@@ -58,8 +58,9 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     table_ = make_step_table(tf, kTableResolution, step_world_);
 
-    table_buffer_ = gpu::Buffer(context, table_.entries.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    std::memcpy(table_buffer_.mapped(), table_.entries.data(), table_.entries.size() * sizeof(glm::vec4));
+    table_buffer_ = gpu::Buffer(context, table_.entries.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                gpu::MemoryLocation::device_local);
+    table_buffer_.upload(context, std::as_bytes(std::span(table_.entries)));
 
     gpu::ImageDesc out_desc;
     out_desc.type = VK_IMAGE_TYPE_2D;
