@@ -40,6 +40,11 @@ int run_render(const std::string& scene_file, const volcast::batch::JobOptions& 
                   scene.render.width, scene.render.height, result.timing.dispatch_ms, result.timing.total_ms,
                   msamples, result.timing.dispatch_ms > 0 ? msamples / (result.timing.dispatch_ms * 1e-3) : 0.0);
     volcast::log::info(std::string("rendered ") + line);
+    std::snprintf(line, sizeof line,
+                  "estimated error against the exact integral: RMS %.2g, max %.2g (+ at most %.2g from early "
+                  "termination)",
+                  result.error.rms, result.error.max, result.error.early_termination);
+    volcast::log::info(line);
     std::printf("%s\n", result.image.string().c_str());   // where the image went, for scripts
     return 0;
 }

@@ -23,7 +23,8 @@ layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_im
 #include "lib/classify.glsl"
 
 void main() {
-    uvec2 pixel = gl_GlobalInvocationID.xy;
+    // The image pixel this invocation renders: all of them, or every image.z-th for the error probe.
+    uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
     if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
 
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
@@ -54,6 +55,6 @@ void main() {
             transmittance *= step.w;
         }
     }
-    imageStore(output_image, ivec2(pixel),
+    imageStore(output_image, ivec2(gl_GlobalInvocationID.xy),
                vec4(radiance + transmittance * p.background.rgb, 1.0 - transmittance + transmittance * p.background.a));
 }

@@ -36,7 +36,7 @@ struct DvrParams {
     vec4 background;   // premultiplied RGBA composited under the volume
     vec4 march;        // x: step h (world units); y: early-termination transmittance;
                        // z: last table index + 0.5; w: 1 / h
-    uvec4 image;       // xy: output width, height
+    uvec4 image;       // xy: image width, height; z, w: pixel = invocation * z + w (probe grids)
 };
 
 #ifdef __cplusplus

@@ -28,6 +28,16 @@ std::string settings_json(const scene::Scene& scene, const render::Renderer& ren
     return j.dump();
 }
 
+std::string error_json(const render::ErrorEstimate& e) {
+    nlohmann::json j;
+    j["rms"] = e.rms;
+    j["max"] = e.max;
+    j["early_termination_bound"] = e.early_termination;
+    j["probe_pixels"] = e.pixels;
+    j["method"] = "step halving on one pixel per 8x8 block, Richardson-extrapolated (second-order march)";
+    return j.dump();
+}
+
 }  // namespace
 
 std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume) {
@@ -55,7 +65,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     JobResult result;
     result.device = device.name + " / " + device.driver;
     result.scene_hash = scene_hash(scene, volume);
-    Frame frame = renderer.render(scene.camera, &result.timing);
+    Frame frame = renderer.render(scene.camera, &result.timing, &result.error);
     result.samples = renderer.count_samples(scene.camera);
 
     if (options.validation) {
@@ -71,7 +81,8 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     write.metadata = {{"version", VOLCAST_VERSION},
                       {"device", result.device},
                       {"scene_hash", result.scene_hash},
-                      {"settings", settings_json(scene, renderer)}};
+                      {"settings", settings_json(scene, renderer)},
+                      {"error_estimate", error_json(result.error)}};
     output::write_image(frame, result.image, write);
     return result;
 }

@@ -22,6 +22,7 @@ struct JobResult {
     std::filesystem::path image;
     std::string device;
     render::FrameTiming timing;
+    render::ErrorEstimate error;
     std::uint64_t samples = 0;
     std::string scene_hash;
 };

@@ -8,17 +8,18 @@ namespace volcast::gpu {
 
 ComputePipeline::ComputePipeline(Context& context, std::span<const std::uint32_t> spirv,
                                  std::span<const VkDescriptorType> bindings,
-                                 std::span<const SpecializationConstant> constants)
+                                 std::span<const SpecializationConstant> constants, std::uint32_t set_count)
     : device_(context.device()), bindings_(bindings.begin(), bindings.end()) {
     try {
-        build(spirv, constants);
+        build(spirv, constants, set_count);
     } catch (...) {
         release();
         throw;
     }
 }
 
-void ComputePipeline::build(std::span<const std::uint32_t> spirv, std::span<const SpecializationConstant> constants) {
+void ComputePipeline::build(std::span<const std::uint32_t> spirv, std::span<const SpecializationConstant> constants,
+                            std::uint32_t set_count) {
     VkShaderModuleCreateInfo module_info{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     module_info.codeSize = spirv.size_bytes();
     module_info.pCode = spirv.data();
@@ -59,17 +60,19 @@ void ComputePipeline::build(std::span<const std::uint32_t> spirv, std::span<cons
           "vkCreateComputePipelines");
 
     std::vector<VkDescriptorPoolSize> sizes;
-    for (const auto& [type, count] : type_counts) sizes.push_back({type, count});
+    for (const auto& [type, count] : type_counts) sizes.push_back({type, count * set_count});
     VkDescriptorPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    pool_info.maxSets = 1;
+    pool_info.maxSets = set_count;
     pool_info.poolSizeCount = std::uint32_t(sizes.size());
     pool_info.pPoolSizes = sizes.data();
     check(vkCreateDescriptorPool(device_, &pool_info, nullptr, &pool_), "vkCreateDescriptorPool");
     VkDescriptorSetAllocateInfo alloc{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
     alloc.descriptorPool = pool_;
-    alloc.descriptorSetCount = 1;
-    alloc.pSetLayouts = &set_layout_;
-    check(vkAllocateDescriptorSets(device_, &alloc, &set_), "vkAllocateDescriptorSets");
+    const std::vector<VkDescriptorSetLayout> layouts(set_count, set_layout_);
+    alloc.descriptorSetCount = set_count;
+    alloc.pSetLayouts = layouts.data();
+    sets_.resize(set_count);
+    check(vkAllocateDescriptorSets(device_, &alloc, sets_.data()), "vkAllocateDescriptorSets");
 }
 
 ComputePipeline::~ComputePipeline() { release(); }
@@ -87,44 +90,38 @@ void ComputePipeline::release() {
     module_ = VK_NULL_HANDLE;
 }
 
-void ComputePipeline::bind_buffer(std::uint32_t binding, const Buffer& buffer) {
-    VkDescriptorBufferInfo info{buffer.handle(), 0, VK_WHOLE_SIZE};
+void ComputePipeline::write(std::uint32_t set, std::uint32_t binding, const VkDescriptorImageInfo* image,
+                            const VkDescriptorBufferInfo* buffer) {
     VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    write.dstSet = set_;
+    write.dstSet = sets_.at(set);
     write.dstBinding = binding;
     write.descriptorCount = 1;
     write.descriptorType = bindings_.at(binding);
-    write.pBufferInfo = &info;
+    write.pImageInfo = image;
+    write.pBufferInfo = buffer;
     vkUpdateDescriptorSets(device_, 1, &write, 0, nullptr);
 }
 
-void ComputePipeline::bind_sampled_image(std::uint32_t binding, const Image& image) {
-    VkDescriptorImageInfo info{image.sampler(), image.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    write.dstSet = set_;
-    write.dstBinding = binding;
-    write.descriptorCount = 1;
-    write.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    write.pImageInfo = &info;
-    vkUpdateDescriptorSets(device_, 1, &write, 0, nullptr);
+void ComputePipeline::bind_buffer(std::uint32_t binding, const Buffer& buffer, std::uint32_t set) {
+    const VkDescriptorBufferInfo info{buffer.handle(), 0, VK_WHOLE_SIZE};
+    write(set, binding, nullptr, &info);
 }
 
-void ComputePipeline::bind_storage_image(std::uint32_t binding, const Image& image) {
-    VkDescriptorImageInfo info{VK_NULL_HANDLE, image.view(), VK_IMAGE_LAYOUT_GENERAL};
-    VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    write.dstSet = set_;
-    write.dstBinding = binding;
-    write.descriptorCount = 1;
-    write.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
-    write.pImageInfo = &info;
-    vkUpdateDescriptorSets(device_, 1, &write, 0, nullptr);
+void ComputePipeline::bind_sampled_image(std::uint32_t binding, const Image& image, std::uint32_t set) {
+    const VkDescriptorImageInfo info{image.sampler(), image.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    write(set, binding, &info, nullptr);
+}
+
+void ComputePipeline::bind_storage_image(std::uint32_t binding, const Image& image, std::uint32_t set) {
+    const VkDescriptorImageInfo info{VK_NULL_HANDLE, image.view(), VK_IMAGE_LAYOUT_GENERAL};
+    write(set, binding, &info, nullptr);
 }
 
 void ComputePipeline::record_dispatch(VkCommandBuffer cmd, std::uint32_t groups_x, std::uint32_t groups_y,
-                                      std::uint32_t groups_z) const {
+                                      std::uint32_t set) const {
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
-    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
-    vkCmdDispatch(cmd, groups_x, groups_y, groups_z);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &sets_.at(set), 0, nullptr);
+    vkCmdDispatch(cmd, groups_x, groups_y, 1);
 }
 
 }  // namespace volcast::gpu

@@ -1,6 +1,7 @@
 #pragma once
-// A compute pipeline with its descriptor set: SPIR-V plus specialization constants in, a dispatchable
-// object out. The binding list is the kernel's interface; the caller keeps its meaning.
+// A compute pipeline with its descriptor sets: SPIR-V plus specialization constants in, a dispatchable
+// object out. The binding list is the kernel's interface; the caller keeps its meaning. Several sets
+// let one pipeline run over different resources (a frame and its error probe) without recompiling.
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -21,21 +22,24 @@ class ComputePipeline {
 public:
     ComputePipeline(Context& context, std::span<const std::uint32_t> spirv,
                     std::span<const VkDescriptorType> bindings,
-                    std::span<const SpecializationConstant> constants);
+                    std::span<const SpecializationConstant> constants, std::uint32_t set_count = 1);
     ~ComputePipeline();
     ComputePipeline(const ComputePipeline&) = delete;
     ComputePipeline& operator=(const ComputePipeline&) = delete;
 
-    void bind_buffer(std::uint32_t binding, const Buffer& buffer);
-    void bind_sampled_image(std::uint32_t binding, const Image& image);
-    void bind_storage_image(std::uint32_t binding, const Image& image);
+    void bind_buffer(std::uint32_t binding, const Buffer& buffer, std::uint32_t set = 0);
+    void bind_sampled_image(std::uint32_t binding, const Image& image, std::uint32_t set = 0);
+    void bind_storage_image(std::uint32_t binding, const Image& image, std::uint32_t set = 0);
 
-    // Binds the pipeline and its set and records the dispatch.
+    // Binds the pipeline and set `set` and records a 2-D dispatch.
     void record_dispatch(VkCommandBuffer cmd, std::uint32_t groups_x, std::uint32_t groups_y,
-                         std::uint32_t groups_z = 1) const;
+                         std::uint32_t set = 0) const;
 
 private:
-    void build(std::span<const std::uint32_t> spirv, std::span<const SpecializationConstant> constants);
+    void build(std::span<const std::uint32_t> spirv, std::span<const SpecializationConstant> constants,
+               std::uint32_t set_count);
+    void write(std::uint32_t set, std::uint32_t binding, const VkDescriptorImageInfo* image,
+               const VkDescriptorBufferInfo* buffer);
     void release();   // destroys what exists; safe on a partly built pipeline
 
     VkDevice device_;
@@ -45,7 +49,7 @@ private:
     VkPipelineLayout layout_ = VK_NULL_HANDLE;
     VkPipeline pipeline_ = VK_NULL_HANDLE;
     VkDescriptorPool pool_ = VK_NULL_HANDLE;
-    VkDescriptorSet set_ = VK_NULL_HANDLE;
+    std::vector<VkDescriptorSet> sets_;
 };
 
 }  // namespace volcast::gpu

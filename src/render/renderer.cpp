@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
@@ -18,6 +19,9 @@ namespace volcast::render {
 namespace {
 
 constexpr std::uint32_t kLocalSize = 8;
+// The error probe renders one pixel per kProbeStride x kProbeStride block: 1/64 of the pixels at twice
+// the samples, about 3% of a frame.
+constexpr std::uint32_t kProbeStride = 8;
 // Entries in the step table across the TF's value range (see TransferTable): 1 MiB, nearest lookup.
 constexpr std::size_t kTableResolution = 65536;
 
@@ -52,27 +56,10 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
     step_world_ = settings.step * min_spacing;
     early_termination_ = early_termination_threshold(tf, settings);
+    max_emission_ = max_emission(tf);
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
 
     volume_ = upload_volume(context, volume);
-
-    table_ = make_step_table(tf, kTableResolution, step_world_);
-
-    table_buffer_ = gpu::Buffer(context, table_.entries.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                gpu::MemoryLocation::device_local);
-    table_buffer_.upload(context, std::as_bytes(std::span(table_.entries)));
-
-    gpu::ImageDesc out_desc;
-    out_desc.type = VK_IMAGE_TYPE_2D;
-    out_desc.format = VK_FORMAT_R32G32B32A32_SFLOAT;
-    out_desc.width = settings.width;
-    out_desc.height = settings.height;
-    out_desc.usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
-    output_image_ = gpu::Image(context, out_desc, false);
-
-    params_ = gpu::Buffer(context, sizeof(gpu_layout::DvrParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-    readback_ = gpu::Buffer(context, VkDeviceSize(settings.width) * settings.height * sizeof(glm::vec4),
-                            VK_BUFFER_USAGE_TRANSFER_DST_BIT);
 
     const std::array<VkDescriptorType, 4> bindings = {
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
@@ -88,11 +75,17 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         {VC_SPEC_ORTHOGRAPHIC, variant_.projection == scene::Projection::orthographic ? 1u : 0u},
         {VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u},
     }};
-    pipeline_ = std::make_unique<gpu::ComputePipeline>(context, shaders::dvr, bindings, constants);
-    pipeline_->bind_buffer(VC_BINDING_PARAMS, params_);
-    pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image);
-    pipeline_->bind_buffer(VC_BINDING_TF_TABLE, table_buffer_);
-    pipeline_->bind_storage_image(VC_BINDING_OUTPUT, output_image_);
+    pipeline_ = std::make_unique<gpu::ComputePipeline>(context, shaders::dvr, bindings, constants, 2);
+
+    frame_pass_.step_world = step_world_;
+    frame_pass_.grid = {1, 0, settings.width, settings.height};
+    init_pass(frame_pass_, tf, 0);
+    // The probe: the centre pixel of every 8x8 block (or the whole frame when it is smaller), half step.
+    const std::uint32_t stride = std::min({kProbeStride, settings.width, settings.height});
+    probe_pass_.step_world = 0.5 * step_world_;
+    probe_pass_.grid = {stride, stride / 2, (settings.width - stride / 2 + stride - 1) / stride,
+                        (settings.height - stride / 2 + stride - 1) / stride};
+    init_pass(probe_pass_, tf, 1);
 
     if (context.timestamps_supported()) {
         VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
@@ -103,17 +96,43 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     // Warm-up: a 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one.
     context_.submit_and_wait([&](VkCommandBuffer cmd) {
-        VkImageMemoryBarrier to_general{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-        to_general.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        to_general.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-        to_general.newLayout = VK_IMAGE_LAYOUT_GENERAL;
-        to_general.srcQueueFamilyIndex = to_general.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        to_general.image = output_image_.handle();
-        to_general.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
-                             nullptr, 0, nullptr, 1, &to_general);
-        pipeline_->record_dispatch(cmd, 1, 1);
+        for (const Pass* pass : {&frame_pass_, &probe_pass_}) {
+            VkImageMemoryBarrier to_general{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+            to_general.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+            to_general.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+            to_general.newLayout = VK_IMAGE_LAYOUT_GENERAL;
+            to_general.srcQueueFamilyIndex = to_general.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+            to_general.image = pass->output.handle();
+            to_general.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
+                                 nullptr, 0, nullptr, 1, &to_general);
+        }
+        pipeline_->record_dispatch(cmd, 1, 1, frame_pass_.set);
     });
+}
+
+void Renderer::init_pass(Pass& pass, const scene::TransferFunction& tf, std::uint32_t set) {
+    pass.set = set;
+    pass.table = make_step_table(tf, kTableResolution, pass.step_world);
+    pass.table_buffer = gpu::Buffer(context_, pass.table.entries.size() * sizeof(glm::vec4),
+                                    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryLocation::device_local);
+    pass.table_buffer.upload(context_, std::as_bytes(std::span(pass.table.entries)));
+
+    gpu::ImageDesc out_desc;
+    out_desc.type = VK_IMAGE_TYPE_2D;
+    out_desc.format = VK_FORMAT_R32G32B32A32_SFLOAT;
+    out_desc.width = pass.grid.width;
+    out_desc.height = pass.grid.height;
+    out_desc.usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+    pass.output = gpu::Image(context_, out_desc, false);
+    pass.params = gpu::Buffer(context_, sizeof(gpu_layout::DvrParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    pass.readback = gpu::Buffer(context_, VkDeviceSize(pass.grid.width) * pass.grid.height * sizeof(glm::vec4),
+                                VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+
+    pipeline_->bind_buffer(VC_BINDING_PARAMS, pass.params, set);
+    pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
+    pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer, set);
+    pipeline_->bind_storage_image(VC_BINDING_OUTPUT, pass.output, set);
 }
 
 Renderer::~Renderer() {
@@ -122,7 +141,7 @@ Renderer::~Renderer() {
 
 gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                   glm::dvec3 extent, double step_world, double early_termination,
-                                  const GpuVolume& volume, const TransferTable& table) {
+                                  const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid) {
     const CameraBasis b = basis_of(camera, settings.width, settings.height);
     gpu_layout::DvrParams p{};
     p.eye = glm::vec4(glm::vec3(camera.eye), 0.0f);
@@ -140,63 +159,67 @@ gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::Rend
     p.background = glm::vec4(settings.background);
     p.march = glm::vec4(float(step_world), float(early_termination), float(double(table.entries.size()) - 0.5),
                         float(1.0 / step_world));
-    p.image = glm::uvec4(settings.width, settings.height, 0u, 0u);
+    p.image = glm::uvec4(settings.width, settings.height, grid.stride, grid.offset);
     return p;
 }
 
-void Renderer::write_params(const scene::Camera& camera) {
-    const gpu_layout::DvrParams p =
-        make_params(camera, settings_, extent_, step_world_, early_termination_, volume_, table_);
-    std::memcpy(params_.mapped(), &p, sizeof p);
+void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) const {
+    VkImageMemoryBarrier barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+    barrier.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    barrier.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    barrier.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;   // every texel is overwritten
+    barrier.newLayout = VK_IMAGE_LAYOUT_GENERAL;
+    barrier.srcQueueFamilyIndex = barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    barrier.image = pass.output.handle();
+    barrier.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0,
+                         nullptr, 1, &barrier);
+    if (timed) {
+        vkCmdResetQueryPool(cmd, timestamps_, 0, 2);
+        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, 0);
+    }
+    pipeline_->record_dispatch(cmd, (pass.grid.width + kLocalSize - 1) / kLocalSize,
+                               (pass.grid.height + kLocalSize - 1) / kLocalSize, pass.set);
+    if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timestamps_, 1);
+
+    barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    barrier.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    barrier.oldLayout = VK_IMAGE_LAYOUT_GENERAL;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
+                         nullptr, 1, &barrier);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {pass.grid.width, pass.grid.height, 1};
+    vkCmdCopyImageToBuffer(cmd, pass.output.handle(), VK_IMAGE_LAYOUT_GENERAL, pass.readback.handle(), 1, &region);
+    VkBufferMemoryBarrier to_host{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
+    to_host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    to_host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    to_host.srcQueueFamilyIndex = to_host.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    to_host.buffer = pass.readback.handle();
+    to_host.size = VK_WHOLE_SIZE;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1, &to_host,
+                         0, nullptr);
 }
 
-Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing) {
+Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEstimate* error) {
     const auto start = std::chrono::steady_clock::now();
-    write_params(camera);
-    const std::uint32_t w = settings_.width, h = settings_.height;
+    for (Pass* pass : {&frame_pass_, &probe_pass_}) {
+        const gpu_layout::DvrParams p = make_params(camera, settings_, extent_, pass->step_world, early_termination_,
+                                                    volume_, pass->table, pass->grid);
+        std::memcpy(pass->params.mapped(), &p, sizeof p);
+    }
     context_.submit_and_wait([&](VkCommandBuffer cmd) {
-        VkImageMemoryBarrier barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-        barrier.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-        barrier.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        barrier.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;   // every texel is overwritten
-        barrier.newLayout = VK_IMAGE_LAYOUT_GENERAL;
-        barrier.srcQueueFamilyIndex = barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        barrier.image = output_image_.handle();
-        barrier.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
-                             nullptr, 0, nullptr, 1, &barrier);
-        if (timestamps_) {
-            vkCmdResetQueryPool(cmd, timestamps_, 0, 2);
-            vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, 0);
-        }
-        pipeline_->record_dispatch(cmd, (w + kLocalSize - 1) / kLocalSize, (h + kLocalSize - 1) / kLocalSize);
-        if (timestamps_) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timestamps_, 1);
-
-        barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        barrier.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-        barrier.oldLayout = VK_IMAGE_LAYOUT_GENERAL;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
-                             nullptr, 0, nullptr, 1, &barrier);
-        VkBufferImageCopy region{};
-        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        region.imageExtent = {w, h, 1};
-        vkCmdCopyImageToBuffer(cmd, output_image_.handle(), VK_IMAGE_LAYOUT_GENERAL, readback_.handle(), 1, &region);
-        VkBufferMemoryBarrier to_host{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
-        to_host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-        to_host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-        to_host.srcQueueFamilyIndex = to_host.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        to_host.buffer = readback_.handle();
-        to_host.size = VK_WHOLE_SIZE;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1,
-                             &to_host, 0, nullptr);
+        record_pass(cmd, frame_pass_, timestamps_ != VK_NULL_HANDLE);
+        if (error) record_pass(cmd, probe_pass_, false);
     });
     const double gpu_done_ms = ms_since(start);
 
     Frame frame;
-    frame.width = w;
-    frame.height = h;
-    frame.rgba.resize(std::size_t(w) * h);
-    std::memcpy(frame.rgba.data(), readback_.mapped(), frame.rgba.size() * sizeof(glm::vec4));
+    frame.width = settings_.width;
+    frame.height = settings_.height;
+    frame.rgba.resize(std::size_t(frame.width) * frame.height);
+    std::memcpy(frame.rgba.data(), frame_pass_.readback.mapped(), frame.rgba.size() * sizeof(glm::vec4));
+    if (error) *error = estimate_error(frame);
 
     if (timing) {
         timing->dispatch_ms = gpu_done_ms;
@@ -209,6 +232,29 @@ Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing) {
         timing->total_ms = ms_since(start);
     }
     return frame;
+}
+
+ErrorEstimate Renderer::estimate_error(const Frame& frame) const {
+    // Richardson: for a second-order march, I_h - I_exact ~ (4/3) (I_h - I_{h/2}).
+    const auto* probe = reinterpret_cast<const glm::vec4*>(probe_pass_.readback.mapped());
+    const PixelGrid& g = probe_pass_.grid;
+    ErrorEstimate e;
+    double sum = 0.0;
+    for (std::uint32_t y = 0; y < g.height; ++y)
+        for (std::uint32_t x = 0; x < g.width; ++x) {
+            const glm::vec4 fine = probe[std::size_t(y) * g.width + x];
+            const glm::vec4 coarse = frame.at(x * g.stride + g.offset, y * g.stride + g.offset);
+            for (int c = 0; c < 4; ++c) {
+                const double d = (4.0 / 3.0) * (double(coarse[c]) - double(fine[c]));
+                sum += d * d;
+                e.max = std::max(e.max, std::abs(d));
+            }
+            ++e.pixels;
+        }
+    e.rms = e.pixels ? std::sqrt(sum / (4.0 * e.pixels)) : 0.0;
+    const glm::dvec4& bg = settings_.background;
+    e.early_termination = early_termination_ * std::max({1.0, max_emission_, bg.r, bg.g, bg.b, bg.a});
+    return e;
 }
 
 std::uint64_t Renderer::count_samples(const scene::Camera& camera) const {

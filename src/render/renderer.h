@@ -2,6 +2,10 @@
 // Lowers a scene's volume, transfer function and settings onto the GPU once, then renders frames for
 // cameras. The only place that fills the shared parameter block (glsl/shared/layout.h) and the only place
 // that picks a kernel variant: each feature a scene does not use is a specialization constant set off.
+//
+// Every frame also carries an estimate of its own error: a probe re-renders one pixel in every 8x8
+// block at half the step, and Richardson extrapolation of the second-order march turns the difference
+// into an estimate of the frame's distance from the exact integral (about 3% extra work).
 #include <cstdint>
 #include <memory>
 
@@ -20,8 +24,16 @@
 namespace volcast::render {
 
 struct FrameTiming {
-    double dispatch_ms = 0.0;   // GPU time of the kernel (timestamp queries; host time where unsupported)
-    double total_ms = 0.0;      // parameters + dispatch + readback, on the host clock
+    double dispatch_ms = 0.0;   // GPU time of the frame's kernel (timestamps; host time where unsupported)
+    double total_ms = 0.0;      // parameters + dispatches + readback, on the host clock
+};
+
+// The march's estimated error against the exact emission-absorption integral, over RGBA.
+struct ErrorEstimate {
+    double rms = 0.0;
+    double max = 0.0;
+    std::uint32_t pixels = 0;           // probe pixels it rests on
+    double early_termination = 0.0;     // bound on what early termination may add (not in rms/max)
 };
 
 struct KernelVariant {
@@ -30,10 +42,18 @@ struct KernelVariant {
     bool early_termination = true;
 };
 
-// The parameter block for one frame: camera basis in double precision, then rounded once to float.
+// Which pixels a dispatch renders: (gid * stride + offset), so a probe can take a sparse subset.
+struct PixelGrid {
+    std::uint32_t stride = 1;
+    std::uint32_t offset = 0;
+    std::uint32_t width = 0;    // pixels of the grid in x and y
+    std::uint32_t height = 0;
+};
+
+// The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
 gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                   glm::dvec3 extent, double step_world, double early_termination,
-                                  const GpuVolume& volume, const TransferTable& table);
+                                  const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid);
 
 class Renderer {
 public:
@@ -44,7 +64,7 @@ public:
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
-    Frame render(const scene::Camera& camera, FrameTiming* timing = nullptr);
+    Frame render(const scene::Camera& camera, FrameTiming* timing = nullptr, ErrorEstimate* error = nullptr);
 
     const KernelVariant& variant() const { return variant_; }
     double early_termination() const { return early_termination_; }
@@ -55,7 +75,20 @@ public:
     std::uint64_t count_samples(const scene::Camera& camera) const;
 
 private:
-    void write_params(const scene::Camera& camera);
+    // One dispatch's own resources: its step, table, parameters, output and readback.
+    struct Pass {
+        double step_world = 0.0;
+        PixelGrid grid;
+        TransferTable table;
+        gpu::Buffer table_buffer;
+        gpu::Buffer params;
+        gpu::Image output;
+        gpu::Buffer readback;
+        std::uint32_t set = 0;   // descriptor set of the pipeline
+    };
+    void init_pass(Pass& pass, const scene::TransferFunction& tf, std::uint32_t set);
+    void record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) const;
+    ErrorEstimate estimate_error(const Frame& frame) const;
 
     gpu::Context& context_;
     scene::RenderSettings settings_;
@@ -63,12 +96,10 @@ private:
     glm::dvec3 extent_;
     double step_world_ = 0.0;
     double early_termination_ = 0.0;
+    double max_emission_ = 0.0;
     GpuVolume volume_;
-    TransferTable table_;
-    gpu::Buffer table_buffer_;
-    gpu::Image output_image_;
-    gpu::Buffer params_;
-    gpu::Buffer readback_;
+    Pass frame_pass_;
+    Pass probe_pass_;
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
 };

@@ -100,6 +100,8 @@ TEST_F(Cli, RendersExrWithProvenanceUnderValidation) {
     EXPECT_EQ(in->spec().get_string_attribute("volcast:scene_hash").size(), 16u);
     EXPECT_FALSE(in->spec().get_string_attribute("volcast:device").empty());
     EXPECT_NE(in->spec().get_string_attribute("volcast:settings").find("\"step\":0.5"), std::string::npos);
+    EXPECT_NE(in->spec().get_string_attribute("volcast:error_estimate").find("\"rms\":"), std::string::npos);
+    EXPECT_NE(r.output.find("estimated error against the exact integral"), std::string::npos) << r.output;
     std::vector<float> px(48 * 32 * 4);
     ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data()));
     double alpha_sum = 0.0;

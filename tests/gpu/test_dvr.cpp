@@ -183,3 +183,31 @@ TEST_F(GpuTest, DefaultEarlyTerminationCostsLessThan1e3) {
     const auto e = volcast::testing::compare(with, without);
     EXPECT_LT(e.max_abs, 1e-3);
 }
+
+TEST_F(GpuTest, ErrorEstimateTracksTheTrueError) {
+    // The frame's own estimate (step halving on a probe, Richardson) against the error the CPU
+    // reference measures, at three steps: it must follow the true error within a factor of 2.
+    const auto volume = volume::make_procedural(volume::ProceduralKind::marschner_lobb, {41, 41, 41}, {1, 1, 1});
+    scene::TransferFunction tf;
+    tf.points = {{0.0, {0.1, 0.2, 0.8}, 0.0}, {0.5, {0.9, 0.8, 0.2}, 0.3}, {1.0, {1, 0.3, 0.2}, 0.8}};
+    tf.opacity_unit = 3.0;
+    scene::Camera camera;
+    camera.eye = {50, -60, 40};
+    camera.fov_y_degrees = 40;
+    auto s = settings(64, 64);
+    s.early_termination = 0.0;
+    const Frame ref = reference::render_dvr(camera, tf, s, volume);
+    for (double step : {1.0, 0.5, 0.25}) {
+        s.step = step;
+        render::Renderer renderer(context(), volume, tf, s, camera.projection);
+        render::ErrorEstimate estimate;
+        const Frame frame = renderer.render(camera, nullptr, &estimate);
+        const auto truth = volcast::testing::compare(frame, ref);
+        std::printf("[ figures ] step %.2f: estimated RMS %.3g max %.3g, true RMS %.3g max %.3g\n", step,
+                    estimate.rms, estimate.max, truth.rmse, truth.max_abs);
+        EXPECT_EQ(estimate.pixels, 64u);
+        EXPECT_GT(estimate.rms, 0.5 * truth.rmse) << "step " << step;
+        EXPECT_LT(estimate.rms, 2.0 * truth.rmse) << "step " << step;
+        EXPECT_EQ(estimate.early_termination, 0.0);
+    }
+}
