@@ -26,6 +26,7 @@ protected:
         EXPECT_EQ(messages.size(), messages_before_) << "validation layer: " << messages.back();
     }
 
+public:
     static gpu::Context& context() { return *context_; }
 
     static Frame render(const volume::Volume& volume, const scene::TransferFunction& tf,

@@ -92,17 +92,6 @@ TEST_F(GpuTest, HomogeneousBoxMatchesClosedForm) {
 
 namespace {
 
-struct Comparison {
-    double rmse, max_abs;
-};
-
-Comparison against_reference(const Frame& gpu, const Frame& ref, const char* what) {
-    const auto e = volcast::testing::compare(gpu, ref);
-    std::printf("[ figures ] %s: RMSE %.3g, max abs error %.3g\n", what, e.rmse, e.max_abs);
-    EXPECT_EQ(e.nonfinite, 0u) << what;
-    return {e.rmse, e.max_abs};
-}
-
 scene::TransferFunction blobs_tf() {
     scene::TransferFunction tf;
     tf.points = {{0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4},
@@ -111,54 +100,68 @@ scene::TransferFunction blobs_tf() {
     return tf;
 }
 
+struct ReferenceCase {
+    const char* name;
+    std::array<std::int64_t, 3> dims;
+    glm::dvec3 spacing;
+    glm::dvec3 eye;
+    std::uint32_t width, height;
+    double max_rmse, max_abs;   // about 5x what lavapipe measures (in the figures line), room for GPUs'
+                                // 8-bit filter weights, far below what a misplaced voxel or ray causes
+};
+
+// The blobs volume rendered by the GPU and by the CPU reference; reports and bounds RMSE and max error.
+void expect_blobs_match_reference(const ReferenceCase& c) {
+    const auto volume = volume::make_procedural(volume::ProceduralKind::blobs, c.dims, c.spacing);
+    scene::Camera camera;
+    camera.eye = c.eye;
+    camera.fov_y_degrees = 38;
+    const auto s = settings(c.width, c.height);
+    const auto tf = blobs_tf();
+    const Frame gpu = GpuTest::render(volume, tf, s, camera);
+    const auto e = volcast::testing::compare(gpu, reference::render_dvr(camera, tf, s, volume));
+    std::printf("[ figures ] %s: RMSE %.3g, max abs error %.3g\n", c.name, e.rmse, e.max_abs);
+    EXPECT_EQ(e.nonfinite, 0u) << c.name;
+    EXPECT_LE(e.rmse, c.max_rmse) << c.name;
+    EXPECT_LE(e.max_abs, c.max_abs) << c.name;
+}
+
+// Marschner-Lobb: smooth but full of high frequencies, the classic test of reconstruction and steps.
+struct MarschnerLobbCase {
+    volume::Volume volume = volume::make_procedural(volume::ProceduralKind::marschner_lobb, {41, 41, 41}, {1, 1, 1});
+    scene::TransferFunction tf;
+    scene::Camera camera;
+    scene::RenderSettings settings = ::settings(64, 64);
+    MarschnerLobbCase() {
+        tf.points = {{0.0, {0.1, 0.2, 0.8}, 0.0}, {0.5, {0.9, 0.8, 0.2}, 0.3}, {1.0, {1, 0.3, 0.2}, 0.8}};
+        tf.opacity_unit = 3.0;
+        camera.eye = {50, -60, 40};
+        camera.fov_y_degrees = 40;
+        settings.early_termination = 0.0;   // measure the quadrature alone
+    }
+};
+
 }  // namespace
 
 TEST_F(GpuTest, BlobsMatchReference) {
-    const auto volume = volume::make_procedural(volume::ProceduralKind::blobs, {64, 64, 64}, {1, 1, 1});
-    scene::Camera camera;
-    camera.eye = {80, -95, 60};
-    camera.fov_y_degrees = 35;
-    const auto s = settings(96, 96);
-    const auto tf = blobs_tf();
-    const Frame gpu = render(volume, tf, s, camera);
-    const Frame ref = reference::render_dvr(camera, tf, s, volume);
-    const auto e = against_reference(gpu, ref, "blobs 64^3 96x96 step 0.5");
-    // Measured 3.4e-5 / 5.7e-4 on lavapipe; the bounds leave room for 8-bit filter weights on GPUs.
-    EXPECT_LE(e.rmse, 3e-4);
-    EXPECT_LE(e.max_abs, 5e-3);
+    expect_blobs_match_reference({"blobs 64^3 96x96 step 0.5", {64, 64, 64}, {1, 1, 1}, {80, -95, 60}, 96, 96,
+                                  3e-4, 5e-3});
 }
 
 TEST_F(GpuTest, AnisotropicNonCubicVolumeMatchesReference) {
-    const auto volume = volume::make_procedural(volume::ProceduralKind::blobs, {300, 20, 7}, {1, 1, 3});
-    scene::Camera camera;
-    camera.eye = {120, -260, 150};
-    camera.fov_y_degrees = 40;
-    const auto s = settings(128, 64);
-    const auto tf = blobs_tf();
-    const Frame gpu = render(volume, tf, s, camera);
-    const Frame ref = reference::render_dvr(camera, tf, s, volume);
-    const auto e = against_reference(gpu, ref, "blobs 300x20x7 spacing 1,1,3 128x64");
-    // Measured 4.7e-5 / 1.5e-3 on lavapipe.
-    EXPECT_LE(e.rmse, 3e-4);
-    EXPECT_LE(e.max_abs, 8e-3);
+    expect_blobs_match_reference({"blobs 300x20x7 spacing 1,1,3 128x64", {300, 20, 7}, {1, 1, 3},
+                                  {120, -260, 150}, 128, 64, 3e-4, 8e-3});
 }
 
 TEST_F(GpuTest, ErrorFallsAsStepShrinks) {
-    const auto volume = volume::make_procedural(volume::ProceduralKind::marschner_lobb, {41, 41, 41}, {1, 1, 1});
-    scene::TransferFunction tf;
-    tf.points = {{0.0, {0.1, 0.2, 0.8}, 0.0}, {0.5, {0.9, 0.8, 0.2}, 0.3}, {1.0, {1, 0.3, 0.2}, 0.8}};
-    tf.opacity_unit = 3.0;
-    scene::Camera camera;
-    camera.eye = {50, -60, 40};
-    camera.fov_y_degrees = 40;
-    auto s = settings(64, 64);
-    s.early_termination = 0.0;   // measure the quadrature alone
-    const Frame ref = reference::render_dvr(camera, tf, s, volume);
+    MarschnerLobbCase ml;
+    auto& s = ml.settings;
+    const Frame ref = reference::render_dvr(ml.camera, ml.tf, s, ml.volume);
     double previous = 1e9;
     std::vector<double> errors;
     for (double step : {0.5, 0.25, 0.125}) {
         s.step = step;
-        const auto e = volcast::testing::compare(render(volume, tf, s, camera), ref);
+        const auto e = volcast::testing::compare(render(ml.volume, ml.tf, s, ml.camera), ref);
         std::printf("[ figures ] marschner_lobb step %.3f: RMSE %.3g, max %.3g\n", step, e.rmse, e.max_abs);
         EXPECT_LT(e.rmse, previous) << "step " << step;
         previous = e.rmse;
@@ -187,21 +190,14 @@ TEST_F(GpuTest, DefaultEarlyTerminationCostsLessThan1e3) {
 TEST_F(GpuTest, ErrorEstimateTracksTheTrueError) {
     // The frame's own estimate (step halving on a probe, Richardson) against the error the CPU
     // reference measures, at three steps: it must follow the true error within a factor of 2.
-    const auto volume = volume::make_procedural(volume::ProceduralKind::marschner_lobb, {41, 41, 41}, {1, 1, 1});
-    scene::TransferFunction tf;
-    tf.points = {{0.0, {0.1, 0.2, 0.8}, 0.0}, {0.5, {0.9, 0.8, 0.2}, 0.3}, {1.0, {1, 0.3, 0.2}, 0.8}};
-    tf.opacity_unit = 3.0;
-    scene::Camera camera;
-    camera.eye = {50, -60, 40};
-    camera.fov_y_degrees = 40;
-    auto s = settings(64, 64);
-    s.early_termination = 0.0;
-    const Frame ref = reference::render_dvr(camera, tf, s, volume);
+    MarschnerLobbCase ml;
+    auto& s = ml.settings;
+    const Frame ref = reference::render_dvr(ml.camera, ml.tf, s, ml.volume);
     for (double step : {1.0, 0.5, 0.25}) {
         s.step = step;
-        render::Renderer renderer(context(), volume, tf, s, camera.projection);
+        render::Renderer renderer(context(), ml.volume, ml.tf, s, ml.camera.projection);
         render::ErrorEstimate estimate;
-        const Frame frame = renderer.render(camera, nullptr, &estimate);
+        const Frame frame = renderer.render(ml.camera, nullptr, &estimate);
         const auto truth = volcast::testing::compare(frame, ref);
         std::printf("[ figures ] step %.2f: estimated RMS %.3g max %.3g, true RMS %.3g max %.3g\n", step,
                     estimate.rms, estimate.max, truth.rmse, truth.max_abs);
