@@ -18,6 +18,8 @@ extern const std::span<const std::uint32_t> dvr;
 namespace volcast::render {
 namespace {
 
+// 8x8 invocations per workgroup: on lavapipe 4x4 doubles the frame time (per-group overhead); 16x16 and
+// 32x32 measured no better than 8x8 within the noise of this machine.
 constexpr std::uint32_t kLocalSize = 8;
 // The error probe renders one pixel per kProbeStride x kProbeStride block: 1/64 of the pixels at twice
 // the samples, about 3% of a frame.
