@@ -11,7 +11,7 @@
 layout(local_size_x_id = VC_SPEC_LOCAL_SIZE_X, local_size_y_id = VC_SPEC_LOCAL_SIZE_Y) in;
 layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 
-layout(std140, binding = VC_BINDING_PARAMS) uniform Params { DvrParams p; };
+layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
 

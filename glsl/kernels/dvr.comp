@@ -15,7 +15,7 @@ layout(local_size_x_id = VC_SPEC_LOCAL_SIZE_X, local_size_y_id = VC_SPEC_LOCAL_S
 layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 layout(constant_id = VC_SPEC_EARLY_TERMINATION) const bool EARLY_TERMINATION = true;
 
-layout(std140, binding = VC_BINDING_PARAMS) uniform Params { DvrParams p; };
+layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;

@@ -3,7 +3,7 @@
 // rgb(v_i) (1 - f) and transmittance f = exp(-kappa(v_i) h). The table is fine enough (65536 entries
 // across the TF's range) that the nearest entry is as good as interpolating, and one lookup replaces
 // the TF evaluation, a log and an exp per sample.
-// Needs, declared before inclusion: DvrParams p and the buffer tf_table.
+// Needs, declared before inclusion: MarchParams p and the buffer tf_table.
 #ifndef VOLCAST_CLASSIFY_GLSL
 #define VOLCAST_CLASSIFY_GLSL
 

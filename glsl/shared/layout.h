@@ -6,9 +6,10 @@
 #define VOLCAST_LAYOUT_H
 
 // Descriptor bindings (set 0).
-#define VC_BINDING_PARAMS 0     // uniform DvrParams
+#define VC_BINDING_PARAMS 0     // uniform MarchParams
 #define VC_BINDING_VOLUME 1     // sampler3D: the volume, one channel
-#define VC_BINDING_TF_TABLE 2   // storage buffer vec4[]: one step's (emitted rgb, transmittance) per value
+#define VC_BINDING_TF_TABLE 2   // storage buffer vec4[]: per data value, dvr: one step's (emitted rgb,
+                                //   transmittance); mip/minip/average: the TF's (rgb, a)
 #define VC_BINDING_OUTPUT 3     // image2D rgba32f: premultiplied RGBA
 
 // Specialization constants: features a scene does not use are compiled out, never branched over.
@@ -16,6 +17,12 @@
 #define VC_SPEC_LOCAL_SIZE_Y 1
 #define VC_SPEC_ORTHOGRAPHIC 2        // bool: orthographic instead of perspective rays
 #define VC_SPEC_EARLY_TERMINATION 3   // bool: stop a ray once transmittance < march.y
+#define VC_SPEC_PROJECTION_MODE 4     // int, projection kernel: VC_PROJECTION_MAXIMUM / _MINIMUM / _AVERAGE
+#define VC_SPEC_VALUE_RANGE 5         // bool, average: only values within value_range count
+
+#define VC_PROJECTION_MAXIMUM 0
+#define VC_PROJECTION_MINIMUM 1
+#define VC_PROJECTION_AVERAGE 2
 
 #ifdef __cplusplus
 #include <glm/vec4.hpp>
@@ -24,7 +31,7 @@ using vec4 = glm::vec4;
 using uvec4 = glm::uvec4;
 #endif
 
-struct DvrParams {
+struct MarchParams {
     vec4 eye;          // xyz: ray origin of a perspective camera (world)
     vec4 right;        // xyz: camera right; w: u scale (aspect * tan(fov_y/2), or aspect * ortho_height/2)
     vec4 true_up;      // xyz: camera up; w: v scale (tan(fov_y/2), or ortho_height/2)
@@ -37,10 +44,11 @@ struct DvrParams {
     vec4 march;        // x: step h (world units); y: early-termination transmittance;
                        // z: last table index + 0.5; w: 1 / h
     uvec4 image;       // xy: image width, height; z, w: pixel = invocation * z + w (probe grids)
+    vec4 value_range;  // xy: [lo, hi] in data units (average with a value range)
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(DvrParams) == 11 * 16, "DvrParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == 12 * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

@@ -17,7 +17,13 @@ namespace {
 std::string settings_json(const scene::Scene& scene, const render::Renderer& renderer) {
     const auto& r = scene.render;
     nlohmann::json j;
-    j["mode"] = "dvr";
+    switch (r.mode) {
+        case scene::Mode::dvr: j["mode"] = "dvr"; break;
+        case scene::Mode::mip: j["mode"] = "mip"; break;
+        case scene::Mode::minip: j["mode"] = "minip"; break;
+        case scene::Mode::average: j["mode"] = "average"; break;
+    }
+    if (r.value_range) j["value_range"] = {r.value_range->x, r.value_range->y};
     j["width"] = r.width;
     j["height"] = r.height;
     j["step"] = r.step;
@@ -34,7 +40,7 @@ std::string error_json(const render::ErrorEstimate& e) {
     j["max"] = e.max;
     j["early_termination_bound"] = e.early_termination;
     j["probe_pixels"] = e.pixels;
-    j["method"] = "step halving on one pixel per 8x8 block, Richardson-extrapolated (second-order march)";
+    j["method"] = "step halving on one pixel per 8x8 block";
     return j.dump();
 }
 

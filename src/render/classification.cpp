@@ -27,7 +27,11 @@ double extinction(const scene::TransferFunction& tf, double alpha) {
     return -std::log1p(-a) / tf.opacity_unit;
 }
 
-TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step) {
+namespace {
+
+// `resolution` entries across the TF's value range, entry i = entry_of(TF at value_i).
+template <typename EntryOf>
+TransferTable tabulate(const scene::TransferFunction& tf, std::size_t resolution, EntryOf entry_of) {
     TransferTable table;
     table.first_value = tf.points.front().value;
     table.last_value = tf.points.back().value;
@@ -36,19 +40,27 @@ TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t res
     table.entries.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         const double v = n > 1 ? table.first_value + range * double(i) / double(n - 1) : table.first_value;
-        const glm::dvec4 c = evaluate_transfer_function(tf, v);
-        const double f = std::exp(-extinction(tf, c.a) * step);
-        table.entries[i] = glm::vec4(glm::dvec3(c) * (1.0 - f), f);
+        table.entries[i] = entry_of(evaluate_transfer_function(tf, v));
     }
     if (n > 1) {
         // Entry i holds value first + i * range / (n-1).
         table.coordinate_scale = double(n - 1) / range;
         table.coordinate_offset = -table.first_value * table.coordinate_scale;
-    } else {
-        table.coordinate_scale = 0.0;
-        table.coordinate_offset = 0.0;
     }
     return table;
+}
+
+}  // namespace
+
+TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step) {
+    return tabulate(tf, resolution, [&](const glm::dvec4& c) {
+        const double f = std::exp(-extinction(tf, c.a) * step);
+        return glm::vec4(glm::dvec3(c) * (1.0 - f), f);
+    });
+}
+
+TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t resolution) {
+    return tabulate(tf, resolution, [](const glm::dvec4& c) { return glm::vec4(c); });
 }
 
 double max_emission(const scene::TransferFunction& tf) {

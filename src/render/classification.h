@@ -17,10 +17,9 @@ glm::dvec4 evaluate_transfer_function(const scene::TransferFunction& tf, double 
 // Extinction per world unit: -ln(1 - a) / opacity_unit, a clamped to 1 - 1e-6.
 double extinction(const scene::TransferFunction& tf, double alpha);
 
-// One march step of length h through a homogeneous medium, tabulated over data values: entry i holds
-// (rgb (1 - f), f) with f = exp(-kappa h) at value first + i * (last - first) / (n - 1). The kernel
-// looks up the nearest entry, so a value is off by at most half an entry: with 65536 entries that is
-// 8e-6 of the TF's range, far below what a float march resolves.
+// Something of the TF tabulated over data values: entry i belongs to value first + i * (last - first) /
+// (n - 1). The kernels look up the nearest entry, so a value is off by at most half an entry: with 65536
+// entries that is 8e-6 of the TF's range, far below what a float march resolves.
 struct TransferTable {
     std::vector<glm::vec4> entries;
     double first_value = 0.0;         // data value at entry 0
@@ -31,8 +30,12 @@ struct TransferTable {
     double coordinate_offset = 0.0;
 };
 
-// `resolution` entries across [first point value, last point value], for steps of `step` world units.
+// DVR: one march step of length `step` (world units) through a homogeneous medium per entry,
+// (rgb (1 - f), f) with f = exp(-kappa step).
 TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step);
+
+// The TF itself, (rgb, a) per entry, for the modes that classify one value per ray (mip, minip, average).
+TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t resolution);
 
 // The largest emitted colour component of the TF (bounds what one unit of opacity can contribute).
 double max_emission(const scene::TransferFunction& tf);

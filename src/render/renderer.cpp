@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <initializer_list>
+#include <vector>
 
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
@@ -13,6 +14,7 @@
 
 namespace volcast::shaders {
 extern const std::span<const std::uint32_t> dvr;
+extern const std::span<const std::uint32_t> projection;
 }
 
 namespace volcast::render {
@@ -57,7 +59,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     : context_(context), settings_(settings), extent_(volume.extent()) {
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
     step_world_ = settings.step * min_spacing;
-    early_termination_ = early_termination_threshold(tf, settings);
+    const bool dvr = settings.mode == scene::Mode::dvr;
+    early_termination_ = dvr ? early_termination_threshold(tf, settings) : 0.0;
     max_emission_ = max_emission(tf);
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
 
@@ -71,13 +74,22 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     };
     static_assert(VC_BINDING_PARAMS == 0 && VC_BINDING_VOLUME == 1 && VC_BINDING_TF_TABLE == 2 &&
                   VC_BINDING_OUTPUT == 3);
-    const std::array<gpu::SpecializationConstant, 4> constants = {{
+    std::vector<gpu::SpecializationConstant> constants = {
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
         {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
         {VC_SPEC_ORTHOGRAPHIC, variant_.projection == scene::Projection::orthographic ? 1u : 0u},
-        {VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u},
-    }};
-    pipeline_ = std::make_unique<gpu::ComputePipeline>(context, shaders::dvr, bindings, constants, 2);
+    };
+    if (dvr) {
+        constants.push_back({VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u});
+    } else {
+        const std::uint32_t mode = settings.mode == scene::Mode::mip     ? VC_PROJECTION_MAXIMUM
+                                   : settings.mode == scene::Mode::minip ? VC_PROJECTION_MINIMUM
+                                                                         : VC_PROJECTION_AVERAGE;
+        constants.push_back({VC_SPEC_PROJECTION_MODE, mode});
+        constants.push_back({VC_SPEC_VALUE_RANGE, settings.value_range ? 1u : 0u});
+    }
+    pipeline_ = std::make_unique<gpu::ComputePipeline>(context, dvr ? shaders::dvr : shaders::projection, bindings,
+                                                       constants, 2);
 
     frame_pass_.step_world = step_world_;
     frame_pass_.grid = {1, 0, settings.width, settings.height};
@@ -115,7 +127,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
 void Renderer::init_pass(Pass& pass, const scene::TransferFunction& tf, std::uint32_t set) {
     pass.set = set;
-    pass.table = make_step_table(tf, kTableResolution, pass.step_world);
+    pass.table = settings_.mode == scene::Mode::dvr ? make_step_table(tf, kTableResolution, pass.step_world)
+                                                    : make_color_table(tf, kTableResolution);
     pass.table_buffer = gpu::Buffer(context_, pass.table.entries.size() * sizeof(glm::vec4),
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryLocation::device_local);
     pass.table_buffer.upload(context_, std::as_bytes(std::span(pass.table.entries)));
@@ -127,7 +140,7 @@ void Renderer::init_pass(Pass& pass, const scene::TransferFunction& tf, std::uin
     out_desc.height = pass.grid.height;
     out_desc.usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
     pass.output = gpu::Image(context_, out_desc, false);
-    pass.params = gpu::Buffer(context_, sizeof(gpu_layout::DvrParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    pass.params = gpu::Buffer(context_, sizeof(gpu_layout::MarchParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     pass.readback = gpu::Buffer(context_, VkDeviceSize(pass.grid.width) * pass.grid.height * sizeof(glm::vec4),
                                 VK_BUFFER_USAGE_TRANSFER_DST_BIT);
 
@@ -141,11 +154,11 @@ Renderer::~Renderer() {
     if (timestamps_) vkDestroyQueryPool(context_.device(), timestamps_, nullptr);
 }
 
-gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
+gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                   glm::dvec3 extent, double step_world, double early_termination,
                                   const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid) {
     const CameraBasis b = basis_of(camera, settings.width, settings.height);
-    gpu_layout::DvrParams p{};
+    gpu_layout::MarchParams p{};
     p.eye = glm::vec4(glm::vec3(camera.eye), 0.0f);
     p.right = glm::vec4(glm::vec3(b.right), float(b.u_scale));
     p.true_up = glm::vec4(glm::vec3(b.true_up), float(b.v_scale));
@@ -162,6 +175,7 @@ gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::Rend
     p.march = glm::vec4(float(step_world), float(early_termination), float(double(table.entries.size()) - 0.5),
                         float(1.0 / step_world));
     p.image = glm::uvec4(settings.width, settings.height, grid.stride, grid.offset);
+    if (settings.value_range) p.value_range = glm::vec4(float(settings.value_range->x), float(settings.value_range->y), 0, 0);
     return p;
 }
 
@@ -206,7 +220,7 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) co
 Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEstimate* error) {
     const auto start = std::chrono::steady_clock::now();
     for (Pass* pass : {&frame_pass_, &probe_pass_}) {
-        const gpu_layout::DvrParams p = make_params(camera, settings_, extent_, pass->step_world, early_termination_,
+        const gpu_layout::MarchParams p = make_params(camera, settings_, extent_, pass->step_world, early_termination_,
                                                     volume_, pass->table, pass->grid);
         std::memcpy(pass->params.mapped(), &p, sizeof p);
     }
@@ -237,7 +251,9 @@ Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEs
 }
 
 ErrorEstimate Renderer::estimate_error(const Frame& frame) const {
-    // Richardson: for a second-order march, I_h - I_exact ~ (4/3) (I_h - I_{h/2}).
+    // Richardson: for a second-order march (dvr, average: midpoint rule), I_h - I_exact ~ (4/3) (I_h - I_{h/2}).
+    // MIP and MinIP refine their extremum between samples; the difference itself is the estimate.
+    const double richardson = settings_.mode == scene::Mode::mip || settings_.mode == scene::Mode::minip ? 1.0 : 4.0 / 3.0;
     const auto* probe = reinterpret_cast<const glm::vec4*>(probe_pass_.readback.mapped());
     const PixelGrid& g = probe_pass_.grid;
     ErrorEstimate e;
@@ -247,7 +263,7 @@ ErrorEstimate Renderer::estimate_error(const Frame& frame) const {
             const glm::vec4 fine = probe[std::size_t(y) * g.width + x];
             const glm::vec4 coarse = frame.at(x * g.stride + g.offset, y * g.stride + g.offset);
             for (int c = 0; c < 4; ++c) {
-                const double d = (4.0 / 3.0) * (double(coarse[c]) - double(fine[c]));
+                const double d = richardson * (double(coarse[c]) - double(fine[c]));
                 sum += d * d;
                 e.max = std::max(e.max, std::abs(d));
             }

@@ -51,7 +51,7 @@ struct PixelGrid {
 };
 
 // The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
-gpu_layout::DvrParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
+gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                   glm::dvec3 extent, double step_world, double early_termination,
                                   const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid);
 

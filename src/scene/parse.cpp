@@ -314,7 +314,8 @@ E choice(const Node& node, const std::array<Named<E>, N>& names, const char* wha
 // Schema v1
 
 // Adding a mode ("mip", "iso") is one line here plus its enum value in scene.h.
-constexpr std::array<Named<Mode>, 1> kModes{{{"dvr", Mode::dvr}}};
+constexpr std::array<Named<Mode>, 4> kModes{
+    {{"dvr", Mode::dvr}, {"mip", Mode::mip}, {"minip", Mode::minip}, {"average", Mode::average}}};
 
 constexpr std::array<Named<Procedural>, 3> kProcedurals{{
     {"sphere", Procedural::sphere}, {"blobs", Procedural::blobs}, {"marschner_lobb", Procedural::marschner_lobb}}};
@@ -524,7 +525,16 @@ RenderSettings read_render(ObjectReader render) {
     if (auto early = render.optional("early_termination")) {
         double value = early->number();
         if (!(value >= 0 && value < 1)) early->fail("early_termination must be in [0, 1) (got " + format_number(value) + ")");
+        if (out.mode == Mode::mip || out.mode == Mode::minip || out.mode == Mode::average)
+            early->fail("early_termination does not apply to this mode: mip, minip and average read the whole chord");
         out.early_termination = value;
+    }
+    if (auto range = render.optional("value_range")) {
+        if (out.mode != Mode::average) range->fail("value_range applies to mode \"average\" only");
+        range->array(2, "numbers [lo, hi]");
+        const double lo = range->element(0).number(), hi = range->element(1).number();
+        if (lo > hi) range->element(1).fail("hi must be >= lo (got " + format_number(hi) + " < " + format_number(lo) + ")");
+        out.value_range = glm::dvec2(lo, hi);
     }
     render.finish();
     return out;
@@ -569,7 +579,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     scene.transfer_function = read_transfer_function(ObjectReader(root.required("transfer_function"), {"points", "opacity_unit"}));
     scene.camera = read_camera(ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
     if (auto render = root.optional("render")) {
-        scene.render = read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination"}));
+        scene.render = read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     root.finish();

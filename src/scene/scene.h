@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
@@ -51,7 +52,8 @@ struct Camera {
     double ortho_height = 1.0;      // orthographic, world units
 };
 
-enum class Mode : std::uint8_t { dvr };
+// dvr: emission-absorption; mip / minip: the maximum / minimum value along the chord; average: its mean.
+enum class Mode : std::uint8_t { dvr, mip, minip, average };
 
 struct RenderSettings {
     Mode mode = Mode::dvr;
@@ -60,6 +62,7 @@ struct RenderSettings {
     double step = 0.5;                           // in units of the smallest voxel spacing
     glm::dvec4 background{0.0};                  // premultiplied RGBA, composited under the volume
     std::optional<double> early_termination;     // transmittance below which a ray stops; 0 = off
+    std::optional<glm::dvec2> value_range;       // average only: values outside [lo, hi] do not count
 };
 
 enum class ImageFormat : std::uint8_t { exr, png };

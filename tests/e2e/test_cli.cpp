@@ -288,3 +288,23 @@ TEST_F(Cli, UnreadableVolumeFile) {
     expect_input_error(run("render " + file.string()), {"folder.raw"});
     EXPECT_TRUE(out_is_empty());
 }
+
+TEST_F(Cli, ProjectionModesRenderAndCheckTheirSettings) {
+    for (const std::string mode : {"mip", "minip", "average"}) {
+        const auto file = write(mode + ".json", scene(kBlobs, "out/" + mode + ".exr",
+                                                      R"("width": 32, "height": 32, "mode": ")" + mode + "\""));
+        const CliResult r = run("render --vk-validation " + file.string());
+        EXPECT_EQ(r.code, 0) << mode << ": " << r.output;
+        EXPECT_TRUE(fs::exists(dir_ / "out" / (mode + ".exr"))) << mode;
+    }
+    const auto ranged = write("ranged.json", scene(kBlobs, "out/r.exr", R"("mode": "average", "value_range": [0.2, 2])"));
+    EXPECT_EQ(run("render -q " + ranged.string()).code, 0);
+    const auto misplaced = write("dvr.json", scene(kBlobs, "out/d.exr", R"("value_range": [0, 1])"));
+    expect_input_error(run("render " + misplaced.string()), {"/render/value_range", "average"});
+    const auto inverted = write("inv.json", scene(kBlobs, "out/i.exr", R"("mode": "average", "value_range": [2, 1])"));
+    expect_input_error(run("render " + inverted.string()), {"/render/value_range/1"});
+    const auto early = write("early.json", scene(kBlobs, "out/e.exr", R"("mode": "mip", "early_termination": 0.01)"));
+    expect_input_error(run("render " + early.string()), {"/render/early_termination"});
+    const auto typo = write("typo.json", scene(kBlobs, "out/t.exr", R"("mode": "mpi")"));
+    expect_input_error(run("render " + typo.string()), {"/render/mode", "did you mean \"mip\""});
+}

@@ -24,11 +24,16 @@
 //     forced refinement agree to <= 4e-12 in RGBA on random data, opacity units 0.002 .. 100.
 //  5. The ray stops when the transmittance times the brightest colour is below Options::negligible
 //     (1e-16): whatever lies behind cannot change the result. render.early_termination is not used.
+//
+// Projections (ray_value, render_projection) share steps 1 and 2 and then use the closed forms of the
+// cubic on each piece: its extremes at the ends or at the roots of its derivative, its integral from the
+// antiderivative, cut where it crosses the bounds of a value range. See ProjectionTracer.
 #include "reference.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <thread>
@@ -140,7 +145,9 @@ struct PreparedTf {
         breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
     }
 
-    Classified at(double v) const {
+    // The transfer function's own colour and alpha (alpha clamped to [0, 1] only): what a projection maps
+    // its value to.
+    Classified interpolate(double v) const {
         const std::size_t n = values.size();
         if (n == 0) return {};
         std::size_t k0, k1;
@@ -157,7 +164,14 @@ struct PreparedTf {
         }
         Classified c;
         c.rgb = rgb[k0] + s * (rgb[k1] - rgb[k0]);
-        c.alpha = std::clamp(alpha[k0] + s * (alpha[k1] - alpha[k0]), 0.0, kAlphaMax);
+        c.alpha = std::clamp(alpha[k0] + s * (alpha[k1] - alpha[k0]), 0.0, 1.0);
+        return c;
+    }
+
+    // With alpha clamped to kAlphaMax, for the extinction.
+    Classified at(double v) const {
+        Classified c = interpolate(v);
+        c.alpha = std::min(c.alpha, kAlphaMax);
         return c;
     }
 
@@ -233,6 +247,126 @@ Cubic lerp(const Cubic& a, const Cubic& b, double f0, double df, int degree) {
     return r;
 }
 
+// Step 2 of the method: the chord's ends and every plane through voxel centres that it crosses strictly
+// between them, ascending. Between two neighbouring cuts every axis stays in one cell or margin.
+void cut_chord(const Field& field, const Ray& ray, const Chord& chord, std::vector<double>& cuts) {
+    cuts.clear();
+    cuts.push_back(chord.t0);
+    const glm::dvec3 extent = field.extent();
+    const auto& dims = field.dims();
+    const glm::dvec3 spacing = field.spacing();
+    for (int a = 0; a < 3; ++a) {
+        const double d = ray.direction[a];
+        if (d == 0) continue;
+        // Continuous voxel coordinate g(t): voxel centre m sits at g = m.
+        auto g = [&](double t) { return (ray.origin[a] + t * d + extent[a] / 2) / spacing[a] - 0.5; };
+        const double g0 = g(chord.t0), g1 = g(chord.t1);
+        const double lo = std::min(g0, g1), hi = std::max(g0, g1);
+        const double m_first = std::max(0.0, std::floor(lo) + 1);
+        const double m_last = std::min(double(dims[a] - 1), std::ceil(hi) - 1);
+        for (double m = m_first; m <= m_last; ++m) {
+            const double t = ((m + 0.5) * spacing[a] - extent[a] / 2 - ray.origin[a]) / d;
+            if (t > chord.t0 && t < chord.t1) cuts.push_back(t);
+        }
+    }
+    cuts.push_back(chord.t1);
+    std::sort(cuts.begin(), cuts.end());
+}
+
+// The trilinear value along a ray on one piece [ta, tb] between two cuts: the 8 corner values of the cell
+// (or margin) it lies in and, per axis, the cell coordinate f0 + df u of the local parameter
+// u = (t - ta) / (tb - ta) in [0, 1].
+struct Piece {
+    double corner[2][2][2];   // [z][y][x]
+    double f0[3], df[3];
+    // The range of the corners. The value is a convex combination of them, so it bounds the cubic.
+    double lo = INFINITY, hi = -INFINITY;
+
+    // The value along the piece as one cubic in u, built exactly from the corners: linear in x, then
+    // bilinear with y, then trilinear with z.
+    Cubic cubic() const {
+        Cubic line[2][2], plane[2];
+        for (int z = 0; z < 2; ++z) {
+            for (int y = 0; y < 2; ++y)
+                line[z][y] = lerp(Cubic{corner[z][y][0]}, Cubic{corner[z][y][1]}, f0[0], df[0], 1);
+            plane[z] = lerp(line[z][0], line[z][1], f0[1], df[1], 2);
+        }
+        return lerp(plane[0], plane[1], f0[2], df[2], 3);
+    }
+};
+
+Piece make_piece(const Field& field, const Ray& ray, double ta, double tb) {
+    const auto& dims = field.dims();
+    const glm::dvec3 spacing = field.spacing();
+    const glm::dvec3 extent = field.extent();
+    const double tm = 0.5 * (ta + tb);
+    Piece piece;
+    std::int64_t i0[3], i1[3];
+    for (int a = 0; a < 3; ++a) {
+        auto g = [&](double t) {
+            return (ray.origin[a] + t * ray.direction[a] + extent[a] / 2) / spacing[a] - 0.5;
+        };
+        const double gm = g(tm);
+        const std::int64_t n = dims[a];
+        if (n == 1 || gm <= 0) {   // clamp-to-edge margin (or a single layer): constant along this axis
+            i0[a] = i1[a] = 0;
+            piece.f0[a] = piece.df[a] = 0;
+        } else if (gm >= double(n - 1)) {
+            i0[a] = i1[a] = n - 1;
+            piece.f0[a] = piece.df[a] = 0;
+        } else {
+            i0[a] = std::clamp<std::int64_t>(std::int64_t(std::floor(gm)), 0, n - 2);
+            i1[a] = i0[a] + 1;
+            const double ga = g(ta) - double(i0[a]);
+            piece.f0[a] = ga;
+            piece.df[a] = (g(tb) - double(i0[a])) - ga;
+        }
+    }
+    for (int z = 0; z < 2; ++z)
+        for (int y = 0; y < 2; ++y)
+            for (int x = 0; x < 2; ++x) {
+                const double c = field.voxel(x ? i1[0] : i0[0], y ? i1[1] : i0[1], z ? i1[2] : i0[2]);
+                piece.corner[z][y][x] = c;
+                piece.lo = std::min(piece.lo, c);
+                piece.hi = std::max(piece.hi, c);
+            }
+    return piece;
+}
+
+// The roots of p' strictly inside (0, 1), ascending: where the cubic may turn. Returns how many (0 to 2).
+int critical_points(const Cubic& p, double out[2]) {
+    const double A = 3 * p[3], B = 2 * p[2], C = p[1];
+    double r[2];
+    int nr = 0;
+    if (A == 0) {
+        if (B != 0) r[nr++] = -C / B;
+    } else {
+        const double disc = B * B - 4 * A * C;
+        if (disc > 0) {   // the stable form of the quadratic formula: no cancellation in either root
+            const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+            r[nr++] = q / A;
+            if (q != 0) r[nr++] = C / q;
+        }
+    }
+    if (nr == 2 && r[0] > r[1]) std::swap(r[0], r[1]);
+    int n = 0;
+    for (int k = 0; k < nr; ++k)
+        if (r[k] > 0 && r[k] < 1) out[n++] = r[k];
+    return n;
+}
+
+// Where the cubic crosses `b` on [ua, ub], on which it is monotone, rising or not, with b strictly between
+// its end values: bisection to the last representable bit.
+double crossing(const Cubic& p, double ua, double ub, double b, bool rising) {
+    double l = ua, h = ub;
+    for (int iter = 0; iter < 200; ++iter) {
+        const double mid = 0.5 * (l + h);
+        if (mid <= l || mid >= h) break;
+        if ((eval(p, mid) < b) == rising) l = mid; else h = mid;
+    }
+    return 0.5 * (l + h);
+}
+
 // Integrates one ray. Holds the running optical depth and radiance between intervals.
 class RayIntegrator {
 public:
@@ -265,29 +399,9 @@ glm::dvec4 RayIntegrator::run(const Ray& ray, double* transmittance) {
     tau_ = 0;
     radiance_ = glm::dvec3(0.0);
     done_ = false;
-    const glm::dvec3 extent = field_.extent();
-    const Chord chord = box_chord(ray, extent);
+    const Chord chord = box_chord(ray, field_.extent());
     if (chord.length() > 0 && !tf_.values.empty()) {
-        cuts_.clear();
-        cuts_.push_back(chord.t0);
-        const auto& dims = field_.dims();
-        const glm::dvec3 spacing = field_.spacing();
-        for (int a = 0; a < 3; ++a) {
-            const double d = ray.direction[a];
-            if (d == 0) continue;
-            // Continuous voxel coordinate g(t): voxel centre m sits at g = m.
-            auto g = [&](double t) { return (ray.origin[a] + t * d + extent[a] / 2) / spacing[a] - 0.5; };
-            const double g0 = g(chord.t0), g1 = g(chord.t1);
-            const double lo = std::min(g0, g1), hi = std::max(g0, g1);
-            const double m_first = std::max(0.0, std::floor(lo) + 1);
-            const double m_last = std::min(double(dims[a] - 1), std::ceil(hi) - 1);
-            for (double m = m_first; m <= m_last; ++m) {
-                const double t = ((m + 0.5) * spacing[a] - extent[a] / 2 - ray.origin[a]) / d;
-                if (t > chord.t0 && t < chord.t1) cuts_.push_back(t);
-            }
-        }
-        cuts_.push_back(chord.t1);
-        std::sort(cuts_.begin(), cuts_.end());
+        cut_chord(field_, ray, chord, cuts_);
         for (std::size_t c = 0; c + 1 < cuts_.size() && !done_; ++c)
             if (cuts_[c + 1] > cuts_[c]) piece(ray, cuts_[c], cuts_[c + 1]);
     }
@@ -297,76 +411,15 @@ glm::dvec4 RayIntegrator::run(const Ray& ray, double* transmittance) {
 }
 
 void RayIntegrator::piece(const Ray& ray, double ta, double tb) {
-    const auto& dims = field_.dims();
-    const glm::dvec3 spacing = field_.spacing();
-    const glm::dvec3 extent = field_.extent();
-    const double tm = 0.5 * (ta + tb);
-    std::int64_t i0[3], i1[3];
-    double f0[3], df[3];
-    for (int a = 0; a < 3; ++a) {
-        auto g = [&](double t) {
-            return (ray.origin[a] + t * ray.direction[a] + extent[a] / 2) / spacing[a] - 0.5;
-        };
-        const double gm = g(tm);
-        const std::int64_t n = dims[a];
-        if (n == 1 || gm <= 0) {   // clamp-to-edge margin (or a single layer): constant along this axis
-            i0[a] = i1[a] = 0;
-            f0[a] = df[a] = 0;
-        } else if (gm >= double(n - 1)) {
-            i0[a] = i1[a] = n - 1;
-            f0[a] = df[a] = 0;
-        } else {
-            i0[a] = std::clamp<std::int64_t>(std::int64_t(std::floor(gm)), 0, n - 2);
-            i1[a] = i0[a] + 1;
-            const double ga = g(ta) - double(i0[a]);
-            f0[a] = ga;
-            df[a] = (g(tb) - double(i0[a])) - ga;
-        }
-    }
-    double corner[2][2][2];   // [z][y][x]
-    double lo = INFINITY, hi = -INFINITY;
-    for (int z = 0; z < 2; ++z)
-        for (int y = 0; y < 2; ++y)
-            for (int x = 0; x < 2; ++x) {
-                const double c = field_.voxel(x ? i1[0] : i0[0], y ? i1[1] : i0[1], z ? i1[2] : i0[2]);
-                corner[z][y][x] = c;
-                lo = std::min(lo, c);
-                hi = std::max(hi, c);
-            }
-    // The trilinear value is a convex combination of the corners: if the TF is transparent over their
-    // range, nothing is emitted or absorbed here.
-    if (tf_.transparent_on(lo, hi)) return;
-
-    Cubic line[2][2], plane[2];
-    for (int z = 0; z < 2; ++z) {
-        for (int y = 0; y < 2; ++y)
-            line[z][y] = lerp(Cubic{corner[z][y][0]}, Cubic{corner[z][y][1]}, f0[0], df[0], 1);
-        plane[z] = lerp(line[z][0], line[z][1], f0[1], df[1], 2);
-    }
-    const Cubic p = lerp(plane[0], plane[1], f0[2], df[2], 3);
+    const Piece corners = make_piece(field_, ray, ta, tb);
+    // If the TF is transparent over the corners' range, nothing is emitted or absorbed here.
+    if (tf_.transparent_on(corners.lo, corners.hi)) return;
+    const Cubic p = corners.cubic();
 
     // Monotone segments of the cubic: cut at the roots of p' in (0, 1).
     double seg[4] = {0, 0, 0, 0};
-    int nseg = 1;
-    {
-        const double A = 3 * p[3], B = 2 * p[2], C = p[1];
-        double r[2];
-        int nr = 0;
-        if (A == 0) {
-            if (B != 0) r[nr++] = -C / B;
-        } else {
-            const double disc = B * B - 4 * A * C;
-            if (disc > 0) {
-                const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
-                r[nr++] = q / A;
-                if (q != 0) r[nr++] = C / q;
-            }
-        }
-        if (nr == 2 && r[0] > r[1]) std::swap(r[0], r[1]);
-        for (int k = 0; k < nr; ++k)
-            if (r[k] > 0 && r[k] < 1) seg[nseg++] = r[k];
-        seg[nseg] = 1;
-    }
+    const int nseg = 1 + critical_points(p, seg + 1);
+    seg[nseg] = 1;
     u_cuts_.clear();
     u_cuts_.push_back(0);
     for (int s = 0; s < nseg; ++s) {
@@ -374,17 +427,7 @@ void RayIntegrator::piece(const Ray& ray, double ta, double tb) {
         const double pa = eval(p, ua), pb = eval(p, ub);
         const double vlo = std::min(pa, pb), vhi = std::max(pa, pb);
         auto it = std::upper_bound(tf_.breaks.begin(), tf_.breaks.end(), vlo);
-        for (; it != tf_.breaks.end() && *it < vhi; ++it) {
-            const double b = *it;
-            const bool rising = pb > pa;
-            double l = ua, h = ub;
-            for (int iter = 0; iter < 200; ++iter) {   // bisection to the last representable bit
-                const double mid = 0.5 * (l + h);
-                if (mid <= l || mid >= h) break;
-                if ((eval(p, mid) < b) == rising) l = mid; else h = mid;
-            }
-            u_cuts_.push_back(0.5 * (l + h));
-        }
+        for (; it != tf_.breaks.end() && *it < vhi; ++it) u_cuts_.push_back(crossing(p, ua, ub, *it, pb > pa));
         if (s + 1 < nseg) u_cuts_.push_back(ub);
     }
     u_cuts_.push_back(1);
@@ -456,6 +499,138 @@ void RayIntegrator::smooth_interval(const Cubic& p, double u0, double u1, double
     radiance_ += (h * std::exp(-tau_)) * emitted;
     tau_ += h * dtau;
     if (std::exp(-tau_) < stop_below_) done_ = true;
+}
+
+// The integral from 0 to u of the cubic.
+double antiderivative(const Cubic& p, double u) {
+    return u * (p[0] + u * (p[1] / 2 + u * (p[2] / 3 + u * (p[3] / 4))));
+}
+
+void check_projection(ProjectionMode mode, const std::optional<ValueRange>& range) {
+    if (!range) return;
+    if (mode != ProjectionMode::average)
+        throw InputError("reference: a value range applies to average projections only");
+    if (!(range->lo <= range->hi))   // also a NaN bound
+        throw InputError("reference: value range [" + std::to_string(range->lo) + ", " +
+                         std::to_string(range->hi) + "] must have lo <= hi");
+}
+
+// Traces one projection ray at a time. The same pieces as the integrator (steps 1 and 2 of the method),
+// on each of which the value is one cubic v(u), u in [0, 1]:
+//  - maximum, minimum: a cubic's extremes on [0, 1] are at the ends or at the roots of v' inside, so the
+//    candidates are v(0), v(1) and v at critical_points(); nothing else can be larger or smaller.
+//  - average: the integral of v over [u0, u1] is the antiderivative's difference, times the piece's world
+//    length. With a range, the piece is cut where v crosses lo or hi (on its monotone segments, as the
+//    integrator cuts at TF breaks); on each part v stays on one side of both bounds, so its midpoint
+//    says whether the part counts, and then its integral and its length both do.
+// The corners bound v on a piece, which lets the extremes skip pieces that cannot win (most of them) and
+// the average skip root finding where a piece lies wholly inside or outside the range.
+class ProjectionTracer {
+public:
+    ProjectionTracer(const Field& field, ProjectionMode mode, std::optional<ValueRange> range)
+        : field_(field), mode_(mode), range_(range) {
+        check_projection(mode, range);
+    }
+
+    std::optional<double> run(const Ray& ray);
+
+private:
+    void extreme(const Ray& ray, double ta, double tb);
+    void mean(const Ray& ray, double ta, double tb);
+
+    const Field& field_;
+    ProjectionMode mode_;
+    std::optional<ValueRange> range_;
+
+    bool found_ = false;
+    double best_ = 0;       // maximum, minimum: the extreme so far
+    double integral_ = 0;   // average: integral of v dt over the counted parts
+    double measure_ = 0;    // average: their length
+    std::vector<double> cuts_;
+    std::vector<double> u_cuts_;
+};
+
+std::optional<double> ProjectionTracer::run(const Ray& ray) {
+    found_ = false;
+    best_ = integral_ = measure_ = 0;
+    const Chord chord = box_chord(ray, field_.extent());
+    if (chord.empty()) return std::nullopt;
+    if (!(chord.length() > 0)) {
+        // Only an edge or corner touched: a point, which has a value but no length to average over.
+        if (mode_ == ProjectionMode::average) return std::nullopt;
+        return field_.sample(ray.origin + chord.t0 * ray.direction);
+    }
+    cut_chord(field_, ray, chord, cuts_);
+    for (std::size_t c = 0; c + 1 < cuts_.size(); ++c) {
+        if (!(cuts_[c + 1] > cuts_[c])) continue;
+        if (mode_ == ProjectionMode::average) mean(ray, cuts_[c], cuts_[c + 1]);
+        else extreme(ray, cuts_[c], cuts_[c + 1]);
+    }
+    if (mode_ == ProjectionMode::average) {
+        if (!(measure_ > 0)) return std::nullopt;
+        return integral_ / measure_;
+    }
+    if (!found_) return std::nullopt;
+    return best_;
+}
+
+void ProjectionTracer::extreme(const Ray& ray, double ta, double tb) {
+    const Piece corners = make_piece(field_, ray, ta, tb);
+    const bool maximum = mode_ == ProjectionMode::maximum;
+    if (found_ && (maximum ? corners.hi <= best_ : corners.lo >= best_)) return;   // cannot win here
+    const Cubic p = corners.cubic();
+    double u[4] = {0, 1, 0, 0};
+    const int n = 2 + critical_points(p, u + 2);
+    for (int k = 0; k < n; ++k) {
+        // Mathematically inside the corners' range; the clamp only removes rounding of the power basis.
+        const double v = std::clamp(eval(p, u[k]), corners.lo, corners.hi);
+        if (!found_ || (maximum ? v > best_ : v < best_)) {
+            best_ = v;
+            found_ = true;
+        }
+    }
+}
+
+void ProjectionTracer::mean(const Ray& ray, double ta, double tb) {
+    const Piece corners = make_piece(field_, ray, ta, tb);
+    const double length = tb - ta;
+    auto count = [&](const Cubic& p, double u0, double u1) {
+        integral_ += length * (antiderivative(p, u1) - antiderivative(p, u0));
+        measure_ += length * (u1 - u0);
+    };
+    if (!range_ || (corners.lo >= range_->lo && corners.hi <= range_->hi)) {
+        count(corners.cubic(), 0, 1);   // all of the piece is in range
+        return;
+    }
+    if (corners.hi < range_->lo || corners.lo > range_->hi) return;   // none of it is
+    const Cubic p = corners.cubic();
+    double seg[4] = {0, 0, 0, 0};
+    const int nseg = 1 + critical_points(p, seg + 1);
+    seg[nseg] = 1;
+    u_cuts_.clear();
+    u_cuts_.push_back(0);
+    for (int s = 0; s < nseg; ++s) {
+        const double ua = seg[s], ub = seg[s + 1];
+        const double pa = eval(p, ua), pb = eval(p, ub);
+        const double vlo = std::min(pa, pb), vhi = std::max(pa, pb);
+        for (double b : {range_->lo, range_->hi})
+            if (b > vlo && b < vhi) u_cuts_.push_back(crossing(p, ua, ub, b, pb > pa));
+        if (s + 1 < nseg) u_cuts_.push_back(ub);
+    }
+    u_cuts_.push_back(1);
+    std::sort(u_cuts_.begin(), u_cuts_.end());
+    for (std::size_t c = 0; c + 1 < u_cuts_.size(); ++c) {
+        const double u0 = u_cuts_[c], u1 = u_cuts_[c + 1];
+        if (!(u1 > u0)) continue;
+        const double v = eval(p, 0.5 * (u0 + u1));
+        if (v >= range_->lo && v <= range_->hi) count(p, u0, u1);
+    }
+}
+
+glm::dvec4 shade_prepared(const PreparedTf& tf, std::optional<double> value, glm::dvec4 background) {
+    if (!value) return background;
+    const Classified c = tf.interpolate(*value);   // no points: black and transparent
+    return glm::dvec4(c.rgb * c.alpha, c.alpha) + (1 - c.alpha) * background;
 }
 
 template <class T>
@@ -603,6 +778,50 @@ Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
 Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
                  const scene::RenderSettings& settings, const volume::Volume& volume, const Options& options) {
     return render_dvr(camera, tf, settings, Field(volume), options);
+}
+
+std::optional<double> ray_value(const Ray& ray, const Field& field, ProjectionMode mode,
+                                std::optional<ValueRange> range) {
+    ProjectionTracer tracer(field, mode, range);
+    return tracer.run(ray);
+}
+
+glm::dvec4 shade_value(const scene::TransferFunction& tf, std::optional<double> value, glm::dvec4 background) {
+    return shade_prepared(PreparedTf(tf), value, background);
+}
+
+Frame render_projection(const scene::Camera& camera, const scene::TransferFunction& tf,
+                        const scene::RenderSettings& settings, const Field& field, ProjectionMode mode,
+                        std::optional<ValueRange> range, std::vector<double>* values, const Options& options) {
+    if (settings.width == 0 || settings.height == 0)
+        throw InputError("reference: image width and height must be >= 1");
+    check_projection(mode, range);
+    const CameraBasis basis = make_basis(camera);
+    const PreparedTf prepared(tf);
+    const std::size_t count = std::size_t(settings.width) * settings.height;
+    Frame frame;
+    frame.width = settings.width;
+    frame.height = settings.height;
+    frame.rgba.assign(count, glm::vec4(0.0f));
+    if (values) values->assign(count, std::numeric_limits<double>::quiet_NaN());
+
+    auto rows = [&](std::uint32_t first, std::uint32_t stride) {
+        ProjectionTracer tracer(field, mode, range);
+        for (std::uint32_t py = first; py < settings.height; py += stride)
+            for (std::uint32_t px = 0; px < settings.width; ++px) {
+                const std::size_t n = std::size_t(py) * settings.width + px;
+                const std::optional<double> v =
+                    tracer.run(basis_ray(basis, settings.width, settings.height, px, py));
+                frame.rgba[n] = glm::vec4(shade_prepared(prepared, v, settings.background));
+                if (values && v) (*values)[n] = *v;
+            }
+    };
+    const std::uint32_t threads = std::uint32_t(std::clamp(options.threads, 1, 64));
+    std::vector<std::thread> pool;
+    for (std::uint32_t k = 1; k < threads; ++k) pool.emplace_back(rows, k, threads);
+    rows(0, threads);
+    for (std::thread& t : pool) t.join();
+    return frame;
 }
 
 }  // namespace volcast::reference

@@ -5,8 +5,11 @@
 // glsl/. It integrates the emission-absorption integral along each ray's whole chord through the closed
 // box, to far better than float32 precision, and ignores render.step and render.early_termination: it is
 // the exact answer a march approximates. See reference.cpp for the method and its error budget.
+// It also gives the maximum, minimum and mean of the reconstructed value along the same chords (MIP,
+// MinIP, average projections), exactly up to rounding.
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -104,5 +107,39 @@ Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
                  const Options& options = {});
 Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
                  const scene::RenderSettings& settings, const Field& field, const Options& options = {});
+
+// ------------------------------------------------------------------------------------------- projections
+// What a ray reports of the reconstructed value along its chord, instead of integrating emission: the
+// maximum (MIP), the minimum (MinIP) or the mean. Exact to rounding: on every piece of the chord between
+// voxel-centre planes the value is one cubic, whose extremes and integral have closed forms.
+enum class ProjectionMode : std::uint8_t { maximum, minimum, average };
+
+// The closed range lo <= v <= hi of data values an average counts (lo may equal hi; either may be
+// infinite). Only the parts of the chord where the value lies in it count, in the integral and the length.
+struct ValueRange {
+    double lo = 0;
+    double hi = 0;
+};
+
+// The data value `ray` sees: the max, min or mean of the trilinear value over its chord through the closed
+// box. std::nullopt when the chord is empty, for an average also when it has zero length (a ray touching
+// only an edge) or when no part of positive length lies in `range`; maximum and minimum of a zero-length
+// chord are the value at its point. `range` is for averages only: with maximum or minimum it is an
+// InputError, as is lo > hi or a NaN bound.
+std::optional<double> ray_value(const Ray& ray, const Field& field, ProjectionMode mode,
+                                std::optional<ValueRange> range = {});
+
+// A projected value's pixel, with the background composited under it: the TF at `value` gives rgb and
+// alpha a (clamped to [0, 1] only: not the 1 - 1e-6 that keeps extinction finite), c = (rgb * a, a), and
+// out = c + (1 - a) * background in all four channels. No value (std::nullopt) is the background alone.
+glm::dvec4 shade_value(const scene::TransferFunction& tf, std::optional<double> value, glm::dvec4 background);
+
+// The whole image of a projection: width, height and background from `settings` (its step and early
+// termination do not apply; only `options.threads` is used). `values`, if given, receives the ray_value
+// of every pixel, row-major like Frame::rgba, NaN where there is none.
+Frame render_projection(const scene::Camera& camera, const scene::TransferFunction& tf,
+                        const scene::RenderSettings& settings, const Field& field, ProjectionMode mode,
+                        std::optional<ValueRange> range = {}, std::vector<double>* values = nullptr,
+                        const Options& options = {});
 
 }  // namespace volcast::reference

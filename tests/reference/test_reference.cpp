@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <numbers>
 #include <random>
 
 #include <glm/geometric.hpp>
@@ -570,7 +571,323 @@ TEST(General, NoNaNOnGrazingAndInsideCameras) {
         }
 }
 
+// ------------------------------------------------------------------------------------------- projections
+
+// Random data values in [-3, 5), float32 like every test volume here.
+volume::Volume random_volume(std::array<std::int64_t, 3> dims, glm::dvec3 spacing, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-3, 5);
+    return make_volume(dims, spacing, [&](glm::dvec3) { return u(rng); });
+}
+
+constexpr ProjectionMode kAllModes[] = {ProjectionMode::maximum, ProjectionMode::minimum, ProjectionMode::average};
+
+TEST(Projection, AxisAlignedRaysThroughCentresSeeTheColumnExtremes) {
+    // Orthographic along +y, W x H = dims x by dims z, ortho_height = extent z and spacing x = spacing z:
+    // pixel (px, py) is the column i = px, k = H - 1 - py, through the voxel centres. Every number is
+    // dyadic, so the reconstructed value at each centre is the voxel itself and in between it is linear:
+    // the maximum and minimum are exactly the column's largest and smallest voxels.
+    const std::array<std::int64_t, 3> dims{4, 6, 8};
+    const auto vol = random_volume(dims, {0.5, 0.75, 0.5}, 11);
+    const Field field(vol);
+    Camera cam = looking({0, -10, 0}, {0, 0, 0}, {0, 0, 1}, Projection::orthographic);
+    cam.ortho_height = 8 * 0.5;
+    RenderSettings settings;
+    settings.width = 4;
+    settings.height = 8;
+    const TransferFunction tf = flat_tf({1, 1, 1}, 1, 1);
+    std::vector<double> maxima, minima;
+    render_projection(cam, tf, settings, field, ProjectionMode::maximum, {}, &maxima);
+    render_projection(cam, tf, settings, field, ProjectionMode::minimum, {}, &minima);
+    ASSERT_EQ(maxima.size(), 32u);
+    double spread = 0;
+    for (std::uint32_t py = 0; py < 8; ++py)
+        for (std::uint32_t px = 0; px < 4; ++px) {
+            const std::int64_t i = px, k = 7 - py;
+            double hi = -INFINITY, lo = INFINITY;
+            for (std::int64_t j = 0; j < dims[1]; ++j) {
+                hi = std::max(hi, field.voxel(i, j, k));
+                lo = std::min(lo, field.voxel(i, j, k));
+            }
+            EXPECT_EQ(maxima[py * 4 + px], hi) << px << "," << py;
+            EXPECT_EQ(minima[py * 4 + px], lo) << px << "," << py;
+            const Ray r = pixel_ray(cam, 4, 8, px, py);
+            EXPECT_EQ(ray_value(r, field, ProjectionMode::maximum), hi);
+            EXPECT_EQ(ray_value(r, field, ProjectionMode::minimum), lo);
+            spread = std::max(spread, hi - maxima[0]);
+        }
+    EXPECT_GT(spread, 0.5);   // the columns differ: a wrong column cannot pass
+}
+
+// The single-cell volume v = fx fy fz (fx, fy, fz the cell coordinates, voxel (1, 1, 1) = 1, the others
+// 0) and a ray on which fx = u, fy = 1 - u, fz = (1 + u) / 2 for u in [0, 1]: v(u) = (u - u^3) / 2, zero at
+// both cell faces it crosses, largest at u = 1/sqrt(3) with v = 1 / (3 sqrt 3). Box [-1, 1]^3; world
+// point x = u - 1/2, y = 1/2 - u, z = u / 2, so 1.5 world units per unit of u, and the chord is
+// u in [-0.5, 1.5] (from edge to edge), where outside [0, 1] clamp-to-edge holds v = 0.
+struct OneCellCubic {
+    volume::Volume vol = make_volume({2, 2, 2}, {1, 1, 1}, [](glm::dvec3 p) {
+        return p.x > 0 && p.y > 0 && p.z > 0 ? 1.0 : 0.0;
+    });
+    glm::dvec3 d = glm::normalize(glm::dvec3(1, -1, 0.5));
+    Ray ray{glm::dvec3(-0.5, 0.5, 0) - 3.0 * d, d};   // u = 0 at t = 3
+    static constexpr double kWorldPerU = 1.5;
+    static constexpr double kChord = 3;
+    glm::dvec3 at(double u) const { return ray.origin + (3 + u * kWorldPerU) * ray.direction; }
+};
+
+// Both roots in (0, 1) of (u - u^3) / 2 = b for 0 < b < 1/(3 sqrt 3), by the trigonometric solution of
+// u^3 - u + 2b = 0: u_k = (2/sqrt 3) cos(acos(-3 sqrt(3) b) / 3 - 2 pi k / 3), k = 1 (smaller), 0 (larger).
+std::pair<double, double> cubic_roots(double b) {
+    const double phi = std::acos(-3 * std::sqrt(3.0) * b) / 3;
+    const double r = 2 / std::sqrt(3.0);
+    return {r * std::cos(phi - 2 * std::numbers::pi / 3), r * std::cos(phi)};
+}
+
+TEST(Projection, ObliqueRayFindsTheInteriorMaximumOfACubic) {
+    const OneCellCubic c;
+    const Field field(c.vol);
+    const double peak = 1 / (3 * std::sqrt(3.0));
+    // What a sampler that looks only at cuts and ends would see: the chord ends, the cell faces, z = 0.5.
+    double at_cuts = 0;
+    for (double u : {-0.5, 0.0, 1.0, 1.5}) at_cuts = std::max(at_cuts, field.sample(c.at(u)));
+    EXPECT_NEAR(at_cuts, 0, 1e-15);
+    EXPECT_NEAR(field.sample(c.at(1 / std::sqrt(3.0))), peak, 1e-15);   // the sampler agrees at the peak
+    const std::optional<double> vmax = ray_value(c.ray, field, ProjectionMode::maximum);
+    ASSERT_TRUE(vmax);
+    EXPECT_NEAR(*vmax, peak, 1e-15);
+    EXPECT_NEAR(*ray_value(c.ray, field, ProjectionMode::minimum), 0, 1e-15);
+    // Mean: 1.5 * integral_0^1 (u - u^3)/2 du = 1.5 / 8 over the chord of 3.
+    EXPECT_NEAR(*ray_value(c.ray, field, ProjectionMode::average), 1.5 / 8 / 3, 1e-15);
+    // The complement 1 - v: its minimum is the interior one.
+    const Field inverse(make_volume({2, 2, 2}, {1, 1, 1}, [](glm::dvec3 p) {
+        return p.x > 0 && p.y > 0 && p.z > 0 ? 0.0 : 1.0;
+    }));
+    EXPECT_NEAR(*ray_value(c.ray, inverse, ProjectionMode::minimum), 1 - peak, 1e-15);
+    EXPECT_NEAR(*ray_value(c.ray, inverse, ProjectionMode::maximum), 1, 1e-15);
+    // Looking back along the same line: the same values.
+    const Ray back{c.at(2.5), -c.ray.direction};
+    EXPECT_NEAR(*ray_value(back, field, ProjectionMode::maximum), peak, 1e-15);
+}
+
+TEST(Projection, AverageOfAConstantIsTheConstant) {
+    const Field field(make_volume({5, 7, 4}, {0.6, 0.3, 0.9}, [](glm::dvec3) { return 2.5; }));
+    Camera cam = looking({2, -3, 4}, {0, 0, 0}, {0, 0, 1}, Projection::perspective);
+    RenderSettings settings;
+    settings.width = 16;
+    settings.height = 12;
+    std::vector<double> values;
+    render_projection(cam, flat_tf({1, 1, 1}, 1, 1), settings, field, ProjectionMode::average, {}, &values);
+    int hits = 0;
+    for (std::uint32_t n = 0; n < values.size(); ++n) {
+        const Ray r = pixel_ray(cam, 16, 12, n % 16, n / 16);
+        const Chord chord = box_chord(r, field.extent());
+        if (!(chord.length() > 0)) {
+            EXPECT_TRUE(std::isnan(values[n]));
+            continue;
+        }
+        EXPECT_NEAR(values[n], 2.5, 1e-14);
+        ++hits;
+    }
+    EXPECT_GE(hits, 50);
+    // The range is closed: [2.5, 2.5] keeps everything, one that starts above it keeps nothing.
+    const Ray through{{0.1, -5, 0.2}, {0, 1, 0}};
+    EXPECT_NEAR(*ray_value(through, field, ProjectionMode::average, ValueRange{2.5, 2.5}), 2.5, 1e-15);
+    EXPECT_FALSE(ray_value(through, field, ProjectionMode::average, ValueRange{2.5000001, 3}));
+}
+
+TEST(Projection, AverageOfALinearRampIsItsMidpointValue) {
+    // value = x with centres from -3.75 to 3.75 in x (spacing 0.5); y in [-10, 10]. A ray in the plane
+    // z = 0.1 entering y = -10 at x = -3 with dx/dy = 0.2 leaves y = +10 at x = 1: the value is linear
+    // along the whole chord, so its mean is the value at the chord's midpoint, x = -1.
+    const Field field(make_volume({16, 40, 3}, {0.5, 0.5, 0.5}, [](glm::dvec3 p) { return p.x; }));
+    const glm::dvec3 d = glm::normalize(glm::dvec3(0.2, 1, 0));
+    const Ray r{glm::dvec3(-3, -10, 0.1) - 5.0 * d, d};
+    EXPECT_NEAR(*ray_value(r, field, ProjectionMode::average), -1, 1e-14);
+    EXPECT_NEAR(*ray_value(r, field, ProjectionMode::maximum), 1, 1e-14);
+    EXPECT_NEAR(*ray_value(r, field, ProjectionMode::minimum), -3, 1e-14);
+    // From an eye inside at x = -2 along +x: the ramp to 3.75, then the clamp-to-edge margin to 4.
+    const Field short_ramp(ramp());
+    const double integral = (kRampCentre * kRampCentre - 4) / 2 + kRampCentre * (kRampHalf - kRampCentre);
+    EXPECT_NEAR(*ray_value({{-2, 0.3, 0.2}, {1, 0, 0}}, short_ramp, ProjectionMode::average), integral / 6, 1e-14);
+}
+
+TEST(Projection, ValueRangeAveragesOnlyThePartInside) {
+    const Field field(ramp());
+    // Along x through the whole box, value = x clamped to +-3.75. In [-1, 2.5]: the mean of x over
+    // [-1, 2.5], whatever the slope of the ray (the value depends on x alone).
+    for (glm::dvec3 d : {glm::dvec3(1, 0, 0), glm::normalize(glm::dvec3(1, 0.05, -0.03))}) {
+        const Ray r{glm::dvec3(-4, -0.2, 0.1) - 2.0 * d / d.x, d};
+        EXPECT_NEAR(*ray_value(r, field, ProjectionMode::average, ValueRange{-1, 2.5}), 0.75, 1e-14);
+        // [3, 10] takes the ramp from 3 to 3.75 and the margin at 3.75 up to x = 4: length 1.
+        const double inside = (kRampCentre * kRampCentre - 9) / 2 + kRampCentre * (kRampHalf - kRampCentre);
+        EXPECT_NEAR(*ray_value(r, field, ProjectionMode::average, ValueRange{3, 10}), inside / 1, 1e-14);
+        // No range: the symmetric ramp averages to 0.
+        EXPECT_NEAR(*ray_value(r, field, ProjectionMode::average), 0, 1e-14);
+    }
+    // A cubic that rises and falls inside one cell, cut by one bound (two crossings) and by two (four).
+    const OneCellCubic c;
+    const Field cell(c.vol);
+    auto F = [](double u) { return (u * u / 2 - u * u * u * u / 4) / 2; };   // antiderivative of (u - u^3)/2
+    const auto [a1, a2] = cubic_roots(0.1);
+    EXPECT_NEAR(*ray_value(c.ray, cell, ProjectionMode::average, ValueRange{0.1, 1}),
+                (F(a2) - F(a1)) / (a2 - a1), 1e-14);
+    const auto [b1, b2] = cubic_roots(0.15);   // in [0.1, 0.15]: [a1, b1] and [b2, a2]
+    EXPECT_NEAR(*ray_value(c.ray, cell, ProjectionMode::average, ValueRange{0.1, 0.15}),
+                (F(b1) - F(a1) + F(a2) - F(b2)) / (b1 - a1 + a2 - b2), 1e-14);
+    // Below 0.1: the zero margins (length 1.5 + 1.5 - 1.5 (a2 - a1) of the 3) and the cubic's flanks.
+    const double below = c.kWorldPerU * (F(1) - F(a2) + F(a1));
+    const double below_length = c.kChord - c.kWorldPerU * (a2 - a1);
+    EXPECT_NEAR(*ray_value(c.ray, cell, ProjectionMode::average, ValueRange{-1, 0.1}), below / below_length, 1e-14);
+}
+
+TEST(Projection, ARangeThatExcludesEverythingGivesBackgroundAndNaN) {
+    const Field field(ramp());   // values within [-3.75, 3.75]
+    EXPECT_FALSE(ray_value({{-10, 0, 0}, {1, 0, 0}}, field, ProjectionMode::average, ValueRange{3.8, 5}));
+    EXPECT_FALSE(ray_value({{-10, 0, 0}, {1, 0, 0}}, field, ProjectionMode::average, ValueRange{-9, -3.76}));
+    Camera cam = looking({0, -6, 0}, {0, 0, 0}, {0, 0, 1}, Projection::orthographic);
+    cam.ortho_height = 1.4;
+    RenderSettings settings;
+    settings.width = 6;
+    settings.height = 3;
+    settings.background = {0.1, 0.2, 0.3, 0.4};
+    std::vector<double> values;
+    const Frame f = render_projection(cam, flat_tf({1, 1, 1}, 1, 1), settings, field, ProjectionMode::average,
+                                      ValueRange{3.8, 5}, &values);
+    for (std::size_t n = 0; n < values.size(); ++n) {
+        EXPECT_TRUE(std::isnan(values[n]));
+        EXPECT_EQ(f.rgba[n], glm::vec4(0.1f, 0.2f, 0.3f, 0.4f));
+    }
+    // The same view with a range that holds part of the data sees it: each ray along y sees the constant
+    // x of its column, x = -7/6, -0.7, ..., 7/6; only the last column lies in [1, 5].
+    render_projection(cam, flat_tf({1, 1, 1}, 1, 1), settings, field, ProjectionMode::average,
+                      ValueRange{1, 5}, &values);
+    for (std::size_t n = 0; n < values.size(); ++n) {
+        if (n % 6 == 5) EXPECT_NEAR(values[n], 7.0 / 6, 1e-7) << n;   // float32 voxels
+        else EXPECT_TRUE(std::isnan(values[n])) << n;
+    }
+}
+
+TEST(Projection, ValuesMapThroughTheTransferFunctionOverTheBackground) {
+    TransferFunction tf;
+    tf.points = {ControlPoint{0, {0, 0, 0}, 0}, ControlPoint{4, {1, 0.5, 2}, 0.8}, ControlPoint{8, {2, 2, 2}, 1}};
+    const glm::dvec4 bg(0.1, 0.2, 0.3, 0.4);
+    // v = 2: rgb (0.5, 0.25, 1), a = 0.4, premultiplied, then 0.6 of the background.
+    glm::dvec4 c = shade_value(tf, 2.0, bg);
+    EXPECT_NEAR(c.r, 0.5 * 0.4 + 0.6 * 0.1, 1e-15);
+    EXPECT_NEAR(c.g, 0.25 * 0.4 + 0.6 * 0.2, 1e-15);
+    EXPECT_NEAR(c.b, 1.0 * 0.4 + 0.6 * 0.3, 1e-15);
+    EXPECT_NEAR(c.a, 0.4 + 0.6 * 0.4, 1e-15);
+    // Alpha 1 is opaque: the TF's alpha, not the 1 - 1e-6 that keeps extinction finite.
+    EXPECT_EQ(shade_value(tf, 9.0, bg), glm::dvec4(2, 2, 2, 1));
+    EXPECT_EQ(shade_value(tf, -1.0, bg), bg);        // alpha 0
+    EXPECT_EQ(shade_value(tf, std::nullopt, bg), bg);  // no value
+
+    // The image: MIP of the ramp along x is 3.75 (rgb = 3.75/4 of the way to (1, 0.5, 2), a = 0.75),
+    // and the rays that miss the box are the background exactly.
+    Camera cam = looking({-9, 0, 0}, {0, 0, 0}, {0, 0, 1}, Projection::orthographic);
+    cam.ortho_height = 2;
+    RenderSettings settings;
+    settings.width = 4;   // aspect 4: pixel centres at y = -3, -1, 1, 3 (right is -y), the box y in [-1, 1]
+    settings.height = 1;
+    settings.background = bg;
+    std::vector<double> values;
+    const Frame f = render_projection(cam, tf, settings, Field(ramp()), ProjectionMode::maximum, {}, &values);
+    const double s = kRampCentre / 4, a = 0.8 * s;
+    for (std::uint32_t px : {1u, 2u}) {
+        EXPECT_EQ(values[px], kRampCentre);
+        EXPECT_NEAR(f.at(px, 0).r, s * 1 * a + (1 - a) * 0.1, 1e-7);
+        EXPECT_NEAR(f.at(px, 0).g, s * 0.5 * a + (1 - a) * 0.2, 1e-7);
+        EXPECT_NEAR(f.at(px, 0).b, s * 2 * a + (1 - a) * 0.3, 1e-7);
+        EXPECT_NEAR(f.at(px, 0).a, a + (1 - a) * 0.4, 1e-7);
+    }
+    for (std::uint32_t px : {0u, 3u}) {
+        EXPECT_TRUE(std::isnan(values[px]));
+        EXPECT_EQ(f.at(px, 0), glm::vec4(bg));
+    }
+}
+
+TEST(Projection, MissesAndGrazingRays) {
+    const Field field(ramp());   // box [-4, 4] x [-1, 1] x [-0.75, 0.75]
+    for (ProjectionMode mode : kAllModes) {
+        EXPECT_FALSE(ray_value({{-10, 1.5, 0}, {1, 0, 0}}, field, mode));   // parallel, outside in y
+        EXPECT_FALSE(ray_value({{10, 0, 0}, {1, 0, 0}}, field, mode));      // the box is behind
+        EXPECT_FALSE(ray_value({{-10, 0, 5}, glm::normalize(glm::dvec3(1, 0, 0.1))}, field, mode));   // over it
+        EXPECT_TRUE(ray_value({{-10, 1, 0.75}, {1, 0, 0}}, field, mode));   // along an edge: inside
+    }
+    // Touching only the edge x = 4, y = 1 at z = 0.2: a zero-length chord. Maximum and minimum are the
+    // value there (the clamped ramp, 3.75); an average has no length to average over.
+    const Ray edge{{3, 2, 0.2}, glm::normalize(glm::dvec3(1, -1, 0))};
+    ASSERT_FALSE(box_chord(edge, field.extent()).empty());
+    EXPECT_NEAR(*ray_value(edge, field, ProjectionMode::maximum), kRampCentre, 1e-6);
+    EXPECT_NEAR(*ray_value(edge, field, ProjectionMode::minimum), kRampCentre, 1e-6);
+    EXPECT_FALSE(ray_value(edge, field, ProjectionMode::average));
+    // Ranges belong to averages, and must be ordered.
+    EXPECT_THROW(ray_value(edge, field, ProjectionMode::maximum, ValueRange{0, 1}), InputError);
+    EXPECT_THROW(ray_value(edge, field, ProjectionMode::average, ValueRange{1, 0}), InputError);
+    EXPECT_THROW(ray_value(edge, field, ProjectionMode::average, ValueRange{NAN, 1}), InputError);
+}
+
+TEST(Projection, AgreesWithDenseSamplingOnRandomData) {
+    // An independent route through Field::sample only: the exact maximum bounds every sample and is
+    // approached by the densest ones (the gap is O(h^2) at a smooth interior peak, O(h) at a kink where the
+    // ray crosses a cell face); the exact mean matches the midpoint rule to O(h^2) away from kinks.
+    const Field field(random_volume({11, 9, 7}, {0.7, 1.0, 1.3}, 5));
+    Camera cam = looking({9, -14, 6}, {0.3, -0.2, 0.1}, {0, 0, 1}, Projection::perspective);
+    const double h = 1e-4;
+    double worst_max = 0, worst_mean = 0;
+    int checked = 0;
+    for (std::uint32_t p = 0; p < 8; ++p) {
+        const Ray r = pixel_ray(cam, 8, 8, 2 + p % 4, 2 + (p * 3) % 4);
+        const Chord c = box_chord(r, field.extent());
+        if (!(c.length() > 1)) continue;
+        ++checked;
+        const int n = int(std::ceil(c.length() / h));
+        double hi = -INFINITY, lo = INFINITY, sum = 0;
+        for (int k = 0; k <= n; ++k) {
+            const double v = field.sample(r.origin + (c.t0 + c.length() * k / n) * r.direction);
+            hi = std::max(hi, v);
+            lo = std::min(lo, v);
+            if (k < n) sum += field.sample(r.origin + (c.t0 + c.length() * (k + 0.5) / n) * r.direction);
+        }
+        const double vmax = *ray_value(r, field, ProjectionMode::maximum);
+        const double vmin = *ray_value(r, field, ProjectionMode::minimum);
+        EXPECT_GE(vmax, hi - 1e-14);
+        EXPECT_LE(vmin, lo + 1e-14);
+        worst_max = std::max({worst_max, vmax - hi, lo - vmin});
+        worst_mean = std::max(worst_mean, std::abs(*ray_value(r, field, ProjectionMode::average) - sum / n));
+    }
+    EXPECT_GE(checked, 6);
+    EXPECT_LT(worst_max, 1e-3);
+    EXPECT_LT(worst_mean, 1e-7);
+    std::printf("exact vs sampled at h = 1e-4: extremes %.3g, mean %.3g\n", worst_max, worst_mean);
+}
+
 // A brain-sized render for timing, not part of the regular run:
 //   ./test_reference --gtest_also_run_disabled_tests --gtest_filter='*Speed*'
+TEST(Speed, DISABLED_MipOfABrainSizedVolume) {
+    // 181 x 217 x 181 (the MNI152 1 mm grid), smooth blobs plus noise, seen obliquely at 128 x 128.
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> noise(0, 0.1);
+    const Field field(make_volume({181, 217, 181}, {1, 1, 1}, [&](glm::dvec3 p) {
+        return std::exp(-glm::dot(p, p) / 4000) + 0.5 * std::sin(p.x / 7) * std::cos(p.y / 11) + noise(rng);
+    }));
+    Camera cam = looking({260, -330, 170}, {0, 0, 0}, {0, 0, 1}, Projection::perspective);
+    cam.fov_y_degrees = 40;
+    RenderSettings settings;
+    settings.width = settings.height = 128;
+    for (int threads : {1, 2}) {
+        Options options;
+        options.threads = threads;
+        std::vector<double> values;
+        const auto start = std::chrono::steady_clock::now();
+        render_projection(cam, flat_tf({1, 1, 1}, 1, 1), settings, field, ProjectionMode::maximum, {}, &values,
+                          options);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        int hits = 0;
+        for (double v : values) hits += !std::isnan(v);
+        std::printf("MIP 128x128 of 181x217x181, %d thread(s): %.3f s (%d rays hit)\n", threads, seconds, hits);
+    }
+}
+
 }  // namespace
 }  // namespace volcast::reference

@@ -54,23 +54,23 @@ SpirvStruct find_struct(std::span<const std::uint32_t> spirv, const std::string&
 
 }  // namespace
 
-TEST(Layout, DvrParamsOffsetsMatchCompiledKernel) {
-    using volcast::gpu_layout::DvrParams;
+TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
+    using volcast::gpu_layout::MarchParams;
     ASSERT_EQ(volcast::shaders::dvr[0], 0x07230203u) << "not SPIR-V";
-    const SpirvStruct s = find_struct(volcast::shaders::dvr, "DvrParams");
+    const SpirvStruct s = find_struct(volcast::shaders::dvr, "MarchParams");
     const std::map<std::string, std::size_t> host = {
-        {"eye", offsetof(DvrParams, eye)},           {"right", offsetof(DvrParams, right)},
-        {"true_up", offsetof(DvrParams, true_up)},   {"forward", offsetof(DvrParams, forward)},
-        {"box_min", offsetof(DvrParams, box_min)},   {"box_max", offsetof(DvrParams, box_max)},
-        {"inv_extent", offsetof(DvrParams, inv_extent)}, {"classify", offsetof(DvrParams, classify)},
-        {"background", offsetof(DvrParams, background)}, {"march", offsetof(DvrParams, march)},
-        {"image", offsetof(DvrParams, image)},
+        {"eye", offsetof(MarchParams, eye)},           {"right", offsetof(MarchParams, right)},
+        {"true_up", offsetof(MarchParams, true_up)},   {"forward", offsetof(MarchParams, forward)},
+        {"box_min", offsetof(MarchParams, box_min)},   {"box_max", offsetof(MarchParams, box_max)},
+        {"inv_extent", offsetof(MarchParams, inv_extent)}, {"classify", offsetof(MarchParams, classify)},
+        {"background", offsetof(MarchParams, background)}, {"march", offsetof(MarchParams, march)},
+        {"image", offsetof(MarchParams, image)},     {"value_range", offsetof(MarchParams, value_range)},
     };
-    ASSERT_EQ(s.member_names.size(), host.size()) << "GLSL and C++ DvrParams have different member counts";
+    ASSERT_EQ(s.member_names.size(), host.size()) << "GLSL and C++ MarchParams have different member counts";
     ASSERT_EQ(s.member_offsets.size(), host.size());
     for (const auto& [index, member] : s.member_names) {
         ASSERT_TRUE(host.count(member)) << "GLSL member " << member << " unknown to C++";
         EXPECT_EQ(s.member_offsets.at(index), host.at(member)) << member;
     }
-    EXPECT_EQ(sizeof(DvrParams), 11u * 16u);
+    EXPECT_EQ(sizeof(MarchParams), 12u * 16u);
 }

@@ -318,8 +318,20 @@ TEST(SceneParse, RenderChecks) {
                  "channel must be in [0, 1000000] (got 2000000)");
     expect_error(scene_with([](json& s) { s["render"]["early_termination"] = 1; }), "/render/early_termination",
                  "must be in [0, 1)");
-    expect_error(scene_with([](json& s) { s["render"]["mode"] = "mip"; }), "/render/mode",
-                 "unknown render mode \"mip\"; expected one of \"dvr\"");
+    expect_error(scene_with([](json& s) { s["render"]["mode"] = "volume"; }), "/render/mode",
+                 "unknown render mode \"volume\"");
+    Scene mip = parse_scene(scene_with([](json& s) { s["render"]["mode"] = "mip"; }), kOrigin);
+    EXPECT_EQ(mip.render.mode, Mode::mip);
+    Scene ranged = parse_scene(scene_with([](json& s) {
+                                   s["render"]["mode"] = "average";
+                                   s["render"]["value_range"] = {-5, 7.5};
+                               }),
+                               kOrigin);
+    ASSERT_TRUE(ranged.render.value_range.has_value());
+    EXPECT_EQ(ranged.render.value_range->x, -5.0);
+    EXPECT_EQ(ranged.render.value_range->y, 7.5);
+    expect_error(scene_with([](json& s) { s["render"]["value_range"] = {0, 1}; }), "/render/value_range",
+                 "applies to mode \"average\" only");
     Scene off = parse_scene(scene_with([](json& s) { s["render"]["early_termination"] = 0; }), kOrigin);
     ASSERT_TRUE(off.render.early_termination.has_value());
     EXPECT_EQ(*off.render.early_termination, 0.0);

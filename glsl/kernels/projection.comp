@@ -1,0 +1,102 @@
+#version 450
+// Projections of the reconstructed value along each pixel's chord through the box: its maximum (MIP),
+// minimum (MinIP) or mean (average, a radiograph), mapped through the TF: rgb * a premultiplied, alpha a,
+// the background composited under. These read the whole chord: no early termination.
+//   maximum / minimum: samples at every step boundary (so an axis-aligned ray through voxel centres
+//     meets every centre when the step divides the spacing), then a golden-section refinement around
+//     the best sample finds the extremum between samples.
+//   average: midpoint rule for the integral of the value over the chord, divided by its length; with a
+//     value range only the steps whose value lies inside count, in both.
+#extension GL_GOOGLE_include_directive : require
+
+#include "shared/layout.h"
+#include "lib/camera.glsl"
+#include "lib/box.glsl"
+
+layout(local_size_x_id = VC_SPEC_LOCAL_SIZE_X, local_size_y_id = VC_SPEC_LOCAL_SIZE_Y) in;
+layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
+layout(constant_id = VC_SPEC_PROJECTION_MODE) const int PROJECTION_MODE = VC_PROJECTION_MAXIMUM;
+layout(constant_id = VC_SPEC_VALUE_RANGE) const bool VALUE_RANGE = false;
+
+layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
+layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
+layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
+layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
+
+// Golden-section refinement: 14 rounds shrink the bracket to 0.618^14 = 1.2e-3 of its width.
+const int kRefineRounds = 14;
+const float kGolden = 0.6180340;
+
+vec3 tc_origin;
+vec3 tc_dir;
+
+// The value at ray parameter t, signed so that larger is better (minimum: negated), in texel units.
+float score(float t) {
+    float texel = textureLod(volume_texture, tc_origin + t * tc_dir, 0.0).r;
+    return PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -texel : texel;
+}
+
+void main() {
+    uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
+    if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
+
+    Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
+    vec4 color = vec4(0.0);
+    float t0, t1;
+    bool seen = box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1);
+    float texel = 0.0;
+    if (seen) {
+        tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
+        tc_dir = ray.dir * p.inv_extent.xyz;
+        float h = p.march.x;
+        float chord = t1 - t0;
+        uint steps = uint(ceil(chord * p.march.w));
+        if (PROJECTION_MODE == VC_PROJECTION_AVERAGE) {
+            float sum = 0.0, length = 0.0;
+            for (uint i = 0u; i < steps; ++i) {
+                float ta = t0 + float(i) * h;
+                float tb = min(ta + h, t1);
+                float v = textureLod(volume_texture, tc_origin + 0.5 * (ta + tb) * tc_dir, 0.0).r;
+                float w = tb - ta;
+                if (VALUE_RANGE) {
+                    float value = fma(v, p.classify.z, p.classify.w);
+                    w = (value >= p.value_range.x && value <= p.value_range.y) ? w : 0.0;
+                }
+                sum += v * w;
+                length += w;
+            }
+            seen = length > 0.0;
+            texel = seen ? sum / length : 0.0;
+        } else {
+            float best = score(t0), t_best = t0;
+            for (uint i = 1u; i <= steps; ++i) {
+                float t = min(t0 + float(i) * h, t1);
+                float s = score(t);
+                if (s > best) {
+                    best = s;
+                    t_best = t;
+                }
+            }
+            // The extremum lies within a step of the best sample; narrow [a, b] around it.
+            float a = max(t_best - h, t0), b = min(t_best + h, t1);
+            float c = b - kGolden * (b - a), d = a + kGolden * (b - a);
+            float sc = score(c), sd = score(d);
+            for (int r = 0; r < kRefineRounds; ++r) {
+                if (sc > sd) {
+                    b = d; d = c; sd = sc;
+                    c = b - kGolden * (b - a); sc = score(c);
+                } else {
+                    a = c; c = d; sc = sd;
+                    d = a + kGolden * (b - a); sd = score(d);
+                }
+            }
+            best = max(best, max(sc, sd));
+            texel = PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -best : best;
+        }
+    }
+    if (seen) {
+        vec4 tf = tf_table[uint(clamp(fma(texel, p.classify.x, p.classify.y), 0.0, p.march.z))];
+        color = vec4(tf.rgb * tf.a, tf.a);
+    }
+    imageStore(output_image, ivec2(gl_GlobalInvocationID.xy), color + (1.0 - color.a) * p.background);
+}

@@ -1,0 +1,144 @@
+// MIP, MinIP and average on the GPU against closed forms.
+#include <random>
+
+#include "gpu_test.h"
+
+using namespace volcast;
+using volcast::testing::GpuTest;
+
+namespace {
+
+// Gray identity over [0, 255]: alpha = value / 255, so the pixel's alpha reads the value back.
+scene::TransferFunction gray_ramp() {
+    scene::TransferFunction tf;
+    tf.points = {{0, {1, 1, 1}, 0}, {255, {1, 1, 1}, 1}};
+    return tf;
+}
+
+// Nearest lookup in the 65536-entry TF table: a value reads back within half an entry.
+constexpr double kTableTolerance = 255.0 / 65535.0;
+
+volume::Volume random_uint8(std::array<std::int64_t, 3> dims, unsigned seed) {
+    volume::Volume v;
+    v.dims = dims;
+    v.type = VoxelType::uint8;
+    v.voxels.resize(std::size_t(dims[0] * dims[1] * dims[2]));
+    std::mt19937 rng(seed);
+    for (auto& b : v.voxels) b = std::byte(rng() % 256);
+    v.min_value = 0;
+    v.max_value = 255;
+    v.origin = "random";
+    return v;
+}
+
+// Looking down -z, one pixel per voxel column: pixel (px, py) is the ray through the centres of voxel
+// column (px, dims.y - 1 - py).
+scene::Camera down_the_columns(const volume::Volume& v) {
+    scene::Camera c;
+    c.projection = scene::Projection::orthographic;
+    c.eye = {0, 0, 100};
+    c.target = {0, 0, 0};
+    c.up = {0, 1, 0};
+    c.ortho_height = double(v.dims[1]) * v.spacing.y;
+    return c;
+}
+
+scene::RenderSettings columns_settings(const volume::Volume& v, scene::Mode mode) {
+    scene::RenderSettings s;
+    s.mode = mode;
+    s.width = std::uint32_t(v.dims[0]);
+    s.height = std::uint32_t(v.dims[1]);
+    s.step = 0.5;
+    return s;
+}
+
+}  // namespace
+
+TEST_F(GpuTest, AxisAlignedMipAndMinipEqualTheColumnExtremes) {
+    const auto v = random_uint8({16, 12, 10}, 7);
+    for (scene::Mode mode : {scene::Mode::mip, scene::Mode::minip}) {
+        const Frame f = render(v, gray_ramp(), columns_settings(v, mode), down_the_columns(v));
+        double worst = 0.0;
+        for (std::int64_t j = 0; j < v.dims[1]; ++j)
+            for (std::int64_t i = 0; i < v.dims[0]; ++i) {
+                double extreme = mode == scene::Mode::mip ? 0.0 : 255.0;
+                for (std::int64_t k = 0; k < v.dims[2]; ++k)
+                    extreme = mode == scene::Mode::mip ? std::max(extreme, v.value(i, j, k))
+                                                       : std::min(extreme, v.value(i, j, k));
+                const double got = 255.0 * f.at(std::uint32_t(i), std::uint32_t(v.dims[1] - 1 - j)).a;
+                worst = std::max(worst, std::abs(got - extreme));
+            }
+        EXPECT_LE(worst, kTableTolerance) << (mode == scene::Mode::mip ? "mip" : "minip");
+    }
+}
+
+TEST_F(GpuTest, AverageOfAHomogeneousBoxIsTheConstant) {
+    const auto v = volcast::testing::constant_volume({9, 7, 5}, {1, 2, 1}, 77.0f);
+    scene::Camera camera;
+    camera.eye = {30, -25, 20};
+    scene::RenderSettings s;
+    s.mode = scene::Mode::average;
+    s.width = s.height = 32;
+    const Frame f = render(v, gray_ramp(), s, camera);
+    int hits = 0;
+    for (const auto& c : f.rgba) {
+        ASSERT_TRUE(std::isfinite(c.r) && std::isfinite(c.a));
+        if (c.a == 0.0f) continue;   // a ray that misses the box
+        ++hits;
+        EXPECT_NEAR(255.0 * c.a, 77.0, kTableTolerance);
+        EXPECT_NEAR(c.r, c.a, 1e-6) << "premultiplied: rgb(v) * a(v), rgb = 1";
+    }
+    EXPECT_GT(hits, 100);
+}
+
+TEST_F(GpuTest, AverageValueRangeExcludesWhatItShould) {
+    // Columns along z: the lower half of each column holds 10, the upper half 200.
+    volume::Volume v = volcast::testing::constant_volume({4, 4, 16}, {1, 1, 1}, 10.0f);
+    auto* voxels = reinterpret_cast<float*>(v.voxels.data());
+    for (std::size_t i = 4 * 4 * 8; i < 4 * 4 * 16; ++i) voxels[i] = 200.0f;
+    v.max_value = 200.0;
+    auto s = columns_settings(v, scene::Mode::average);
+    const auto camera = down_the_columns(v);
+
+    const Frame all = render(v, gray_ramp(), s, camera);
+    s.value_range = glm::dvec2(0.0, 100.0);
+    const Frame low = render(v, gray_ramp(), s, camera);
+    s.value_range = glm::dvec2(150.0, 255.0);
+    const Frame high = render(v, gray_ramp(), s, camera);
+    s.value_range = glm::dvec2(300.0, 400.0);
+    const Frame none = render(v, gray_ramp(), s, camera);
+    // The field is 10 up to the centre of voxel 7 (z = 7.5 from the face), 200 from the centre of voxel 8,
+    // linear between: the exact means over the parts in range.
+    const double low_ramp = 90.0 / 190.0, high_ramp = 50.0 / 190.0;   // lengths of the ramp in range
+    const double exact_low = (10 * 7.5 + 55 * low_ramp) / (7.5 + low_ramp);
+    const double exact_high = (200 * 7.5 + 175 * high_ramp) / (7.5 + high_ramp);
+    // Midpoint samples decide in or out per step, so a range edge inside the ramp moves the mean by at
+    // most (value jump) * (half a step) / (length in range).
+    const double edge_tolerance = 190.0 * 0.25 / 7.5;
+    for (std::uint32_t y = 0; y < 4; ++y)
+        for (std::uint32_t x = 0; x < 4; ++x) {
+            EXPECT_NEAR(255.0 * all.at(x, y).a, 105.0, 0.05) << "mean of the whole column";
+            EXPECT_NEAR(255.0 * low.at(x, y).a, exact_low, edge_tolerance);
+            EXPECT_NEAR(255.0 * high.at(x, y).a, exact_high, edge_tolerance);
+            EXPECT_EQ(none.at(x, y).a, 0.0f) << "nothing in range: background";
+        }
+}
+
+TEST_F(GpuTest, ProjectionsStayFiniteOnAConstantVolume) {
+    const auto v = volcast::testing::constant_volume({8, 8, 8}, {1, 1, 1}, 128.0f);
+    scene::Camera camera;
+    camera.eye = {1, 2, 3};   // inside the box
+    camera.target = {20, -10, 4};
+    for (scene::Mode mode : {scene::Mode::mip, scene::Mode::minip, scene::Mode::average}) {
+        scene::RenderSettings s;
+        s.mode = mode;
+        s.width = s.height = 24;
+        s.background = {0.1, 0.2, 0.3, 1.0};
+        const Frame f = render(v, gray_ramp(), s, camera);
+        for (const auto& c : f.rgba) {
+            for (int k = 0; k < 4; ++k) ASSERT_TRUE(std::isfinite(c[k]));
+            EXPECT_NEAR(c.a, 1.0, 1e-6);   // 128/255 over an opaque background
+            EXPECT_NEAR(c.r, 128.0 / 255 + (1 - 128.0 / 255) * 0.1, 1e-4);   // rgb 1 * a, over the background
+        }
+    }
+}
