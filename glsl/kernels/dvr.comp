@@ -14,13 +14,27 @@
 layout(local_size_x_id = VC_SPEC_LOCAL_SIZE_X, local_size_y_id = VC_SPEC_LOCAL_SIZE_Y) in;
 layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 layout(constant_id = VC_SPEC_EARLY_TERMINATION) const bool EARLY_TERMINATION = true;
+layout(constant_id = VC_SPEC_AOV_DEPTH) const bool AOV_DEPTH = false;
+layout(constant_id = VC_SPEC_AOV_TRANSMITTANCE) const bool AOV_TRANSMITTANCE = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
+layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 
 #include "lib/classify.glsl"
+
+// Z: where the accumulated opacity 1 - T first reaches p.aov.x. Within the step that crosses it the
+// medium is homogeneous, so T(t_a + s) = T_a f^(s / h_step) gives the crossing exactly.
+float depth = uintBitsToFloat(0x7f800000u);   // +inf: not reached
+void note_depth(float t_a, float h_step, float t_before, float f) {
+    float target = 1.0 - p.aov.x;
+    if (AOV_DEPTH && isinf(depth) && t_before * f <= target) {
+        float s = f < 1.0 ? clamp(log(target / t_before) / log(f), 0.0, 1.0) : 1.0;
+        depth = t_a + s * h_step;
+    }
+}
 
 void main() {
     // The image pixel this invocation renders: all of them, or every image.z-th for the error probe.
@@ -44,6 +58,7 @@ void main() {
         for (uint i = 0u; i < full_steps; ++i) {
             vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir, 0.0).r);
             radiance += transmittance * step.rgb;
+            note_depth(t0 + float(i) * h, h, transmittance, step.w);
             transmittance *= step.w;
             if (EARLY_TERMINATION && transmittance < p.march.y) break;
         }
@@ -52,9 +67,12 @@ void main() {
             vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t1 - 0.5 * rest) * tc_dir, 0.0).r);
             step = shorten_step(step, rest);
             radiance += transmittance * step.rgb;
+            note_depth(t1 - rest, rest, transmittance, step.w);
             transmittance *= step.w;
         }
     }
     imageStore(output_image, ivec2(gl_GlobalInvocationID.xy),
                vec4(radiance + transmittance * p.background.rgb, 1.0 - transmittance + transmittance * p.background.a));
+    if (AOV_DEPTH || AOV_TRANSMITTANCE)
+        imageStore(aov_image, ivec2(gl_GlobalInvocationID.xy), vec4(depth, transmittance, 0.0, 0.0));
 }

@@ -17,11 +17,13 @@ layout(local_size_x_id = VC_SPEC_LOCAL_SIZE_X, local_size_y_id = VC_SPEC_LOCAL_S
 layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 layout(constant_id = VC_SPEC_PROJECTION_MODE) const int PROJECTION_MODE = VC_PROJECTION_MAXIMUM;
 layout(constant_id = VC_SPEC_VALUE_RANGE) const bool VALUE_RANGE = false;
+layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
+layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 
 // Golden-section refinement: 14 rounds shrink the bracket to 0.618^14 = 1.2e-3 of its width.
 const int kRefineRounds = 14;
@@ -99,4 +101,12 @@ void main() {
         color = vec4(tf.rgb * tf.a, tf.a);
     }
     imageStore(output_image, ivec2(gl_GlobalInvocationID.xy), color + (1.0 - color.a) * p.background);
+    if (AOV_VALUE) {
+        // Where no value is seen: -inf for MIP, +inf for MinIP, NaN for the average.
+        float none = PROJECTION_MODE == VC_PROJECTION_MAXIMUM   ? uintBitsToFloat(0xff800000u)
+                     : PROJECTION_MODE == VC_PROJECTION_MINIMUM ? uintBitsToFloat(0x7f800000u)
+                                                                : uintBitsToFloat(0x7fc00000u);
+        float value = seen ? fma(texel, p.classify.z, p.classify.w) : none;
+        imageStore(aov_image, ivec2(gl_GlobalInvocationID.xy), vec4(0.0, 0.0, value, 0.0));
+    }
 }

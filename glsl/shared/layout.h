@@ -11,6 +11,7 @@
 #define VC_BINDING_TF_TABLE 2   // storage buffer vec4[]: per data value, dvr: one step's (emitted rgb,
                                 //   transmittance); mip/minip/average: the TF's (rgb, a)
 #define VC_BINDING_OUTPUT 3     // image2D rgba32f: premultiplied RGBA
+#define VC_BINDING_AOV 4        // image2D rgba32f: x = Z, y = T, z = value (only the AOVs asked for)
 
 // Specialization constants: features a scene does not use are compiled out, never branched over.
 #define VC_SPEC_LOCAL_SIZE_X 0
@@ -19,6 +20,9 @@
 #define VC_SPEC_EARLY_TERMINATION 3   // bool: stop a ray once transmittance < march.y
 #define VC_SPEC_PROJECTION_MODE 4     // int, projection kernel: VC_PROJECTION_MAXIMUM / _MINIMUM / _AVERAGE
 #define VC_SPEC_VALUE_RANGE 5         // bool, average: only values within value_range count
+#define VC_SPEC_AOV_DEPTH 6           // bool: write Z
+#define VC_SPEC_AOV_TRANSMITTANCE 7   // bool: write T
+#define VC_SPEC_AOV_VALUE 8           // bool: write value
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -45,10 +49,11 @@ struct MarchParams {
                        // z: last table index + 0.5; w: 1 / h
     uvec4 image;       // xy: image width, height; z, w: pixel = invocation * z + w (probe grids)
     vec4 value_range;  // xy: [lo, hi] in data units (average with a value range)
+    vec4 aov;          // x: depth opacity (Z of dvr)
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(MarchParams) == 12 * 16, "MarchParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == 13 * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

@@ -82,6 +82,8 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     }
 
     result.image = options.output_override ? *options.output_override : scene.output.path;
+    if (scene.render.aovs.any() && result.image.extension() != ".exr" && result.image.extension() != ".EXR")
+        log::warn(result.image.string() + ": AOVs are written to EXR only; this PNG gets the colour alone");
     output::WriteOptions write;
     write.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
     write.metadata = {{"version", VOLCAST_VERSION},

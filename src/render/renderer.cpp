@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <initializer_list>
+#include <utility>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -66,14 +67,15 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     volume_ = upload_volume(context, volume);
 
-    const std::array<VkDescriptorType, 4> bindings = {
+    const std::array<VkDescriptorType, 5> bindings = {
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
         VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,  // VC_BINDING_VOLUME
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_TF_TABLE
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_OUTPUT
+        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_AOV
     };
     static_assert(VC_BINDING_PARAMS == 0 && VC_BINDING_VOLUME == 1 && VC_BINDING_TF_TABLE == 2 &&
-                  VC_BINDING_OUTPUT == 3);
+                  VC_BINDING_OUTPUT == 3 && VC_BINDING_AOV == 4);
     std::vector<gpu::SpecializationConstant> constants = {
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
         {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
@@ -81,7 +83,10 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     };
     if (dvr) {
         constants.push_back({VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u});
+        constants.push_back({VC_SPEC_AOV_DEPTH, settings.aovs.depth ? 1u : 0u});
+        constants.push_back({VC_SPEC_AOV_TRANSMITTANCE, settings.aovs.transmittance ? 1u : 0u});
     } else {
+        constants.push_back({VC_SPEC_AOV_VALUE, settings.aovs.value ? 1u : 0u});
         const std::uint32_t mode = settings.mode == scene::Mode::mip     ? VC_PROJECTION_MAXIMUM
                                    : settings.mode == scene::Mode::minip ? VC_PROJECTION_MINIMUM
                                                                          : VC_PROJECTION_AVERAGE;
@@ -110,13 +115,13 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     // Warm-up: a 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one.
     context_.submit_and_wait([&](VkCommandBuffer cmd) {
-        for (const Pass* pass : {&frame_pass_, &probe_pass_}) {
+        for (const gpu::Image* image : {&frame_pass_.output, &probe_pass_.output, &frame_pass_.aov, &probe_pass_.aov}) {
             VkImageMemoryBarrier to_general{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
             to_general.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
             to_general.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
             to_general.newLayout = VK_IMAGE_LAYOUT_GENERAL;
             to_general.srcQueueFamilyIndex = to_general.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-            to_general.image = pass->output.handle();
+            to_general.image = image->handle();
             to_general.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
             vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
                                  nullptr, 0, nullptr, 1, &to_general);
@@ -143,11 +148,20 @@ void Renderer::init_pass(Pass& pass, const scene::TransferFunction& tf, std::uin
     pass.params = gpu::Buffer(context_, sizeof(gpu_layout::MarchParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     pass.readback = gpu::Buffer(context_, VkDeviceSize(pass.grid.width) * pass.grid.height * sizeof(glm::vec4),
                                 VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    const bool aovs = settings_.aovs.any();
+    gpu::ImageDesc aov_desc = out_desc;
+    aov_desc.width = aovs ? pass.grid.width : 1;
+    aov_desc.height = aovs ? pass.grid.height : 1;
+    pass.aov = gpu::Image(context_, aov_desc, false);
+    if (aovs)
+        pass.aov_readback = gpu::Buffer(context_, VkDeviceSize(aov_desc.width) * aov_desc.height * sizeof(glm::vec4),
+                                        VK_BUFFER_USAGE_TRANSFER_DST_BIT);
 
     pipeline_->bind_buffer(VC_BINDING_PARAMS, pass.params, set);
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
     pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer, set);
     pipeline_->bind_storage_image(VC_BINDING_OUTPUT, pass.output, set);
+    pipeline_->bind_storage_image(VC_BINDING_AOV, pass.aov, set);
 }
 
 Renderer::~Renderer() {
@@ -176,20 +190,29 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
                         float(1.0 / step_world));
     p.image = glm::uvec4(settings.width, settings.height, grid.stride, grid.offset);
     if (settings.value_range) p.value_range = glm::vec4(float(settings.value_range->x), float(settings.value_range->y), 0, 0);
+    p.aov = glm::vec4(float(settings.depth_opacity), 0.0f, 0.0f, 0.0f);
     return p;
 }
 
 void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) const {
-    VkImageMemoryBarrier barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-    barrier.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-    barrier.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    barrier.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;   // every texel is overwritten
-    barrier.newLayout = VK_IMAGE_LAYOUT_GENERAL;
-    barrier.srcQueueFamilyIndex = barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    barrier.image = pass.output.handle();
-    barrier.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    // The images this pass writes and reads back: the colour, and the AOVs when the scene asks for any.
+    std::vector<std::pair<const gpu::Image*, const gpu::Buffer*>> targets = {{&pass.output, &pass.readback}};
+    if (settings_.aovs.any()) targets.push_back({&pass.aov, &pass.aov_readback});
+
+    std::vector<VkImageMemoryBarrier> barriers;
+    for (const auto& [image, readback] : targets) {
+        VkImageMemoryBarrier barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+        barrier.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+        barrier.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        barrier.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;   // every texel is overwritten
+        barrier.newLayout = VK_IMAGE_LAYOUT_GENERAL;
+        barrier.srcQueueFamilyIndex = barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        barrier.image = image->handle();
+        barrier.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        barriers.push_back(barrier);
+    }
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0,
-                         nullptr, 1, &barrier);
+                         nullptr, std::uint32_t(barriers.size()), barriers.data());
     if (timed) {
         vkCmdResetQueryPool(cmd, timestamps_, 0, 2);
         vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, 0);
@@ -198,23 +221,29 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) co
                                (pass.grid.height + kLocalSize - 1) / kLocalSize, pass.set);
     if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timestamps_, 1);
 
-    barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    barrier.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-    barrier.oldLayout = VK_IMAGE_LAYOUT_GENERAL;
+    for (auto& barrier : barriers) {
+        barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        barrier.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+        barrier.oldLayout = VK_IMAGE_LAYOUT_GENERAL;
+    }
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
-                         nullptr, 1, &barrier);
-    VkBufferImageCopy region{};
-    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-    region.imageExtent = {pass.grid.width, pass.grid.height, 1};
-    vkCmdCopyImageToBuffer(cmd, pass.output.handle(), VK_IMAGE_LAYOUT_GENERAL, pass.readback.handle(), 1, &region);
-    VkBufferMemoryBarrier to_host{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
-    to_host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-    to_host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    to_host.srcQueueFamilyIndex = to_host.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    to_host.buffer = pass.readback.handle();
-    to_host.size = VK_WHOLE_SIZE;
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1, &to_host,
-                         0, nullptr);
+                         nullptr, std::uint32_t(barriers.size()), barriers.data());
+    std::vector<VkBufferMemoryBarrier> to_host;
+    for (const auto& [image, readback] : targets) {
+        VkBufferImageCopy region{};
+        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        region.imageExtent = {pass.grid.width, pass.grid.height, 1};
+        vkCmdCopyImageToBuffer(cmd, image->handle(), VK_IMAGE_LAYOUT_GENERAL, readback->handle(), 1, &region);
+        VkBufferMemoryBarrier b{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
+        b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        b.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        b.buffer = readback->handle();
+        b.size = VK_WHOLE_SIZE;
+        to_host.push_back(b);
+    }
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr,
+                         std::uint32_t(to_host.size()), to_host.data(), 0, nullptr);
 }
 
 Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEstimate* error) {
@@ -235,6 +264,17 @@ Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEs
     frame.height = settings_.height;
     frame.rgba.resize(std::size_t(frame.width) * frame.height);
     std::memcpy(frame.rgba.data(), frame_pass_.readback.mapped(), frame.rgba.size() * sizeof(glm::vec4));
+    if (settings_.aovs.any()) {
+        const auto* aov = reinterpret_cast<const glm::vec4*>(frame_pass_.aov_readback.mapped());
+        auto plane = [&](const char* name, int channel) {
+            std::vector<float>& out = frame.aovs[name];
+            out.resize(frame.rgba.size());
+            for (std::size_t i = 0; i < out.size(); ++i) out[i] = aov[i][channel];
+        };
+        if (settings_.aovs.depth) plane("Z", 0);
+        if (settings_.aovs.transmittance) plane("T", 1);
+        if (settings_.aovs.value) plane("value", 2);
+    }
     if (error) *error = estimate_error(frame);
 
     if (timing) {

@@ -84,6 +84,8 @@ private:
         gpu::Buffer params;
         gpu::Image output;
         gpu::Buffer readback;
+        gpu::Image aov;             // x = Z, y = T, z = value; 1x1 and never written without AOVs
+        gpu::Buffer aov_readback;
         std::uint32_t set = 0;   // descriptor set of the pipeline
     };
     void init_pass(Pass& pass, const scene::TransferFunction& tf, std::uint32_t set);

@@ -314,6 +314,8 @@ E choice(const Node& node, const std::array<Named<E>, N>& names, const char* wha
 // Schema v1
 
 // Adding a mode ("mip", "iso") is one line here plus its enum value in scene.h.
+constexpr std::array<Named<Aov>, 4> kAovs{
+    {{"Z", Aov::depth}, {"N", Aov::normal}, {"value", Aov::value}, {"T", Aov::transmittance}}};
 constexpr std::array<Named<Mode>, 4> kModes{
     {{"dvr", Mode::dvr}, {"mip", Mode::mip}, {"minip", Mode::minip}, {"average", Mode::average}}};
 
@@ -536,6 +538,31 @@ RenderSettings read_render(ObjectReader render) {
         if (lo > hi) range->element(1).fail("hi must be >= lo (got " + format_number(hi) + " < " + format_number(lo) + ")");
         out.value_range = glm::dvec2(lo, hi);
     }
+    if (auto aovs = render.optional("aovs")) {
+        if (!aovs->value().is_array()) aovs->fail("expected an array of AOV names, got " + describe(aovs->value()));
+        for (std::size_t i = 0; i < aovs->value().size(); ++i) {
+            const Node name = aovs->element(i);
+            const Aov aov = choice(name, kAovs, "AOV");
+            const bool dvr = out.mode == Mode::dvr;
+            bool* flag = nullptr;
+            const char* needs = "";
+            switch (aov) {
+                case Aov::depth: flag = &out.aovs.depth; needs = dvr ? "" : "mode dvr (or iso)"; break;
+                case Aov::transmittance: flag = &out.aovs.transmittance; needs = dvr ? "" : "mode dvr"; break;
+                case Aov::value: flag = &out.aovs.value; needs = dvr ? "mode mip, minip or average (or iso)" : ""; break;
+                case Aov::normal: flag = &out.aovs.normal; needs = "mode iso"; break;
+            }
+            if (*needs) name.fail("AOV " + in_quotes(name.value().get<std::string>()) + " needs " + needs);
+            if (*flag) name.fail("AOV " + in_quotes(name.value().get<std::string>()) + " is listed twice");
+            *flag = true;
+        }
+    }
+    if (auto depth_opacity = render.optional("depth_opacity")) {
+        const double value = depth_opacity->number();
+        if (!(value > 0 && value <= 1)) depth_opacity->fail("depth_opacity must be in (0, 1] (got " + format_number(value) + ")");
+        if (!out.aovs.depth || out.mode != Mode::dvr) depth_opacity->fail("depth_opacity applies to the Z AOV of mode dvr");
+        out.depth_opacity = value;
+    }
     render.finish();
     return out;
 }
@@ -579,7 +606,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     scene.transfer_function = read_transfer_function(ObjectReader(root.required("transfer_function"), {"points", "opacity_unit"}));
     scene.camera = read_camera(ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
     if (auto render = root.optional("render")) {
-        scene.render = read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range"}));
+        scene.render = read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range", "aovs", "depth_opacity"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     root.finish();

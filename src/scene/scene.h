@@ -55,6 +55,17 @@ struct Camera {
 // dvr: emission-absorption; mip / minip: the maximum / minimum value along the chord; average: its mean.
 enum class Mode : std::uint8_t { dvr, mip, minip, average };
 
+// Extra float channels of the EXR (render.aovs); each is computed only when asked for.
+enum class Aov : std::uint8_t { depth, normal, value, transmittance };   // "Z", "N", "value", "T"
+
+struct AovSet {
+    bool depth = false;           // Z: distance to where accumulated opacity reaches depth_opacity (dvr)
+    bool normal = false;          // N.X, N.Y, N.Z (iso)
+    bool value = false;           // the data value behind the pixel (mip, minip, average)
+    bool transmittance = false;   // T: what the volume leaves of the background (dvr)
+    bool any() const { return depth || normal || value || transmittance; }
+};
+
 struct RenderSettings {
     Mode mode = Mode::dvr;
     std::uint32_t width = 512;
@@ -63,6 +74,8 @@ struct RenderSettings {
     glm::dvec4 background{0.0};                  // premultiplied RGBA, composited under the volume
     std::optional<double> early_termination;     // transmittance below which a ray stops; 0 = off
     std::optional<glm::dvec2> value_range;       // average only: values outside [lo, hi] do not count
+    AovSet aovs;
+    double depth_opacity = 0.5;                  // dvr with Z: the accumulated opacity that defines depth
 };
 
 enum class ImageFormat : std::uint8_t { exr, png };

@@ -308,3 +308,37 @@ TEST_F(Cli, ProjectionModesRenderAndCheckTheirSettings) {
     const auto typo = write("typo.json", scene(kBlobs, "out/t.exr", R"("mode": "mpi")"));
     expect_input_error(run("render " + typo.string()), {"/render/mode", "did you mean \"mip\""});
 }
+
+TEST_F(Cli, AovsBecomeFloatChannelsOfTheExr) {
+    const auto dvr = write("dvr.json", scene(kBlobs, "out/dvr.exr", R"("width": 16, "height": 16, "aovs": ["Z", "T"])"));
+    ASSERT_EQ(run("render -q --vk-validation " + dvr.string()).code, 0);
+    auto in = OIIO::ImageInput::open((dir_ / "out" / "dvr.exr").string());
+    ASSERT_TRUE(in);
+    ASSERT_EQ(in->spec().nchannels, 6);
+    const int z = in->spec().channelindex("Z"), t = in->spec().channelindex("T");
+    ASSERT_GE(z, 4);
+    ASSERT_GE(t, 4);
+    EXPECT_EQ(in->spec().channelformat(z), OIIO::TypeDesc::FLOAT);
+    std::vector<float> px(16 * 16 * 6);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 6, OIIO::TypeDesc::FLOAT, px.data()));
+    EXPECT_TRUE(std::isinf(px[z])) << "the corner ray misses: Z = +inf";
+    EXPECT_EQ(px[t], 1.0f) << "and T = 1";
+
+    const auto mip = write("mip.json", scene(kBlobs, "out/mip.exr", R"("mode": "mip", "width": 16, "height": 16, "aovs": ["value"])"));
+    ASSERT_EQ(run("render -q " + mip.string()).code, 0);
+    auto mip_in = OIIO::ImageInput::open((dir_ / "out" / "mip.exr").string());
+    ASSERT_TRUE(mip_in);
+    EXPECT_GE(mip_in->spec().channelindex("value"), 4);
+
+    const auto png = write("png.json", scene(kBlobs, "out/dvr.png", R"("width": 16, "height": 16, "aovs": ["T"])"));
+    const CliResult warned = run("render " + png.string());
+    EXPECT_EQ(warned.code, 0);
+    EXPECT_NE(warned.output.find("warning: "), std::string::npos) << warned.output;
+
+    const auto normal = write("n.json", scene(kBlobs, "out/n.exr", R"("aovs": ["N"])"));
+    expect_input_error(run("render " + normal.string()), {"/render/aovs/0", "iso"});
+    const auto twice = write("twice.json", scene(kBlobs, "out/t.exr", R"("aovs": ["T", "T"])"));
+    expect_input_error(run("render " + twice.string()), {"/render/aovs/1", "twice"});
+    const auto value = write("value.json", scene(kBlobs, "out/v.exr", R"("aovs": ["value"])"));
+    expect_input_error(run("render " + value.string()), {"/render/aovs/0", "mip"});
+}

@@ -207,3 +207,39 @@ TEST_F(GpuTest, ErrorEstimateTracksTheTrueError) {
         EXPECT_EQ(estimate.early_termination, 0.0);
     }
 }
+
+TEST_F(GpuTest, DepthAndTransmittanceAovsMatchClosedForm) {
+    // Orthographic rays along +x through a homogeneous 16^3 box entered at x = -8: the accumulated
+    // opacity reaches d at t_enter + ln(1 / (1 - d)) / kappa; T_end = exp(-kappa * 16).
+    const auto volume = volcast::testing::constant_volume({16, 16, 16}, {1, 1, 1}, 1.0f);
+    const double kappa = 0.2;
+    const auto tf = constant_tf({1, 1, 1}, 0.5, std::log(2.0) / kappa);
+    scene::Camera camera;
+    camera.projection = scene::Projection::orthographic;
+    camera.eye = {-20, 0, 0};
+    camera.target = {0, 0, 0};
+    camera.ortho_height = 32;   // half the frame misses the box
+    auto s = settings(32, 32);
+    s.early_termination = 0.0;
+    s.aovs.depth = s.aovs.transmittance = true;
+    for (double opacity : {0.5, 0.9}) {
+        s.depth_opacity = opacity;
+        const Frame f = render(volume, tf, s, camera);
+        ASSERT_EQ(f.aovs.count("Z"), 1u);
+        ASSERT_EQ(f.aovs.count("T"), 1u);
+        const double z = 12.0 + std::log(1.0 / (1.0 - opacity)) / kappa;
+        const double t_end = std::exp(-kappa * 16.0);
+        for (std::uint32_t py = 0; py < 32; ++py)
+            for (std::uint32_t px = 0; px < 32; ++px) {
+                const std::size_t i = std::size_t(py) * 32 + px;
+                const bool inside = px >= 8 && px < 24 && py >= 8 && py < 24;
+                if (inside) {
+                    EXPECT_NEAR(f.aovs.at("Z")[i], z, 1e-3) << px << "," << py;
+                    EXPECT_NEAR(f.aovs.at("T")[i], t_end, 1e-5);
+                } else {
+                    EXPECT_TRUE(std::isinf(f.aovs.at("Z")[i]) && f.aovs.at("Z")[i] > 0) << "miss: +inf";
+                    EXPECT_EQ(f.aovs.at("T")[i], 1.0f);
+                }
+            }
+    }
+}

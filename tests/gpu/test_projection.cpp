@@ -142,3 +142,41 @@ TEST_F(GpuTest, ProjectionsStayFiniteOnAConstantVolume) {
         }
     }
 }
+
+TEST_F(GpuTest, ValueAovIsTheExactColumnExtremeAndMarksMisses) {
+    const auto v = random_uint8({16, 12, 10}, 11);
+    auto camera = down_the_columns(v);
+    camera.ortho_height *= 2.0;   // the outer half of the frame misses the box
+    for (scene::Mode mode : {scene::Mode::mip, scene::Mode::minip, scene::Mode::average}) {
+        auto s = columns_settings(v, mode);
+        s.width *= 2;
+        s.height *= 2;
+        s.aovs.value = true;
+        const Frame f = render(v, gray_ramp(), s, camera);
+        ASSERT_EQ(f.aovs.count("value"), 1u);
+        const auto& value = f.aovs.at("value");
+        // Pixel (px, py) sees column (px - W/4, dims.y - 1 - (py - H/4)) when inside.
+        for (std::uint32_t py = 0; py < s.height; ++py)
+            for (std::uint32_t px = 0; px < s.width; ++px) {
+                const float got = value[std::size_t(py) * s.width + px];
+                const std::int64_t i = std::int64_t(px) - v.dims[0] / 2;
+                const std::int64_t j = v.dims[1] - 1 - (std::int64_t(py) - v.dims[1] / 2);
+                if (i < 0 || i >= v.dims[0] || j < 0 || j >= v.dims[1]) {
+                    if (mode == scene::Mode::mip) EXPECT_TRUE(std::isinf(got) && got < 0);
+                    if (mode == scene::Mode::minip) EXPECT_TRUE(std::isinf(got) && got > 0);
+                    if (mode == scene::Mode::average) EXPECT_TRUE(std::isnan(got));
+                    EXPECT_EQ(f.at(px, py).a, 0.0f);
+                    continue;
+                }
+                double expected = mode == scene::Mode::minip ? 255.0 : 0.0;
+                for (std::int64_t k = 0; k < v.dims[2]; ++k) {
+                    const double x = v.value(i, j, k);
+                    if (mode == scene::Mode::mip) expected = std::max(expected, x);
+                    if (mode == scene::Mode::minip) expected = std::min(expected, x);
+                }
+                if (mode == scene::Mode::average) continue;   // its closed form is checked elsewhere
+                // Float sample positions land within ~1e-5 voxel of the centres: 1e-5 of the value range.
+                EXPECT_NEAR(got, expected, 1e-5 * 255.0) << "column " << i << ", " << j;
+            }
+    }
+}

@@ -862,32 +862,5 @@ TEST(Projection, AgreesWithDenseSamplingOnRandomData) {
     std::printf("exact vs sampled at h = 1e-4: extremes %.3g, mean %.3g\n", worst_max, worst_mean);
 }
 
-// A brain-sized render for timing, not part of the regular run:
-//   ./test_reference --gtest_also_run_disabled_tests --gtest_filter='*Speed*'
-TEST(Speed, DISABLED_MipOfABrainSizedVolume) {
-    // 181 x 217 x 181 (the MNI152 1 mm grid), smooth blobs plus noise, seen obliquely at 128 x 128.
-    std::mt19937 rng(3);
-    std::uniform_real_distribution<double> noise(0, 0.1);
-    const Field field(make_volume({181, 217, 181}, {1, 1, 1}, [&](glm::dvec3 p) {
-        return std::exp(-glm::dot(p, p) / 4000) + 0.5 * std::sin(p.x / 7) * std::cos(p.y / 11) + noise(rng);
-    }));
-    Camera cam = looking({260, -330, 170}, {0, 0, 0}, {0, 0, 1}, Projection::perspective);
-    cam.fov_y_degrees = 40;
-    RenderSettings settings;
-    settings.width = settings.height = 128;
-    for (int threads : {1, 2}) {
-        Options options;
-        options.threads = threads;
-        std::vector<double> values;
-        const auto start = std::chrono::steady_clock::now();
-        render_projection(cam, flat_tf({1, 1, 1}, 1, 1), settings, field, ProjectionMode::maximum, {}, &values,
-                          options);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        int hits = 0;
-        for (double v : values) hits += !std::isnan(v);
-        std::printf("MIP 128x128 of 181x217x181, %d thread(s): %.3f s (%d rays hit)\n", threads, seconds, hits);
-    }
-}
-
 }  // namespace
 }  // namespace volcast::reference
