@@ -3,10 +3,12 @@
 // minimum (MinIP) or mean (average, a radiograph), mapped through the TF: rgb * a premultiplied, alpha a,
 // the background composited under. These read the whole chord: no early termination.
 //   maximum / minimum: samples at every step boundary (so an axis-aligned ray through voxel centres
-//     meets every centre when the step divides the spacing), then a golden-section refinement around
-//     the best sample finds the extremum between samples.
-//   average: midpoint rule for the integral of the value over the chord, divided by its length; with a
-//     value range only the steps whose value lies inside count, in both.
+//     meets every centre when the step divides the spacing); each local extremum is judged by its
+//     parabola, and a golden-section refinement around the most promising one finds the extremum
+//     between samples.
+//   average: trapezoid rule for the integral of the value over the chord, divided by its length; with
+//     a value range, only the parts of each step whose (linearly interpolated) value lies inside count,
+//     in both.
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/layout.h"
@@ -54,32 +56,62 @@ void main() {
         float chord = t1 - t0;
         uint steps = uint(ceil(chord * p.march.w));
         if (PROJECTION_MODE == VC_PROJECTION_AVERAGE) {
+            // Trapezoid rule on the samples at step boundaries; with a value range, each step's value is
+            // taken as linear between its ends and only the part of it inside [lo, hi] counts.
             float sum = 0.0, length = 0.0;
-            for (uint i = 0u; i < steps; ++i) {
-                float ta = t0 + float(i) * h;
-                float tb = min(ta + h, t1);
-                float v = textureLod(volume_texture, tc_origin + 0.5 * (ta + tb) * tc_dir, 0.0).r;
-                float w = tb - ta;
+            float t_a = t0;
+            float a = fma(textureLod(volume_texture, tc_origin + t0 * tc_dir, 0.0).r, p.classify.z, p.classify.w);
+            for (uint i = 1u; i <= steps; ++i) {
+                float t_b = min(t0 + float(i) * h, t1);
+                float b = fma(textureLod(volume_texture, tc_origin + t_b * tc_dir, 0.0).r, p.classify.z, p.classify.w);
+                float w = t_b - t_a;
+                float mean = 0.5 * (a + b);
                 if (VALUE_RANGE) {
-                    float value = fma(v, p.classify.z, p.classify.w);
-                    w = (value >= p.value_range.x && value <= p.value_range.y) ? w : 0.0;
+                    float s0 = 0.0, s1 = 1.0;   // the part of the step inside the range, as fractions
+                    if (a != b) {
+                        float s_lo = (p.value_range.x - a) / (b - a), s_hi = (p.value_range.y - a) / (b - a);
+                        s0 = max(0.0, min(s_lo, s_hi));
+                        s1 = min(1.0, max(s_lo, s_hi));
+                    } else if (a < p.value_range.x || a > p.value_range.y) {
+                        s1 = 0.0;
+                    }
+                    float inside = max(s1 - s0, 0.0);
+                    mean = a + (b - a) * 0.5 * (s0 + s1);
+                    w *= inside;
                 }
-                sum += v * w;
+                sum += mean * w;
                 length += w;
+                a = b;
+                t_a = t_b;
             }
             seen = length > 0.0;
-            texel = seen ? sum / length : 0.0;
+            // Back to texel units, which the TF lookup below expects.
+            texel = seen ? (sum / length - p.classify.w) / p.classify.z : 0.0;
         } else {
-            float best = score(t0), t_best = t0;
+            // Every local maximum of the samples is judged by the peak of the parabola through it and
+            // its neighbours, so a narrow peak between two samples is not lost to a broad one that
+            // happens to be sampled higher; the most promising one is then refined.
+            float best = score(t0), t_best = t0, promise = best;
+            float s_prev2 = best, s_prev = best;
             for (uint i = 1u; i <= steps; ++i) {
                 float t = min(t0 + float(i) * h, t1);
                 float s = score(t);
-                if (s > best) {
-                    best = s;
+                if (s > best) best = s;
+                float curvature = 2.0 * s_prev - s_prev2 - s;
+                float peak = s_prev + (s - s_prev2) * (s - s_prev2) / (8.0 * max(curvature, 1e-12));
+                float candidate = (i >= 2u && s_prev >= s_prev2 && s_prev >= s) ? peak : s_prev;
+                if (candidate > promise) {
+                    promise = candidate;
+                    t_best = t0 + float(i - 1u) * h;
+                }
+                if (s > promise) {
+                    promise = s;
                     t_best = t;
                 }
+                s_prev2 = s_prev;
+                s_prev = s;
             }
-            // The extremum lies within a step of the best sample; narrow [a, b] around it.
+            // The extremum lies within a step of the most promising sample; narrow [a, b] around it.
             float a = max(t_best - h, t0), b = min(t_best + h, t1);
             float c = b - kGolden * (b - a), d = a + kGolden * (b - a);
             float sc = score(c), sd = score(d);

@@ -1,7 +1,10 @@
 // MIP, MinIP and average on the GPU against closed forms.
+#include <cstdio>
+#include <filesystem>
 #include <random>
 
 #include "gpu_test.h"
+#include "reference.h"
 
 using namespace volcast;
 using volcast::testing::GpuTest;
@@ -178,5 +181,67 @@ TEST_F(GpuTest, ValueAovIsTheExactColumnExtremeAndMarksMisses) {
                 // Float sample positions land within ~1e-5 voxel of the centres: 1e-5 of the value range.
                 EXPECT_NEAR(got, expected, 1e-5 * 255.0) << "column " << i << ", " << j;
             }
+    }
+}
+
+namespace {
+
+struct ValueError {
+    double worst = 0.0;           // as a fraction of the volume's value range
+    double fraction_over = 0.0;   // of the pixels, those off by more than 1e-3 of the range
+};
+
+// The per-pixel value of a projection against the exact reference, over pixels where both see a value.
+ValueError value_error(const volume::Volume& v, const scene::Camera& camera, const scene::RenderSettings& s,
+                         const Frame& gpu) {
+    const reference::Field field(v);
+    const auto mode = s.mode == scene::Mode::mip     ? reference::ProjectionMode::maximum
+                      : s.mode == scene::Mode::minip ? reference::ProjectionMode::minimum
+                                                     : reference::ProjectionMode::average;
+    std::optional<reference::ValueRange> range;
+    if (s.value_range) range = reference::ValueRange{s.value_range->x, s.value_range->y};
+    std::vector<double> values;
+    reference::render_projection(camera, gray_ramp(), s, field, mode, range, &values);
+    double worst = 0.0;
+    int over = 0;
+    const auto& got = gpu.aovs.at("value");
+    for (std::size_t i = 0; i < values.size(); ++i) {
+        if (std::isnan(values[i])) {
+            EXPECT_TRUE(!std::isfinite(got[i])) << "pixel " << i << ": the reference sees nothing";
+            continue;
+        }
+        const double e = std::abs(double(got[i]) - values[i]) / (v.max_value - v.min_value);
+        over += e > 1e-3;
+        worst = std::max(worst, e);
+    }
+    return {worst, double(over) / double(values.size())};
+}
+
+}  // namespace
+
+TEST_F(GpuTest, ObliqueProjectionsOfTheHeadMatchTheReference) {
+    const char* head = "/usr/share/mricron/templates/ch2.nii.gz";
+    if (!std::filesystem::exists(head)) FAIL() << head << " is missing: install the Debian package mricron-data";
+    const auto v = volume::load_nifti(head);
+    scene::Camera camera;
+    camera.eye = {230, 470, 150};
+    camera.fov_y_degrees = 36;
+    for (scene::Mode mode : {scene::Mode::mip, scene::Mode::minip, scene::Mode::average}) {
+        scene::RenderSettings s;
+        s.mode = mode;
+        s.width = s.height = 64;
+        s.aovs.value = true;
+        if (mode == scene::Mode::average) s.value_range = glm::dvec2(20.0, 255.0);   // leave out the air
+        const Frame f = render(v, gray_ramp(), s, camera);
+        const ValueError e = value_error(v, camera, s, f);
+        std::printf("[ figures ] head %s 64x64 step 0.5: worst value error %.3g of the range, %.2f%% of pixels "
+                    "over 1e-3\n",
+                    mode == scene::Mode::mip ? "mip" : mode == scene::Mode::minip ? "minip" : "average", e.worst,
+                    100.0 * e.fraction_over);
+        // Sampled extrema miss a few kinks of the piecewise-cubic field (measured: mip 0.46% of pixels
+        // over 1e-3, worst 4.7e-3; average 0.49%, worst 3.0e-3). Without the parabola and refinement
+        // steps the worst is 1.2e-2.
+        EXPECT_LE(e.fraction_over, 0.01);
+        EXPECT_LE(e.worst, 6e-3);
     }
 }
