@@ -2,6 +2,7 @@
 //   PlainMarch/blobs256  the yardstick: trilinear samples only, same rays and steps
 //   Dvr/blobs256         the DVR kernel on a 256^3 blobs volume, 512x512, step 0.5
 //   Dvr/head             the demo scene (Colin27 head), 512x512, step 0.5
+//   Mip|Minip|Average/head  the projection scenes of the head (scenes/head-*.json)
 // Counters: ms per frame (GPU timestamps) and samples per second. Run: build/bench/volcast_bench
 #include <benchmark/benchmark.h>
 
@@ -39,7 +40,7 @@ void report(benchmark::State& state, double ms_total, std::uint64_t samples) {
     state.counters["Msamples/s"] = double(samples) * 1e-6 / (ms_total / frames * 1e-3);
 }
 
-void dvr(benchmark::State& state, const char* scene_name) {
+void frame(benchmark::State& state, const char* scene_name) {
     const scene::Scene s = bundled(scene_name);
     const volume::Volume v = render::load_scene_volume(s.volume);
     render::Renderer renderer(context(), v, s.transfer_function, s.render, s.camera.projection);
@@ -115,6 +116,9 @@ void plain_march(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(plain_march)->Name("PlainMarch/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(dvr, blobs256, "blobs.json")->Name("Dvr/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(dvr, head, "head.json")->Name("Dvr/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, blobs256, "blobs.json")->Name("Dvr/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, head, "head.json")->Name("Dvr/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_mip, "head-mip.json")->Name("Mip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_minip, "head-minip.json")->Name("Minip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_average, "head-average.json")->Name("Average/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_MAIN();
