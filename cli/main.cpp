@@ -2,7 +2,9 @@
 // 0 success, 1 runtime failure (no device, out of memory, a failed write), 2 bad input or usage.
 #include <CLI/CLI.hpp>
 
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <new>
 #include <string>
 
@@ -78,6 +80,18 @@ int main(int argc, char** argv) {
     auto* devices = app.add_subcommand("devices", "List Vulkan devices and which one a render would use");
     devices->add_option("--device", device_selector, "Device selector to judge against");
 
+    // "volcast rendr x.json": name the unknown command instead of CLI11's "a subcommand is required".
+    if (argc > 1 && argv[1][0] != '-') {
+        const std::string command = argv[1];
+        bool known = false;
+        for (const auto* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+            known = known || sub->get_name() == command;
+        if (!known) {
+            std::fprintf(stderr, "volcast: error: unknown command \"%s\" (commands: render, validate, devices)\n",
+                         command.c_str());
+            return kExitInput;
+        }
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -89,7 +103,18 @@ int main(int argc, char** argv) {
 
     try {
         if (*render) {
-            if (!output_path.empty()) options.output_override = output_path;
+            // Empty values are mistakes, not requests for the default; check them before any work.
+            if (render->count("--output")) {
+                if (output_path.empty()) throw volcast::InputError("--output: empty path");
+                std::string ext = std::filesystem::path(output_path).extension().string();
+                for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+                if (ext != ".exr" && ext != ".png")
+                    throw volcast::InputError("--output " + output_path + ": unknown image format \"" + ext +
+                                              "\" (use .exr or .png)");
+                options.output_override = output_path;
+            }
+            if (render->count("--device") && options.device_selector.empty())
+                throw volcast::InputError("--device: empty selector (use an index, a name substring, cpu or gpu)");
             return run_render(scene_file, options);
         }
         if (*validate) {

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <memory>
 
 #include "core/error.h"
 #include "core/hash.h"
@@ -67,7 +68,15 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     const auto& device = context.device_info();
     log::info("device: " + device.name + " (" + gpu::to_string(device.kind) + "), driver " + device.driver);
 
-    render::Renderer renderer(context, volume, scene.transfer_function, scene.render, scene.camera.projection);
+    std::unique_ptr<render::Renderer> renderer_owner;
+    try {
+        renderer_owner = std::make_unique<render::Renderer>(context, volume, scene.transfer_function, scene.render,
+                                                            scene.camera.projection);
+    } catch (const InputError& e) {
+        // The renderer judges what only the volume and the device can tell; say which scene it was.
+        throw InputError(scene.source.string() + ": " + e.what());
+    }
+    render::Renderer& renderer = *renderer_owner;
     JobResult result;
     result.device = device.name + " / " + device.driver;
     result.scene_hash = scene_hash(scene, volume);

@@ -1,11 +1,16 @@
 #include "output/image_writer.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <cmath>
+#include <limits>
 #include <system_error>
 #include <vector>
 
@@ -51,8 +56,11 @@ Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
     px.spec.attribute("compression", "zip");
     const std::size_t n = std::size_t(frame.width) * frame.height;
     px.floats.resize(n * channels);
+    // Half floats end at 65504: a brighter finite value is stored as the largest half, not as infinity.
+    const float largest = options.float_pixels ? std::numeric_limits<float>::max() : 65504.0f;
     for (std::size_t i = 0; i < n; ++i) {
-        for (int c = 0; c < 4; ++c) px.floats[i * channels + std::size_t(c)] = frame.rgba[i][c];
+        for (int c = 0; c < 4; ++c)
+            px.floats[i * channels + std::size_t(c)] = std::clamp(frame.rgba[i][c], -largest, largest);
         std::size_t c = 4;
         for (const auto& [name, plane] : frame.aovs) px.floats[i * channels + c++] = plane[i];
     }
@@ -88,6 +96,22 @@ unsigned char encode_srgb8(float linear) {
     return static_cast<unsigned char>(std::lround(v * 255.0));
 }
 
+namespace {
+
+// Writes `bytes` to `path` and makes sure they reached the file system: every short write, a failed
+// flush or close (a full disk often shows only there) is an error.
+void write_file(const std::filesystem::path& path, const std::vector<unsigned char>& bytes) {
+    std::FILE* file = std::fopen(path.c_str(), "wb");
+    if (!file) throw RuntimeError(std::strerror(errno));
+    const bool wrote = std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
+    const bool flushed = std::fflush(file) == 0 && ::fsync(::fileno(file)) == 0;
+    const int saved = errno;
+    const bool closed = std::fclose(file) == 0;
+    if (!wrote || !flushed || !closed) throw RuntimeError(std::strerror(saved ? saved : errno));
+}
+
+}  // namespace
+
 void write_image(const Frame& frame, const std::filesystem::path& path, const WriteOptions& options) {
     const std::string ext = lower_extension(path);
     if (ext != ".exr" && ext != ".png")
@@ -103,25 +127,34 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
     for (const auto& [key, value] : options.metadata) px.spec.attribute("volcast:" + key, value);
     px.spec.attribute("Software", "volcast");
 
-    const std::filesystem::path temp = temporary_sibling(path);
-    auto fail = [&](const std::string& why) {
-        std::filesystem::remove(temp, ec);
-        throw RuntimeError(path.string() + ": cannot write image: " + why);
-    };
-    auto out = OIIO::ImageOutput::create(temp.string());
+    // Encode in memory first: OpenImageIO's PNG writer does not report a full disk, so the bytes go to
+    // the file through write_file, which checks every step.
+    std::vector<unsigned char> encoded;
+    OIIO::Filesystem::IOVecOutput memory(encoded);
+    auto out = OIIO::ImageOutput::create(path.string());
+    auto fail = [&](const std::string& why) { throw RuntimeError(path.string() + ": cannot write image: " + why); };
     if (!out) fail(OIIO::geterror());
-    if (!out->open(temp.string(), px.spec)) fail(out->geterror());
-    const bool wrote = ext == ".exr" ? out->write_image(OIIO::TypeDesc::FLOAT, px.floats.data())
-                                     : out->write_image(OIIO::TypeDesc::UINT8, px.bytes.data());
-    if (!wrote) {
-        const std::string why = out->geterror();
-        out->close();
-        fail(why);
-    }
+    if (!out->supports("ioproxy") || !out->set_ioproxy(&memory)) fail("this OpenImageIO cannot encode to memory");
+    if (!out->open(path.string(), px.spec)) fail(out->geterror());
+    const bool encoded_ok = ext == ".exr" ? out->write_image(OIIO::TypeDesc::FLOAT, px.floats.data())
+                                          : out->write_image(OIIO::TypeDesc::UINT8, px.bytes.data());
+    if (!encoded_ok) fail(out->geterror());
     if (!out->close()) fail(out->geterror());
     out.reset();
+
+    const std::filesystem::path temp = temporary_sibling(path);
+    try {
+        write_file(temp, encoded);
+    } catch (const RuntimeError& e) {
+        std::filesystem::remove(temp, ec);
+        fail(e.what());
+    }
     std::filesystem::rename(temp, path, ec);
-    if (ec) fail(ec.message());
+    if (ec) {
+        const std::string why = ec.message();
+        std::filesystem::remove(temp, ec);
+        fail(why);
+    }
 }
 
 }  // namespace volcast::output

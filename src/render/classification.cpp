@@ -36,17 +36,26 @@ TransferTable tabulate(const scene::TransferFunction& tf, std::size_t resolution
     table.first_value = tf.points.front().value;
     table.last_value = tf.points.back().value;
     const double range = table.last_value - table.first_value;
-    const std::size_t n = range > 0.0 ? std::max<std::size_t>(resolution, 2) : 1;
+    const double magnitude = std::max(std::abs(table.first_value), 1.0);
+    if (!(range > 1e-12 * magnitude)) {
+        // All points at one value: a single step. Entry 0 is the TF below it, entry 1 at and above it
+        // (the TF is right-continuous at a step); the index ramps from one to the other over 1e-4 of
+        // the value's magnitude, which is what float32 texels resolve there anyway.
+        table.entries = {entry_of(glm::dvec4(tf.points.front().rgb, tf.points.front().alpha)),
+                         entry_of(glm::dvec4(tf.points.back().rgb, tf.points.back().alpha))};
+        table.coordinate_scale = 1e4 / magnitude;
+        table.coordinate_offset = 0.5 - table.first_value * table.coordinate_scale;
+        return table;
+    }
+    const std::size_t n = std::max<std::size_t>(resolution, 2);
     table.entries.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-        const double v = n > 1 ? table.first_value + range * double(i) / double(n - 1) : table.first_value;
+        const double v = table.first_value + range * double(i) / double(n - 1);
         table.entries[i] = entry_of(evaluate_transfer_function(tf, v));
     }
-    if (n > 1) {
-        // Entry i holds value first + i * range / (n-1).
-        table.coordinate_scale = double(n - 1) / range;
-        table.coordinate_offset = -table.first_value * table.coordinate_scale;
-    }
+    // Entry i holds value first + i * range / (n-1).
+    table.coordinate_scale = double(n - 1) / range;
+    table.coordinate_offset = -table.first_value * table.coordinate_scale;
     return table;
 }
 

@@ -3,6 +3,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <initializer_list>
 #include <utility>
@@ -27,6 +28,8 @@ constexpr std::uint32_t kLocalSize = 8;
 // The error probe renders one pixel per kProbeStride x kProbeStride block: 1/64 of the pixels at twice
 // the samples, about 3% of a frame.
 constexpr std::uint32_t kProbeStride = 8;
+// lavapipe (llvmpipe) stops every shader loop after this many iterations without telling anyone.
+constexpr std::uint32_t kMaxStepsPerRay = 65535;
 // Entries in the step table across the TF's value range (see TransferTable): 1 MiB, nearest lookup.
 constexpr std::size_t kTableResolution = 65536;
 
@@ -60,6 +63,19 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     : context_(context), settings_(settings), extent_(volume.extent()) {
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
     step_world_ = settings.step * min_spacing;
+    // lavapipe ends any shader loop after 65535 iterations, silently: refuse what a ray could not finish.
+    // The error probe marches at half the step, hence the factor 2.
+    const double longest_chord = glm::length(extent_);
+    const double steps_per_ray = 2.0 * std::ceil(longest_chord / step_world_) + 2.0;
+    if (!(steps_per_ray <= double(kMaxStepsPerRay))) {
+        char text[256];
+        std::snprintf(text, sizeof text,
+                      "/render/step: a step of %g voxels needs up to %.3g samples on a ray across this volume; a "
+                      "ray may take at most %u: use a step of at least %.3g",
+                      settings.step, steps_per_ray, kMaxStepsPerRay,
+                      settings.step * steps_per_ray / double(kMaxStepsPerRay));
+        throw InputError(text);
+    }
     const bool dvr = settings.mode == scene::Mode::dvr;
     early_termination_ = dvr ? early_termination_threshold(tf, settings) : 0.0;
     max_emission_ = max_emission(tf);

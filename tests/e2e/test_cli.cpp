@@ -256,6 +256,12 @@ TEST_F(Cli, BadOutputExtension) {
 }
 
 TEST_F(Cli, UsageErrorsExit2) {
+    const auto file = write("s.json", scene(kBlobs));
+    expect_input_error(run("rendr " + file.string()), {"unknown command \"rendr\""});
+    expect_input_error(run("render " + file.string() + " -o ''"), {"--output"});
+    expect_input_error(run("render " + file.string() + " -o " + (dir_ / "out" / "x.jpg").string()), {".jpg"});
+    expect_input_error(run("render " + file.string() + " --device ''"), {"--device"});
+    EXPECT_TRUE(out_is_empty());
     EXPECT_EQ(run("").code, 2);
     EXPECT_EQ(run("render").code, 2);
     EXPECT_EQ(run("render --no-such-flag x.json").code, 2);
@@ -341,4 +347,25 @@ TEST_F(Cli, AovsBecomeFloatChannelsOfTheExr) {
     expect_input_error(run("render " + twice.string()), {"/render/aovs/1", "twice"});
     const auto value = write("value.json", scene(kBlobs, "out/v.exr", R"("aovs": ["value"])"));
     expect_input_error(run("render " + value.string()), {"/render/aovs/0", "mip"});
+}
+
+TEST_F(Cli, AStepARayCouldNotFinishIsRejected) {
+    // lavapipe ends shader loops after 65535 iterations: such a step would silently cut rays short.
+    const auto file = write("s.json", scene(kBlobs, "out/frame.exr", R"("step": 0.0001)"));
+    expect_input_error(run("render " + file.string()), {"s.json", "/render/step", "use a step of at least"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, APureStepTransferFunctionShowsItsUpperSide) {
+    // Every blob value above 0.3 is opaque white; below it, nothing.
+    std::string text = scene(kBlobs, "out/step.exr", R"("width": 16, "height": 16, "mode": "mip")");
+    const std::string from = R"([[0, 0,0,0,0], [0.3, 0.2,0.4,1,0.1], [1, 1,0.8,0.5,0.8]])";
+    text.replace(text.find(from), from.size(), R"([[0.3, 0,0,0,0], [0.3, 1,1,1,1]])");
+    ASSERT_EQ(run("render -q " + write("step.json", text).string()).code, 0);
+    auto in = OIIO::ImageInput::open((dir_ / "out" / "step.exr").string());
+    ASSERT_TRUE(in);
+    std::vector<float> px(16 * 16 * 4);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data()));
+    float centre_alpha = px[(8 * 16 + 8) * 4 + 3];
+    EXPECT_EQ(centre_alpha, 1.0f) << "the centre ray's maximum is above the step";
 }

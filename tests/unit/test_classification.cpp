@@ -47,12 +47,28 @@ TEST(Classification, StepTableHoldsOneHomogeneousStepPerValue) {
     EXPECT_NEAR(table.entries[150].x, c.r * (1.0 - f), 1e-6);
     EXPECT_FLOAT_EQ(table.entries[0].w, 1.0f);   // transparent: transmits everything, emits nothing
     EXPECT_FLOAT_EQ(table.entries[0].x, 0.0f);
-    // A single-valued TF still gives a usable (constant) table.
-    scene::TransferFunction flat;
-    flat.points = {{5, {1, 1, 1}, 0.5}};
-    const auto one = render::make_step_table(flat, 65536, h);
-    ASSERT_EQ(one.entries.size(), 1u);
-    EXPECT_EQ(one.coordinate_scale, 0.0);
+}
+
+TEST(Classification, APureStepTableSwitchesAtTheStep) {
+    // [[100, 0,0,0,0], [100, 1,1,1,0.9]]: transparent below 100, opaque at and above it.
+    scene::TransferFunction step;
+    step.points = {{100, {0, 0, 0}, 0}, {100, {1, 1, 1}, 0.9}};
+    const auto table = render::make_color_table(step, 65536);
+    ASSERT_EQ(table.entries.size(), 2u);
+    auto entry = [&](double v) {   // the kernel's nearest lookup: index round(x), clamped
+        const double x = v * table.coordinate_scale + table.coordinate_offset + 0.5;
+        return table.entries[std::size_t(std::clamp(x, 0.0, 1.5))];
+    };
+    EXPECT_EQ(entry(0).a, 0.0f);
+    EXPECT_EQ(entry(99.9).a, 0.0f);
+    EXPECT_FLOAT_EQ(entry(100).a, 0.9f);
+    EXPECT_FLOAT_EQ(entry(200).a, 0.9f);
+    // One point: the same value everywhere.
+    scene::TransferFunction one;
+    one.points = {{5, {1, 1, 1}, 0.5}};
+    const auto flat = render::make_color_table(one, 65536);
+    EXPECT_FLOAT_EQ(flat.entries.front().a, 0.5f);
+    EXPECT_FLOAT_EQ(flat.entries.back().a, 0.5f);
 }
 
 TEST(Classification, DefaultEarlyTerminationBoundsTheError) {
