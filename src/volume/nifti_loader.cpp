@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include "core/error.h"
 #include "volume/volume.h"
@@ -110,7 +111,7 @@ std::string printable(const std::byte* bytes, std::size_t n) {
 // decompressed bytes, because for .gz that count is the only file size there is.
 class Reader {
 public:
-    explicit Reader(const std::filesystem::path& file) : name_(file.string()) {
+    explicit Reader(const std::filesystem::path& file) : path_(file), name_(file.string()) {
         std::error_code ec;
         if (std::filesystem::is_directory(file, ec)) {
             throw InputError(name_ + ": is a directory, not a NIfTI file");
@@ -149,16 +150,34 @@ public:
         return (compressed ? "decompresses to " : "is ") + std::to_string(bytes) + " bytes";
     }
 
-    // zlib checks a .gz stream's CRC only on reaching its end, so read on to the end: a corrupt
-    // stream that happened to inflate to the right length is still caught.
-    void verify_to_end() {
-        if (gzdirect(file_.get()) != 0) return;  // a plain file has no checksum
-        std::array<unsigned char, 4096> rest;
-        while (gzread(file_.get(), rest.data(), rest.size()) > 0) {
+    // The length of a plain regular file, known before any voxel is read; none for a .gz (only
+    // inflating it tells) or a pipe. Valid once the header has been read: zlib decides then.
+    std::optional<std::uint64_t> plain_size() const {
+        if (gzdirect(file_.get()) == 0) return std::nullopt;
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(path_, ec)) return std::nullopt;
+        const std::uintmax_t size = std::filesystem::file_size(path_, ec);
+        if (ec) return std::nullopt;
+        return size;
+    }
+
+    // Reads on to the end of the data and returns how many bytes that was. zlib checks a .gz stream's
+    // CRC only on reaching its end, so a corrupt stream that happened to inflate to the right length
+    // is still caught here.
+    std::uint64_t read_to_end() {
+        std::vector<unsigned char> rest(std::size_t{1} << 16);
+        std::uint64_t extra = 0;
+        for (;;) {
+            const int r = gzread(file_.get(), rest.data(), static_cast<unsigned>(rest.size()));
+            if (r < 0) fail_read();
+            if (r == 0) break;
+            extra += static_cast<std::uint64_t>(r);
+            position_ += static_cast<std::uint64_t>(r);
         }
         int code = Z_OK;
         gzerror(file_.get(), &code);
         if (code != Z_OK) fail_read();
+        return extra;
     }
 
     std::uint64_t position() const { return position_; }
@@ -189,10 +208,34 @@ private:
         return text;
     }
 
+    std::filesystem::path path_;
     std::string name_;
     GzFile file_;
     std::uint64_t position_ = 0;
 };
+
+// Appends up to `n` bytes from `reader` to `out`, growing it only as data arrives: a header may claim
+// gigabytes that a short .nii.gz never delivers, and only inflating tells. Stops early at the end of
+// the data. With `size_known` (a plain file whose length was checked) the whole array is reserved
+// at once; otherwise capacity doubles, capped at `n`, so a full volume peaks at 1.5 times its size
+// while the last doubling copies.
+void append_from(Reader& reader, std::vector<std::byte>& out, std::uint64_t n, bool size_known) {
+    constexpr std::uint64_t chunk = std::uint64_t{64} << 20;  // 64 MiB: all a lying header can cost
+    const std::uint64_t end = out.size() + n;
+    if (size_known) out.reserve(static_cast<std::size_t>(end));
+    while (out.size() < end) {
+        const std::uint64_t want = std::min(chunk, end - out.size());
+        const std::size_t at = out.size();
+        if (out.capacity() < at + want) {
+            const std::uint64_t doubled = std::max<std::uint64_t>(2 * out.capacity(), at + want);
+            out.reserve(static_cast<std::size_t>(std::min(end, doubled)));
+        }
+        out.resize(static_cast<std::size_t>(at + want));
+        const std::uint64_t got = reader.read(out.data() + at, want);
+        out.resize(static_cast<std::size_t>(at + got));
+        if (got < want) return;
+    }
+}
 
 Header read_header(Reader& reader) {
     Header header;
@@ -274,11 +317,18 @@ Volume load_nifti(const std::filesystem::path& file) {
     for (int axis = 0; axis < 3; ++axis) {
         const std::size_t at = at_pixdim + 4 * static_cast<std::size_t>(axis + 1);
         const auto p = header.get<float>(at);
-        if (!std::isfinite(p) || p == 0.0f) {
+        const float magnitude = std::fabs(p);  // a negative pixdim only flips the affine
+        // Compared as floats, so a writer's 1e-9f (just under 1e-9 as a double) is still in range;
+        // false for NaN, so the check rejects it too.
+        const bool in_range = magnitude >= static_cast<float>(min_spacing) &&
+                              magnitude <= static_cast<float>(max_spacing);
+        if (!in_range) {
             throw InputError(field(at) + "pixdim[" + std::to_string(axis + 1) + "] is " +
-                             std::to_string(p) + "; voxel spacing must be non-zero and finite");
+                             number_string(p) + "; voxel spacing must be from " +
+                             number_string(min_spacing) + " to " + number_string(max_spacing) +
+                             " in magnitude (volcast renders in float32)");
         }
-        spacing[axis] = std::fabs(static_cast<double>(p));  // a negative pixdim only flips the affine
+        spacing[axis] = magnitude;
     }
 
     const auto vox_offset = header.get<float>(at_vox_offset);
@@ -304,19 +354,28 @@ Volume load_nifti(const std::filesystem::path& file) {
         offset = inter;
     }
 
-    // Only now, with every size known and checked, does the file's length matter.
-    const std::uint64_t needed = data_start + data_bytes;
-    const auto too_short = [&](std::uint64_t have) {
+    // Only now, with every size known and checked, does the file's length matter. A plain file must
+    // hold exactly the header, its extensions and the voxels: NIfTI-1 puts extensions between the
+    // header and vox_offset, and nothing after the voxels (nifti1.h, "HEADER EXTENSIONS").
+    const std::uint64_t needed = data_start + data_bytes;  // both are at most 2^34
+    const auto wrong_size = [&](std::uint64_t have) {
+        const std::string after =
+            have > needed ? "; NIfTI-1 allows nothing after the voxels (extensions go before them)" : "";
         return InputError(name + ": file " + reader.size_phrase(have) + ", but dims " +
                           dims_string(dims) + " of " + std::string(to_string(*type)) + " at vox_offset " +
                           std::to_string(data_start) + " need " + std::to_string(needed) + " bytes" +
-                          reader.fault());
+                          after + reader.fault());
     };
+    // A plain file's length is checked before anything is allocated; a .gz says how long it is only
+    // as it inflates, so its voxels arrive in chunks and a short stream costs what it held.
+    const std::optional<std::uint64_t> plain_size = reader.plain_size();
+    if (plain_size && *plain_size != needed) throw wrong_size(*plain_size);
+
     // Skip the extensions between the header and the voxels.
     std::array<std::byte, 4096> skip;
     while (reader.position() < data_start) {
         const std::uint64_t want = std::min<std::uint64_t>(skip.size(), data_start - reader.position());
-        if (reader.read(skip.data(), want) < want) throw too_short(reader.position());
+        if (reader.read(skip.data(), want) < want) throw wrong_size(reader.position());
     }
 
     Volume volume;
@@ -326,9 +385,9 @@ Volume load_nifti(const std::filesystem::path& file) {
     volume.scale = scale;
     volume.offset = offset;
     volume.origin = name;
-    volume.voxels.resize(static_cast<std::size_t>(data_bytes));
-    if (reader.read(volume.voxels.data(), data_bytes) < data_bytes) throw too_short(reader.position());
-    reader.verify_to_end();
+    append_from(reader, volume.voxels, data_bytes, plain_size.has_value());
+    if (volume.voxels.size() < data_bytes) throw wrong_size(reader.position());
+    if (reader.read_to_end() > 0) throw wrong_size(reader.position());
     to_host_byte_order(volume.voxels, width, header.endian);
     finish_volume(volume);
     return volume;

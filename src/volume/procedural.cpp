@@ -58,12 +58,7 @@ double marschner_lobb(double x, double y, double z) {
 
 Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, glm::dvec3 spacing) {
     const std::string origin = std::string("procedural:") + kind_name(kind) + " " + dims_string(dims);
-    for (int axis = 0; axis < 3; ++axis) {
-        if (!(std::isfinite(spacing[axis]) && spacing[axis] > 0.0)) {
-            throw InputError(origin + ": spacing along " + "xyz"[axis] + " is " +
-                             std::to_string(spacing[axis]) + "; it must be positive and finite");
-        }
-    }
+    check_spacing(spacing, origin);
     const std::size_t count = checked_voxel_count(dims, sizeof(float), origin);
 
     Volume volume;

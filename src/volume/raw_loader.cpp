@@ -1,7 +1,6 @@
 // Raw voxels: the scene names the layout (dims, type, byte order, header offset); the file must hold
 // exactly that many bytes, so a wrong layout fails here instead of rendering garbage.
 #include <cerrno>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -25,12 +24,7 @@ std::string os_reason(int error) { return std::generic_category().message(error)
 
 Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
     const std::string name = file.string();
-    for (int axis = 0; axis < 3; ++axis) {
-        if (!(std::isfinite(layout.spacing[axis]) && layout.spacing[axis] > 0.0)) {
-            throw InputError(name + ": spacing along " + "xyz"[axis] + " is " +
-                             std::to_string(layout.spacing[axis]) + "; it must be positive and finite");
-        }
-    }
+    check_spacing(layout.spacing, name);
     // Sizes first: a layout that cannot be right never reaches the allocator or the disk.
     const std::size_t width = voxel_size(layout.type);
     const std::size_t count = checked_voxel_count(layout.dims, width, name);

@@ -4,6 +4,7 @@
 
 #include <bit>
 #include <cassert>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -85,6 +86,23 @@ std::string dims_string(std::array<std::int64_t, 3> dims) {
     return std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]);
 }
 
+std::string number_string(double value) {
+    char buffer[32];  // %g needs at most 13: "-1.23457e+308"
+    const auto [end, ec] =
+        std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 6);
+    return ec == std::errc() ? std::string(buffer, end) : std::to_string(value);
+}
+
+void check_spacing(glm::dvec3 spacing, const std::string& what) {
+    for (int axis = 0; axis < 3; ++axis) {
+        if (!(spacing[axis] >= min_spacing && spacing[axis] <= max_spacing)) {  // false for NaN too
+            throw InputError(what + ": spacing along " + "xyz"[axis] + " is " + number_string(spacing[axis]) +
+                             "; it must be positive, from " + number_string(min_spacing) + " to " +
+                             number_string(max_spacing) + " (volcast renders in float32)");
+        }
+    }
+}
+
 std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes,
                                 const std::string& what) {
     for (int axis = 0; axis < 3; ++axis) {
@@ -158,9 +176,29 @@ void finish_volume(Volume& volume) {
     double b = volume.scale * hi + volume.offset;
     if (a > b) std::swap(a, b);  // a negative scale reverses the range
     if (!std::isfinite(a) || !std::isfinite(b)) {
-        throw InputError(volume.origin + ": scaling the stored range [" + std::to_string(lo) + ", " +
-                         std::to_string(hi) + "] by " + std::to_string(volume.scale) + " plus " +
-                         std::to_string(volume.offset) + " gives values that are not finite");
+        throw InputError(volume.origin + ": scaling the stored range [" + number_string(lo) + ", " +
+                         number_string(hi) + "] by " + number_string(volume.scale) + " plus " +
+                         number_string(volume.offset) + " gives values that are not finite");
+    }
+    // The renderer maps values to transfer-function entries in float32, so the ends and the range must
+    // stay far from float32's limit (3.4e38); b - a is inf, and so rejected, if it overflows a double.
+    if (std::fabs(a) > max_abs_value || std::fabs(b) > max_abs_value || b - a > max_abs_value) {
+        const bool scaled = volume.scale != 1.0 || volume.offset != 0.0;
+        const std::string scaling = " (stored " + number_string(lo) + " .. " + number_string(hi) +
+                                    " scaled by " + number_string(volume.scale) + " plus " +
+                                    number_string(volume.offset) + ")";
+        throw InputError(volume.origin + ": values span " + number_string(a) + " .. " + number_string(b) +
+                         (scaled ? scaling : "") + "; volcast renders in float32 and needs |values| <= " +
+                         number_string(max_abs_value) + " and max - min <= " + number_string(max_abs_value));
+    }
+    // Floats go to the GPU as float32 stored numbers relative to their minimum, scaled there: a tiny
+    // scale can bring huge stored numbers into range above while their differences still overflow.
+    const bool floating = volume.type == VoxelType::float32 || volume.type == VoxelType::float64;
+    if (floating && hi - lo > max_abs_value) {
+        throw InputError(volume.origin + ": stored values span " + number_string(lo) + " .. " +
+                         number_string(hi) + " (scaled to " + number_string(a) + " .. " + number_string(b) +
+                         "); volcast uploads them as float32 and needs max - min <= " +
+                         number_string(max_abs_value));
     }
     volume.min_value = a;
     volume.max_value = b;

@@ -42,8 +42,9 @@ struct RawLayout {
 
 enum class ProceduralKind : std::uint8_t { sphere, blobs, marschner_lobb };
 
-// Each loader validates everything before it allocates (checked 64-bit sizes), rejects non-finite
-// voxels (naming their count and the first index) and fills min_value / max_value.
+// Each loader validates everything before it allocates (checked 64-bit sizes, and the file's length
+// where it is known), rejects non-finite voxels (naming their count and the first index) and values
+// the float32 renderer cannot hold, and fills min_value / max_value.
 // Errors are InputError naming the file and, where it helps, the byte offset.
 Volume load_raw(const std::filesystem::path& file, const RawLayout& layout);
 Volume load_nifti(const std::filesystem::path& file);   // .nii or .nii.gz
@@ -53,16 +54,32 @@ Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, gl
 // corrupt header fails with a message instead of an allocation the machine cannot make.
 inline constexpr std::uint64_t max_volume_bytes = std::uint64_t{1} << 34;
 
+// The renderer works in float32: voxel spacing outside [min_spacing, max_spacing] loses the box and
+// its steps to rounding (float32 keeps ~7 digits and ends near 1e38 and 1e-38), and data values past
+// max_abs_value, or a range (max - min) past it, overflow once mapped to transfer-function entries.
+// Both bounds leave orders of magnitude to spare on each side, so no real scan comes near them.
+inline constexpr double min_spacing = 1e-9;
+inline constexpr double max_spacing = 1e9;
+inline constexpr double max_abs_value = 1e30;
+
+// Throws InputError unless every component of `spacing` lies in [min_spacing, max_spacing] (which
+// also rules out zero, negative and non-finite spacing). `what` names the source in the message.
+void check_spacing(glm::dvec3 spacing, const std::string& what);
+
 // Checks dims (each >= 1) and returns the voxel count, throwing InputError on overflow or when
 // count * `voxel_bytes` exceeds `max_volume_bytes`. `what` names the source in the message.
 std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes,
                                 const std::string& what);
 
-// Fills min/max and throws InputError if any voxel is NaN or infinite.
+// Fills min/max and throws InputError if any voxel is NaN or infinite, or if the values (data units)
+// or the stored floats the renderer uploads reach past max_abs_value.
 void finish_volume(Volume& volume);
 
 // "256x256x128", the way messages and origins spell dims.
 std::string dims_string(std::array<std::int64_t, 3> dims);
+
+// A number the way messages spell it: printf's %g ("0.5", "1e-12", "-3e+38", "inf").
+std::string number_string(double value);
 
 // Brings `bytes` (whole elements of `width` bytes, stored in `stored_as` order) into host byte order.
 void to_host_byte_order(std::span<std::byte> bytes, std::size_t width, Endian stored_as);

@@ -1,6 +1,7 @@
 // The volume room: raw and NIfTI loaders against files written here, the shared size / finiteness
 // checks, and the procedural volumes at points whose values are known in closed form.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -53,6 +54,13 @@ void append(Bytes& out, T value, Endian endian) {
     const Endian host = std::endian::native == std::endian::little ? Endian::little : Endian::big;
     if (endian != host) std::reverse(b, b + sizeof(T));
     out.insert(out.end(), b, b + sizeof(T));
+}
+
+template <class T>
+Bytes encode(const std::vector<T>& values, Endian endian) {
+    Bytes out;
+    for (T v : values) append(out, v, endian);
+    return out;
 }
 
 class VolumeFiles : public ::testing::Test {
@@ -128,13 +136,27 @@ TEST(ByteOrder, SwapsWholeElementsOnlyWhenOrdersDiffer) {
 // ---------------------------------------------------------------------------------------------------
 // Raw
 
+// The ends of a test volume of type T, to catch a swap that misses a high byte: the type's own limits
+// for integers; for floats, numbers with busy mantissas inside what volcast accepts (|values| and
+// max - min <= max_abs_value), since the float32 and float64 limits overflow the float32 renderer.
+template <class T>
+T sample_lowest() {
+    if constexpr (std::is_floating_point_v<T>) return static_cast<T>(-1.2345678901234567e29);
+    return std::numeric_limits<T>::lowest();
+}
+template <class T>
+T sample_highest() {
+    if constexpr (std::is_floating_point_v<T>) return static_cast<T>(4.5678901234567891e29);
+    return std::numeric_limits<T>::max();
+}
+
 template <class T>
 std::vector<T> sample_values(std::size_t n) {
-    // The extremes of the type (to catch a swap that misses a high byte) and a spread in between.
+    // The ends and a spread in between.
     std::vector<T> v(n);
     for (std::size_t i = 0; i < n; ++i) v[i] = static_cast<T>((i * 37) % 100);
-    v[1] = std::numeric_limits<T>::lowest();
-    v[2] = std::numeric_limits<T>::max();
+    v[1] = sample_lowest<T>();
+    v[2] = sample_highest<T>();
     if constexpr (std::is_floating_point_v<T>) v[3] = static_cast<T>(-0.15625);
     return v;
 }
@@ -167,8 +189,8 @@ protected:
             ASSERT_EQ(vol.stored(i), static_cast<double>(values[i])) << "voxel " << i;
         }
         EXPECT_EQ(vol.value(2, 3, 4), static_cast<double>(values[2 + 3 * (3 + 4 * 4)]));  // x fastest
-        EXPECT_EQ(vol.min_value, static_cast<double>(std::numeric_limits<T>::lowest()));
-        EXPECT_EQ(vol.max_value, static_cast<double>(std::numeric_limits<T>::max()));
+        EXPECT_EQ(vol.min_value, static_cast<double>(sample_lowest<T>()));
+        EXPECT_EQ(vol.max_value, static_cast<double>(sample_highest<T>()));
     }
 };
 
@@ -274,6 +296,44 @@ TEST_F(RawLoader, RejectsNonPositiveSpacing) {
     EXPECT_CONTAINS(input_error([&] { load_raw(path, layout); }), "spacing along y");
 }
 
+// float32 keeps ~7 digits and ends near 1e38 and 1e-38: a box of 1e-12 voxels, or of 1e12, is lost to
+// rounding on the GPU, so spacing must lie in [1e-9, 1e9] and the message names the value.
+TEST_F(RawLoader, RejectsSpacingTheFloat32RendererCannotHold) {
+    const fs::path path = write("sp.raw", Bytes(8));
+    RawLayout layout{{2, 2, 2}, VoxelType::uint8, Endian::little, 0, {1, 1e-12, 1}};
+    std::string m = input_error([&] { load_raw(path, layout); });
+    EXPECT_CONTAINS(m, path.string() + ": spacing along y is 1e-12");
+    EXPECT_CONTAINS(m, "from 1e-09 to 1e+09");
+    layout.spacing = {1e10, 1, 1};
+    EXPECT_CONTAINS(input_error([&] { load_raw(path, layout); }), "spacing along x is 1e+10");
+    layout.spacing = {1, 1, std::numeric_limits<double>::quiet_NaN()};
+    EXPECT_CONTAINS(input_error([&] { load_raw(path, layout); }), "spacing along z is nan");
+    layout.spacing = {1e-9, 1e9, 1};  // the ends are fine
+    EXPECT_EQ(load_raw(path, layout).spacing, glm::dvec3(1e-9, 1e9, 1));
+}
+
+// Values are classified in float32 on the GPU: ends or a range past 1e30 would overflow there and
+// render an empty image, so they fail at load with the span in the message.
+TEST_F(RawLoader, RejectsValuesTheFloat32RendererCannotHold) {
+    RawLayout layout{{2, 2, 1}, VoxelType::float32, Endian::little, 0, {1, 1, 1}};
+    const fs::path f32 = write("f32.raw", encode(std::vector<float>{0, -3e38f, 3e38f, 1}, Endian::little));
+    std::string m = input_error([&] { load_raw(f32, layout); });
+    EXPECT_CONTAINS(m, f32.string() + ": values span -3e+38 .. 3e+38");
+    EXPECT_CONTAINS(m, "float32");
+    EXPECT_CONTAINS(m, "1e+30");
+
+    layout.type = VoxelType::float64;
+    const fs::path f64 = write("f64.raw", encode(std::vector<double>{1e300, 0, -1e300, 2}, Endian::little));
+    EXPECT_CONTAINS(input_error([&] { load_raw(f64, layout); }), "values span -1e+300 .. 1e+300");
+    // Each end within 1e30, but not their range.
+    const fs::path wide = write("wide.raw", encode(std::vector<double>{6e29, 0, -6e29, 2}, Endian::little));
+    EXPECT_CONTAINS(input_error([&] { load_raw(wide, layout); }), "values span -6e+29 .. 6e+29");
+    const fs::path fits = write("fits.raw", encode(std::vector<double>{5e29, 0, -5e29, 2}, Endian::little));
+    const Volume vol = load_raw(fits, layout);
+    EXPECT_EQ(vol.min_value, -5e29);
+    EXPECT_EQ(vol.max_value, 5e29);
+}
+
 // ---------------------------------------------------------------------------------------------------
 // NIfTI
 
@@ -311,13 +371,6 @@ Bytes make_nifti(const NiftiSpec& spec, const Bytes& data) {
     h.resize(static_cast<std::size_t>(spec.vox_offset), std::byte{0});
     h.insert(h.end(), data.begin(), data.end());
     return h;
-}
-
-template <class T>
-Bytes encode(const std::vector<T>& values, Endian endian) {
-    Bytes out;
-    for (T v : values) append(out, v, endian);
-    return out;
 }
 
 std::vector<std::int16_t> ramp16(std::size_t n) {
@@ -477,6 +530,98 @@ TEST_F(NiftiLoader, RejectsTruncatedDataWithBothByteCounts) {
 
     const std::string h = input_error([&] { load_nifti(write("tiny.nii", Bytes(100))); });
     EXPECT_CONTAINS(h, "file is 100 bytes, too short for the 348-byte NIfTI-1 header");
+}
+
+// The peak resident memory of this process so far (Linux reports it in KiB).
+std::uint64_t peak_rss_bytes() {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024;
+}
+
+// A header claiming 2048x2048x1024 uint8 (4 GiB) over 16 bytes of data: the plain file's size is
+// checked before anything is allocated, and the .gz is read in chunks, so neither costs gigabytes.
+// Allocating the claim up front zero-fills 4 GiB and raises the peak RSS by as much (or fails with
+// std::bad_alloc where the memory is not there); either way this test fails.
+TEST_F(NiftiLoader, ALyingHeaderFailsWithoutAllocatingItsClaim) {
+    NiftiSpec spec;
+    spec.dim = {3, 2048, 2048, 1024, 1, 1, 1, 1};
+    spec.datatype = 2;  // uint8
+    spec.bitpix = 8;
+    const Bytes file = make_nifti(spec, Bytes(16));
+    ASSERT_EQ(file.size(), 368u);
+    const std::string need = "need " + std::to_string(352 + (std::uint64_t{1} << 32)) + " bytes";
+    const std::uint64_t peak_before = peak_rss_bytes();
+
+    std::string m = input_error([&] { load_nifti(write("liar.nii", file)); });
+    EXPECT_CONTAINS(m, "liar.nii: file is 368 bytes, but dims 2048x2048x1024 of uint8 at vox_offset 352");
+    EXPECT_CONTAINS(m, need);
+    m = input_error([&] { load_nifti(write_gz("liar.nii.gz", file)); });
+    EXPECT_CONTAINS(m, "liar.nii.gz: file decompresses to 368 bytes");
+    EXPECT_CONTAINS(m, need);
+
+    EXPECT_LT(peak_rss_bytes() - peak_before, std::uint64_t{1} << 30)
+        << "loading a 368-byte file that claims 4 GiB raised the peak RSS by gigabytes";
+}
+
+// NIfTI-1 puts extensions between the header and vox_offset and nothing after the voxels (nifti1.h,
+// "HEADER EXTENSIONS"), so a byte too many is as wrong as one too few, as it is for raw files.
+TEST_F(NiftiLoader, RejectsBytesAfterTheVoxels) {
+    NiftiSpec spec;
+    Bytes file = make_nifti(spec, encode(ramp16(24), Endian::little));  // 352 + 48 = 400 bytes
+    file.push_back(std::byte{0});
+    std::string m = input_error([&] { load_nifti(write("long.nii", file)); });
+    EXPECT_CONTAINS(m, "long.nii: file is 401 bytes, but dims 2x3x4 of int16 at vox_offset 352 need 400");
+    EXPECT_CONTAINS(m, "nothing after the voxels");
+    file.resize(4000, std::byte{7});
+    m = input_error([&] { load_nifti(write_gz("long.nii.gz", file)); });
+    EXPECT_CONTAINS(m, "long.nii.gz: file decompresses to 4000 bytes");
+    EXPECT_CONTAINS(m, "need 400 bytes");
+    // Bytes between the header and vox_offset are extensions, and fine.
+    spec.vox_offset = 480;
+    EXPECT_NO_THROW(load_nifti(write_gz("ext.nii.gz", make_nifti(spec, encode(ramp16(24), Endian::little)))));
+}
+
+// float32 keeps ~7 digits and ends near 1e38 and 1e-38, so |pixdim| must lie in [1e-9, 1e9].
+TEST_F(NiftiLoader, RejectsPixdimTheFloat32RendererCannotHold) {
+    const Bytes data = encode(ramp16(24), Endian::little);
+    const auto message = [&](std::array<float, 8> pixdim) {
+        NiftiSpec spec;
+        spec.pixdim = pixdim;
+        return input_error([&] { load_nifti(write("sp.nii", make_nifti(spec, data))); });
+    };
+    std::string m = message({1, 1e-45f, 1, 1, 1, 1, 1, 1});  // a denormal: 1.4013e-45 as stored
+    EXPECT_CONTAINS(m, "sp.nii: byte 80: pixdim[1] is 1.4013e-45");
+    EXPECT_CONTAINS(m, "from 1e-09 to 1e+09");
+    EXPECT_CONTAINS(message({1, 1, -1e-12f, 1, 1, 1, 1, 1}), "byte 84: pixdim[2] is -1e-12");
+    EXPECT_CONTAINS(message({1, 1, 1, 1e10f, 1, 1, 1, 1}), "byte 88: pixdim[3] is 1e+10");
+    EXPECT_CONTAINS(message({1, std::numeric_limits<float>::quiet_NaN(), 1, 1, 1, 1, 1, 1}),
+                    "byte 80: pixdim[1] is nan");
+    // The ends themselves, written as floats, are fine.
+    NiftiSpec spec;
+    spec.pixdim = {1, 1e-9f, -1e9f, 1, 1, 1, 1, 1};
+    const Volume vol = load_nifti(write("ends.nii", make_nifti(spec, data)));
+    EXPECT_EQ(vol.spacing, glm::dvec3(1e-9f, 1e9, 1));
+}
+
+// scl_slope can carry in-range stored numbers out of float32's reach, and a tiny slope can bring huge
+// stored floats into range while their differences, which the renderer uploads, still overflow.
+TEST_F(NiftiLoader, RejectsScaledValuesTheFloat32RendererCannotHold) {
+    NiftiSpec spec;
+    spec.scl_slope = 3e38f;
+    std::string m = input_error(
+        [&] { load_nifti(write("slope.nii", make_nifti(spec, encode(ramp16(24), Endian::little)))); });
+    EXPECT_CONTAINS(m, "slope.nii: values span -1.5e+40 .. 5.4e+40 (stored -50 .. 180 scaled by 3e+38");
+    EXPECT_CONTAINS(m, "volcast renders in float32");
+
+    spec.datatype = 64;  // float64
+    spec.scl_slope = 1e-20f;
+    std::vector<double> values(24, 0.0);
+    values[5] = -5e39;
+    values[9] = 5e39;
+    m = input_error([&] { load_nifti(write("tiny.nii", make_nifti(spec, encode(values, Endian::little)))); });
+    EXPECT_CONTAINS(m, "tiny.nii: stored values span -5e+39 .. 5e+39 (scaled to -5e+19 .. 5e+19)");
+    EXPECT_CONTAINS(m, "float32");
 }
 
 // A gzip file of stored (uncompressed) deflate blocks, so its layout is exact: a 10-byte header,
@@ -644,6 +789,12 @@ TEST(Procedural, RejectsBadDimsAndSpacing) {
                     "procedural:sphere 0x4x4");
     EXPECT_CONTAINS(input_error([] { make_procedural(ProceduralKind::blobs, {4, 4, 4}, {1, -1, 1}); }),
                     "spacing along y");
+    // Past what the float32 renderer can hold, naming the value.
+    EXPECT_CONTAINS(input_error([] { make_procedural(ProceduralKind::sphere, {4, 4, 4}, {1, 1, 1e-10}); }),
+                    "procedural:sphere 4x4x4: spacing along z is 1e-10");
+    EXPECT_CONTAINS(input_error([] { make_procedural(ProceduralKind::sphere, {4, 4, 4}, {2e9, 1, 1}); }),
+                    "spacing along x is 2e+09");
+    EXPECT_NO_THROW(make_procedural(ProceduralKind::sphere, {4, 4, 4}, {1e-9, 1e9, 1}));
 }
 
 }  // namespace
