@@ -12,6 +12,8 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "gpu/context.h"
+#include "render/renderer.h"
+#include "render/scene_volume.h"
 #include "scene/parse.h"
 
 namespace {
@@ -118,8 +120,18 @@ int main(int argc, char** argv) {
             return run_render(scene_file, options);
         }
         if (*validate) {
+            // Everything short of rendering: the scene, its volume, and what the kernels can do with them.
             const auto scene = volcast::scene::load_scene(validate_file);
-            std::printf("%s: valid (version %d)\n", validate_file.c_str(), scene.version);
+            const auto volume = volcast::render::load_scene_volume(scene.volume);
+            try {
+                volcast::render::check_feasible(volume, scene.render);
+            } catch (const volcast::InputError& e) {
+                throw volcast::InputError(validate_file + ": " + e.what());
+            }
+            std::printf("%s: valid (version %d); volume %s, %lldx%lldx%lld %s, values %g .. %g\n", validate_file.c_str(),
+                        scene.version, volume.origin.c_str(), static_cast<long long>(volume.dims[0]),
+                        static_cast<long long>(volume.dims[1]), static_cast<long long>(volume.dims[2]),
+                        std::string(volcast::to_string(volume.type)).c_str(), volume.min_value, volume.max_value);
             return 0;
         }
         if (*devices) return run_devices(device_selector);

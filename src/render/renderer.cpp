@@ -58,15 +58,12 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 
 }  // namespace
 
-Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
-                   const scene::RenderSettings& settings, scene::Projection projection)
-    : context_(context), settings_(settings), extent_(volume.extent()) {
-    const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
-    step_world_ = settings.step * min_spacing;
-    // lavapipe ends any shader loop after 65535 iterations, silently: refuse what a ray could not finish.
+void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings) {
+    // lavapipe ends any shader loop after 65535 iterations: refuse what a ray could not finish.
     // The error probe marches at half the step, hence the factor 2.
-    const double longest_chord = glm::length(extent_);
-    const double steps_per_ray = 2.0 * std::ceil(longest_chord / step_world_) + 2.0;
+    const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
+    const double longest_chord = glm::length(volume.extent());
+    const double steps_per_ray = 2.0 * std::ceil(longest_chord / (settings.step * min_spacing)) + 2.0;
     if (!(steps_per_ray <= double(kMaxStepsPerRay))) {
         char text[256];
         std::snprintf(text, sizeof text,
@@ -76,6 +73,14 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                       settings.step * steps_per_ray / double(kMaxStepsPerRay));
         throw InputError(text);
     }
+}
+
+Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
+                   const scene::RenderSettings& settings, scene::Projection projection)
+    : context_(context), settings_(settings), extent_(volume.extent()) {
+    const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
+    step_world_ = settings.step * min_spacing;
+    check_feasible(volume, settings);
     const bool dvr = settings.mode == scene::Mode::dvr;
     early_termination_ = dvr ? early_termination_threshold(tf, settings) : 0.0;
     max_emission_ = max_emission(tf);

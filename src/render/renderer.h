@@ -55,6 +55,10 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
                                   glm::dvec3 extent, double step_world, double early_termination,
                                   const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid);
 
+// Throws InputError (naming the JSON pointer) when the settings ask what no kernel can do for this
+// volume, e.g. more samples per ray than a shader loop may take. Needs no device: `validate` uses it.
+void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings);
+
 class Renderer {
 public:
     // Builds and warms the pipeline so the first frame pays no compilation.

@@ -226,6 +226,7 @@ TEST_F(Cli, RawSizeMismatchSaysBothNumbers) {
     write_raw("v.raw", std::vector<std::uint16_t>(100, 7));
     const auto file = write("s.json", scene(R"({"file": "v.raw", "dims": [10, 10, 10], "type": "uint16"})"));
     expect_input_error(run("render " + file.string()), {"v.raw", "200", "2000"});
+    expect_input_error(run("validate " + file.string()), {"v.raw", "200", "2000"});   // validate reads the volume
     EXPECT_TRUE(out_is_empty());
 }
 
@@ -353,6 +354,7 @@ TEST_F(Cli, AStepARayCouldNotFinishIsRejected) {
     // lavapipe ends shader loops after 65535 iterations: such a step would silently cut rays short.
     const auto file = write("s.json", scene(kBlobs, "out/frame.exr", R"("step": 0.0001)"));
     expect_input_error(run("render " + file.string()), {"s.json", "/render/step", "use a step of at least"});
+    expect_input_error(run("validate " + file.string()), {"s.json", "/render/step"});
     EXPECT_TRUE(out_is_empty());
 }
 
