@@ -89,30 +89,59 @@ std::string parent_of(std::string_view pointer) {
     return std::string(pointer.substr(0, pointer.rfind('/') == std::string_view::npos ? 0 : pointer.rfind('/')));
 }
 
+// Whether `pointer` names `ancestor` or a value inside it.
+bool is_within(std::string_view pointer, std::string_view ancestor) {
+    return pointer.starts_with(ancestor) && (pointer.size() == ancestor.size() || pointer[ancestor.size()] == '/');
+}
+
 std::string format_location(const std::string& origin, const SourceLocation& at) {
     return origin + ":" + std::to_string(at.line) + ":" + std::to_string(at.column);
 }
 
 }  // namespace
 
-// Recursive descent over the text, depth-limited by kMaxJsonDepth. Records the byte offset of every value
-// and key while parsing; line and column are derived from a table of line starts.
+// Line and column of byte offsets, for offsets asked in increasing order (as the parser meets values):
+// each call scans only the text since the previous one, so locating every value of the text is linear in
+// its length even when it is all one line. An earlier offset (an error about where a number started)
+// rescans from the start, which happens once per parse at most.
+class LineCounter {
+public:
+    explicit LineCounter(std::string_view text) : text_(text) {}
+
+    SourceLocation locate(std::size_t offset) {
+        offset = std::min(offset, text_.size());
+        if (offset < at_.offset) at_ = SourceLocation{};
+        for (std::size_t i = at_.offset; i < offset; ++i) {
+            char c = text_[i];
+            // "\r\n" is one break, at its '\n'; a lone '\r' (classic Mac OS) is one too.
+            if (c == '\n' || (c == '\r' && (i + 1 == text_.size() || text_[i + 1] != '\n'))) {
+                ++at_.line;
+                at_.column = 1;
+            } else if (!is_continuation(static_cast<unsigned char>(c))) {
+                ++at_.column;
+            }
+        }
+        at_.offset = offset;
+        return at_;
+    }
+
+private:
+    std::string_view text_;
+    SourceLocation at_;   // of the last offset located
+};
+
+// Recursive descent over the text, depth-limited by kMaxJsonDepth. Records where every value and key
+// starts, in a tree of places that mirrors the values (JsonDocument::places_).
 class JsonParser {
 public:
-    JsonParser(std::string_view text, JsonDocument& document) : text_(text), document_(document) {
-        line_starts_.push_back(0);
-        for (std::size_t i = 0; i < text_.size(); ++i) {
-            if (text_[i] == '\n') line_starts_.push_back(i + 1);
-        }
-    }
+    JsonParser(std::string_view text, JsonDocument& document) : text_(text), document_(document), lines_(text) {}
 
     void run() {
         // RFC 8259 section 8.1 lets a parser ignore a byte order mark; editors on Windows like to write one.
         if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
         skip_whitespace();
         if (at_end()) fail(pos_, "empty document, expected a JSON value");
-        std::string pointer;
-        document_.root_ = parse_value(pointer, 0);
+        document_.root_ = parse_value(0);
         skip_whitespace();
         if (!at_end()) fail(pos_, "unexpected " + describe_byte(peek()) + " after the JSON value");
     }
@@ -120,23 +149,15 @@ public:
 private:
     std::string_view text_;
     JsonDocument& document_;
+    LineCounter lines_;
     std::size_t pos_ = 0;
-    std::vector<std::size_t> line_starts_;
+    std::vector<std::size_t> elements_;   // element places of the arrays being parsed, innermost last
 
     bool at_end() const { return pos_ >= text_.size(); }
     char peek() const { return text_[pos_]; }
 
-    SourceLocation locate(std::size_t offset) const {
-        auto line = std::upper_bound(line_starts_.begin(), line_starts_.end(), offset) - 1;
-        std::size_t column = 1;
-        for (std::size_t i = *line; i < offset && i < text_.size(); ++i) {
-            if (!is_continuation(static_cast<unsigned char>(text_[i]))) ++column;
-        }
-        return {static_cast<std::size_t>(line - line_starts_.begin()) + 1, column, offset};
-    }
-
-    [[noreturn]] void fail(std::size_t offset, const std::string& what) const {
-        throw InputError(format_location(document_.origin_, locate(offset)) + ": malformed JSON: " + what +
+    [[noreturn]] void fail(std::size_t offset, const std::string& what) {
+        throw InputError(format_location(document_.origin_, lines_.locate(offset)) + ": malformed JSON: " + what +
                          " (byte offset " + std::to_string(offset) + ")");
     }
 
@@ -144,17 +165,19 @@ private:
         while (!at_end() && is_whitespace(peek())) ++pos_;
     }
 
-    void expect_more(const char* expected) const {
+    void expect_more(const char* expected) {
         if (at_end()) fail(pos_, std::string("unexpected end of input, expected ") + expected);
     }
 
-    json parse_value(std::string& pointer, std::size_t depth) {
+    // Parses the value at pos_ into a new place, whose index is places_.size() on entry.
+    json parse_value(std::size_t depth) {
         expect_more("a JSON value");
-        document_.values_[pointer] = locate(pos_);
+        std::size_t place = document_.places_.size();
+        document_.places_.push_back({lines_.locate(pos_)});
         char c = peek();
         switch (c) {
-            case '{': return parse_object(pointer, depth + 1);
-            case '[': return parse_array(pointer, depth + 1);
+            case '{': return parse_object(place, depth + 1);
+            case '[': return parse_array(place, depth + 1);
             case '"': return json(parse_string());
             case 't': return parse_literal("true", json(true));
             case 'f': return parse_literal("false", json(false));
@@ -177,13 +200,13 @@ private:
         return value;
     }
 
-    void check_depth(std::size_t depth) const {
+    void check_depth(std::size_t depth) {
         if (depth > kMaxJsonDepth) {
             fail(pos_, "nesting deeper than " + std::to_string(kMaxJsonDepth) + " levels");
         }
     }
 
-    json parse_object(std::string& pointer, std::size_t depth) {
+    json parse_object(std::size_t place, std::size_t depth) {
         check_depth(depth);
         ++pos_;  // '{'
         json object = json::object();
@@ -201,22 +224,21 @@ private:
                 fail(pos_, "unexpected " + describe_byte(peek()) + ", expected a key in double quotes");
             }
             std::size_t key_offset = pos_;
+            SourceLocation key_at = lines_.locate(key_offset);
             std::string key = parse_string();
-            std::size_t parent_size = pointer.size();
-            pointer = pointer_append(pointer, key);
-            if (object.contains(key)) {
-                SourceLocation first = document_.keys_.at(pointer);
-                fail(key_offset, "duplicate key \"" + key + "\", first defined at line " +
-                                     std::to_string(first.line) + ", column " + std::to_string(first.column));
+            JsonDocument::MemberName name{place, key};
+            if (auto first = document_.members_.find(name); first != document_.members_.end()) {
+                fail(key_offset, "duplicate key \"" + shorten(key) + "\", first defined at line " +
+                                     std::to_string(first->second.key.line) + ", column " +
+                                     std::to_string(first->second.key.column));
             }
-            document_.keys_[pointer] = locate(key_offset);
             skip_whitespace();
             expect_more("':'");
             if (peek() != ':') fail(pos_, "unexpected " + describe_byte(peek()) + ", expected ':' after the key");
             ++pos_;
             skip_whitespace();
-            object[key] = parse_value(pointer, depth);
-            pointer.resize(parent_size);
+            document_.members_.emplace(std::move(name), JsonDocument::Member{document_.places_.size(), key_at});
+            object[std::move(key)] = parse_value(depth);
             skip_whitespace();
             expect_more("',' or '}'");
             if (peek() == '}') {
@@ -228,7 +250,7 @@ private:
         }
     }
 
-    json parse_array(std::string& pointer, std::size_t depth) {
+    json parse_array(std::size_t place, std::size_t depth) {
         check_depth(depth);
         ++pos_;  // '['
         json array = json::array();
@@ -238,18 +260,24 @@ private:
             ++pos_;
             return array;
         }
+        // Element places are collected on a stack shared by the enclosing arrays, then moved to the end of
+        // element_places_ in one run, so each array's elements are contiguous there.
+        std::size_t stack_size = elements_.size();
         while (true) {
             skip_whitespace();
             expect_more("a JSON value");
             if (peek() == ']') fail(pos_, "trailing comma before ']'");
-            std::size_t parent_size = pointer.size();
-            pointer = pointer_append(pointer, array.size());
-            array.push_back(parse_value(pointer, depth));
-            pointer.resize(parent_size);
+            elements_.push_back(document_.places_.size());
+            array.push_back(parse_value(depth));
             skip_whitespace();
             expect_more("',' or ']'");
             if (peek() == ']') {
                 ++pos_;
+                auto& all = document_.element_places_;
+                document_.places_[place].first_element = all.size();
+                document_.places_[place].element_count = elements_.size() - stack_size;
+                all.insert(all.end(), elements_.begin() + static_cast<std::ptrdiff_t>(stack_size), elements_.end());
+                elements_.resize(stack_size);
                 return array;
             }
             if (peek() != ',') fail(pos_, "unexpected " + describe_byte(peek()) + ", expected ',' or ']'");
@@ -299,6 +327,7 @@ private:
     }
 
     std::string parse_string() {
+        std::size_t start = pos_;
         ++pos_;  // opening '"'
         std::string out;
         while (true) {
@@ -344,6 +373,8 @@ private:
                         if (low < 0xDC00 || low > 0xDFFF) fail(escape_start, "lone high surrogate in \\u escape");
                         unit = 0x10000 + ((unit - 0xD800) << 10) + (low - 0xDC00);
                     }
+                    // Paths end at a NUL in the C APIs below us: "nul\u0000.exr" would write "nul".
+                    if (unit == 0) fail(start, "NUL character (\\u0000) in a string");
                     append_utf8(out, unit);
                     break;
                 }
@@ -369,12 +400,15 @@ private:
             while (!at_end() && is_digit(peek())) ++pos_;
         }
         std::size_t int_end = pos_;
+        std::size_t fraction_start = pos_, fraction_end = pos_;
         bool is_integer = true;
         if (!at_end() && peek() == '.') {
             is_integer = false;
             ++pos_;
             if (at_end() || !is_digit(peek())) fail(pos_, "expected a digit after the decimal point");
+            fraction_start = pos_;
             while (!at_end() && is_digit(peek())) ++pos_;
+            fraction_end = pos_;
         }
         long long exponent = 0;
         if (!at_end() && (peek() == 'e' || peek() == 'E')) {
@@ -398,16 +432,27 @@ private:
         double value = 0;
         auto [end, ec] = std::from_chars(literal.data(), literal.data() + literal.size(), value);
         if (ec == std::errc::result_out_of_range) {
-            // Out of range is either overflow (an error) or underflow (the nearest double is zero).
-            // The decimal magnitude tells which: digits before the point count up, the exponent adds.
+            // Out of range is either overflow (an error) or underflow (the nearest double is zero); from_chars
+            // leaves `value` alone in both cases, so the decimal magnitude tells which. With M the power of ten
+            // just above the first significant digit (digits before the point count up, zeros after it count
+            // down, the exponent adds), the number lies in [10^(M-1), 10^M): it is >= 1 exactly when M > 0,
+            // and an out-of-range number >= 1 overflowed. Exponents are clamped at 1e9 above, far beyond any
+            // digit count that could change the sign of M.
+            long long magnitude = exponent;
             std::size_t first_nonzero = int_start;
             while (first_nonzero < int_end && text_[first_nonzero] == '0') ++first_nonzero;
-            long long magnitude = static_cast<long long>(int_end - first_nonzero) + exponent;
-            if (magnitude > 0) fail(start, "number " + std::string(literal) + " is too large for a double");
+            if (first_nonzero < int_end) {
+                magnitude += static_cast<long long>(int_end - first_nonzero);
+            } else {
+                std::size_t zeros = fraction_start;
+                while (zeros < fraction_end && text_[zeros] == '0') ++zeros;
+                magnitude -= static_cast<long long>(zeros - fraction_start);
+            }
+            if (magnitude > 0) fail(start, "number " + shorten(literal) + " is too large for a double");
             return json(negative ? -0.0 : 0.0);
         }
         if (ec != std::errc() || end != literal.data() + literal.size() || !std::isfinite(value)) {
-            fail(start, "number " + std::string(literal) + " cannot be represented");
+            fail(start, "number " + shorten(literal) + " cannot be represented");
         }
         return json(value);
     }
@@ -440,16 +485,41 @@ const nlohmann::json* JsonDocument::find(std::string_view pointer) const {
     return node;
 }
 
+std::optional<std::size_t> JsonDocument::place_of(std::string_view pointer, const Member** member) const {
+    if (places_.empty()) return std::nullopt;
+    auto tokens = split_pointer(pointer);
+    if (!tokens) return std::nullopt;
+    // A patched value, or one inside it, no longer stands where the text put it.
+    for (const auto& [patched, label] : labels_) {
+        if (is_within(pointer, patched)) return std::nullopt;
+    }
+    std::size_t place = 0;
+    const Member* last = nullptr;
+    for (const std::string& token : *tokens) {
+        if (auto it = members_.find(MemberName{place, token}); it != members_.end()) {
+            last = &it->second;
+            place = it->second.place;
+        } else if (auto index = parse_index(token); index && *index < places_[place].element_count) {
+            last = nullptr;
+            place = element_places_[places_[place].first_element + *index];
+        } else {
+            return std::nullopt;
+        }
+    }
+    if (member) *member = last;
+    return place;
+}
+
 std::optional<SourceLocation> JsonDocument::location(std::string_view pointer) const {
-    auto it = values_.find(std::string(pointer));
-    if (it == values_.end()) return std::nullopt;
-    return it->second;
+    auto place = place_of(pointer);
+    if (!place) return std::nullopt;
+    return places_[*place].value;
 }
 
 std::optional<SourceLocation> JsonDocument::key_location(std::string_view pointer) const {
-    auto it = keys_.find(std::string(pointer));
-    if (it == keys_.end()) return std::nullopt;
-    return it->second;
+    const Member* member = nullptr;
+    if (!place_of(pointer, &member) || !member) return std::nullopt;
+    return member->key;
 }
 
 std::string JsonDocument::where(std::string_view pointer) const {
@@ -457,14 +527,14 @@ std::string JsonDocument::where(std::string_view pointer) const {
     std::string current(pointer);
     while (true) {
         if (auto label = labels_.find(current); label != labels_.end()) return label->second;
-        if (auto at = values_.find(current); at != values_.end()) return format_location(origin_, at->second);
+        if (auto at = location(current)) return format_location(origin_, *at);
         if (current.empty()) return origin_;
         current = parent_of(current);
     }
 }
 
 std::string JsonDocument::where_key(std::string_view pointer) const {
-    if (auto at = keys_.find(std::string(pointer)); at != keys_.end()) return format_location(origin_, at->second);
+    if (auto at = key_location(pointer)) return format_location(origin_, *at);
     return where(pointer);
 }
 
@@ -494,15 +564,9 @@ void JsonDocument::set(std::string_view pointer, nlohmann::json value, std::stri
     }
     *node = std::move(value);
 
-    // Forget what the text said about the replaced value and everything inside it.
-    auto inside = [&resolved](const std::string& key) {
-        return key == resolved || (key.size() > resolved.size() && key.compare(0, resolved.size(), resolved) == 0 &&
-                                   key[resolved.size()] == '/');
-    };
-    for (auto* map : {&values_, &keys_}) {
-        std::erase_if(*map, [&](const auto& entry) { return inside(entry.first); });
-    }
-    std::erase_if(labels_, [&](const auto& entry) { return inside(entry.first); });
+    // What the text said about the replaced value and everything inside it is hidden by the label
+    // (place_of stops at it); labels of earlier patches inside it are forgotten.
+    std::erase_if(labels_, [&](const auto& entry) { return is_within(entry.first, resolved); });
     labels_[resolved] = std::move(label);
 }
 
@@ -524,6 +588,29 @@ std::string pointer_append(std::string_view parent, std::string_view key) {
 
 std::string pointer_append(std::string_view parent, std::size_t index) {
     return std::string(parent) + "/" + std::to_string(index);
+}
+
+std::string shorten(std::string_view text) {
+    std::size_t characters = 0;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        if (is_continuation(static_cast<unsigned char>(text[i]))) continue;
+        if (characters++ == kMaxShownChars) return std::string(text.substr(0, i)) + "...";
+    }
+    return std::string(text);
+}
+
+std::string shorten_pointer(std::string_view pointer) {
+    std::string out;
+    std::size_t pos = 0;
+    while (pos < pointer.size()) {
+        std::size_t end = std::min(pointer.find('/', pos + 1), pointer.size());
+        std::string token = shorten(pointer.substr(pos, end - pos));
+        // A cut must not leave half of a "~0" or "~1" escape behind.
+        if (token.ends_with("~...")) token.erase(token.size() - 4, 1);
+        out += token;
+        pos = end;
+    }
+    return out;
 }
 
 }  // namespace volcast::scene

@@ -1,14 +1,16 @@
 #pragma once
 // A strict RFC 8259 JSON document that remembers where every value and key came from.
 // nlohmann's parser cannot report positions of values, so we parse ourselves and keep the result as an
-// nlohmann::json plus a map from JSON pointer to source location. Validation reads the json and asks the
-// document where a pointer lives; a later patch step (`--set render.width=256`) calls set() before validation
-// and labels what it changed, so errors in patched values name the patch instead of a line.
+// nlohmann::json plus a tree of source locations that mirrors the text's values. Validation reads the json
+// and asks the document where a pointer lives; a later patch step (`--set render.width=256`) calls set()
+// before validation and labels what it changed, so errors in patched values name the patch instead of a
+// line.
 #include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -17,8 +19,12 @@ namespace volcast::scene {
 // Deep enough for any scene; shallow enough that the recursive parser cannot overflow the stack.
 inline constexpr std::size_t kMaxJsonDepth = 256;
 
+// Names echoed in messages (keys, enum values) are cut to this many characters, so that a hostile
+// megabyte-long key yields a one-line message.
+inline constexpr std::size_t kMaxShownChars = 60;
+
 struct SourceLocation {
-    std::size_t line = 1;     // 1-based
+    std::size_t line = 1;     // 1-based; "\r\n", "\n" and a lone "\r" each end a line
     std::size_t column = 1;   // 1-based, counted in characters (UTF-8 code points; a tab is one)
     std::size_t offset = 0;   // 0-based byte offset into the text
 };
@@ -26,9 +32,10 @@ struct SourceLocation {
 class JsonDocument {
 public:
     // Parses `text` strictly: no duplicate keys, comments, trailing commas or garbage, NaN/Infinity,
-    // leading zeros, raw control characters, invalid UTF-8 or lone surrogates; nesting at most
-    // kMaxJsonDepth. A UTF-8 byte order mark at the start is skipped. Integers that fit int64 stay
-    // integers, other numbers become doubles; a number beyond the double range is an error.
+    // leading zeros, raw control characters, invalid UTF-8, lone surrogates or NUL (\u0000) in strings and
+    // keys; nesting at most kMaxJsonDepth. A UTF-8 byte order mark at the start is skipped. Integers that
+    // fit int64 stay integers, other numbers become doubles; a number beyond the double range is an error,
+    // one too small for it is zero. Time and memory are linear in the text.
     // Throws InputError "ORIGIN:LINE:COL: malformed JSON: WHAT (byte offset N)".
     static JsonDocument parse(std::string_view text, std::string origin);
 
@@ -57,11 +64,39 @@ public:
     void set(std::string_view pointer, nlohmann::json value, std::string label);
 
 private:
+    // One parsed value. Locations are kept per value of the text rather than per JSON pointer string:
+    // a pointer is as long as the path to its value, and storing one per value would make memory grow
+    // with nesting depth times key length.
+    struct Place {
+        SourceLocation value;
+        std::size_t first_element = 0;   // an array's elements: element_places_[first_element, + count)
+        std::size_t element_count = 0;
+    };
+    struct Member {
+        std::size_t place;     // index into places_
+        SourceLocation key;    // where its key starts
+    };
+    struct MemberName {
+        std::size_t object;    // index into places_
+        std::string key;
+        bool operator==(const MemberName&) const = default;
+    };
+    struct MemberNameHash {
+        std::size_t operator()(const MemberName& name) const {
+            return std::hash<std::string>{}(name.key) ^ (name.object * 0x9E3779B97F4A7C15ull);
+        }
+    };
+
+    // The place of the parsed value at `pointer`, or nullopt when the text had none there or set() replaced
+    // it (or an enclosing value). With `member`, also the key of the last reference token.
+    std::optional<std::size_t> place_of(std::string_view pointer, const Member** member = nullptr) const;
+
     nlohmann::json root_;
     std::string origin_;
-    std::unordered_map<std::string, SourceLocation> values_;   // pointer -> where the value starts
-    std::unordered_map<std::string, SourceLocation> keys_;     // pointer -> where its key starts
-    std::unordered_map<std::string, std::string> labels_;      // pointer -> set() label
+    std::vector<Place> places_;                  // places_[0] is the root
+    std::vector<std::size_t> element_places_;    // indices into places_, per array in order
+    std::unordered_map<MemberName, Member, MemberNameHash> members_;
+    std::unordered_map<std::string, std::string> labels_;   // pointer -> set() label
 
     friend class JsonParser;
 };
@@ -69,5 +104,11 @@ private:
 // JSON pointer building (RFC 6901): "~" becomes "~0" and "/" becomes "~1" in a key.
 std::string pointer_append(std::string_view parent, std::string_view key);
 std::string pointer_append(std::string_view parent, std::size_t index);
+
+// `text` for a message: at most kMaxShownChars characters, then "..." when it was cut. Never splits a UTF-8
+// sequence.
+std::string shorten(std::string_view text);
+// A JSON pointer for a message, each reference token shortened.
+std::string shorten_pointer(std::string_view pointer);
 
 }  // namespace volcast::scene

@@ -16,7 +16,6 @@
 #include <limits>
 #include <optional>
 #include <span>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -36,17 +35,27 @@ using nlohmann::json;
 // Words for messages
 
 // The shortest form that reads back as the same double; plain digits where they stay short ("2000000",
-// not "2e+06"), scientific only for the very large and very small.
+// not "2e+06"), scientific only for the very large and very small, with the exponent as JSON would write
+// it ("1e15", "1e-9", not "1e+15", "1e-09").
 std::string format_number(double value) {
     char buffer[400];
     double magnitude = std::abs(value);
     bool plain = magnitude == 0 || (magnitude >= 1e-4 && magnitude < 1e15);
     auto [end, ec] = plain ? std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::fixed)
                            : std::to_chars(buffer, buffer + sizeof buffer, value);
-    return ec == std::errc() ? std::string(buffer, end) : std::to_string(value);
+    if (ec != std::errc()) return std::to_string(value);
+    std::string text(buffer, end);
+    if (auto e = text.find('e'); e != std::string::npos) {
+        std::size_t digits = e + 1;
+        if (text[digits] == '+') text.erase(digits, 1);
+        if (text[digits] == '-') ++digits;
+        while (digits + 1 < text.size() && text[digits] == '0') text.erase(digits, 1);
+    }
+    return text;
 }
 
-std::string in_quotes(std::string_view text) { return "\"" + std::string(text) + "\""; }
+// A name from the scene for a message, in quotes and cut to kMaxShownChars characters.
+std::string in_quotes(std::string_view text) { return "\"" + shorten(text) + "\""; }
 
 std::string lowercase(std::string_view text) {
     std::string out(text);
@@ -61,8 +70,7 @@ std::string describe(const json& value) {
         case json::value_t::array: return "an array";
         case json::value_t::string: {
             // Long strings are cut: the message should point at the value, not repeat it.
-            const auto& text = value.get_ref<const std::string&>();
-            json shown = text.size() > 60 ? json(text.substr(0, 57) + "...") : value;
+            json shown = shorten(value.get_ref<const std::string&>());
             return "the string " + shown.dump(-1, ' ', false, json::error_handler_t::replace);
         }
         case json::value_t::boolean: return value.get<bool>() ? "true" : "false";
@@ -88,9 +96,14 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
     return d[a.size()][b.size()];
 }
 
+// Longer names get no did-you-mean hint: none of ours is anywhere near this long, and the edit distance
+// costs length x candidate length in time and memory.
+constexpr std::size_t kMaxHintedLength = 64;
+
 // The closest candidate, if it is close enough to be a plausible typo (about a third of its letters).
 std::optional<std::string_view> closest(std::string_view word, std::span<const std::string_view> candidates) {
     std::optional<std::string_view> best;
+    if (word.size() > kMaxHintedLength) return best;
     std::size_t best_distance = std::numeric_limits<std::size_t>::max();
     std::string lower = lowercase(word);
     for (std::string_view candidate : candidates) {
@@ -171,6 +184,16 @@ public:
         return number;
     }
 
+    // A number in [lo, hi]; `what` names it in the message ("spacing must be in [1e-9, 1e9] (got 0)").
+    double number_in(double lo, double hi, const std::string& what) const {
+        double number = this->number();
+        if (!(number >= lo && number <= hi)) {
+            fail(what + " must be in [" + format_number(lo) + ", " + format_number(hi) + "] (got " +
+                 format_number(number) + ")");
+        }
+        return number;
+    }
+
     std::string string() const {
         if (!value_->is_string()) fail("expected a string, got " + describe(*value_));
         return value_->get<std::string>();
@@ -197,9 +220,17 @@ public:
         return {element(0).number(), element(1).number(), element(2).number()};
     }
 
+    // Three numbers, each in [-bound, bound]; `what` names a component in the message.
+    glm::dvec3 vec3_within(double bound, const std::string& what) const {
+        array(3, "numbers");
+        glm::dvec3 out;
+        for (int i = 0; i < 3; ++i) out[i] = element(static_cast<std::size_t>(i)).number_in(-bound, bound, what);
+        return out;
+    }
+
 private:
     [[noreturn]] void fail_at(const std::string& where, const std::string& what) const {
-        throw InputError(where + ": " + (pointer_.empty() ? "/" : pointer_) + ": " + what);
+        throw InputError(where + ": " + (pointer_.empty() ? "/" : shorten_pointer(pointer_)) + ": " + what);
     }
 
     const JsonDocument* document_;
@@ -339,8 +370,28 @@ constexpr std::array<Named<PixelType>, 2> kPixelTypes{{{"half", PixelType::half}
 constexpr std::int64_t kMaxImageSize = 16384;
 // A step of more than a thousand voxels skips whole volumes; it is a typo, not a setting.
 constexpr double kMaxStep = 1e3;
-// Background radiance bound: large enough for HDR work, small enough to stay far from half-float overflow.
-constexpr double kMaxBackground = 1e6;
+
+// Bounds that keep what the float32 renderer computes finite (float32 reaches 3.4e38). Every value the
+// parser accepts must survive the conversion; beyond these a scene is a typo, not a setting.
+// Data values (transfer function points, value_range): the renderer maps values to transfer function
+// entries in float32, so they stay eight orders of magnitude below its overflow.
+constexpr double kMaxDataValue = 1e30;
+// Emitted radiance of a transfer function point: ample for HDR work, far from float32 overflow.
+constexpr double kMaxRadiance = 1e6;
+// Background radiance: 65504 is the largest finite half float, the default EXR pixel type; above it a
+// pixel that shows only the background would be written as infinity.
+constexpr double kMaxBackground = 65504;
+// Camera coordinates and lengths (eye, target, up, ortho_height): the basis squares them (dot products
+// for normalize), and 3 * (2e15)^2 = 1.2e31 stays far below float overflow.
+constexpr double kMaxCoordinate = 1e15;
+// Voxel spacing, in world units: volume extents and the step (step * smallest spacing) stay well inside
+// float32's range and precision at both ends.
+constexpr double kMinSpacing = 1e-9;
+constexpr double kMaxSpacing = 1e9;
+
+// Scene files are a few kilobytes; a transfer function of a hundred thousand points is under 16 MiB. The
+// cap bounds what a wrong path (a volume given as the scene, say) makes us read and parse.
+constexpr std::uintmax_t kMaxSceneBytes = 16u << 20;
 
 fs::path resolve(const fs::path& base, const std::string& name) {
     fs::path path(name);
@@ -367,7 +418,7 @@ std::array<std::int64_t, 3> read_dims(const Node& node) {
 glm::dvec3 read_spacing(const Node& node) {
     node.array(3, "numbers");
     glm::dvec3 spacing;
-    for (int i = 0; i < 3; ++i) spacing[i] = node.element(i).positive();
+    for (int i = 0; i < 3; ++i) spacing[i] = node.element(i).number_in(kMinSpacing, kMaxSpacing, "spacing");
     return spacing;
 }
 
@@ -427,12 +478,10 @@ VolumeSpec read_volume(ObjectReader volume, const fs::path& base) {
 ControlPoint read_control_point(const Node& node) {
     node.array(5, "numbers [value, r, g, b, a]");
     ControlPoint point;
-    point.value = node.element(0).number();
+    point.value = node.element(0).number_in(-kMaxDataValue, kMaxDataValue, "value");
     static constexpr const char* kChannels[] = {"red", "green", "blue"};
     for (int c = 0; c < 3; ++c) {
-        Node channel = node.element(1 + c);
-        point.rgb[c] = channel.number();
-        if (point.rgb[c] < 0) channel.fail(std::string(kChannels[c]) + " must be >= 0 (got " + format_number(point.rgb[c]) + ")");
+        point.rgb[c] = node.element(1 + c).number_in(0, kMaxRadiance, kChannels[c]);
     }
     Node alpha = node.element(4);
     point.alpha = alpha.number();
@@ -463,10 +512,10 @@ Camera read_camera(ObjectReader camera) {
     Camera out;
     Node eye = camera.required("eye");
     Node target = camera.required("target");
-    out.eye = eye.vec3();
-    out.target = target.vec3();
+    out.eye = eye.vec3_within(kMaxCoordinate, "eye component");
+    out.target = target.vec3_within(kMaxCoordinate, "target component");
     std::optional<Node> up = camera.optional("up");
-    if (up) out.up = up->vec3();
+    if (up) out.up = up->vec3_within(kMaxCoordinate, "up component");
     if (auto projection = camera.optional("projection")) out.projection = choice(*projection, kProjections, "projection");
 
     if (out.projection == Projection::perspective) {
@@ -479,22 +528,24 @@ Camera read_camera(ObjectReader camera) {
         }
     } else {
         camera.reject("fov_y", "it applies to perspective cameras; orthographic cameras take \"ortho_height\"");
-        out.ortho_height = camera.required("ortho_height", "an orthographic camera needs it").positive();
+        Node height = camera.required("ortho_height", "an orthographic camera needs it");
+        out.ortho_height = height.positive();
+        if (out.ortho_height > kMaxCoordinate) {
+            height.fail("ortho_height must be <= " + format_number(kMaxCoordinate) + " (got " +
+                        format_number(out.ortho_height) + ")");
+        }
     }
     camera.finish();
 
     // The contract's basis: forward = normalize(target - eye), right = normalize(cross(forward, up)).
-    // Lengths that overflow or underflow a double would make those normalizations NaN downstream.
+    // Lengths that underflow a double would make those normalizations NaN downstream; kMaxCoordinate
+    // keeps them from overflowing.
     glm::dvec3 view = out.target - out.eye;
     if (view == glm::dvec3(0.0)) target.fail("target equals eye; the camera needs a view direction");
-    double view_length = glm::length(view);
-    if (!std::isfinite(view_length)) target.fail("target is too far from eye");
-    if (view_length == 0) target.fail("target is too close to eye");
+    if (glm::length(view) == 0) target.fail("target is too close to eye");
     const Node& up_node = up ? *up : camera.node();
-    double up_length = glm::length(out.up);
     if (out.up == glm::dvec3(0.0)) up_node.fail("up must not be the zero vector");
-    if (up_length == 0) up_node.fail("up is too short to normalize");
-    if (!std::isfinite(up_length)) up_node.fail("up is too long");
+    if (glm::length(out.up) == 0) up_node.fail("up is too short to normalize");
     // 1e-6: below this the right vector is numerically meaningless (the contract calls parallel up an error).
     if (glm::length(glm::cross(glm::normalize(view), glm::normalize(out.up))) < 1e-6) {
         up_node.fail("up is parallel to the view direction (target - eye)");
@@ -534,7 +585,8 @@ RenderSettings read_render(ObjectReader render) {
     if (auto range = render.optional("value_range")) {
         if (out.mode != Mode::average) range->fail("value_range applies to mode \"average\" only");
         range->array(2, "numbers [lo, hi]");
-        const double lo = range->element(0).number(), hi = range->element(1).number();
+        const double lo = range->element(0).number_in(-kMaxDataValue, kMaxDataValue, "lo");
+        const double hi = range->element(1).number_in(-kMaxDataValue, kMaxDataValue, "hi");
         if (lo > hi) range->element(1).fail("hi must be >= lo (got " + format_number(hi) + " < " + format_number(lo) + ")");
         out.value_range = glm::dvec2(lo, hi);
     }
@@ -617,15 +669,30 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
 }  // namespace
 
 Scene load_scene(const fs::path& file) {
+    const std::string name = file.string();
+    // Only regular files: a FIFO or a device (/dev/zero) has no size to check and may never end.
     std::error_code ec;
-    if (!fs::exists(file, ec)) throw InputError(file.string() + ": scene file not found");
-    if (fs::is_directory(file, ec)) throw InputError(file.string() + ": is a directory, not a scene file");
+    fs::file_status status = fs::status(file, ec);
+    if (!fs::exists(status)) throw InputError(name + ": scene file not found");
+    if (fs::is_directory(status)) throw InputError(name + ": is a directory, not a scene file");
+    if (!fs::is_regular_file(status)) {
+        throw InputError(name + ": is not a regular file (a FIFO, device or socket), not a scene file");
+    }
+    std::uintmax_t size = fs::file_size(file, ec);
+    if (ec) throw InputError(name + ": cannot read the scene file (" + ec.message() + ")");
+    if (size > kMaxSceneBytes) {
+        throw InputError(name + ": scene file is " + std::to_string(size) + " bytes, more than the limit of " +
+                         std::to_string(kMaxSceneBytes) + " bytes (16 MiB)");
+    }
     std::ifstream in(file, std::ios::binary);
-    if (!in) throw InputError(file.string() + ": cannot open the scene file for reading");
-    std::ostringstream text;
-    text << in.rdbuf();
-    if (in.bad()) throw InputError(file.string() + ": cannot read the scene file");
-    return parse_scene(text.str(), file);
+    if (!in) throw InputError(name + ": cannot open the scene file for reading");
+    std::string text(static_cast<std::size_t>(size), '\0');
+    in.read(text.data(), static_cast<std::streamsize>(size));
+    if (static_cast<std::uintmax_t>(in.gcount()) != size) {
+        throw InputError(name + ": cannot read the scene file (read " + std::to_string(in.gcount()) + " of " +
+                         std::to_string(size) + " bytes)");
+    }
+    return parse_scene(text, file);
 }
 
 Scene parse_scene(std::string_view text, const fs::path& origin) {

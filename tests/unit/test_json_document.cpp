@@ -1,4 +1,5 @@
 // The strict JSON parser: values, locations of values and keys, and every rejection with its position.
+#include <cmath>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -34,6 +35,25 @@ TEST(JsonDocument, ParsesValuesOfEveryType) {
     EXPECT_TRUE(root.at("n").is_null());
     EXPECT_EQ(root.at("a").at(1).at(0), 2);
     EXPECT_TRUE(root.at("o").is_object());
+}
+
+TEST(JsonDocument, UnderflowIsZeroAndOnlyOverflowIsAnError) {
+    // About 1e-391: the exponent alone (e10) would say "large"; the zeros after the point say otherwise.
+    const std::string tiny = "0." + std::string(400, '0') + "1e10";
+    JsonDocument doc = JsonDocument::parse("[" + tiny + ", -" + tiny + ", 100e-400, 0.1e-400, 1e-310]", "in.json");
+    EXPECT_EQ(doc.root()[0].get<double>(), 0.0);
+    EXPECT_EQ(doc.root()[1].get<double>(), 0.0);
+    EXPECT_TRUE(std::signbit(doc.root()[1].get<double>()));
+    EXPECT_EQ(doc.root()[2].get<double>(), 0.0);
+    EXPECT_EQ(doc.root()[3].get<double>(), 0.0);
+    EXPECT_EQ(doc.root()[4].get<double>(), 1e-310);   // a denormal is kept, not flushed
+    EXPECT_NE(parse_error("[0.0001e400]").find("is too large for a double"), std::string::npos);
+    EXPECT_NE(parse_error("[1000e306]").find("is too large for a double"), std::string::npos);
+    EXPECT_NE(parse_error("[0." + std::string(400, '0') + "1e800]").find("too large"), std::string::npos);
+    // The literal is cut in the message.
+    std::string huge = parse_error("[" + std::string(100'000, '9') + ".0]");
+    EXPECT_NE(huge.find("is too large for a double"), std::string::npos) << huge;
+    EXPECT_LT(huge.size(), 200u) << huge;
 }
 
 TEST(JsonDocument, IntegersBeyondInt64BecomeDoubles) {
@@ -78,6 +98,63 @@ TEST(JsonDocument, ColumnsCountCharactersNotBytes) {
     EXPECT_EQ(key->offset, 10u);
 }
 
+TEST(JsonDocument, CrLfLfAndLoneCrEachEndALine) {
+    const char* const breaks[] = {"\n", "\r\n", "\r"};
+    for (const char* br : breaks) {
+        const std::string b = br;
+        SCOPED_TRACE(b == "\n" ? "LF" : b == "\r" ? "CR" : "CRLF");
+        JsonDocument doc = JsonDocument::parse("{" + b + "  \"a\": 1," + b + b + "  \"b\": [2," + b + "3]}", "in.json");
+        EXPECT_EQ(doc.where("/a"), "in.json:2:8");
+        EXPECT_EQ(doc.where_key("/b"), "in.json:4:3");
+        EXPECT_EQ(doc.where("/b/1"), "in.json:5:1");
+        EXPECT_EQ(parse_error("{" + b + "  \"a\": 1," + b + "  \"b\" 2" + b + "}").substr(0, 13), "in.json:3:7: ");
+    }
+    // Mixed endings: "\r\n" is one break, "\n\r" two.
+    JsonDocument mixed = JsonDocument::parse("[\r\n1,\n\r2,\r3]", "in.json");
+    EXPECT_EQ(mixed.where("/0"), "in.json:2:1");
+    EXPECT_EQ(mixed.where("/1"), "in.json:4:1");
+    EXPECT_EQ(mixed.where("/2"), "in.json:5:1");
+}
+
+TEST(JsonDocument, LocationsOnAVeryLongLineAreExact) {
+    // Every value is located by scanning only the text since the previous one, so a one-line document of
+    // megabytes is linear; positions must still be exact at its far end.
+    std::string text = "[\"\xC3\xA9\"";   // one two-byte character first: columns count characters
+    for (int i = 0; i < 200'000; ++i) text += ", 1.25";
+    text += ", {\"last\": \"x\"}]";
+    JsonDocument doc = JsonDocument::parse(text, "in.json");
+    auto last = doc.location("/200001/last");
+    ASSERT_TRUE(last);
+    EXPECT_EQ(last->line, 1u);
+    EXPECT_EQ(last->offset, text.size() - 5);
+    EXPECT_EQ(last->column, text.size() - 5);   // offset + 1 - the extra byte of "é"
+    EXPECT_EQ(doc.where("/100000"), "in.json:1:" + std::to_string(6 * 100'000 + 1));
+    // An error after a long line reports its own position.
+    std::string message = parse_error(text.substr(0, text.size() - 1) + "}");
+    EXPECT_NE(message.find("in.json:1:" + std::to_string(text.size() - 1) + ": "), std::string::npos) << message;
+}
+
+TEST(JsonDocument, MemoryDoesNotGrowWithNestingTimesKeyLength) {
+    // 64 objects deep under 4 KB keys, then 100000 numbers: one JSON pointer per value would be 256 KB each,
+    // 25 GB in all. Locations are kept per value instead.
+    const std::string key(4096, 'k');
+    std::string text;
+    for (int i = 0; i < 64; ++i) text += "{\"" + key + "\": ";
+    text += "[0";
+    for (int i = 1; i < 100'000; ++i) text += ",0";
+    text += "]" + std::string(64, '}');
+    JsonDocument doc = JsonDocument::parse(text, "in.json");
+    std::string pointer;
+    for (int i = 0; i < 64; ++i) pointer += "/" + key;
+    auto last = doc.location(pointer + "/99999");
+    ASSERT_TRUE(last);
+    EXPECT_EQ(text[last->offset], '0');
+    EXPECT_EQ(last->offset, text.size() - 66);
+    auto key_at = doc.key_location(pointer);
+    ASSERT_TRUE(key_at);
+    EXPECT_EQ(key_at->offset, 63 * (key.size() + 5) + 1);
+}
+
 TEST(JsonDocument, MalformedJsonNamesFileLineColumnAndByteOffset) {
     EXPECT_EQ(parse_error("{\n  \"a\": 1,\n  \"b\" 2\n}"),
               "in.json:3:7: malformed JSON: unexpected '2', expected ':' after the key (byte offset 18)");
@@ -88,6 +165,12 @@ TEST(JsonDocument, RejectsDuplicateKeysAtTheSecondOne) {
     EXPECT_NE(message.find("in.json:2:2: malformed JSON: duplicate key \"a\""), std::string::npos) << message;
     EXPECT_NE(message.find("first defined at line 1, column 2"), std::string::npos) << message;
     EXPECT_NE(message.find("(byte offset 10)"), std::string::npos) << message;
+    // Duplicates in different objects are fine; a long duplicate key is cut in the message.
+    EXPECT_EQ(parse_error(R"({"a": {"a": 1}, "b": {"a": 2}})"), "");
+    const std::string key(100'000, 'x');
+    std::string cut = parse_error("{\"" + key + "\": 1, \"" + key + "\": 2}");
+    EXPECT_NE(cut.find("duplicate key \"" + std::string(60, 'x') + "...\""), std::string::npos) << cut;
+    EXPECT_LT(cut.size(), 200u);
 }
 
 TEST(JsonDocument, RejectsWhatRfc8259Forbids) {
@@ -140,12 +223,21 @@ TEST(JsonDocument, RejectsWhatRfc8259Forbids) {
 
 TEST(JsonDocument, DecodesUnicodeEscapes) {
     JsonDocument doc = JsonDocument::parse(
-        R"(["\u00e9", "\ud83d\ude00", "\u0000", "\"\\\/\b\f\n\r\t", "\u20AC"])", "in.json");
+        R"(["\u00e9", "\ud83d\ude00", "\u0001", "\"\\\/\b\f\n\r\t", "\u20AC"])", "in.json");
     EXPECT_EQ(doc.root()[0].get<std::string>(), "\xC3\xA9");
     EXPECT_EQ(doc.root()[1].get<std::string>(), "\xF0\x9F\x98\x80");   // U+1F600 from a surrogate pair
-    EXPECT_EQ(doc.root()[2].get<std::string>(), std::string(1, '\0'));
+    EXPECT_EQ(doc.root()[2].get<std::string>(), "\x01");
     EXPECT_EQ(doc.root()[3].get<std::string>(), "\"\\/\b\f\n\r\t");
     EXPECT_EQ(doc.root()[4].get<std::string>(), "\xE2\x82\xAC");
+}
+
+TEST(JsonDocument, RejectsNulInStringsAndKeysAtTheString) {
+    // C APIs end a path at NUL: "nul\u0000.exr" would write a file named "nul".
+    EXPECT_EQ(parse_error(R"({"path": "nul\u0000.exr"})"),
+              "in.json:1:10: malformed JSON: NUL character (\\u0000) in a string (byte offset 9)");
+    EXPECT_EQ(parse_error("{\n  \"a\\u0000b\": 1}"),
+              "in.json:2:3: malformed JSON: NUL character (\\u0000) in a string (byte offset 4)");
+    EXPECT_NE(parse_error(R"(["\u0000"])").find("NUL character"), std::string::npos);
 }
 
 TEST(JsonDocument, AcceptsRawUtf8AndSkipsAByteOrderMark) {
@@ -178,6 +270,19 @@ TEST(JsonDocument, PointersEscapeTildeAndSlash) {
     EXPECT_EQ(doc.find("/b~1c~0d/2"), nullptr);
     EXPECT_EQ(doc.find("/missing"), nullptr);
     EXPECT_EQ(doc.find("no-slash"), nullptr);
+}
+
+TEST(JsonDocument, ShortenCutsNamesForMessages) {
+    EXPECT_EQ(shorten("spacing"), "spacing");
+    EXPECT_EQ(shorten(std::string(60, 'a')), std::string(60, 'a'));
+    EXPECT_EQ(shorten(std::string(61, 'a')), std::string(60, 'a') + "...");
+    std::string accents;
+    for (int i = 0; i < 70; ++i) accents += "\xC3\xA9";   // never split inside a character
+    std::string expected;
+    for (int i = 0; i < 60; ++i) expected += "\xC3\xA9";
+    EXPECT_EQ(shorten(accents), expected + "...");
+    EXPECT_EQ(shorten_pointer("/volume/" + std::string(100, 'k') + "/0"), "/volume/" + std::string(59, 'k') + ".../0");
+    EXPECT_EQ(shorten_pointer("/" + std::string(58, 'k') + "~0~1"), "/" + std::string(58, 'k') + "...");   // no half escape
 }
 
 TEST(JsonDocument, SetPatchesValuesAndLabelsThem) {

@@ -5,6 +5,7 @@
 #include <functional>
 #include <string>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -217,7 +218,7 @@ TEST(SceneParse, RawVolumeChecks) {
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["dims"][2] = 0; }), "/volume/dims/2",
                  "dims must be >= 1 (got 0)");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["spacing"] = {1, -1, 1}; }), "/volume/spacing/1",
-                 "must be > 0 (got -1)");
+                 "spacing must be in [1e-9, 1000000000] (got -1)");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["endian"] = "middle"; }), "/volume/endian",
                  "unknown byte order \"middle\"");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["offset"] = -4; }), "/volume/offset",
@@ -267,7 +268,7 @@ TEST(SceneParse, TransferFunctionChecks) {
     expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1] = {1, 1, 1, 1}; }),
                  "/transfer_function/points/1", "expected an array of 5 numbers [value, r, g, b, a], got 4 elements");
     expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1][2] = -0.5; }),
-                 "/transfer_function/points/1/2", "green must be >= 0 (got -0.5)");
+                 "/transfer_function/points/1/2", "green must be in [0, 1000000] (got -0.5)");
     expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1][4] = 1.5; }),
                  "/transfer_function/points/1/4", "alpha must be in [0, 1] (got 1.5)");
     expect_error(scene_with([](json& s) { s["transfer_function"]["points"] = json::array(); }),
@@ -315,7 +316,7 @@ TEST(SceneParse, RenderChecks) {
     expect_error(scene_with([](json& s) { s["render"]["background"] = {0, 0, 0, 1.5}; }), "/render/background/3",
                  "alpha must be in [0, 1]");
     expect_error(scene_with([](json& s) { s["render"]["background"] = {2e6, 0, 0, 1}; }), "/render/background/0",
-                 "channel must be in [0, 1000000] (got 2000000)");
+                 "channel must be in [0, 65504] (got 2000000)");
     expect_error(scene_with([](json& s) { s["render"]["early_termination"] = 1; }), "/render/early_termination",
                  "must be in [0, 1)");
     expect_error(scene_with([](json& s) { s["render"]["mode"] = "volume"; }), "/render/mode",
@@ -352,6 +353,164 @@ TEST(SceneParse, OutputChecks) {
     expect_error(scene_with([](json& s) { s["output"]["pixel_type"] = "float32"; }), "/output/pixel_type",
                  "unknown pixel type \"float32\" (did you mean \"float\"?)");
     expect_error(scene_with([](json& s) { s["output"].erase("path"); }), "/output", "missing required key \"path\"");
+}
+
+TEST(SceneParse, ValuesTheFloatRendererCannotHoldAreRejected) {
+    // Transfer function: data values within 1e30, radiance within 1e6.
+    EXPECT_EQ(error_of(scene_with([](json& s) {
+                  s["transfer_function"]["points"] = {{-1e30, 0, 0, 0, 0}, {1e30, 1e6, 1e6, 1e6, 1}};
+              })),
+              "");
+    expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1][0] = 2e30; }),
+                 "/transfer_function/points/1/0", "value must be in [-1e30, 1e30] (got 2e30)");
+    expect_error(scene_with([](json& s) { s["transfer_function"]["points"][0][0] = -1e300; }),
+                 "/transfer_function/points/0/0", "value must be in [-1e30, 1e30] (got -1e300)");
+    expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1][1] = 2e6; }),
+                 "/transfer_function/points/1/1", "red must be in [0, 1000000] (got 2000000)");
+    // Background: the largest finite half float.
+    EXPECT_EQ(error_of(scene_with([](json& s) { s["render"]["background"] = {65504, 65504, 65504, 1}; })), "");
+    expect_error(scene_with([](json& s) { s["render"]["background"] = {0, 65505, 0, 1}; }), "/render/background/1",
+                 "channel must be in [0, 65504] (got 65505)");
+    // Camera coordinates within 1e15.
+    EXPECT_EQ(error_of(scene_with([](json& s) {
+                  s["camera"]["eye"] = {1e15, -1e15, 0};
+                  s["camera"]["target"] = {-1e15, 1e15, 1e15};
+                  s["camera"]["up"] = {0, 0, 1e15};
+              })),
+              "");
+    expect_error(scene_with([](json& s) { s["camera"]["eye"][0] = 2e15; }), "/camera/eye/0",
+                 "eye component must be in [-1e15, 1e15] (got 2e15)");
+    expect_error(scene_with([](json& s) { s["camera"]["target"][2] = -1e300; }), "/camera/target/2",
+                 "target component must be in [-1e15, 1e15] (got -1e300)");
+    expect_error(scene_with([](json& s) { s["camera"]["up"] = {0, 0, 1e300}; }), "/camera/up/2",
+                 "up component must be in [-1e15, 1e15] (got 1e300)");
+    expect_error(scene_with([](json& s) { s["camera"]["up"] = {0, 0, 1e-300}; }), "/camera/up",
+                 "up is too short to normalize");
+    auto ortho = [](double height) {
+        return scene_with([height](json& s) {
+            s["camera"]["projection"] = "orthographic";
+            s["camera"]["ortho_height"] = height;
+        });
+    };
+    EXPECT_EQ(error_of(ortho(1e15)), "");
+    expect_error(ortho(2e15), "/camera/ortho_height", "ortho_height must be <= 1e15 (got 2e15)");
+    // Spacing in [1e-9, 1e9], for procedural and raw volumes alike.
+    EXPECT_EQ(error_of(scene_with([](json& s) { s["volume"]["spacing"] = {1e-9, 1e9, 1}; })), "");
+    expect_error(scene_with([](json& s) { s["volume"]["spacing"] = {1, 1e-10, 1}; }), "/volume/spacing/1",
+                 "spacing must be in [1e-9, 1000000000] (got 1e-10)");
+    expect_error(scene_with([](json& s) {
+                     s["volume"] = {{"file", "v.raw"}, {"dims", {2, 2, 2}}, {"type", "uint8"}, {"spacing", {1, 1, 2e9}}};
+                 }),
+                 "/volume/spacing/2", "spacing must be in [1e-9, 1000000000] (got 2000000000)");
+    // A number that underflows is zero, so a tiny spacing is a range error, not a JSON one.
+    std::string tiny = scene_with([](json& s) { s["volume"]["spacing"] = {1, 1, 12345}; });
+    tiny.replace(tiny.find("12345"), 5, "0." + std::string(400, '0') + "1e10");
+    expect_error(tiny, "/volume/spacing/2", "spacing must be in [1e-9, 1000000000] (got 0)");
+    // Step keeps (0, 1000]; value_range, in data units, is bounded like transfer function values.
+    EXPECT_EQ(error_of(scene_with([](json& s) { s["render"]["step"] = 1000; })), "");
+    expect_error(scene_with([](json& s) {
+                     s["render"]["mode"] = "average";
+                     s["render"]["value_range"] = {-1e31, 0};
+                 }),
+                 "/render/value_range/0", "lo must be in [-1e30, 1e30] (got -1e31)");
+}
+
+TEST(SceneParse, LongNamesAreCutInMessagesAndGetNoHint) {
+    // A megabyte-long key: no did-you-mean (whose edit distance would cost length squared), and the key is
+    // echoed once, cut, in the pointer and in the message.
+    const std::string key = "spacing" + std::string(1'000'000, 'g');
+    std::string message = error_of(scene_with([&](json& s) { s["volume"][key] = 1; }));
+    const std::string shown = key.substr(0, 60) + "...";
+    EXPECT_TRUE(has_prefix(message, "/volume/" + key.substr(0, 59) + "...")) << message;
+    EXPECT_NE(message.find("unknown key \"" + shown + "\"; known keys here: "), std::string::npos) << message;
+    EXPECT_LT(message.size(), 400u);
+    // Just over the hint limit: even a name one letter from a key gets the list instead.
+    std::string near_miss(65, 'x');
+    message = error_of(scene_with([&](json& s) { s["volume"][near_miss] = 1; }));
+    EXPECT_EQ(message.find("did you mean"), std::string::npos) << message;
+    // Enum values the same way.
+    message = error_of(scene_with([](json& s) { s["render"]["mode"] = "mip" + std::string(1'000'000, 'p'); }));
+    EXPECT_TRUE(has_prefix(message, "/render/mode")) << message.substr(0, 300);
+    EXPECT_NE(message.find("unknown render mode \"mip" + std::string(57, 'p') + "...\"; expected one of \"dvr\""),
+              std::string::npos) << message;
+    EXPECT_LT(message.size(), 400u);
+    message = error_of(scene_with([](json& s) { s["output"]["path"] = "f." + std::string(1'000'000, 'x'); }));
+    EXPECT_NE(message.find("unsupported image extension \"." + std::string(59, 'x') + "...\""), std::string::npos);
+    EXPECT_LT(message.size(), 400u);
+}
+
+TEST(SceneParse, NulInAPathIsRejected) {
+    // C APIs end a path at NUL: "nul\u0000.exr" would write a file named "nul".
+    std::string text = scene_with([](json& s) { s["output"]["path"] = "nul@.exr"; });
+    text.replace(text.find('@'), 1, "\\u0000");
+    std::string message = error_of(text);
+    EXPECT_EQ(message.rfind("scenes/head.json:", 0), 0u) << message;
+    EXPECT_NE(message.find("malformed JSON: NUL character (\\u0000) in a string"), std::string::npos) << message;
+}
+
+TEST(SceneParse, AVeryLongSingleLineSceneParses) {
+    // About 2 MB on one line: 40000 transfer function points. Locating every value must stay linear in the
+    // line's length (it once rescanned the line for each value: 21 s for 320 KB).
+    json scene = json::parse(kMinimal);
+    json points = json::array();
+    for (int i = 0; i < 40'000; ++i) {
+        points.push_back({i * 0.001234567, 0.1234567, 0.2345678, 0.3456789, 0.4567891});
+    }
+    scene["transfer_function"]["points"] = points;
+    std::string text = scene.dump();
+    ASSERT_GT(text.size(), 2'000'000u);
+    ASSERT_EQ(text.find('\n'), std::string::npos);
+    Scene parsed = parse_scene(text, kOrigin);
+    EXPECT_EQ(parsed.transfer_function.points.size(), 40'000u);
+    // An error at the far end of the line names its exact column.
+    std::string last = "0.4567891]]";
+    std::size_t at = text.rfind(last);
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, last.size(), "1.5]]");
+    EXPECT_EQ(error_of(text), "scenes/head.json:1:" + std::to_string(at + 1) +
+                                  ": /transfer_function/points/39999/4: alpha must be in [0, 1] (got 1.5)");
+}
+
+TEST(SceneParse, LoadSceneReadsOnlyRegularFilesOfBoundedSize) {
+    fs::path folder = fs::temp_directory_path() / ("volcast_scene_limits_" + std::to_string(::getpid()));
+    fs::create_directories(folder);
+    auto load_error = [](const fs::path& file) -> std::string {
+        try {
+            load_scene(file);
+        } catch (const InputError& error) {
+            return error.what();
+        }
+        return "";
+    };
+
+    // Devices, FIFOs and directories are refused before anything is read (/dev/zero never ends, a FIFO
+    // blocks until someone writes).
+    if (fs::exists("/dev/zero")) {
+        EXPECT_EQ(load_error("/dev/zero"), "/dev/zero: is not a regular file (a FIFO, device or socket), not a scene file");
+    }
+    fs::path fifo = folder / "fifo.json";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    EXPECT_EQ(load_error(fifo), fifo.string() + ": is not a regular file (a FIFO, device or socket), not a scene file");
+    EXPECT_EQ(load_error(folder), folder.string() + ": is a directory, not a scene file");
+
+    // The size is checked before reading: a sparse file just over 16 MiB.
+    fs::path big = folder / "big.json";
+    std::ofstream(big).put(' ');
+    fs::resize_file(big, (16u << 20) + 1);
+    EXPECT_EQ(load_error(big), big.string() + ": scene file is 16777217 bytes, more than the limit of 16777216 bytes (16 MiB)");
+    // Exactly 16 MiB is read (and fails as JSON, since it is all NUL bytes after the space).
+    fs::resize_file(big, 16u << 20);
+    EXPECT_NE(load_error(big).find("malformed JSON"), std::string::npos);
+
+    // A file that delivers fewer bytes than its size says (sysfs files claim a page) is a short read.
+    const fs::path sysfs = "/sys/devices/system/cpu/online";
+    std::error_code ec;
+    if (fs::is_regular_file(sysfs, ec) && fs::file_size(sysfs, ec) == 4096) {
+        std::string message = load_error(sysfs);
+        EXPECT_EQ(message.rfind(sysfs.string() + ": cannot read the scene file (read ", 0), 0u) << message;
+        EXPECT_NE(message.find(" of 4096 bytes)"), std::string::npos) << message;
+    }
+    fs::remove_all(folder);
 }
 
 TEST(SceneParse, MalformedJsonAndDuplicateKeysNameTheFile) {
