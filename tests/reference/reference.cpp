@@ -28,6 +28,12 @@
 // Projections (ray_value, render_projection) share steps 1 and 2 and then use the closed forms of the
 // cubic on each piece: its extremes at the ends or at the roots of its derivative, its integral from the
 // antiderivative, cut where it crosses the bounds of a value range. See ProjectionTracer.
+//
+// Isosurfaces (iso_hits, render_iso) share steps 1 and 2 too: each cubic piece is split at the real roots
+// of its derivative into monotone segments, on each of which the value crosses an isovalue at most once,
+// found by bisection to the last bit; the side of each surface is carried along the whole chord so that a
+// hit is a change of side, never a box face or a mere touch. The normal is the trilinear interpolant's
+// analytic gradient in the hit's cell. See IsoTracer.
 #include "reference.h"
 
 #include <algorithm>
@@ -283,12 +289,14 @@ struct Piece {
     double lo = INFINITY, hi = -INFINITY;
 
     // The value along the piece as one cubic in u, built exactly from the corners: linear in x, then
-    // bilinear with y, then trilinear with z.
-    Cubic cubic() const {
+    // bilinear with y, then trilinear with z. With an offset, the cubic of value - offset, from the corners
+    // less the offset: near a root the power basis then carries the difference, not the data's magnitude.
+    Cubic cubic(double offset = 0) const {
         Cubic line[2][2], plane[2];
         for (int z = 0; z < 2; ++z) {
             for (int y = 0; y < 2; ++y)
-                line[z][y] = lerp(Cubic{corner[z][y][0]}, Cubic{corner[z][y][1]}, f0[0], df[0], 1);
+                line[z][y] = lerp(Cubic{corner[z][y][0] - offset}, Cubic{corner[z][y][1] - offset}, f0[0],
+                                  df[0], 1);
             plane[z] = lerp(line[z][0], line[z][1], f0[1], df[1], 2);
         }
         return lerp(plane[0], plane[1], f0[2], df[2], 3);
@@ -627,6 +635,175 @@ void ProjectionTracer::mean(const Ray& ray, double ta, double tb) {
     }
 }
 
+// Isosurfaces. Steps 1 and 2 of the method give pieces on which the field along the ray is one cubic
+// v(u); each piece is split at the roots of v' into monotone segments (critical_points), on which v
+// crosses an isovalue at most once, found by bisection to the last bit (crossing). For each surface the
+// ray's side is carried across segments and pieces: below (f < value) or above (f > value) as last seen,
+// unknown while f has equalled the value ever since the entry; f == value keeps the side. A hit is a
+// change between below and above, placed where the inside set f >= value begins or ends:
+//  - the side at the entry is the entry value's, so the box face is never a hit;
+//  - only a segment's end decides its side, so a crossing at a piece boundary, which rounding may put at
+//    the end of one piece or the start of the next, is found once;
+//  - reaching the value exactly from below only marks where the field got there (pending): it becomes the
+//    hit if the field goes on above, and is forgotten if it falls back (a tangent touch, or a plateau).
+// A piece whose corners all lie on the side the ray is already on cannot hold a hit (the value is a convex
+// combination of the corners), which skips all but a few pieces per surface.
+class IsoTracer {
+public:
+    IsoTracer(const Field& field, std::span<const IsoSurface> surfaces)
+        : field_(field), surfaces_(surfaces), states_(surfaces.size()) {}
+
+    // Every hit along `ray`, in ray order, into `hits` (cleared first).
+    void run(const Ray& ray, std::vector<IsoHit>& hits);
+
+private:
+    enum class Side : std::uint8_t { unknown, below, above };
+    struct State {
+        Side side = Side::unknown;
+        bool pending = false;   // below, and the field has reached the value exactly at `pending_hit`
+        IsoHit pending_hit;
+    };
+
+    void piece(const Ray& ray, double ta, double tb, std::vector<IsoHit>& hits);
+
+    const Field& field_;
+    std::span<const IsoSurface> surfaces_;
+    std::vector<State> states_;
+    bool entered_ = false;
+    std::vector<double> cuts_;
+};
+
+// The gradient of the trilinear value on `piece` at local parameter u, per world length: the derivative of
+// the interpolant along each cell axis divided by that axis' spacing. An axis in the clamp-to-edge margin
+// (or a single layer) has equal corners on both sides and so derivative 0, as the contract's clamp makes
+// it. Normalized and turned to face the ray origin; -direction where it vanishes: below 1e-12 of the data's
+// magnitude per voxel (largest |corner| / smallest spacing) it is rounding noise with no direction.
+glm::dvec3 hit_normal(const Piece& piece, double u, glm::dvec3 spacing, glm::dvec3 direction) {
+    double f[3];
+    for (int a = 0; a < 3; ++a) f[a] = std::clamp(piece.f0[a] + piece.df[a] * u, 0.0, 1.0);
+    auto w = [&](int a, int side) { return side ? f[a] : 1 - f[a]; };
+    glm::dvec3 g(0.0);
+    double scale = 0;
+    for (int z = 0; z < 2; ++z)
+        for (int y = 0; y < 2; ++y) {
+            g.x += w(1, y) * w(2, z) * (piece.corner[z][y][1] - piece.corner[z][y][0]);
+            for (int x = 0; x < 2; ++x) scale = std::max(scale, std::abs(piece.corner[z][y][x]));
+        }
+    for (int z = 0; z < 2; ++z)
+        for (int x = 0; x < 2; ++x) g.y += w(0, x) * w(2, z) * (piece.corner[z][1][x] - piece.corner[z][0][x]);
+    for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 2; ++x) g.z += w(0, x) * w(1, y) * (piece.corner[1][y][x] - piece.corner[0][y][x]);
+    g /= spacing;
+    scale /= std::min({spacing.x, spacing.y, spacing.z});
+    const double length = glm::length(g);
+    if (!(length > 1e-12 * scale) || !std::isfinite(length)) return -direction;
+    const glm::dvec3 n = g / length;
+    return glm::dot(n, direction) > 0 ? -n : n;
+}
+
+void IsoTracer::run(const Ray& ray, std::vector<IsoHit>& hits) {
+    hits.clear();
+    for (State& s : states_) s = State{};
+    entered_ = false;
+    const Chord chord = box_chord(ray, field_.extent());
+    // A zero-length chord (an edge or corner touched) is one point: no side can change.
+    if (!(chord.length() > 0) || surfaces_.empty()) return;
+    cut_chord(field_, ray, chord, cuts_);
+    for (std::size_t c = 0; c + 1 < cuts_.size(); ++c)
+        if (cuts_[c + 1] > cuts_[c]) piece(ray, cuts_[c], cuts_[c + 1], hits);
+    // Pending hits resolve in later pieces than other surfaces' hits behind them: order the whole list.
+    std::sort(hits.begin(), hits.end(), [](const IsoHit& a, const IsoHit& b) {
+        return a.t < b.t || (a.t == b.t && a.surface < b.surface);
+    });
+}
+
+void IsoTracer::piece(const Ray& ray, double ta, double tb, std::vector<IsoHit>& hits) {
+    const Piece corners = make_piece(field_, ray, ta, tb);
+    const double length = tb - ta;
+    auto hit_at = [&](double u, std::size_t s) {
+        return IsoHit{ta + u * length, s, hit_normal(corners, u, field_.spacing(), ray.direction)};
+    };
+    for (std::size_t s = 0; s < surfaces_.size(); ++s) {
+        const double iso = surfaces_[s].value;
+        State& st = states_[s];
+        const bool below = iso > corners.hi, above = iso < corners.lo;   // all of the piece is
+        if (!entered_ && (below || above)) st.side = below ? Side::below : Side::above;
+        if (below && st.side != Side::above) {   // and so is the ray already: nothing changes
+            st.side = Side::below;
+            st.pending = false;
+            continue;
+        }
+        if (above && st.side != Side::below) {
+            st.side = Side::above;
+            continue;
+        }
+        // The cubic of value - iso, its monotone segments and its values at their ends. Mathematically
+        // inside the corners' range; the clamp removes the power basis' rounding, so that a piece whose
+        // lowest corner equals the value is never judged below it.
+        const Cubic q = corners.cubic(iso);
+        double seg[4] = {0, 0, 0, 0}, v[4] = {0, 0, 0, 0};
+        const int nseg = 1 + critical_points(q, seg + 1);
+        seg[nseg] = 1;
+        for (int k = 0; k <= nseg; ++k) v[k] = std::clamp(eval(q, seg[k]), corners.lo - iso, corners.hi - iso);
+        if (!entered_)   // the side the ray enters the box on (or starts inside it on)
+            st.side = v[0] > 0 ? Side::above : v[0] < 0 ? Side::below : Side::unknown;
+        for (int k = 0; k < nseg; ++k) {
+            const double ua = seg[k], ub = seg[k + 1], va = v[k], vb = v[k + 1];
+            // On a monotone segment: the first u with q >= 0 (given q(ub) >= 0), and the first with q < 0
+            // (given q(ub) < 0). Where q(ua) is already there, that is ua itself: the change happened at
+            // the boundary, and rounding put the previous piece's end on the other side.
+            auto first_above = [&] { return va >= 0 ? ua : crossing(q, ua, ub, 0, true); };
+            auto first_below = [&] { return va < 0 ? ua : crossing(q, ua, ub, 0, false); };
+            if (vb > 0) {
+                if (st.side == Side::below)
+                    hits.push_back(st.pending ? st.pending_hit : hit_at(first_above(), s));
+                st.side = Side::above;
+                st.pending = false;
+            } else if (vb < 0) {
+                if (st.side == Side::above) hits.push_back(hit_at(first_below(), s));
+                st.side = Side::below;
+                st.pending = false;
+            } else if (st.side == Side::below && !st.pending) {   // reached the value exactly, from below
+                st.pending = true;
+                st.pending_hit = hit_at(first_above(), s);
+            }
+        }
+    }
+    entered_ = true;
+}
+
+void check_surfaces(std::span<const IsoSurface> surfaces) {
+    for (std::size_t s = 0; s < surfaces.size(); ++s) {
+        const IsoSurface& iso = surfaces[s];
+        const std::string which = "reference: isosurface " + std::to_string(s);
+        if (!std::isfinite(iso.value)) throw InputError(which + " has a non-finite value");
+        if (!(iso.opacity >= 0 && iso.opacity <= 1))
+            throw InputError(which + ": opacity must be in [0, 1], got " + std::to_string(iso.opacity));
+        for (int i = 0; i < 3; ++i)
+            if (!(iso.color[i] >= 0) || !std::isfinite(iso.color[i]))
+                throw InputError(which + ": color components must be finite and >= 0");
+    }
+}
+
+void check_shading(const Shading& shading) {
+    for (double k : {shading.ka, shading.kd, shading.ks, shading.shininess})
+        if (!(k >= 0) || !std::isfinite(k))
+            throw InputError("reference: shading ka, kd, ks and shininess must be finite and >= 0");
+}
+
+glm::dvec4 composite_hits(const std::vector<IsoHit>& hits, std::span<const IsoSurface> surfaces,
+                          const Shading& shading, glm::dvec3 direction, glm::dvec4 background) {
+    glm::dvec3 out(0.0);
+    double transmittance = 1;
+    for (const IsoHit& hit : hits) {
+        const IsoSurface& iso = surfaces[hit.surface];
+        out += transmittance * iso.opacity * shade_hit(iso, hit.normal, direction, shading);
+        transmittance *= 1 - iso.opacity;
+        if (iso.opacity >= 1) break;   // opaque: nothing behind it is seen
+    }
+    return glm::dvec4(out, 1 - transmittance) + transmittance * background;
+}
+
 glm::dvec4 shade_prepared(const PreparedTf& tf, std::optional<double> value, glm::dvec4 background) {
     if (!value) return background;
     const Classified c = tf.interpolate(*value);   // no points: black and transparent
@@ -822,6 +999,72 @@ Frame render_projection(const scene::Camera& camera, const scene::TransferFuncti
     rows(0, threads);
     for (std::thread& t : pool) t.join();
     return frame;
+}
+
+std::vector<IsoHit> iso_hits(const Ray& ray, const Field& field, std::span<const IsoSurface> surfaces) {
+    check_surfaces(surfaces);
+    IsoTracer tracer(field, surfaces);
+    std::vector<IsoHit> hits;
+    tracer.run(ray, hits);
+    return hits;
+}
+
+glm::dvec3 shade_hit(const IsoSurface& surface, glm::dvec3 normal, glm::dvec3 direction,
+                     const Shading& shading) {
+    if (shading.model == ShadingModel::none) return surface.color;
+    // The light at the eye: l = -direction, and the viewer there too, so h = normalize(l + v) = l.
+    const double nl = std::abs(glm::dot(normal, direction));
+    return surface.color * (shading.ka + shading.kd * nl) +
+           glm::dvec3(shading.ks * std::pow(nl, shading.shininess));
+}
+
+glm::dvec4 shade_iso_ray(const Ray& ray, const Field& field, std::span<const IsoSurface> surfaces,
+                         const Shading& shading, glm::dvec4 background, std::optional<IsoHit>* first) {
+    check_shading(shading);
+    const std::vector<IsoHit> hits = iso_hits(ray, field, surfaces);
+    if (first) *first = hits.empty() ? std::nullopt : std::optional<IsoHit>(hits.front());
+    return composite_hits(hits, surfaces, shading, ray.direction, background);
+}
+
+IsoImage render_iso(const scene::Camera& camera, const scene::RenderSettings& settings, const Field& field,
+                    std::span<const IsoSurface> surfaces, const Shading& shading, const Options& options) {
+    if (settings.width == 0 || settings.height == 0)
+        throw InputError("reference: image width and height must be >= 1");
+    check_surfaces(surfaces);
+    check_shading(shading);
+    const CameraBasis basis = make_basis(camera);
+    const std::size_t count = std::size_t(settings.width) * settings.height;
+    IsoImage image;
+    image.frame.width = settings.width;
+    image.frame.height = settings.height;
+    image.frame.rgba.assign(count, glm::vec4(0.0f));
+    image.depth.assign(count, INFINITY);
+    image.normal.assign(count, glm::dvec3(0.0));
+    image.value.assign(count, std::numeric_limits<double>::quiet_NaN());
+
+    auto rows = [&](std::uint32_t first, std::uint32_t stride) {
+        IsoTracer tracer(field, surfaces);
+        std::vector<IsoHit> hits;
+        for (std::uint32_t py = first; py < settings.height; py += stride)
+            for (std::uint32_t px = 0; px < settings.width; ++px) {
+                const std::size_t n = std::size_t(py) * settings.width + px;
+                const Ray ray = basis_ray(basis, settings.width, settings.height, px, py);
+                tracer.run(ray, hits);
+                image.frame.rgba[n] =
+                    glm::vec4(composite_hits(hits, surfaces, shading, ray.direction, settings.background));
+                if (!hits.empty()) {
+                    image.depth[n] = hits.front().t;
+                    image.normal[n] = hits.front().normal;
+                    image.value[n] = surfaces[hits.front().surface].value;
+                }
+            }
+    };
+    const std::uint32_t threads = std::uint32_t(std::clamp(options.threads, 1, 64));
+    std::vector<std::thread> pool;
+    for (std::uint32_t k = 1; k < threads; ++k) pool.emplace_back(rows, k, threads);
+    rows(0, threads);
+    for (std::thread& t : pool) t.join();
+    return image;
 }
 
 }  // namespace volcast::reference

@@ -6,10 +6,13 @@
 // box, to far better than float32 precision, and ignores render.step and render.early_termination: it is
 // the exact answer a march approximates. See reference.cpp for the method and its error budget.
 // It also gives the maximum, minimum and mean of the reconstructed value along the same chords (MIP,
-// MinIP, average projections), exactly up to rounding.
+// MinIP, average projections), exactly up to rounding, and the isosurfaces of the reconstructed field
+// (every crossing of every isovalue along the chord, found to the last bit, shaded and composited).
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -141,5 +144,76 @@ Frame render_projection(const scene::Camera& camera, const scene::TransferFuncti
                         const scene::RenderSettings& settings, const Field& field, ProjectionMode mode,
                         std::optional<ValueRange> range = {}, std::vector<double>* values = nullptr,
                         const Options& options = {});
+
+// ------------------------------------------------------------------------------------------- isosurfaces
+// Surfaces of the reconstructed field itself: where the trilinear value along a ray's chord crosses an
+// isovalue, exactly (to rounding) rather than where a march first sees a sample past it.
+
+struct IsoSurface {
+    double value = 0;              // the isovalue, data units; finite
+    glm::dvec3 color{1.0};         // finite, >= 0 (radiance; may exceed 1)
+    double opacity = 1;            // in [0, 1]; 1 is opaque: nothing behind it is seen
+};
+
+enum class ShadingModel : std::uint8_t {
+    none,    // c = color
+    phong,   // two-sided Blinn-Phong under a headlight at the ray origin (below)
+};
+
+// Blinn-Phong with the light at the eye: l = v = h = -direction, so
+// c = color * (ka + kd |n.l|) + ks |n.h|^shininess. All four finite and >= 0.
+struct Shading {
+    ShadingModel model = ShadingModel::phong;
+    double ka = 0.2;           // ambient
+    double kd = 0.7;           // diffuse
+    double ks = 0.3;           // specular (white)
+    double shininess = 32;
+};
+
+struct IsoHit {
+    double t = 0;              // distance from the ray origin
+    std::size_t surface = 0;   // index into the surface list
+    glm::dvec3 normal{0.0};    // unit, facing the ray origin: dot(normal, direction) <= 0
+};
+
+// Every hit of every surface along the chord of `ray` through the closed box, in ray order (ties by
+// surface index). A hit of surface s is a point where the field changes side between inside
+// (f >= value) and outside (f < value) along the ray. The box faces are not surfaces: the side the ray
+// enters on is where it starts, so entering (or starting) inside gives no hit there, nor does leaving.
+// A field that only touches the value (tangent to it, or equal to it over an interval, then back to the
+// side it came from) does not hit; one that stays at the value for a while and then goes on to the other
+// side hits where it first reached the value (from outside) or where it leaves it (from inside). The normal
+// is the normalized gradient of the trilinear interpolant (world units; an axis in the clamp-to-edge
+// margin has derivative 0) in the cell the hit lies in, flipped to face the ray origin; -direction where
+// the gradient vanishes (|g| <= 1e-12 * (largest |corner value| / smallest spacing)).
+// Throws InputError on a surface with a NaN or infinite value, an opacity outside [0, 1] or a negative
+// or non-finite color.
+std::vector<IsoHit> iso_hits(const Ray& ray, const Field& field, std::span<const IsoSurface> surfaces);
+
+// The colour a hit reflects: `surface.color` (ShadingModel::none) or the Blinn-Phong headlight of
+// `shading` with unit `normal` and unit ray `direction`.
+glm::dvec3 shade_hit(const IsoSurface& surface, glm::dvec3 normal, glm::dvec3 direction,
+                     const Shading& shading);
+
+// One iso ray's pixel: the hits composited front to back, out += T * opacity * c, T *= 1 - opacity,
+// stopping after the first hit of opacity 1; then (out, 1 - T) + T * background in all four channels.
+// `first`, if given, receives the first hit (std::nullopt when there is none).
+glm::dvec4 shade_iso_ray(const Ray& ray, const Field& field, std::span<const IsoSurface> surfaces,
+                         const Shading& shading, glm::dvec4 background, std::optional<IsoHit>* first = nullptr);
+
+// An iso image and what lies behind each pixel, row-major like Frame::rgba: the first hit's depth (t,
+// +inf where there is none), normal ((0, 0, 0) where none) and isovalue (NaN where none). frame.aovs is
+// left empty: these planes are doubles, to compare a GPU's float AOVs against.
+struct IsoImage {
+    Frame frame;
+    std::vector<double> depth;
+    std::vector<glm::dvec3> normal;
+    std::vector<double> value;
+};
+
+// The whole image: width, height and background from `settings` (its mode, step and early termination
+// do not apply; only `options.threads` is used).
+IsoImage render_iso(const scene::Camera& camera, const scene::RenderSettings& settings, const Field& field,
+                    std::span<const IsoSurface> surfaces, const Shading& shading, const Options& options = {});
 
 }  // namespace volcast::reference

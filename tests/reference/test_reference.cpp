@@ -862,5 +862,470 @@ TEST(Projection, AgreesWithDenseSamplingOnRandomData) {
     std::printf("exact vs sampled at h = 1e-4: extremes %.3g, mean %.3g\n", worst_max, worst_mean);
 }
 
+// ------------------------------------------------------------------------------------------- isosurfaces
+
+std::span<const IsoSurface> surfaces_of(const std::vector<IsoSurface>& v) { return {v.data(), v.size()}; }
+
+std::vector<IsoHit> hits_of(const Ray& ray, const Field& field, double value) {
+    const std::vector<IsoSurface> one = {IsoSurface{value, {1, 1, 1}, 1}};
+    return iso_hits(ray, field, surfaces_of(one));
+}
+
+// The distance field R - |x| sampled at voxel centres. Odd dims: the planes x, y, z = 0 hold voxel centres.
+constexpr double kSphereRadius = 7.3;
+volume::Volume sphere_volume() {
+    return make_volume({41, 35, 31}, {0.5, 0.6, 0.7}, [](glm::dvec3 p) { return kSphereRadius - glm::length(p); });
+}
+
+// Along a ray parallel to axis `a` the trilinear value is linear in that coordinate between voxel centres,
+// with the bilinear weights of the other two axes fixed, and constant in the margins: its crossings of
+// `value`, as world coordinates along `a`, in increasing order, computed from the voxels alone.
+std::vector<double> axis_crossings(const Field& field, int a, glm::dvec3 at, double value) {
+    const glm::dvec3 e = field.extent(), sp = field.spacing();
+    const auto& dims = field.dims();
+    std::int64_t i0[3], i1[3];
+    double f[3];
+    for (int b = 0; b < 3; ++b) {
+        if (b == a) continue;
+        const double g = (at[b] + e[b] / 2) / sp[b] - 0.5;   // kept inside the centres by the callers
+        i0[b] = std::int64_t(std::floor(g));
+        i1[b] = i0[b] + 1;
+        f[b] = g - double(i0[b]);
+    }
+    std::vector<double> column;
+    for (std::int64_t m = 0; m < dims[a]; ++m) {
+        double v = 0;
+        for (int hi_b = 0; hi_b < 2; ++hi_b)
+            for (int hi_c = 0; hi_c < 2; ++hi_c) {
+                std::int64_t idx[3];
+                double w = 1;
+                int n = 0;
+                for (int b = 0; b < 3; ++b) {
+                    if (b == a) { idx[b] = m; continue; }
+                    const int hi = n++ == 0 ? hi_b : hi_c;
+                    idx[b] = hi ? i1[b] : i0[b];
+                    w *= hi ? f[b] : 1 - f[b];
+                }
+                v += w * field.voxel(idx[0], idx[1], idx[2]);
+            }
+        column.push_back(v - value);
+    }
+    std::vector<double> roots;
+    for (std::size_t m = 0; m + 1 < column.size(); ++m)
+        if ((column[m] >= 0) != (column[m + 1] >= 0)) {
+            const double s = column[m] / (column[m] - column[m + 1]);
+            roots.push_back(-e[a] / 2 + (double(m) + 0.5 + s) * sp[a]);
+        }
+    return roots;
+}
+
+TEST(Iso, SphereDepthOnAxisRaysIsTheTrilinearRoot) {
+    const Field field(sphere_volume());
+    struct Line {
+        int axis;
+        glm::dvec3 at;   // the other two coordinates; the axis' own is ignored
+    };
+    const Line lines[] = {{0, {0, 0, 0}}, {0, {0, 0.3, -0.45}}, {0, {0, 1.1, 2.0}}, {1, {0, 0, 0}},
+                          {1, {-0.7, 0, 0.25}}, {2, {0.2, 0.1, 0}}, {2, {-3.1, 2.2, 0}}};
+    double worst = 0;
+    for (const Line& line : lines)
+        for (double sign : {1.0, -1.0}) {
+            const std::vector<double> roots = axis_crossings(field, line.axis, line.at, 0);
+            ASSERT_EQ(roots.size(), 2u);
+            glm::dvec3 dir(0.0), origin = line.at;
+            dir[line.axis] = sign;
+            origin[line.axis] = -20 * sign;
+            const std::vector<IsoHit> hits = hits_of({origin, dir}, field, 0);
+            ASSERT_EQ(hits.size(), 2u) << line.axis << " " << sign;
+            for (int k = 0; k < 2; ++k) {
+                const double x = roots[sign > 0 ? k : 1 - k];   // in ray order
+                EXPECT_NEAR(hits[k].t, std::abs(x - origin[line.axis]), 1e-12);
+                worst = std::max(worst, std::abs(hits[k].t - std::abs(x - origin[line.axis])));
+                // The trilinear gradient of a sampled distance field is close to the radial direction.
+                const glm::dvec3 p = origin + hits[k].t * dir;
+                glm::dvec3 radial = glm::normalize(p);
+                if (glm::dot(radial, dir) > 0) radial = -radial;
+                EXPECT_GT(glm::dot(hits[k].normal, radial), 0.98);
+                EXPECT_NEAR(glm::length(hits[k].normal), 1, 1e-14);
+                EXPECT_LE(glm::dot(hits[k].normal, dir), 0);
+            }
+            EXPECT_GT(hits[0].t, 20 - kSphereRadius - 0.1);
+        }
+    std::printf("iso depth vs hand-computed trilinear root on axis rays: %.3g\n", worst);
+}
+
+// Every crossing of `value` along the chord from Field::sample alone: dense sampling for sign changes of
+// the inside test (f >= value), each bracket refined by bisection on the sampled field.
+std::vector<double> sampled_crossings(const Ray& ray, const Field& field, double value, double h) {
+    const Chord c = box_chord(ray, field.extent());
+    std::vector<double> roots;
+    auto inside = [&](double t) { return field.sample(ray.origin + t * ray.direction) >= value; };
+    const int n = int(std::ceil(c.length() / h));
+    bool prev = inside(c.t0);
+    for (int k = 1; k <= n; ++k) {
+        const double t = c.t0 + c.length() * k / n;
+        const bool now = inside(t);
+        if (now != prev) {
+            double lo = c.t0 + c.length() * (k - 1) / n, hi = t;
+            for (int iter = 0; iter < 100 && hi - lo > 0; ++iter) {
+                const double mid = 0.5 * (lo + hi);
+                if (mid <= lo || mid >= hi) break;
+                (inside(mid) == prev ? lo : hi) = mid;
+            }
+            roots.push_back(0.5 * (lo + hi));
+        }
+        prev = now;
+    }
+    return roots;
+}
+
+TEST(Iso, ObliqueRaysAgreeWithDenseSamplingForTwoSurfaces) {
+    const Field field(sphere_volume());
+    const std::vector<IsoSurface> surfaces = {IsoSurface{2.5, {1, 0, 0}, 0.5}, IsoSurface{0, {0, 1, 0}, 0.5}};
+    Camera cam = looking({17, -21, 9}, {0.4, -0.3, 0.2}, {0, 0, 1}, Projection::perspective);
+    cam.fov_y_degrees = 30;
+    double worst = 0;
+    int rays = 0, hits_seen = 0;
+    for (std::uint32_t p = 0; p < 36; ++p) {
+        const Ray r = pixel_ray(cam, 6, 6, p % 6, p / 6);
+        std::vector<std::pair<double, std::size_t>> expected;
+        for (std::size_t s = 0; s < surfaces.size(); ++s)
+            for (double t : sampled_crossings(r, field, surfaces[s].value, 1e-3)) expected.push_back({t, s});
+        std::sort(expected.begin(), expected.end());
+        const std::vector<IsoHit> hits = iso_hits(r, field, surfaces_of(surfaces));
+        ASSERT_EQ(hits.size(), expected.size()) << "pixel " << p;
+        for (std::size_t k = 0; k < hits.size(); ++k) {
+            EXPECT_EQ(hits[k].surface, expected[k].second);
+            EXPECT_NEAR(hits[k].t, expected[k].first, 1e-9);
+            worst = std::max(worst, std::abs(hits[k].t - expected[k].first));
+            EXPECT_NEAR(glm::length(hits[k].normal), 1, 1e-14);
+            EXPECT_LE(glm::dot(hits[k].normal, r.direction), 0);
+            if (k > 0) {
+                EXPECT_GE(hits[k].t, hits[k - 1].t);
+            }
+        }
+        rays += !hits.empty();
+        hits_seen += int(hits.size());
+    }
+    EXPECT_GE(rays, 12);
+    EXPECT_GE(hits_seen, 40);   // most rays cross both shells twice
+    std::printf("iso depth vs dense sampling + bisection, oblique rays: %.3g\n", worst);
+}
+
+TEST(Iso, ThinShellInsideOnePieceGivesTwoHits) {
+    // The cubic (u - u^3)/2 of OneCellCubic rises to 1/(3 sqrt 3) ~ 0.19245 and falls back to 0 within one
+    // piece (u in [0, 1]): a value below the peak is crossed twice there, and neither crossing is seen by
+    // the values at the piece's ends.
+    const OneCellCubic c;
+    const Field field(c.vol);
+    for (double b : {0.1, 0.19}) {
+        const auto [u1, u2] = cubic_roots(b);
+        const std::vector<IsoHit> hits = hits_of(c.ray, field, b);
+        ASSERT_EQ(hits.size(), 2u) << b;
+        EXPECT_NEAR(hits[0].t, 3 + c.kWorldPerU * u1, 1e-13);
+        EXPECT_NEAR(hits[1].t, 3 + c.kWorldPerU * u2, 1e-13);
+        for (int k = 0; k < 2; ++k) {
+            // v = fx fy fz with fx = u, fy = 1 - u, fz = (1 + u)/2: gradient (fy fz, fx fz, fx fy), spacing 1.
+            const double u = k ? u2 : u1, fx = u, fy = 1 - u, fz = (1 + u) / 2;
+            glm::dvec3 g = glm::normalize(glm::dvec3(fy * fz, fx * fz, fx * fy));
+            if (glm::dot(g, c.ray.direction) > 0) g = -g;
+            expect_vec_near(hits[k].normal, g, 1e-12);
+        }
+        // Rising into the shell, the gradient points along the ray and is flipped; falling out, it is not.
+        EXPECT_LT(glm::dot(hits[0].normal, glm::normalize(glm::dvec3(1 - u1, u1, u1 * (1 - u1)))), 0);
+    }
+    EXPECT_TRUE(hits_of(c.ray, field, 0.2).empty());   // above the peak: no shell at all
+    // Two shells in the one piece, listed outer value last: in ray order the hits interleave.
+    const std::vector<IsoSurface> two = {IsoSurface{0.15, {1, 1, 1}, 0.5}, IsoSurface{0.1, {1, 1, 1}, 0.5}};
+    const std::vector<IsoHit> nested = iso_hits(c.ray, field, surfaces_of(two));
+    ASSERT_EQ(nested.size(), 4u);
+    const auto [a1, a2] = cubic_roots(0.1);
+    const auto [b1, b2] = cubic_roots(0.15);
+    const double u_expected[4] = {a1, b1, b2, a2};
+    const std::size_t s_expected[4] = {1, 0, 0, 1};
+    for (int k = 0; k < 4; ++k) {
+        EXPECT_EQ(nested[k].surface, s_expected[k]);
+        EXPECT_NEAR(nested[k].t, 3 + c.kWorldPerU * u_expected[k], 1e-13);
+    }
+    // On top of a large offset (2^20, exact in float32, as is the isovalue 2^20 + 1/8) the roots keep
+    // their precision: the cubic is built from the corners less the isovalue, so the power basis does not
+    // carry the offset's 1e-10 rounding.
+    const double offset = 1048576;
+    const Field lifted(make_volume({2, 2, 2}, {1, 1, 1}, [&](glm::dvec3 p) {
+        return offset + (p.x > 0 && p.y > 0 && p.z > 0 ? 1.0 : 0.0);
+    }));
+    const auto [l1, l2] = cubic_roots(0.125);
+    std::vector<IsoHit> high = hits_of(c.ray, lifted, offset + 0.125);
+    ASSERT_EQ(high.size(), 2u);
+    EXPECT_NEAR(high[0].t, 3 + c.kWorldPerU * l1, 1e-13);
+    EXPECT_NEAR(high[1].t, 3 + c.kWorldPerU * l2, 1e-13);
+    // And on a ray whose cell coordinates are not dyadic, where the offset would be rounded: the same hits
+    // as without it.
+    const glm::dvec3 d = glm::normalize(glm::dvec3(1, -1.05, 0.47));
+    const Ray oblique{glm::dvec3(-0.55, 0.58, -0.03) - 3.0 * d, d};
+    const std::vector<IsoHit> low = hits_of(oblique, field, 0.125);
+    high = hits_of(oblique, lifted, offset + 0.125);
+    ASSERT_EQ(low.size(), 2u);
+    ASSERT_EQ(high.size(), 2u);
+    for (int k = 0; k < 2; ++k) EXPECT_NEAR(high[k].t, low[k].t, 1e-13);
+}
+
+// A row of voxels along x (spacing 1, one layer in y and z) and the ray along +x from x = -10.
+std::vector<IsoHit> row_hits(const std::vector<double>& row, double value) {
+    const double n = double(row.size());
+    const Field field(make_volume({std::int64_t(row.size()), 1, 1}, {1, 1, 1}, [&](glm::dvec3 p) {
+        return row[std::size_t(std::lround(p.x + n / 2 - 0.5))];
+    }));
+    return hits_of({{-10, 0.1, -0.2}, {1, 0, 0}}, field, value);
+}
+
+TEST(Iso, TouchesAndPlateausHitOnlyWhenTheSideChanges) {
+    // Centres at x = -(n-1)/2 .. (n-1)/2; t = x + 10. Every value is exact, so touches are exact.
+    EXPECT_TRUE(row_hits({0, 1, 0}, 1).empty());         // touches 1 from below at one point
+    EXPECT_TRUE(row_hits({2, 1, 2}, 1).empty());         // touches from above: inside throughout
+    EXPECT_TRUE(row_hits({0, 1, 1, 0}, 1).empty());      // equal over [-0.5, 0.5], back below
+    EXPECT_TRUE(row_hits({0, 0.5, 1}, 1).empty());       // reaches it at the last centre, equal to the exit
+    const std::vector<IsoHit> across = row_hits({0, 1, 0}, 0.5);
+    ASSERT_EQ(across.size(), 2u);
+    EXPECT_NEAR(across[0].t, 9.5, 1e-14);
+    EXPECT_NEAR(across[1].t, 10.5, 1e-14);
+    // Equal over [-0.5, 0.5], then on to the other side: from below the hit is where it reached the value
+    // (with the gradient of the rise), from above where it leaves it (with the gradient of the fall).
+    const std::vector<IsoHit> up = row_hits({0, 1, 1, 2}, 1);
+    ASSERT_EQ(up.size(), 1u);
+    EXPECT_NEAR(up[0].t, 9.5, 1e-14);
+    expect_vec_near(up[0].normal, {-1, 0, 0}, 0);
+    const std::vector<IsoHit> down = row_hits({2, 1, 1, 0}, 1);
+    ASSERT_EQ(down.size(), 1u);
+    EXPECT_NEAR(down[0].t, 10.5, 1e-14);
+    expect_vec_near(down[0].normal, {-1, 0, 0}, 0);
+    // Exactly at a centre, between two rising pieces: one hit, not two.
+    const std::vector<IsoHit> at_centre = row_hits({0, 1, 2}, 1);
+    ASSERT_EQ(at_centre.size(), 1u);
+    EXPECT_NEAR(at_centre[0].t, 10, 1e-14);
+}
+
+TEST(Iso, EnteringOrStartingInsideIsNoHit) {
+    const Field field(ramp());   // value = x, centres to +-3.75, box x in [-4, 4]
+    // Both ways through x = 0: one hit each, the gradient +x turned to face the ray.
+    std::vector<IsoHit> h = hits_of({{10, 0.1, 0.2}, {-1, 0, 0}}, field, 0);
+    ASSERT_EQ(h.size(), 1u);   // enters at 3.75 >= 0: inside, so the face at x = 4 is no hit
+    EXPECT_NEAR(h[0].t, 10, 1e-14);
+    expect_vec_near(h[0].normal, {1, 0, 0}, 0);
+    h = hits_of({{-10, 0.1, 0.2}, {1, 0, 0}}, field, 0);
+    ASSERT_EQ(h.size(), 1u);   // leaves at 3.75 >= 0: inside, so the exit face is no hit either
+    expect_vec_near(h[0].normal, {-1, 0, 0}, 0);
+    // Everything inside: no hit either way.
+    EXPECT_TRUE(hits_of({{10, 0.1, 0.2}, {-1, 0, 0}}, field, -5).empty());
+    EXPECT_TRUE(hits_of({{-10, 0.1, 0.2}, {1, 0, 0}}, field, -5).empty());
+    // Entering just inside: one hit where it leaves, 0.05 past the clamp margin.
+    h = hits_of({{10, 0.1, 0.2}, {-1, 0, 0}}, field, 3.7);
+    ASSERT_EQ(h.size(), 1u);
+    EXPECT_NEAR(h[0].t, 6.3, 1e-14);
+    // Entering exactly at the value, then falling below it: nothing changed side.
+    EXPECT_TRUE(hits_of({{10, 0.1, 0.2}, {-1, 0, 0}}, field, kRampCentre).empty());
+    // An eye inside the box sees only what lies in front of it, from the side it stands on.
+    EXPECT_TRUE(hits_of({{2, 0.1, 0.2}, {1, 0, 0}}, field, 0).empty());
+    h = hits_of({{2, 0.1, 0.2}, {1, 0, 0}}, field, 3);
+    ASSERT_EQ(h.size(), 1u);
+    EXPECT_NEAR(h[0].t, 1, 1e-14);
+    // A zero-length chord (the edge x = 4, y = 1 only) and a miss: nothing.
+    EXPECT_TRUE(hits_of({{3, 2, 0.2}, glm::normalize(glm::dvec3(1, -1, 0))}, field, 0).empty());
+    EXPECT_TRUE(hits_of({{-10, 1.5, 0}, {1, 0, 0}}, field, 0).empty());
+}
+
+TEST(Iso, ConstantVolumeAtTheIsovalueHasNoHitAndNoNaN) {
+    const Field field(make_volume({5, 7, 4}, {0.6, 0.3, 0.9}, [](glm::dvec3) { return 2.5; }));
+    Camera cam = looking({2, -3, 4}, {0, 0, 0}, {0, 0, 1}, Projection::perspective);
+    RenderSettings settings;
+    settings.width = 16;
+    settings.height = 12;
+    settings.background = {0.1, 0.2, 0.3, 0.4};
+    for (double value : {2.5, 2.4, 2.6}) {
+        const std::vector<IsoSurface> surfaces = {IsoSurface{value, {1, 1, 1}, 1}};
+        for (ShadingModel model : {ShadingModel::none, ShadingModel::phong}) {
+            Shading shading;
+            shading.model = model;
+            const IsoImage image = render_iso(cam, settings, field, surfaces_of(surfaces), shading);
+            ASSERT_EQ(image.depth.size(), 16u * 12u);
+            for (std::size_t n = 0; n < image.depth.size(); ++n) {
+                EXPECT_EQ(image.frame.rgba[n], glm::vec4(0.1f, 0.2f, 0.3f, 0.4f));
+                EXPECT_EQ(image.depth[n], INFINITY);
+                EXPECT_EQ(image.normal[n], glm::dvec3(0.0));
+                EXPECT_TRUE(std::isnan(image.value[n]));
+            }
+        }
+    }
+}
+
+TEST(Iso, NormalsAreTheTrilinearGradientFacingTheRay) {
+    // value = 2x + 3y - z: reproduced exactly by trilinear interpolation (dyadic centres and values), so
+    // its gradient is (2, 3, -1) in world units wherever the point lies between the outer centres, and the
+    // clamped axis drops out in the margin.
+    const glm::dvec3 spacing(0.5, 0.75, 0.25);
+    const Field field(make_volume({6, 5, 7}, spacing, [](glm::dvec3 p) { return 2 * p.x + 3 * p.y - p.z; }));
+    const glm::dvec3 centres = field.extent() / 2.0 - spacing / 2.0;   // the outer centres, each axis
+    Camera cam = looking({4, -5, 3}, {0.1, 0, -0.1}, {0, 0, 1}, Projection::perspective);
+    cam.fov_y_degrees = 24;
+    int checked = 0, in_margin = 0;
+    for (std::uint32_t p = 0; p < 64; ++p) {
+        const Ray r = pixel_ray(cam, 8, 8, p % 8, p / 8);
+        for (const IsoHit& hit : hits_of(r, field, 0.4)) {
+            const glm::dvec3 x = r.origin + hit.t * r.direction;
+            EXPECT_NEAR(field.sample(x), 0.4, 1e-13);
+            glm::dvec3 g(2, 3, -1);
+            for (int a = 0; a < 3; ++a)
+                if (std::abs(x[a]) > centres[a]) g[a] = 0;
+            in_margin += g != glm::dvec3(2, 3, -1);
+            g = glm::normalize(g);
+            if (glm::dot(g, r.direction) > 0) g = -g;
+            expect_vec_near(hit.normal, g, 1e-12);
+            EXPECT_LE(glm::dot(hit.normal, r.direction), 0);
+            ++checked;
+        }
+    }
+    EXPECT_GE(checked, 20);
+    EXPECT_GE(in_margin, 1);
+    // Along +y in the x margin (x = 1.4 beyond the centre at 1.25): value = 2.5 + 3y - z, gradient
+    // (0, 3, -1); in the corner margin of x and z (z = 0.8 beyond 0.75) it is (0, 3, 0).
+    std::vector<IsoHit> h = hits_of({{1.4, -5, 0.1}, {0, 1, 0}}, field, 0.4);
+    ASSERT_EQ(h.size(), 1u);
+    EXPECT_NEAR(h[0].t, 5 - 2.0 / 3, 1e-14);
+    expect_vec_near(h[0].normal, glm::normalize(glm::dvec3(0, -3, 1)), 1e-15);
+    h = hits_of({{1.4, -5, 0.8}, {0, 1, 0}}, field, 0.4);
+    ASSERT_EQ(h.size(), 1u);
+    EXPECT_NEAR(h[0].t, 5 - (0.4 - 2.5 + 0.75) / -3, 1e-14);
+    expect_vec_near(h[0].normal, {0, -1, 0}, 0);
+}
+
+TEST(Iso, ZeroGradientFacesTheRay) {
+    // value = C + (2fx - 1)(2fy - 1)(2fz - 1) in the one cell of a 2x2x2 volume, C = 1e6: at the cell's
+    // centre all three factors vanish, so the value crosses C there with zero gradient (a triple root).
+    // Bisection on a triple root lands ~eps^(1/3) away, where |g| ~ 1e-9: rounding noise next to the
+    // data's magnitude, and no direction. The normal is -direction.
+    const double C = 1e6;
+    const Field field(make_volume({2, 2, 2}, {1, 1, 1}, [&](glm::dvec3 p) {
+        return C + (p.x > 0 ? 1 : -1) * (p.y > 0 ? 1 : -1) * (p.z > 0 ? 1 : -1);
+    }));
+    const glm::dvec3 origin(-0.3, -0.4, -0.5);
+    const Ray ray{origin, glm::normalize(-origin)};
+    const std::vector<IsoHit> h = hits_of(ray, field, C);
+    ASSERT_EQ(h.size(), 1u);
+    EXPECT_NEAR(h[0].t, glm::length(origin), 1e-4);
+    EXPECT_EQ(h[0].normal, -ray.direction);
+}
+
+TEST(Iso, NestedTransparentSpheresCompositeInRayOrder) {
+    const Field field(sphere_volume());
+    // Listed inner first: the order of the list is not the order along the ray.
+    const glm::dvec3 c_inner(0.9, 0.2, 0.1), c_outer(0.1, 0.3, 0.8);
+    const double a_inner = 0.6, a_outer = 0.25;
+    std::vector<IsoSurface> surfaces = {IsoSurface{3, c_inner, a_inner}, IsoSurface{0, c_outer, a_outer}};
+    Shading flat;
+    flat.model = ShadingModel::none;
+    const glm::dvec4 bg(0.05, 0.1, 0.15, 0.5);
+    // Along +x through the centre: outer, inner, inner, outer.
+    const Ray ray{{-20, 0, 0}, {1, 0, 0}};
+    const std::vector<IsoHit> hits = iso_hits(ray, field, surfaces_of(surfaces));
+    ASSERT_EQ(hits.size(), 4u);
+    EXPECT_EQ(hits[0].surface, 1u);
+    EXPECT_EQ(hits[1].surface, 0u);
+    EXPECT_EQ(hits[2].surface, 0u);
+    EXPECT_EQ(hits[3].surface, 1u);
+    const double to = 1 - a_outer, ti = 1 - a_inner;
+    const glm::dvec3 rgb = a_outer * c_outer + to * a_inner * c_inner + to * ti * a_inner * c_inner +
+                           to * ti * ti * a_outer * c_outer;
+    const double T = to * to * ti * ti;
+    std::optional<IsoHit> first;
+    const glm::dvec4 c = shade_iso_ray(ray, field, surfaces_of(surfaces), flat, bg, &first);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(c[i], rgb[i] + T * bg[i], 1e-15);
+    EXPECT_NEAR(c.a, 1 - T + T * bg.a, 1e-15);
+    ASSERT_TRUE(first);
+    EXPECT_EQ(first->surface, 1u);
+    EXPECT_NEAR(first->t, 20 - kSphereRadius, 0.05);
+    // The same through render_iso (one orthographic pixel on the axis), with its depth and value planes.
+    Camera cam = looking({-20, 0, 0}, {0, 0, 0}, {0, 0, 1}, Projection::orthographic);
+    RenderSettings settings;
+    settings.width = 1;
+    settings.height = 1;
+    settings.background = bg;
+    IsoImage image = render_iso(cam, settings, field, surfaces_of(surfaces), flat);
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(image.frame.rgba[0][i], float(c[i]), 1e-7);
+    EXPECT_EQ(image.depth[0], hits[0].t);
+    EXPECT_EQ(image.normal[0], hits[0].normal);
+    EXPECT_EQ(image.value[0], 0);
+    // An opaque outer shell hides everything behind it, the background included.
+    surfaces[1].opacity = 1;
+    image = render_iso(cam, settings, field, surfaces_of(surfaces), flat);
+    EXPECT_EQ(image.frame.rgba[0], glm::vec4(glm::vec3(c_outer), 1.0f));
+    // An opaque inner one: the outer shell in front of it, then the inner colour, nothing after.
+    surfaces[1].opacity = a_outer;
+    surfaces[0].opacity = 1;
+    image = render_iso(cam, settings, field, surfaces_of(surfaces), flat);
+    const glm::dvec3 front = a_outer * c_outer + to * c_inner;
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(image.frame.rgba[0][i], float(front[i]), 1e-7);
+    EXPECT_EQ(image.frame.rgba[0].a, 1.0f);
+}
+
+TEST(Iso, PhongHeadlightOnAKnownNormal) {
+    const IsoSurface surface{0, {0.8, 0.4, 0.2}, 1};
+    const glm::dvec3 n = glm::normalize(glm::dvec3(1, 2, 2)), d = glm::normalize(glm::dvec3(-0.5, -1, -3));
+    const double nl = std::abs(glm::dot(n, d));
+    const glm::dvec3 expected = surface.color * (0.2 + 0.7 * nl) + glm::dvec3(0.3 * std::pow(nl, 32));
+    expect_vec_near(shade_hit(surface, n, d, Shading{}), expected, 1e-15);
+    // Two-sided: the back of the same normal shades the same. Parameters are parameters.
+    expect_vec_near(shade_hit(surface, -n, d, Shading{}), expected, 1e-15);
+    const Shading custom{ShadingModel::phong, 0.1, 0.5, 0.9, 4};
+    expect_vec_near(shade_hit(surface, n, d, custom),
+                    surface.color * (0.1 + 0.5 * nl) + glm::dvec3(0.9 * std::pow(nl, 4)), 1e-15);
+    expect_vec_near(shade_hit(surface, n, d, Shading{ShadingModel::none}), surface.color, 0);
+    // Rendered: the plane value = z (normal +z) seen by an orthographic camera looking down at a slant,
+    // over a background: opaque, so the background does not show.
+    const Field field(make_volume({8, 8, 8}, {0.5, 0.5, 0.5}, [](glm::dvec3 p) { return p.z; }));
+    Camera cam = looking({1, -2, 6}, {0, 0, 0}, {0, 0, 1}, Projection::orthographic);
+    cam.ortho_height = 0.5;
+    RenderSettings settings;
+    settings.width = 3;
+    settings.height = 3;
+    settings.background = {1, 1, 1, 1};
+    const std::vector<IsoSurface> surfaces = {IsoSurface{0.25, surface.color, 1}};
+    const IsoImage image = render_iso(cam, settings, field, surfaces_of(surfaces), Shading{});
+    const glm::dvec3 forward = glm::normalize(glm::dvec3(-1, 2, -6));
+    const double cz = std::abs(forward.z);
+    const glm::dvec3 lit = surface.color * (0.2 + 0.7 * cz) + glm::dvec3(0.3 * std::pow(cz, 32));
+    for (std::size_t k = 0; k < 9; ++k) {
+        for (int i = 0; i < 3; ++i) EXPECT_NEAR(image.frame.rgba[k][i], float(lit[i]), 1e-6);
+        EXPECT_EQ(image.frame.rgba[k].a, 1.0f);
+        expect_vec_near(image.normal[k], {0, 0, 1}, 1e-15);
+        EXPECT_EQ(image.value[k], 0.25);
+    }
+    // The centre pixel's ray starts at the eye and meets z = 0.25 after (6 - 0.25) / |forward.z|.
+    EXPECT_NEAR(image.depth[4], 5.75 / cz, 1e-13);
+}
+
+TEST(Iso, BadSurfacesAndShadingAreErrors) {
+    const Field field(ramp());
+    const Ray ray{{-10, 0, 0}, {1, 0, 0}};
+    auto hits_with = [&](IsoSurface s) {
+        const std::vector<IsoSurface> v = {s};
+        return iso_hits(ray, field, surfaces_of(v));
+    };
+    EXPECT_THROW(hits_with(IsoSurface{NAN, {1, 1, 1}, 1}), InputError);
+    EXPECT_THROW(hits_with(IsoSurface{INFINITY, {1, 1, 1}, 1}), InputError);
+    EXPECT_THROW(hits_with(IsoSurface{0, {1, 1, 1}, 1.5}), InputError);
+    EXPECT_THROW(hits_with(IsoSurface{0, {1, 1, 1}, -0.1}), InputError);
+    EXPECT_THROW(hits_with(IsoSurface{0, {1, -1, 1}, 1}), InputError);
+    EXPECT_NO_THROW(hits_with(IsoSurface{0, {3, 1, 1}, 0}));
+    const std::vector<IsoSurface> ok = {IsoSurface{0, {1, 1, 1}, 1}};
+    Shading bad;
+    bad.ks = -1;
+    EXPECT_THROW(shade_iso_ray(ray, field, surfaces_of(ok), bad, glm::dvec4(0.0)), InputError);
+    bad = Shading{};
+    bad.shininess = NAN;
+    EXPECT_THROW(shade_iso_ray(ray, field, surfaces_of(ok), bad, glm::dvec4(0.0)), InputError);
+    // No surfaces: the background.
+    EXPECT_EQ(shade_iso_ray(ray, field, {}, Shading{}, glm::dvec4(0.5)), glm::dvec4(0.5));
+}
+
 }  // namespace
 }  // namespace volcast::reference
