@@ -12,6 +12,10 @@
                                 //   transmittance); mip/minip/average: the TF's (rgb, a)
 #define VC_BINDING_OUTPUT 3     // image2D rgba32f: premultiplied RGBA
 #define VC_BINDING_AOV 4        // image2D rgba32f: x = Z, y = T, z = value (only the AOVs asked for)
+#define VC_BINDING_ISO 5        // uniform IsoParams (iso kernel)
+#define VC_BINDING_AOV_NORMAL 6 // image2D rgba32f: xyz = world normal (iso with N)
+
+#define VC_MAX_ISOSURFACES 8
 
 // Specialization constants: features a scene does not use are compiled out, never branched over.
 #define VC_SPEC_LOCAL_SIZE_X 0
@@ -23,6 +27,9 @@
 #define VC_SPEC_AOV_DEPTH 6           // bool: write Z
 #define VC_SPEC_AOV_TRANSMITTANCE 7   // bool: write T
 #define VC_SPEC_AOV_VALUE 8           // bool: write value
+#define VC_SPEC_ISO_COUNT 9           // int, iso: number of isosurfaces (1 .. VC_MAX_ISOSURFACES)
+#define VC_SPEC_PHONG 10              // bool, iso: Blinn-Phong headlight shading instead of flat colour
+#define VC_SPEC_AOV_NORMAL 11         // bool: write N
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -33,6 +40,7 @@
 namespace volcast::gpu_layout {
 using vec4 = glm::vec4;
 using uvec4 = glm::uvec4;
+using ivec4 = glm::ivec4;
 #endif
 
 struct MarchParams {
@@ -50,6 +58,15 @@ struct MarchParams {
     uvec4 image;       // xy: image width, height; z, w: pixel = invocation * z + w (probe grids)
     vec4 value_range;  // xy: [lo, hi] in data units (average with a value range)
     vec4 aov;          // x: depth opacity (Z of dvr)
+};
+
+// The isosurfaces, in the volume's texel units, and what the iso kernel needs of the voxel grid.
+struct IsoParams {
+    vec4 surface[VC_MAX_ISOSURFACES];   // x: isovalue (texel units), y: opacity, z: isovalue (data units)
+    vec4 color[VC_MAX_ISOSURFACES];     // rgb
+    vec4 phong;                         // ka, kd, ks, shininess
+    vec4 grid;                          // xyz: 1 / spacing (world -> voxel-centre grid)
+    ivec4 dims;                         // xyz: volume dims
 };
 
 #ifdef __cplusplus

@@ -23,6 +23,7 @@ std::string settings_json(const scene::Scene& scene, const render::Renderer& ren
         case scene::Mode::mip: j["mode"] = "mip"; break;
         case scene::Mode::minip: j["mode"] = "minip"; break;
         case scene::Mode::average: j["mode"] = "average"; break;
+        case scene::Mode::iso: j["mode"] = "iso"; break;
     }
     if (r.value_range) j["value_range"] = {r.value_range->x, r.value_range->y};
     j["width"] = r.width;

@@ -1,5 +1,7 @@
 #include "render/classification.h"
 
+#include "core/error.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -32,6 +34,7 @@ namespace {
 // `resolution` entries across the TF's value range, entry i = entry_of(TF at value_i).
 template <typename EntryOf>
 TransferTable tabulate(const scene::TransferFunction& tf, std::size_t resolution, EntryOf entry_of) {
+    if (tf.points.empty()) throw RuntimeError("internal: a transfer function without points reached the renderer");
     TransferTable table;
     table.first_value = tf.points.front().value;
     table.last_value = tf.points.back().value;

@@ -17,6 +17,7 @@
 namespace volcast::shaders {
 extern const std::span<const std::uint32_t> dvr;
 extern const std::span<const std::uint32_t> projection;
+extern const std::span<const std::uint32_t> iso;
 }
 
 namespace volcast::render {
@@ -64,6 +65,15 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
     const double longest_chord = glm::length(volume.extent());
     const double steps_per_ray = 2.0 * std::ceil(longest_chord / (settings.step * min_spacing)) + 2.0;
+    if (settings.mode == scene::Mode::iso) {
+        // The iso kernel walks cells, not steps: one iteration per cell a ray crosses.
+        const double cells = double(volume.dims[0] + volume.dims[1] + volume.dims[2] + 3);
+        if (!(cells <= double(kMaxStepsPerRay)))
+            throw InputError("/volume/dims: mode iso walks up to " + std::to_string(std::int64_t(cells)) +
+                             " cells per ray in this volume; a ray may take at most " +
+                             std::to_string(kMaxStepsPerRay));
+        return;
+    }
     if (!(steps_per_ray <= double(kMaxStepsPerRay))) {
         char text[256];
         std::snprintf(text, sizeof text,
@@ -82,21 +92,39 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     step_world_ = settings.step * min_spacing;
     check_feasible(volume, settings);
     const bool dvr = settings.mode == scene::Mode::dvr;
-    early_termination_ = dvr ? early_termination_threshold(tf, settings) : 0.0;
+    const bool iso = settings.mode == scene::Mode::iso;
+    early_termination_ = dvr || iso ? early_termination_threshold(tf, settings) : 0.0;
     max_emission_ = max_emission(tf);
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
 
     volume_ = upload_volume(context, volume);
+    gpu_layout::IsoParams iso_params{};
+    for (std::size_t i = 0; i < settings.isosurfaces.size(); ++i) {
+        const scene::IsoSurface& surface = settings.isosurfaces[i];
+        const double texel = (surface.value - volume_.value_offset) / volume_.value_scale;
+        iso_params.surface[i] = glm::vec4(float(texel), float(surface.opacity), float(surface.value), 0.0f);
+        const glm::dvec3 color = surface.color ? *surface.color : glm::dvec3(evaluate_transfer_function(tf, surface.value));
+        iso_params.color[i] = glm::vec4(glm::vec3(color), 0.0f);
+    }
+    iso_params.phong = glm::vec4(float(settings.phong.ka), float(settings.phong.kd), float(settings.phong.ks),
+                                 float(settings.phong.shininess));
+    iso_params.grid = glm::vec4(glm::vec3(1.0 / volume.spacing), 0.0f);
+    iso_params.dims = glm::ivec4(int(volume.dims[0]), int(volume.dims[1]), int(volume.dims[2]), 0);
+    iso_params_ = gpu::Buffer(context, sizeof iso_params, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    std::memcpy(iso_params_.mapped(), &iso_params, sizeof iso_params);
 
-    const std::array<VkDescriptorType, 5> bindings = {
+    const std::array<VkDescriptorType, 7> bindings = {
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
         VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,  // VC_BINDING_VOLUME
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_TF_TABLE
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_OUTPUT
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_AOV
+        VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_ISO
+        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_AOV_NORMAL
     };
     static_assert(VC_BINDING_PARAMS == 0 && VC_BINDING_VOLUME == 1 && VC_BINDING_TF_TABLE == 2 &&
-                  VC_BINDING_OUTPUT == 3 && VC_BINDING_AOV == 4);
+                  VC_BINDING_OUTPUT == 3 && VC_BINDING_AOV == 4 && VC_BINDING_ISO == 5 &&
+                  VC_BINDING_AOV_NORMAL == 6);
     std::vector<gpu::SpecializationConstant> constants = {
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
         {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
@@ -106,6 +134,13 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u});
         constants.push_back({VC_SPEC_AOV_DEPTH, settings.aovs.depth ? 1u : 0u});
         constants.push_back({VC_SPEC_AOV_TRANSMITTANCE, settings.aovs.transmittance ? 1u : 0u});
+    } else if (iso) {
+        constants.push_back({VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u});
+        constants.push_back({VC_SPEC_ISO_COUNT, std::uint32_t(settings.isosurfaces.size())});
+        constants.push_back({VC_SPEC_PHONG, settings.shading == scene::Shading::phong ? 1u : 0u});
+        constants.push_back({VC_SPEC_AOV_DEPTH, settings.aovs.depth ? 1u : 0u});
+        constants.push_back({VC_SPEC_AOV_VALUE, settings.aovs.value ? 1u : 0u});
+        constants.push_back({VC_SPEC_AOV_NORMAL, settings.aovs.normal ? 1u : 0u});
     } else {
         constants.push_back({VC_SPEC_AOV_VALUE, settings.aovs.value ? 1u : 0u});
         const std::uint32_t mode = settings.mode == scene::Mode::mip     ? VC_PROJECTION_MAXIMUM
@@ -114,8 +149,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_PROJECTION_MODE, mode});
         constants.push_back({VC_SPEC_VALUE_RANGE, settings.value_range ? 1u : 0u});
     }
-    pipeline_ = std::make_unique<gpu::ComputePipeline>(context, dvr ? shaders::dvr : shaders::projection, bindings,
-                                                       constants, 2);
+    pipeline_ = std::make_unique<gpu::ComputePipeline>(
+        context, dvr ? shaders::dvr : iso ? shaders::iso : shaders::projection, bindings, constants, 2);
 
     frame_pass_.step_world = step_world_;
     frame_pass_.grid = {1, 0, settings.width, settings.height};
@@ -136,7 +171,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     // Warm-up: a 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one.
     context_.submit_and_wait([&](VkCommandBuffer cmd) {
-        for (const gpu::Image* image : {&frame_pass_.output, &probe_pass_.output, &frame_pass_.aov, &probe_pass_.aov}) {
+        for (const gpu::Image* image : {&frame_pass_.output, &probe_pass_.output, &frame_pass_.aov, &probe_pass_.aov,
+                                        &frame_pass_.normal, &probe_pass_.normal}) {
             VkImageMemoryBarrier to_general{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
             to_general.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
             to_general.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
@@ -169,20 +205,27 @@ void Renderer::init_pass(Pass& pass, const scene::TransferFunction& tf, std::uin
     pass.params = gpu::Buffer(context_, sizeof(gpu_layout::MarchParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     pass.readback = gpu::Buffer(context_, VkDeviceSize(pass.grid.width) * pass.grid.height * sizeof(glm::vec4),
                                 VK_BUFFER_USAGE_TRANSFER_DST_BIT);
-    const bool aovs = settings_.aovs.any();
-    gpu::ImageDesc aov_desc = out_desc;
-    aov_desc.width = aovs ? pass.grid.width : 1;
-    aov_desc.height = aovs ? pass.grid.height : 1;
-    pass.aov = gpu::Image(context_, aov_desc, false);
-    if (aovs)
-        pass.aov_readback = gpu::Buffer(context_, VkDeviceSize(aov_desc.width) * aov_desc.height * sizeof(glm::vec4),
-                                        VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    // AOV images are full size only when asked for; otherwise 1x1 placeholders the kernel never writes.
+    auto aov_image = [&](bool wanted, gpu::Image& image, gpu::Buffer& readback) {
+        gpu::ImageDesc desc = out_desc;
+        desc.width = wanted ? pass.grid.width : 1;
+        desc.height = wanted ? pass.grid.height : 1;
+        image = gpu::Image(context_, desc, false);
+        if (wanted)
+            readback = gpu::Buffer(context_, VkDeviceSize(desc.width) * desc.height * sizeof(glm::vec4),
+                                   VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    };
+    const auto& aovs = settings_.aovs;
+    aov_image(aovs.depth || aovs.transmittance || aovs.value, pass.aov, pass.aov_readback);
+    aov_image(aovs.normal, pass.normal, pass.normal_readback);
 
     pipeline_->bind_buffer(VC_BINDING_PARAMS, pass.params, set);
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
     pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer, set);
     pipeline_->bind_storage_image(VC_BINDING_OUTPUT, pass.output, set);
     pipeline_->bind_storage_image(VC_BINDING_AOV, pass.aov, set);
+    pipeline_->bind_buffer(VC_BINDING_ISO, iso_params_, set);
+    pipeline_->bind_storage_image(VC_BINDING_AOV_NORMAL, pass.normal, set);
 }
 
 Renderer::~Renderer() {
@@ -218,7 +261,9 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
 void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) const {
     // The images this pass writes and reads back: the colour, and the AOVs when the scene asks for any.
     std::vector<std::pair<const gpu::Image*, const gpu::Buffer*>> targets = {{&pass.output, &pass.readback}};
-    if (settings_.aovs.any()) targets.push_back({&pass.aov, &pass.aov_readback});
+    const auto& aovs = settings_.aovs;
+    if (aovs.depth || aovs.transmittance || aovs.value) targets.push_back({&pass.aov, &pass.aov_readback});
+    if (aovs.normal) targets.push_back({&pass.normal, &pass.normal_readback});
 
     std::vector<VkImageMemoryBarrier> barriers;
     for (const auto& [image, readback] : targets) {
@@ -285,7 +330,7 @@ Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEs
     frame.height = settings_.height;
     frame.rgba.resize(std::size_t(frame.width) * frame.height);
     std::memcpy(frame.rgba.data(), frame_pass_.readback.mapped(), frame.rgba.size() * sizeof(glm::vec4));
-    if (settings_.aovs.any()) {
+    if (settings_.aovs.depth || settings_.aovs.transmittance || settings_.aovs.value) {
         const auto* aov = reinterpret_cast<const glm::vec4*>(frame_pass_.aov_readback.mapped());
         auto plane = [&](const char* name, int channel) {
             std::vector<float>& out = frame.aovs[name];
@@ -295,6 +340,14 @@ Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEs
         if (settings_.aovs.depth) plane("Z", 0);
         if (settings_.aovs.transmittance) plane("T", 1);
         if (settings_.aovs.value) plane("value", 2);
+    }
+    if (settings_.aovs.normal) {
+        const auto* normal = reinterpret_cast<const glm::vec4*>(frame_pass_.normal_readback.mapped());
+        for (int c = 0; c < 3; ++c) {
+            std::vector<float>& out = frame.aovs[std::string("N.") + "XYZ"[c]];
+            out.resize(frame.rgba.size());
+            for (std::size_t i = 0; i < out.size(); ++i) out[i] = normal[i][c];
+        }
     }
     if (error) *error = estimate_error(frame);
 
@@ -314,7 +367,8 @@ Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEs
 ErrorEstimate Renderer::estimate_error(const Frame& frame) const {
     // Richardson: for a second-order march (dvr, average: midpoint rule), I_h - I_exact ~ (4/3) (I_h - I_{h/2}).
     // MIP and MinIP refine their extremum between samples; the difference itself is the estimate.
-    const double richardson = settings_.mode == scene::Mode::mip || settings_.mode == scene::Mode::minip ? 1.0 : 4.0 / 3.0;
+    // Iso hits are exact whatever the step: the difference only shows float rounding.
+    const double richardson = settings_.mode == scene::Mode::dvr || settings_.mode == scene::Mode::average ? 4.0 / 3.0 : 1.0;
     const auto* probe = reinterpret_cast<const glm::vec4*>(probe_pass_.readback.mapped());
     const PixelGrid& g = probe_pass_.grid;
     ErrorEstimate e;

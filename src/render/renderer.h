@@ -90,6 +90,8 @@ private:
         gpu::Buffer readback;
         gpu::Image aov;             // x = Z, y = T, z = value; 1x1 and never written without AOVs
         gpu::Buffer aov_readback;
+        gpu::Image normal;          // xyz = N (iso); 1x1 and never written without it
+        gpu::Buffer normal_readback;
         std::uint32_t set = 0;   // descriptor set of the pipeline
     };
     void init_pass(Pass& pass, const scene::TransferFunction& tf, std::uint32_t set);
@@ -104,6 +106,7 @@ private:
     double early_termination_ = 0.0;
     double max_emission_ = 0.0;
     GpuVolume volume_;
+    gpu::Buffer iso_params_;    // IsoParams (iso), a placeholder otherwise
     Pass frame_pass_;
     Pass probe_pass_;
     std::unique_ptr<gpu::ComputePipeline> pipeline_;

@@ -347,8 +347,10 @@ E choice(const Node& node, const std::array<Named<E>, N>& names, const char* wha
 // Adding a mode ("mip", "iso") is one line here plus its enum value in scene.h.
 constexpr std::array<Named<Aov>, 4> kAovs{
     {{"Z", Aov::depth}, {"N", Aov::normal}, {"value", Aov::value}, {"T", Aov::transmittance}}};
-constexpr std::array<Named<Mode>, 4> kModes{
-    {{"dvr", Mode::dvr}, {"mip", Mode::mip}, {"minip", Mode::minip}, {"average", Mode::average}}};
+constexpr std::array<Named<Mode>, 5> kModes{
+    {{"dvr", Mode::dvr}, {"mip", Mode::mip}, {"minip", Mode::minip}, {"average", Mode::average}, {"iso", Mode::iso}}};
+constexpr std::array<Named<Shading>, 2> kShadings{{{"none", Shading::none}, {"phong", Shading::phong}}};
+constexpr std::size_t kMaxIsosurfaces = 8;   // VC_MAX_ISOSURFACES in glsl/shared/layout.h
 
 constexpr std::array<Named<Procedural>, 3> kProcedurals{{
     {"sphere", Procedural::sphere}, {"blobs", Procedural::blobs}, {"marschner_lobb", Procedural::marschner_lobb}}};
@@ -578,7 +580,7 @@ RenderSettings read_render(ObjectReader render) {
     if (auto early = render.optional("early_termination")) {
         double value = early->number();
         if (!(value >= 0 && value < 1)) early->fail("early_termination must be in [0, 1) (got " + format_number(value) + ")");
-        if (out.mode == Mode::mip || out.mode == Mode::minip || out.mode == Mode::average)
+        if (out.mode == Mode::mip || out.mode == Mode::minip || out.mode == Mode::average)  // iso may stop early
             early->fail("early_termination does not apply to this mode: mip, minip and average read the whole chord");
         out.early_termination = value;
     }
@@ -595,14 +597,14 @@ RenderSettings read_render(ObjectReader render) {
         for (std::size_t i = 0; i < aovs->value().size(); ++i) {
             const Node name = aovs->element(i);
             const Aov aov = choice(name, kAovs, "AOV");
-            const bool dvr = out.mode == Mode::dvr;
+            const bool dvr = out.mode == Mode::dvr, iso = out.mode == Mode::iso;
             bool* flag = nullptr;
             const char* needs = "";
             switch (aov) {
-                case Aov::depth: flag = &out.aovs.depth; needs = dvr ? "" : "mode dvr (or iso)"; break;
+                case Aov::depth: flag = &out.aovs.depth; needs = dvr || iso ? "" : "mode dvr or iso"; break;
                 case Aov::transmittance: flag = &out.aovs.transmittance; needs = dvr ? "" : "mode dvr"; break;
-                case Aov::value: flag = &out.aovs.value; needs = dvr ? "mode mip, minip or average (or iso)" : ""; break;
-                case Aov::normal: flag = &out.aovs.normal; needs = "mode iso"; break;
+                case Aov::value: flag = &out.aovs.value; needs = dvr ? "mode mip, minip, average or iso" : ""; break;
+                case Aov::normal: flag = &out.aovs.normal; needs = iso ? "" : "mode iso"; break;
             }
             if (*needs) name.fail("AOV " + in_quotes(name.value().get<std::string>()) + " needs " + needs);
             if (*flag) name.fail("AOV " + in_quotes(name.value().get<std::string>()) + " is listed twice");
@@ -614,6 +616,38 @@ RenderSettings read_render(ObjectReader render) {
         if (!(value > 0 && value <= 1)) depth_opacity->fail("depth_opacity must be in (0, 1] (got " + format_number(value) + ")");
         if (!out.aovs.depth || out.mode != Mode::dvr) depth_opacity->fail("depth_opacity applies to the Z AOV of mode dvr");
         out.depth_opacity = value;
+    }
+    if (out.mode == Mode::iso) {
+        Node list = render.required("isosurfaces", "mode iso needs at least one isosurface");
+        if (!list.value().is_array() || list.value().empty() || list.value().size() > kMaxIsosurfaces)
+            list.fail("expected an array of 1 to " + std::to_string(kMaxIsosurfaces) + " isosurfaces");
+        for (std::size_t i = 0; i < list.value().size(); ++i) {
+            ObjectReader surface(list.element(i), {"value", "color", "opacity"});
+            IsoSurface iso;
+            iso.value = surface.required("value").number_in(-kMaxDataValue, kMaxDataValue, "value");
+            if (auto color = surface.optional("color")) {
+                color->array(3, "numbers [r, g, b]");
+                glm::dvec3 rgb;
+                for (std::size_t c = 0; c < 3; ++c) rgb[int(c)] = color->element(c).number_in(0, kMaxRadiance, "channel");
+                iso.color = rgb;
+            }
+            if (auto opacity = surface.optional("opacity")) iso.opacity = opacity->number_in(0, 1, "opacity");
+            surface.finish();
+            out.isosurfaces.push_back(iso);
+        }
+        if (auto shading = render.optional("shading")) out.shading = choice(*shading, kShadings, "shading");
+        if (auto phong = render.optional("phong")) {
+            if (out.shading != Shading::phong) phong->fail("phong applies to \"shading\": \"phong\" only");
+            ObjectReader terms(*phong, {"ka", "kd", "ks", "shininess"});
+            if (auto v = terms.optional("ka")) out.phong.ka = v->number_in(0, kMaxRadiance, "ka");
+            if (auto v = terms.optional("kd")) out.phong.kd = v->number_in(0, kMaxRadiance, "kd");
+            if (auto v = terms.optional("ks")) out.phong.ks = v->number_in(0, kMaxRadiance, "ks");
+            if (auto v = terms.optional("shininess")) out.phong.shininess = v->number_in(0, 1e4, "shininess");
+            terms.finish();
+        }
+    } else {
+        for (const char* key : {"isosurfaces", "shading", "phong"})
+            render.reject(key, std::string(key) + " applies to mode \"iso\" only");
     }
     render.finish();
     return out;
@@ -658,7 +692,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     scene.transfer_function = read_transfer_function(ObjectReader(root.required("transfer_function"), {"points", "opacity_unit"}));
     scene.camera = read_camera(ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
     if (auto render = root.optional("render")) {
-        scene.render = read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range", "aovs", "depth_opacity"}));
+        scene.render = read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range", "aovs", "depth_opacity", "isosurfaces", "shading", "phong"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     root.finish();

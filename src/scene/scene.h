@@ -52,8 +52,21 @@ struct Camera {
     double ortho_height = 1.0;      // orthographic, world units
 };
 
-// dvr: emission-absorption; mip / minip: the maximum / minimum value along the chord; average: its mean.
-enum class Mode : std::uint8_t { dvr, mip, minip, average };
+// dvr: emission-absorption; mip / minip: the maximum / minimum value along the chord; average: its mean;
+// iso: isosurfaces.
+enum class Mode : std::uint8_t { dvr, mip, minip, average, iso };
+
+struct IsoSurface {
+    double value = 0.0;                 // data units
+    std::optional<glm::dvec3> color;    // default: the TF's rgb at the isovalue
+    double opacity = 1.0;
+};
+
+enum class Shading : std::uint8_t { none, phong };
+
+struct Phong {   // two-sided Blinn-Phong with a headlight: c = color (ka + kd |n.l|) + ks |n.h|^shininess
+    double ka = 0.2, kd = 0.7, ks = 0.3, shininess = 32.0;
+};
 
 // Extra float channels of the EXR (render.aovs); each is computed only when asked for.
 enum class Aov : std::uint8_t { depth, normal, value, transmittance };   // "Z", "N", "value", "T"
@@ -75,6 +88,9 @@ struct RenderSettings {
     std::optional<double> early_termination;     // transmittance below which a ray stops; 0 = off
     std::optional<glm::dvec2> value_range;       // average only: values outside [lo, hi] do not count
     AovSet aovs;
+    std::vector<IsoSurface> isosurfaces;         // iso: 1 to 8, in any order
+    Shading shading = Shading::phong;            // iso
+    Phong phong;                                 // iso with phong shading
     double depth_opacity = 0.5;                  // dvr with Z: the accumulated opacity that defines depth
 };
 
