@@ -28,11 +28,9 @@ layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_im
 layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 layout(binding = VC_BINDING_AOV_NORMAL, rgba32f) uniform writeonly image2D normal_image;
 
+#include "lib/cells.glsl"
+
 const int kBisections = 24;   // a cell piece / 2^24: ~6e-8 voxel
-
-float corner(ivec3 c) { return texelFetch(volume_texture, clamp(c, ivec3(0), iso.dims.xyz - 1), 0).r; }
-
-float cubic(vec4 c, float s) { return fma(fma(fma(c.w, s, c.z), s, c.y), s, c.x); }
 
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
@@ -47,82 +45,55 @@ void main() {
 
     float t0, t1;
     if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1)) {
-        // Voxel-centre grid: voxel (i, j, k) sits at g = (i, j, k).
-        vec3 g0 = (ray.origin - p.box_min.xyz) * iso.grid.xyz - 0.5;
-        vec3 gd = ray.dir * iso.grid.xyz;
-        ivec3 cell = clamp(ivec3(floor(g0 + (t0 + 1e-6 * (t1 - t0)) * gd)), ivec3(-1), iso.dims.xyz - 1);
-        ivec3 step_dir = ivec3(sign(gd));
-        vec3 t_next, t_delta;
-        for (int a = 0; a < 3; ++a) {
-            if (gd[a] == 0.0) {
-                t_next[a] = uintBitsToFloat(0x7f800000u);
-                t_delta[a] = t_next[a];
-            } else {
-                t_next[a] = (float(cell[a] + (gd[a] > 0.0 ? 1 : 0)) - g0[a]) / gd[a];
-                t_delta[a] = abs(1.0 / gd[a]);
-            }
-        }
+        CellWalk walk = cell_walk_start(ray.origin, ray.dir, p.box_min.xyz, t0, t1);
         bool inside[VC_MAX_ISOSURFACES];
         bool started = false;
         bool done = false;
         float t_in = t0;
         int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
         for (int n = 0; n < max_cells && !done && t_in < t1; ++n) {
-            float t_out = min(min(t_next.x, t_next.y), min(t_next.z, t1));
+            float t_out = cell_exit(walk, t1);
             float L = max(t_out - t_in, 0.0);
-            float v000 = corner(cell), v100 = corner(cell + ivec3(1, 0, 0));
-            float v010 = corner(cell + ivec3(0, 1, 0)), v110 = corner(cell + ivec3(1, 1, 0));
-            float v001 = corner(cell + ivec3(0, 0, 1)), v101 = corner(cell + ivec3(1, 0, 1));
-            float v011 = corner(cell + ivec3(0, 1, 1)), v111 = corner(cell + ivec3(1, 1, 1));
-            // Local position in the cell: x(s) = a + s d, s in [0, L]. Interpolate along x (linear in s),
-            // then y (quadratic), then z (cubic).
-            vec3 a = g0 + t_in * gd - vec3(cell);
-            vec3 d = gd;
-            vec2 e00 = vec2(mix(v000, v100, a.x), (v100 - v000) * d.x);
-            vec2 e10 = vec2(mix(v010, v110, a.x), (v110 - v010) * d.x);
-            vec2 e01 = vec2(mix(v001, v101, a.x), (v101 - v001) * d.x);
-            vec2 e11 = vec2(mix(v011, v111, a.x), (v111 - v011) * d.x);
-            vec2 p0 = e10 - e00, p1 = e11 - e01;
-            vec3 g_0 = vec3(e00.x + p0.x * a.y, e00.y + p0.x * d.y + p0.y * a.y, p0.y * d.y);
-            vec3 g_1 = vec3(e01.x + p1.x * a.y, e01.y + p1.x * d.y + p1.y * a.y, p1.y * d.y);
-            vec3 D = g_1 - g_0;
-            vec4 f = vec4(g_0.x + D.x * a.z, g_0.y + D.y * a.z + D.x * d.z, g_0.z + D.z * a.z + D.y * d.z, D.z * d.z);
+            Corners k = cell_corners(walk.cell);
+            vec3 a = walk.g0 + t_in * walk.gd - vec3(walk.cell);
+            vec3 d = walk.gd;
+            vec4 f = cell_cubic(k, a, d);
             if (!started) {
                 for (int s = 0; s < ISO_COUNT; ++s) inside[s] = f.x >= iso.surface[s].x;
                 started = true;
             }
-            // Monotone pieces: cut [0, L] at the roots of f' = 3 f.w s^2 + 2 f.z s + f.y.
-            float cut0 = L, cut1 = L;
-            float qa = 3.0 * f.w, qb = 2.0 * f.z, qc = f.y;
-            if (abs(qa) > 1e-12 * (abs(qb) + abs(qc))) {
-                float disc = qb * qb - 4.0 * qa * qc;
-                if (disc > 0.0) {
-                    float root = sqrt(disc);
-                    float r0 = (-qb - root) / (2.0 * qa), r1 = (-qb + root) / (2.0 * qa);
-                    cut0 = clamp(min(r0, r1), 0.0, L);
-                    cut1 = clamp(max(r0, r1), 0.0, L);
-                }
-            } else if (qb != 0.0) {
-                cut0 = clamp(-qc / qb, 0.0, L);
+            // The trilinear field stays within its corners' range: a cell wholly on the side the ray is
+            // already on cannot be crossed, so most cells end here.
+            float lowest = min(min(min(k.v000, k.v100), min(k.v010, k.v110)), min(min(k.v001, k.v101), min(k.v011, k.v111)));
+            float highest = max(max(max(k.v000, k.v100), max(k.v010, k.v110)), max(max(k.v001, k.v101), max(k.v011, k.v111)));
+            bool crossable = false;
+            for (int s = 0; s < ISO_COUNT; ++s)
+                crossable = crossable || (inside[s] ? lowest < iso.surface[s].x : highest >= iso.surface[s].x);
+            if (!crossable) {
+                cell_advance(walk);
+                t_in = t_out;
+                continue;
             }
-            float piece_end[3] = float[3](cut0, cut1, L);
+            // Monotone pieces: cut [0, L] at the turns of the cubic.
+            vec2 turns = cubic_turns(f, L);
+            float piece_end[3] = float[3](turns.x, turns.y, L);
             float piece_start = 0.0;
-            for (int k = 0; k < 3 && !done; ++k) {
-                float r = piece_end[k];
-                if (r <= piece_start && k < 2) continue;
+            for (int piece = 0; piece < 3 && !done; ++piece) {
+                float r = piece_end[piece];
+                if (r <= piece_start && piece < 2) continue;
                 // Crossings in (piece_start, r], one per surface at most (the piece is monotone), taken in
                 // ray order by repeatedly choosing the nearest.
                 float hit_s[VC_MAX_ISOSURFACES];
                 bool pending[VC_MAX_ISOSURFACES];
                 for (int s = 0; s < ISO_COUNT; ++s) {
-                    bool side = cubic(f, r) >= iso.surface[s].x;
+                    bool side = cubic_at(f, r) >= iso.surface[s].x;
                     pending[s] = side != inside[s];
                     hit_s[s] = r;
                     if (pending[s]) {
                         float lo = piece_start, hi = r;
                         for (int b = 0; b < kBisections; ++b) {
                             float mid = 0.5 * (lo + hi);
-                            if ((cubic(f, mid) >= iso.surface[s].x) == side) hi = mid; else lo = mid;
+                            if ((cubic_at(f, mid) >= iso.surface[s].x) == side) hi = mid; else lo = mid;
                         }
                         hit_s[s] = hi;
                         inside[s] = side;
@@ -137,9 +108,9 @@ void main() {
                     // Normal: the gradient of the trilinear field at the hit, facing the ray origin.
                     vec3 x = clamp(a + hit_s[best] * d, 0.0, 1.0);
                     vec3 grad = vec3(
-                        mix(mix(v100 - v000, v110 - v010, x.y), mix(v101 - v001, v111 - v011, x.y), x.z),
-                        mix(mix(v010 - v000, v110 - v100, x.x), mix(v011 - v001, v111 - v101, x.x), x.z),
-                        mix(mix(v001 - v000, v101 - v100, x.x), mix(v011 - v010, v111 - v110, x.x), x.y)) *
+                        mix(mix(k.v100 - k.v000, k.v110 - k.v010, x.y), mix(k.v101 - k.v001, k.v111 - k.v011, x.y), x.z),
+                        mix(mix(k.v010 - k.v000, k.v110 - k.v100, x.x), mix(k.v011 - k.v001, k.v111 - k.v101, x.x), x.z),
+                        mix(mix(k.v001 - k.v000, k.v101 - k.v100, x.x), mix(k.v011 - k.v010, k.v111 - k.v110, x.x), x.y)) *
                         iso.grid.xyz;
                     float len = length(grad);
                     vec3 n = len > 1e-20 ? grad / len : -ray.dir;
@@ -161,14 +132,7 @@ void main() {
                 }
                 piece_start = max(piece_start, r);
             }
-            // Next cell: across the nearest of the three planes.
-            if (t_next.x <= t_next.y && t_next.x <= t_next.z) {
-                cell.x += step_dir.x; t_next.x += t_delta.x;
-            } else if (t_next.y <= t_next.z) {
-                cell.y += step_dir.y; t_next.y += t_delta.y;
-            } else {
-                cell.z += step_dir.z; t_next.z += t_delta.z;
-            }
+            cell_advance(walk);
             t_in = t_out;
         }
     }

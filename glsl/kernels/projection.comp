@@ -2,10 +2,8 @@
 // Projections of the reconstructed value along each pixel's chord through the box: its maximum (MIP),
 // minimum (MinIP) or mean (average, a radiograph), mapped through the TF: rgb * a premultiplied, alpha a,
 // the background composited under. These read the whole chord: no early termination.
-//   maximum / minimum: samples at every step boundary (so an axis-aligned ray through voxel centres
-//     meets every centre when the step divides the spacing); each local extremum is judged by its
-//     parabola, and a golden-section refinement around the most promising one finds the extremum
-//     between samples.
+//   maximum / minimum: exact, whatever the step: the ray walks the cells between voxel centres, where
+//     the trilinear field is a cubic, and takes each cubic's extremum over its segment (ends and turns).
 //   average: trapezoid rule for the integral of the value over the chord, divided by its length; with
 //     a value range, only the parts of each step whose (linearly interpolated) value lies inside count,
 //     in both.
@@ -26,19 +24,10 @@ layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_ta
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
 layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
+layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };   // grid and dims for the cell walk
 
-// Golden-section refinement: 14 rounds shrink the bracket to 0.618^14 = 1.2e-3 of its width.
-const int kRefineRounds = 14;
-const float kGolden = 0.6180340;
+#include "lib/cells.glsl"
 
-vec3 tc_origin;
-vec3 tc_dir;
-
-// The value at ray parameter t, signed so that larger is better (minimum: negated), in texel units.
-float score(float t) {
-    float texel = textureLod(volume_texture, tc_origin + t * tc_dir, 0.0).r;
-    return PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -texel : texel;
-}
 
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
@@ -50,8 +39,8 @@ void main() {
     bool seen = box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1);
     float texel = 0.0;
     if (seen) {
-        tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
-        tc_dir = ray.dir * p.inv_extent.xyz;
+        vec3 tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
+        vec3 tc_dir = ray.dir * p.inv_extent.xyz;
         float h = p.march.x;
         float chord = t1 - t0;
         uint steps = uint(ceil(chord * p.march.w));
@@ -88,44 +77,24 @@ void main() {
             // Back to texel units, which the TF lookup below expects.
             texel = seen ? (sum / length - p.classify.w) / p.classify.z : 0.0;
         } else {
-            // Every local maximum of the samples is judged by the peak of the parabola through it and
-            // its neighbours, so a narrow peak between two samples is not lost to a broad one that
-            // happens to be sampled higher; the most promising one is then refined.
-            float best = score(t0), t_best = t0, promise = best;
-            float s_prev2 = best, s_prev = best;
-            for (uint i = 1u; i <= steps; ++i) {
-                float t = min(t0 + float(i) * h, t1);
-                float s = score(t);
-                if (s > best) best = s;
-                float curvature = 2.0 * s_prev - s_prev2 - s;
-                float peak = s_prev + (s - s_prev2) * (s - s_prev2) / (8.0 * max(curvature, 1e-12));
-                float candidate = (i >= 2u && s_prev >= s_prev2 && s_prev >= s) ? peak : s_prev;
-                if (candidate > promise) {
-                    promise = candidate;
-                    t_best = t0 + float(i - 1u) * h;
-                }
-                if (s > promise) {
-                    promise = s;
-                    t_best = t;
-                }
-                s_prev2 = s_prev;
-                s_prev = s;
+            // Exact: walk the cells; in each, the field along the ray is a cubic whose extremum over the
+            // segment lies at an end or at one of its turns.
+            CellWalk walk = cell_walk_start(ray.origin, ray.dir, p.box_min.xyz, t0, t1);
+            float sign_ = PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -1.0 : 1.0;
+            float best = -uintBitsToFloat(0x7f800000u);
+            float t_in = t0;
+            int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
+            for (int n = 0; n < max_cells; ++n) {
+                float t_out = cell_exit(walk, t1);
+                float L = max(t_out - t_in, 0.0);
+                vec4 f = sign_ * cell_cubic(cell_corners(walk.cell), walk.g0 + t_in * walk.gd - vec3(walk.cell), walk.gd);
+                vec2 turns = cubic_turns(f, L);
+                best = max(best, max(max(f.x, cubic_at(f, L)), max(cubic_at(f, turns.x), cubic_at(f, turns.y))));
+                if (t_out >= t1) break;
+                cell_advance(walk);
+                t_in = t_out;
             }
-            // The extremum lies within a step of the most promising sample; narrow [a, b] around it.
-            float a = max(t_best - h, t0), b = min(t_best + h, t1);
-            float c = b - kGolden * (b - a), d = a + kGolden * (b - a);
-            float sc = score(c), sd = score(d);
-            for (int r = 0; r < kRefineRounds; ++r) {
-                if (sc > sd) {
-                    b = d; d = c; sd = sc;
-                    c = b - kGolden * (b - a); sc = score(c);
-                } else {
-                    a = c; c = d; sc = sd;
-                    d = a + kGolden * (b - a); sd = score(d);
-                }
-            }
-            best = max(best, max(sc, sd));
-            texel = PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -best : best;
+            texel = sign_ * best;
         }
     }
     if (seen) {

@@ -1,5 +1,6 @@
 // MIP, MinIP and average on the GPU against closed forms.
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 
@@ -212,6 +213,8 @@ ValueError value_error(const volume::Volume& v, const scene::Camera& camera, con
         }
         const double e = std::abs(double(got[i]) - values[i]) / (v.max_value - v.min_value);
         over += e > 1e-3;
+        if (e > 1e-3 && std::getenv("VOLCAST_DEBUG_PIXELS"))
+            std::printf("pixel %zu (%zu, %zu): gpu %.6f ref %.6f\n", i, i % s.width, i / s.width, got[i], values[i]);
         worst = std::max(worst, e);
     }
     return {worst, double(over) / double(values.size())};
@@ -238,10 +241,14 @@ TEST_F(GpuTest, ObliqueProjectionsOfTheHeadMatchTheReference) {
                     "over 1e-3\n",
                     mode == scene::Mode::mip ? "mip" : mode == scene::Mode::minip ? "minip" : "average", e.worst,
                     100.0 * e.fraction_over);
-        // Sampled extrema miss a few kinks of the piecewise-cubic field (measured: mip 0.46% of pixels
-        // over 1e-3, worst 4.7e-3; average 0.49%, worst 3.0e-3). Without the parabola and refinement
-        // steps the worst is 1.2e-2.
-        EXPECT_LE(e.fraction_over, 0.01);
-        EXPECT_LE(e.worst, 6e-3);
+        if (mode == scene::Mode::average) {
+            // The trapezoid rule at step 0.5 (measured: 0.49% of pixels over 1e-3, worst 3.0e-3).
+            EXPECT_LE(e.fraction_over, 0.01);
+            EXPECT_LE(e.worst, 6e-3);
+        } else {
+            // Exact extrema of each cell's cubic (measured: worst 8e-6 for mip, 5e-6 for minip).
+            EXPECT_EQ(e.fraction_over, 0.0);
+            EXPECT_LE(e.worst, 1e-4);
+        }
     }
 }

@@ -1,0 +1,99 @@
+// Walking a ray through the cells between voxel centres, where the trilinear field is one cubic.
+// Voxel (i, j, k) sits at grid point (i, j, k); cell c spans [c, c + 1] per axis, from -1 (the clamp
+// margin before the first centre) to dims - 1 (the margin after the last). Corners outside the volume
+// clamp to its edge, which is exactly the contract's clamp-to-edge reconstruction.
+// Needs, declared before inclusion: IsoParams iso (grid, dims) and sampler3D volume_texture.
+#ifndef VOLCAST_CELLS_GLSL
+#define VOLCAST_CELLS_GLSL
+
+struct CellWalk {
+    ivec3 cell;
+    ivec3 step_dir;
+    vec3 t_next;    // ray parameter of the next plane crossing, per axis
+    vec3 g0, gd;    // the ray in grid coordinates: g(t) = g0 + t gd
+};
+
+// The crossing of the plane that ends the current cell along `axis`, computed afresh from the cell
+// index: accumulating t_delta drifts by ~1e-5 of t over hundreds of cells, enough to evaluate a cell's
+// cubic a hundredth of a voxel outside it, where it extrapolates past its corners.
+float plane_crossing(CellWalk w, int axis) {
+    return (float(w.cell[axis] + (w.gd[axis] > 0.0 ? 1 : 0)) - w.g0[axis]) / w.gd[axis];
+}
+
+CellWalk cell_walk_start(vec3 origin, vec3 dir, vec3 box_min, float t0, float t1) {
+    CellWalk w;
+    w.g0 = (origin - box_min) * iso.grid.xyz - 0.5;
+    w.gd = dir * iso.grid.xyz;
+    // The cell of a point just inside the chord, so an entry on a cell boundary starts in the right one.
+    w.cell = clamp(ivec3(floor(w.g0 + (t0 + 1e-6 * (t1 - t0)) * w.gd)), ivec3(-1), iso.dims.xyz - 1);
+    w.step_dir = ivec3(sign(w.gd));
+    for (int a = 0; a < 3; ++a) {
+        w.t_next[a] = w.gd[a] == 0.0 ? uintBitsToFloat(0x7f800000u) : plane_crossing(w, a);
+    }
+    return w;
+}
+
+float cell_exit(CellWalk w, float t1) { return min(min(w.t_next.x, w.t_next.y), min(w.t_next.z, t1)); }
+
+void cell_advance(inout CellWalk w) {
+    int axis = (w.t_next.x <= w.t_next.y && w.t_next.x <= w.t_next.z) ? 0 : (w.t_next.y <= w.t_next.z ? 1 : 2);
+    w.cell[axis] += w.step_dir[axis];
+    w.t_next[axis] = plane_crossing(w, axis);
+}
+
+float cell_corner(ivec3 c) { return texelFetch(volume_texture, clamp(c, ivec3(0), iso.dims.xyz - 1), 0).r; }
+
+struct Corners {
+    float v000, v100, v010, v110, v001, v101, v011, v111;
+};
+
+Corners cell_corners(ivec3 c) {
+    Corners k;
+    k.v000 = cell_corner(c);
+    k.v100 = cell_corner(c + ivec3(1, 0, 0));
+    k.v010 = cell_corner(c + ivec3(0, 1, 0));
+    k.v110 = cell_corner(c + ivec3(1, 1, 0));
+    k.v001 = cell_corner(c + ivec3(0, 0, 1));
+    k.v101 = cell_corner(c + ivec3(1, 0, 1));
+    k.v011 = cell_corner(c + ivec3(0, 1, 1));
+    k.v111 = cell_corner(c + ivec3(1, 1, 1));
+    return k;
+}
+
+// The trilinear field along x(s) = a + s d inside the cell, as c.x + c.y s + c.z s^2 + c.w s^3:
+// interpolate along x (linear in s), then y (quadratic), then z (cubic).
+vec4 cell_cubic(Corners k, vec3 a, vec3 d) {
+    vec2 e00 = vec2(mix(k.v000, k.v100, a.x), (k.v100 - k.v000) * d.x);
+    vec2 e10 = vec2(mix(k.v010, k.v110, a.x), (k.v110 - k.v010) * d.x);
+    vec2 e01 = vec2(mix(k.v001, k.v101, a.x), (k.v101 - k.v001) * d.x);
+    vec2 e11 = vec2(mix(k.v011, k.v111, a.x), (k.v111 - k.v011) * d.x);
+    vec2 p0 = e10 - e00, p1 = e11 - e01;
+    vec3 g_0 = vec3(e00.x + p0.x * a.y, e00.y + p0.x * d.y + p0.y * a.y, p0.y * d.y);
+    vec3 g_1 = vec3(e01.x + p1.x * a.y, e01.y + p1.x * d.y + p1.y * a.y, p1.y * d.y);
+    vec3 D = g_1 - g_0;
+    return vec4(g_0.x + D.x * a.z, g_0.y + D.y * a.z + D.x * d.z, g_0.z + D.z * a.z + D.y * d.z, D.z * d.z);
+}
+
+float cubic_at(vec4 c, float s) { return fma(fma(fma(c.w, s, c.z), s, c.y), s, c.x); }
+
+// The roots of the cubic's derivative clamped to [0, L], in order (L where there is none): the ends of
+// its monotone pieces.
+vec2 cubic_turns(vec4 f, float L) {
+    float cut0 = L, cut1 = L;
+    float qa = 3.0 * f.w, qb = 2.0 * f.z, qc = f.y;
+    if (qa != 0.0) {
+        float disc = qb * qb - 4.0 * qa * qc;
+        if (disc > 0.0) {
+            // The cancellation-free form: q = -(b + sign(b) sqrt(disc)) / 2, roots q / a and c / q.
+            float q = -0.5 * (qb + (qb >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
+            float r0 = q / qa, r1 = q != 0.0 ? qc / q : r0;
+            cut0 = clamp(min(r0, r1), 0.0, L);
+            cut1 = clamp(max(r0, r1), 0.0, L);
+        }
+    } else if (qb != 0.0) {
+        cut0 = clamp(-qc / qb, 0.0, L);
+    }
+    return vec2(cut0, cut1);
+}
+
+#endif
