@@ -2,7 +2,7 @@
 //   PlainMarch/blobs256  the yardstick: trilinear samples only, same rays and steps
 //   Dvr/blobs256         the DVR kernel on a 256^3 blobs volume, 512x512, step 0.5
 //   Dvr/head             the demo scene (Colin27 head), 512x512, step 0.5
-//   Mip|Minip|Average/head  the projection scenes of the head (scenes/head-*.json)
+//   Mip|Minip|Average|Iso/head  the other modes on the head (scenes/head-*.json)
 // Counters: ms per frame (GPU timestamps) and samples per second. Run: build/bench/volcast_bench
 #include <benchmark/benchmark.h>
 
@@ -121,4 +121,5 @@ BENCHMARK_CAPTURE(frame, head, "head.json")->Name("Dvr/head")->UseManualTime()->
 BENCHMARK_CAPTURE(frame, head_mip, "head-mip.json")->Name("Mip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_minip, "head-minip.json")->Name("Minip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_average, "head-average.json")->Name("Average/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_iso, "head-iso.json")->Name("Iso/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_MAIN();

@@ -371,3 +371,32 @@ TEST_F(Cli, APureStepTransferFunctionShowsItsUpperSide) {
     float centre_alpha = px[(8 * 16 + 8) * 4 + 3];
     EXPECT_EQ(centre_alpha, 1.0f) << "the centre ray's maximum is above the step";
 }
+
+TEST_F(Cli, IsoScenesRenderWithTheirAovsAndCheckTheirSettings) {
+    const std::string iso = R"("mode": "iso", "width": 16, "height": 16,
+        "isosurfaces": [{"value": 0.3, "opacity": 0.5}, {"value": 0.6, "color": [1, 0, 0]}],
+        "shading": "phong", "phong": {"ks": 0.5, "shininess": 16}, "aovs": ["Z", "N", "value"])";
+    ASSERT_EQ(run("render -q --vk-validation " + write("iso.json", scene(kBlobs, "out/iso.exr", iso)).string()).code, 0);
+    auto in = OIIO::ImageInput::open((dir_ / "out" / "iso.exr").string());
+    ASSERT_TRUE(in);
+    for (const char* channel : {"Z", "N.X", "N.Y", "N.Z", "value"})
+        EXPECT_GE(in->spec().channelindex(channel), 4) << channel;
+
+    expect_input_error(run("render " + write("none.json", scene(kBlobs, "out/n.exr", R"("mode": "iso")")).string()),
+                       {"/render", "isosurfaces"});
+    expect_input_error(run("render " + write("many.json", scene(kBlobs, "out/m.exr",
+                                             R"("mode": "iso", "isosurfaces": [)" + std::string(
+                                                 "{\"value\": 1},{\"value\": 1},{\"value\": 1},{\"value\": 1},"
+                                                 "{\"value\": 1},{\"value\": 1},{\"value\": 1},{\"value\": 1},"
+                                                 "{\"value\": 1}]"))).string()),
+                       {"/render/isosurfaces", "1 to 8"});
+    expect_input_error(run("render " + write("op.json", scene(kBlobs, "out/o.exr",
+                                             R"("mode": "iso", "isosurfaces": [{"value": 1, "opacity": 2}])")).string()),
+                       {"/render/isosurfaces/0/opacity"});
+    expect_input_error(run("render " + write("flat.json", scene(kBlobs, "out/f.exr",
+                                             R"("mode": "iso", "isosurfaces": [{"value": 1}], "shading": "none", "phong": {"ka": 1})")).string()),
+                       {"/render/phong"});
+    expect_input_error(run("render " + write("dvr.json", scene(kBlobs, "out/d.exr", R"("shading": "phong")")).string()),
+                       {"/render/shading", "iso"});
+    EXPECT_FALSE(fs::exists(dir_ / "out" / "n.exr"));
+}
