@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <stdexcept>
 #include <memory>
 #include <string>
 
@@ -61,6 +63,15 @@ inline ImageError compare(const Frame& a, const Frame& b) {
         }
     e.rmse = std::sqrt(sum / double(a.rgba.size() * 4));
     return e;
+}
+
+// The Colin27 MRI head the demo renders (Debian package mricron-data). Throws, failing the test with
+// what to install, when it is missing: these tests never pass silently without their data.
+inline volume::Volume colin27_head() {
+    const char* path = "/usr/share/mricron/templates/ch2.nii.gz";
+    if (!std::filesystem::exists(path))
+        throw std::runtime_error(std::string(path) + " is missing: install the Debian package mricron-data");
+    return volume::load_nifti(path);
 }
 
 inline volume::Volume constant_volume(std::array<std::int64_t, 3> dims, glm::dvec3 spacing, float value) {

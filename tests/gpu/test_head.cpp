@@ -8,13 +8,8 @@
 using namespace volcast;
 using volcast::testing::GpuTest;
 
-namespace {
-const char* kHead = "/usr/share/mricron/templates/ch2.nii.gz";
-}
-
 TEST_F(GpuTest, Colin27HeadMatchesReference) {
-    if (!std::filesystem::exists(kHead)) FAIL() << kHead << " is missing: install the Debian package mricron-data";
-    const auto volume = volume::load_nifti(kHead);
+    const auto volume = volcast::testing::colin27_head();
     scene::TransferFunction tf;   // the demo scene's transfer function (scenes/head.json)
     tf.points = {{0, {0, 0, 0}, 0},         {30, {0, 0, 0}, 0},           {50, {0.9, 0.6, 0.5}, 0.1},
                  {85, {0.9, 0.75, 0.65}, 0.15}, {110, {1.0, 0.95, 0.9}, 0.6}, {255, {1, 1, 1}, 0.95}};

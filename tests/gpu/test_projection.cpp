@@ -223,9 +223,7 @@ ValueError value_error(const volume::Volume& v, const scene::Camera& camera, con
 }  // namespace
 
 TEST_F(GpuTest, ObliqueProjectionsOfTheHeadMatchTheReference) {
-    const char* head = "/usr/share/mricron/templates/ch2.nii.gz";
-    if (!std::filesystem::exists(head)) FAIL() << head << " is missing: install the Debian package mricron-data";
-    const auto v = volume::load_nifti(head);
+    const auto v = volcast::testing::colin27_head();
     scene::Camera camera;
     camera.eye = {230, 470, 150};
     camera.fov_y_degrees = 36;
