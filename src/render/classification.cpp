@@ -81,10 +81,10 @@ double max_emission(const scene::TransferFunction& tf) {
     return m;
 }
 
-double early_termination_threshold(const scene::TransferFunction& tf, const scene::RenderSettings& settings) {
+double early_termination_threshold(double emission_bound, const scene::RenderSettings& settings) {
     if (settings.early_termination) return *settings.early_termination;
     const glm::dvec4& bg = settings.background;
-    const double bound = std::max({1.0, max_emission(tf), bg.r, bg.g, bg.b, bg.a});
+    const double bound = std::max({1.0, emission_bound, bg.r, bg.g, bg.b, bg.a});
     return 5e-4 / bound;
 }
 

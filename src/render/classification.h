@@ -41,7 +41,7 @@ TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t re
 double max_emission(const scene::TransferFunction& tf);
 
 // The early-termination threshold to use: the scene's if given, else one whose error stays below 5e-4
-// (the remainder after stopping is at most T * max(rgb, background)).
-double early_termination_threshold(const scene::TransferFunction& tf, const scene::RenderSettings& settings);
+// (the remainder after stopping is at most T * max(emission_bound, background)).
+double early_termination_threshold(double emission_bound, const scene::RenderSettings& settings);
 
 }  // namespace volcast::render

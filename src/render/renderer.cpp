@@ -65,11 +65,11 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
     const double longest_chord = glm::length(volume.extent());
     const double steps_per_ray = 2.0 * std::ceil(longest_chord / (settings.step * min_spacing)) + 2.0;
-    if (settings.mode == scene::Mode::iso) {
-        // The iso kernel walks cells, not steps: one iteration per cell a ray crosses.
+    if (settings.mode == scene::Mode::iso || settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip) {
+        // These walk cells, not steps: one iteration per cell a ray crosses.
         const double cells = double(volume.dims[0] + volume.dims[1] + volume.dims[2] + 3);
         if (!(cells <= double(kMaxStepsPerRay)))
-            throw InputError("/volume/dims: mode iso walks up to " + std::to_string(std::int64_t(cells)) +
+            throw InputError("/volume/dims: this mode walks up to " + std::to_string(std::int64_t(cells)) +
                              " cells per ray in this volume; a ray may take at most " +
                              std::to_string(kMaxStepsPerRay));
         return;
@@ -93,8 +93,19 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     check_feasible(volume, settings);
     const bool dvr = settings.mode == scene::Mode::dvr;
     const bool iso = settings.mode == scene::Mode::iso;
-    early_termination_ = dvr || iso ? early_termination_threshold(tf, settings) : 0.0;
     max_emission_ = max_emission(tf);
+    if (iso) {
+        // What one surface can send back: its colour under the brightest possible Phong term.
+        max_emission_ = 0.0;
+        for (const auto& surface : settings.isosurfaces) {
+            const glm::dvec3 c = surface.color ? *surface.color : glm::dvec3(evaluate_transfer_function(tf, surface.value));
+            const double brightest = std::max({c.r, c.g, c.b});
+            max_emission_ = std::max(max_emission_, settings.shading == scene::Shading::phong
+                                                        ? brightest * (settings.phong.ka + settings.phong.kd) + settings.phong.ks
+                                                        : brightest);
+        }
+    }
+    early_termination_ = dvr || iso ? early_termination_threshold(max_emission_, settings) : 0.0;
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
 
     volume_ = upload_volume(context, volume);

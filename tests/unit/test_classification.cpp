@@ -74,9 +74,9 @@ TEST(Classification, APureStepTableSwitchesAtTheStep) {
 TEST(Classification, DefaultEarlyTerminationBoundsTheError) {
     auto tf = ramp();
     scene::RenderSettings s;
-    const double eps = render::early_termination_threshold(tf, s);
+    const double eps = render::early_termination_threshold(render::max_emission(tf), s);
     EXPECT_LE(eps * 4.0, 1e-3);   // the remainder is at most eps * max rgb (4 here)
     EXPECT_GT(eps, 0.0);
     s.early_termination = 0.0;
-    EXPECT_EQ(render::early_termination_threshold(tf, s), 0.0);
+    EXPECT_EQ(render::early_termination_threshold(render::max_emission(tf), s), 0.0);
 }
