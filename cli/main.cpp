@@ -14,6 +14,7 @@
 #include "gpu/context.h"
 #include "render/renderer.h"
 #include "render/scene_volume.h"
+#include "scene/camera_path.h"
 #include "scene/parse.h"
 
 namespace {
@@ -49,7 +50,7 @@ int run_render(const std::string& scene_file, const volcast::batch::JobOptions& 
                   "termination)",
                   result.error.rms, result.error.max, result.error.early_termination);
     volcast::log::info(line);
-    std::printf("%s\n", result.image.string().c_str());   // where the image went, for scripts
+    for (const auto& image : result.images) std::printf("%s\n", image.string().c_str());   // for scripts
     return 0;
 }
 
@@ -71,6 +72,9 @@ int main(int argc, char** argv) {
     render->add_option("scene", scene_file, "Scene file (JSON)")->required();
     render->add_option("-o,--output", output_path, "Write here instead of the scene's output.path");
     render->add_option("--device", options.device_selector, "Device: index, name substring, cpu or gpu");
+    std::string frames_text, shard_text;
+    render->add_option("--frames", frames_text, "Frames A-B (inclusive) or A of the scene's animation");
+    render->add_option("--shard", shard_text, "Render only frames f with f mod N == K (K/N)");
     render->add_flag("--vk-validation", options.validation,
                      "Run under the Khronos validation layer; any message fails the render");
 
@@ -115,6 +119,8 @@ int main(int argc, char** argv) {
                                               "\" (use .exr or .png)");
                 options.output_override = output_path;
             }
+            if (render->count("--frames")) options.frames.range = volcast::parse_frame_range(frames_text);
+            if (render->count("--shard")) options.frames.shard = volcast::parse_frame_shard(shard_text);
             if (render->count("--device") && options.device_selector.empty())
                 throw volcast::InputError("--device: empty selector (use an index, a name substring, cpu or gpu)");
             return run_render(scene_file, options);
@@ -122,6 +128,7 @@ int main(int argc, char** argv) {
         if (*validate) {
             // Everything short of rendering: the scene, its volume, and what the kernels can do with them.
             const auto scene = volcast::scene::load_scene(validate_file);
+            volcast::scene::check_camera_path(scene);
             const auto volume = volcast::render::load_scene_volume(scene.volume);
             try {
                 volcast::render::check_feasible(volume, scene.render);

@@ -11,6 +11,7 @@
 #include "gpu/context.h"
 #include "output/image_writer.h"
 #include "render/scene_volume.h"
+#include "scene/camera_path.h"
 
 namespace volcast::batch {
 namespace {
@@ -59,6 +60,13 @@ std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume) 
 }
 
 JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
+    // What can be judged from the scene alone is judged before any loading.
+    scene::check_camera_path(scene);
+    const FramePattern pattern = FramePattern::parse(options.output_override ? options.output_override->string()
+                                                                             : scene.output.pattern);
+    const std::vector<std::int64_t> frames = select_frames(scene::frame_count(scene), options.frames);
+    check_unique_frame_names(pattern, frames);
+
     const volume::Volume volume = render::load_scene_volume(scene.volume);
     log::detail("volume " + volume.origin + ": " + std::to_string(volume.dims[0]) + "x" +
                 std::to_string(volume.dims[1]) + "x" + std::to_string(volume.dims[2]) + " " +
@@ -81,27 +89,39 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     JobResult result;
     result.device = device.name + " / " + device.driver;
     result.scene_hash = scene_hash(scene, volume);
-    Frame frame = renderer.render(scene.camera, &result.timing, &result.error);
-    result.samples = renderer.count_samples(scene.camera);
 
-    if (options.validation) {
-        const auto messages = context.validation_messages();
-        if (!messages.empty())
-            throw RuntimeError("Vulkan validation reported " + std::to_string(messages.size()) +
-                               " message(s); first: " + messages.front());
-    }
-
-    result.image = options.output_override ? *options.output_override : scene.output.path;
-    if (scene.render.aovs.any() && result.image.extension() != ".exr" && result.image.extension() != ".EXR")
-        log::warn(result.image.string() + ": AOVs are written to EXR only; this PNG gets the colour alone");
     output::WriteOptions write;
     write.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
-    write.metadata = {{"version", VOLCAST_VERSION},
-                      {"device", result.device},
-                      {"scene_hash", result.scene_hash},
-                      {"settings", settings_json(scene, renderer)},
-                      {"error_estimate", error_json(result.error)}};
-    output::write_image(frame, result.image, write);
+    for (std::size_t n = 0; n < frames.size(); ++n) {
+        const std::int64_t f = frames[n];
+        const scene::Camera camera = scene::camera_at(scene, f);
+        render::FrameTiming timing;
+        Frame frame = renderer.render(camera, &timing, &result.error);
+        result.timing.dispatch_ms += timing.dispatch_ms;
+        result.timing.total_ms += timing.total_ms;
+        result.samples += renderer.count_samples(camera);
+        if (options.validation) {
+            const auto messages = context.validation_messages();
+            if (!messages.empty())
+                throw RuntimeError("Vulkan validation reported " + std::to_string(messages.size()) +
+                                   " message(s); first: " + messages.front());
+        }
+        const std::filesystem::path image = pattern.name(f);
+        if (scene.render.aovs.any() && image.extension() != ".exr" && image.extension() != ".EXR" && n == 0)
+            log::warn(image.string() + ": AOVs are written to EXR only; PNG frames get the colour alone");
+        write.metadata = {{"version", VOLCAST_VERSION},
+                          {"device", result.device},
+                          {"scene_hash", result.scene_hash},
+                          {"frame", std::to_string(f)},
+                          {"settings", settings_json(scene, renderer)},
+                          {"error_estimate", error_json(result.error)}};
+        output::write_image(frame, image, write);
+        result.images.push_back(image);
+        result.image = image;
+        if (frames.size() > 1)
+            log::info("frame " + std::to_string(f) + " (" + std::to_string(n + 1) + "/" + std::to_string(frames.size()) +
+                      "): " + image.string());
+    }
     return result;
 }
 

@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "core/frame_pattern.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
 #include "volume/volume.h"
@@ -13,13 +15,15 @@
 namespace volcast::batch {
 
 struct JobOptions {
+    FrameSelection frames;                                // --frames, --shard
     std::string device_selector;
     bool validation = false;                              // Khronos validation; any message fails the job
     std::optional<std::filesystem::path> output_override; // --output
 };
 
 struct JobResult {
-    std::filesystem::path image;
+    std::vector<std::filesystem::path> images;           // one per frame rendered, in order
+    std::filesystem::path image;                          // the last of them
     std::string device;
     render::FrameTiming timing;
     render::ErrorEstimate error;
@@ -27,6 +31,8 @@ struct JobResult {
     std::string scene_hash;
 };
 
+// Renders the frames the options select (all of them by default), each to its file. The volume is
+// uploaded and the pipeline built once for the whole sequence.
 JobResult render_scene(const scene::Scene& scene, const JobOptions& options);
 
 // Hash of the canonical scene and the voxels it reads: equal hashes mean the same image.

@@ -22,6 +22,7 @@
 #include <glm/geometric.hpp>
 
 #include "core/error.h"
+#include "core/frame_pattern.h"
 #include "scene/json_document.h"
 
 namespace volcast::scene {
@@ -372,6 +373,7 @@ constexpr std::array<Named<PixelType>, 2> kPixelTypes{{{"half", PixelType::half}
 constexpr std::int64_t kMaxImageSize = 16384;
 // A step of more than a thousand voxels skips whole volumes; it is a typo, not a setting.
 constexpr double kMaxStep = 1e3;
+constexpr std::int64_t kMaxFrames = 1000000;
 
 // Bounds that keep what the float32 renderer computes finite (float32 reaches 3.4e38). Every value the
 // parser accepts must survive the conversion; beyond these a scene is a typo, not a setting.
@@ -657,7 +659,18 @@ OutputSpec read_output(ObjectReader output, const fs::path& base) {
     OutputSpec out;
     Node path = output.required("path");
     std::string name = path.nonempty_string();
-    out.path = resolve(base, name);
+    try {
+        (void)FramePattern::parse(name);
+    } catch (const InputError& e) {
+        path.fail(e.what());
+    }
+    // The pattern joins the scene folder (its % signs escaped) and the path as written.
+    std::string folder = fs::path(name).is_absolute() ? std::string() : base.string();
+    std::string escaped;
+    for (char c : folder) escaped += c == '%' ? std::string("%%") : std::string(1, c);
+    out.pattern = escaped.empty() ? fs::path(name).lexically_normal().string()
+                                  : (fs::path(escaped) / name).lexically_normal().string();
+    out.path = FramePattern::parse(out.pattern).name(0);
     std::string extension = lowercase(fs::path(name).extension().string());
     if (extension == ".exr") {
         out.format = ImageFormat::exr;
@@ -682,7 +695,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     Node root_node(document, "", document.root());
     if (!root_node.value().is_object()) root_node.fail("a scene must be a JSON object, got " + describe(root_node.value()));
     check_version(root_node);
-    ObjectReader root(root_node, {"version", "volume", "transfer_function", "camera", "render", "output"});
+    ObjectReader root(root_node, {"version", "volume", "transfer_function", "camera", "render", "output", "animation"});
     fs::path base = origin.parent_path();
 
     Scene scene;
@@ -695,6 +708,29 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
         scene.render = read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range", "aovs", "depth_opacity", "isosurfaces", "shading", "phong"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
+    if (auto animation = root.optional("animation")) {
+        ObjectReader reader(*animation, {"frames", "orbit"});
+        Animation out;
+        Node frames = reader.required("frames");
+        out.frames = frames.integer_in(1, kMaxFrames);
+        if (auto orbit = reader.optional("orbit")) {
+            ObjectReader o(*orbit, {"axis", "degrees"});
+            Orbit value;
+            if (auto axis = o.optional("axis")) {
+                value.axis = axis->vec3();
+                if (glm::length(value.axis) < 1e-12) axis->fail("axis must not be zero");
+            }
+            if (auto degrees = o.optional("degrees")) value.degrees = degrees->number_in(-1e6, 1e6, "degrees");
+            o.finish();
+            out.orbit = value;
+        }
+        reader.finish();
+        if (out.frames > 1 && !FramePattern::parse(scene.output.pattern).has_field())
+            Node(document, "/output/path", document.root().at("output").at("path")).fail(
+                "a sequence of " + std::to_string(out.frames) +
+                " frames needs a frame field in the output path, such as frame_%04d.exr");
+        scene.animation = out;
+    }
     root.finish();
     scene.canonical_json = document.root().dump();
     return scene;

@@ -98,9 +98,23 @@ enum class ImageFormat : std::uint8_t { exr, png };
 enum class PixelType : std::uint8_t { half, float32 };
 
 struct OutputSpec {
-    std::filesystem::path path;      // resolved against the scene file's folder
+    std::filesystem::path path;      // resolved against the scene file's folder (frame 0 of a sequence)
+    std::string pattern;             // the same as a frame pattern (core/frame_pattern.h): one %d field
+                                     // at most, the scene folder's own % signs escaped as %%
     ImageFormat format = ImageFormat::exr;   // follows the extension
     PixelType pixel_type = PixelType::half;  // EXR only
+};
+
+// A camera that orbits its target: frame f of n is turned by degrees * f / n about `axis` through the
+// target (eye and up alike), so a 360-degree orbit does not repeat its first frame.
+struct Orbit {
+    glm::dvec3 axis{0.0, 0.0, 1.0};
+    double degrees = 360.0;
+};
+
+struct Animation {
+    std::int64_t frames = 1;
+    std::optional<Orbit> orbit;
 };
 
 struct Scene {
@@ -111,6 +125,7 @@ struct Scene {
     Camera camera;
     RenderSettings render;
     OutputSpec output;
+    std::optional<Animation> animation;   // absent: a single frame, number 0
     std::string canonical_json;      // the parsed document, re-serialized: the basis of the scene hash
 };
 

@@ -400,3 +400,70 @@ TEST_F(Cli, IsoScenesRenderWithTheirAovsAndCheckTheirSettings) {
                        {"/render/shading", "iso"});
     EXPECT_FALSE(fs::exists(dir_ / "out" / "n.exr"));
 }
+
+namespace {
+
+std::vector<float> read_pixels(const fs::path& file) {
+    auto in = OIIO::ImageInput::open(file.string());
+    if (!in) return {};
+    const auto& spec = in->spec();
+    std::vector<float> px(std::size_t(spec.width) * spec.height * spec.nchannels);
+    in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data());
+    return px;
+}
+
+std::string orbit_scene(const std::string& path, int frames) {
+    return R"({"volume": {"procedural": "blobs", "dims": [24, 24, 24]},
+  "transfer_function": {"points": [[0, 0,0,0,0], [0.3, 0.2,0.4,1,0.1], [1, 1,0.8,0.5,0.8]], "opacity_unit": 4},
+  "camera": {"eye": [50, -60, 30], "target": [0, 0, 0]}, "render": {"width": 24, "height": 16},
+  "animation": {"frames": )" + std::to_string(frames) + R"(, "orbit": {"axis": [0, 0, 1], "degrees": 360}},
+  "output": {"path": ")" + path + R"("}})";
+}
+
+}  // namespace
+
+TEST_F(Cli, OrbitSequencesRenderEveryFrameAndShardsMatchOneRun) {
+    const auto file = write("orbit.json", orbit_scene("out/all/f_%03d.exr", 7));
+    const CliResult all = run("render -q " + file.string());
+    ASSERT_EQ(all.code, 0) << all.output;
+    for (int f = 0; f < 7; ++f) {
+        char name[32];
+        std::snprintf(name, sizeof name, "f_%03d.exr", f);
+        ASSERT_TRUE(fs::exists(dir_ / "out" / "all" / name)) << name;
+        EXPECT_NE(all.output.find(name), std::string::npos) << "each written frame is printed";
+    }
+    EXPECT_NE(read_pixels(dir_ / "out/all/f_000.exr"), read_pixels(dir_ / "out/all/f_001.exr")) << "the camera moves";
+
+    // Three shards into another folder: together exactly the frames of the single run, bit for bit.
+    const std::string sharded = (dir_ / "out" / "shard" / "f_%03d.exr").string();
+    for (int k = 0; k < 3; ++k)
+        ASSERT_EQ(run("render -q " + file.string() + " --shard " + std::to_string(k) + "/3 -o " + sharded).code, 0);
+    std::size_t count = 0;
+    for (const auto& entry : fs::directory_iterator(dir_ / "out" / "shard")) {
+        ++count;
+        EXPECT_EQ(read_pixels(entry.path()), read_pixels(dir_ / "out" / "all" / entry.path().filename())) << entry.path();
+    }
+    EXPECT_EQ(count, 7u);
+
+    const CliResult some = run("render -q " + file.string() + " --frames 2-3 -o " + (dir_ / "out/some/f_%03d.exr").string());
+    ASSERT_EQ(some.code, 0) << some.output;
+    EXPECT_TRUE(fs::exists(dir_ / "out/some/f_002.exr"));
+    EXPECT_TRUE(fs::exists(dir_ / "out/some/f_003.exr"));
+    EXPECT_FALSE(fs::exists(dir_ / "out/some/f_004.exr"));
+}
+
+TEST_F(Cli, SequencePatternsAndSelectionsAreChecked) {
+    expect_input_error(run("render " + write("s.json", orbit_scene("out/f_%s.exr", 3)).string()),
+                       {"/output/path", "%s"});
+    expect_input_error(run("render " + write("n.json", orbit_scene("out/f_%n.exr", 3)).string()), {"%n"});
+    expect_input_error(run("render " + write("two.json", orbit_scene("out/f_%d_%d.exr", 3)).string()),
+                       {"/output/path", "second frame field"});
+    expect_input_error(run("render " + write("still.json", orbit_scene("out/still.exr", 3)).string()),
+                       {"/output/path", "frame field"});
+    const auto ok = write("ok.json", orbit_scene("out/f_%d.exr", 3));
+    expect_input_error(run("render " + ok.string() + " --frames 2-9"), {"--frames 2-9"});
+    expect_input_error(run("render " + ok.string() + " --frames 3-1"), {"--frames"});
+    expect_input_error(run("render " + ok.string() + " --shard 3/3"), {"--shard"});
+    expect_input_error(run("render " + ok.string() + " -o " + (dir_ / "out" / "one.exr").string()), {"frames"});
+    EXPECT_TRUE(out_is_empty());
+}

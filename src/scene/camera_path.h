@@ -1,0 +1,18 @@
+#pragma once
+// The camera of each frame of a scene's animation. Pure geometry in double precision.
+#include <cstdint>
+
+#include "scene/scene.h"
+
+namespace volcast::scene {
+
+// Frame `frame` (0-based) of the scene; the scene's own camera when it has no animation.
+Camera camera_at(const Scene& scene, std::int64_t frame);
+
+// How many frames the scene has (1 without an animation).
+std::int64_t frame_count(const Scene& scene);
+
+// Throws InputError naming the first frame whose camera is degenerate (up parallel to the view).
+void check_camera_path(const Scene& scene);
+
+}  // namespace volcast::scene
