@@ -36,8 +36,9 @@ int run_devices(const std::string& selector) {
     return choice.chosen >= 0 ? 0 : kExitRuntime;
 }
 
-int run_render(const std::string& scene_file, const volcast::batch::JobOptions& options) {
-    const auto scene = volcast::scene::load_scene(scene_file);
+int run_render(const std::string& scene_file, const std::vector<volcast::scene::Override>& overrides,
+               const volcast::batch::JobOptions& options) {
+    const auto scene = volcast::scene::load_scene(scene_file, overrides);
     const auto result = volcast::batch::render_scene(scene, options);
     const double msamples = double(result.samples) * 1e-6;
     char line[256];
@@ -73,6 +74,10 @@ int main(int argc, char** argv) {
     render->add_option("-o,--output", output_path, "Write here instead of the scene's output.path");
     render->add_option("--device", options.device_selector, "Device: index, name substring, cpu or gpu");
     std::string frames_text, shard_text;
+    std::vector<std::string> set_texts;
+    std::string stats_path;
+    render->add_option("--stats", stats_path, "Write one JSON line per frame: frame, file, dispatch_ms, total_ms, samples, device");
+    render->add_option("--set", set_texts, "Override a scene value: PATH=VALUE, e.g. render.width=256")->take_all();
     render->add_option("--frames", frames_text, "Frames A-B (inclusive) or A of the scene's animation");
     render->add_option("--shard", shard_text, "Render only frames f with f mod N == K (K/N)");
     render->add_flag("--vk-validation", options.validation,
@@ -119,11 +124,17 @@ int main(int argc, char** argv) {
                                               "\" (use .exr or .png)");
                 options.output_override = output_path;
             }
+            if (render->count("--stats")) {
+                if (stats_path.empty()) throw volcast::InputError("--stats: empty path");
+                options.stats = stats_path;
+            }
             if (render->count("--frames")) options.frames.range = volcast::parse_frame_range(frames_text);
             if (render->count("--shard")) options.frames.shard = volcast::parse_frame_shard(shard_text);
             if (render->count("--device") && options.device_selector.empty())
                 throw volcast::InputError("--device: empty selector (use an index, a name substring, cpu or gpu)");
-            return run_render(scene_file, options);
+            std::vector<volcast::scene::Override> overrides;
+            for (const auto& text : set_texts) overrides.push_back(volcast::scene::parse_override(text));
+            return run_render(scene_file, overrides, options);
         }
         if (*validate) {
             // Everything short of rendering: the scene, its volume, and what the kernels can do with them.

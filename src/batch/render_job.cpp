@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <fstream>
 #include <memory>
 
 #include "core/error.h"
@@ -90,6 +91,11 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     result.device = device.name + " / " + device.driver;
     result.scene_hash = scene_hash(scene, volume);
 
+    std::ofstream stats;
+    if (options.stats) {
+        stats.open(*options.stats, std::ios::trunc);
+        if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
+    }
     output::WriteOptions write;
     write.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
     for (std::size_t n = 0; n < frames.size(); ++n) {
@@ -117,6 +123,16 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
                           {"error_estimate", error_json(result.error)}};
         output::write_image(frame, image, write);
         result.images.push_back(image);
+        if (options.stats) {
+            nlohmann::json line = {{"frame", f},
+                                   {"file", image.string()},
+                                   {"dispatch_ms", timing.dispatch_ms},
+                                   {"total_ms", timing.total_ms},
+                                   {"samples", renderer.count_samples(camera)},
+                                   {"device", result.device}};
+            stats << line.dump() << '\n' << std::flush;
+            if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
+        }
         result.image = image;
         if (frames.size() > 1)
             log::info("frame " + std::to_string(f) + " (" + std::to_string(n + 1) + "/" + std::to_string(frames.size()) +

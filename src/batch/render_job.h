@@ -19,6 +19,7 @@ struct JobOptions {
     std::string device_selector;
     bool validation = false;                              // Khronos validation; any message fails the job
     std::optional<std::filesystem::path> output_override; // --output
+    std::optional<std::filesystem::path> stats;           // --stats: one JSON line per frame
 };
 
 struct JobResult {

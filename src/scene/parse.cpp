@@ -738,7 +738,14 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
 
 }  // namespace
 
-Scene load_scene(const fs::path& file) {
+Override parse_override(std::string_view text) {
+    const std::size_t eq = text.find('=');
+    if (eq == std::string_view::npos || eq == 0)
+        throw InputError("--set " + std::string(text) + ": expected PATH=VALUE, e.g. --set render.width=256");
+    return {std::string(text.substr(0, eq)), std::string(text.substr(eq + 1))};
+}
+
+Scene load_scene(const fs::path& file, std::span<const Override> overrides) {
     const std::string name = file.string();
     // Only regular files: a FIFO or a device (/dev/zero) has no size to check and may never end.
     std::error_code ec;
@@ -762,11 +769,24 @@ Scene load_scene(const fs::path& file) {
         throw InputError(name + ": cannot read the scene file (read " + std::to_string(in.gcount()) + " of " +
                          std::to_string(size) + " bytes)");
     }
-    return parse_scene(text, file);
+    return parse_scene(text, file, overrides);
 }
 
-Scene parse_scene(std::string_view text, const fs::path& origin) {
-    return build_scene(JsonDocument::parse(text, origin.string()), origin);
+Scene parse_scene(std::string_view text, const fs::path& origin, std::span<const Override> overrides) {
+    JsonDocument document = JsonDocument::parse(text, origin.string());
+    for (const Override& o : overrides) {
+        const std::string label = "--set " + o.path + "=" + o.value;
+        // Dotted paths become JSON pointers; a leading '/' is a pointer already.
+        std::string pointer = o.path;
+        if (pointer.empty() || pointer[0] != '/') {
+            pointer = "/" + pointer;
+            std::replace(pointer.begin(), pointer.end(), '.', '/');
+        }
+        json value = json::parse(o.value, nullptr, false);
+        if (value.is_discarded()) value = o.value;   // not JSON: a plain string (--set output.path=a.png)
+        document.set(pointer, std::move(value), label);
+    }
+    return build_scene(document, origin);
 }
 
 }  // namespace volcast::scene

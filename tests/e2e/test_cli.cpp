@@ -445,8 +445,18 @@ TEST_F(Cli, OrbitSequencesRenderEveryFrameAndShardsMatchOneRun) {
     }
     EXPECT_EQ(count, 7u);
 
-    const CliResult some = run("render -q " + file.string() + " --frames 2-3 -o " + (dir_ / "out/some/f_%03d.exr").string());
+    const fs::path stats = dir_ / "stats.jsonl";
+    const CliResult some = run("render -q " + file.string() + " --frames 2-3 --stats " + stats.string() + " -o " +
+                               (dir_ / "out/some/f_%03d.exr").string());
     ASSERT_EQ(some.code, 0) << some.output;
+    std::ifstream lines(stats);
+    std::string first, second, third;
+    ASSERT_TRUE(std::getline(lines, first));
+    ASSERT_TRUE(std::getline(lines, second));
+    EXPECT_FALSE(std::getline(lines, third)) << "one line per frame rendered";
+    for (const char* key : {"\"frame\":2", "\"file\":", "\"dispatch_ms\":", "\"total_ms\":", "\"samples\":", "\"device\":"})
+        EXPECT_NE(first.find(key), std::string::npos) << key << " in " << first;
+    EXPECT_NE(second.find("\"frame\":3"), std::string::npos) << second;
     EXPECT_TRUE(fs::exists(dir_ / "out/some/f_002.exr"));
     EXPECT_TRUE(fs::exists(dir_ / "out/some/f_003.exr"));
     EXPECT_FALSE(fs::exists(dir_ / "out/some/f_004.exr"));
@@ -465,5 +475,21 @@ TEST_F(Cli, SequencePatternsAndSelectionsAreChecked) {
     expect_input_error(run("render " + ok.string() + " --frames 3-1"), {"--frames"});
     expect_input_error(run("render " + ok.string() + " --shard 3/3"), {"--shard"});
     expect_input_error(run("render " + ok.string() + " -o " + (dir_ / "out" / "one.exr").string()), {"frames"});
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, SetOverridesSceneValuesWithTheirOwnErrors) {
+    const auto file = write("orbit.json", orbit_scene("out/f_%d.exr", 3));
+    ASSERT_EQ(run("render -q " + file.string() + " --set render.width=10 --set /render/height=6 --set animation.frames=2").code, 0);
+    auto in = OIIO::ImageInput::open((dir_ / "out" / "f_1.exr").string());
+    ASSERT_TRUE(in);
+    EXPECT_EQ(in->spec().width, 10);
+    EXPECT_EQ(in->spec().height, 6);
+    EXPECT_FALSE(fs::exists(dir_ / "out" / "f_2.exr")) << "animation.frames=2 leaves frame 2 out";
+    fs::remove_all(dir_ / "out");
+    fs::create_directories(dir_ / "out");
+    expect_input_error(run("render " + file.string() + " --set render.width=0"), {"--set render.width=0", "/render/width"});
+    expect_input_error(run("render " + file.string() + " --set render.wdth=3"), {"did you mean \"width\""});
+    expect_input_error(run("render " + file.string() + " --set oops"), {"PATH=VALUE"});
     EXPECT_TRUE(out_is_empty());
 }
