@@ -39,6 +39,7 @@ int run_devices(const std::string& selector) {
 int run_render(const std::string& scene_file, const std::vector<volcast::scene::Override>& overrides,
                const volcast::batch::JobOptions& options) {
     const auto scene = volcast::scene::load_scene(scene_file, overrides);
+    volcast::batch::stop_between_frames_on_signals();
     const auto result = volcast::batch::render_scene(scene, options);
     const double msamples = double(result.samples) * 1e-6;
     char line[256];
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
     render->add_option("--device", options.device_selector, "Device: index, name substring, cpu or gpu");
     std::string frames_text, shard_text;
     std::vector<std::string> set_texts;
+    render->add_flag("--resume", options.resume, "Skip frames whose file exists from this same scene (by scene hash)");
     std::string stats_path;
     render->add_option("--stats", stats_path, "Write one JSON line per frame: frame, file, dispatch_ms, total_ms, samples, device");
     render->add_option("--set", set_texts, "Override a scene value: PATH=VALUE, e.g. render.width=256")->take_all();
@@ -143,7 +145,11 @@ int main(int argc, char** argv) {
             const auto volume = volcast::render::load_scene_volume(scene.volume);
             try {
                 volcast::render::check_feasible(volume, scene.render);
-            } catch (const volcast::InputError& e) {
+            } catch (const volcast::batch::Interrupted& stop) {
+        std::fprintf(stderr, "volcast: stopped by signal %d after the frame in progress; the frames written are complete\n",
+                     stop.signal);
+        return 128 + stop.signal;   // 130 for SIGINT, 143 for SIGTERM, as shells report them
+    } catch (const volcast::InputError& e) {
                 throw volcast::InputError(validate_file + ": " + e.what());
             }
             std::printf("%s: valid (version %d); volume %s, %lldx%lldx%lld %s, values %g .. %g\n", validate_file.c_str(),
@@ -153,6 +159,10 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*devices) return run_devices(device_selector);
+    } catch (const volcast::batch::Interrupted& stop) {
+        std::fprintf(stderr, "volcast: stopped by signal %d after the frame in progress; the frames written are complete\n",
+                     stop.signal);
+        return 128 + stop.signal;   // 130 for SIGINT, 143 for SIGTERM, as shells report them
     } catch (const volcast::InputError& e) {
         std::fprintf(stderr, "volcast: error: %s\n", e.what());
         return kExitInput;

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -48,7 +49,16 @@ std::string error_json(const render::ErrorEstimate& e) {
     return j.dump();
 }
 
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
+
 }  // namespace
+
+void stop_between_frames_on_signals() {
+    std::signal(SIGINT, on_stop_signal);
+    std::signal(SIGTERM, on_stop_signal);
+}
 
 std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume) {
     ContentHash hash;
@@ -99,7 +109,12 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     output::WriteOptions write;
     write.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
     for (std::size_t n = 0; n < frames.size(); ++n) {
+        if (g_stop_signal) throw Interrupted{int(g_stop_signal)};
         const std::int64_t f = frames[n];
+        if (options.resume && output::read_metadata(pattern.name(f), "scene_hash") == result.scene_hash) {
+            ++result.skipped;
+            continue;
+        }
         const scene::Camera camera = scene::camera_at(scene, f);
         render::FrameTiming timing;
         Frame frame = renderer.render(camera, &timing, &result.error);
@@ -138,6 +153,8 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
             log::info("frame " + std::to_string(f) + " (" + std::to_string(n + 1) + "/" + std::to_string(frames.size()) +
                       "): " + image.string());
     }
+    if (g_stop_signal) throw Interrupted{int(g_stop_signal)};
+    if (result.skipped) log::info("resumed: " + std::to_string(result.skipped) + " frame(s) already done");
     return result;
 }
 

@@ -20,10 +20,12 @@ struct JobOptions {
     bool validation = false;                              // Khronos validation; any message fails the job
     std::optional<std::filesystem::path> output_override; // --output
     std::optional<std::filesystem::path> stats;           // --stats: one JSON line per frame
+    bool resume = false;                                  // skip frames already on disk from this scene
 };
 
 struct JobResult {
     std::vector<std::filesystem::path> images;           // one per frame rendered, in order
+    std::size_t skipped = 0;                              // frames --resume found done
     std::filesystem::path image;                          // the last of them
     std::string device;
     render::FrameTiming timing;
@@ -31,6 +33,14 @@ struct JobResult {
     std::uint64_t samples = 0;
     std::string scene_hash;
 };
+
+// Thrown between frames when SIGINT or SIGTERM arrived: every frame written so far is complete.
+struct Interrupted {
+    int signal = 0;
+};
+
+// Makes SIGINT and SIGTERM stop a sequence after the frame in progress (see Interrupted).
+void stop_between_frames_on_signals();
 
 // Renders the frames the options select (all of them by default), each to its file. The volume is
 // uploaded and the pipeline built once for the whole sequence.

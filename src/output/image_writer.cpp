@@ -89,6 +89,17 @@ Pixels png_pixels(const Frame& frame) {
 
 }  // namespace
 
+std::string read_metadata(const std::filesystem::path& path, const std::string& key) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) return {};
+    auto in = OIIO::ImageInput::open(path.string());
+    if (!in) {
+        (void)OIIO::geterror();   // a broken file is simply not trusted
+        return {};
+    }
+    return in->spec().get_string_attribute("volcast:" + key);
+}
+
 unsigned char encode_srgb8(float linear) {
     if (!(linear > 0.0f)) return 0;   // also NaN
     if (linear >= 1.0f) return 255;

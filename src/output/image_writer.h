@@ -19,6 +19,10 @@ struct WriteOptions {
 // Throws RuntimeError naming the file when it cannot be written; the target is untouched then.
 void write_image(const Frame& frame, const std::filesystem::path& path, const WriteOptions& options);
 
+// The "volcast:<key>" metadata of an image volcast wrote; empty when the file is missing, unreadable
+// or has no such entry (for --resume, which re-renders anything it cannot trust).
+std::string read_metadata(const std::filesystem::path& path, const std::string& key);
+
 // The 8-bit sRGB code of a linear value in [0, 1] (clamped).
 unsigned char encode_srgb8(float linear);
 

@@ -493,3 +493,55 @@ TEST_F(Cli, SetOverridesSceneValuesWithTheirOwnErrors) {
     expect_input_error(run("render " + file.string() + " --set oops"), {"PATH=VALUE"});
     EXPECT_TRUE(out_is_empty());
 }
+
+TEST_F(Cli, ResumeRendersOnlyMissingOrStaleFrames) {
+    const auto file = write("orbit.json", orbit_scene("out/f_%d.exr", 6));
+    ASSERT_EQ(run("render -q " + file.string()).code, 0);
+    fs::remove(dir_ / "out" / "f_3.exr");
+    std::ofstream(dir_ / "out" / "f_4.exr", std::ios::trunc) << "not an image";
+    const fs::path stats = dir_ / "stats.jsonl";
+    ASSERT_EQ(run("render -q --resume " + file.string() + " --stats " + stats.string()).code, 0);
+    std::ifstream lines(stats);
+    std::vector<std::string> rendered;
+    for (std::string line; std::getline(lines, line);) rendered.push_back(line);
+    ASSERT_EQ(rendered.size(), 2u) << "only the missing and the broken frame";
+    EXPECT_NE(rendered[0].find("\"frame\":3"), std::string::npos);
+    EXPECT_NE(rendered[1].find("\"frame\":4"), std::string::npos);
+    EXPECT_FALSE(read_pixels(dir_ / "out" / "f_4.exr").empty());
+    // Another scene (here a different width) has another hash: everything is stale.
+    ASSERT_EQ(run("render -q --resume " + file.string() + " --set render.width=20 --stats " + stats.string()).code, 0);
+    std::ifstream again(stats);
+    int count = 0;
+    for (std::string line; std::getline(again, line);) ++count;
+    EXPECT_EQ(count, 6);
+}
+
+TEST_F(Cli, SigintStopsAfterTheFrameInProgressWithNoPartialFile) {
+    std::string text = orbit_scene("out/f_%04d.exr", 5000);
+    const std::string small = R"("width": 24, "height": 16)";
+    text.replace(text.find(small), small.size(), R"("width": 160, "height": 160, "step": 0.1)");
+    const auto file = write("long.json", text);
+    for (const auto& [signal, code] : {std::pair{"INT", 130}, std::pair{"TERM", 143}}) {
+        fs::remove_all(dir_ / "out");
+        fs::create_directories(dir_ / "out");
+        // Start the render, wait for its first frames, then signal it.
+        const std::string script = std::string(VOLCAST_CLI) + " render -q " + file.string() + " > /dev/null 2>&1 & pid=$!; " +
+                                   "for i in $(seq 200); do [ -e " + (dir_ / "out" / "f_0001.exr").string() +
+                                   " ] && break; sleep 0.05; done; kill -" + signal + " $pid; wait $pid; echo $?";
+        FILE* pipe = popen(("bash -c '" + script + "'").c_str(), "r");
+        ASSERT_TRUE(pipe);
+        char buffer[64] = {0};
+        ASSERT_TRUE(std::fgets(buffer, sizeof buffer, pipe));
+        pclose(pipe);
+        EXPECT_EQ(std::atoi(buffer), code) << "SIG" << signal;
+        std::size_t frames = 0;
+        for (const auto& entry : fs::directory_iterator(dir_ / "out")) {
+            EXPECT_EQ(entry.path().extension(), ".exr") << entry.path();
+            EXPECT_NE(entry.path().filename().string()[0], '.') << "a temporary file was left: " << entry.path();
+            EXPECT_FALSE(read_pixels(entry.path()).empty()) << "every frame on disk is complete: " << entry.path();
+            ++frames;
+        }
+        EXPECT_GE(frames, 2u);
+        EXPECT_LT(frames, 5000u) << "it stopped early";
+    }
+}
