@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <future>
 #include <memory>
 
 #include "core/error.h"
@@ -106,6 +107,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         stats.open(*options.stats, std::ios::trunc);
         if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
     }
+    std::future<void> pending_write;
     output::WriteOptions write;
     write.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
     for (std::size_t n = 0; n < frames.size(); ++n) {
@@ -120,7 +122,8 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         Frame frame = renderer.render(camera, &timing, &result.error);
         result.timing.dispatch_ms += timing.dispatch_ms;
         result.timing.total_ms += timing.total_ms;
-        result.samples += renderer.count_samples(camera);
+        const std::uint64_t samples = renderer.count_samples(camera);
+        result.samples += samples;
         if (options.validation) {
             const auto messages = context.validation_messages();
             if (!messages.empty())
@@ -136,14 +139,20 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
                           {"frame", std::to_string(f)},
                           {"settings", settings_json(scene, renderer)},
                           {"error_estimate", error_json(result.error)}};
-        output::write_image(frame, image, write);
+        // Encode and write on a worker while the next frame renders; at most one write is in flight, and
+        // waiting for it also rethrows its error here. (A pending write completes even when this loop
+        // throws: the future's destructor waits for it.)
+        if (pending_write.valid()) pending_write.get();
+        pending_write = std::async(std::launch::async, [frame = std::move(frame), image, write] {
+            output::write_image(frame, image, write);
+        });
         result.images.push_back(image);
         if (options.stats) {
             nlohmann::json line = {{"frame", f},
                                    {"file", image.string()},
                                    {"dispatch_ms", timing.dispatch_ms},
                                    {"total_ms", timing.total_ms},
-                                   {"samples", renderer.count_samples(camera)},
+                                   {"samples", samples},
                                    {"device", result.device}};
             stats << line.dump() << '\n' << std::flush;
             if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
@@ -153,6 +162,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
             log::info("frame " + std::to_string(f) + " (" + std::to_string(n + 1) + "/" + std::to_string(frames.size()) +
                       "): " + image.string());
     }
+    if (pending_write.valid()) pending_write.get();
     if (g_stop_signal) throw Interrupted{int(g_stop_signal)};
     if (result.skipped) log::info("resumed: " + std::to_string(result.skipped) + " frame(s) already done");
     return result;
