@@ -118,6 +118,11 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
             continue;
         }
         const scene::Camera camera = scene::camera_at(scene, f);
+        try {
+            renderer.update(scene::settings_at(scene, f));
+        } catch (const InputError& e) {
+            throw InputError(scene.source.string() + ": frame " + std::to_string(f) + ": " + e.what());
+        }
         render::FrameTiming timing;
         Frame frame = renderer.render(camera, &timing, &result.error);
         result.timing.dispatch_ms += timing.dispatch_ms;

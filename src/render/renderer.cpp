@@ -87,7 +87,9 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
 
 Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
                    const scene::RenderSettings& settings, scene::Projection projection)
-    : context_(context), settings_(settings), extent_(volume.extent()) {
+    : context_(context), settings_(settings), tf_(tf), extent_(volume.extent()) {
+    geometry_.dims = volume.dims;
+    geometry_.spacing = volume.spacing;
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
     step_world_ = settings.step * min_spacing;
     check_feasible(volume, settings);
@@ -109,20 +111,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
 
     volume_ = upload_volume(context, volume);
-    gpu_layout::IsoParams iso_params{};
-    for (std::size_t i = 0; i < settings.isosurfaces.size(); ++i) {
-        const scene::IsoSurface& surface = settings.isosurfaces[i];
-        const double texel = (surface.value - volume_.value_offset) / volume_.value_scale;
-        iso_params.surface[i] = glm::vec4(float(texel), float(surface.opacity), float(surface.value), 0.0f);
-        const glm::dvec3 color = surface.color ? *surface.color : glm::dvec3(evaluate_transfer_function(tf, surface.value));
-        iso_params.color[i] = glm::vec4(glm::vec3(color), 0.0f);
-    }
-    iso_params.phong = glm::vec4(float(settings.phong.ka), float(settings.phong.kd), float(settings.phong.ks),
-                                 float(settings.phong.shininess));
-    iso_params.grid = glm::vec4(glm::vec3(1.0 / volume.spacing), 0.0f);
-    iso_params.dims = glm::ivec4(int(volume.dims[0]), int(volume.dims[1]), int(volume.dims[2]), 0);
-    iso_params_ = gpu::Buffer(context, sizeof iso_params, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-    std::memcpy(iso_params_.mapped(), &iso_params, sizeof iso_params);
+    iso_params_ = gpu::Buffer(context, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    write_iso_params();
 
     const std::array<VkDescriptorType, 7> bindings = {
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
@@ -196,6 +186,47 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         }
         pipeline_->record_dispatch(cmd, 1, 1, frame_pass_.set);
     });
+}
+
+void Renderer::write_iso_params() {
+    gpu_layout::IsoParams iso_params{};
+    for (std::size_t i = 0; i < settings_.isosurfaces.size(); ++i) {
+        const scene::IsoSurface& surface = settings_.isosurfaces[i];
+        const double texel = (surface.value - volume_.value_offset) / volume_.value_scale;
+        iso_params.surface[i] = glm::vec4(float(texel), float(surface.opacity), float(surface.value), 0.0f);
+        const glm::dvec3 color = surface.color ? *surface.color : glm::dvec3(evaluate_transfer_function(tf_, surface.value));
+        iso_params.color[i] = glm::vec4(glm::vec3(color), 0.0f);
+    }
+    iso_params.phong = glm::vec4(float(settings_.phong.ka), float(settings_.phong.kd), float(settings_.phong.ks),
+                                 float(settings_.phong.shininess));
+    iso_params.grid = glm::vec4(glm::vec3(1.0 / geometry_.spacing), 0.0f);
+    iso_params.dims = glm::ivec4(int(geometry_.dims[0]), int(geometry_.dims[1]), int(geometry_.dims[2]), 0);
+    std::memcpy(iso_params_.mapped(), &iso_params, sizeof iso_params);
+}
+
+void Renderer::update(const scene::RenderSettings& settings) {
+    bool isovalues_changed = false;
+    for (std::size_t i = 0; i < settings_.isosurfaces.size() && i < settings.isosurfaces.size(); ++i)
+        isovalues_changed = isovalues_changed || settings.isosurfaces[i].value != settings_.isosurfaces[i].value;
+    const bool step_changed = settings.step != settings_.step;
+    if (!isovalues_changed && !step_changed) return;
+    if (step_changed) check_feasible(geometry_, settings);
+    settings_.step = settings.step;
+    for (std::size_t i = 0; i < settings_.isosurfaces.size() && i < settings.isosurfaces.size(); ++i)
+        settings_.isosurfaces[i].value = settings.isosurfaces[i].value;
+    if (isovalues_changed) write_iso_params();
+    if (step_changed) {
+        const double min_spacing = std::min({geometry_.spacing.x, geometry_.spacing.y, geometry_.spacing.z});
+        step_world_ = settings_.step * min_spacing;
+        frame_pass_.step_world = step_world_;
+        probe_pass_.step_world = 0.5 * step_world_;
+        if (settings_.mode == scene::Mode::dvr) {
+            for (Pass* pass : {&frame_pass_, &probe_pass_}) {
+                pass->table = make_step_table(tf_, kTableResolution, pass->step_world);
+                pass->table_buffer.upload(context_, std::as_bytes(std::span(pass->table.entries)));
+            }
+        }
+    }
 }
 
 void Renderer::init_pass(Pass& pass, const scene::TransferFunction& tf, std::uint32_t set) {

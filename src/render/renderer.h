@@ -70,6 +70,10 @@ public:
 
     Frame render(const scene::Camera& camera, FrameTiming* timing = nullptr, ErrorEstimate* error = nullptr);
 
+    // Takes up the numeric settings an animation may change between frames: the step (DVR step tables
+    // are rebuilt) and the isovalues. Everything else must stay as the renderer was built.
+    void update(const scene::RenderSettings& settings);
+
     const KernelVariant& variant() const { return variant_; }
     double early_termination() const { return early_termination_; }
     double step_world() const { return step_world_; }
@@ -95,11 +99,14 @@ private:
         std::uint32_t set = 0;   // descriptor set of the pipeline
     };
     void init_pass(Pass& pass, const scene::TransferFunction& tf, std::uint32_t set);
+    void write_iso_params();
     void record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) const;
     ErrorEstimate estimate_error(const Frame& frame) const;
 
     gpu::Context& context_;
     scene::RenderSettings settings_;
+    scene::TransferFunction tf_;
+    volume::Volume geometry_;   // dims and spacing of the volume (no voxels), for feasibility checks
     KernelVariant variant_;
     glm::dvec3 extent_;
     double step_world_ = 0.0;

@@ -374,6 +374,8 @@ constexpr std::int64_t kMaxImageSize = 16384;
 // A step of more than a thousand voxels skips whole volumes; it is a typo, not a setting.
 constexpr double kMaxStep = 1e3;
 constexpr std::int64_t kMaxFrames = 1000000;
+constexpr std::array<Named<Interpolation>, 2> kInterpolations{
+    {{"smooth", Interpolation::smooth}, {"linear", Interpolation::linear}}};
 
 // Bounds that keep what the float32 renderer computes finite (float32 reaches 3.4e38). Every value the
 // parser accepts must survive the conversion; beyond these a scene is a typo, not a setting.
@@ -709,10 +711,38 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     if (auto animation = root.optional("animation")) {
-        ObjectReader reader(*animation, {"frames", "orbit"});
+        ObjectReader reader(*animation, {"frames", "orbit", "keyframes", "interpolation"});
         Animation out;
         Node frames = reader.required("frames");
         out.frames = frames.integer_in(1, kMaxFrames);
+        if (auto keyframes = reader.optional("keyframes")) {
+            if (!keyframes->value().is_array() || keyframes->value().empty())
+                keyframes->fail("expected a non-empty array of keyframes");
+            for (std::size_t i = 0; i < keyframes->value().size(); ++i) {
+                ObjectReader k(keyframes->element(i), {"frame", "camera", "isovalue", "step"});
+                Keyframe key;
+                Node frame = k.required("frame");
+                key.frame = frame.integer_in(0, out.frames - 1);
+                if (!out.keyframes.empty() && key.frame <= out.keyframes.back().frame)
+                    frame.fail("keyframe frames must increase (" + std::to_string(key.frame) + " after " +
+                               std::to_string(out.keyframes.back().frame) + ")");
+                key.camera = read_camera(ObjectReader(k.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
+                if (key.camera.projection != scene.camera.projection)
+                    k.required("camera").fail("a keyframe's camera must keep the scene camera's projection");
+                if (auto iso = k.optional("isovalue")) {
+                    if (scene.render.mode != Mode::iso) iso->fail("isovalue applies to mode \"iso\" only");
+                    key.isovalue = iso->number_in(-kMaxDataValue, kMaxDataValue, "isovalue");
+                }
+                if (auto step = k.optional("step")) {
+                    key.step = step->positive();
+                    if (*key.step > kMaxStep) step->fail("step must be <= " + format_number(kMaxStep));
+                }
+                k.finish();
+                out.keyframes.push_back(key);
+            }
+        }
+        if (auto interpolation = reader.optional("interpolation"))
+            out.interpolation = choice(*interpolation, kInterpolations, "interpolation");
         if (auto orbit = reader.optional("orbit")) {
             ObjectReader o(*orbit, {"axis", "degrees"});
             Orbit value;

@@ -112,9 +112,21 @@ struct Orbit {
     double degrees = 360.0;
 };
 
+// A camera (and optionally numeric settings) pinned to a frame; frames between keyframes interpolate.
+struct Keyframe {
+    std::int64_t frame = 0;
+    Camera camera;                       // a full camera, validated like the scene's
+    std::optional<double> isovalue;      // iso: the first isosurface's value
+    std::optional<double> step;          // render.step
+};
+
+enum class Interpolation : std::uint8_t { smooth, linear };
+
 struct Animation {
     std::int64_t frames = 1;
     std::optional<Orbit> orbit;
+    std::vector<Keyframe> keyframes;     // increasing frames; empty: the scene's camera throughout
+    Interpolation interpolation = Interpolation::smooth;
 };
 
 struct Scene {

@@ -545,3 +545,33 @@ TEST_F(Cli, SigintStopsAfterTheFrameInProgressWithNoPartialFile) {
         EXPECT_LT(frames, 5000u) << "it stopped early";
     }
 }
+
+TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
+    const std::string keyframed = R"({"volume": {"procedural": "sphere", "dims": [20, 20, 20]},
+  "transfer_function": {"points": [[0, 0,0,0,0], [8, 1,0.8,0.6,0.6]]},
+  "camera": {"eye": [40, -40, 20], "target": [0, 0, 0]},
+  "render": {"mode": "iso", "width": 16, "height": 16, "isosurfaces": [{"value": 2}], "aovs": ["Z"]},
+  "animation": {"frames": 5, "interpolation": "smooth", "keyframes": [
+    {"frame": 0, "camera": {"eye": [40, -40, 20], "target": [0, 0, 0]}, "isovalue": 2},
+    {"frame": 4, "camera": {"eye": [-40, -40, 30], "target": [0, 0, 0], "fov_y": 50}, "isovalue": 6}]},
+  "output": {"path": "out/k_%d.exr"}})";
+    const CliResult r = run("render -q --vk-validation " + write("k.json", keyframed).string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    // The isovalue grows from 2 to 6: the surface shrinks, so the centre ray hits it later.
+    auto depth_at_centre = [&](int f) {
+        auto in = OIIO::ImageInput::open((dir_ / "out" / ("k_" + std::to_string(f) + ".exr")).string());
+        EXPECT_TRUE(in);
+        const int z = in->spec().channelindex("Z");
+        std::vector<float> px(16 * 16 * 5);
+        in->read_image(0, 0, 0, 5, OIIO::TypeDesc::FLOAT, px.data());
+        return px[std::size_t((8 * 16 + 8) * 5 + z)];
+    };
+    EXPECT_LT(depth_at_centre(0), depth_at_centre(4));
+
+    std::string backwards = keyframed;
+    backwards.replace(backwards.find(R"("frame": 4)"), 10, R"("frame": 0)");
+    expect_input_error(run("render " + write("b.json", backwards).string()), {"/animation/keyframes/1/frame", "increase"});
+    std::string outside = keyframed;
+    outside.replace(outside.find(R"("frame": 4)"), 10, R"("frame": 9)");
+    expect_input_error(run("render " + write("o.json", outside).string()), {"/animation/keyframes/1/frame"});
+}

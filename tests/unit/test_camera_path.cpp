@@ -65,3 +65,76 @@ TEST(CameraPath, ADegenerateFrameIsNamed) {
         EXPECT_NE(std::string(e.what()).find("at frame 0"), std::string::npos) << e.what();
     }
 }
+
+namespace {
+scene::Camera cam(glm::dvec3 eye, glm::dvec3 target, glm::dvec3 up = {0, 0, 1}, double fov = 36) {
+    scene::Camera c;
+    c.eye = eye;
+    c.target = target;
+    c.up = up;
+    c.fov_y_degrees = fov;
+    return c;
+}
+bool finite(const scene::Camera& c) {
+    for (int i = 0; i < 3; ++i)
+        if (!std::isfinite(c.eye[i]) || !std::isfinite(c.target[i]) || !std::isfinite(c.up[i])) return false;
+    return std::isfinite(c.fov_y_degrees);
+}
+}  // namespace
+
+TEST(CameraPath, KeyframesArePassedThroughExactly) {
+    for (auto interpolation : {scene::Interpolation::smooth, scene::Interpolation::linear}) {
+        scene::Scene s;
+        s.camera = cam({100, 0, 0}, {0, 0, 0});
+        s.animation = scene::Animation{};
+        s.animation->frames = 61;
+        s.animation->interpolation = interpolation;
+        s.animation->keyframes = {{0, cam({100, 0, 0}, {0, 0, 0}, {0, 0, 1}, 30), {}, 0.5},
+                                  {20, cam({0, 100, 20}, {5, 0, 0}, {0, 0, 1}, 40), {}, 1.0},
+                                  {45, cam({-80, 10, 0}, {0, 5, 0}, {0, 0.2, 1}, 50), {}, {}},
+                                  {60, cam({0, -90, -10}, {0, 0, 0}, {0, 0, 1}, 36), {}, 0.25}};
+        for (const auto& k : s.animation->keyframes) {
+            const auto c = scene::camera_at(s, k.frame);
+            EXPECT_NEAR(glm::length(c.eye - k.camera.eye), 0.0, 1e-9) << "frame " << k.frame;
+            EXPECT_NEAR(glm::length(c.target - k.camera.target), 0.0, 1e-9);
+            EXPECT_NEAR(c.fov_y_degrees, k.camera.fov_y_degrees, 1e-12);
+            // The same orientation: up lies in the keyframe's (true_up, forward) plane, facing the same way.
+            const glm::dvec3 f = glm::normalize(k.camera.target - k.camera.eye);
+            const glm::dvec3 r = glm::normalize(glm::cross(f, k.camera.up));
+            EXPECT_NEAR(glm::dot(c.up, r), 0.0, 1e-9);
+            EXPECT_GT(glm::dot(c.up, k.camera.up), 0.0);
+        }
+        // Numeric settings follow linearly; a keyframe without a step takes the scene's (0.5 by default).
+        EXPECT_NEAR(scene::settings_at(s, 10).step, 0.75, 1e-12);
+        EXPECT_NEAR(scene::settings_at(s, 45).step, 0.5, 1e-12);
+        for (std::int64_t f = 0; f < 61; ++f) EXPECT_TRUE(finite(scene::camera_at(s, f))) << f;
+        EXPECT_NO_THROW(scene::check_camera_path(s));
+    }
+}
+
+TEST(CameraPath, OneKeyframeAndOneFrameAndAntipodalOrientationsStayFinite) {
+    scene::Scene s;
+    s.camera = cam({0, 0, 50}, {0, 0, 0}, {0, 1, 0});
+    s.animation = scene::Animation{};
+    s.animation->frames = 1;
+    s.animation->keyframes = {{0, s.camera, {}, {}}};
+    EXPECT_TRUE(finite(scene::camera_at(s, 0)));
+    // Two keyframes a half turn apart about the view (roll by 180 degrees): their quaternions sit at w = 0,
+    // where q and -q are one rounding apart. Every frame between them must stay finite.
+    s.animation->frames = 11;
+    s.animation->keyframes = {{0, cam({0, 0, 50}, {0, 0, 0}, {0, 1, 0}), {}, {}},
+                              {10, cam({0, 0, 50}, {0, 0, 0}, {0, -1, 1e-12}), {}, {}}};
+    for (std::int64_t f = 0; f <= 10; ++f) {
+        const auto c = scene::camera_at(s, f);
+        EXPECT_TRUE(finite(c)) << f;
+        EXPECT_NEAR(glm::length(c.up), 1.0, 1e-9);
+    }
+    // The very same orientation twice, once from a camera whose basis rounds to -q.
+    s.animation->keyframes = {{0, cam({0, 0, 50}, {0, 0, 0}, {-1, 0, 0}), {}, {}},
+                              {10, cam({0, 0, 50}, {0, 0, 0}, {-1, 1e-15, 0}), {}, {}}};
+    for (std::int64_t f = 0; f <= 10; ++f) {
+        const auto c = scene::camera_at(s, f);
+        EXPECT_TRUE(finite(c)) << f;
+        EXPECT_NEAR(c.up.x, -1.0, 1e-6) << "no flip between equal orientations, frame " << f;
+    }
+}
