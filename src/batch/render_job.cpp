@@ -2,7 +2,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <csignal>
+#include <unistd.h>
 #include <cstdio>
 #include <fstream>
 #include <future>
@@ -49,6 +51,39 @@ std::string error_json(const render::ErrorEstimate& e) {
     j["method"] = "step halving on one pixel per 8x8 block";
     return j.dump();
 }
+
+// Progress on stderr: a bar with frames done, frames/s and ETA on a terminal; plain lines otherwise
+// (logs, CI); nothing with --quiet.
+class Progress {
+public:
+    explicit Progress(std::size_t total) : total_(total), start_(std::chrono::steady_clock::now()) {}
+    ~Progress() {
+        if (drawn_) std::fputc('\n', stderr);
+    }
+    void frame_done(std::int64_t frame, const std::filesystem::path& image) {
+        ++done_;
+        if (log::level() == log::Level::quiet) return;
+        if (!::isatty(::fileno(stderr))) {
+            log::info("frame " + std::to_string(frame) + " (" + std::to_string(done_) + "/" + std::to_string(total_) +
+                      "): " + image.string());
+            return;
+        }
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        const double rate = seconds > 0 ? double(done_) / seconds : 0.0;
+        const double eta = rate > 0 ? double(total_ - done_) / rate : 0.0;
+        constexpr int kWidth = 30;
+        const int filled = int(kWidth * double(done_) / double(total_));
+        std::fprintf(stderr, "\rvolcast: [%.*s%*s] %zu/%zu frames, %.2f frames/s, ETA %.0f s ", filled,
+                     "##############################", kWidth - filled, "", done_, total_, rate, eta);
+        std::fflush(stderr);
+        drawn_ = true;
+    }
+
+private:
+    std::size_t total_, done_ = 0;
+    std::chrono::steady_clock::time_point start_;
+    bool drawn_ = false;
+};
 
 volatile std::sig_atomic_t g_stop_signal = 0;
 
@@ -107,6 +142,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         stats.open(*options.stats, std::ios::trunc);
         if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
     }
+    Progress progress(frames.size());
     std::future<void> pending_write;
     output::WriteOptions write;
     write.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
@@ -163,9 +199,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
             if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
         }
         result.image = image;
-        if (frames.size() > 1)
-            log::info("frame " + std::to_string(f) + " (" + std::to_string(n + 1) + "/" + std::to_string(frames.size()) +
-                      "): " + image.string());
+        if (frames.size() > 1) progress.frame_done(f, image);
     }
     if (pending_write.valid()) pending_write.get();
     if (g_stop_signal) throw Interrupted{int(g_stop_signal)};
