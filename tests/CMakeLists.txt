@@ -26,6 +26,6 @@ gtest_discover_tests(volcast_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gp
 add_executable(volcast_e2e_tests e2e/test_cli.cpp)
 target_link_libraries(volcast_e2e_tests PRIVATE OpenImageIO::OpenImageIO GTest::gtest_main)
 target_compile_definitions(volcast_e2e_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
-  VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes")
+  VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes" VOLCAST_SOURCE="${PROJECT_SOURCE_DIR}")
 add_dependencies(volcast_e2e_tests volcast)
 gtest_discover_tests(volcast_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e)

@@ -575,3 +575,30 @@ TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
     outside.replace(outside.find(R"("frame": 4)"), 10, R"("frame": 9)");
     expect_input_error(run("render " + write("o.json", outside).string()), {"/animation/keyframes/1/frame"});
 }
+
+TEST_F(Cli, SlurmJobArrayFramesEqualOneProcessBitForBit) {
+    // A real single-node Slurm cluster (scripts/slurm/local-cluster.sh, started by scripts/test.sh).
+    if (std::system("sinfo -h > /dev/null 2>&1") != 0) {
+        std::fprintf(stderr, "\n*** SLURM TEST NOT RUN: no Slurm cluster answers sinfo on this machine. ***\n"
+                             "*** Start one with scripts/slurm/local-cluster.sh start (scripts/test.sh does). ***\n\n");
+        GTEST_SKIP() << "no Slurm cluster here: scripts/slurm/local-cluster.sh start brings one up";
+    }
+    const auto file = write("orbit.json", orbit_scene("out/single/f_%02d.exr", 7));
+    ASSERT_EQ(run("render -q " + file.string()).code, 0);
+    const std::string script = std::string(VOLCAST_SOURCE) + "/scripts/slurm/render-array.sbatch";
+    const std::string command = "cd " + dir_.string() + " && VOLCAST=" + VOLCAST_CLI +
+                                " timeout 300 sbatch --wait --array=0-2 " + script + " " + file.string() +
+                                " -q -o " + (dir_ / "out" / "slurm" / "f_%02d.exr").string() + " > sbatch.log 2>&1";
+    ASSERT_EQ(std::system(command.c_str()), 0) << "sbatch failed; see " << (dir_ / "sbatch.log");
+    std::size_t frames = 0;
+    for (const auto& entry : fs::directory_iterator(dir_ / "out" / "slurm")) {
+        ++frames;
+        const fs::path single = dir_ / "out" / "single" / entry.path().filename();
+        EXPECT_EQ(read_pixels(entry.path()), read_pixels(single)) << entry.path();
+        auto a = OIIO::ImageInput::open(entry.path().string());
+        auto b = OIIO::ImageInput::open(single.string());
+        ASSERT_TRUE(a && b);
+        EXPECT_EQ(a->spec().get_string_attribute("volcast:scene_hash"), b->spec().get_string_attribute("volcast:scene_hash"));
+    }
+    EXPECT_EQ(frames, 7u) << "the array's three tasks together render every frame once";
+}
