@@ -7,7 +7,7 @@ packages=(
   libglm-dev libopenimageio-dev nlohmann-json3-dev libcli11-dev zlib1g-dev
   libgtest-dev libbenchmark-dev
   mricron-data
-  slurm-wlm munge
+  slurm-wlm munge parallel
 )
 missing=()
 for p in "${packages[@]}"; do

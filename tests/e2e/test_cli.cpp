@@ -602,3 +602,22 @@ TEST_F(Cli, SlurmJobArrayFramesEqualOneProcessBitForBit) {
     }
     EXPECT_EQ(frames, 7u) << "the array's three tasks together render every frame once";
 }
+
+TEST_F(Cli, GnuParallelShardsEqualOneProcessBitForBit) {
+    if (std::system("parallel --version > /dev/null 2>&1") != 0) {
+        std::fprintf(stderr, "\n*** GNU PARALLEL TEST NOT RUN: parallel is not installed (Debian package parallel). ***\n\n");
+        GTEST_SKIP() << "GNU parallel is not installed (scripts/install-deps.sh installs it)";
+    }
+    const auto file = write("orbit.json", orbit_scene("out/single/f_%02d.exr", 5));
+    ASSERT_EQ(run("render -q " + file.string()).code, 0);
+    const std::string command = "parallel --will-cite " + std::string(VOLCAST_CLI) + " render -q " + file.string() +
+                                " --shard {}/3 -o " + (dir_ / "out" / "parallel" / "f_%02d.exr").string() +
+                                " ::: 0 1 2 > " + (dir_ / "parallel.log").string() + " 2>&1";
+    ASSERT_EQ(std::system(command.c_str()), 0) << "see " << (dir_ / "parallel.log");
+    std::size_t frames = 0;
+    for (const auto& entry : fs::directory_iterator(dir_ / "out" / "parallel")) {
+        ++frames;
+        EXPECT_EQ(read_pixels(entry.path()), read_pixels(dir_ / "out" / "single" / entry.path().filename())) << entry.path();
+    }
+    EXPECT_EQ(frames, 5u);
+}
