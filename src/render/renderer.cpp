@@ -61,10 +61,6 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 
 void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings) {
     // lavapipe ends any shader loop after 65535 iterations: refuse what a ray could not finish.
-    // The error probe marches at half the step, hence the factor 2.
-    const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
-    const double longest_chord = glm::length(volume.extent());
-    const double steps_per_ray = 2.0 * std::ceil(longest_chord / (settings.step * min_spacing)) + 2.0;
     if (settings.mode == scene::Mode::iso || settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip) {
         // These walk cells, not steps: one iteration per cell a ray crosses.
         const double cells = double(volume.dims[0] + volume.dims[1] + volume.dims[2] + 3);
@@ -74,6 +70,10 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
                              std::to_string(kMaxStepsPerRay));
         return;
     }
+    // The error probe marches at half the step, hence the factor 2.
+    const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
+    const double longest_chord = glm::length(volume.extent());
+    const double steps_per_ray = 2.0 * std::ceil(longest_chord / (settings.step * min_spacing)) + 2.0;
     if (!(steps_per_ray <= double(kMaxStepsPerRay))) {
         char text[256];
         std::snprintf(text, sizeof text,

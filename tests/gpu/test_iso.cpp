@@ -64,6 +64,17 @@ DepthFigures compare_iso(const Frame& gpu, const reference::IsoImage& ref, doubl
 // Iso colours here are explicit; the TF only has to exist.
 const scene::TransferFunction kAnyTf = {{{0.0, {1, 1, 1}, 1.0}}, 1.0};
 
+// The GPU's iso image of `v` against the reference's, with a figures line for the test log.
+DepthFigures iso_against_reference(const volume::Volume& v, const scene::Camera& camera, const IsoCase& c,
+                                   const char* what) {
+    const Frame gpu = GpuTest::render(v, kAnyTf, c.settings, camera);
+    const auto ref = reference::render_iso(camera, c.settings, reference::Field(v), c.surfaces, c.shading);
+    const auto f = compare_iso(gpu, ref, 1.0);
+    std::printf("[ figures ] %s: %.3f%% of hits within 1e-2 voxel (worst %.3g), mask mismatch %.3f%%, RGBA max %.3g\n",
+                what, 100 * f.within, f.worst, 100 * f.mask_mismatch, f.rgba_max);
+    return f;
+}
+
 }  // namespace
 
 TEST_F(GpuTest, IsoDepthOnASphereDistanceFieldMatchesReference) {
@@ -71,12 +82,8 @@ TEST_F(GpuTest, IsoDepthOnASphereDistanceFieldMatchesReference) {
     scene::Camera camera;
     camera.eye = {70, -80, 50};
     camera.fov_y_degrees = 35;
-    auto c = iso_case(96, {{2.0, glm::dvec3(0.9, 0.7, 0.5), 1.0}}, true);
-    const Frame gpu = render(v, kAnyTf, c.settings, camera);
-    const auto ref = reference::render_iso(camera, c.settings, reference::Field(v), c.surfaces, c.shading);
-    const auto f = compare_iso(gpu, ref, 1.0);
-    std::printf("[ figures ] sphere iso: %.3f%% of hits within 1e-2 voxel (worst %.3g), mask mismatch %.3f%%, "
-                "RGBA max %.3g\n", 100 * f.within, f.worst, 100 * f.mask_mismatch, f.rgba_max);
+    const auto f = iso_against_reference(v, camera, iso_case(96, {{2.0, glm::dvec3(0.9, 0.7, 0.5), 1.0}}, true),
+                                         "sphere iso");
     EXPECT_GE(f.within, 0.995);
     EXPECT_LT(f.mask_mismatch, 0.005);
     EXPECT_LT(f.rgba_max, 1e-2);
@@ -87,12 +94,10 @@ TEST_F(GpuTest, IsoDepthOnTheHeadMatchesReference) {
     scene::Camera camera;
     camera.eye = {230, 470, 150};
     camera.fov_y_degrees = 36;
-    auto c = iso_case(96, {{45.0, glm::dvec3(0.95, 0.75, 0.65), 0.35}, {110.0, glm::dvec3(1.0, 0.98, 0.9), 1.0}}, true);
-    const Frame gpu = render(v, kAnyTf, c.settings, camera);
-    const auto ref = reference::render_iso(camera, c.settings, reference::Field(v), c.surfaces, c.shading);
-    const auto f = compare_iso(gpu, ref, 1.0);
-    std::printf("[ figures ] head iso (2 surfaces): %.3f%% of hits within 1e-2 voxel (worst %.3g), mask mismatch "
-                "%.3f%%, RGBA max %.3g\n", 100 * f.within, f.worst, 100 * f.mask_mismatch, f.rgba_max);
+    const auto f = iso_against_reference(
+        v, camera,
+        iso_case(96, {{45.0, glm::dvec3(0.95, 0.75, 0.65), 0.35}, {110.0, glm::dvec3(1.0, 0.98, 0.9), 1.0}}, true),
+        "head iso (2 surfaces)");
     EXPECT_GE(f.within, 0.995);
     EXPECT_LT(f.mask_mismatch, 0.005);
 }

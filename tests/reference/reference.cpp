@@ -37,6 +37,7 @@
 #include "reference.h"
 
 #include <algorithm>
+#include <span>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -418,28 +419,35 @@ glm::dvec4 RayIntegrator::run(const Ray& ray, double* transmittance) {
     return glm::dvec4(radiance_, -std::expm1(-tau_));
 }
 
+// Cuts [0, 1] where the cubic crosses any of `values` (sorted): the monotone parts' ends plus every
+// crossing strictly inside one, in order from 0 to 1. Between two cuts the cubic is monotone and on
+// one side of every value.
+void cut_at_values(const Cubic& p, std::span<const double> values, std::vector<double>& cuts) {
+    double seg[4] = {0, 0, 0, 0};
+    const int nseg = 1 + critical_points(p, seg + 1);
+    seg[nseg] = 1;
+    cuts.clear();
+    cuts.push_back(0);
+    for (int s = 0; s < nseg; ++s) {
+        const double ua = seg[s], ub = seg[s + 1];
+        const double pa = eval(p, ua), pb = eval(p, ub);
+        const double vlo = std::min(pa, pb), vhi = std::max(pa, pb);
+        for (auto it = std::upper_bound(values.begin(), values.end(), vlo); it != values.end() && *it < vhi; ++it)
+            cuts.push_back(crossing(p, ua, ub, *it, pb > pa));
+        if (s + 1 < nseg) cuts.push_back(ub);
+    }
+    cuts.push_back(1);
+    std::sort(cuts.begin(), cuts.end());
+}
+
 void RayIntegrator::piece(const Ray& ray, double ta, double tb) {
     const Piece corners = make_piece(field_, ray, ta, tb);
     // If the TF is transparent over the corners' range, nothing is emitted or absorbed here.
     if (tf_.transparent_on(corners.lo, corners.hi)) return;
     const Cubic p = corners.cubic();
 
-    // Monotone segments of the cubic: cut at the roots of p' in (0, 1).
-    double seg[4] = {0, 0, 0, 0};
-    const int nseg = 1 + critical_points(p, seg + 1);
-    seg[nseg] = 1;
-    u_cuts_.clear();
-    u_cuts_.push_back(0);
-    for (int s = 0; s < nseg; ++s) {
-        const double ua = seg[s], ub = seg[s + 1];
-        const double pa = eval(p, ua), pb = eval(p, ub);
-        const double vlo = std::min(pa, pb), vhi = std::max(pa, pb);
-        auto it = std::upper_bound(tf_.breaks.begin(), tf_.breaks.end(), vlo);
-        for (; it != tf_.breaks.end() && *it < vhi; ++it) u_cuts_.push_back(crossing(p, ua, ub, *it, pb > pa));
-        if (s + 1 < nseg) u_cuts_.push_back(ub);
-    }
-    u_cuts_.push_back(1);
-    std::sort(u_cuts_.begin(), u_cuts_.end());
+    // Monotone parts of the cubic, cut again at every TF break it crosses.
+    cut_at_values(p, tf_.breaks, u_cuts_);
 
     const double length = tb - ta;
     evaluations_ = 0;
@@ -612,21 +620,8 @@ void ProjectionTracer::mean(const Ray& ray, double ta, double tb) {
     }
     if (corners.hi < range_->lo || corners.lo > range_->hi) return;   // none of it is
     const Cubic p = corners.cubic();
-    double seg[4] = {0, 0, 0, 0};
-    const int nseg = 1 + critical_points(p, seg + 1);
-    seg[nseg] = 1;
-    u_cuts_.clear();
-    u_cuts_.push_back(0);
-    for (int s = 0; s < nseg; ++s) {
-        const double ua = seg[s], ub = seg[s + 1];
-        const double pa = eval(p, ua), pb = eval(p, ub);
-        const double vlo = std::min(pa, pb), vhi = std::max(pa, pb);
-        for (double b : {range_->lo, range_->hi})
-            if (b > vlo && b < vhi) u_cuts_.push_back(crossing(p, ua, ub, b, pb > pa));
-        if (s + 1 < nseg) u_cuts_.push_back(ub);
-    }
-    u_cuts_.push_back(1);
-    std::sort(u_cuts_.begin(), u_cuts_.end());
+    const double bounds[2] = {range_->lo, range_->hi};
+    cut_at_values(p, bounds, u_cuts_);
     for (std::size_t c = 0; c + 1 < u_cuts_.size(); ++c) {
         const double u0 = u_cuts_[c], u1 = u_cuts_[c + 1];
         if (!(u1 > u0)) continue;
