@@ -6,6 +6,7 @@
 #include <csignal>
 #include <unistd.h>
 #include <cstdio>
+#include <deque>
 #include <fstream>
 #include <future>
 #include <memory>
@@ -21,8 +22,9 @@
 namespace volcast::batch {
 namespace {
 
-std::string settings_json(const scene::Scene& scene, const render::Renderer& renderer) {
-    const auto& r = scene.render;
+// What the frame was rendered with: the scene's settings as animated at this frame.
+std::string settings_json(const scene::Scene& scene, const scene::RenderSettings& r, double step_world,
+                          double early_termination) {
     nlohmann::json j;
     switch (r.mode) {
         case scene::Mode::dvr: j["mode"] = "dvr"; break;
@@ -35,8 +37,13 @@ std::string settings_json(const scene::Scene& scene, const render::Renderer& ren
     j["width"] = r.width;
     j["height"] = r.height;
     j["step"] = r.step;
-    j["step_world"] = renderer.step_world();
-    j["early_termination"] = renderer.early_termination();
+    j["step_world"] = step_world;
+    j["early_termination"] = early_termination;
+    if (r.mode == scene::Mode::iso) {
+        nlohmann::json isovalues = nlohmann::json::array();
+        for (const auto& surface : r.isosurfaces) isovalues.push_back(surface.value);
+        j["isovalues"] = isovalues;
+    }
     j["projection"] = scene.camera.projection == scene::Projection::perspective ? "perspective" : "orthographic";
     j["background"] = {r.background.r, r.background.g, r.background.b, r.background.a};
     return j.dump();
@@ -62,7 +69,8 @@ public:
     }
     void frame_done(std::int64_t frame, const std::filesystem::path& image) {
         ++done_;
-        if (log::level() == log::Level::quiet) return;
+        // A single frame needs no progress: the command's own report names it.
+        if (total_ <= 1 || log::level() == log::Level::quiet) return;
         if (!::isatty(::fileno(stderr))) {
             log::info("frame " + std::to_string(frame) + " (" + std::to_string(done_) + "/" + std::to_string(total_) +
                       "): " + image.string());
@@ -83,6 +91,49 @@ private:
     std::size_t total_, done_ = 0;
     std::chrono::steady_clock::time_point start_;
     bool drawn_ = false;
+};
+
+// Encodes and writes frames on worker threads while the device renders the next ones. At most `capacity`
+// writes are pending; finishing one rethrows its error here. (Pending writes complete even when the job
+// throws: each future's destructor waits for its write.)
+class WriteQueue {
+public:
+    WriteQueue(std::size_t capacity, Progress& progress) : capacity_(capacity), progress_(progress) {}
+
+    void push(std::int64_t frame, std::filesystem::path image, Frame pixels, output::WriteOptions options) {
+        while (pending_.size() >= capacity_) finish(pending_.begin());
+        auto done = std::async(std::launch::async, [pixels = std::move(pixels), image, options = std::move(options)] {
+            output::write_image(pixels, image, options);
+        });
+        pending_.push_back({frame, std::move(image), std::move(done)});
+    }
+    // Finishes the writes already done, without waiting for the others.
+    void reap() {
+        for (auto it = pending_.begin(); it != pending_.end();) {
+            if (it->done.wait_for(std::chrono::seconds(0)) == std::future_status::ready)
+                it = finish(it);
+            else
+                ++it;
+        }
+    }
+    void drain() {
+        while (!pending_.empty()) finish(pending_.begin());
+    }
+
+private:
+    struct Pending {
+        std::int64_t frame;
+        std::filesystem::path image;
+        std::future<void> done;
+    };
+    std::deque<Pending>::iterator finish(std::deque<Pending>::iterator it) {
+        it->done.get();
+        progress_.frame_done(it->frame, it->image);
+        return pending_.erase(it);
+    }
+    std::size_t capacity_;
+    Progress& progress_;
+    std::deque<Pending> pending_;
 };
 
 volatile std::sig_atomic_t g_stop_signal = 0;
@@ -143,65 +194,84 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
     }
     Progress progress(frames.size());
-    std::future<void> pending_write;
+    // Encoding a frame (half floats, compression) costs about what a small frame's dispatch does: two
+    // workers keep up with the device without starving it of cores.
+    constexpr std::size_t kEncodeWorkers = 2;
+    WriteQueue writes(kEncodeWorkers, progress);
     output::WriteOptions write;
     write.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
-    for (std::size_t n = 0; n < frames.size(); ++n) {
-        if (g_stop_signal) throw Interrupted{int(g_stop_signal)};
-        const std::int64_t f = frames[n];
-        if (options.resume && output::read_metadata(pattern.name(f), "scene_hash") == result.scene_hash) {
-            ++result.skipped;
-            continue;
-        }
-        const scene::Camera camera = scene::camera_at(scene, f);
-        try {
-            renderer.update(scene::settings_at(scene, f));
-        } catch (const InputError& e) {
-            throw InputError(scene.source.string() + ": frame " + std::to_string(f) + ": " + e.what());
-        }
-        render::FrameTiming timing;
-        Frame frame = renderer.render(camera, &timing, &result.error);
-        result.timing.dispatch_ms += timing.dispatch_ms;
-        result.timing.total_ms += timing.total_ms;
-        const std::uint64_t samples = renderer.count_samples(camera);
-        result.samples += samples;
+
+    // Frames submitted to the device and not yet read back, oldest first.
+    struct OnDevice {
+        std::int64_t frame;
+        scene::RenderSettings settings;
+        std::uint64_t samples;
+    };
+    std::deque<OnDevice> on_device;
+    bool warned_aovs = false;
+    auto finish_oldest = [&] {
+        const OnDevice done = std::move(on_device.front());
+        on_device.pop_front();
+        render::RenderedFrame rendered = renderer.collect();
+        result.timing.dispatch_ms += rendered.timing.dispatch_ms;
+        result.timing.total_ms += rendered.timing.total_ms;
+        result.error = *rendered.error;
+        result.samples += done.samples;
         if (options.validation) {
             const auto messages = context.validation_messages();
             if (!messages.empty())
                 throw RuntimeError("Vulkan validation reported " + std::to_string(messages.size()) +
                                    " message(s); first: " + messages.front());
         }
-        const std::filesystem::path image = pattern.name(f);
-        if (scene.render.aovs.any() && image.extension() != ".exr" && image.extension() != ".EXR" && n == 0)
+        const std::filesystem::path image = pattern.name(done.frame);
+        if (scene.render.aovs.any() && image.extension() != ".exr" && image.extension() != ".EXR" && !warned_aovs) {
             log::warn(image.string() + ": AOVs are written to EXR only; PNG frames get the colour alone");
+            warned_aovs = true;
+        }
         write.metadata = {{"version", VOLCAST_VERSION},
                           {"device", result.device},
                           {"scene_hash", result.scene_hash},
-                          {"frame", std::to_string(f)},
-                          {"settings", settings_json(scene, renderer)},
+                          {"frame", std::to_string(done.frame)},
+                          {"settings", settings_json(scene, done.settings, rendered.step_world,
+                                                     renderer.early_termination())},
                           {"error_estimate", error_json(result.error)}};
-        // Encode and write on a worker while the next frame renders; at most one write is in flight, and
-        // waiting for it also rethrows its error here. (A pending write completes even when this loop
-        // throws: the future's destructor waits for it.)
-        if (pending_write.valid()) pending_write.get();
-        pending_write = std::async(std::launch::async, [frame = std::move(frame), image, write] {
-            output::write_image(frame, image, write);
-        });
+        writes.push(done.frame, image, std::move(rendered.frame), write);
         result.images.push_back(image);
+        result.image = image;
         if (options.stats) {
-            nlohmann::json line = {{"frame", f},
+            nlohmann::json line = {{"frame", done.frame},
                                    {"file", image.string()},
-                                   {"dispatch_ms", timing.dispatch_ms},
-                                   {"total_ms", timing.total_ms},
-                                   {"samples", samples},
+                                   {"dispatch_ms", rendered.timing.dispatch_ms},
+                                   {"total_ms", rendered.timing.total_ms},
+                                   {"samples", done.samples},
                                    {"device", result.device}};
             stats << line.dump() << '\n' << std::flush;
             if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
         }
-        result.image = image;
-        if (frames.size() > 1) progress.frame_done(f, image);
+        writes.reap();
+    };
+
+    // The device always holds the next frame while the host reads back, judges and hands the previous
+    // one to the encoders.
+    for (const std::int64_t f : frames) {
+        if (g_stop_signal) break;   // the frames already on the device are finished and written below
+        if (options.resume && output::read_metadata(pattern.name(f), "scene_hash") == result.scene_hash) {
+            ++result.skipped;
+            continue;
+        }
+        const scene::Camera camera = scene::camera_at(scene, f);
+        scene::RenderSettings settings = scene::settings_at(scene, f);
+        try {
+            renderer.update(settings);
+        } catch (const InputError& e) {
+            throw InputError(scene.source.string() + ": frame " + std::to_string(f) + ": " + e.what());
+        }
+        renderer.submit(camera);
+        on_device.push_back({f, std::move(settings), renderer.count_samples(camera)});
+        if (on_device.size() == render::Renderer::kFramesInFlight) finish_oldest();
     }
-    if (pending_write.valid()) pending_write.get();
+    while (!on_device.empty()) finish_oldest();
+    writes.drain();
     if (g_stop_signal) throw Interrupted{int(g_stop_signal)};
     if (result.skipped) log::info("resumed: " + std::to_string(result.skipped) + " frame(s) already done");
     return result;

@@ -276,6 +276,49 @@ void Context::submit_and_wait(const std::function<void(VkCommandBuffer)>& record
     check(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
 }
 
+CommandStream::CommandStream(Context& context) : context_(context) {
+    VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    alloc.commandPool = context.command_pool();
+    alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    alloc.commandBufferCount = 1;
+    check(vkAllocateCommandBuffers(context.device(), &alloc, &cmd_), "vkAllocateCommandBuffers");
+    VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    if (VkResult r = vkCreateFence(context.device(), &fence_info, nullptr, &fence_); r != VK_SUCCESS) {
+        vkFreeCommandBuffers(context.device(), context.command_pool(), 1, &cmd_);
+        check(r, "vkCreateFence");
+    }
+}
+
+CommandStream::~CommandStream() {
+    // A device lost here must not throw from a destructor; the device is torn down next anyway.
+    if (in_flight_) vkWaitForFences(context_.device(), 1, &fence_, VK_TRUE, UINT64_MAX);
+    vkDestroyFence(context_.device(), fence_, nullptr);
+    vkFreeCommandBuffers(context_.device(), context_.command_pool(), 1, &cmd_);
+}
+
+void CommandStream::submit(const std::function<void(VkCommandBuffer)>& record) {
+    if (in_flight_) throw RuntimeError("internal: a command stream was submitted to while still in flight");
+    check(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer");
+    VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    check(vkBeginCommandBuffer(cmd_, &begin), "vkBeginCommandBuffer");
+    record(cmd_);
+    check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
+    VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    submit.commandBufferCount = 1;
+    submit.pCommandBuffers = &cmd_;
+    check(vkResetFences(context_.device(), 1, &fence_), "vkResetFences");
+    check(vkQueueSubmit(context_.queue(), 1, &submit, fence_), "vkQueueSubmit");
+    in_flight_ = true;
+}
+
+void CommandStream::wait() {
+    if (!in_flight_) return;
+    // Cleared first: after a failed wait (device lost) the stream is not waited for again.
+    in_flight_ = false;
+    check(vkWaitForFences(context_.device(), 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+}
+
 std::vector<std::string> Context::validation_messages() const {
     std::lock_guard lock(messages_mutex_);
     return messages_;

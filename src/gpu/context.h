@@ -40,6 +40,9 @@ public:
     // Records commands into a fresh command buffer, submits, and waits for completion.
     void submit_and_wait(const std::function<void(VkCommandBuffer)>& record);
 
+    VkQueue queue() const { return queue_; }
+    VkCommandPool command_pool() const { return command_pool_; }
+
     // Messages the validation layer has reported (warnings and errors); empty without validation.
     std::vector<std::string> validation_messages() const;
 
@@ -63,6 +66,29 @@ private:
     bool timestamps_ = false;
     mutable std::mutex messages_mutex_;
     std::vector<std::string> messages_;
+};
+
+// A command buffer and a fence of its own: what is submitted through it runs while the host goes on, until
+// wait(). Several streams keep several frames in flight on the one queue. Used from one thread, like the
+// Context itself.
+class CommandStream {
+public:
+    explicit CommandStream(Context& context);
+    ~CommandStream();   // waits for what is in flight
+    CommandStream(const CommandStream&) = delete;
+    CommandStream& operator=(const CommandStream&) = delete;
+
+    // Records and submits; what was submitted before must have been waited for.
+    void submit(const std::function<void(VkCommandBuffer)>& record);
+    // Blocks until the last submission is done (at once when nothing is in flight).
+    void wait();
+    bool in_flight() const { return in_flight_; }
+
+private:
+    Context& context_;
+    VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+    VkFence fence_ = VK_NULL_HANDLE;
+    bool in_flight_ = false;
 };
 
 // Throws RuntimeError naming the call when a Vulkan call fails.

@@ -111,8 +111,6 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
 
     volume_ = upload_volume(context, volume);
-    iso_params_ = gpu::Buffer(context, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-    write_iso_params();
 
     const std::array<VkDescriptorType, 7> bindings = {
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
@@ -151,44 +149,63 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_VALUE_RANGE, settings.value_range ? 1u : 0u});
     }
     pipeline_ = std::make_unique<gpu::ComputePipeline>(
-        context, dvr ? shaders::dvr : iso ? shaders::iso : shaders::projection, bindings, constants, 2);
-
-    frame_pass_.step_world = step_world_;
-    frame_pass_.grid = {1, 0, settings.width, settings.height};
-    init_pass(frame_pass_, tf, 0);
-    // The probe: the centre pixel of every 8x8 block (or the whole frame when it is smaller), half step.
-    const std::uint32_t stride = std::min({kProbeStride, settings.width, settings.height});
-    probe_pass_.step_world = 0.5 * step_world_;
-    probe_pass_.grid = {stride, stride / 2, (settings.width - stride / 2 + stride - 1) / stride,
-                        (settings.height - stride / 2 + stride - 1) / stride};
-    init_pass(probe_pass_, tf, 1);
+        context, dvr ? shaders::dvr : iso ? shaders::iso : shaders::projection, bindings, constants,
+        std::uint32_t(2 * kFramesInFlight));
 
     if (context.timestamps_supported()) {
         VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
         info.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        info.queryCount = 2;
+        info.queryCount = std::uint32_t(2 * kFramesInFlight);
         gpu::check(vkCreateQueryPool(context.device(), &info, nullptr, &timestamps_), "vkCreateQueryPool");
+    }
+
+    // The probe: the centre pixel of every 8x8 block (or the whole frame when it is smaller), half step.
+    const std::uint32_t stride = std::min({kProbeStride, settings.width, settings.height});
+    const PixelGrid probe_grid = {stride, stride / 2, (settings.width - stride / 2 + stride - 1) / stride,
+                                  (settings.height - stride / 2 + stride - 1) / stride};
+    for (std::size_t s = 0; s < kFramesInFlight; ++s) {
+        Slot& slot = slots_[s];
+        slot.frame.step_world = step_world_;
+        slot.frame.grid = {1, 0, settings.width, settings.height};
+        slot.probe.step_world = 0.5 * step_world_;
+        slot.probe.grid = probe_grid;
+        // The tables depend on the step alone: the first slot builds them, the others copy.
+        if (s > 0) {
+            slot.frame.table = slots_[0].frame.table;
+            slot.probe.table = slots_[0].probe.table;
+        }
+        slot.iso_params = gpu::Buffer(context, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+        write_iso_params(slot);
+        init_pass(slot.frame, std::uint32_t(2 * s));
+        init_pass(slot.probe, std::uint32_t(2 * s + 1));
+        for (const Pass* pass : {&slot.frame, &slot.probe})
+            pipeline_->bind_buffer(VC_BINDING_ISO, slot.iso_params, pass->set);
+        slot.step = settings.step;
+        slot.first_query = std::uint32_t(2 * s);
+        slot.commands = std::make_unique<gpu::CommandStream>(context);
     }
 
     // Warm-up: a 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one.
     context_.submit_and_wait([&](VkCommandBuffer cmd) {
-        for (const gpu::Image* image : {&frame_pass_.output, &probe_pass_.output, &frame_pass_.aov, &probe_pass_.aov,
-                                        &frame_pass_.normal, &probe_pass_.normal}) {
-            VkImageMemoryBarrier to_general{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-            to_general.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-            to_general.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-            to_general.newLayout = VK_IMAGE_LAYOUT_GENERAL;
-            to_general.srcQueueFamilyIndex = to_general.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-            to_general.image = image->handle();
-            to_general.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
-                                 nullptr, 0, nullptr, 1, &to_general);
+        for (const Slot& slot : slots_) {
+            for (const gpu::Image* image : {&slot.frame.output, &slot.probe.output, &slot.frame.aov, &slot.probe.aov,
+                                            &slot.frame.normal, &slot.probe.normal}) {
+                VkImageMemoryBarrier to_general{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+                to_general.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+                to_general.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+                to_general.newLayout = VK_IMAGE_LAYOUT_GENERAL;
+                to_general.srcQueueFamilyIndex = to_general.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+                to_general.image = image->handle();
+                to_general.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+                vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0,
+                                     0, nullptr, 0, nullptr, 1, &to_general);
+            }
         }
-        pipeline_->record_dispatch(cmd, 1, 1, frame_pass_.set);
+        pipeline_->record_dispatch(cmd, 1, 1, slots_[0].frame.set);
     });
 }
 
-void Renderer::write_iso_params() {
+void Renderer::write_iso_params(Slot& slot) {
     gpu_layout::IsoParams iso_params{};
     for (std::size_t i = 0; i < settings_.isosurfaces.size(); ++i) {
         const scene::IsoSurface& surface = settings_.isosurfaces[i];
@@ -201,38 +218,46 @@ void Renderer::write_iso_params() {
                                  float(settings_.phong.shininess));
     iso_params.grid = glm::vec4(glm::vec3(1.0 / geometry_.spacing), 0.0f);
     iso_params.dims = glm::ivec4(int(geometry_.dims[0]), int(geometry_.dims[1]), int(geometry_.dims[2]), 0);
-    std::memcpy(iso_params_.mapped(), &iso_params, sizeof iso_params);
+    std::memcpy(slot.iso_params.mapped(), &iso_params, sizeof iso_params);
+    slot.isovalues.clear();
+    for (const auto& surface : settings_.isosurfaces) slot.isovalues.push_back(surface.value);
 }
 
 void Renderer::update(const scene::RenderSettings& settings) {
-    bool isovalues_changed = false;
-    for (std::size_t i = 0; i < settings_.isosurfaces.size() && i < settings.isosurfaces.size(); ++i)
-        isovalues_changed = isovalues_changed || settings.isosurfaces[i].value != settings_.isosurfaces[i].value;
-    const bool step_changed = settings.step != settings_.step;
-    if (!isovalues_changed && !step_changed) return;
-    if (step_changed) check_feasible(geometry_, settings);
-    settings_.step = settings.step;
-    for (std::size_t i = 0; i < settings_.isosurfaces.size() && i < settings.isosurfaces.size(); ++i)
-        settings_.isosurfaces[i].value = settings.isosurfaces[i].value;
-    if (isovalues_changed) write_iso_params();
-    if (step_changed) {
+    if (settings.step != settings_.step) {
+        check_feasible(geometry_, settings);
+        settings_.step = settings.step;
         const double min_spacing = std::min({geometry_.spacing.x, geometry_.spacing.y, geometry_.spacing.z});
         step_world_ = settings_.step * min_spacing;
-        frame_pass_.step_world = step_world_;
-        probe_pass_.step_world = 0.5 * step_world_;
+    }
+    for (std::size_t i = 0; i < settings_.isosurfaces.size() && i < settings.isosurfaces.size(); ++i)
+        settings_.isosurfaces[i].value = settings.isosurfaces[i].value;
+    // The slots take the change up as each is next submitted: frames in flight keep what they had.
+}
+
+void Renderer::prepare(Slot& slot) {
+    if (slot.step != settings_.step) {
+        slot.frame.step_world = step_world_;
+        slot.probe.step_world = 0.5 * step_world_;
         if (settings_.mode == scene::Mode::dvr) {
-            for (Pass* pass : {&frame_pass_, &probe_pass_}) {
+            for (Pass* pass : {&slot.frame, &slot.probe}) {
                 pass->table = make_step_table(tf_, kTableResolution, pass->step_world);
                 pass->table_buffer.upload(context_, std::as_bytes(std::span(pass->table.entries)));
             }
         }
+        slot.step = settings_.step;
     }
+    bool isovalues_changed = slot.isovalues.size() != settings_.isosurfaces.size();
+    for (std::size_t i = 0; !isovalues_changed && i < slot.isovalues.size(); ++i)
+        isovalues_changed = slot.isovalues[i] != settings_.isosurfaces[i].value;
+    if (isovalues_changed) write_iso_params(slot);
 }
 
-void Renderer::init_pass(Pass& pass, const scene::TransferFunction& tf, std::uint32_t set) {
+void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.set = set;
-    pass.table = settings_.mode == scene::Mode::dvr ? make_step_table(tf, kTableResolution, pass.step_world)
-                                                    : make_color_table(tf, kTableResolution);
+    if (pass.table.entries.empty())
+        pass.table = settings_.mode == scene::Mode::dvr ? make_step_table(tf_, kTableResolution, pass.step_world)
+                                                        : make_color_table(tf_, kTableResolution);
     pass.table_buffer = gpu::Buffer(context_, pass.table.entries.size() * sizeof(glm::vec4),
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryLocation::device_local);
     pass.table_buffer.upload(context_, std::as_bytes(std::span(pass.table.entries)));
@@ -266,11 +291,18 @@ void Renderer::init_pass(Pass& pass, const scene::TransferFunction& tf, std::uin
     pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer, set);
     pipeline_->bind_storage_image(VC_BINDING_OUTPUT, pass.output, set);
     pipeline_->bind_storage_image(VC_BINDING_AOV, pass.aov, set);
-    pipeline_->bind_buffer(VC_BINDING_ISO, iso_params_, set);
     pipeline_->bind_storage_image(VC_BINDING_AOV_NORMAL, pass.normal, set);
 }
 
 Renderer::~Renderer() {
+    // The query pool goes before the slots do: nothing in flight may still write it.
+    for (Slot& slot : slots_) {
+        try {
+            if (slot.commands) slot.commands->wait();
+        } catch (const std::exception&) {
+            // A lost device: nothing more will complete, and a destructor must not throw.
+        }
+    }
     if (timestamps_) vkDestroyQueryPool(context_.device(), timestamps_, nullptr);
 }
 
@@ -300,7 +332,7 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
     return p;
 }
 
-void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) const {
+void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const {
     // The images this pass writes and reads back: the colour, and the AOVs when the scene asks for any.
     std::vector<std::pair<const gpu::Image*, const gpu::Buffer*>> targets = {{&pass.output, &pass.readback}};
     const auto& aovs = settings_.aovs;
@@ -322,12 +354,12 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) co
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0,
                          nullptr, std::uint32_t(barriers.size()), barriers.data());
     if (timed) {
-        vkCmdResetQueryPool(cmd, timestamps_, 0, 2);
-        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, 0);
+        vkCmdResetQueryPool(cmd, timestamps_, slot.first_query, 2);
+        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, slot.first_query);
     }
     pipeline_->record_dispatch(cmd, (pass.grid.width + kLocalSize - 1) / kLocalSize,
                                (pass.grid.height + kLocalSize - 1) / kLocalSize, pass.set);
-    if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timestamps_, 1);
+    if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timestamps_, slot.first_query + 1);
 
     for (auto& barrier : barriers) {
         barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
@@ -354,65 +386,93 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) co
                          std::uint32_t(to_host.size()), to_host.data(), 0, nullptr);
 }
 
-Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEstimate* error) {
-    const auto start = std::chrono::steady_clock::now();
-    for (Pass* pass : {&frame_pass_, &probe_pass_}) {
+void Renderer::submit(const scene::Camera& camera, bool estimate_error) {
+    if (in_flight_ == kFramesInFlight)
+        throw RuntimeError("internal: a frame was submitted with " + std::to_string(in_flight_) +
+                           " already in flight; collect one first");
+    Slot& slot = slots_[next_slot_];
+    slot.submitted = std::chrono::steady_clock::now();
+    prepare(slot);
+    for (Pass* pass : {&slot.frame, &slot.probe}) {
         const gpu_layout::MarchParams p = make_params(camera, settings_, extent_, pass->step_world, early_termination_,
                                                     volume_, pass->table, pass->grid);
         std::memcpy(pass->params.mapped(), &p, sizeof p);
     }
-    context_.submit_and_wait([&](VkCommandBuffer cmd) {
-        record_pass(cmd, frame_pass_, timestamps_ != VK_NULL_HANDLE);
-        if (error) record_pass(cmd, probe_pass_, false);
+    slot.probed = estimate_error;
+    slot.commands->submit([&](VkCommandBuffer cmd) {
+        record_pass(cmd, slot.frame, slot, timestamps_ != VK_NULL_HANDLE);
+        if (estimate_error) record_pass(cmd, slot.probe, slot, false);
     });
-    const double gpu_done_ms = ms_since(start);
+    next_slot_ = (next_slot_ + 1) % kFramesInFlight;
+    ++in_flight_;
+}
 
-    Frame frame;
+RenderedFrame Renderer::collect() {
+    if (in_flight_ == 0) throw RuntimeError("internal: a frame was collected with none in flight");
+    Slot& slot = slots_[(next_slot_ + kFramesInFlight - in_flight_) % kFramesInFlight];
+    --in_flight_;
+    slot.commands->wait();
+    const double gpu_done_ms = ms_since(slot.submitted);
+
+    RenderedFrame out;
+    out.step_world = slot.frame.step_world;
+    Frame& frame = out.frame;
     frame.width = settings_.width;
     frame.height = settings_.height;
     frame.rgba.resize(std::size_t(frame.width) * frame.height);
-    std::memcpy(frame.rgba.data(), frame_pass_.readback.mapped(), frame.rgba.size() * sizeof(glm::vec4));
+    std::memcpy(frame.rgba.data(), slot.frame.readback.mapped(), frame.rgba.size() * sizeof(glm::vec4));
     if (settings_.aovs.depth || settings_.aovs.transmittance || settings_.aovs.value) {
-        const auto* aov = reinterpret_cast<const glm::vec4*>(frame_pass_.aov_readback.mapped());
+        const auto* aov = reinterpret_cast<const glm::vec4*>(slot.frame.aov_readback.mapped());
         auto plane = [&](const char* name, int channel) {
-            std::vector<float>& out = frame.aovs[name];
-            out.resize(frame.rgba.size());
-            for (std::size_t i = 0; i < out.size(); ++i) out[i] = aov[i][channel];
+            std::vector<float>& plane_out = frame.aovs[name];
+            plane_out.resize(frame.rgba.size());
+            for (std::size_t i = 0; i < plane_out.size(); ++i) plane_out[i] = aov[i][channel];
         };
         if (settings_.aovs.depth) plane("Z", 0);
         if (settings_.aovs.transmittance) plane("T", 1);
         if (settings_.aovs.value) plane("value", 2);
     }
     if (settings_.aovs.normal) {
-        const auto* normal = reinterpret_cast<const glm::vec4*>(frame_pass_.normal_readback.mapped());
+        const auto* normal = reinterpret_cast<const glm::vec4*>(slot.frame.normal_readback.mapped());
         for (int c = 0; c < 3; ++c) {
-            std::vector<float>& out = frame.aovs[std::string("N.") + "XYZ"[c]];
-            out.resize(frame.rgba.size());
-            for (std::size_t i = 0; i < out.size(); ++i) out[i] = normal[i][c];
+            std::vector<float>& plane_out = frame.aovs[std::string("N.") + "XYZ"[c]];
+            plane_out.resize(frame.rgba.size());
+            for (std::size_t i = 0; i < plane_out.size(); ++i) plane_out[i] = normal[i][c];
         }
     }
-    if (error) *error = estimate_error(frame);
+    if (slot.probed) out.error = estimate_error(slot, frame);
 
-    if (timing) {
-        timing->dispatch_ms = gpu_done_ms;
-        if (timestamps_) {
-            std::uint64_t ticks[2] = {0, 0};
-            if (vkGetQueryPoolResults(context_.device(), timestamps_, 0, 2, sizeof ticks, ticks, sizeof(ticks[0]),
-                                      VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
-                timing->dispatch_ms = double(ticks[1] - ticks[0]) * context_.timestamp_period_ns() * 1e-6;
-        }
-        timing->total_ms = ms_since(start);
+    // Without timestamps, the host's submit-to-done time stands in (it includes any wait behind the
+    // frame before).
+    out.timing.dispatch_ms = gpu_done_ms;
+    if (timestamps_) {
+        std::uint64_t ticks[2] = {0, 0};
+        if (vkGetQueryPoolResults(context_.device(), timestamps_, slot.first_query, 2, sizeof ticks, ticks,
+                                  sizeof(ticks[0]), VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
+            out.timing.dispatch_ms = double(ticks[1] - ticks[0]) * context_.timestamp_period_ns() * 1e-6;
     }
-    return frame;
+    const auto since = last_collected_ ? std::max(*last_collected_, slot.submitted) : slot.submitted;
+    out.timing.total_ms = ms_since(since);
+    last_collected_ = std::chrono::steady_clock::now();
+    return out;
 }
 
-ErrorEstimate Renderer::estimate_error(const Frame& frame) const {
+Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEstimate* error) {
+    if (in_flight_ != 0) throw RuntimeError("internal: render() was called with frames in flight");
+    submit(camera, error != nullptr);
+    RenderedFrame out = collect();
+    if (timing) *timing = out.timing;
+    if (error) *error = *out.error;
+    return std::move(out.frame);
+}
+
+ErrorEstimate Renderer::estimate_error(const Slot& slot, const Frame& frame) const {
     // Richardson: for a second-order march (dvr, average: midpoint rule), I_h - I_exact ~ (4/3) (I_h - I_{h/2}).
     // MIP and MinIP refine their extremum between samples; the difference itself is the estimate.
     // Iso hits are exact whatever the step: the difference only shows float rounding.
     const double richardson = settings_.mode == scene::Mode::dvr || settings_.mode == scene::Mode::average ? 4.0 / 3.0 : 1.0;
-    const auto* probe = reinterpret_cast<const glm::vec4*>(probe_pass_.readback.mapped());
-    const PixelGrid& g = probe_pass_.grid;
+    const auto* probe = reinterpret_cast<const glm::vec4*>(slot.probe.readback.mapped());
+    const PixelGrid& g = slot.probe.grid;
     ErrorEstimate e;
     double sum = 0.0;
     for (std::uint32_t y = 0; y < g.height; ++y)

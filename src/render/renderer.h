@@ -6,8 +6,12 @@
 // Every frame also carries an estimate of its own error: a probe re-renders one pixel in every 8x8
 // block at half the step, and Richardson extrapolation of the second-order march turns the difference
 // into an estimate of the frame's distance from the exact integral (about 3% extra work).
+#include <array>
+#include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <vector>
 
 #include <vulkan/vulkan.h>
 
@@ -25,7 +29,9 @@ namespace volcast::render {
 
 struct FrameTiming {
     double dispatch_ms = 0.0;   // GPU time of the frame's kernel (timestamps; host time where unsupported)
-    double total_ms = 0.0;      // parameters + dispatches + readback, on the host clock
+    // What the frame added to the wall clock: from its submission, or from the frame before it being read
+    // back when that came later (frames in flight overlap), to its own readback. Sums to the loop's time.
+    double total_ms = 0.0;
 };
 
 // The march's estimated error against the exact emission-absorption integral, over RGBA.
@@ -59,19 +65,40 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
 // volume, e.g. more samples per ray than a shader loop may take. Needs no device: `validate` uses it.
 void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings);
 
+// A frame read back from the device, with what it was marched with.
+struct RenderedFrame {
+    Frame frame;
+    FrameTiming timing;
+    std::optional<ErrorEstimate> error;   // when it was asked for at submit()
+    double step_world = 0.0;
+};
+
 class Renderer {
 public:
+    // Frames that may be on the device at once: while one renders, the host reads back, judges and
+    // encodes the one before. Two hide the host's work behind the device's; more only add memory.
+    static constexpr std::size_t kFramesInFlight = 2;
+
     // Builds and warms the pipeline so the first frame pays no compilation.
     Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
              const scene::RenderSettings& settings, scene::Projection projection);
-    ~Renderer();
+    ~Renderer();   // waits for the frames in flight
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
+    // Queues a frame for `camera` with the current settings and returns at once. At most kFramesInFlight
+    // frames may wait for collect(); submitting one more is a logic error.
+    void submit(const scene::Camera& camera, bool estimate_error = true);
+    // Waits for the oldest frame submitted and not yet collected, and reads it back.
+    RenderedFrame collect();
+    std::size_t in_flight() const { return in_flight_; }
+
+    // One frame start to finish (submit + collect), with nothing else in flight.
     Frame render(const scene::Camera& camera, FrameTiming* timing = nullptr, ErrorEstimate* error = nullptr);
 
     // Takes up the numeric settings an animation may change between frames: the step (DVR step tables
-    // are rebuilt) and the isovalues. Everything else must stay as the renderer was built.
+    // are rebuilt) and the isovalues, for the frames submitted from now on. Everything else must stay as
+    // the renderer was built.
     void update(const scene::RenderSettings& settings);
 
     const KernelVariant& variant() const { return variant_; }
@@ -98,10 +125,23 @@ private:
         gpu::Buffer normal_readback;
         std::uint32_t set = 0;   // descriptor set of the pipeline
     };
-    void init_pass(Pass& pass, const scene::TransferFunction& tf, std::uint32_t set);
-    void write_iso_params();
-    void record_pass(VkCommandBuffer cmd, const Pass& pass, bool timed) const;
-    ErrorEstimate estimate_error(const Frame& frame) const;
+    // Everything one frame in flight owns, so the next frame never touches it before it is collected.
+    struct Slot {
+        Pass frame;
+        Pass probe;
+        gpu::Buffer iso_params;             // IsoParams (iso), a placeholder otherwise
+        double step = 0.0;                  // the settings' step its tables were built for
+        std::vector<double> isovalues;      // the isovalues its IsoParams hold
+        bool probed = false;                // whether the probe ran with the frame
+        std::uint32_t first_query = 0;      // its two timestamps
+        std::chrono::steady_clock::time_point submitted;
+        std::unique_ptr<gpu::CommandStream> commands;   // last: destroyed (waited for) first
+    };
+    void init_pass(Pass& pass, std::uint32_t set);
+    void prepare(Slot& slot);
+    void write_iso_params(Slot& slot);
+    void record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const;
+    ErrorEstimate estimate_error(const Slot& slot, const Frame& frame) const;
 
     gpu::Context& context_;
     scene::RenderSettings settings_;
@@ -113,11 +153,12 @@ private:
     double early_termination_ = 0.0;
     double max_emission_ = 0.0;
     GpuVolume volume_;
-    gpu::Buffer iso_params_;    // IsoParams (iso), a placeholder otherwise
-    Pass frame_pass_;
-    Pass probe_pass_;
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
+    std::array<Slot, kFramesInFlight> slots_;   // after what their frames use: destroyed first
+    std::size_t next_slot_ = 0;                 // where the next submit() goes
+    std::size_t in_flight_ = 0;                 // submitted, not collected; the oldest is next_slot_ - in_flight_
+    std::optional<std::chrono::steady_clock::time_point> last_collected_;
 };
 
 }  // namespace volcast::render

@@ -166,9 +166,9 @@ TEST_F(GpuTest, ValueAovIsTheExactColumnExtremeAndMarksMisses) {
                 const std::int64_t i = std::int64_t(px) - v.dims[0] / 2;
                 const std::int64_t j = v.dims[1] - 1 - (std::int64_t(py) - v.dims[1] / 2);
                 if (i < 0 || i >= v.dims[0] || j < 0 || j >= v.dims[1]) {
-                    if (mode == scene::Mode::mip) EXPECT_TRUE(std::isinf(got) && got < 0);
-                    if (mode == scene::Mode::minip) EXPECT_TRUE(std::isinf(got) && got > 0);
-                    if (mode == scene::Mode::average) EXPECT_TRUE(std::isnan(got));
+                    if (mode == scene::Mode::mip) { EXPECT_TRUE(std::isinf(got) && got < 0); }
+                    if (mode == scene::Mode::minip) { EXPECT_TRUE(std::isinf(got) && got > 0); }
+                    if (mode == scene::Mode::average) { EXPECT_TRUE(std::isnan(got)); }
                     EXPECT_EQ(f.at(px, py).a, 0.0f);
                     continue;
                 }
