@@ -546,6 +546,61 @@ TEST_F(Cli, SigintStopsAfterTheFrameInProgressWithNoPartialFile) {
     }
 }
 
+// A write that fails mid-sequence is an error naming the file; the frames before it stay complete and
+// nothing temporary is left. Two real failures, both of which bite even as root: a file-size limit
+// (write fails with EFBIG, as it would with ENOSPC on a full disk) and a folder where a frame's file goes
+// (the final rename fails).
+TEST_F(Cli, AFailedWriteNamesTheFileAndTheFramesWrittenStayValid) {
+    // Frames 0 and 1 look away from the volume (1.3 KB files); frames 2 and 3 look at it (58 KB).
+    const std::string text = R"({"volume": {"procedural": "blobs", "dims": [32, 32, 32]},
+  "transfer_function": {"points": [[0, 0,0,0,0], [0.3, 0.2,0.4,1,0.1], [1, 1,0.8,0.5,0.8]], "opacity_unit": 4},
+  "camera": {"eye": [60, -70, 40], "target": [0, 0, 0]},
+  "render": {"width": 96, "height": 96, "step": 0.5},
+  "animation": {"frames": 4, "interpolation": "linear", "keyframes": [
+    {"frame": 0, "camera": {"eye": [60, -70, 40], "target": [120, -140, 80]}},
+    {"frame": 3, "camera": {"eye": [60, -70, 40], "target": [0, 0, 0]}}]},
+  "output": {"path": "out/w_%d.exr", "pixel_type": "float"}})";
+    const fs::path scene_file = write("w.json", text);
+    auto check_out_folder = [&](std::size_t at_least) {
+        std::size_t complete = 0;
+        for (const auto& entry : fs::directory_iterator(dir_ / "out")) {
+            EXPECT_NE(entry.path().filename().string()[0], '.') << "a temporary file was left: " << entry.path();
+            if (entry.is_regular_file()) {
+                EXPECT_FALSE(read_pixels(entry.path()).empty()) << "every frame on disk is complete: " << entry.path();
+                ++complete;
+            }
+        }
+        EXPECT_GE(complete, at_least);
+    };
+
+    // The shell ignores SIGXFSZ, so the limit turns into a failed write() rather than a killed process.
+    const std::string limited = "bash -c \"trap '' XFSZ; ulimit -f 24; exec " + std::string(VOLCAST_CLI) +
+                                " render -q " + scene_file.string() + "\" 2>&1";
+    CliResult r;
+    FILE* pipe = popen(limited.c_str(), "r");
+    ASSERT_TRUE(pipe);
+    std::array<char, 4096> buffer;
+    while (std::fgets(buffer.data(), int(buffer.size()), pipe)) r.output += buffer.data();
+    const int status = pclose(pipe);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("out/w_2.exr: cannot write image: File too large"), std::string::npos) << r.output;
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "w_0.exr")) << r.output;
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "w_1.exr")) << r.output;
+    EXPECT_FALSE(fs::exists(dir_ / "out" / "w_2.exr"));
+    check_out_folder(2);
+
+    fs::remove_all(dir_ / "out");
+    fs::create_directories(dir_ / "out" / "w_1.exr");
+    std::ofstream(dir_ / "out" / "w_1.exr" / "keep") << "not empty";
+    r = run("render -q " + scene_file.string());
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("out/w_1.exr: cannot write image"), std::string::npos) << r.output;
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "w_1.exr" / "keep")) << "nothing of the user's is lost";
+    check_out_folder(1);
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "w_0.exr"));
+}
+
 TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
     const std::string keyframed = R"({"volume": {"procedural": "sphere", "dims": [20, 20, 20]},
   "transfer_function": {"points": [[0, 0,0,0,0], [8, 1,0.8,0.6,0.6]]},
@@ -567,6 +622,29 @@ TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
         return px[std::size_t((8 * 16 + 8) * 5 + z)];
     };
     EXPECT_LT(depth_at_centre(0), depth_at_centre(4));
+    // The header records what the frame was rendered with: the isovalue as interpolated at frame 2.
+    auto settings_of = [&](const std::string& file) {
+        auto in = OIIO::ImageInput::open((dir_ / "out" / file).string());
+        EXPECT_TRUE(in);
+        return in ? std::string(in->spec().get_string_attribute("volcast:settings")) : std::string();
+    };
+    EXPECT_NE(settings_of("k_2.exr").find(R"("isovalues":[4.0])"), std::string::npos) << settings_of("k_2.exr");
+
+    // So is a keyframed DVR step: 0.5 at frame 0 to 1.0 at frame 2 gives 0.75 at frame 1.
+    const std::string stepped = R"({"volume": {"procedural": "blobs", "dims": [24, 24, 24]},
+  "transfer_function": {"points": [[0, 0,0,0,0], [1, 1,0.8,0.6,0.9]], "opacity_unit": 2},
+  "camera": {"eye": [40, -40, 20], "target": [0, 0, 0]},
+  "render": {"width": 16, "height": 16, "step": 0.5},
+  "animation": {"frames": 3, "interpolation": "linear", "keyframes": [
+    {"frame": 0, "camera": {"eye": [40, -40, 20], "target": [0, 0, 0]}, "step": 0.5},
+    {"frame": 2, "camera": {"eye": [40, -40, 20], "target": [0, 0, 0]}, "step": 1.0}]},
+  "output": {"path": "out/s_%d.exr"}})";
+    const CliResult rs = run("render -q --vk-validation " + write("s.json", stepped).string());
+    ASSERT_EQ(rs.code, 0) << rs.output;
+    EXPECT_NE(settings_of("s_0.exr").find(R"("step":0.5,)"), std::string::npos) << settings_of("s_0.exr");
+    EXPECT_NE(settings_of("s_1.exr").find(R"("step":0.75,)"), std::string::npos) << settings_of("s_1.exr");
+    EXPECT_NE(settings_of("s_2.exr").find(R"("step":1.0,)"), std::string::npos) << settings_of("s_2.exr");
+    EXPECT_NE(settings_of("s_1.exr").find(R"("step_world":0.75)"), std::string::npos) << settings_of("s_1.exr");
 
     std::string backwards = keyframed;
     backwards.replace(backwards.find(R"("frame": 4)"), 10, R"("frame": 0)");
