@@ -60,7 +60,6 @@ private:
     VkQueue queue_ = VK_NULL_HANDLE;
     std::uint32_t queue_family_ = 0;
     VkCommandPool command_pool_ = VK_NULL_HANDLE;
-    VkFence fence_ = VK_NULL_HANDLE;
     DeviceCandidate info_;
     VkPhysicalDeviceLimits limits_{};
     bool timestamps_ = false;
