@@ -184,6 +184,15 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         throw InputError(scene.source.string() + ": " + e.what());
     }
     render::Renderer& renderer = *renderer_owner;
+    // A keyframed step a ray could not finish is found now, not after the frames before it are rendered.
+    if (scene.animation)
+        for (const std::int64_t f : frames) {
+            try {
+                render::check_feasible(volume, scene::settings_at(scene, f));
+            } catch (const InputError& e) {
+                throw InputError(scene.source.string() + ": frame " + std::to_string(f) + ": " + e.what());
+            }
+        }
     JobResult result;
     result.device = device.name + " / " + device.driver;
     result.scene_hash = scene_hash(scene, volume);
@@ -209,6 +218,13 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     };
     std::deque<OnDevice> on_device;
     bool warned_aovs = false;
+    auto check_validation = [&](std::int64_t frame) {
+        if (!options.validation) return;
+        const auto messages = context.validation_messages();
+        if (!messages.empty())
+            throw RuntimeError("frame " + std::to_string(frame) + ": Vulkan validation reported " +
+                               std::to_string(messages.size()) + " message(s); first: " + messages.front());
+    };
     auto finish_oldest = [&] {
         const OnDevice done = std::move(on_device.front());
         on_device.pop_front();
@@ -217,12 +233,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         result.timing.total_ms += rendered.timing.total_ms;
         result.error = *rendered.error;
         result.samples += done.samples;
-        if (options.validation) {
-            const auto messages = context.validation_messages();
-            if (!messages.empty())
-                throw RuntimeError("Vulkan validation reported " + std::to_string(messages.size()) +
-                                   " message(s); first: " + messages.front());
-        }
+        check_validation(done.frame);
         const std::filesystem::path image = pattern.name(done.frame);
         if (scene.render.aovs.any() && image.extension() != ".exr" && image.extension() != ".EXR" && !warned_aovs) {
             log::warn(image.string() + ": AOVs are written to EXR only; PNG frames get the colour alone");
@@ -267,6 +278,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
             throw InputError(scene.source.string() + ": frame " + std::to_string(f) + ": " + e.what());
         }
         renderer.submit(camera);
+        check_validation(f);   // recording and submission are validated here, before the frame runs
         on_device.push_back({f, std::move(settings), renderer.count_samples(camera)});
         if (on_device.size() == render::Renderer::kFramesInFlight) finish_oldest();
     }

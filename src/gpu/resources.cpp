@@ -64,18 +64,20 @@ void Buffer::upload(Context& context, std::span<const std::byte> bytes) {
     }
     Buffer staging(context, bytes.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
     std::memcpy(staging.mapped(), bytes.data(), bytes.size());
-    context.submit_and_wait([&](VkCommandBuffer cmd) {
-        const VkBufferCopy region{0, 0, bytes.size()};
-        vkCmdCopyBuffer(cmd, staging.handle(), buffer_, 1, &region);
-        VkBufferMemoryBarrier to_shader{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
-        to_shader.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-        to_shader.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
-        to_shader.srcQueueFamilyIndex = to_shader.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        to_shader.buffer = buffer_;
-        to_shader.size = VK_WHOLE_SIZE;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
-                             1, &to_shader, 0, nullptr);
-    });
+    context.submit_and_wait([&](VkCommandBuffer cmd) { record_buffer_copy(cmd, staging, *this, bytes.size()); });
+}
+
+void record_buffer_copy(VkCommandBuffer cmd, const Buffer& from, const Buffer& to, VkDeviceSize size) {
+    const VkBufferCopy region{0, 0, size};
+    vkCmdCopyBuffer(cmd, from.handle(), to.handle(), 1, &region);
+    VkBufferMemoryBarrier to_shader{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
+    to_shader.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    to_shader.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+    to_shader.srcQueueFamilyIndex = to_shader.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    to_shader.buffer = to.handle();
+    to_shader.size = VK_WHOLE_SIZE;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 1,
+                         &to_shader, 0, nullptr);
 }
 
 Buffer::Buffer(Buffer&& other) noexcept { *this = std::move(other); }

@@ -75,6 +75,10 @@ private:
     ImageDesc desc_;
 };
 
+// Records a copy of the first `size` bytes of `from` into `to` and makes them visible to compute shaders:
+// an upload that rides in the caller's own command buffer instead of waiting on the queue.
+void record_buffer_copy(VkCommandBuffer cmd, const Buffer& from, const Buffer& to, VkDeviceSize size);
+
 // Bytes per texel of the formats volcast uses.
 std::size_t texel_size(VkFormat format);
 

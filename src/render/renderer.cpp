@@ -152,13 +152,6 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         context, dvr ? shaders::dvr : iso ? shaders::iso : shaders::projection, bindings, constants,
         std::uint32_t(2 * kFramesInFlight));
 
-    if (context.timestamps_supported()) {
-        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        info.queryCount = std::uint32_t(2 * kFramesInFlight);
-        gpu::check(vkCreateQueryPool(context.device(), &info, nullptr, &timestamps_), "vkCreateQueryPool");
-    }
-
     // The probe: the centre pixel of every 8x8 block (or the whole frame when it is smaller), half step.
     const std::uint32_t stride = std::min({kProbeStride, settings.width, settings.height});
     const PixelGrid probe_grid = {stride, stride / 2, (settings.width - stride / 2 + stride - 1) / stride,
@@ -203,6 +196,14 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         }
         pipeline_->record_dispatch(cmd, 1, 1, slots_[0].frame.set);
     });
+
+    // Last: nothing after it may throw, or the pool would leak (a throwing constructor runs no destructor).
+    if (context.timestamps_supported()) {
+        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        info.queryCount = std::uint32_t(2 * kFramesInFlight);
+        gpu::check(vkCreateQueryPool(context.device(), &info, nullptr, &timestamps_), "vkCreateQueryPool");
+    }
 }
 
 void Renderer::write_iso_params(Slot& slot) {
@@ -240,9 +241,14 @@ void Renderer::prepare(Slot& slot) {
         slot.frame.step_world = step_world_;
         slot.probe.step_world = 0.5 * step_world_;
         if (settings_.mode == scene::Mode::dvr) {
+            // Staged here, copied by the slot's own submission: the host never waits on the queue for it.
             for (Pass* pass : {&slot.frame, &slot.probe}) {
                 pass->table = make_step_table(tf_, kTableResolution, pass->step_world);
-                pass->table_buffer.upload(context_, std::as_bytes(std::span(pass->table.entries)));
+                const auto bytes = std::as_bytes(std::span(pass->table.entries));
+                if (!pass->table_staging.handle())
+                    pass->table_staging = gpu::Buffer(context_, bytes.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+                std::memcpy(pass->table_staging.mapped(), bytes.data(), bytes.size());
+                pass->table_pending = true;
             }
         }
         slot.step = settings_.step;
@@ -355,7 +361,9 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
                          nullptr, std::uint32_t(barriers.size()), barriers.data());
     if (timed) {
         vkCmdResetQueryPool(cmd, timestamps_, slot.first_query, 2);
-        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, slot.first_query);
+        // ALL_COMMANDS: taken once the work queued before (the other frame in flight) is done, so the
+        // interval is this frame's kernel alone.
+        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, timestamps_, slot.first_query);
     }
     pipeline_->record_dispatch(cmd, (pass.grid.width + kLocalSize - 1) / kLocalSize,
                                (pass.grid.height + kLocalSize - 1) / kLocalSize, pass.set);
@@ -391,7 +399,6 @@ void Renderer::submit(const scene::Camera& camera, bool estimate_error) {
         throw RuntimeError("internal: a frame was submitted with " + std::to_string(in_flight_) +
                            " already in flight; collect one first");
     Slot& slot = slots_[next_slot_];
-    slot.submitted = std::chrono::steady_clock::now();
     prepare(slot);
     for (Pass* pass : {&slot.frame, &slot.probe}) {
         const gpu_layout::MarchParams p = make_params(camera, settings_, extent_, pass->step_world, early_termination_,
@@ -399,7 +406,13 @@ void Renderer::submit(const scene::Camera& camera, bool estimate_error) {
         std::memcpy(pass->params.mapped(), &p, sizeof p);
     }
     slot.probed = estimate_error;
+    slot.submitted = std::chrono::steady_clock::now();
     slot.commands->submit([&](VkCommandBuffer cmd) {
+        for (Pass* pass : {&slot.frame, &slot.probe}) {
+            if (!pass->table_pending) continue;
+            gpu::record_buffer_copy(cmd, pass->table_staging, pass->table_buffer, pass->table_staging.size());
+            pass->table_pending = false;
+        }
         record_pass(cmd, slot.frame, slot, timestamps_ != VK_NULL_HANDLE);
         if (estimate_error) record_pass(cmd, slot.probe, slot, false);
     });
@@ -412,8 +425,6 @@ RenderedFrame Renderer::collect() {
     Slot& slot = slots_[(next_slot_ + kFramesInFlight - in_flight_) % kFramesInFlight];
     --in_flight_;
     slot.commands->wait();
-    const double gpu_done_ms = ms_since(slot.submitted);
-
     RenderedFrame out;
     out.step_world = slot.frame.step_world;
     Frame& frame = out.frame;
@@ -442,18 +453,17 @@ RenderedFrame Renderer::collect() {
     }
     if (slot.probed) out.error = estimate_error(slot, frame);
 
-    // Without timestamps, the host's submit-to-done time stands in (it includes any wait behind the
-    // frame before).
-    out.timing.dispatch_ms = gpu_done_ms;
+    const auto since = last_collected_ ? std::max(*last_collected_, slot.submitted) : slot.submitted;
+    out.timing.total_ms = ms_since(since);
+    last_collected_ = std::chrono::steady_clock::now();
+    // Without timestamps the host cannot tell when the kernel started: the frame's wall time stands in.
+    out.timing.dispatch_ms = out.timing.total_ms;
     if (timestamps_) {
         std::uint64_t ticks[2] = {0, 0};
         if (vkGetQueryPoolResults(context_.device(), timestamps_, slot.first_query, 2, sizeof ticks, ticks,
                                   sizeof(ticks[0]), VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
             out.timing.dispatch_ms = double(ticks[1] - ticks[0]) * context_.timestamp_period_ns() * 1e-6;
     }
-    const auto since = last_collected_ ? std::max(*last_collected_, slot.submitted) : slot.submitted;
-    out.timing.total_ms = ms_since(since);
-    last_collected_ = std::chrono::steady_clock::now();
     return out;
 }
 

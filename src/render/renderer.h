@@ -28,9 +28,10 @@
 namespace volcast::render {
 
 struct FrameTiming {
-    double dispatch_ms = 0.0;   // GPU time of the frame's kernel (timestamps; host time where unsupported)
+    double dispatch_ms = 0.0;   // GPU time of the frame's kernel (timestamps; total_ms where unsupported)
     // What the frame added to the wall clock: from its submission, or from the frame before it being read
-    // back when that came later (frames in flight overlap), to its own readback. Sums to the loop's time.
+    // back when that came later (frames in flight overlap), to its own readback. Over a sequence they sum
+    // to the time from the first submission to the last readback.
     double total_ms = 0.0;
 };
 
@@ -116,6 +117,8 @@ private:
         PixelGrid grid;
         TransferTable table;
         gpu::Buffer table_buffer;
+        gpu::Buffer table_staging;  // a rebuilt table on its way to table_buffer (made on first use)
+        bool table_pending = false; // the next submission copies table_staging first
         gpu::Buffer params;
         gpu::Image output;
         gpu::Buffer readback;

@@ -645,6 +645,13 @@ TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
     EXPECT_NE(settings_of("s_1.exr").find(R"("step":0.75,)"), std::string::npos) << settings_of("s_1.exr");
     EXPECT_NE(settings_of("s_2.exr").find(R"("step":1.0,)"), std::string::npos) << settings_of("s_2.exr");
     EXPECT_NE(settings_of("s_1.exr").find(R"("step_world":0.75)"), std::string::npos) << settings_of("s_1.exr");
+    // A keyframed step no ray could finish is refused before any frame is rendered, naming the frame.
+    fs::remove_all(dir_ / "out");
+    std::string too_fine = stepped;
+    too_fine.replace(too_fine.find(R"("step": 1.0)"), 11, R"("step": 0.0001)");
+    const CliResult rf = run("render -q " + write("f.json", too_fine).string());
+    expect_input_error(rf, {"frame 2: /render/step"});
+    EXPECT_FALSE(fs::exists(dir_ / "out" / "s_0.exr")) << rf.output;
 
     std::string backwards = keyframed;
     backwards.replace(backwards.find(R"("frame": 4)"), 10, R"("frame": 0)");
