@@ -2,8 +2,11 @@
 //   PlainMarch/blobs256  the yardstick: trilinear samples only, same rays and steps
 //   Dvr/blobs256         the DVR kernel on a 256^3 blobs volume, 512x512, step 0.5
 //   Dvr/head             the demo scene (Colin27 head), 512x512, step 0.5
+//   .../no_skipping      the same without empty-space skipping (same image, bit for bit)
 //   Mip|Minip|Average|Iso/head  the other modes on the head (scenes/head-*.json)
-// Counters: ms per frame (GPU timestamps) and samples per second. Run: build/bench/volcast_bench
+// Counters: ms per frame (GPU timestamps), samples per second (samples the march would take without
+// skipping or early termination, so skipping shows as more per second) and the occupied fraction of
+// the brick grid. Run: build/bench/volcast_bench
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -40,10 +43,13 @@ void report(benchmark::State& state, double ms_total, std::uint64_t samples) {
     state.counters["Msamples/s"] = double(samples) * 1e-6 / (ms_total / frames * 1e-3);
 }
 
-void frame(benchmark::State& state, const char* scene_name) {
+void frame(benchmark::State& state, const char* scene_name, bool skip_empty = true) {
     const scene::Scene s = bundled(scene_name);
     const volume::Volume v = render::load_scene_volume(s.volume);
-    render::Renderer renderer(context(), v, s.transfer_function, s.render, s.camera.projection);
+    render::RendererOptions options;
+    options.empty_space_skipping = skip_empty;
+    render::Renderer renderer(context(), v, s.transfer_function, s.render, s.camera.projection, options);
+    state.counters["occupied"] = renderer.occupied_fraction();
     const std::uint64_t samples = renderer.count_samples(s.camera);
     double total = 0.0;
     for (auto _ : state) {
@@ -117,7 +123,9 @@ void plain_march(benchmark::State& state) {
 
 BENCHMARK(plain_march)->Name("PlainMarch/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, blobs256, "blobs.json")->Name("Dvr/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, blobs256_dense, "blobs.json", false)->Name("Dvr/blobs256/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head, "head.json")->Name("Dvr/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_dense, "head.json", false)->Name("Dvr/head/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_mip, "head-mip.json")->Name("Mip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_minip, "head-minip.json")->Name("Minip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_average, "head-average.json")->Name("Average/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);

@@ -4,7 +4,8 @@ include(GoogleTest)
 # Unit tests: no GPU needed.
 add_executable(volcast_unit_tests
   unit/test_json_document.cpp unit/test_scene_parse.cpp unit/test_volume.cpp unit/test_device_choice.cpp
-  unit/test_classification.cpp unit/test_layout.cpp unit/test_image_writer.cpp unit/test_frame_pattern.cpp unit/test_camera_path.cpp)
+  unit/test_classification.cpp unit/test_layout.cpp unit/test_image_writer.cpp unit/test_frame_pattern.cpp unit/test_camera_path.cpp
+  unit/test_occupancy.cpp)
 target_link_libraries(volcast_unit_tests PRIVATE volcast_scene volcast_volume volcast_render volcast_output
   volcast_kernels volcast_layout OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB GTest::gtest_main)
 gtest_discover_tests(volcast_unit_tests DISCOVERY_TIMEOUT 60)
@@ -19,7 +20,7 @@ gtest_discover_tests(volcast_reference_tests DISCOVERY_TIMEOUT 60)
 
 # GPU tests: lavapipe or a real GPU, always under the validation layer.
 add_executable(volcast_gpu_tests gpu/test_dvr.cpp gpu/test_head.cpp gpu/test_projection.cpp gpu/test_iso.cpp
-  gpu/test_frames_in_flight.cpp)
+  gpu/test_frames_in_flight.cpp gpu/test_empty_space.cpp)
 target_link_libraries(volcast_gpu_tests PRIVATE volcast_render volcast_reference GTest::gtest_main)
 gtest_discover_tests(volcast_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
 

@@ -5,6 +5,10 @@
 // segment: it transmits f = exp(-kappa h) and emits rgb (1 - f). Exact for a homogeneous medium
 // (I = rgb (1 - exp(-kappa L))) and second order in h otherwise. Per sample: one volume fetch, one
 // table lookup, a handful of multiply-adds.
+//
+// With SKIP_EMPTY, the steps centred in bricks the occupancy grid marks empty are not taken at the ends
+// of the chord: every one of them would have read an exactly transparent table entry (0, 0, 0, 1), so
+// the image is bit for bit the one without skipping (src/render/occupancy.h).
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/layout.h"
@@ -16,9 +20,11 @@ layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 layout(constant_id = VC_SPEC_EARLY_TERMINATION) const bool EARLY_TERMINATION = true;
 layout(constant_id = VC_SPEC_AOV_DEPTH) const bool AOV_DEPTH = false;
 layout(constant_id = VC_SPEC_AOV_TRANSMITTANCE) const bool AOV_TRANSMITTANCE = false;
+layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
+layout(std430, binding = VC_BINDING_OCCUPANCY) readonly buffer Occupancy { uint occupied[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
 layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
@@ -33,6 +39,48 @@ void note_depth(float t_a, float h_step, float t_before, float f) {
     if (AOV_DEPTH && isinf(depth) && t_before * f <= target) {
         float s = f < 1.0 ? clamp(log(target / t_before) / log(f), 0.0, 1.0) : 1.0;
         depth = t_a + s * h_step;
+    }
+}
+
+// Empty-space skipping, at the ends of the chord only: the steps before the first occupied brick and
+// after the last one are dropped, and those between are all taken. A check per step, or a loop per
+// brick, cost lavapipe's 8-wide SIMD more in divergence than the skipped steps saved; the air in front
+// of and behind a subject is where most empty steps are.
+uint brick_index(ivec3 brick) { return uint((brick.z * int(p.bricks.y) + brick.y) * int(p.bricks.x) + brick.x); }
+
+ivec3 brick_of_step(uint i, vec3 u_origin, vec3 u_dir, float t0) {
+    vec3 u = u_origin + (t0 + (float(i) + 0.5) * p.march.x) * u_dir;
+    return clamp(ivec3(u) >> VC_BRICK_SHIFT, ivec3(0), ivec3(p.bricks.xyz) - 1);
+}
+
+// Where the ray u(t) = u_origin + t * u_dir enters (x) and leaves (y) a brick; an axis the ray does not
+// move along bounds nothing.
+vec2 brick_span(ivec3 brick, vec3 u_origin, vec3 u_dir) {
+    vec3 lo = vec3(brick * int(VC_BRICK_SIZE)), hi = lo + float(VC_BRICK_SIZE);
+    vec3 ta = (lo - u_origin) / u_dir, tb = (hi - u_origin) / u_dir;
+    vec3 t_near = mix(min(ta, tb), vec3(-1e30), equal(u_dir, vec3(0.0)));
+    vec3 t_far = mix(max(ta, tb), vec3(1e30), equal(u_dir, vec3(0.0)));
+    return vec2(max(max(t_near.x, t_near.y), t_near.z), min(min(t_far.x, t_far.y), t_far.z));
+}
+
+// Narrows the steps [first, end) to those from the first occupied brick to the last. Step j is centred
+// at t0 + (j + 0.5) h.
+void skip_empty_ends(vec3 tc_origin, vec3 tc_dir, float t0, inout uint first, inout uint end) {
+    vec3 u_origin = tc_origin * p.texels.xyz;
+    vec3 u_dir = tc_dir * p.texels.xyz;
+    while (first < end) {
+        ivec3 brick = brick_of_step(first, u_origin, u_dir, t0);
+        if (occupied[brick_index(brick)] != 0u) break;
+        // The first step centred past the brick's far side.
+        float past = floor((brick_span(brick, u_origin, u_dir).y - t0) * p.march.w - 0.5) + 1.0;
+        first = max(first + 1u, uint(clamp(past, 0.0, float(end))));
+    }
+    while (end > first) {
+        ivec3 brick = brick_of_step(end - 1u, u_origin, u_dir, t0);
+        if (occupied[brick_index(brick)] != 0u) break;
+        // One past the last step centred before the brick's near side.
+        float before = ceil((brick_span(brick, u_origin, u_dir).x - t0) * p.march.w - 0.5);
+        end = min(end - 1u, uint(clamp(before, float(first), float(end))));
     }
 }
 
@@ -55,7 +103,9 @@ void main() {
         uint full_steps = uint(chord * p.march.w);
         // textureLod, not texture: with an explicit level lavapipe skips its level-of-detail work
         // (measured 10-15% of the frame).
-        for (uint i = 0u; i < full_steps; ++i) {
+        uint first = 0u, end = full_steps;
+        if (SKIP_EMPTY) skip_empty_ends(tc_origin, tc_dir, t0, first, end);
+        for (uint i = first; i < end; ++i) {
             vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir, 0.0).r);
             radiance += transmittance * step.rgb;
             note_depth(t0 + float(i) * h, h, transmittance, step.w);

@@ -14,8 +14,12 @@
 #define VC_BINDING_AOV 4        // image2D rgba32f: x = Z, y = T, z = value (only the AOVs asked for)
 #define VC_BINDING_ISO 5        // uniform IsoParams (iso kernel)
 #define VC_BINDING_AOV_NORMAL 6 // image2D rgba32f: xyz = world normal (iso with N)
+#define VC_BINDING_OCCUPANCY 7  // storage buffer uint[]: per 8^3 brick, x fastest, 0 when no sample in it
+                                //   can change a ray (dvr with empty-space skipping)
 
 #define VC_MAX_ISOSURFACES 8
+#define VC_BRICK_SIZE 8u        // voxels per brick edge of the occupancy grid
+#define VC_BRICK_SHIFT 3        // log2(VC_BRICK_SIZE)
 
 // Specialization constants: features a scene does not use are compiled out, never branched over.
 #define VC_SPEC_LOCAL_SIZE_X 0
@@ -30,6 +34,7 @@
 #define VC_SPEC_ISO_COUNT 9           // int, iso: number of isosurfaces (1 .. VC_MAX_ISOSURFACES)
 #define VC_SPEC_PHONG 10              // bool, iso: Blinn-Phong headlight shading instead of flat colour
 #define VC_SPEC_AOV_NORMAL 11         // bool: write N
+#define VC_SPEC_SKIP_EMPTY 12         // bool, dvr: step over bricks the occupancy grid marks empty
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -58,6 +63,8 @@ struct MarchParams {
     uvec4 image;       // xy: image width, height; z, w: pixel = invocation * z + w (probe grids)
     vec4 value_range;  // xy: [lo, hi] in data units (average with a value range)
     vec4 aov;          // x: depth opacity (Z of dvr)
+    uvec4 bricks;      // xyz: bricks per axis of the occupancy grid (dvr with empty-space skipping)
+    vec4 texels;       // xyz: volume dims: texel coordinates (brick = floor(texel / 8)) = texture coordinates * dims
 };
 
 // The isosurfaces, in the volume's texel units, and what the iso kernel needs of the voxel grid.
@@ -70,7 +77,7 @@ struct IsoParams {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(MarchParams) == 13 * 16, "MarchParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == 15 * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

@@ -184,6 +184,12 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         throw InputError(scene.source.string() + ": " + e.what());
     }
     render::Renderer& renderer = *renderer_owner;
+    if (renderer.variant().skip_empty) {
+        char text[128];
+        std::snprintf(text, sizeof text, "empty-space skipping: %.1f%% of the 8^3 bricks are empty under this transfer function",
+                      100.0 * (1.0 - renderer.occupied_fraction()));
+        log::detail(text);
+    }
     // A keyframed step a ray could not finish is found now, not after the frames before it are rendered.
     if (scene.animation)
         for (const std::int64_t f : frames) {

@@ -67,6 +67,24 @@ void Buffer::upload(Context& context, std::span<const std::byte> bytes) {
     context.submit_and_wait([&](VkCommandBuffer cmd) { record_buffer_copy(cmd, staging, *this, bytes.size()); });
 }
 
+StagedBuffer::StagedBuffer(Context& context, std::span<const std::byte> initial, VkBufferUsageFlags usage)
+    : device_(context, initial.size(), usage, MemoryLocation::device_local) {
+    device_.upload(context, initial);
+}
+
+void StagedBuffer::stage(Context& context, std::span<const std::byte> bytes) {
+    if (bytes.size() > device_.size()) throw RuntimeError("internal: staged upload larger than the buffer");
+    if (!staging_.handle()) staging_ = Buffer(context, device_.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    std::memcpy(staging_.mapped(), bytes.data(), bytes.size());
+    pending_ = bytes.size();
+}
+
+void StagedBuffer::record(VkCommandBuffer cmd) {
+    if (pending_ == 0) return;
+    record_buffer_copy(cmd, staging_, device_, pending_);
+    pending_ = 0;
+}
+
 void record_buffer_copy(VkCommandBuffer cmd, const Buffer& from, const Buffer& to, VkDeviceSize size) {
     const VkBufferCopy region{0, 0, size};
     vkCmdCopyBuffer(cmd, from.handle(), to.handle(), 1, &region);

@@ -79,6 +79,25 @@ private:
 // an upload that rides in the caller's own command buffer instead of waiting on the queue.
 void record_buffer_copy(VkCommandBuffer cmd, const Buffer& from, const Buffer& to, VkDeviceSize size);
 
+// A device-local buffer whose later contents are staged on the host and copied by a command buffer the
+// caller records anyway, so replacing them never waits on the queue (only the first fill does).
+class StagedBuffer {
+public:
+    StagedBuffer() = default;
+    StagedBuffer(Context& context, std::span<const std::byte> initial, VkBufferUsageFlags usage);
+
+    const Buffer& buffer() const { return device_; }
+    // Copies `bytes` (the buffer's size at most) to a host-side staging buffer; record() moves them.
+    void stage(Context& context, std::span<const std::byte> bytes);
+    // Records the copy of what was staged, if anything, and its barrier to compute shaders.
+    void record(VkCommandBuffer cmd);
+
+private:
+    Buffer device_;
+    Buffer staging_;            // made on the first stage()
+    VkDeviceSize pending_ = 0;  // bytes staged and not yet recorded
+};
+
 // Bytes per texel of the formats volcast uses.
 std::size_t texel_size(VkFormat format);
 

@@ -87,6 +87,8 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
     desc.height = std::uint32_t(v.dims[1]);
     desc.depth = std::uint32_t(v.dims[2]);
     out.image = gpu::Image(context, desc, true);
+    out.bricks = unorm.empty() ? brick_ranges(std::span<const float>(floats), v.dims)
+                               : brick_ranges(std::span<const std::uint16_t>(unorm), v.dims);
     const auto bytes = unorm.empty() ? std::as_bytes(std::span(floats)) : std::as_bytes(std::span(unorm));
     out.image.upload(context, bytes, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
     return out;

@@ -5,6 +5,7 @@
 // back to data units.
 #include "gpu/context.h"
 #include "gpu/resources.h"
+#include "render/occupancy.h"
 #include "volume/volume.h"
 
 namespace volcast::render {
@@ -13,6 +14,7 @@ struct GpuVolume {
     gpu::Image image;
     double value_scale = 1.0;    // data value = value_scale * texel + value_offset
     double value_offset = 0.0;
+    BrickRanges bricks;          // texel ranges per 8^3 brick, for empty-space skipping
 };
 
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume);

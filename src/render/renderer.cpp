@@ -86,7 +86,7 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
 }
 
 Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
-                   const scene::RenderSettings& settings, scene::Projection projection)
+                   const scene::RenderSettings& settings, scene::Projection projection, RendererOptions options)
     : context_(context), settings_(settings), tf_(tf), extent_(volume.extent()) {
     geometry_.dims = volume.dims;
     geometry_.spacing = volume.spacing;
@@ -112,7 +112,14 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     volume_ = upload_volume(context, volume);
 
-    const std::array<VkDescriptorType, 7> bindings = {
+    // The frame's and the probe's tables come first: whether skipping is worth compiling in depends on
+    // what the frame's table leaves transparent.
+    TransferTable frame_table = dvr ? make_step_table(tf, kTableResolution, step_world_) : make_color_table(tf, kTableResolution);
+    TransferTable probe_table = dvr ? make_step_table(tf, kTableResolution, 0.5 * step_world_) : frame_table;
+    if (dvr && options.empty_space_skipping) occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table));
+    variant_.skip_empty = occupied_fraction_ < 1.0;
+
+    const std::array<VkDescriptorType, 8> bindings = {
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
         VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,  // VC_BINDING_VOLUME
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_TF_TABLE
@@ -120,10 +127,11 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_AOV
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_ISO
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_AOV_NORMAL
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_OCCUPANCY
     };
     static_assert(VC_BINDING_PARAMS == 0 && VC_BINDING_VOLUME == 1 && VC_BINDING_TF_TABLE == 2 &&
                   VC_BINDING_OUTPUT == 3 && VC_BINDING_AOV == 4 && VC_BINDING_ISO == 5 &&
-                  VC_BINDING_AOV_NORMAL == 6);
+                  VC_BINDING_AOV_NORMAL == 6 && VC_BINDING_OCCUPANCY == 7);
     std::vector<gpu::SpecializationConstant> constants = {
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
         {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
@@ -133,6 +141,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u});
         constants.push_back({VC_SPEC_AOV_DEPTH, settings.aovs.depth ? 1u : 0u});
         constants.push_back({VC_SPEC_AOV_TRANSMITTANCE, settings.aovs.transmittance ? 1u : 0u});
+        constants.push_back({VC_SPEC_SKIP_EMPTY, variant_.skip_empty ? 1u : 0u});
     } else if (iso) {
         constants.push_back({VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u});
         constants.push_back({VC_SPEC_ISO_COUNT, std::uint32_t(settings.isosurfaces.size())});
@@ -162,11 +171,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         slot.frame.grid = {1, 0, settings.width, settings.height};
         slot.probe.step_world = 0.5 * step_world_;
         slot.probe.grid = probe_grid;
-        // The tables depend on the step alone: the first slot builds them, the others copy.
-        if (s > 0) {
-            slot.frame.table = slots_[0].frame.table;
-            slot.probe.table = slots_[0].probe.table;
-        }
+        slot.frame.table = frame_table;
+        slot.probe.table = probe_table;
         slot.iso_params = gpu::Buffer(context, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
         write_iso_params(slot);
         init_pass(slot.frame, std::uint32_t(2 * s));
@@ -244,11 +250,11 @@ void Renderer::prepare(Slot& slot) {
             // Staged here, copied by the slot's own submission: the host never waits on the queue for it.
             for (Pass* pass : {&slot.frame, &slot.probe}) {
                 pass->table = make_step_table(tf_, kTableResolution, pass->step_world);
-                const auto bytes = std::as_bytes(std::span(pass->table.entries));
-                if (!pass->table_staging.handle())
-                    pass->table_staging = gpu::Buffer(context_, bytes.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
-                std::memcpy(pass->table_staging.mapped(), bytes.data(), bytes.size());
-                pass->table_pending = true;
+                pass->table_buffer.stage(context_, std::as_bytes(std::span(pass->table.entries)));
+                if (variant_.skip_empty) {
+                    const std::vector<std::uint32_t> occupancy = occupancy_for(pass->table);
+                    pass->occupancy.stage(context_, std::as_bytes(std::span(occupancy)));
+                }
             }
         }
         slot.step = settings_.step;
@@ -261,12 +267,11 @@ void Renderer::prepare(Slot& slot) {
 
 void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.set = set;
-    if (pass.table.entries.empty())
-        pass.table = settings_.mode == scene::Mode::dvr ? make_step_table(tf_, kTableResolution, pass.step_world)
-                                                        : make_color_table(tf_, kTableResolution);
-    pass.table_buffer = gpu::Buffer(context_, pass.table.entries.size() * sizeof(glm::vec4),
-                                    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryLocation::device_local);
-    pass.table_buffer.upload(context_, std::as_bytes(std::span(pass.table.entries)));
+    pass.table_buffer = gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table.entries)),
+                                          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    // Without skipping the kernel never reads the grid: one placeholder brick.
+    const std::vector<std::uint32_t> occupancy = variant_.skip_empty ? occupancy_for(pass.table) : std::vector<std::uint32_t>{1u};
+    pass.occupancy = gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
 
     gpu::ImageDesc out_desc;
     out_desc.type = VK_IMAGE_TYPE_2D;
@@ -294,7 +299,8 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
 
     pipeline_->bind_buffer(VC_BINDING_PARAMS, pass.params, set);
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
-    pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer, set);
+    pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer.buffer(), set);
+    pipeline_->bind_buffer(VC_BINDING_OCCUPANCY, pass.occupancy.buffer(), set);
     pipeline_->bind_storage_image(VC_BINDING_OUTPUT, pass.output, set);
     pipeline_->bind_storage_image(VC_BINDING_AOV, pass.aov, set);
     pipeline_->bind_storage_image(VC_BINDING_AOV_NORMAL, pass.normal, set);
@@ -324,9 +330,7 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
     p.box_min = glm::vec4(glm::vec3(-extent * 0.5), 0.0f);
     p.box_max = glm::vec4(glm::vec3(extent * 0.5), 0.0f);
     p.inv_extent = glm::vec4(glm::vec3(1.0 / extent), 0.0f);
-    // texel -> data value -> table index, folded in double precision; + 0.5 so truncation rounds.
-    const double to_table_scale = volume.value_scale * table.coordinate_scale;
-    const double to_table_offset = volume.value_offset * table.coordinate_scale + table.coordinate_offset + 0.5;
+    const auto [to_table_scale, to_table_offset] = texel_to_entry(volume, table);
     p.classify = glm::vec4(float(to_table_scale), float(to_table_offset), float(volume.value_scale),
                            float(volume.value_offset));
     p.background = glm::vec4(settings.background);
@@ -335,7 +339,21 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
     p.image = glm::uvec4(settings.width, settings.height, grid.stride, grid.offset);
     if (settings.value_range) p.value_range = glm::vec4(float(settings.value_range->x), float(settings.value_range->y), 0, 0);
     p.aov = glm::vec4(float(settings.depth_opacity), 0.0f, 0.0f, 0.0f);
+    p.bricks = glm::uvec4(volume.bricks.grid[0], volume.bricks.grid[1], volume.bricks.grid[2], 0u);
+    const gpu::ImageDesc& dims = volume.image.desc();
+    p.texels = glm::vec4(float(dims.width), float(dims.height), float(dims.depth), 0.0f);
     return p;
+}
+
+std::pair<double, double> texel_to_entry(const GpuVolume& volume, const TransferTable& table) {
+    // texel -> data value -> table index, folded in double precision; + 0.5 so truncation rounds.
+    return {volume.value_scale * table.coordinate_scale,
+            volume.value_offset * table.coordinate_scale + table.coordinate_offset + 0.5};
+}
+
+std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table) const {
+    const auto [scale, offset] = texel_to_entry(volume_, table);
+    return brick_occupancy(volume_.bricks, table, scale, offset);
 }
 
 void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const {
@@ -409,9 +427,8 @@ void Renderer::submit(const scene::Camera& camera, bool estimate_error) {
     slot.submitted = std::chrono::steady_clock::now();
     slot.commands->submit([&](VkCommandBuffer cmd) {
         for (Pass* pass : {&slot.frame, &slot.probe}) {
-            if (!pass->table_pending) continue;
-            gpu::record_buffer_copy(cmd, pass->table_staging, pass->table_buffer, pass->table_staging.size());
-            pass->table_pending = false;
+            pass->table_buffer.record(cmd);
+            pass->occupancy.record(cmd);
         }
         record_pass(cmd, slot.frame, slot, timestamps_ != VK_NULL_HANDLE);
         if (estimate_error) record_pass(cmd, slot.probe, slot, false);

@@ -47,6 +47,13 @@ struct KernelVariant {
     scene::Mode mode = scene::Mode::dvr;
     scene::Projection projection = scene::Projection::perspective;
     bool early_termination = true;
+    bool skip_empty = false;   // dvr: step over bricks no sample of which can change a ray
+};
+
+// How the renderer may go about a scene; none of it changes the image.
+struct RendererOptions {
+    // Empty-space skipping (dvr): on where the transfer function leaves any brick exactly transparent.
+    bool empty_space_skipping = true;
 };
 
 // Which pixels a dispatch renders: (gid * stride + offset), so a probe can take a sparse subset.
@@ -58,6 +65,9 @@ struct PixelGrid {
 };
 
 // The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
+// The map from a filtered texel to the nearest table entry's fractional index: x = texel * first + second.
+std::pair<double, double> texel_to_entry(const GpuVolume& volume, const TransferTable& table);
+
 gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                   glm::dvec3 extent, double step_world, double early_termination,
                                   const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid);
@@ -82,7 +92,7 @@ public:
 
     // Builds and warms the pipeline so the first frame pays no compilation.
     Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
-             const scene::RenderSettings& settings, scene::Projection projection);
+             const scene::RenderSettings& settings, scene::Projection projection, RendererOptions options = {});
     ~Renderer();   // waits for the frames in flight
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
@@ -105,6 +115,8 @@ public:
     const KernelVariant& variant() const { return variant_; }
     double early_termination() const { return early_termination_; }
     double step_world() const { return step_world_; }
+    // Fraction of the occupancy grid's bricks that the frame's kernel cannot step over (1 without skipping).
+    double occupied_fraction() const { return occupied_fraction_; }
 
     // Samples the kernel takes for this camera without early termination (host-side count of the same
     // chords and steps), for throughput figures.
@@ -116,9 +128,8 @@ private:
         double step_world = 0.0;
         PixelGrid grid;
         TransferTable table;
-        gpu::Buffer table_buffer;
-        gpu::Buffer table_staging;  // a rebuilt table on its way to table_buffer (made on first use)
-        bool table_pending = false; // the next submission copies table_staging first
+        gpu::StagedBuffer table_buffer;
+        gpu::StagedBuffer occupancy;    // per brick of the volume, from this pass's table (dvr)
         gpu::Buffer params;
         gpu::Image output;
         gpu::Buffer readback;
@@ -141,6 +152,7 @@ private:
         std::unique_ptr<gpu::CommandStream> commands;   // last: destroyed (waited for) first
     };
     void init_pass(Pass& pass, std::uint32_t set);
+    std::vector<std::uint32_t> occupancy_for(const TransferTable& table) const;
     void prepare(Slot& slot);
     void write_iso_params(Slot& slot);
     void record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const;
@@ -155,6 +167,7 @@ private:
     double step_world_ = 0.0;
     double early_termination_ = 0.0;
     double max_emission_ = 0.0;
+    double occupied_fraction_ = 1.0;
     GpuVolume volume_;
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;

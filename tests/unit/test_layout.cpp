@@ -65,7 +65,8 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         {"inv_extent", offsetof(MarchParams, inv_extent)}, {"classify", offsetof(MarchParams, classify)},
         {"background", offsetof(MarchParams, background)}, {"march", offsetof(MarchParams, march)},
         {"image", offsetof(MarchParams, image)},     {"value_range", offsetof(MarchParams, value_range)},
-        {"aov", offsetof(MarchParams, aov)},
+        {"aov", offsetof(MarchParams, aov)},         {"bricks", offsetof(MarchParams, bricks)},
+        {"texels", offsetof(MarchParams, texels)},
     };
     ASSERT_EQ(s.member_names.size(), host.size()) << "GLSL and C++ MarchParams have different member counts";
     ASSERT_EQ(s.member_offsets.size(), host.size());
@@ -73,5 +74,5 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         ASSERT_TRUE(host.count(member)) << "GLSL member " << member << " unknown to C++";
         EXPECT_EQ(s.member_offsets.at(index), host.at(member)) << member;
     }
-    EXPECT_EQ(sizeof(MarchParams), 13u * 16u);
+    EXPECT_EQ(sizeof(MarchParams), 15u * 16u);
 }

@@ -1,0 +1,135 @@
+#include "render/occupancy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace volcast::render {
+namespace {
+
+// Voxels [b * 8 - kApron, (b + 1) * 8 + kApron) bound what a sample inside brick b reads: the
+// trilinear filter reaches one voxel past the brick on each side, and one more absorbs positions
+// rounded across the brick's face.
+constexpr std::int64_t kApron = 2;
+
+std::uint32_t bricks_along(std::int64_t n) { return std::uint32_t((n + kBrickSize - 1) / kBrickSize); }
+
+std::pair<std::int64_t, std::int64_t> window(std::uint32_t brick, std::int64_t n) {
+    const std::int64_t lo = std::max<std::int64_t>(0, std::int64_t(brick) * kBrickSize - kApron);
+    const std::int64_t hi = std::min<std::int64_t>(n, (std::int64_t(brick) + 1) * kBrickSize + kApron);
+    return {lo, hi};
+}
+
+// Min and max over each brick's window, one axis at a time (x, then y, then z), so each voxel is read
+// about 1.5 times instead of (12/8)^3.
+template <typename Texel>
+BrickRanges ranges(std::span<const Texel> texels, const std::array<std::int64_t, 3>& dims, float unit) {
+    const std::int64_t nx = dims[0], ny = dims[1], nz = dims[2];
+    BrickRanges out;
+    out.grid = {bricks_along(nx), bricks_along(ny), bricks_along(nz)};
+    const std::int64_t gx = out.grid[0], gy = out.grid[1], gz = out.grid[2];
+
+    // Along x: (gx, ny, nz).
+    std::vector<float> lo_x(std::size_t(gx * ny * nz)), hi_x(lo_x.size());
+    for (std::int64_t z = 0; z < nz; ++z)
+        for (std::int64_t y = 0; y < ny; ++y) {
+            const Texel* row = texels.data() + (z * ny + y) * nx;
+            for (std::int64_t bx = 0; bx < gx; ++bx) {
+                const auto [a, b] = window(std::uint32_t(bx), nx);
+                const auto [mn, mx] = std::minmax_element(row + a, row + b);
+                const std::size_t i = std::size_t((z * ny + y) * gx + bx);
+                lo_x[i] = float(*mn) * unit;
+                hi_x[i] = float(*mx) * unit;
+            }
+        }
+    // Along y: (gx, gy, nz).
+    std::vector<float> lo_y(std::size_t(gx * gy * nz)), hi_y(lo_y.size());
+    for (std::int64_t z = 0; z < nz; ++z)
+        for (std::int64_t by = 0; by < gy; ++by) {
+            const auto [a, b] = window(std::uint32_t(by), ny);
+            for (std::int64_t bx = 0; bx < gx; ++bx) {
+                float mn = std::numeric_limits<float>::infinity(), mx = -mn;
+                for (std::int64_t y = a; y < b; ++y) {
+                    const std::size_t i = std::size_t((z * ny + y) * gx + bx);
+                    mn = std::min(mn, lo_x[i]);
+                    mx = std::max(mx, hi_x[i]);
+                }
+                const std::size_t o = std::size_t((z * gy + by) * gx + bx);
+                lo_y[o] = mn;
+                hi_y[o] = mx;
+            }
+        }
+    // Along z: (gx, gy, gz).
+    out.min.resize(std::size_t(gx * gy * gz));
+    out.max.resize(out.min.size());
+    for (std::int64_t bz = 0; bz < gz; ++bz) {
+        const auto [a, b] = window(std::uint32_t(bz), nz);
+        for (std::int64_t by = 0; by < gy; ++by)
+            for (std::int64_t bx = 0; bx < gx; ++bx) {
+                float mn = std::numeric_limits<float>::infinity(), mx = -mn;
+                for (std::int64_t z = a; z < b; ++z) {
+                    const std::size_t i = std::size_t((z * gy + by) * gx + bx);
+                    mn = std::min(mn, lo_y[i]);
+                    mx = std::max(mx, hi_y[i]);
+                }
+                const std::size_t o = std::size_t((bz * gy + by) * gx + bx);
+                out.min[o] = mn;
+                out.max[o] = mx;
+            }
+    }
+    return out;
+}
+
+}  // namespace
+
+BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::int64_t, 3>& dims) {
+    return ranges(texels, dims, 1.0f);
+}
+
+BrickRanges brick_ranges(std::span<const std::uint16_t> unorm, const std::array<std::int64_t, 3>& dims) {
+    // Min and max commute with the increasing map u -> u / 65535; the division is the texture unit's.
+    BrickRanges out = ranges(unorm, dims, 1.0f);
+    for (float& v : out.min) v /= 65535.0f;
+    for (float& v : out.max) v /= 65535.0f;
+    return out;
+}
+
+std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
+                                           double to_table_scale, double to_table_offset) {
+    const std::size_t n = table.entries.size();
+    // visible_before[i]: entries before i that are not exactly transparent.
+    std::vector<std::uint32_t> visible_before(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+        const glm::vec4& e = table.entries[i];
+        const bool transparent = e.r == 0.0f && e.g == 0.0f && e.b == 0.0f && e.a == 1.0f;
+        visible_before[i + 1] = visible_before[i] + (transparent ? 0u : 1u);
+    }
+    auto entry_of = [&](double texel) {
+        const double x = std::clamp(texel * to_table_scale + to_table_offset, 0.0, double(n) - 0.5);
+        return std::int64_t(x);
+    };
+    std::vector<std::uint32_t> occupancy(bricks.min.size());
+    for (std::size_t b = 0; b < occupancy.size(); ++b) {
+        const std::int64_t a = entry_of(bricks.min[b]), c = entry_of(bricks.max[b]);
+        // The kernel evaluates the map in float, with the scale and offset rounded to float, on a
+        // filtered texel a few ulps from the exact blend: a few ulps of the terms it adds (large when
+        // they cancel), plus two entries.
+        const double largest = std::max(std::abs(double(bricks.min[b])), std::abs(double(bricks.max[b])));
+        const double terms = largest * std::abs(to_table_scale) + std::abs(to_table_offset);
+        const std::int64_t pad = 2 + std::int64_t(std::ceil(terms * 0x1p-20));
+        // The map may decrease (a negative NIfTI slope): take both ends.
+        const std::int64_t lo = std::max<std::int64_t>(0, std::min(a, c) - pad);
+        const std::int64_t hi = std::min<std::int64_t>(std::int64_t(n) - 1, std::max(a, c) + pad);
+        occupancy[b] = visible_before[std::size_t(hi) + 1] - visible_before[std::size_t(lo)] > 0 ? 1u : 0u;
+    }
+    return occupancy;
+}
+
+double occupied_fraction(std::span<const std::uint32_t> occupancy) {
+    if (occupancy.empty()) return 1.0;
+    std::size_t occupied = 0;
+    for (std::uint32_t o : occupancy) occupied += o != 0;
+    return double(occupied) / double(occupancy.size());
+}
+
+}  // namespace volcast::render

@@ -1,0 +1,36 @@
+#pragma once
+// Empty-space skipping. The volume is cut into bricks of 8^3 voxels; each brick knows the range of
+// texel values a trilinear sample inside it can take (the min and max over the brick and an apron of
+// two voxels: one the filter reaches into, one for the rounding of sample positions). A brick whose
+// whole range maps to step-table entries that are exactly transparent, (0, 0, 0, 1), changes no ray
+// that crosses it: the march may step over it and the image keeps every bit.
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "render/classification.h"
+
+namespace volcast::render {
+
+inline constexpr std::uint32_t kBrickSize = 8;
+
+struct BrickRanges {
+    std::array<std::uint32_t, 3> grid{};   // bricks per axis: ceil(dims / kBrickSize)
+    std::vector<float> min, max;           // per brick, x fastest, in texel units (as the kernel filters)
+};
+
+// From the texels as uploaded: floats (R32_SFLOAT) or 16-bit unorms (texel = u / 65535).
+BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::int64_t, 3>& dims);
+BrickRanges brick_ranges(std::span<const std::uint16_t> unorm, const std::array<std::int64_t, 3>& dims);
+
+// Per brick, 1 where a sample may classify as anything but exactly transparent, else 0. A texel t
+// reads table entry trunc(clamp(t * to_table_scale + to_table_offset, 0, n - 0.5)); the range a brick
+// can reach is widened by two entries for the float rounding of that map.
+std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
+                                           double to_table_scale, double to_table_offset);
+
+// Fraction of bricks that are occupied (1 for an empty grid).
+double occupied_fraction(std::span<const std::uint32_t> occupancy);
+
+}  // namespace volcast::render

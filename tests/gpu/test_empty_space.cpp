@@ -1,0 +1,163 @@
+// Empty-space skipping drops only steps that would have read an exactly transparent table entry, so
+// with it and without it the frames must agree bit for bit: on the real head, and on hard cases made
+// for the brick grid (lone voxels on brick faces, rays along brick faces, a camera inside the volume).
+#include <cmath>
+#include <cstring>
+
+#include "core/error.h"
+#include "gpu_test.h"
+
+using namespace volcast;
+using volcast::testing::GpuTest;
+
+namespace {
+
+bool bit_equal(const Frame& a, const Frame& b) {
+    return a.width == b.width && a.height == b.height &&
+           std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])) == 0;
+}
+
+float max_alpha(const Frame& f) {
+    float m = 0.0f;
+    for (const auto& px : f.rgba) m = std::max(m, px.a);
+    return m;
+}
+
+struct Pair {
+    Frame skipped, dense;
+    render::ErrorEstimate skipped_error, dense_error;
+    double occupied = 1.0;
+    bool skipping = false;
+};
+
+Pair render_both(const volume::Volume& v, const scene::TransferFunction& tf, const scene::RenderSettings& s,
+                 const scene::Camera& camera) {
+    Pair out;
+    render::Renderer with(GpuTest::context(), v, tf, s, camera.projection);
+    out.skipped = with.render(camera, nullptr, &out.skipped_error);
+    out.occupied = with.occupied_fraction();
+    out.skipping = with.variant().skip_empty;
+    render::RendererOptions off;
+    off.empty_space_skipping = false;
+    render::Renderer without(GpuTest::context(), v, tf, s, camera.projection, off);
+    EXPECT_FALSE(without.variant().skip_empty);
+    out.dense = without.render(camera, nullptr, &out.dense_error);
+    return out;
+}
+
+scene::RenderSettings settings(std::uint32_t w, std::uint32_t h, double step) {
+    scene::RenderSettings s;
+    s.width = w;
+    s.height = h;
+    s.step = step;
+    return s;
+}
+
+// Zero everywhere but a few voxels on both sides of brick faces (7 | 8, 15 | 16) and in the last,
+// partial brick, so a wrong apron or a wrong exit step drops visible light.
+volume::Volume lone_voxels() {
+    volume::Volume v = volcast::testing::constant_volume({37, 30, 21}, {1.0, 1.25, 1.5}, 0.0f);
+    auto* f = reinterpret_cast<float*>(v.voxels.data());
+    auto at = [&](int x, int y, int z) -> float& { return f[(std::size_t(z) * 30 + y) * 37 + x]; };
+    at(7, 10, 10) = 1.0f;
+    at(8, 20, 4) = 1.0f;
+    at(16, 15, 15) = 1.0f;
+    at(15, 7, 8) = 1.0f;
+    at(36, 29, 20) = 1.0f;
+    at(24, 0, 0) = 1.0f;
+    v.max_value = 1.0f;
+    return v;
+}
+
+scene::TransferFunction lone_voxel_tf() {
+    scene::TransferFunction tf;
+    tf.points = {{0.0, {0, 0, 0}, 0.0}, {0.05, {0, 0, 0}, 0.0}, {1.0, {1.0, 0.9, 0.7}, 0.9}};
+    tf.opacity_unit = 0.5;
+    return tf;
+}
+
+class EmptySpace : public GpuTest {};
+
+TEST_F(EmptySpace, TheHeadIsBitIdenticalWithAndWithoutSkipping) {
+    const volume::Volume head = volcast::testing::colin27_head();
+    scene::TransferFunction tf;   // scenes/head.json
+    tf.points = {{0, {0, 0, 0}, 0},           {30, {0, 0, 0}, 0},           {50, {0.9, 0.6, 0.5}, 0.1},
+                 {85, {0.9, 0.75, 0.65}, 0.15}, {110, {1.0, 0.95, 0.9}, 0.6}, {255, {1, 1, 1}, 0.95}};
+    tf.opacity_unit = 3.0;
+    scene::Camera camera;
+    camera.eye = {230, 470, 150};
+    camera.up = {0, 0, 1};
+    camera.fov_y_degrees = 36;
+    const Pair r = render_both(head, tf, settings(96, 96, 0.5), camera);
+    ASSERT_TRUE(r.skipping);
+    EXPECT_LT(r.occupied, 0.8) << "the air around the head should leave bricks empty";
+    EXPECT_TRUE(bit_equal(r.skipped, r.dense));
+    EXPECT_EQ(r.skipped_error.rms, r.dense_error.rms);
+    EXPECT_GT(max_alpha(r.skipped), 0.5f);
+}
+
+TEST_F(EmptySpace, LoneVoxelsOnBrickFacesAreNeverSkipped) {
+    const volume::Volume v = lone_voxels();
+    std::vector<scene::Camera> cameras;
+    scene::Camera persp;
+    persp.eye = {50, -40, 30};
+    persp.up = {0, 0, 1};
+    persp.fov_y_degrees = 40;
+    cameras.push_back(persp);
+    // Orthographic along +x, -y and +z: rays parallel to brick faces, some of them in a face plane.
+    for (const glm::dvec3 dir : {glm::dvec3(1, 0, 0), glm::dvec3(0, -1, 0), glm::dvec3(0, 0, 1)}) {
+        scene::Camera ortho;
+        ortho.projection = scene::Projection::orthographic;
+        ortho.eye = -60.0 * dir;
+        ortho.target = {0, 0, 0};
+        ortho.up = dir.z != 0 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
+        ortho.ortho_height = 48;
+        cameras.push_back(ortho);
+    }
+    scene::Camera inside;
+    inside.eye = {1, -2, 0.5};
+    inside.target = {10, 8, -4};
+    inside.fov_y_degrees = 100;
+    cameras.push_back(inside);
+    for (double step : {0.5, 0.25, 2.0}) {
+        for (std::size_t c = 0; c < cameras.size(); ++c) {
+            const Pair r = render_both(v, lone_voxel_tf(), settings(64, 64, step), cameras[c]);
+            ASSERT_TRUE(r.skipping);
+            EXPECT_LT(r.occupied, 0.5);
+            EXPECT_TRUE(bit_equal(r.skipped, r.dense)) << "camera " << c << ", step " << step;
+            if (c < 4) {
+                EXPECT_GT(max_alpha(r.dense), 0.05f) << "camera " << c << " sees the voxels";
+            }
+        }
+    }
+}
+
+TEST_F(EmptySpace, AKeyframedStepKeepsTheGridTrue) {
+    const volume::Volume v = lone_voxels();
+    scene::Camera camera;
+    camera.eye = {50, -40, 30};
+    camera.up = {0, 0, 1};
+    render::Renderer renderer(context(), v, lone_voxel_tf(), settings(48, 48, 0.5), camera.projection);
+    ASSERT_TRUE(renderer.variant().skip_empty);
+    for (double step : {0.3, 1.7, 0.5}) {
+        renderer.update(settings(48, 48, step));
+        const Frame f = renderer.render(camera);
+        render::RendererOptions off;
+        off.empty_space_skipping = false;
+        render::Renderer dense(context(), v, lone_voxel_tf(), settings(48, 48, step), camera.projection, off);
+        EXPECT_TRUE(bit_equal(f, dense.render(camera))) << "step " << step;
+    }
+}
+
+TEST_F(EmptySpace, ATransferFunctionWithoutTransparencyCompilesSkippingOut) {
+    const volume::Volume v = lone_voxels();
+    scene::TransferFunction tf = lone_voxel_tf();
+    tf.points[0].alpha = tf.points[1].alpha = 0.01;
+    scene::Camera camera;
+    camera.eye = {50, -40, 30};
+    render::Renderer renderer(context(), v, tf, settings(16, 16, 0.5), camera.projection);
+    EXPECT_FALSE(renderer.variant().skip_empty);
+    EXPECT_EQ(renderer.occupied_fraction(), 1.0);
+}
+
+}  // namespace
