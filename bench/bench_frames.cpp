@@ -1,6 +1,7 @@
 // Frame times on the device volcast would choose, all measured in one run so the ratios mean something:
 //   PlainMarch/blobs256  the yardstick: trilinear samples only, same rays and steps
 //   Dvr/blobs256         the DVR kernel on a 256^3 blobs volume, 512x512, step 0.5
+//   Dvr/blobs256-sparse  the same blobs, transparent below 0.45: 9.5% of the bricks occupied
 //   Dvr/head             the demo scene (Colin27 head), 512x512, step 0.5
 //   .../no_skipping      the same without empty-space skipping (same image, bit for bit)
 //   Mip|Minip|Average|Iso/head  the other modes on the head (scenes/head-*.json)
@@ -124,6 +125,8 @@ void plain_march(benchmark::State& state) {
 BENCHMARK(plain_march)->Name("PlainMarch/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, blobs256, "blobs.json")->Name("Dvr/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, blobs256_dense, "blobs.json", false)->Name("Dvr/blobs256/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, blobs256_sparse, "blobs-sparse.json")->Name("Dvr/blobs256-sparse")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, blobs256_sparse_dense, "blobs-sparse.json", false)->Name("Dvr/blobs256-sparse/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head, "head.json")->Name("Dvr/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_dense, "head.json", false)->Name("Dvr/head/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_mip, "head-mip.json")->Name("Mip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
