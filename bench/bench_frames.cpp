@@ -46,7 +46,7 @@ void report(benchmark::State& state, double ms_total, std::uint64_t samples) {
 
 void frame(benchmark::State& state, const char* scene_name, bool skip_empty = true) {
     const scene::Scene s = bundled(scene_name);
-    const volume::Volume v = render::load_scene_volume(s.volume);
+    const volume::Volume v = render::load_scene_volume(s);
     render::RendererOptions options;
     options.empty_space_skipping = skip_empty;
     render::Renderer renderer(context(), v, s.transfer_function, s.render, s.camera.projection, options);
@@ -64,7 +64,7 @@ void frame(benchmark::State& state, const char* scene_name, bool skip_empty = tr
 
 void plain_march(benchmark::State& state) {
     const scene::Scene s = bundled("blobs.json");
-    const volume::Volume v = render::load_scene_volume(s.volume);
+    const volume::Volume v = render::load_scene_volume(s);
     gpu::Context& ctx = context();
     // A Renderer for its sample count and resources' shapes; the yardstick kernel gets its own pipeline.
     render::Renderer renderer(ctx, v, s.transfer_function, s.render, s.camera.projection);

@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
             // Everything short of rendering: the scene, its volume, and what the kernels can do with them.
             const auto scene = volcast::scene::load_scene(validate_file);
             volcast::scene::check_camera_path(scene);
-            const auto volume = volcast::render::load_scene_volume(scene.volume);
+            const auto volume = volcast::render::load_scene_volume(scene);
             try {
                 volcast::render::check_feasible(volume, scene.render);
             } catch (const volcast::batch::Interrupted& stop) {

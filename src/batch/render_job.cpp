@@ -165,7 +165,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     const std::vector<std::int64_t> frames = select_frames(scene::frame_count(scene), options.frames);
     check_unique_frame_names(pattern, frames);
 
-    const volume::Volume volume = render::load_scene_volume(scene.volume);
+    const volume::Volume volume = render::load_scene_volume(scene);
     log::detail("volume " + volume.origin + ": " + std::to_string(volume.dims[0]) + "x" +
                 std::to_string(volume.dims[1]) + "x" + std::to_string(volume.dims[2]) + " " +
                 std::string(to_string(volume.type)) + ", values " + std::to_string(volume.min_value) + " .. " +

@@ -13,11 +13,18 @@ namespace {
 constexpr std::string_view kFieldHint =
     "a frame field is %d, %Nd or %0Nd with N from 1 to 9; write %% for a literal percent sign";
 
+// In quotes; a path longer than a message can carry keeps its start and its end (where the file name
+// and the frame field usually are), cut at UTF-8 character boundaries.
 std::string quoted(std::string_view text) {
-    std::string out = "\"";
-    out += text;
-    out += '"';
-    return out;
+    constexpr std::size_t kHead = 60, kTail = 40;
+    auto boundary = [&](std::size_t at) {
+        while (at < text.size() && (static_cast<unsigned char>(text[at]) & 0xC0) == 0x80) ++at;
+        return at;
+    };
+    if (text.size() <= kHead + kTail + 16) return "\"" + std::string(text) + "\"";
+    const std::size_t head = boundary(kHead), tail = boundary(text.size() - kTail);
+    return "\"" + std::string(text.substr(0, head)) + "..." + std::string(text.substr(tail)) + "\" (" +
+           std::to_string(text.size()) + " bytes)";
 }
 
 bool is_digit(char c) { return c >= '0' && c <= '9'; }

@@ -1,8 +1,12 @@
 #include "render/scene_volume.h"
 
+#include "core/error.h"
+
 namespace volcast::render {
 
-volume::Volume load_scene_volume(const scene::VolumeSpec& spec) {
+namespace {
+
+volume::Volume load(const scene::VolumeSpec& spec) {
     switch (spec.kind) {
         case scene::VolumeKind::raw:
             return volume::load_raw(spec.file, {spec.dims, spec.type, spec.endian, spec.offset, spec.spacing});
@@ -18,6 +22,16 @@ volume::Volume load_scene_volume(const scene::VolumeSpec& spec) {
         }
     }
     return {};
+}
+
+}  // namespace
+
+volume::Volume load_scene_volume(const scene::Scene& scene) {
+    try {
+        return load(scene.volume);
+    } catch (const InputError& e) {
+        throw InputError(scene.source.string() + ": /volume: " + e.what());
+    }
 }
 
 }  // namespace volcast::render

@@ -5,6 +5,7 @@
 
 namespace volcast::render {
 
-volume::Volume load_scene_volume(const scene::VolumeSpec& spec);
+// Errors name the scene file and /volume before what the loader says (which names the volume file).
+volume::Volume load_scene_volume(const scene::Scene& scene);
 
 }  // namespace volcast::render

@@ -112,10 +112,7 @@ std::string printable(const std::byte* bytes, std::size_t n) {
 class Reader {
 public:
     explicit Reader(const std::filesystem::path& file) : path_(file), name_(file.string()) {
-        std::error_code ec;
-        if (std::filesystem::is_directory(file, ec)) {
-            throw InputError(name_ + ": is a directory, not a NIfTI file");
-        }
+        check_regular_file(file, "NIfTI");
         errno = 0;
         file_.reset(gzopen(name_.c_str(), "rb"));
         if (!file_) {

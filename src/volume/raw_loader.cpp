@@ -36,9 +36,7 @@ Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
     }
 
     std::error_code ec;
-    if (std::filesystem::is_directory(file, ec)) {
-        throw InputError(name + ": is a directory, not a raw file");
-    }
+    check_regular_file(file, "raw");
     File f(std::fopen(name.c_str(), "rb"));
     if (!f) throw InputError(name + ": cannot open: " + os_reason(errno));
     const std::uintmax_t size = std::filesystem::file_size(file, ec);

@@ -103,6 +103,17 @@ void check_spacing(glm::dvec3 spacing, const std::string& what) {
     }
 }
 
+void check_regular_file(const std::filesystem::path& file, const char* kind) {
+    std::error_code ec;
+    const auto status = std::filesystem::status(file, ec);
+    if (ec || status.type() == std::filesystem::file_type::not_found ||
+        status.type() == std::filesystem::file_type::regular)
+        return;
+    if (status.type() == std::filesystem::file_type::directory)
+        throw InputError(file.string() + ": is a directory, not a " + kind + " file");
+    throw InputError(file.string() + ": is not a regular file (a FIFO, socket or device), not a " + kind + " file");
+}
+
 std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes,
                                 const std::string& what) {
     for (int axis = 0; axis < 3; ++axis) {

@@ -66,6 +66,11 @@ inline constexpr double max_abs_value = 1e30;
 // also rules out zero, negative and non-finite spacing). `what` names the source in the message.
 void check_spacing(glm::dvec3 spacing, const std::string& what);
 
+// Throws InputError when `file` exists but is not a regular file: a folder, or a FIFO, socket or
+// device, which would block or never end. `kind` ("raw", "NIfTI") goes into the message. A missing
+// file passes: opening it says so.
+void check_regular_file(const std::filesystem::path& file, const char* kind);
+
 // Checks dims (each >= 1) and returns the voxel count, throwing InputError on overflow or when
 // count * `voxel_bytes` exceeds `max_volume_bytes`. `what` names the source in the message.
 std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes,

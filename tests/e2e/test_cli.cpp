@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <OpenImageIO/imageio.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <array>
@@ -292,8 +293,29 @@ TEST_F(Cli, NoVulkanDriverIsARuntimeErrorThatSaysWhatToDo) {
 TEST_F(Cli, UnreadableVolumeFile) {
     fs::create_directories(dir_ / "folder.raw");   // exists, but is no file
     const auto file = write("s.json", scene(R"({"file": "folder.raw", "dims": [4, 4, 4], "type": "uint8"})"));
-    expect_input_error(run("render " + file.string()), {"folder.raw"});
+    expect_input_error(run("render " + file.string()), {"s.json: /volume: ", "folder.raw: is a directory"});
     EXPECT_TRUE(out_is_empty());
+}
+
+// A FIFO would block the reader forever and a device never ends: both are refused before opening.
+// (`timeout` keeps a regression from hanging the suite; it would show as exit 124.)
+TEST_F(Cli, AFifoOrADeviceAsTheVolumeIsRefusedNotWaitedOn) {
+    ASSERT_EQ(::mkfifo((dir_ / "v.raw").c_str(), 0600), 0);
+    ASSERT_EQ(::mkfifo((dir_ / "v.nii").c_str(), 0600), 0);
+    for (const std::string volume : {R"({"file": "v.raw", "dims": [4, 4, 4], "type": "uint8"})", R"({"file": "v.nii"})",
+                                     R"({"file": "/dev/zero", "dims": [4, 4, 4], "type": "uint8"})"}) {
+        const auto file = write("s.json", scene(volume));
+        for (const char* command : {"render ", "validate "}) {
+            const CliResult r = run(command + file.string(), "timeout 20");
+            expect_input_error(r, {"s.json: /volume: ", "is not a regular file"});
+        }
+    }
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, ProceduralDimsTooLargeNameTheSceneAndTheVolume) {
+    const auto file = write("s.json", scene(R"({"procedural": "sphere", "dims": [3037000500, 3037000500, 1]})"));
+    expect_input_error(run("validate " + file.string()), {"s.json: /volume: ", "3037000500x3037000500x1", "overflow"});
 }
 
 TEST_F(Cli, ProjectionModesRenderAndCheckTheirSettings) {

@@ -358,5 +358,21 @@ TEST(FrameNames, SelectedFramesOfAFieldPatternAreUnique) {
     EXPECT_EQ(names.size(), frames.size());
 }
 
+TEST(FramePattern, AVeryLongPathIsQuotedByItsStartAndEnd) {
+    // 3000 two-byte characters, then a bad field: the message keeps both ends, whole characters only.
+    std::string path = "out/";
+    for (int i = 0; i < 3000; ++i) path += "\xC3\xA9";
+    path += "/frame_%s.exr";
+    const std::string message = error_of([&] { FramePattern::parse(path); });
+    EXPECT_LT(message.size(), 400u) << message.size();
+    EXPECT_TRUE(contains(message, "/frame_%s.exr\" (" + std::to_string(path.size()) + " bytes)")) << message;
+    EXPECT_TRUE(contains(message, "\"out/\xC3\xA9")) << message;
+    EXPECT_TRUE(contains(message, "unsupported field \"%s\"")) << message;
+    for (std::size_t i = 0; i + 1 < message.size(); ++i)   // never half of a two-byte character
+        if (static_cast<unsigned char>(message[i]) == 0xC3) {
+            EXPECT_EQ(static_cast<unsigned char>(message[i + 1]), 0xA9);
+        }
+}
+
 }  // namespace
 }  // namespace volcast
