@@ -107,9 +107,16 @@ int main(int argc, char** argv) {
     }
     try {
         app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
     } catch (const CLI::ParseError& e) {
-        const int code = app.exit(e);
-        return code == 0 ? 0 : kExitInput;
+        // Every usage error reads like every other error: prefixed, then a pointer to --help.
+        std::fprintf(stderr, "volcast: error: %s (see volcast --help)\n", e.what());
+        return kExitInput;
     }
     volcast::log::set_level(quiet ? volcast::log::Level::quiet
                                   : verbose ? volcast::log::Level::verbose : volcast::log::Level::normal);
@@ -144,7 +151,7 @@ int main(int argc, char** argv) {
             volcast::scene::check_camera_path(scene);
             const auto volume = volcast::render::load_scene_volume(scene);
             try {
-                volcast::render::check_feasible(volume, scene.render);
+                volcast::render::check_feasible(volume, scene);
             } catch (const volcast::batch::Interrupted& stop) {
         std::fprintf(stderr, "volcast: stopped by signal %d after the frame in progress; the frames written are complete\n",
                      stop.signal);

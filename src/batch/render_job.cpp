@@ -191,14 +191,11 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         log::detail(text);
     }
     // A keyframed step a ray could not finish is found now, not after the frames before it are rendered.
-    if (scene.animation)
-        for (const std::int64_t f : frames) {
-            try {
-                render::check_feasible(volume, scene::settings_at(scene, f));
-            } catch (const InputError& e) {
-                throw InputError(scene.source.string() + ": frame " + std::to_string(f) + ": " + e.what());
-            }
-        }
+    try {
+        render::check_feasible(volume, scene);
+    } catch (const InputError& e) {
+        throw InputError(scene.source.string() + ": " + e.what());
+    }
     JobResult result;
     result.device = device.name + " / " + device.driver;
     result.scene_hash = scene_hash(scene, volume);
@@ -262,7 +259,8 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
                                    {"total_ms", rendered.timing.total_ms},
                                    {"samples", done.samples},
                                    {"device", result.device}};
-            stats << line.dump() << '\n' << std::flush;
+            // File names need not be UTF-8 (-o takes any bytes); JSON must be: replace what is not.
+            stats << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n' << std::flush;
             if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
         }
         writes.reap();

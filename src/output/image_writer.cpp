@@ -27,10 +27,18 @@ std::string lower_extension(const std::filesystem::path& path) {
 
 // A sibling of the target, so the final rename never crosses file systems. It keeps the extension
 // because OpenImageIO picks the format from it.
+// The stem is cut to 100 bytes (at a UTF-8 boundary) so that a target name near the 255-byte limit of
+// file systems still has a temporary name within it.
 std::filesystem::path temporary_sibling(const std::filesystem::path& path) {
     static std::atomic<unsigned> counter{0};
-    const std::string name = "." + path.stem().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                             std::to_string(counter++) + path.extension().string();
+    std::string stem = path.stem().string();
+    if (stem.size() > 100) {
+        std::size_t cut = 100;
+        while (cut > 0 && (static_cast<unsigned char>(stem[cut]) & 0xC0) == 0x80) --cut;
+        stem.resize(cut);
+    }
+    const std::string name = "." + stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) +
+                             path.extension().string();
     return path.parent_path() / name;
 }
 

@@ -13,6 +13,7 @@
 #include <glm/trigonometric.hpp>
 
 #include "core/error.h"
+#include "scene/camera_path.h"
 
 namespace volcast::shaders {
 extern const std::span<const std::uint32_t> dvr;
@@ -82,6 +83,19 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
                       settings.step, steps_per_ray, kMaxStepsPerRay,
                       settings.step * steps_per_ray / double(kMaxStepsPerRay));
         throw InputError(text);
+    }
+}
+
+void check_feasible(const volume::Volume& volume, const scene::Scene& scene) {
+    check_feasible(volume, scene.render);
+    if (!scene.animation) return;
+    const std::int64_t frames = scene::frame_count(scene);
+    for (std::int64_t f = 0; f < frames; ++f) {
+        try {
+            check_feasible(volume, scene::settings_at(scene, f));
+        } catch (const InputError& e) {
+            throw InputError("frame " + std::to_string(f) + ": " + e.what());
+        }
     }
 }
 

@@ -75,6 +75,9 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
 // Throws InputError (naming the JSON pointer) when the settings ask what no kernel can do for this
 // volume, e.g. more samples per ray than a shader loop may take. Needs no device: `validate` uses it.
 void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings);
+// The same for the scene's settings and, when it is animated, every frame's (a keyframed step), naming
+// the frame. Throws InputError without the scene file's name (callers add it).
+void check_feasible(const volume::Volume& volume, const scene::Scene& scene);
 
 // A frame read back from the device, with what it was marched with.
 struct RenderedFrame {

@@ -10,6 +10,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <initializer_list>
 #include <iterator>
@@ -748,7 +749,11 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
             Orbit value;
             if (auto axis = o.optional("axis")) {
                 value.axis = axis->vec3();
-                if (glm::length(value.axis) < 1e-12) axis->fail("axis must not be zero");
+                // Scaled by its largest component first: [1e200, 1e200, 1e200] must not square to
+                // infinity, nor [1e-200, 0, 0] to zero, on the way to unit length.
+                const double largest = std::max({std::abs(value.axis.x), std::abs(value.axis.y), std::abs(value.axis.z)});
+                if (!(largest > 0.0)) axis->fail("axis must not be zero");
+                value.axis = glm::normalize(value.axis / largest);
             }
             if (auto degrees = o.optional("degrees")) value.degrees = degrees->number_in(-1e6, 1e6, "degrees");
             o.finish();
@@ -768,15 +773,49 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
 
 }  // namespace
 
+namespace {
+
+// The value of --set PATH=VALUE. An object, array or string in JSON syntax is parsed as strictly as a
+// scene file (duplicate keys, NUL, bad UTF-8 are errors); a number, true, false or null is JSON when it
+// parses as such; anything else is a plain string (--set output.path=a.png), which must still be UTF-8.
+json override_value(const std::string& text, const std::string& label) {
+    const std::size_t first = text.find_first_not_of(" \t\r\n");
+    if (first != std::string::npos && (text[first] == '{' || text[first] == '[' || text[first] == '"'))
+        return JsonDocument::parse(text, label).root();
+    try {
+        return JsonDocument::parse(text, label).root();
+    } catch (const InputError&) {
+        // Not JSON: a plain string. Quoted and escaped, the strict parser checks its UTF-8.
+        std::string quoted = "\"";
+        for (const char c : text) {
+            if (c == '"' || c == '\\') {
+                quoted += '\\';
+                quoted += c;
+            } else if (static_cast<unsigned char>(c) < 0x20) {
+                char escape[8];
+                std::snprintf(escape, sizeof escape, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+                quoted += escape;
+            } else {
+                quoted += c;
+            }
+        }
+        quoted += '"';
+        return JsonDocument::parse(quoted, label).root();
+    }
+}
+
+}  // namespace
+
 Override parse_override(std::string_view text) {
     const std::size_t eq = text.find('=');
     if (eq == std::string_view::npos || eq == 0)
-        throw InputError("--set " + std::string(text) + ": expected PATH=VALUE, e.g. --set render.width=256");
+        throw InputError("--set " + shorten(text) + ": expected PATH=VALUE, e.g. --set render.width=256");
     return {std::string(text.substr(0, eq)), std::string(text.substr(eq + 1))};
 }
 
 Scene load_scene(const fs::path& file, std::span<const Override> overrides) {
     const std::string name = file.string();
+    if (name.empty()) throw InputError("the scene file name is empty");
     // Only regular files: a FIFO or a device (/dev/zero) has no size to check and may never end.
     std::error_code ec;
     fs::file_status status = fs::status(file, ec);
@@ -805,16 +844,14 @@ Scene load_scene(const fs::path& file, std::span<const Override> overrides) {
 Scene parse_scene(std::string_view text, const fs::path& origin, std::span<const Override> overrides) {
     JsonDocument document = JsonDocument::parse(text, origin.string());
     for (const Override& o : overrides) {
-        const std::string label = "--set " + o.path + "=" + o.value;
+        const std::string label = "--set " + shorten(o.path + "=" + o.value);
         // Dotted paths become JSON pointers; a leading '/' is a pointer already.
         std::string pointer = o.path;
         if (pointer.empty() || pointer[0] != '/') {
             pointer = "/" + pointer;
             std::replace(pointer.begin(), pointer.end(), '.', '/');
         }
-        json value = json::parse(o.value, nullptr, false);
-        if (value.is_discarded()) value = o.value;   // not JSON: a plain string (--set output.path=a.png)
-        document.set(pointer, std::move(value), label);
+        document.set(pointer, override_value(o.value, label), label);
     }
     return build_scene(document, origin);
 }

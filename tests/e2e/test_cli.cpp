@@ -264,10 +264,14 @@ TEST_F(Cli, UsageErrorsExit2) {
     expect_input_error(run("render " + file.string() + " -o " + (dir_ / "out" / "x.jpg").string()), {".jpg"});
     expect_input_error(run("render " + file.string() + " --device ''"), {"--device"});
     EXPECT_TRUE(out_is_empty());
-    EXPECT_EQ(run("").code, 2);
-    EXPECT_EQ(run("render").code, 2);
-    EXPECT_EQ(run("render --no-such-flag x.json").code, 2);
+    // CLI11's own usage errors read like every other error.
+    expect_input_error(run(""), {"subcommand is required", "volcast --help"});
+    expect_input_error(run("render"), {"scene is required"});
+    expect_input_error(run("render --no-such-flag x.json"), {"--no-such-flag"});
+    expect_input_error(run("render " + file.string() + " --frames"), {"--frames"});
+    expect_input_error(run("validate ''"), {"the scene file name is empty"});
     EXPECT_EQ(run("--version").code, 0);
+    EXPECT_EQ(run("render --help").code, 0);
 }
 
 TEST_F(Cli, NoMatchingDeviceIsARuntimeError) {
@@ -500,6 +504,20 @@ TEST_F(Cli, SequencePatternsAndSelectionsAreChecked) {
     EXPECT_TRUE(out_is_empty());
 }
 
+// File names are bytes, not UTF-8: -o takes any, and --stats still writes valid JSON for them.
+TEST_F(Cli, AnOutputNameThatIsNotUtf8IsWrittenAndReportedAsJson) {
+    const auto file = write("s.json", scene(kBlobs));
+    const CliResult r = run("render -q " + file.string() + " -o \"$(printf '" + (dir_ / "out").string() +
+                            "/\\377.png')\" --stats " + (dir_ / "s.jsonl").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "\xff.png"));
+    std::ifstream stats(dir_ / "s.jsonl");
+    std::string line;
+    ASSERT_TRUE(std::getline(stats, line));
+    EXPECT_NE(line.find("\"file\":"), std::string::npos) << line;
+    EXPECT_NE(line.find("\xEF\xBF\xBD.png"), std::string::npos) << "the byte becomes U+FFFD: " << line;
+}
+
 TEST_F(Cli, SetOverridesSceneValuesWithTheirOwnErrors) {
     const auto file = write("orbit.json", orbit_scene("out/f_%d.exr", 3));
     ASSERT_EQ(run("render -q " + file.string() + " --set render.width=10 --set /render/height=6 --set animation.frames=2").code, 0);
@@ -513,6 +531,10 @@ TEST_F(Cli, SetOverridesSceneValuesWithTheirOwnErrors) {
     expect_input_error(run("render " + file.string() + " --set render.width=0"), {"--set render.width=0", "/render/width"});
     expect_input_error(run("render " + file.string() + " --set render.wdth=3"), {"did you mean \"width\""});
     expect_input_error(run("render " + file.string() + " --set oops"), {"PATH=VALUE"});
+    // A value in JSON syntax is held to the scene file's rules; a plain string must still be UTF-8.
+    expect_input_error(run("render " + file.string() + R"( --set 'render={"width":16,"width":17}')"), {"duplicate key \"width\""});
+    expect_input_error(run("render " + file.string() + R"( --set 'output.path="out/a\u0000.exr"')"), {"NUL character"});
+    expect_input_error(run("render " + file.string() + " --set \"$(printf 'output.path=out/\\377_%%d.exr')\""), {"invalid UTF-8"});
     EXPECT_TRUE(out_is_empty());
 }
 
@@ -674,6 +696,7 @@ TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
     const CliResult rf = run("render -q " + write("f.json", too_fine).string());
     expect_input_error(rf, {"frame 2: /render/step"});
     EXPECT_FALSE(fs::exists(dir_ / "out" / "s_0.exr")) << rf.output;
+    expect_input_error(run("validate " + (dir_ / "f.json").string()), {"f.json: frame 2: /render/step"});
 
     std::string backwards = keyframed;
     backwards.replace(backwards.find(R"("frame": 4)"), 10, R"("frame": 0)");

@@ -106,3 +106,12 @@ TEST(ImageWriter, FailedWriteNamesTheFileAndLeavesNothing) {
     EXPECT_FALSE(fs::exists(path));
     EXPECT_THROW(output::write_image(test_frame(), dir / "frame.tiff", {}), InputError);
 }
+
+TEST(ImageWriter, ANameNearTheFileSystemLimitStillGetsATemporarySibling) {
+    // 250 bytes of stem + ".exr" = 254, a legal name; the temporary name must not pass 255.
+    const fs::path path = fresh_dir("long") / (std::string(250, 'n') + ".exr");
+    output::write_image(test_frame(), path, {});
+    EXPECT_TRUE(fs::exists(path));
+    for (const auto& entry : fs::directory_iterator(path.parent_path()))
+        EXPECT_EQ(entry.path(), path) << "left behind: " << entry.path();
+}

@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -564,6 +565,30 @@ TEST(SceneParse, LoadSceneReadsAFileAndNamesItInErrors) {
     }
     EXPECT_THROW(load_scene(folder), InputError);   // a directory
     fs::remove_all(folder);
+}
+
+TEST(SceneParse, AnOrbitAxisOfAnyFiniteSizeIsItsDirection) {
+    auto orbit_axis = [](const json& axis) {
+        const Scene s = parse_scene(scene_with([&](json& j) {
+                                        j["animation"] = {{"frames", 4}, {"orbit", {{"axis", axis}}}};
+                                        j["output"]["path"] = "out/f_%d.exr";
+                                    }),
+                                    kOrigin);
+        return s.animation->orbit->axis;
+    };
+    const glm::dvec3 unit = glm::normalize(glm::dvec3(1, 1, 1));
+    for (const double scale : {1.0, 1e200, 1e-200, 1e308}) {
+        const glm::dvec3 axis = orbit_axis({scale, scale, scale});
+        EXPECT_NEAR(axis.x, unit.x, 1e-15) << scale;
+        EXPECT_NEAR(axis.y, unit.y, 1e-15) << scale;
+        EXPECT_NEAR(axis.z, unit.z, 1e-15) << scale;
+    }
+    EXPECT_NE(error_of(scene_with([](json& j) {
+                  j["animation"] = {{"frames", 4}, {"orbit", {{"axis", {0, 0, 0}}}}};
+                  j["output"]["path"] = "out/f_%d.exr";
+              })).find(
+                  "/animation/orbit/axis"),
+              std::string::npos);
 }
 
 }  // namespace
