@@ -132,5 +132,7 @@ BENCHMARK_CAPTURE(frame, head_dense, "head.json", false)->Name("Dvr/head/no_skip
 BENCHMARK_CAPTURE(frame, head_mip, "head-mip.json")->Name("Mip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_minip, "head-minip.json")->Name("Minip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_average, "head-average.json")->Name("Average/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_mip_dense, "head-mip.json", false)->Name("Mip/head/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(frame, head_iso, "head-iso.json")->Name("Iso/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(frame, head_iso_dense, "head-iso.json", false)->Name("Iso/head/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_MAIN();

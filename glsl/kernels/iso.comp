@@ -20,6 +20,7 @@ layout(constant_id = VC_SPEC_PHONG) const bool PHONG = true;
 layout(constant_id = VC_SPEC_AOV_DEPTH) const bool AOV_DEPTH = false;
 layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 layout(constant_id = VC_SPEC_AOV_NORMAL) const bool AOV_NORMAL = false;
+layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_BRICKS = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
@@ -27,8 +28,10 @@ layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
 layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 layout(binding = VC_BINDING_AOV_NORMAL, rgba32f) uniform writeonly image2D normal_image;
+layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { vec2 brick_range[]; };
 
 #include "lib/cells.glsl"
+#include "lib/bricks.glsl"
 
 const int kBisections = 24;   // a cell piece / 2^24: ~6e-8 voxel
 
@@ -53,6 +56,21 @@ void main() {
         int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
         for (int n = 0; n < max_cells && !done && t_in < t1; ++n) {
             float t_out = cell_exit(walk, t1);
+            // A brick wholly on the side the ray is on holds no crossable cell: walk through it without
+            // fetching corners. (Only once the sides are known, from the first cell; a brick found
+            // crossable stays so even after a hit flips a side, which only costs the fetches.)
+            if (SKIP_BRICKS && started) {
+                ivec3 brick = brick_of_cell(walk.cell);
+                vec2 range = brick_range[brick_index(brick)];
+                bool uncrossable_brick = true;
+                for (int s = 0; s < ISO_COUNT; ++s)
+                    uncrossable_brick = uncrossable_brick &&
+                                        (inside[s] ? range.x >= iso.surface[s].x : range.y < iso.surface[s].x);
+                if (uncrossable_brick) {
+                    t_in = cell_walk_leave_brick(walk, brick);
+                    continue;
+                }
+            }
             float L = max(t_out - t_in, 0.0);
             Corners k = cell_corners(walk.cell);
             vec3 a = walk.g0 + t_in * walk.gd - vec3(walk.cell);

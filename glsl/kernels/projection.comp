@@ -18,6 +18,7 @@ layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 layout(constant_id = VC_SPEC_PROJECTION_MODE) const int PROJECTION_MODE = VC_PROJECTION_MAXIMUM;
 layout(constant_id = VC_SPEC_VALUE_RANGE) const bool VALUE_RANGE = false;
 layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
+layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_BRICKS = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
@@ -25,8 +26,10 @@ layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
 layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };   // grid and dims for the cell walk
+layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { vec2 brick_range[]; };
 
 #include "lib/cells.glsl"
+#include "lib/bricks.glsl"
 
 
 void main() {
@@ -86,6 +89,16 @@ void main() {
             int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
             for (int n = 0; n < max_cells; ++n) {
                 float t_out = cell_exit(walk, t1);
+                // A brick whose range cannot beat the extremum so far: walk through without fetching.
+                if (SKIP_BRICKS) {
+                    ivec3 brick = brick_of_cell(walk.cell);
+                    vec2 range = brick_range[brick_index(brick)];
+                    if ((PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -range.x : range.y) < best) {
+                        t_in = cell_walk_leave_brick(walk, brick);
+                        if (t_in >= t1) break;
+                        continue;
+                    }
+                }
                 float L = max(t_out - t_in, 0.0);
                 vec4 f = sign_ * cell_cubic(cell_corners(walk.cell), walk.g0 + t_in * walk.gd - vec3(walk.cell), walk.gd);
                 vec2 turns = cubic_turns(f, L);

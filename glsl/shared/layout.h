@@ -16,6 +16,8 @@
 #define VC_BINDING_AOV_NORMAL 6 // image2D rgba32f: xyz = world normal (iso with N)
 #define VC_BINDING_OCCUPANCY 7  // storage buffer uint[]: per 8^3 brick, x fastest, 0 when no sample in it
                                 //   can change a ray (dvr with empty-space skipping)
+#define VC_BINDING_BRICK_RANGE 8 // storage buffer vec2[]: per 8^3 brick, x fastest, the (min, max) texel a
+                                 //   cell of it can reach, widened by a few ulps (iso, mip, minip skipping)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_BRICK_SIZE 8u        // voxels per brick edge of the occupancy grid
@@ -34,7 +36,8 @@
 #define VC_SPEC_ISO_COUNT 9           // int, iso: number of isosurfaces (1 .. VC_MAX_ISOSURFACES)
 #define VC_SPEC_PHONG 10              // bool, iso: Blinn-Phong headlight shading instead of flat colour
 #define VC_SPEC_AOV_NORMAL 11         // bool: write N
-#define VC_SPEC_SKIP_EMPTY 12         // bool, dvr: step over bricks the occupancy grid marks empty
+#define VC_SPEC_SKIP_EMPTY 12         // bool: dvr: step over bricks the occupancy grid marks empty; iso,
+                                      //   mip, minip: walk through bricks whose range cannot change the ray
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

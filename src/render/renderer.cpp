@@ -130,10 +130,24 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     // what the frame's table leaves transparent.
     TransferTable frame_table = dvr ? make_step_table(tf, kTableResolution, step_world_) : make_color_table(tf, kTableResolution);
     TransferTable probe_table = dvr ? make_step_table(tf, kTableResolution, 0.5 * step_world_) : frame_table;
+    const bool cell_walk = iso || settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip;
     if (dvr && options.empty_space_skipping) occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table));
-    variant_.skip_empty = occupied_fraction_ < 1.0;
+    variant_.skip_empty = dvr ? occupied_fraction_ < 1.0 : cell_walk && options.empty_space_skipping;
+    {
+        // Widened by 2^-20 of each end (and the smallest normal float) so that a texelFetch that rounds
+        // differently from the host's division cannot fall outside its brick's range.
+        std::vector<glm::vec2> ranges(volume_.bricks.min.size());
+        for (std::size_t b = 0; b < ranges.size(); ++b) {
+            const float lo = volume_.bricks.min[b], hi = volume_.bricks.max[b];
+            ranges[b] = {lo - (std::abs(lo) * 0x1p-20f + 0x1p-126f), hi + (std::abs(hi) * 0x1p-20f + 0x1p-126f)};
+        }
+        if (!variant_.skip_empty || dvr) ranges.assign(1, glm::vec2(0.0f));   // never read: a placeholder
+        brick_range_ = gpu::Buffer(context, ranges.size() * sizeof(glm::vec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                   gpu::MemoryLocation::device_local);
+        brick_range_.upload(context, std::as_bytes(std::span(ranges)));
+    }
 
-    const std::array<VkDescriptorType, 8> bindings = {
+    const std::array<VkDescriptorType, 9> bindings = {
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
         VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,  // VC_BINDING_VOLUME
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_TF_TABLE
@@ -142,10 +156,11 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_ISO
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_AOV_NORMAL
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_OCCUPANCY
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_BRICK_RANGE
     };
     static_assert(VC_BINDING_PARAMS == 0 && VC_BINDING_VOLUME == 1 && VC_BINDING_TF_TABLE == 2 &&
                   VC_BINDING_OUTPUT == 3 && VC_BINDING_AOV == 4 && VC_BINDING_ISO == 5 &&
-                  VC_BINDING_AOV_NORMAL == 6 && VC_BINDING_OCCUPANCY == 7);
+                  VC_BINDING_AOV_NORMAL == 6 && VC_BINDING_OCCUPANCY == 7 && VC_BINDING_BRICK_RANGE == 8);
     std::vector<gpu::SpecializationConstant> constants = {
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
         {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
@@ -163,6 +178,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_AOV_DEPTH, settings.aovs.depth ? 1u : 0u});
         constants.push_back({VC_SPEC_AOV_VALUE, settings.aovs.value ? 1u : 0u});
         constants.push_back({VC_SPEC_AOV_NORMAL, settings.aovs.normal ? 1u : 0u});
+        constants.push_back({VC_SPEC_SKIP_EMPTY, variant_.skip_empty ? 1u : 0u});
     } else {
         constants.push_back({VC_SPEC_AOV_VALUE, settings.aovs.value ? 1u : 0u});
         const std::uint32_t mode = settings.mode == scene::Mode::mip     ? VC_PROJECTION_MAXIMUM
@@ -170,6 +186,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                                                                          : VC_PROJECTION_AVERAGE;
         constants.push_back({VC_SPEC_PROJECTION_MODE, mode});
         constants.push_back({VC_SPEC_VALUE_RANGE, settings.value_range ? 1u : 0u});
+        constants.push_back({VC_SPEC_SKIP_EMPTY, variant_.skip_empty ? 1u : 0u});
     }
     pipeline_ = std::make_unique<gpu::ComputePipeline>(
         context, dvr ? shaders::dvr : iso ? shaders::iso : shaders::projection, bindings, constants,
@@ -315,6 +332,7 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
     pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer.buffer(), set);
     pipeline_->bind_buffer(VC_BINDING_OCCUPANCY, pass.occupancy.buffer(), set);
+    pipeline_->bind_buffer(VC_BINDING_BRICK_RANGE, brick_range_, set);
     pipeline_->bind_storage_image(VC_BINDING_OUTPUT, pass.output, set);
     pipeline_->bind_storage_image(VC_BINDING_AOV, pass.aov, set);
     pipeline_->bind_storage_image(VC_BINDING_AOV_NORMAL, pass.normal, set);

@@ -47,12 +47,15 @@ struct KernelVariant {
     scene::Mode mode = scene::Mode::dvr;
     scene::Projection projection = scene::Projection::perspective;
     bool early_termination = true;
-    bool skip_empty = false;   // dvr: step over bricks no sample of which can change a ray
+    // Skip bricks that cannot change a ray: dvr, those the occupancy grid marks empty; iso, those wholly on
+    // one side of every surface; mip/minip, those that cannot beat the extremum so far.
+    bool skip_empty = false;
 };
 
 // How the renderer may go about a scene; none of it changes the image.
 struct RendererOptions {
-    // Empty-space skipping (dvr): on where the transfer function leaves any brick exactly transparent.
+    // Empty-space skipping: dvr, where the transfer function leaves any brick exactly transparent; iso,
+    // mip and minip always.
     bool empty_space_skipping = true;
 };
 
@@ -172,6 +175,7 @@ private:
     double max_emission_ = 0.0;
     double occupied_fraction_ = 1.0;
     GpuVolume volume_;
+    gpu::Buffer brick_range_;   // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
     std::array<Slot, kFramesInFlight> slots_;   // after what their frames use: destroyed first

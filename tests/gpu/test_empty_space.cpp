@@ -1,8 +1,11 @@
 // Empty-space skipping drops only steps that would have read an exactly transparent table entry, so
-// with it and without it the frames must agree bit for bit: on the real head, and on hard cases made
+// with it and without it DVR frames must agree bit for bit: on the real head, and on hard cases made
 // for the brick grid (lone voxels on brick faces, rays along brick faces, a camera inside the volume).
+// Iso, MIP and MinIP jump whole bricks that cannot change a ray, and must agree to float rounding.
 #include <cmath>
 #include <cstring>
+
+#include <glm/geometric.hpp>
 
 #include "core/error.h"
 #include "gpu_test.h"
@@ -147,6 +150,98 @@ TEST_F(EmptySpace, AKeyframedStepKeepsTheGridTrue) {
         render::Renderer dense(context(), v, lone_voxel_tf(), settings(48, 48, step), camera.projection, off);
         EXPECT_TRUE(bit_equal(f, dense.render(camera))) << "step " << step;
     }
+}
+
+// Iso, MIP and MinIP walk cells; skipping jumps a brick that cannot change the ray in one step. The
+// cells after the jump are the ones the walk would have reached, entered at the same face crossing,
+// so the frames (and their AOVs) agree to float rounding.
+struct ModeCase {
+    const char* name;
+    scene::RenderSettings settings;
+};
+
+std::vector<ModeCase> cell_walk_modes(double iso_a, double iso_b) {
+    std::vector<ModeCase> cases;
+    scene::RenderSettings iso = settings(80, 80, 0.5);
+    iso.mode = scene::Mode::iso;
+    iso.isosurfaces = {{iso_a, glm::dvec3(0.9, 0.7, 0.6), 0.4}, {iso_b, glm::dvec3(1, 1, 1), 1.0}};
+    iso.aovs.depth = iso.aovs.normal = true;
+    cases.push_back({"iso", iso});
+    for (const auto mode : {scene::Mode::mip, scene::Mode::minip}) {
+        scene::RenderSettings m = settings(80, 80, 0.5);
+        m.mode = mode;
+        m.aovs.value = true;
+        cases.push_back({mode == scene::Mode::mip ? "mip" : "minip", m});
+    }
+    return cases;
+}
+
+// AOVs agree to 1e-4 relative or 1e-5 of `value_span` (the cubic's rounding reaches a few 1e-6 of the
+// value range: MinIP of air finds -3e-4 instead of 0 on the head's 0-255 data, in some cells and not
+// others, so skipping a cell can move it within that noise).
+void expect_frames_agree(const Frame& a, const Frame& b, const std::string& what, double value_span) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < a.rgba.size(); ++i)
+        for (int c = 0; c < 4; ++c) worst = std::max(worst, double(std::abs(a.rgba[i][c] - b.rgba[i][c])));
+    EXPECT_LE(worst, 1e-5) << what;
+    for (const auto& [name, plane] : a.aovs) {
+        const auto& other = b.aovs.at(name);
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < plane.size(); ++i) {
+            const float x = plane[i], y = other[i];
+            const bool same = (std::isnan(x) && std::isnan(y)) || x == y ||
+                              std::abs(x - y) <= std::max(1e-4 * std::abs(x), 1e-5 * value_span);
+            if (!same && differ < 5) ADD_FAILURE() << what << ", AOV " << name << " pixel " << i << ": " << x << " vs " << y;
+            differ += same ? 0 : 1;
+        }
+        EXPECT_EQ(differ, 0u) << what << ", AOV " << name;
+    }
+}
+
+TEST_F(EmptySpace, IsoAndProjectionsOfTheHeadAgreeWithAndWithoutSkipping) {
+    const volume::Volume head = volcast::testing::colin27_head();
+    scene::TransferFunction tf;
+    tf.points = {{0, {0, 0, 0}, 0}, {255, {1, 1, 1}, 1}};
+    std::vector<scene::Camera> cameras(2);
+    cameras[0].eye = {230, 470, 150};
+    cameras[0].up = {0, 0, 1};
+    cameras[0].fov_y_degrees = 36;
+    cameras[1].projection = scene::Projection::orthographic;
+    cameras[1].eye = {0, 0, 400};
+    cameras[1].up = {0, 1, 0};
+    cameras[1].ortho_height = 230;
+    for (const ModeCase& m : cell_walk_modes(40, 110))
+        for (std::size_t c = 0; c < cameras.size(); ++c) {
+            const Pair r = render_both(head, tf, m.settings, cameras[c]);
+            ASSERT_TRUE(r.skipping) << m.name;
+            expect_frames_agree(r.skipped, r.dense, std::string(m.name) + ", camera " + std::to_string(c), 255.0);
+            if (m.settings.mode != scene::Mode::minip) {
+                EXPECT_GT(max_alpha(r.dense), 0.3f) << m.name << ", camera " << c;
+            }
+        }
+}
+
+TEST_F(EmptySpace, IsoAndProjectionsOfLoneVoxelsAgreeWithAndWithoutSkipping) {
+    const volume::Volume v = lone_voxels();
+    scene::TransferFunction tf;
+    tf.points = {{0, {0, 0, 0}, 0}, {1, {1, 1, 1}, 1}};
+    std::vector<scene::Camera> cameras;
+    for (const glm::dvec3 dir : {glm::dvec3(1, 0, 0), glm::dvec3(0, -1, 0), glm::dvec3(0, 0, 1), glm::dvec3(2, -1.5, 1)}) {
+        scene::Camera ortho;
+        ortho.projection = scene::Projection::orthographic;
+        ortho.eye = -60.0 * glm::normalize(dir);
+        ortho.up = dir.z != 0 && dir.x == 0 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
+        ortho.ortho_height = 48;
+        cameras.push_back(ortho);
+    }
+    for (const ModeCase& m : cell_walk_modes(0.2, 0.5))
+        for (std::size_t c = 0; c < cameras.size(); ++c) {
+            const Pair r = render_both(v, tf, m.settings, cameras[c]);
+            expect_frames_agree(r.skipped, r.dense, std::string(m.name) + ", camera " + std::to_string(c), 1.0);
+            if (m.settings.mode != scene::Mode::minip) {
+                EXPECT_GT(max_alpha(r.dense), 0.05f) << m.name << ", camera " << c << " sees the voxels";
+            }
+        }
 }
 
 TEST_F(EmptySpace, ATransferFunctionWithoutTransparencyCompilesSkippingOut) {
