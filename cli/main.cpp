@@ -88,6 +88,8 @@ int main(int argc, char** argv) {
     std::string validate_file;
     auto* validate = app.add_subcommand("validate", "Check a scene without rendering");
     validate->add_option("scene", validate_file, "Scene file (JSON)")->required();
+    std::vector<std::string> validate_set_texts;
+    validate->add_option("--set", validate_set_texts, "Override a scene value first, as render does: PATH=VALUE")->take_all();
 
     std::string device_selector;
     auto* devices = app.add_subcommand("devices", "List Vulkan devices and which one a render would use");
@@ -147,7 +149,9 @@ int main(int argc, char** argv) {
         }
         if (*validate) {
             // Everything short of rendering: the scene, its volume, and what the kernels can do with them.
-            const auto scene = volcast::scene::load_scene(validate_file);
+            std::vector<volcast::scene::Override> overrides;
+            for (const auto& text : validate_set_texts) overrides.push_back(volcast::scene::parse_override(text));
+            const auto scene = volcast::scene::load_scene(validate_file, overrides);
             volcast::scene::check_camera_path(scene);
             const auto volume = volcast::render::load_scene_volume(scene);
             try {

@@ -531,6 +531,8 @@ TEST_F(Cli, SetOverridesSceneValuesWithTheirOwnErrors) {
     expect_input_error(run("render " + file.string() + " --set render.width=0"), {"--set render.width=0", "/render/width"});
     expect_input_error(run("render " + file.string() + " --set render.wdth=3"), {"did you mean \"width\""});
     expect_input_error(run("render " + file.string() + " --set oops"), {"PATH=VALUE"});
+    expect_input_error(run("validate " + file.string() + " --set render.width=0"), {"--set render.width=0", "/render/width"});
+    EXPECT_EQ(run("validate " + file.string() + " --set render.width=10").code, 0);
     // A value in JSON syntax is held to the scene file's rules; a plain string must still be UTF-8.
     expect_input_error(run("render " + file.string() + R"( --set 'render={"width":16,"width":17}')"), {"duplicate key \"width\""});
     expect_input_error(run("render " + file.string() + R"( --set 'output.path="out/a\u0000.exr"')"), {"NUL character"});
