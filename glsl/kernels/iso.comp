@@ -67,7 +67,7 @@ void main() {
                     uncrossable_brick = uncrossable_brick &&
                                         (inside[s] ? range.x >= iso.surface[s].x : range.y < iso.surface[s].x);
                 if (uncrossable_brick) {
-                    t_in = cell_walk_leave_brick(walk, brick);
+                    t_in = cell_walk_leave_brick(walk, brick, t_in);
                     continue;
                 }
             }

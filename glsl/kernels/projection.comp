@@ -94,7 +94,7 @@ void main() {
                     ivec3 brick = brick_of_cell(walk.cell);
                     vec2 range = brick_range[brick_index(brick)];
                     if ((PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -range.x : range.y) < best) {
-                        t_in = cell_walk_leave_brick(walk, brick);
+                        t_in = cell_walk_leave_brick(walk, brick, t_in);
                         if (t_in >= t1) break;
                         continue;
                     }

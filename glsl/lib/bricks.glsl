@@ -11,9 +11,9 @@ ivec3 brick_of_cell(ivec3 cell) { return clamp(cell >> VC_BRICK_SHIFT, ivec3(0),
 int brick_index(ivec3 b) { return (b.z * int(p.bricks.y) + b.y) * int(p.bricks.x) + b.x; }
 
 // Moves the walk past brick b in one step: to the cell just beyond the face where the ray leaves it,
-// with that face's crossing (the same expression the cell walk uses) as the new entry. Returns it.
-// The first brick holds the margin cell -1 and the last one the cells up to dims - 1.
-float cell_walk_leave_brick(inout CellWalk w, ivec3 b) {
+// with that face's crossing (the same expression the cell walk uses) as the new entry, never before
+// t_in. Returns it. The first brick holds the margin cell -1 and the last one the cells up to dims - 1.
+float cell_walk_leave_brick(inout CellWalk w, ivec3 b, float t_in) {
     ivec3 last = ivec3(p.bricks.xyz) - 1;
     ivec3 lo = mix(b * int(VC_BRICK_SIZE), ivec3(-1), equal(b, ivec3(0)));
     ivec3 hi = mix(b * int(VC_BRICK_SIZE) + int(VC_BRICK_SIZE) - 1, iso.dims.xyz - 1, equal(b, last));
@@ -28,12 +28,26 @@ float cell_walk_leave_brick(inout CellWalk w, ivec3 b) {
             axis = a;
         }
     }
-    for (int a = 0; a < 3; ++a)
-        w.cell[a] = a == axis ? (w.gd[a] > 0.0 ? hi[a] + 1 : lo[a] - 1)
-                              : clamp(int(floor(w.g0[a] + t_exit * w.gd[a])), lo[a], hi[a]);
+    for (int a = 0; a < 3; ++a) {
+        if (a == axis) {
+            w.cell[a] = w.gd[a] > 0.0 ? hi[a] + 1 : lo[a] - 1;
+            continue;
+        }
+        int c = clamp(int(floor(w.g0[a] + t_exit * w.gd[a])), lo[a], hi[a]);
+        // Decided by plane crossings, as the walk decides, not by the rounded position: near a tie the
+        // position may land a hair on the wrong side of a plane the walk crosses at t_exit.
+        if (w.gd[a] > 0.0) {
+            if (c < hi[a] && (float(c + 1) - w.g0[a]) / w.gd[a] <= t_exit) ++c;
+            else if (c > lo[a] && (float(c) - w.g0[a]) / w.gd[a] > t_exit) --c;
+        } else if (w.gd[a] < 0.0) {
+            if (c > lo[a] && (float(c) - w.g0[a]) / w.gd[a] <= t_exit) --c;
+            else if (c < hi[a] && (float(c + 1) - w.g0[a]) / w.gd[a] > t_exit) ++c;
+        }
+        w.cell[a] = c;
+    }
     for (int a = 0; a < 3; ++a)
         w.t_next[a] = w.gd[a] == 0.0 ? uintBitsToFloat(0x7f800000u) : plane_crossing(w, a);
-    return t_exit;
+    return max(t_exit, t_in);
 }
 
 #endif

@@ -134,12 +134,14 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     if (dvr && options.empty_space_skipping) occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table));
     variant_.skip_empty = dvr ? occupied_fraction_ < 1.0 : cell_walk && options.empty_space_skipping;
     {
-        // Widened by 2^-20 of each end (and the smallest normal float) so that a texelFetch that rounds
-        // differently from the host's division cannot fall outside its brick's range.
+        // Widened by 2^-16 of the larger end (and the smallest normal float): a texelFetch that rounds
+        // unlike the host's division, and a cell's cubic evaluated a few ulps of its largest corner past
+        // its range, stay inside.
         std::vector<glm::vec2> ranges(volume_.bricks.min.size());
         for (std::size_t b = 0; b < ranges.size(); ++b) {
             const float lo = volume_.bricks.min[b], hi = volume_.bricks.max[b];
-            ranges[b] = {lo - (std::abs(lo) * 0x1p-20f + 0x1p-126f), hi + (std::abs(hi) * 0x1p-20f + 0x1p-126f)};
+            const float margin = std::max(std::abs(lo), std::abs(hi)) * 0x1p-16f + 0x1p-126f;
+            ranges[b] = {lo - margin, hi + margin};
         }
         if (!variant_.skip_empty || dvr) ranges.assign(1, glm::vec2(0.0f));   // never read: a placeholder
         brick_range_ = gpu::Buffer(context, ranges.size() * sizeof(glm::vec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
@@ -301,7 +303,8 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.table_buffer = gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table.entries)),
                                           VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // Without skipping the kernel never reads the grid: one placeholder brick.
-    const std::vector<std::uint32_t> occupancy = variant_.skip_empty ? occupancy_for(pass.table) : std::vector<std::uint32_t>{1u};
+    const bool dvr_skipping = variant_.skip_empty && settings_.mode == scene::Mode::dvr;
+    const std::vector<std::uint32_t> occupancy = dvr_skipping ? occupancy_for(pass.table) : std::vector<std::uint32_t>{1u};
     pass.occupancy = gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
 
     gpu::ImageDesc out_desc;

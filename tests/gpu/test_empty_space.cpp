@@ -135,6 +135,29 @@ TEST_F(EmptySpace, LoneVoxelsOnBrickFacesAreNeverSkipped) {
     }
 }
 
+TEST_F(EmptySpace, DepthAndTransmittanceAovsAreBitIdenticalToo) {
+    const volume::Volume v = lone_voxels();
+    scene::Camera camera;
+    camera.eye = {50, -40, 30};
+    camera.up = {0, 0, 1};
+    camera.fov_y_degrees = 40;
+    // 1e-8: a depth opacity that rounds the float target 1 - 1e-8 to 1.
+    for (const double depth_opacity : {0.5, 0.01, 1e-8}) {
+        scene::RenderSettings s = settings(64, 64, 0.5);
+        s.aovs.depth = s.aovs.transmittance = true;
+        s.depth_opacity = depth_opacity;
+        const Pair r = render_both(v, lone_voxel_tf(), s, camera);
+        ASSERT_TRUE(r.skipping);
+        EXPECT_TRUE(bit_equal(r.skipped, r.dense)) << depth_opacity;
+        for (const char* name : {"Z", "T"}) {
+            const auto& a = r.skipped.aovs.at(name);
+            const auto& b = r.dense.aovs.at(name);
+            ASSERT_EQ(a.size(), b.size());
+            EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0) << name << ", " << depth_opacity;
+        }
+    }
+}
+
 TEST_F(EmptySpace, AKeyframedStepKeepsTheGridTrue) {
     const volume::Volume v = lone_voxels();
     scene::Camera camera;
