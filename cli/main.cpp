@@ -43,7 +43,7 @@ int run_render(const std::string& scene_file, const std::vector<volcast::scene::
     const auto result = volcast::batch::render_scene(scene, options);
     const double msamples = double(result.samples) * 1e-6;
     char line[256];
-    std::snprintf(line, sizeof line, "%ux%u, dispatch %.1f ms, total %.1f ms, %.1f M samples (%.0f M samples/s)",
+    std::snprintf(line, sizeof line, "%ux%u, dispatch %.1f ms, total %.1f ms, %.1f M samples taken (%.0f M samples/s)",
                   scene.render.width, scene.render.height, result.timing.dispatch_ms, result.timing.total_ms,
                   msamples, result.timing.dispatch_ms > 0 ? msamples / (result.timing.dispatch_ms * 1e-3) : 0.0);
     volcast::log::info(std::string("rendered ") + line);
@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> set_texts;
     render->add_flag("--resume", options.resume, "Skip frames whose file exists from this same scene (by scene hash)");
     std::string stats_path;
-    render->add_option("--stats", stats_path, "Write one JSON line per frame: frame, file, dispatch_ms, total_ms, samples, device");
+    render->add_option("--stats", stats_path, "Write one JSON line per frame: frame, file, dispatch_ms, total_ms, samples (taken), device");
     render->add_option("--set", set_texts, "Override a scene value: PATH=VALUE, e.g. render.width=256")->take_all();
     render->add_option("--frames", frames_text, "Frames A-B (inclusive) or A of the scene's animation");
     render->add_option("--shard", shard_text, "Render only frames f with f mod N == K (K/N)");

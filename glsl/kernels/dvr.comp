@@ -30,6 +30,7 @@ layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_im
 layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 
 #include "lib/classify.glsl"
+#include "lib/counters.glsl"
 
 // Z: where the accumulated opacity 1 - T first reaches p.aov.x. Within the step that crosses it the
 // medium is homogeneous, so T(t_a + s) = T_a f^(s / h_step) gives the crossing exactly.
@@ -94,6 +95,7 @@ void main() {
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
     vec3 radiance = vec3(0.0);
     float transmittance = 1.0;
+    uint taken = 0u;
 
     float t0, t1;
     if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1)) {
@@ -108,6 +110,7 @@ void main() {
         uint first = 0u, end = full_steps;
         if (SKIP_EMPTY) skip_empty_ends(tc_origin, tc_dir, t0, first, end);
         for (uint i = first; i < end; ++i) {
+            ++taken;
             vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir, 0.0).r);
             radiance += transmittance * step.rgb;
             note_depth(t0 + float(i) * h, h, transmittance, step.w);
@@ -116,6 +119,7 @@ void main() {
         }
         float rest = chord - float(full_steps) * h;
         if (rest > 0.0 && !(EARLY_TERMINATION && transmittance < p.march.y)) {
+            ++taken;
             vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t1 - 0.5 * rest) * tc_dir, 0.0).r);
             step = shorten_step(step, rest);
             radiance += transmittance * step.rgb;
@@ -123,6 +127,7 @@ void main() {
             transmittance *= step.w;
         }
     }
+    count_samples(taken);
     imageStore(output_image, ivec2(gl_GlobalInvocationID.xy),
                vec4(radiance + transmittance * p.background.rgb, 1.0 - transmittance + transmittance * p.background.a));
     if (AOV_DEPTH || AOV_TRANSMITTANCE)

@@ -32,6 +32,7 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 
 #include "lib/cells.glsl"
 #include "lib/bricks.glsl"
+#include "lib/counters.glsl"
 
 const int kBisections = 24;   // a cell piece / 2^24: ~6e-8 voxel
 
@@ -45,6 +46,7 @@ void main() {
     float depth = uintBitsToFloat(0x7f800000u);
     vec3 first_normal = vec3(0.0);
     float first_value = uintBitsToFloat(0x7fc00000u);
+    uint taken = 0u;
 
     float t0, t1;
     if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1)) {
@@ -72,6 +74,7 @@ void main() {
                 }
             }
             float L = max(t_out - t_in, 0.0);
+            ++taken;
             Corners k = cell_corners(walk.cell);
             vec3 a = walk.g0 + t_in * walk.gd - vec3(walk.cell);
             vec3 d = walk.gd;
@@ -154,6 +157,7 @@ void main() {
             t_in = t_out;
         }
     }
+    count_samples(taken);
     imageStore(output_image, ivec2(gl_GlobalInvocationID.xy),
                vec4(radiance + transmittance * p.background.rgb, 1.0 - transmittance + transmittance * p.background.a));
     if (AOV_DEPTH || AOV_VALUE)

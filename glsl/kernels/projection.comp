@@ -30,6 +30,7 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 
 #include "lib/cells.glsl"
 #include "lib/bricks.glsl"
+#include "lib/counters.glsl"
 
 
 void main() {
@@ -41,6 +42,7 @@ void main() {
     float t0, t1;
     bool seen = box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1);
     float texel = 0.0;
+    uint taken = 0u;
     if (seen) {
         vec3 tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
         vec3 tc_dir = ray.dir * p.inv_extent.xyz;
@@ -51,6 +53,7 @@ void main() {
             // Trapezoid rule on the samples at step boundaries; with a value range, each step's value is
             // taken as linear between its ends and only the part of it inside [lo, hi] counts.
             float sum = 0.0, length = 0.0;
+            taken = steps + 1u;
             float t_a = t0;
             float a = fma(textureLod(volume_texture, tc_origin + t0 * tc_dir, 0.0).r, p.classify.z, p.classify.w);
             for (uint i = 1u; i <= steps; ++i) {
@@ -100,6 +103,7 @@ void main() {
                     }
                 }
                 float L = max(t_out - t_in, 0.0);
+                ++taken;
                 vec4 f = sign_ * cell_cubic(cell_corners(walk.cell), walk.g0 + t_in * walk.gd - vec3(walk.cell), walk.gd);
                 vec2 turns = cubic_turns(f, L);
                 best = max(best, max(max(f.x, cubic_at(f, L)), max(cubic_at(f, turns.x), cubic_at(f, turns.y))));
@@ -114,6 +118,7 @@ void main() {
         vec4 tf = tf_table[uint(clamp(fma(texel, p.classify.x, p.classify.y), 0.0, p.march.z))];
         color = vec4(tf.rgb * tf.a, tf.a);
     }
+    count_samples(taken);
     imageStore(output_image, ivec2(gl_GlobalInvocationID.xy), color + (1.0 - color.a) * p.background);
     if (AOV_VALUE) {
         // Where no value is seen: -inf for MIP, +inf for MinIP, NaN for the average.

@@ -18,6 +18,8 @@
                                 //   can change a ray (dvr with empty-space skipping)
 #define VC_BINDING_BRICK_RANGE 8 // storage buffer vec2[]: per 8^3 brick, x fastest, the (min, max) texel a
                                  //   cell of it can reach, widened by a few ulps (iso, mip, minip skipping)
+#define VC_BINDING_COUNTERS 9   // storage buffer uint[2]: samples taken by the dispatch, low and high word
+                                //   (cleared before it; glsl/lib/counters.glsl)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_BRICK_SIZE 8u        // voxels per brick edge of the occupancy grid

@@ -234,7 +234,6 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     struct OnDevice {
         std::int64_t frame;
         scene::RenderSettings settings;
-        std::uint64_t samples;
     };
     std::deque<OnDevice> on_device;
     bool warned_aovs = false;
@@ -252,7 +251,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         result.timing.dispatch_ms += rendered.timing.dispatch_ms;
         result.timing.total_ms += rendered.timing.total_ms;
         result.error = *rendered.error;
-        result.samples += done.samples;
+        result.samples += rendered.samples_taken;
         check_validation(done.frame);
         const std::filesystem::path image = pattern.name(done.frame);
         if (scene.render.aovs.any() && image.extension() != ".exr" && image.extension() != ".EXR" && !warned_aovs) {
@@ -274,7 +273,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
                                    {"file", image.string()},
                                    {"dispatch_ms", rendered.timing.dispatch_ms},
                                    {"total_ms", rendered.timing.total_ms},
-                                   {"samples", done.samples},
+                                   {"samples", rendered.samples_taken},
                                    {"device", result.device}};
             // File names need not be UTF-8 (-o takes any bytes); JSON must be: replace what is not.
             stats << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n' << std::flush;
@@ -300,7 +299,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         }
         renderer.submit(camera);
         check_validation(f);   // recording and submission are validated here, before the frame runs
-        on_device.push_back({f, std::move(settings), renderer.count_samples(camera)});
+        on_device.push_back({f, std::move(settings)});
         if (on_device.size() == render::Renderer::kFramesInFlight) finish_oldest();
     }
     while (!on_device.empty()) finish_oldest();

@@ -30,7 +30,7 @@ struct JobResult {
     std::string device;
     render::FrameTiming timing;
     render::ErrorEstimate error;
-    std::uint64_t samples = 0;
+    std::uint64_t samples = 0;                            // taken by the kernels, summed over the frames
     std::string scene_hash;
 };
 

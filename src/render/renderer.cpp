@@ -149,7 +149,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         brick_range_.upload(context, std::as_bytes(std::span(ranges)));
     }
 
-    const std::array<VkDescriptorType, 9> bindings = {
+    const std::array<VkDescriptorType, 10> bindings = {
         VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
         VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,  // VC_BINDING_VOLUME
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_TF_TABLE
@@ -159,10 +159,12 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_AOV_NORMAL
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_OCCUPANCY
         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_BRICK_RANGE
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_COUNTERS
     };
     static_assert(VC_BINDING_PARAMS == 0 && VC_BINDING_VOLUME == 1 && VC_BINDING_TF_TABLE == 2 &&
                   VC_BINDING_OUTPUT == 3 && VC_BINDING_AOV == 4 && VC_BINDING_ISO == 5 &&
-                  VC_BINDING_AOV_NORMAL == 6 && VC_BINDING_OCCUPANCY == 7 && VC_BINDING_BRICK_RANGE == 8);
+                  VC_BINDING_AOV_NORMAL == 6 && VC_BINDING_OCCUPANCY == 7 && VC_BINDING_BRICK_RANGE == 8 &&
+                  VC_BINDING_COUNTERS == 9);
     std::vector<gpu::SpecializationConstant> constants = {
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
         {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
@@ -336,6 +338,9 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer.buffer(), set);
     pipeline_->bind_buffer(VC_BINDING_OCCUPANCY, pass.occupancy.buffer(), set);
     pipeline_->bind_buffer(VC_BINDING_BRICK_RANGE, brick_range_, set);
+    pass.counters = gpu::Buffer(context_, 2 * sizeof(std::uint32_t),
+                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    pipeline_->bind_buffer(VC_BINDING_COUNTERS, pass.counters, set);
     pipeline_->bind_storage_image(VC_BINDING_OUTPUT, pass.output, set);
     pipeline_->bind_storage_image(VC_BINDING_AOV, pass.aov, set);
     pipeline_->bind_storage_image(VC_BINDING_AOV_NORMAL, pass.normal, set);
@@ -410,8 +415,15 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
         barrier.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
         barriers.push_back(barrier);
     }
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0,
-                         nullptr, std::uint32_t(barriers.size()), barriers.data());
+    vkCmdFillBuffer(cmd, pass.counters.handle(), 0, VK_WHOLE_SIZE, 0u);
+    VkBufferMemoryBarrier cleared{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
+    cleared.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    cleared.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+    cleared.srcQueueFamilyIndex = cleared.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    cleared.buffer = pass.counters.handle();
+    cleared.size = VK_WHOLE_SIZE;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 1,
+                         &cleared, std::uint32_t(barriers.size()), barriers.data());
     if (timed) {
         vkCmdResetQueryPool(cmd, timestamps_, slot.first_query, 2);
         // ALL_COMMANDS: taken once the work queued before (the other frame in flight) is done, so the
@@ -422,6 +434,11 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
                                (pass.grid.height + kLocalSize - 1) / kLocalSize, pass.set);
     if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timestamps_, slot.first_query + 1);
 
+    VkBufferMemoryBarrier counted = cleared;
+    counted.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    counted.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1,
+                         &counted, 0, nullptr);
     for (auto& barrier : barriers) {
         barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
         barrier.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
@@ -479,6 +496,9 @@ RenderedFrame Renderer::collect() {
     slot.commands->wait();
     RenderedFrame out;
     out.step_world = slot.frame.step_world;
+    std::uint32_t counted[2];
+    std::memcpy(counted, slot.frame.counters.mapped(), sizeof counted);
+    out.samples_taken = (std::uint64_t(counted[1]) << 32) | counted[0];
     Frame& frame = out.frame;
     frame.width = settings_.width;
     frame.height = settings_.height;

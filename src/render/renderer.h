@@ -88,6 +88,9 @@ struct RenderedFrame {
     FrameTiming timing;
     std::optional<ErrorEstimate> error;   // when it was asked for at submit()
     double step_world = 0.0;
+    // Samples the kernel took, after early termination and skipping: classified steps (dvr), fetched
+    // step ends (average), cells whose corners were read (mip, minip, iso).
+    std::uint64_t samples_taken = 0;
 };
 
 class Renderer {
@@ -124,8 +127,8 @@ public:
     // Fraction of the occupancy grid's bricks that the frame's kernel cannot step over (1 without skipping).
     double occupied_fraction() const { return occupied_fraction_; }
 
-    // Samples the kernel takes for this camera without early termination (host-side count of the same
-    // chords and steps), for throughput figures.
+    // Samples a march takes for this camera without early termination or skipping (host-side count of
+    // the same chords and steps): the dense-equivalent work, for effective throughput figures.
     std::uint64_t count_samples(const scene::Camera& camera) const;
 
 private:
@@ -143,6 +146,7 @@ private:
         gpu::Buffer aov_readback;
         gpu::Image normal;          // xyz = N (iso); 1x1 and never written without it
         gpu::Buffer normal_readback;
+        gpu::Buffer counters;       // samples taken, two words (glsl/lib/counters.glsl)
         std::uint32_t set = 0;   // descriptor set of the pipeline
     };
     // Everything one frame in flight owns, so the next frame never touches it before it is collected.

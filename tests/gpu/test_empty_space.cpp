@@ -267,6 +267,40 @@ TEST_F(EmptySpace, IsoAndProjectionsOfLoneVoxelsAgreeWithAndWithoutSkipping) {
         }
 }
 
+// The kernels count the samples they take: every step of every chord when nothing is skipped or
+// terminated (the host's count of the same chords), fewer with skipping, none for rays that miss.
+TEST_F(EmptySpace, SamplesTakenCountWhatTheKernelDid) {
+    const volume::Volume v = lone_voxels();
+    scene::Camera camera;
+    camera.eye = {50, -40, 30};
+    camera.up = {0, 0, 1};
+    camera.fov_y_degrees = 40;
+    scene::RenderSettings s = settings(64, 64, 0.5);
+    s.early_termination = 0.0;   // off: every step of every chord is taken
+    scene::TransferFunction opaque_everywhere = lone_voxel_tf();
+    opaque_everywhere.points[0].alpha = opaque_everywhere.points[1].alpha = 0.001;
+    auto taken = [&](const scene::TransferFunction& tf, bool skip) {
+        render::RendererOptions o;
+        o.empty_space_skipping = skip;
+        render::Renderer r(context(), v, tf, s, camera.projection, o);
+        r.submit(camera);
+        const std::uint64_t n = r.collect().samples_taken;
+        return std::pair{n, r.count_samples(camera)};
+    };
+    const auto [all, chords] = taken(opaque_everywhere, true);
+    EXPECT_GT(all, 10000u);
+    // The kernel's steps (float) and the host's (double) may differ on a chord whose length is a whole
+    // number of steps to rounding: a few in ten thousand.
+    EXPECT_NEAR(double(all), double(chords), 1e-3 * double(chords));
+    const auto [skipped, same_chords] = taken(lone_voxel_tf(), true);
+    const auto [dense, unused] = taken(lone_voxel_tf(), false);
+    EXPECT_EQ(dense, all) << "the same chords and steps, whatever the TF, without skipping";
+    EXPECT_LT(skipped, dense / 2) << "most of this volume is empty";
+    EXPECT_GT(skipped, 0u);
+    (void)same_chords;
+    (void)unused;
+}
+
 TEST_F(EmptySpace, ATransferFunctionWithoutTransparencyCompilesSkippingOut) {
     const volume::Volume v = lone_voxels();
     scene::TransferFunction tf = lone_voxel_tf();
