@@ -154,15 +154,7 @@ int main(int argc, char** argv) {
             const auto scene = volcast::scene::load_scene(validate_file, overrides);
             volcast::scene::check_camera_path(scene);
             const auto volume = volcast::render::load_scene_volume(scene);
-            try {
-                volcast::render::check_feasible(volume, scene);
-            } catch (const volcast::batch::Interrupted& stop) {
-        std::fprintf(stderr, "volcast: stopped by signal %d after the frame in progress; the frames written are complete\n",
-                     stop.signal);
-        return 128 + stop.signal;   // 130 for SIGINT, 143 for SIGTERM, as shells report them
-    } catch (const volcast::InputError& e) {
-                throw volcast::InputError(validate_file + ": " + e.what());
-            }
+            volcast::render::check_feasible(volume, scene);
             std::printf("%s: valid (version %d); volume %s, %lldx%lldx%lld %s, values %g .. %g\n", validate_file.c_str(),
                         scene.version, volume.origin.c_str(), static_cast<long long>(volume.dims[0]),
                         static_cast<long long>(volume.dims[1]), static_cast<long long>(volume.dims[2]),

@@ -40,7 +40,7 @@ void note_depth(float t_a, float h_step, float t_before, float f) {
     // f < 1: a transparent step never sets Z, even when a depth opacity below float's resolution rounds
     // the target to 1 (and skipped steps, all transparent, must not move it).
     if (AOV_DEPTH && isinf(depth) && f < 1.0 && t_before * f <= target) {
-        float s = f < 1.0 ? clamp(log(target / t_before) / log(f), 0.0, 1.0) : 1.0;
+        float s = clamp(log(target / t_before) / log(f), 0.0, 1.0);
         depth = t_a + s * h_step;
     }
 }

@@ -20,7 +20,7 @@ layout(constant_id = VC_SPEC_PHONG) const bool PHONG = true;
 layout(constant_id = VC_SPEC_AOV_DEPTH) const bool AOV_DEPTH = false;
 layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 layout(constant_id = VC_SPEC_AOV_NORMAL) const bool AOV_NORMAL = false;
-layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_BRICKS = false;
+layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
@@ -61,7 +61,7 @@ void main() {
             // A brick wholly on the side the ray is on holds no crossable cell: walk through it without
             // fetching corners. (Only once the sides are known, from the first cell; a brick found
             // crossable stays so even after a hit flips a side, which only costs the fetches.)
-            if (SKIP_BRICKS && started) {
+            if (SKIP_EMPTY && started) {
                 ivec3 brick = brick_of_cell(walk.cell);
                 vec2 range = brick_range[brick_index(brick)];
                 bool uncrossable_brick = true;

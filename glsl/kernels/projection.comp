@@ -18,7 +18,7 @@ layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 layout(constant_id = VC_SPEC_PROJECTION_MODE) const int PROJECTION_MODE = VC_PROJECTION_MAXIMUM;
 layout(constant_id = VC_SPEC_VALUE_RANGE) const bool VALUE_RANGE = false;
 layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
-layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_BRICKS = false;
+layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
@@ -93,7 +93,7 @@ void main() {
             for (int n = 0; n < max_cells; ++n) {
                 float t_out = cell_exit(walk, t1);
                 // A brick whose range cannot beat the extremum so far: walk through without fetching.
-                if (SKIP_BRICKS) {
+                if (SKIP_EMPTY) {
                     ivec3 brick = brick_of_cell(walk.cell);
                     vec2 range = brick_range[brick_index(brick)];
                     if ((PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -range.x : range.y) < best) {

@@ -22,22 +22,11 @@
 namespace volcast::batch {
 namespace {
 
-const char* mode_name(scene::Mode mode) {
-    switch (mode) {
-        case scene::Mode::dvr: return "dvr";
-        case scene::Mode::mip: return "mip";
-        case scene::Mode::minip: return "minip";
-        case scene::Mode::average: return "average";
-        case scene::Mode::iso: return "iso";
-    }
-    return "?";
-}
-
 // What the frame was rendered with: the scene's settings as animated at this frame.
 std::string settings_json(const scene::Scene& scene, const scene::RenderSettings& r, double step_world,
                           double early_termination) {
     nlohmann::json j;
-    j["mode"] = mode_name(r.mode);
+    j["mode"] = scene::to_string(r.mode);
     if (r.value_range) j["value_range"] = {r.value_range->x, r.value_range->y};
     j["width"] = r.width;
     j["height"] = r.height;
@@ -49,7 +38,7 @@ std::string settings_json(const scene::Scene& scene, const scene::RenderSettings
         for (const auto& surface : r.isosurfaces) isovalues.push_back(surface.value);
         j["isovalues"] = isovalues;
     }
-    j["projection"] = scene.camera.projection == scene::Projection::perspective ? "perspective" : "orthographic";
+    j["projection"] = scene::to_string(scene.camera.projection);
     j["background"] = {r.background.r, r.background.g, r.background.b, r.background.a};
     return j.dump();
 }
@@ -189,30 +178,9 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         throw InputError(scene.source.string() + ": " + e.what());
     }
     render::Renderer& renderer = *renderer_owner;
-    {
-        // What -v promises: which kernel variant this scene compiled.
-        const render::KernelVariant& v = renderer.variant();
-        std::string text = std::string("kernel: ") + mode_name(v.mode) + ", " +
-                           (v.projection == scene::Projection::perspective ? "perspective" : "orthographic") +
-                           ", early termination " + (v.early_termination ? "on" : "off") + ", empty-space skipping ";
-        if (!v.skip_empty) {
-            text += "off";
-        } else if (v.mode == scene::Mode::dvr) {
-            char share[96];
-            std::snprintf(share, sizeof share, "on (%.1f%% of the 8^3 bricks empty under this transfer function)",
-                          100.0 * (1.0 - renderer.occupied_fraction()));
-            text += share;
-        } else {
-            text += "on (bricks that cannot change a ray)";
-        }
-        log::detail(text);
-    }
+    log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()));
     // A keyframed step a ray could not finish is found now, not after the frames before it are rendered.
-    try {
-        render::check_feasible(volume, scene);
-    } catch (const InputError& e) {
-        throw InputError(scene.source.string() + ": " + e.what());
-    }
+    render::check_feasible(volume, scene);
     JobResult result;
     result.device = device.name + " / " + device.driver;
     result.scene_hash = scene_hash(scene, volume);

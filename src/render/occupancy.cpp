@@ -125,6 +125,16 @@ std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const Tran
     return occupancy;
 }
 
+std::vector<glm::vec2> widened_brick_ranges(const BrickRanges& bricks) {
+    std::vector<glm::vec2> ranges(bricks.min.size());
+    for (std::size_t b = 0; b < ranges.size(); ++b) {
+        const float lo = bricks.min[b], hi = bricks.max[b];
+        const float margin = std::max(std::abs(lo), std::abs(hi)) * 0x1p-16f + 0x1p-126f;
+        ranges[b] = {lo - margin, hi + margin};
+    }
+    return ranges;
+}
+
 double occupied_fraction(std::span<const std::uint32_t> occupancy) {
     if (occupancy.empty()) return 1.0;
     std::size_t occupied = 0;

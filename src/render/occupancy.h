@@ -9,11 +9,15 @@
 #include <span>
 #include <vector>
 
+#include <glm/vec2.hpp>
+
 #include "render/classification.h"
+#include "shared/layout.h"
 
 namespace volcast::render {
 
-inline constexpr std::uint32_t kBrickSize = 8;
+inline constexpr std::uint32_t kBrickSize = VC_BRICK_SIZE;   // the kernels' bricks (glsl/shared/layout.h)
+static_assert((1u << VC_BRICK_SHIFT) == VC_BRICK_SIZE);
 
 struct BrickRanges {
     std::array<std::uint32_t, 3> grid{};   // bricks per axis: ceil(dims / kBrickSize)
@@ -29,6 +33,11 @@ BrickRanges brick_ranges(std::span<const std::uint16_t> unorm, const std::array<
 // can reach is widened by two entries for the float rounding of that map.
 std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
                                            double to_table_scale, double to_table_offset);
+
+// The ranges as the cell walks read them, (min, max) per brick, widened by 2^-16 of the larger end (and
+// the smallest normal float): a texel fetch that rounds unlike the host's division, and a cell's cubic
+// evaluated a few ulps of its largest corner past its range, stay inside.
+std::vector<glm::vec2> widened_brick_ranges(const BrickRanges& bricks);
 
 // Fraction of bricks that are occupied (1 for an empty grid).
 double occupied_fraction(std::span<const std::uint32_t> occupancy);

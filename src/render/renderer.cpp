@@ -86,15 +86,31 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
     }
 }
 
+std::string describe(const KernelVariant& v, double occupied) {
+    std::string text = std::string(scene::to_string(v.mode)) + ", " + scene::to_string(v.projection) +
+                       ", early termination " + (v.early_termination ? "on" : "off") + ", empty-space skipping ";
+    if (!v.skip_empty) return text + "off";
+    if (v.mode != scene::Mode::dvr) return text + "on (bricks that cannot change a ray)";
+    char share[96];
+    std::snprintf(share, sizeof share, "on (%.1f%% of the %u^3-voxel bricks empty under this transfer function)",
+                  100.0 * (1.0 - occupied), kBrickSize);
+    return text + share;
+}
+
 void check_feasible(const volume::Volume& volume, const scene::Scene& scene) {
-    check_feasible(volume, scene.render);
+    const std::string source = scene.source.string() + ": ";
+    try {
+        check_feasible(volume, scene.render);
+    } catch (const InputError& e) {
+        throw InputError(source + e.what());
+    }
     if (!scene.animation) return;
     const std::int64_t frames = scene::frame_count(scene);
     for (std::int64_t f = 0; f < frames; ++f) {
         try {
             check_feasible(volume, scene::settings_at(scene, f));
         } catch (const InputError& e) {
-            throw InputError("frame " + std::to_string(f) + ": " + e.what());
+            throw InputError(source + "frame " + std::to_string(f) + ": " + e.what());
         }
     }
 }
@@ -134,16 +150,9 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     if (dvr && options.empty_space_skipping) occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table));
     variant_.skip_empty = dvr ? occupied_fraction_ < 1.0 : cell_walk && options.empty_space_skipping;
     {
-        // Widened by 2^-16 of the larger end (and the smallest normal float): a texelFetch that rounds
-        // unlike the host's division, and a cell's cubic evaluated a few ulps of its largest corner past
-        // its range, stay inside.
-        std::vector<glm::vec2> ranges(volume_.bricks.min.size());
-        for (std::size_t b = 0; b < ranges.size(); ++b) {
-            const float lo = volume_.bricks.min[b], hi = volume_.bricks.max[b];
-            const float margin = std::max(std::abs(lo), std::abs(hi)) * 0x1p-16f + 0x1p-126f;
-            ranges[b] = {lo - margin, hi + margin};
-        }
-        if (!variant_.skip_empty || dvr) ranges.assign(1, glm::vec2(0.0f));   // never read: a placeholder
+        // Read only by the cell walks that skip; the others get a placeholder.
+        const std::vector<glm::vec2> ranges = variant_.skip_empty && !dvr ? widened_brick_ranges(volume_.bricks)
+                                                                         : std::vector<glm::vec2>(1);
         brick_range_ = gpu::Buffer(context, ranges.size() * sizeof(glm::vec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                                    gpu::MemoryLocation::device_local);
         brick_range_.upload(context, std::as_bytes(std::span(ranges)));
@@ -464,7 +473,7 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
                          std::uint32_t(to_host.size()), to_host.data(), 0, nullptr);
 }
 
-void Renderer::submit(const scene::Camera& camera, bool estimate_error) {
+void Renderer::submit(const scene::Camera& camera, bool probe_error) {
     if (in_flight_ == kFramesInFlight)
         throw RuntimeError("internal: a frame was submitted with " + std::to_string(in_flight_) +
                            " already in flight; collect one first");
@@ -475,7 +484,7 @@ void Renderer::submit(const scene::Camera& camera, bool estimate_error) {
                                                     volume_, pass->table, pass->grid);
         std::memcpy(pass->params.mapped(), &p, sizeof p);
     }
-    slot.probed = estimate_error;
+    slot.probed = probe_error;
     slot.submitted = std::chrono::steady_clock::now();
     slot.commands->submit([&](VkCommandBuffer cmd) {
         for (Pass* pass : {&slot.frame, &slot.probe}) {
@@ -483,7 +492,7 @@ void Renderer::submit(const scene::Camera& camera, bool estimate_error) {
             pass->occupancy.record(cmd);
         }
         record_pass(cmd, slot.frame, slot, timestamps_ != VK_NULL_HANDLE);
-        if (estimate_error) record_pass(cmd, slot.probe, slot, false);
+        if (probe_error) record_pass(cmd, slot.probe, slot, false);
     });
     next_slot_ = (next_slot_ + 1) % kFramesInFlight;
     ++in_flight_;

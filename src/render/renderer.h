@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <vulkan/vulkan.h>
@@ -52,6 +53,10 @@ struct KernelVariant {
     bool skip_empty = false;
 };
 
+// "dvr, perspective, early termination on, empty-space skipping on (35.0% of the bricks empty ...)": what
+// -v says of the kernel a scene compiled. `occupied` is Renderer::occupied_fraction().
+std::string describe(const KernelVariant& variant, double occupied);
+
 // How the renderer may go about a scene; none of it changes the image.
 struct RendererOptions {
     // Empty-space skipping: dvr, where the transfer function leaves any brick exactly transparent; iso,
@@ -67,10 +72,10 @@ struct PixelGrid {
     std::uint32_t height = 0;
 };
 
-// The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
 // The map from a filtered texel to the nearest table entry's fractional index: x = texel * first + second.
 std::pair<double, double> texel_to_entry(const GpuVolume& volume, const TransferTable& table);
 
+// The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
 gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                   glm::dvec3 extent, double step_world, double early_termination,
                                   const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid);
@@ -78,8 +83,8 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
 // Throws InputError (naming the JSON pointer) when the settings ask what no kernel can do for this
 // volume, e.g. more samples per ray than a shader loop may take. Needs no device: `validate` uses it.
 void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings);
-// The same for the scene's settings and, when it is animated, every frame's (a keyframed step), naming
-// the frame. Throws InputError without the scene file's name (callers add it).
+// The same for the scene's settings and, when it is animated, every frame's (a keyframed step). The
+// message names the scene file and, for an animated setting, the frame.
 void check_feasible(const volume::Volume& volume, const scene::Scene& scene);
 
 // A frame read back from the device, with what it was marched with.
@@ -108,7 +113,7 @@ public:
 
     // Queues a frame for `camera` with the current settings and returns at once. At most kFramesInFlight
     // frames may wait for collect(); submitting one more is a logic error.
-    void submit(const scene::Camera& camera, bool estimate_error = true);
+    void submit(const scene::Camera& camera, bool probe_error = true);
     // Waits for the oldest frame submitted and not yet collected, and reads it back.
     RenderedFrame collect();
     std::size_t in_flight() const { return in_flight_; }

@@ -43,6 +43,11 @@ struct TransferFunction {
 
 enum class Projection : std::uint8_t { perspective, orthographic };
 
+// The scene format's own spelling ("perspective", "orthographic").
+constexpr const char* to_string(Projection projection) {
+    return projection == Projection::perspective ? "perspective" : "orthographic";
+}
+
 struct Camera {
     glm::dvec3 eye{0.0};
     glm::dvec3 target{0.0};
@@ -55,6 +60,18 @@ struct Camera {
 // dvr: emission-absorption; mip / minip: the maximum / minimum value along the chord; average: its mean;
 // iso: isosurfaces.
 enum class Mode : std::uint8_t { dvr, mip, minip, average, iso };
+
+// The scene format's own spelling of render.mode.
+constexpr const char* to_string(Mode mode) {
+    switch (mode) {
+        case Mode::dvr: return "dvr";
+        case Mode::mip: return "mip";
+        case Mode::minip: return "minip";
+        case Mode::average: return "average";
+        case Mode::iso: return "iso";
+    }
+    return "?";
+}
 
 struct IsoSurface {
     double value = 0.0;                 // data units

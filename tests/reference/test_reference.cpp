@@ -883,8 +883,8 @@ volume::Volume sphere_volume() {
 std::vector<double> axis_crossings(const Field& field, int a, glm::dvec3 at, double value) {
     const glm::dvec3 e = field.extent(), sp = field.spacing();
     const auto& dims = field.dims();
-    std::int64_t i0[3], i1[3];
-    double f[3];
+    std::int64_t i0[3] = {0, 0, 0}, i1[3] = {0, 0, 0};
+    double f[3] = {0, 0, 0};   // axis a stays 0: it is the one the ray runs along
     for (int b = 0; b < 3; ++b) {
         if (b == a) continue;
         const double g = (at[b] + e[b] / 2) / sp[b] - 0.5;   // kept inside the centres by the callers

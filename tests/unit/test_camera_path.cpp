@@ -34,7 +34,9 @@ TEST(CameraPath, OrbitFramesAreEvenlySpacedAroundTheTarget) {
         // The angle about the axis (z): between the eye offsets projected onto the xy plane.
         const glm::dvec3 pa = a.eye - a.target, pb = b.eye - b.target;
         const double angle = std::atan2(pa.x * pb.y - pa.y * pb.x, pa.x * pb.x + pa.y * pb.y);
-        if (previous_angle >= 0) EXPECT_NEAR(angle, previous_angle, 1e-9) << "frame " << f;
+        if (previous_angle >= 0) {
+            EXPECT_NEAR(angle, previous_angle, 1e-9) << "frame " << f;
+        }
         previous_angle = angle;
         EXPECT_NEAR(b.eye.z, s.camera.eye.z, 1e-9) << "rotation about z keeps the height";
     }
