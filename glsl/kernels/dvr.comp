@@ -31,6 +31,7 @@ layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 
 #include "lib/classify.glsl"
 #include "lib/counters.glsl"
+#include "lib/brick_grid.glsl"
 
 // Z: where the accumulated opacity 1 - T first reaches p.aov.x. Within the step that crosses it the
 // medium is homogeneous, so T(t_a + s) = T_a f^(s / h_step) gives the crossing exactly.
@@ -49,11 +50,9 @@ void note_depth(float t_a, float h_step, float t_before, float f) {
 // after the last one are dropped, and those between are all taken. A check per step, or a loop per
 // brick, cost lavapipe's 8-wide SIMD more in divergence than the skipped steps saved; the air in front
 // of and behind a subject is where most empty steps are.
-uint brick_index(ivec3 brick) { return uint((brick.z * int(p.bricks.y) + brick.y) * int(p.bricks.x) + brick.x); }
-
 ivec3 brick_of_step(uint i, vec3 u_origin, vec3 u_dir, float t0) {
     vec3 u = u_origin + (t0 + (float(i) + 0.5) * p.march.x) * u_dir;
-    return clamp(ivec3(u) >> VC_BRICK_SHIFT, ivec3(0), ivec3(p.bricks.xyz) - 1);
+    return clamp_to_grid(ivec3(u) >> VC_BRICK_SHIFT);
 }
 
 // Where the ray u(t) = u_origin + t * u_dir enters (x) and leaves (y) a brick; an axis the ray does not

@@ -6,9 +6,9 @@
 #ifndef VOLCAST_BRICKS_GLSL
 #define VOLCAST_BRICKS_GLSL
 
-ivec3 brick_of_cell(ivec3 cell) { return clamp(cell >> VC_BRICK_SHIFT, ivec3(0), ivec3(p.bricks.xyz) - 1); }
+#include "lib/brick_grid.glsl"
 
-int brick_index(ivec3 b) { return (b.z * int(p.bricks.y) + b.y) * int(p.bricks.x) + b.x; }
+ivec3 brick_of_cell(ivec3 cell) { return clamp_to_grid(cell >> VC_BRICK_SHIFT); }   // cell -1 -> brick 0
 
 // Moves the walk past brick b in one step: to the cell just beyond the face where the ray leaves it,
 // with that face's crossing (the same expression the cell walk uses) as the new entry, never before

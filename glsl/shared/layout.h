@@ -68,7 +68,7 @@ struct MarchParams {
     uvec4 image;       // xy: image width, height; z, w: pixel = invocation * z + w (probe grids)
     vec4 value_range;  // xy: [lo, hi] in data units (average with a value range)
     vec4 aov;          // x: depth opacity (Z of dvr)
-    uvec4 bricks;      // xyz: bricks per axis of the occupancy grid (dvr with empty-space skipping)
+    uvec4 bricks;      // xyz: bricks per axis of the brick grid (every kernel that skips empty space)
     vec4 texels;       // xyz: volume dims: texel coordinates (brick = floor(texel / 8)) = texture coordinates * dims
 };
 

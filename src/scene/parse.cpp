@@ -775,33 +775,37 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
 
 namespace {
 
+// `text` as a JSON string literal: quotes, backslashes and control characters escaped, other bytes as
+// they are (so the strict parser still judges their UTF-8).
+std::string json_string_literal(const std::string& text) {
+    std::string quoted = "\"";
+    for (const char c : text) {
+        if (c == '"' || c == '\\') {
+            quoted += '\\';
+            quoted += c;
+        } else if (static_cast<unsigned char>(c) < 0x20) {
+            char escape[8];
+            std::snprintf(escape, sizeof escape, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+            quoted += escape;
+        } else {
+            quoted += c;
+        }
+    }
+    return quoted + '"';
+}
+
 // The value of --set PATH=VALUE. An object, array or string in JSON syntax is parsed as strictly as a
 // scene file (duplicate keys, NUL, bad UTF-8 are errors); a number, true, false or null is JSON when it
 // parses as such; anything else is a plain string (--set output.path=a.png), which must still be UTF-8.
 json override_value(const std::string& text, const std::string& label) {
     const std::size_t first = text.find_first_not_of(" \t\r\n");
-    if (first != std::string::npos && (text[first] == '{' || text[first] == '[' || text[first] == '"'))
-        return JsonDocument::parse(text, label).root();
+    const bool json_syntax = first != std::string::npos && (text[first] == '{' || text[first] == '[' || text[first] == '"');
     try {
         return JsonDocument::parse(text, label).root();
     } catch (const InputError&) {
-        // Not JSON: a plain string. Quoted and escaped, the strict parser checks its UTF-8.
-        std::string quoted = "\"";
-        for (const char c : text) {
-            if (c == '"' || c == '\\') {
-                quoted += '\\';
-                quoted += c;
-            } else if (static_cast<unsigned char>(c) < 0x20) {
-                char escape[8];
-                std::snprintf(escape, sizeof escape, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
-                quoted += escape;
-            } else {
-                quoted += c;
-            }
-        }
-        quoted += '"';
-        return JsonDocument::parse(quoted, label).root();
+        if (json_syntax) throw;
     }
+    return JsonDocument::parse(json_string_literal(text), label).root();
 }
 
 }  // namespace
