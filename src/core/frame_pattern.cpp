@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/text.h"
 
 namespace volcast {
 namespace {
@@ -16,13 +17,11 @@ constexpr std::string_view kFieldHint =
 // In quotes; a path longer than a message can carry keeps its start and its end (where the file name
 // and the frame field usually are), cut at UTF-8 character boundaries.
 std::string quoted(std::string_view text) {
-    constexpr std::size_t kHead = 60, kTail = 40;
-    auto boundary = [&](std::size_t at) {
-        while (at < text.size() && (static_cast<unsigned char>(text[at]) & 0xC0) == 0x80) ++at;
-        return at;
-    };
-    if (text.size() <= kHead + kTail + 16) return "\"" + std::string(text) + "\"";
-    const std::size_t head = boundary(kHead), tail = boundary(text.size() - kTail);
+    // Bytes kept of each end; a path at most kSlack longer than both is quoted whole, since "...", the
+    // closing quote and " (N bytes)" would take about as much.
+    constexpr std::size_t kHead = 60, kTail = 40, kSlack = 16;
+    if (text.size() <= kHead + kTail + kSlack) return "\"" + std::string(text) + "\"";
+    const std::size_t head = utf8_floor(text, kHead), tail = utf8_floor(text, text.size() - kTail);
     return "\"" + std::string(text.substr(0, head)) + "..." + std::string(text.substr(tail)) + "\" (" +
            std::to_string(text.size()) + " bytes)";
 }

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/text.h"
 
 namespace volcast::output {
 namespace {
@@ -27,16 +28,13 @@ std::string lower_extension(const std::filesystem::path& path) {
 
 // A sibling of the target, so the final rename never crosses file systems. It keeps the extension
 // because OpenImageIO picks the format from it.
-// The stem is cut to 100 bytes (at a UTF-8 boundary) so that a target name near the 255-byte limit of
-// file systems still has a temporary name within it.
+// The stem is cut (between UTF-8 characters) to kMaxTemporaryStem bytes, which leaves room for
+// ".tmp-PID-N" and the extension under the 255-byte name limit of file systems.
 std::filesystem::path temporary_sibling(const std::filesystem::path& path) {
+    constexpr std::size_t kMaxTemporaryStem = 100;
     static std::atomic<unsigned> counter{0};
     std::string stem = path.stem().string();
-    if (stem.size() > 100) {
-        std::size_t cut = 100;
-        while (cut > 0 && (static_cast<unsigned char>(stem[cut]) & 0xC0) == 0x80) --cut;
-        stem.resize(cut);
-    }
+    stem.resize(utf8_floor(stem, kMaxTemporaryStem));
     const std::string name = "." + stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) +
                              path.extension().string();
     return path.parent_path() / name;

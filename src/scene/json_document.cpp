@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/text.h"
 
 namespace volcast::scene {
 
@@ -18,7 +19,6 @@ using nlohmann::json;
 
 bool is_digit(char c) { return c >= '0' && c <= '9'; }
 bool is_whitespace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }  // RFC 8259 ws
-bool is_continuation(unsigned char c) { return (c & 0xC0) == 0x80; }
 
 // How a character appears in a message: 'x' when printable ASCII, U+XXXX or byte 0xNN otherwise.
 std::string describe_byte(char c) {
@@ -117,7 +117,7 @@ public:
             if (c == '\n' || (c == '\r' && (i + 1 == text_.size() || text_[i + 1] != '\n'))) {
                 ++at_.line;
                 at_.column = 1;
-            } else if (!is_continuation(static_cast<unsigned char>(c))) {
+            } else if (!is_utf8_continuation(static_cast<unsigned char>(c))) {
                 ++at_.column;
             }
         }
@@ -316,7 +316,7 @@ private:
         if (text_.size() - pos_ < length) fail(start, "invalid UTF-8 (truncated sequence)");
         for (std::size_t i = 1; i < length; ++i) {
             auto byte = static_cast<unsigned char>(text_[pos_ + i]);
-            if (!is_continuation(byte)) fail(start, "invalid UTF-8 (" + describe_byte(text_[pos_ + i]) + ")");
+            if (!is_utf8_continuation(byte)) fail(start, "invalid UTF-8 (" + describe_byte(text_[pos_ + i]) + ")");
             code_point = (code_point << 6) | (byte & 0x3F);
         }
         if (code_point < minimum || code_point > 0x10FFFF || (code_point >= 0xD800 && code_point <= 0xDFFF)) {
@@ -593,7 +593,7 @@ std::string pointer_append(std::string_view parent, std::size_t index) {
 std::string shorten(std::string_view text) {
     std::size_t characters = 0;
     for (std::size_t i = 0; i < text.size(); ++i) {
-        if (is_continuation(static_cast<unsigned char>(text[i]))) continue;
+        if (is_utf8_continuation(static_cast<unsigned char>(text[i]))) continue;
         if (characters++ == kMaxShownChars) return std::string(text.substr(0, i)) + "...";
     }
     return std::string(text);

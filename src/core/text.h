@@ -1,0 +1,17 @@
+#pragma once
+// Cutting user text for messages and file names without splitting a UTF-8 character.
+#include <cstddef>
+#include <string_view>
+
+namespace volcast {
+
+constexpr bool is_utf8_continuation(unsigned char byte) { return (byte & 0xC0) == 0x80; }
+
+// The largest position <= `at` where `text` can be cut between characters (text.size() when at is past it).
+constexpr std::size_t utf8_floor(std::string_view text, std::size_t at) {
+    if (at >= text.size()) return text.size();
+    while (at > 0 && is_utf8_continuation(static_cast<unsigned char>(text[at]))) --at;
+    return at;
+}
+
+}  // namespace volcast
