@@ -130,6 +130,84 @@ private:
     std::deque<Pending> pending_;
 };
 
+// Fails the job when the validation layer (asked for with --vk-validation) has spoken, naming the frame.
+void check_validation(const gpu::Context& context, const JobOptions& options, std::int64_t frame) {
+    if (!options.validation) return;
+    const auto messages = context.validation_messages();
+    if (!messages.empty())
+        throw RuntimeError("frame " + std::to_string(frame) + ": Vulkan validation reported " +
+                           std::to_string(messages.size()) + " message(s); first: " + messages.front());
+}
+
+// Where a sequence's frames go once read back: image files with their provenance (encoded and written
+// on worker threads), --stats lines, progress and the job's totals.
+class FrameSink {
+public:
+    FrameSink(const scene::Scene& scene, const FramePattern& pattern, const JobOptions& options, std::size_t frames,
+              JobResult& result)
+        : scene_(scene), pattern_(pattern), options_(options), result_(result), progress_(frames),
+          writes_(kEncodeWorkers, progress_) {
+        write_.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
+        if (options.stats) {
+            stats_.open(*options.stats, std::ios::trunc);
+            if (!stats_) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
+        }
+    }
+
+    void take(std::int64_t frame, const scene::RenderSettings& settings, render::RenderedFrame rendered,
+              double early_termination) {
+        result_.timing.dispatch_ms += rendered.timing.dispatch_ms;
+        result_.timing.total_ms += rendered.timing.total_ms;
+        result_.error = *rendered.error;
+        result_.samples += rendered.samples_taken;
+        const std::filesystem::path image = pattern_.name(frame);
+        if (scene_.render.aovs.any() && image.extension() != ".exr" && image.extension() != ".EXR" && !warned_aovs_) {
+            log::warn(image.string() + ": AOVs are written to EXR only; PNG frames get the colour alone");
+            warned_aovs_ = true;
+        }
+        write_.metadata = {{"version", VOLCAST_VERSION},
+                           {"device", result_.device},
+                           {"scene_hash", result_.scene_hash},
+                           {"frame", std::to_string(frame)},
+                           {"settings", settings_json(scene_, settings, rendered.step_world, early_termination)},
+                           {"error_estimate", error_json(result_.error)}};
+        writes_.push(frame, image, std::move(rendered.frame), write_);
+        result_.images.push_back(image);
+        result_.image = image;
+        if (options_.stats) write_stats(frame, image, rendered);
+        writes_.reap();
+    }
+
+    void drain() { writes_.drain(); }
+
+private:
+    // Encoding a frame (half floats, compression) costs about what a small frame's dispatch does: two
+    // workers keep up with the device without starving it of cores.
+    static constexpr std::size_t kEncodeWorkers = 2;
+
+    void write_stats(std::int64_t frame, const std::filesystem::path& image, const render::RenderedFrame& rendered) {
+        nlohmann::json line = {{"frame", frame},
+                               {"file", image.string()},
+                               {"dispatch_ms", rendered.timing.dispatch_ms},
+                               {"total_ms", rendered.timing.total_ms},
+                               {"samples", rendered.samples_taken},
+                               {"device", result_.device}};
+        // File names need not be UTF-8 (-o takes any bytes); JSON must be: replace what is not.
+        stats_ << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n' << std::flush;
+        if (!stats_) throw RuntimeError(options_.stats->string() + ": cannot write the statistics file");
+    }
+
+    const scene::Scene& scene_;
+    const FramePattern& pattern_;
+    const JobOptions& options_;
+    JobResult& result_;
+    std::ofstream stats_;
+    Progress progress_;
+    WriteQueue writes_;   // after progress_, which it reports to
+    output::WriteOptions write_;
+    bool warned_aovs_ = false;
+};
+
 volatile std::sig_atomic_t g_stop_signal = 0;
 
 extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
@@ -185,69 +263,19 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     result.device = device.name + " / " + device.driver;
     result.scene_hash = scene_hash(scene, volume);
 
-    std::ofstream stats;
-    if (options.stats) {
-        stats.open(*options.stats, std::ios::trunc);
-        if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
-    }
-    Progress progress(frames.size());
-    // Encoding a frame (half floats, compression) costs about what a small frame's dispatch does: two
-    // workers keep up with the device without starving it of cores.
-    constexpr std::size_t kEncodeWorkers = 2;
-    WriteQueue writes(kEncodeWorkers, progress);
-    output::WriteOptions write;
-    write.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
-
+    FrameSink sink(scene, pattern, options, frames.size(), result);
     // Frames submitted to the device and not yet read back, oldest first.
     struct OnDevice {
         std::int64_t frame;
         scene::RenderSettings settings;
     };
     std::deque<OnDevice> on_device;
-    bool warned_aovs = false;
-    auto check_validation = [&](std::int64_t frame) {
-        if (!options.validation) return;
-        const auto messages = context.validation_messages();
-        if (!messages.empty())
-            throw RuntimeError("frame " + std::to_string(frame) + ": Vulkan validation reported " +
-                               std::to_string(messages.size()) + " message(s); first: " + messages.front());
-    };
     auto finish_oldest = [&] {
         const OnDevice done = std::move(on_device.front());
         on_device.pop_front();
         render::RenderedFrame rendered = renderer.collect();
-        result.timing.dispatch_ms += rendered.timing.dispatch_ms;
-        result.timing.total_ms += rendered.timing.total_ms;
-        result.error = *rendered.error;
-        result.samples += rendered.samples_taken;
-        check_validation(done.frame);
-        const std::filesystem::path image = pattern.name(done.frame);
-        if (scene.render.aovs.any() && image.extension() != ".exr" && image.extension() != ".EXR" && !warned_aovs) {
-            log::warn(image.string() + ": AOVs are written to EXR only; PNG frames get the colour alone");
-            warned_aovs = true;
-        }
-        write.metadata = {{"version", VOLCAST_VERSION},
-                          {"device", result.device},
-                          {"scene_hash", result.scene_hash},
-                          {"frame", std::to_string(done.frame)},
-                          {"settings", settings_json(scene, done.settings, rendered.step_world,
-                                                     renderer.early_termination())},
-                          {"error_estimate", error_json(result.error)}};
-        writes.push(done.frame, image, std::move(rendered.frame), write);
-        result.images.push_back(image);
-        result.image = image;
-        if (options.stats) {
-            nlohmann::json line = {{"frame", done.frame},
-                                   {"file", image.string()},
-                                   {"dispatch_ms", rendered.timing.dispatch_ms},
-                                   {"total_ms", rendered.timing.total_ms},
-                                   {"samples", rendered.samples_taken},
-                                   {"device", result.device}};
-            // File names need not be UTF-8 (-o takes any bytes); JSON must be: replace what is not.
-            stats << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n' << std::flush;
-            if (!stats) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
-        }
-        writes.reap();
+        check_validation(context, options, done.frame);
+        sink.take(done.frame, done.settings, std::move(rendered), renderer.early_termination());
     };
 
     // The device always holds the next frame while the host reads back, judges and hands the previous
@@ -266,12 +294,12 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
             throw InputError(scene.source.string() + ": frame " + std::to_string(f) + ": " + e.what());
         }
         renderer.submit(camera);
-        check_validation(f);   // recording and submission are validated here, before the frame runs
+        check_validation(context, options, f);   // recording and submission are validated here, before it runs
         on_device.push_back({f, std::move(settings)});
         if (on_device.size() == render::Renderer::kFramesInFlight) finish_oldest();
     }
     while (!on_device.empty()) finish_oldest();
-    writes.drain();
+    sink.drain();
     if (g_stop_signal) throw Interrupted{int(g_stop_signal)};
     if (result.skipped) log::info("resumed: " + std::to_string(result.skipped) + " frame(s) already done");
     return result;
