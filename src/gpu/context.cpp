@@ -35,6 +35,16 @@ bool layer_available(const char* name) {
     return false;
 }
 
+bool layer_extension_available(const char* layer, const char* extension) {
+    std::uint32_t count = 0;
+    if (vkEnumerateInstanceExtensionProperties(layer, &count, nullptr) != VK_SUCCESS) return false;
+    std::vector<VkExtensionProperties> extensions(count);
+    vkEnumerateInstanceExtensionProperties(layer, &count, extensions.data());
+    for (const auto& e : extensions)
+        if (std::strcmp(e.extensionName, extension) == 0) return true;
+    return false;
+}
+
 VkInstance create_instance(bool validation) {
     VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
     app.pApplicationName = "volcast";
@@ -49,7 +59,16 @@ VkInstance create_instance(bool validation) {
         layers.push_back(kValidationLayer);
         extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     }
+    // Synchronization validation too, where the layer offers it: frames in flight share a queue, and a
+    // missing barrier between a staged copy and the kernel that reads it shows only there.
+    const VkValidationFeatureEnableEXT enables[] = {VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT};
+    VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
+    features.enabledValidationFeatureCount = 1;
+    features.pEnabledValidationFeatures = enables;
+    const bool sync_validation = validation && layer_extension_available(kValidationLayer, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
+    if (sync_validation) extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
     VkInstanceCreateInfo info{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+    info.pNext = sync_validation ? &features : nullptr;
     info.pApplicationInfo = &app;
     info.enabledLayerCount = std::uint32_t(layers.size());
     info.ppEnabledLayerNames = layers.data();
