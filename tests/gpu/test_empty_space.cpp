@@ -79,6 +79,15 @@ scene::TransferFunction lone_voxel_tf() {
     return tf;
 }
 
+// Looking down at the lone voxels from outside, with perspective.
+scene::Camera oblique_camera() {
+    scene::Camera c;
+    c.eye = {50, -40, 30};
+    c.up = {0, 0, 1};
+    c.fov_y_degrees = 40;
+    return c;
+}
+
 class EmptySpace : public GpuTest {};
 
 TEST_F(EmptySpace, TheHeadIsBitIdenticalWithAndWithoutSkipping) {
@@ -102,11 +111,7 @@ TEST_F(EmptySpace, TheHeadIsBitIdenticalWithAndWithoutSkipping) {
 TEST_F(EmptySpace, LoneVoxelsOnBrickFacesAreNeverSkipped) {
     const volume::Volume v = lone_voxels();
     std::vector<scene::Camera> cameras;
-    scene::Camera persp;
-    persp.eye = {50, -40, 30};
-    persp.up = {0, 0, 1};
-    persp.fov_y_degrees = 40;
-    cameras.push_back(persp);
+    cameras.push_back(oblique_camera());
     // Orthographic along +x, -y and +z: rays parallel to brick faces, some of them in a face plane.
     for (const glm::dvec3 dir : {glm::dvec3(1, 0, 0), glm::dvec3(0, -1, 0), glm::dvec3(0, 0, 1)}) {
         scene::Camera ortho;
@@ -137,10 +142,7 @@ TEST_F(EmptySpace, LoneVoxelsOnBrickFacesAreNeverSkipped) {
 
 TEST_F(EmptySpace, DepthAndTransmittanceAovsAreBitIdenticalToo) {
     const volume::Volume v = lone_voxels();
-    scene::Camera camera;
-    camera.eye = {50, -40, 30};
-    camera.up = {0, 0, 1};
-    camera.fov_y_degrees = 40;
+    const scene::Camera camera = oblique_camera();
     // 1e-8: a depth opacity that rounds the float target 1 - 1e-8 to 1.
     for (const double depth_opacity : {0.5, 0.01, 1e-8}) {
         scene::RenderSettings s = settings(64, 64, 0.5);
@@ -160,9 +162,7 @@ TEST_F(EmptySpace, DepthAndTransmittanceAovsAreBitIdenticalToo) {
 
 TEST_F(EmptySpace, AKeyframedStepKeepsTheGridTrue) {
     const volume::Volume v = lone_voxels();
-    scene::Camera camera;
-    camera.eye = {50, -40, 30};
-    camera.up = {0, 0, 1};
+    const scene::Camera camera = oblique_camera();
     render::Renderer renderer(context(), v, lone_voxel_tf(), settings(48, 48, 0.5), camera.projection);
     ASSERT_TRUE(renderer.variant().skip_empty);
     for (double step : {0.3, 1.7, 0.5}) {
@@ -271,10 +271,7 @@ TEST_F(EmptySpace, IsoAndProjectionsOfLoneVoxelsAgreeWithAndWithoutSkipping) {
 // terminated (the host's count of the same chords), fewer with skipping, none for rays that miss.
 TEST_F(EmptySpace, SamplesTakenCountWhatTheKernelDid) {
     const volume::Volume v = lone_voxels();
-    scene::Camera camera;
-    camera.eye = {50, -40, 30};
-    camera.up = {0, 0, 1};
-    camera.fov_y_degrees = 40;
+    const scene::Camera camera = oblique_camera();
     scene::RenderSettings s = settings(64, 64, 0.5);
     s.early_termination = 0.0;   // off: every step of every chord is taken
     scene::TransferFunction opaque_everywhere = lone_voxel_tf();
@@ -305,8 +302,7 @@ TEST_F(EmptySpace, ATransferFunctionWithoutTransparencyCompilesSkippingOut) {
     const volume::Volume v = lone_voxels();
     scene::TransferFunction tf = lone_voxel_tf();
     tf.points[0].alpha = tf.points[1].alpha = 0.01;
-    scene::Camera camera;
-    camera.eye = {50, -40, 30};
+    const scene::Camera camera = oblique_camera();
     render::Renderer renderer(context(), v, tf, settings(16, 16, 0.5), camera.projection);
     EXPECT_FALSE(renderer.variant().skip_empty);
     EXPECT_EQ(renderer.occupied_fraction(), 1.0);
