@@ -41,16 +41,26 @@ int run_render(const std::string& scene_file, const std::vector<volcast::scene::
     const auto scene = volcast::scene::load_scene(scene_file, overrides);
     volcast::batch::stop_between_frames_on_signals();
     const auto result = volcast::batch::render_scene(scene, options);
+    if (result.images.empty()) {
+        // A shard with no frame, or a resumed sequence with nothing left: say so, not "rendered 0 ms".
+        volcast::log::info(result.skipped ? "nothing to render: the " + std::to_string(result.skipped) +
+                                                " selected frame(s) are done (--resume)"
+                                          : std::string("nothing to render: the selection holds no frame"));
+        return 0;
+    }
+    const std::size_t frames = result.images.size();
     const double msamples = double(result.samples) * 1e-6;
     char line[256];
-    std::snprintf(line, sizeof line, "%ux%u, dispatch %.1f ms, total %.1f ms, %.1f M samples taken (%.0f M samples/s)",
-                  scene.render.width, scene.render.height, result.timing.dispatch_ms, result.timing.total_ms,
-                  msamples, result.timing.dispatch_ms > 0 ? msamples / (result.timing.dispatch_ms * 1e-3) : 0.0);
+    std::snprintf(line, sizeof line, "%s%ux%u, dispatch %.1f ms, total %.1f ms, %.1f M samples taken (%.0f M samples/s)",
+                  frames > 1 ? (std::to_string(frames) + " frames of ").c_str() : "", scene.render.width,
+                  scene.render.height, result.timing.dispatch_ms, result.timing.total_ms, msamples,
+                  result.timing.dispatch_ms > 0 ? msamples / (result.timing.dispatch_ms * 1e-3) : 0.0);
     volcast::log::info(std::string("rendered ") + line);
     std::snprintf(line, sizeof line,
-                  "estimated error against the exact integral: RMS %.2g, max %.2g (+ at most %.2g from early "
+                  "estimated error%s against the exact integral: RMS %.2g, max %.2g (+ at most %.2g from early "
                   "termination)",
-                  result.error.rms, result.error.max, result.error.early_termination);
+                  frames > 1 ? " of the last frame" : "", result.error.rms, result.error.max,
+                  result.error.early_termination);
     volcast::log::info(line);
     for (const auto& image : result.images) std::printf("%s\n", image.string().c_str());   // for scripts
     return 0;

@@ -236,6 +236,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
                                                                              : scene.output.pattern);
     const std::vector<std::int64_t> frames = select_frames(scene::frame_count(scene), options.frames);
     check_unique_frame_names(pattern, frames);
+    if (frames.empty()) return {};   // a shard with no frame: nothing to load
 
     const volume::Volume volume = render::load_scene_volume(scene);
     log::detail("volume " + volume.origin + ": " + std::to_string(volume.dims[0]) + "x" +

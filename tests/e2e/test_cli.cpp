@@ -486,6 +486,13 @@ TEST_F(Cli, OrbitSequencesRenderEveryFrameAndShardsMatchOneRun) {
     EXPECT_TRUE(fs::exists(dir_ / "out/some/f_002.exr"));
     EXPECT_TRUE(fs::exists(dir_ / "out/some/f_003.exr"));
     EXPECT_FALSE(fs::exists(dir_ / "out/some/f_004.exr"));
+
+    // More shards than frames: the empty ones succeed and say so, writing nothing.
+    const CliResult empty = run("render " + file.string() + " --frames 2 --shard 1/2 -o " +
+                                (dir_ / "out/empty/f_%03d.exr").string());
+    EXPECT_EQ(empty.code, 0) << empty.output;
+    EXPECT_NE(empty.output.find("nothing to render: the selection holds no frame"), std::string::npos) << empty.output;
+    EXPECT_FALSE(fs::exists(dir_ / "out/empty"));
 }
 
 TEST_F(Cli, SequencePatternsAndSelectionsAreChecked) {
