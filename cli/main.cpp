@@ -56,11 +56,11 @@ int run_render(const std::string& scene_file, const std::vector<volcast::scene::
                   scene.render.height, result.timing.dispatch_ms, result.timing.total_ms, msamples,
                   result.timing.dispatch_ms > 0 ? msamples / (result.timing.dispatch_ms * 1e-3) : 0.0);
     volcast::log::info(std::string("rendered ") + line);
+    const std::string of_which = frames > 1 ? " of the worst frame (" + std::to_string(result.worst_frame) + ")" : "";
     std::snprintf(line, sizeof line,
                   "estimated error%s against the exact integral: RMS %.2g, max %.2g (+ at most %.2g from early "
                   "termination)",
-                  frames > 1 ? " of the last frame" : "", result.error.rms, result.error.max,
-                  result.error.early_termination);
+                  of_which.c_str(), result.error.rms, result.error.max, result.error.early_termination);
     volcast::log::info(line);
     for (const auto& image : result.images) std::printf("%s\n", image.string().c_str());   // for scripts
     return 0;

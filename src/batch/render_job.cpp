@@ -158,7 +158,11 @@ public:
               double early_termination) {
         result_.timing.dispatch_ms += rendered.timing.dispatch_ms;
         result_.timing.total_ms += rendered.timing.total_ms;
-        result_.error = *rendered.error;
+        const render::ErrorEstimate& error = *rendered.error;
+        if (result_.images.empty() || error.rms > result_.error.rms) {
+            result_.error = error;
+            result_.worst_frame = frame;
+        }
         result_.samples += rendered.samples_taken;
         const std::filesystem::path image = pattern_.name(frame);
         if (scene_.render.aovs.any() && image.extension() != ".exr" && image.extension() != ".EXR" && !warned_aovs_) {
@@ -170,7 +174,7 @@ public:
                            {"scene_hash", result_.scene_hash},
                            {"frame", std::to_string(frame)},
                            {"settings", settings_json(scene_, settings, rendered.step_world, early_termination)},
-                           {"error_estimate", error_json(result_.error)}};
+                           {"error_estimate", error_json(error)}};
         writes_.push(frame, image, std::move(rendered.frame), write_);
         result_.images.push_back(image);
         result_.image = image;

@@ -29,7 +29,8 @@ struct JobResult {
     std::filesystem::path image;                          // the last of them
     std::string device;
     render::FrameTiming timing;
-    render::ErrorEstimate error;
+    render::ErrorEstimate error;                          // the worst frame's (largest RMS)
+    std::int64_t worst_frame = 0;                         // which frame that was
     std::uint64_t samples = 0;                            // taken by the kernels, summed over the frames
     std::string scene_hash;
 };
