@@ -487,6 +487,14 @@ TEST_F(Cli, OrbitSequencesRenderEveryFrameAndShardsMatchOneRun) {
     EXPECT_TRUE(fs::exists(dir_ / "out/some/f_003.exr"));
     EXPECT_FALSE(fs::exists(dir_ / "out/some/f_004.exr"));
 
+    // The summary of a sequence names its worst frame's error estimate.
+    const CliResult two = run("render " + file.string() + " --frames 4-5 -o " + (dir_ / "out/two/f_%03d.exr").string());
+    ASSERT_EQ(two.code, 0) << two.output;
+    EXPECT_NE(two.output.find("rendered 2 frames of 24x16"), std::string::npos) << two.output;
+    const bool names_a_frame = two.output.find("worst frame (4)") != std::string::npos ||
+                               two.output.find("worst frame (5)") != std::string::npos;
+    EXPECT_TRUE(names_a_frame) << two.output;
+
     // More shards than frames: the empty ones succeed and say so, writing nothing.
     const CliResult empty = run("render " + file.string() + " --frames 2 --shard 1/2 -o " +
                                 (dir_ / "out/empty/f_%03d.exr").string());
