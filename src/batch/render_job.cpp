@@ -301,7 +301,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         renderer.submit(camera);
         check_validation(context, options, f);   // recording and submission are validated here, before it runs
         on_device.push_back({f, std::move(settings)});
-        if (on_device.size() == render::Renderer::kFramesInFlight) finish_oldest();
+        if (on_device.size() == renderer.frames_in_flight()) finish_oldest();
     }
     while (!on_device.empty()) finish_oldest();
     sink.drain();

@@ -203,13 +203,18 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     }
     pipeline_ = std::make_unique<gpu::ComputePipeline>(
         context, dvr ? shaders::dvr : iso ? shaders::iso : shaders::projection, bindings, constants,
-        std::uint32_t(2 * kFramesInFlight));
+        std::uint32_t(2 * kMaxFramesInFlight));
 
     // The probe: the centre pixel of every 8x8 block (or the whole frame when it is smaller), half step.
     const std::uint32_t stride = std::min({kProbeStride, settings.width, settings.height});
     const PixelGrid probe_grid = {stride, stride / 2, (settings.width - stride / 2 + stride - 1) / stride,
                                   (settings.height - stride / 2 + stride - 1) / stride};
-    for (std::size_t s = 0; s < kFramesInFlight; ++s) {
+    // A frame's images and their readbacks: colour, and the AOV and normal planes when asked for.
+    const std::size_t planes = 1 + (settings.aovs.depth || settings.aovs.transmittance || settings.aovs.value ? 1 : 0) +
+                               (settings.aovs.normal ? 1 : 0);
+    const std::size_t frame_bytes = std::size_t(settings.width) * settings.height * sizeof(glm::vec4) * 2 * planes;
+    frames_in_flight_ = frame_bytes <= options.second_frame_budget ? kMaxFramesInFlight : 1;
+    for (std::size_t s = 0; s < frames_in_flight_; ++s) {
         Slot& slot = slots_[s];
         slot.frame.step_world = step_world_;
         slot.frame.grid = {1, 0, settings.width, settings.height};
@@ -230,7 +235,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     // Warm-up: a 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one.
     context_.submit_and_wait([&](VkCommandBuffer cmd) {
-        for (const Slot& slot : slots_) {
+        for (std::size_t s = 0; s < frames_in_flight_; ++s) {
+            const Slot& slot = slots_[s];
             for (const gpu::Image* image : {&slot.frame.output, &slot.probe.output, &slot.frame.aov, &slot.probe.aov,
                                             &slot.frame.normal, &slot.probe.normal}) {
                 VkImageMemoryBarrier to_general{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
@@ -251,7 +257,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     if (context.timestamps_supported()) {
         VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
         info.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        info.queryCount = std::uint32_t(2 * kFramesInFlight);
+        info.queryCount = std::uint32_t(2 * kMaxFramesInFlight);
         gpu::check(vkCreateQueryPool(context.device(), &info, nullptr, &timestamps_), "vkCreateQueryPool");
     }
 }
@@ -474,7 +480,7 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
 }
 
 void Renderer::submit(const scene::Camera& camera, bool probe_error) {
-    if (in_flight_ == kFramesInFlight)
+    if (in_flight_ == frames_in_flight_)
         throw RuntimeError("internal: a frame was submitted with " + std::to_string(in_flight_) +
                            " already in flight; collect one first");
     Slot& slot = slots_[next_slot_];
@@ -494,13 +500,13 @@ void Renderer::submit(const scene::Camera& camera, bool probe_error) {
         record_pass(cmd, slot.frame, slot, timestamps_ != VK_NULL_HANDLE);
         if (probe_error) record_pass(cmd, slot.probe, slot, false);
     });
-    next_slot_ = (next_slot_ + 1) % kFramesInFlight;
+    next_slot_ = (next_slot_ + 1) % frames_in_flight_;
     ++in_flight_;
 }
 
 RenderedFrame Renderer::collect() {
     if (in_flight_ == 0) throw RuntimeError("internal: a frame was collected with none in flight");
-    Slot& slot = slots_[(next_slot_ + kFramesInFlight - in_flight_) % kFramesInFlight];
+    Slot& slot = slots_[(next_slot_ + frames_in_flight_ - in_flight_) % frames_in_flight_];
     --in_flight_;
     slot.commands->wait();
     RenderedFrame out;

@@ -62,6 +62,9 @@ struct RendererOptions {
     // Empty-space skipping: dvr, where the transfer function leaves any brick exactly transparent; iso,
     // mip and minip always.
     bool empty_space_skipping = true;
+    // A second frame in flight only while one frame's images and readbacks take at most this much
+    // (512x512 takes 8 MiB; 4096x4096 with AOVs over 1 GiB, which a second copy could not afford).
+    std::size_t second_frame_budget = std::size_t(256) << 20;
 };
 
 // Which pixels a dispatch renders: (gid * stride + offset), so a probe can take a sparse subset.
@@ -101,8 +104,9 @@ struct RenderedFrame {
 class Renderer {
 public:
     // Frames that may be on the device at once: while one renders, the host reads back, judges and
-    // encodes the one before. Two hide the host's work behind the device's; more only add memory.
-    static constexpr std::size_t kFramesInFlight = 2;
+    // encodes the one before. Two hide the host's work behind the device's; more only add memory. A
+    // frame whose images pass RendererOptions::second_frame_budget keeps one (frames_in_flight()).
+    static constexpr std::size_t kMaxFramesInFlight = 2;
 
     // Builds and warms the pipeline so the first frame pays no compilation.
     Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
@@ -111,12 +115,13 @@ public:
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
-    // Queues a frame for `camera` with the current settings and returns at once. At most kFramesInFlight
-    // frames may wait for collect(); submitting one more is a logic error.
+    // Queues a frame for `camera` with the current settings and returns at once. At most
+    // frames_in_flight() frames may wait for collect(); submitting one more is a logic error.
     void submit(const scene::Camera& camera, bool probe_error = true);
     // Waits for the oldest frame submitted and not yet collected, and reads it back.
     RenderedFrame collect();
     std::size_t in_flight() const { return in_flight_; }
+    std::size_t frames_in_flight() const { return frames_in_flight_; }
 
     // One frame start to finish (submit + collect), with nothing else in flight.
     Frame render(const scene::Camera& camera, FrameTiming* timing = nullptr, ErrorEstimate* error = nullptr);
@@ -187,7 +192,8 @@ private:
     gpu::Buffer brick_range_;   // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
-    std::array<Slot, kFramesInFlight> slots_;   // after what their frames use: destroyed first
+    std::array<Slot, kMaxFramesInFlight> slots_;   // after what their frames use: destroyed first
+    std::size_t frames_in_flight_ = kMaxFramesInFlight;   // slots in use
     std::size_t next_slot_ = 0;                 // where the next submit() goes
     std::size_t in_flight_ = 0;                 // submitted, not collected; the oldest is next_slot_ - in_flight_
     std::optional<std::chrono::steady_clock::time_point> last_collected_;

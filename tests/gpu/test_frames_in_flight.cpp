@@ -61,7 +61,7 @@ TEST_F(FramesInFlight, BackToBackFramesComeBackInOrderAsIfRenderedAlone) {
     std::vector<render::RenderedFrame> pipelined;
     for (double a : angles) {
         renderer.submit(orbit_camera(a));
-        if (renderer.in_flight() == render::Renderer::kFramesInFlight) pipelined.push_back(renderer.collect());
+        if (renderer.in_flight() == renderer.frames_in_flight()) pipelined.push_back(renderer.collect());
     }
     while (renderer.in_flight() > 0) pipelined.push_back(renderer.collect());
     ASSERT_EQ(pipelined.size(), angles.size());
@@ -102,11 +102,27 @@ TEST_F(FramesInFlight, ASettingsChangeReachesOnlyTheFramesSubmittedAfterIt) {
 TEST_F(FramesInFlight, SubmittingPastTheLimitOrCollectingNothingIsALogicError) {
     render::Renderer renderer(context(), volume_, blob_tf(), settings_, scene::Projection::perspective);
     EXPECT_THROW(renderer.collect(), RuntimeError);
-    for (std::size_t i = 0; i < render::Renderer::kFramesInFlight; ++i) renderer.submit(orbit_camera(double(i)));
+    for (std::size_t i = 0; i < renderer.frames_in_flight(); ++i) renderer.submit(orbit_camera(double(i)));
     EXPECT_THROW(renderer.submit(orbit_camera(99)), RuntimeError);
     EXPECT_THROW(renderer.render(orbit_camera(99)), RuntimeError);
     // The renderer may be destroyed with frames in flight: it waits for them (the validation layer
     // checks that nothing is destroyed while in use).
+}
+
+// A frame too large to hold twice keeps one in flight, and renders the same.
+TEST_F(FramesInFlight, AFrameOverTheBudgetKeepsOneInFlight) {
+    render::Renderer two(context(), volume_, blob_tf(), settings_, scene::Projection::perspective);
+    EXPECT_EQ(two.frames_in_flight(), 2u);
+    render::RendererOptions tight;
+    tight.second_frame_budget = 1024;   // bytes: less than any frame
+    render::Renderer one(context(), volume_, blob_tf(), settings_, scene::Projection::perspective, tight);
+    ASSERT_EQ(one.frames_in_flight(), 1u);
+    one.submit(orbit_camera(20));
+    EXPECT_THROW(one.submit(orbit_camera(40)), RuntimeError);
+    const Frame first = one.collect().frame;
+    EXPECT_TRUE(bit_equal(first, two.render(orbit_camera(20))));
+    one.submit(orbit_camera(40));
+    EXPECT_TRUE(bit_equal(one.collect().frame, two.render(orbit_camera(40))));
 }
 
 }  // namespace
