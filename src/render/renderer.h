@@ -63,7 +63,7 @@ struct RendererOptions {
     // mip and minip always.
     bool empty_space_skipping = true;
     // A second frame in flight only while one frame's images and readbacks take at most this much
-    // (512x512 takes 8 MiB; 4096x4096 with AOVs over 1 GiB, which a second copy could not afford).
+    // (512x512 takes 8 MiB; 4096x4096 with AOVs 1 GiB or more, which a second copy may not afford).
     std::size_t second_frame_budget = std::size_t(256) << 20;
 };
 
