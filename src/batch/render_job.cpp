@@ -248,6 +248,10 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
                 std::string(to_string(volume.type)) + ", values " + std::to_string(volume.min_value) + " .. " +
                 std::to_string(volume.max_value));
 
+    // What the volume tells (a keyframed step no ray could finish) is judged before any device work,
+    // not after the frames before it are rendered.
+    render::check_feasible(volume, scene);
+
     gpu::Context context({options.device_selector, options.validation});
     const auto& device = context.device_info();
     log::info("device: " + device.name + " (" + gpu::to_string(device.kind) + "), driver " + device.driver);
@@ -262,8 +266,6 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     }
     render::Renderer& renderer = *renderer_owner;
     log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()));
-    // A keyframed step a ray could not finish is found now, not after the frames before it are rendered.
-    render::check_feasible(volume, scene);
     JobResult result;
     result.device = device.name + " / " + device.driver;
     result.scene_hash = scene_hash(scene, volume);
