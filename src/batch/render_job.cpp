@@ -252,6 +252,20 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     // not after the frames before it are rendered.
     render::check_feasible(volume, scene);
 
+    // --resume: the frames already on disk from this very scene are found before the device is woken, so
+    // a resubmitted farm job whose frames are all done costs a volume load and nothing more.
+    JobResult result;
+    result.scene_hash = scene_hash(scene, volume);
+    std::vector<std::int64_t> todo;
+    for (const std::int64_t f : frames) {
+        if (options.resume && output::read_metadata(pattern.name(f), "scene_hash") == result.scene_hash)
+            ++result.skipped;
+        else
+            todo.push_back(f);
+    }
+    if (result.skipped) log::info("resumed: " + std::to_string(result.skipped) + " frame(s) already done");
+    if (todo.empty()) return result;
+
     gpu::Context context({options.device_selector, options.validation});
     const auto& device = context.device_info();
     log::info("device: " + device.name + " (" + gpu::to_string(device.kind) + "), driver " + device.driver);
@@ -266,11 +280,9 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     }
     render::Renderer& renderer = *renderer_owner;
     log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()));
-    JobResult result;
     result.device = device.name + " / " + device.driver;
-    result.scene_hash = scene_hash(scene, volume);
 
-    FrameSink sink(scene, pattern, options, frames.size(), result);
+    FrameSink sink(scene, pattern, options, todo.size(), result);
     // Frames submitted to the device and not yet read back, oldest first.
     struct OnDevice {
         std::int64_t frame;
@@ -287,12 +299,8 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
 
     // The device always holds the next frame while the host reads back, judges and hands the previous
     // one to the encoders.
-    for (const std::int64_t f : frames) {
+    for (const std::int64_t f : todo) {
         if (g_stop_signal) break;   // the frames already on the device are finished and written below
-        if (options.resume && output::read_metadata(pattern.name(f), "scene_hash") == result.scene_hash) {
-            ++result.skipped;
-            continue;
-        }
         const scene::Camera camera = scene::camera_at(scene, f);
         scene::RenderSettings settings = scene::settings_at(scene, f);
         try {
@@ -308,7 +316,6 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     while (!on_device.empty()) finish_oldest();
     sink.drain();
     if (g_stop_signal) throw Interrupted{int(g_stop_signal)};
-    if (result.skipped) log::info("resumed: " + std::to_string(result.skipped) + " frame(s) already done");
     return result;
 }
 

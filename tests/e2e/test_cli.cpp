@@ -569,6 +569,10 @@ TEST_F(Cli, ResumeRendersOnlyMissingOrStaleFrames) {
     EXPECT_NE(rendered[0].find("\"frame\":3"), std::string::npos);
     EXPECT_NE(rendered[1].find("\"frame\":4"), std::string::npos);
     EXPECT_FALSE(read_pixels(dir_ / "out" / "f_4.exr").empty());
+    // All done: the device is never asked for (a device that does not exist does not matter).
+    const CliResult done = run("render --resume --device no-such-device " + file.string());
+    EXPECT_EQ(done.code, 0) << done.output;
+    EXPECT_NE(done.output.find("nothing to render: the 6 selected frame(s) are done"), std::string::npos) << done.output;
     // Another scene (here a different width) has another hash: everything is stale.
     ASSERT_EQ(run("render -q --resume " + file.string() + " --set render.width=20 --stats " + stats.string()).code, 0);
     std::ifstream again(stats);
