@@ -20,75 +20,65 @@ std::pair<std::int64_t, std::int64_t> window(std::uint32_t brick, std::int64_t n
     return {lo, hi};
 }
 
+// Min and max over each brick's window along the middle axis of a (outer, n, inner) array of ranges,
+// into an (outer, bricks_along(n), inner) one.
+void reduce_middle_axis(const std::vector<float>& lo, const std::vector<float>& hi, std::int64_t inner,
+                        std::int64_t n, std::int64_t outer, std::vector<float>& lo_out, std::vector<float>& hi_out) {
+    const std::int64_t bricks = bricks_along(n);
+    lo_out.assign(std::size_t(outer * bricks * inner), 0.0f);
+    hi_out.assign(lo_out.size(), 0.0f);
+    for (std::int64_t o = 0; o < outer; ++o)
+        for (std::int64_t b = 0; b < bricks; ++b) {
+            const auto [first, last] = window(std::uint32_t(b), n);
+            for (std::int64_t i = 0; i < inner; ++i) {
+                float mn = std::numeric_limits<float>::infinity(), mx = -mn;
+                for (std::int64_t m = first; m < last; ++m) {
+                    const std::size_t at = std::size_t((o * n + m) * inner + i);
+                    mn = std::min(mn, lo[at]);
+                    mx = std::max(mx, hi[at]);
+                }
+                const std::size_t to = std::size_t((o * bricks + b) * inner + i);
+                lo_out[to] = mn;
+                hi_out[to] = mx;
+            }
+        }
+}
+
 // Min and max over each brick's window, one axis at a time (x, then y, then z), so each voxel is read
 // about 1.5 times instead of (12/8)^3.
 template <typename Texel>
-BrickRanges ranges(std::span<const Texel> texels, const std::array<std::int64_t, 3>& dims, float unit) {
+BrickRanges ranges(std::span<const Texel> texels, const std::array<std::int64_t, 3>& dims) {
     const std::int64_t nx = dims[0], ny = dims[1], nz = dims[2];
     BrickRanges out;
     out.grid = {bricks_along(nx), bricks_along(ny), bricks_along(nz)};
-    const std::int64_t gx = out.grid[0], gy = out.grid[1], gz = out.grid[2];
+    const std::int64_t gx = out.grid[0], gy = out.grid[1];
 
-    // Along x: (gx, ny, nz).
+    // Along x, straight from the texels: (nz, ny, gx).
     std::vector<float> lo_x(std::size_t(gx * ny * nz)), hi_x(lo_x.size());
-    for (std::int64_t z = 0; z < nz; ++z)
-        for (std::int64_t y = 0; y < ny; ++y) {
-            const Texel* row = texels.data() + (z * ny + y) * nx;
-            for (std::int64_t bx = 0; bx < gx; ++bx) {
-                const auto [a, b] = window(std::uint32_t(bx), nx);
-                const auto [mn, mx] = std::minmax_element(row + a, row + b);
-                const std::size_t i = std::size_t((z * ny + y) * gx + bx);
-                lo_x[i] = float(*mn) * unit;
-                hi_x[i] = float(*mx) * unit;
-            }
+    for (std::int64_t row = 0; row < ny * nz; ++row) {
+        const Texel* voxels = texels.data() + row * nx;
+        for (std::int64_t bx = 0; bx < gx; ++bx) {
+            const auto [a, b] = window(std::uint32_t(bx), nx);
+            const auto [mn, mx] = std::minmax_element(voxels + a, voxels + b);
+            lo_x[std::size_t(row * gx + bx)] = float(*mn);
+            hi_x[std::size_t(row * gx + bx)] = float(*mx);
         }
-    // Along y: (gx, gy, nz).
-    std::vector<float> lo_y(std::size_t(gx * gy * nz)), hi_y(lo_y.size());
-    for (std::int64_t z = 0; z < nz; ++z)
-        for (std::int64_t by = 0; by < gy; ++by) {
-            const auto [a, b] = window(std::uint32_t(by), ny);
-            for (std::int64_t bx = 0; bx < gx; ++bx) {
-                float mn = std::numeric_limits<float>::infinity(), mx = -mn;
-                for (std::int64_t y = a; y < b; ++y) {
-                    const std::size_t i = std::size_t((z * ny + y) * gx + bx);
-                    mn = std::min(mn, lo_x[i]);
-                    mx = std::max(mx, hi_x[i]);
-                }
-                const std::size_t o = std::size_t((z * gy + by) * gx + bx);
-                lo_y[o] = mn;
-                hi_y[o] = mx;
-            }
-        }
-    // Along z: (gx, gy, gz).
-    out.min.resize(std::size_t(gx * gy * gz));
-    out.max.resize(out.min.size());
-    for (std::int64_t bz = 0; bz < gz; ++bz) {
-        const auto [a, b] = window(std::uint32_t(bz), nz);
-        for (std::int64_t by = 0; by < gy; ++by)
-            for (std::int64_t bx = 0; bx < gx; ++bx) {
-                float mn = std::numeric_limits<float>::infinity(), mx = -mn;
-                for (std::int64_t z = a; z < b; ++z) {
-                    const std::size_t i = std::size_t((z * gy + by) * gx + bx);
-                    mn = std::min(mn, lo_y[i]);
-                    mx = std::max(mx, hi_y[i]);
-                }
-                const std::size_t o = std::size_t((bz * gy + by) * gx + bx);
-                out.min[o] = mn;
-                out.max[o] = mx;
-            }
     }
+    std::vector<float> lo_y, hi_y;
+    reduce_middle_axis(lo_x, hi_x, gx, ny, nz, lo_y, hi_y);                  // (nz, gy, gx)
+    reduce_middle_axis(lo_y, hi_y, gx * gy, nz, 1, out.min, out.max);        // (gz, gy, gx)
     return out;
 }
 
 }  // namespace
 
 BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::int64_t, 3>& dims) {
-    return ranges(texels, dims, 1.0f);
+    return ranges(texels, dims);
 }
 
 BrickRanges brick_ranges(std::span<const std::uint16_t> unorm, const std::array<std::int64_t, 3>& dims) {
     // Min and max commute with the increasing map u -> u / 65535; the division is the texture unit's.
-    BrickRanges out = ranges(unorm, dims, 1.0f);
+    BrickRanges out = ranges(unorm, dims);
     for (float& v : out.min) v /= 65535.0f;
     for (float& v : out.max) v /= 65535.0f;
     return out;
