@@ -44,6 +44,8 @@ add_subdirectory(src/batch)
 add_subdirectory(cli)
 
 if(VOLCAST_BUILD_TESTS)
+  # Found here, not in tests/, so its imported targets are visible to the system-file list below.
+  find_package(GTest REQUIRED)
   enable_testing()
   add_subdirectory(tests)
 endif()
@@ -53,3 +55,7 @@ if(VOLCAST_BUILD_BENCH)
     add_subdirectory(bench)
   endif()
 endif()
+
+# Every file taken from the system, for scripts/check-deps.sh (run by the tests).
+include(cmake/SystemFiles.cmake)
+volcast_write_system_files()

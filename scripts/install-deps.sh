@@ -1,14 +1,9 @@
 #!/usr/bin/env bash
-# Installs what volcast needs on Debian 12, as root; does nothing when everything is there already.
+# Installs what volcast needs on Debian 12 (scripts/debian-packages.txt), as root; does nothing when
+# everything is there already.
 set -euo pipefail
-packages=(
-  cmake ninja-build g++ pkg-config
-  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslang-tools
-  libglm-dev libopenimageio-dev nlohmann-json3-dev libcli11-dev zlib1g-dev
-  libgtest-dev libbenchmark-dev
-  mricron-data
-  slurm-wlm munge parallel
-)
+cd "$(dirname "$0")/.."
+mapfile -t packages < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' scripts/debian-packages.txt)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

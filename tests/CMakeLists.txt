@@ -1,4 +1,3 @@
-find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Unit tests: no GPU needed.
@@ -31,3 +30,7 @@ target_compile_definitions(volcast_e2e_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:
   VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes" VOLCAST_SOURCE="${PROJECT_SOURCE_DIR}")
 add_dependencies(volcast_e2e_tests volcast)
 gtest_discover_tests(volcast_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e)
+
+# The install list (scripts/debian-packages.txt) holds every package the build and the tests need.
+add_test(NAME deps.InstallListIsComplete
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deps/test_check_deps.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})

@@ -1,0 +1,77 @@
+# Lists every file the configured build takes from the system, one absolute path a line, in
+# ${CMAKE_BINARY_DIR}/system-files.txt: the files and include folders of every imported target (what
+# CMake's package configs check for at configure time: OpenImageIO's config refuses to configure when
+# /usr/bin/iconvert is missing), the package config files themselves, and the tools the build runs.
+# scripts/check-deps.sh maps each to its Debian package and checks it against the install list, so a
+# package the build needs can never again be left out of scripts/debian-packages.txt unnoticed.
+
+function(_volcast_imported_targets dir out)
+  get_property(targets DIRECTORY "${dir}" PROPERTY IMPORTED_TARGETS)
+  get_property(subdirs DIRECTORY "${dir}" PROPERTY SUBDIRECTORIES)
+  foreach(sub IN LISTS subdirs)
+    _volcast_imported_targets("${sub}" sub_targets)
+    list(APPEND targets ${sub_targets})
+  endforeach()
+  set(${out} ${targets} PARENT_SCOPE)
+endfunction()
+
+# Absolute paths inside a property value; generator expressions such as $<LINK_ONLY:/usr/lib/x.so> or
+# $<BUILD_INTERFACE:...> are opened to the path they name.
+function(_volcast_paths_in value out)
+  set(paths)
+  foreach(item IN LISTS value)
+    string(REGEX REPLACE "^\\$<[A-Z_]+:(.*)>$" "\\1" item "${item}")
+    if(item MATCHES "^/" AND NOT item MATCHES "[$<>]")
+      list(APPEND paths "${item}")
+    endif()
+  endforeach()
+  set(${out} ${paths} PARENT_SCOPE)
+endfunction()
+
+function(volcast_write_system_files)
+  _volcast_imported_targets("${CMAKE_SOURCE_DIR}" targets)
+  list(REMOVE_DUPLICATES targets)
+  set(files)
+  foreach(target IN LISTS targets)
+    get_target_property(type ${target} TYPE)
+    set(properties INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES INTERFACE_LINK_LIBRARIES)
+    if(NOT type STREQUAL "INTERFACE_LIBRARY")
+      list(APPEND properties IMPORTED_LOCATION)
+      get_target_property(configs ${target} IMPORTED_CONFIGURATIONS)
+      if(configs)
+        foreach(config IN LISTS configs)
+          list(APPEND properties IMPORTED_LOCATION_${config})
+        endforeach()
+      endif()
+    endif()
+    foreach(property IN LISTS properties)
+      get_target_property(value ${target} ${property})
+      if(value)
+        _volcast_paths_in("${value}" paths)
+        list(APPEND files ${paths})
+      endif()
+    endforeach()
+  endforeach()
+  # The package configs found (<Package>_CONFIG) and the tools the build runs.
+  get_cmake_property(variables VARIABLES)
+  foreach(variable IN LISTS variables)
+    if(variable MATCHES "_CONFIG$" AND "${${variable}}" MATCHES "^/.*\\.cmake$")
+      list(APPEND files "${${variable}}")
+    endif()
+  endforeach()
+  list(APPEND files "${CMAKE_CXX_COMPILER}" "${CMAKE_MAKE_PROGRAM}" "${CMAKE_COMMAND}"
+       "${Vulkan_GLSLANG_VALIDATOR_EXECUTABLE}" "${Vulkan_LIBRARY}" "${Vulkan_INCLUDE_DIR}")
+  # Only the system's files: anything under our own trees is ours to provide.
+  set(system_files)
+  foreach(file IN LISTS files)
+    string(FIND "${file}" "${CMAKE_SOURCE_DIR}/" in_source)
+    string(FIND "${file}" "${CMAKE_BINARY_DIR}/" in_build)
+    if(NOT in_source EQUAL 0 AND NOT in_build EQUAL 0)
+      list(APPEND system_files "${file}")
+    endif()
+  endforeach()
+  list(REMOVE_DUPLICATES system_files)
+  list(SORT system_files)
+  list(JOIN system_files "\n" text)
+  file(WRITE "${CMAKE_BINARY_DIR}/system-files.txt" "${text}\n")
+endfunction()
