@@ -11,6 +11,7 @@
 #include <future>
 #include <memory>
 
+#include "batch/output_guard.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/log.h"
@@ -240,6 +241,10 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
                                                                              : scene.output.pattern);
     const std::vector<std::int64_t> frames = select_frames(scene::frame_count(scene), options.frames);
     check_unique_frame_names(pattern, frames);
+    // Before anything is read or written: no output may replace one of the scene's own inputs.
+    check_outputs_spare_inputs(scene_inputs(scene),
+                               job_outputs(pattern, options.output_override ? "--output" : "output.path", frames,
+                                           options.stats ? &*options.stats : nullptr));
     if (frames.empty()) return {};   // a shard with no frame: nothing to load
 
     const volume::Volume volume = render::load_scene_volume(scene);

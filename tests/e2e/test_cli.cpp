@@ -772,3 +772,96 @@ TEST_F(Cli, GnuParallelShardsEqualOneProcessBitForBit) {
     }
     EXPECT_EQ(frames, 5u);
 }
+
+namespace {
+
+std::string read_bytes(const fs::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A raw volume whose name is an image name: raw files may be called anything.
+std::string raw_volume(const std::string& file) {
+    return R"({"file": ")" + file + R"(", "dims": [8, 8, 8], "type": "uint8"})";
+}
+
+std::string raw_orbit_scene(const std::string& file, const std::string& path, int frames) {
+    return R"({"volume": )" + raw_volume(file) + R"(,
+  "transfer_function": {"points": [[0, 0,0,0,0], [255, 1,1,1,1]], "opacity_unit": 4},
+  "camera": {"eye": [50, -60, 30], "target": [0, 0, 0]}, "render": {"width": 24, "height": 16},
+  "animation": {"frames": )" + std::to_string(frames) + R"(, "orbit": {"axis": [0, 0, 1], "degrees": 360}},
+  "output": {"path": ")" + path + R"("}})";
+}
+
+}  // namespace
+
+// Every way an output can name an input is refused before anything is written (exit 2, both named),
+// and the input is left as it was: compared by file identity, so links do not slip through.
+TEST_F(Cli, AnOutputThatIsAnInputIsRefusedAndTheInputKept) {
+    const std::vector<unsigned char> voxels(8 * 8 * 8, 200);
+    const fs::path volume = write_raw("vol.exr", voxels);
+    const std::string volume_bytes = read_bytes(volume);
+    fs::create_symlink(volume, dir_ / "link.exr");
+    fs::create_hard_link(volume, dir_ / "hard.exr");
+
+    struct Case {
+        std::string what;
+        std::string scene_name, scene_text, args;
+        std::vector<std::string> needles;
+    };
+    const std::string plain = scene(raw_volume("vol.exr"), "out/frame.exr");
+    const std::vector<Case> cases = {
+        {"output.path is the raw volume", "a.json", scene(raw_volume("vol.exr"), "vol.exr"), "",
+         {"output.path", "the volume file", "vol.exr", "(the same file)"}},
+        {"output.path reaches the volume through a symlink", "a.json", scene(raw_volume("vol.exr"), "link.exr"), "",
+         {"output.path", "link.exr", "the volume file", "symbolic link"}},
+        {"-o is the volume", "a.json", plain, "-o " + volume.string(), {"--output", "the volume file"}},
+        {"-o is the volume through a hard link", "a.json", plain, "-o " + (dir_ / "hard.exr").string(),
+         {"--output", "hard.exr", "the volume file", "vol.exr", "hard link"}},
+        {"-o is the scene file", "scene.png", plain, "-o " + (dir_ / "scene.png").string(),
+         {"--output", "the scene file", "scene.png"}},
+        {"frame 1 of a pattern is the volume", "a.json", raw_orbit_scene("f_1.exr", "f_%d.exr", 3), "",
+         {"frame 1 of output.path", "f_%d.exr", "the volume file", "f_1.exr"}},
+        {"frame 1 of -o's pattern is the volume", "a.json", raw_orbit_scene("f_1.exr", "out/f_%d.exr", 3),
+         "-o " + (dir_ / "f_%d.exr").string(), {"frame 1 of --output", "the volume file"}},
+        {"--stats is the scene file", "a.json", plain, "--stats " + (dir_ / "a.json").string(),
+         {"--stats", "the scene file", "a.json"}},
+        {"--stats is the scene file by a relative detour", "a.json", plain,
+         "--stats " + (dir_ / "out" / ".." / "a.json").string(), {"--stats", "the scene file"}},
+        {"--stats is the volume", "a.json", plain, "--stats " + volume.string(), {"--stats", "the volume file"}},
+        {"--stats is the volume through a symlink", "a.json", plain, "--stats " + (dir_ / "link.exr").string(),
+         {"--stats", "the volume file", "symbolic link"}},
+    };
+    for (const auto& c : cases) {
+        SCOPED_TRACE(c.what);
+        if (c.what.find("frame 1") != std::string::npos) write_raw("f_1.exr", voxels);
+        const std::string scene_file = write(c.scene_name, c.scene_text).string();
+        const std::string scene_bytes = read_bytes(scene_file);
+        const CliResult r = run("render " + scene_file + " " + c.args);
+        expect_input_error(r, c.needles);
+        EXPECT_NE(r.output.find("would overwrite"), std::string::npos) << r.output;
+        EXPECT_EQ(read_bytes(volume), volume_bytes) << "the volume is unchanged";
+        EXPECT_EQ(read_bytes(scene_file), scene_bytes) << "the scene is unchanged";
+        if (c.what.find("frame 1") != std::string::npos) {
+            EXPECT_EQ(read_bytes(dir_ / "f_1.exr"), volume_bytes);
+            EXPECT_FALSE(fs::exists(dir_ / "f_0.exr")) << "no frame was written before the refusal";
+        }
+        EXPECT_TRUE(out_is_empty()) << "nothing was written";
+        EXPECT_TRUE(fs::is_symlink(dir_ / "link.exr"));
+    }
+    // Outputs that only resemble inputs render: a name in another folder, a volume never read.
+    const auto fine = write("fine.json", plain);
+    EXPECT_EQ(run("render -q " + fine.string() + " -o " + (dir_ / "out" / "vol.exr").string() + " --stats " +
+                  (dir_ / "out" / "stats.jsonl").string())
+                  .code,
+              0);
+    EXPECT_EQ(read_bytes(volume), volume_bytes);
+}
+
+// --stats naming one of the frames it reports would be replaced by that frame (or the other way round).
+TEST_F(Cli, StatsNamingAFrameIsRefused) {
+    const auto file = write("orbit.json", orbit_scene("out/f_%d.exr", 3));
+    expect_input_error(run("render " + file.string() + " --stats " + (dir_ / "out" / "f_2.exr").string()),
+                       {"--stats", "frame 2 of output.path", "same file"});
+    EXPECT_TRUE(out_is_empty());
+}
