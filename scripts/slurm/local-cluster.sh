@@ -58,6 +58,9 @@ pgrep -x slurmctld >/dev/null || /usr/sbin/slurmctld
 pgrep -x slurmd >/dev/null || /usr/sbin/slurmd
 for _ in $(seq 60); do
   if sinfo -h -o '%T' 2>/dev/null | grep -qE 'idle|mixed|allocated'; then exit 0; fi
+  # A daemon found running above may have been on its way out (a cluster being stopped): start it again.
+  pgrep -x slurmctld >/dev/null || /usr/sbin/slurmctld
+  pgrep -x slurmd >/dev/null || /usr/sbin/slurmd
   sleep 1
 done
 echo "volcast: the local Slurm cluster did not come up; see $state/slurmctld.log and $state/slurmd.log" >&2
