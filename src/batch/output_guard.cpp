@@ -38,7 +38,7 @@ std::string how_same(const NamedFile& a, const NamedFile& b) {
 std::vector<NamedFile> scene_inputs(const scene::Scene& scene) {
     std::vector<NamedFile> inputs;
     if (!scene.source.empty()) inputs.push_back({"the scene file", scene.source});
-    if (scene.volume.kind != scene::VolumeKind::procedural) inputs.push_back({"the volume file", scene.volume.file});
+    if (!scene.volume.file.empty()) inputs.push_back({"the volume file", scene.volume.file});
     return inputs;
 }
 

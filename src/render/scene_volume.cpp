@@ -1,34 +1,21 @@
 #include "render/scene_volume.h"
 
 #include "core/error.h"
+#include "scene/parse.h"
+#include "volume/registry.h"
 
 namespace volcast::render {
 
-namespace {
-
-volume::Volume load(const scene::VolumeSpec& spec) {
-    switch (spec.kind) {
-        case scene::VolumeKind::raw:
-            return volume::load_raw(spec.file, {spec.dims, spec.type, spec.endian, spec.offset, spec.spacing});
-        case scene::VolumeKind::nifti: return volume::load_nifti(spec.file);
-        case scene::VolumeKind::procedural: {
-            volume::ProceduralKind kind = volume::ProceduralKind::sphere;
-            switch (spec.procedural) {
-                case scene::Procedural::sphere: kind = volume::ProceduralKind::sphere; break;
-                case scene::Procedural::blobs: kind = volume::ProceduralKind::blobs; break;
-                case scene::Procedural::marschner_lobb: kind = volume::ProceduralKind::marschner_lobb; break;
-            }
-            return volume::make_procedural(kind, spec.dims, spec.spacing);
-        }
-    }
-    return {};
-}
-
-}  // namespace
-
 volume::Volume load_scene_volume(const scene::Scene& scene) {
+    const scene::VolumeSpec& spec = scene.volume;
     try {
-        return load(scene.volume);
+        return spec.file.empty() ? volume::generate(spec.procedural, spec.options)
+                                 : volume::load_file(spec.file, spec.options);
+    } catch (const volume::OptionError& e) {
+        // The volume room names the scene key it judged; the scene knows where that key was written.
+        using Kind = volume::OptionError::Kind;
+        const std::string pointer = e.kind == Kind::missing ? "/volume" : "/volume/" + e.option;
+        throw InputError(scene::locate(scene, pointer, e.kind == Kind::refused) + ": " + e.what());
     } catch (const InputError& e) {
         throw InputError(scene.source.string() + ": /volume: " + e.what());
     }

@@ -23,6 +23,7 @@
 #include <glm/geometric.hpp>
 
 #include "core/error.h"
+#include "core/suggest.h"
 #include "core/frame_pattern.h"
 #include "scene/json_document.h"
 
@@ -79,44 +80,6 @@ std::string describe(const json& value) {
         case json::value_t::null: return "null";
         default: return "the number " + value.dump();
     }
-}
-
-// Optimal string alignment distance: Levenshtein plus adjacent transpositions ("unit8" -> "uint8" is 1).
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-    std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
-    for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
-    for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
-    for (std::size_t i = 1; i <= a.size(); ++i) {
-        for (std::size_t j = 1; j <= b.size(); ++j) {
-            std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
-            d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
-            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) {
-                d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-            }
-        }
-    }
-    return d[a.size()][b.size()];
-}
-
-// Longer names get no did-you-mean hint: none of ours is anywhere near this long, and the edit distance
-// costs length x candidate length in time and memory.
-constexpr std::size_t kMaxHintedLength = 64;
-
-// The closest candidate, if it is close enough to be a plausible typo (about a third of its letters).
-std::optional<std::string_view> closest(std::string_view word, std::span<const std::string_view> candidates) {
-    std::optional<std::string_view> best;
-    if (word.size() > kMaxHintedLength) return best;
-    std::size_t best_distance = std::numeric_limits<std::size_t>::max();
-    std::string lower = lowercase(word);
-    for (std::string_view candidate : candidates) {
-        std::size_t distance = edit_distance(lower, candidate);
-        std::size_t allowed = std::max<std::size_t>(1, (candidate.size() + 1) / 3);
-        if (distance <= allowed && distance < best_distance) {
-            best = candidate;
-            best_distance = distance;
-        }
-    }
-    return best;
 }
 
 std::string list_of(std::span<const std::string_view> names) {
@@ -354,9 +317,6 @@ constexpr std::array<Named<Mode>, 5> kModes{
 constexpr std::array<Named<Shading>, 2> kShadings{{{"none", Shading::none}, {"phong", Shading::phong}}};
 constexpr std::size_t kMaxIsosurfaces = 8;   // VC_MAX_ISOSURFACES in glsl/shared/layout.h
 
-constexpr std::array<Named<Procedural>, 3> kProcedurals{{
-    {"sphere", Procedural::sphere}, {"blobs", Procedural::blobs}, {"marschner_lobb", Procedural::marschner_lobb}}};
-
 constexpr std::array<Named<VoxelType>, 8> kVoxelTypes{{
     {to_string(VoxelType::uint8), VoxelType::uint8}, {to_string(VoxelType::int8), VoxelType::int8},
     {to_string(VoxelType::uint16), VoxelType::uint16}, {to_string(VoxelType::int16), VoxelType::int16},
@@ -406,11 +366,6 @@ fs::path resolve(const fs::path& base, const std::string& name) {
     return (path.is_absolute() ? path : base / path).lexically_normal();
 }
 
-bool is_nifti(const std::string& name) {
-    std::string lower = lowercase(name);
-    return lower.ends_with(".nii") || lower.ends_with(".nii.gz");
-}
-
 std::array<std::int64_t, 3> read_dims(const Node& node) {
     node.array(3, "integers");
     std::array<std::int64_t, 3> dims{};
@@ -441,6 +396,8 @@ void check_version(const Node& root) {
     }
 }
 
+// The volume's source and options as written: which options a file's format or a generator takes is
+// the volume room's to judge (render/scene_volume.cpp maps its refusals back to these keys).
 VolumeSpec read_volume(ObjectReader volume, const fs::path& base) {
     VolumeSpec spec;
     auto file = volume.optional("file");
@@ -449,34 +406,16 @@ VolumeSpec read_volume(ObjectReader volume, const fs::path& base) {
         procedural->fail_at_key("give either \"file\" or \"procedural\", not both");
     }
     if (!file && !procedural) volume.fail("missing required key \"file\" or \"procedural\" (exactly one)");
+    if (procedural) spec.procedural = procedural->nonempty_string();
+    if (file) spec.file = resolve(base, file->nonempty_string());
 
-    if (procedural) {
-        spec.kind = VolumeKind::procedural;
-        spec.procedural = choice(*procedural, kProcedurals, "procedural volume");
-        for (std::string_view key : {"type", "endian", "offset"}) {
-            volume.reject(key, "it applies to raw files; procedural volumes take \"dims\" and \"spacing\" only");
-        }
-        spec.dims = read_dims(volume.required("dims"));
-        if (auto spacing = volume.optional("spacing")) spec.spacing = read_spacing(*spacing);
-    } else {
-        std::string name = file->nonempty_string();
-        spec.file = resolve(base, name);
-        if (is_nifti(name)) {
-            spec.kind = VolumeKind::nifti;
-            for (std::string_view key : {"dims", "type", "spacing", "endian", "offset"}) {
-                volume.reject(key, "dims, type and spacing come from the NIfTI header");
-            }
-        } else {
-            spec.kind = VolumeKind::raw;
-            spec.dims = read_dims(volume.required("dims", "a raw file needs its dims"));
-            spec.type = choice(volume.required("type", "a raw file needs its voxel type"), kVoxelTypes, "voxel type");
-            if (auto spacing = volume.optional("spacing")) spec.spacing = read_spacing(*spacing);
-            if (auto endian = volume.optional("endian")) spec.endian = choice(*endian, kEndians, "byte order");
-            if (auto offset = volume.optional("offset")) {
-                spec.offset = static_cast<std::uint64_t>(
-                    offset->integer_in(0, std::numeric_limits<std::int64_t>::max()));
-            }
-        }
+    VolumeOptions& options = spec.options;
+    if (auto dims = volume.optional("dims")) options.dims = read_dims(*dims);
+    if (auto type = volume.optional("type")) options.type = choice(*type, kVoxelTypes, "voxel type");
+    if (auto spacing = volume.optional("spacing")) options.spacing = read_spacing(*spacing);
+    if (auto endian = volume.optional("endian")) options.endian = choice(*endian, kEndians, "byte order");
+    if (auto offset = volume.optional("offset")) {
+        options.offset = static_cast<std::uint64_t>(offset->integer_in(0, std::numeric_limits<std::int64_t>::max()));
     }
     volume.finish();
     return spec;
@@ -845,6 +784,12 @@ Scene load_scene(const fs::path& file, std::span<const Override> overrides) {
     return parse_scene(text, file, overrides);
 }
 
+std::string locate(const Scene& scene, std::string_view pointer, bool at_key) {
+    const std::string shown = pointer.empty() ? "/" : shorten_pointer(pointer);
+    if (!scene.document) return scene.source.string() + ": " + shown;
+    return (at_key ? scene.document->where_key(pointer) : scene.document->where(pointer)) + ": " + shown;
+}
+
 Scene parse_scene(std::string_view text, const fs::path& origin, std::span<const Override> overrides) {
     JsonDocument document = JsonDocument::parse(text, origin.string());
     for (const Override& o : overrides) {
@@ -857,7 +802,9 @@ Scene parse_scene(std::string_view text, const fs::path& origin, std::span<const
         }
         document.set(pointer, override_value(o.value, label), label);
     }
-    return build_scene(document, origin);
+    Scene scene = build_scene(document, origin);
+    scene.document = std::make_shared<const JsonDocument>(std::move(document));
+    return scene;
 }
 
 }  // namespace volcast::scene

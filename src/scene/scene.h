@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,22 +13,19 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "core/volume_options.h"
 #include "core/voxel_type.h"
 
 namespace volcast::scene {
 
-enum class VolumeKind : std::uint8_t { raw, nifti, procedural };
-enum class Procedural : std::uint8_t { sphere, blobs, marschner_lobb };
+class JsonDocument;
 
+// Where the voxels come from: a file (its format is the volume room's to recognise) or a generator, with
+// the options the scene gave. Exactly one of `file` and `procedural` is set.
 struct VolumeSpec {
-    VolumeKind kind = VolumeKind::raw;
-    std::filesystem::path file;              // raw, nifti: resolved against the scene file's folder
-    std::array<std::int64_t, 3> dims{};      // raw, procedural (nifti: from the header)
-    VoxelType type = VoxelType::uint8;       // raw
-    Endian endian = Endian::little;          // raw
-    std::uint64_t offset = 0;                // raw: bytes to skip before the voxels
-    glm::dvec3 spacing{1.0};                 // raw, procedural (nifti: from the header)
-    Procedural procedural = Procedural::sphere;
+    std::filesystem::path file;              // resolved against the scene file's folder
+    std::string procedural;                  // a generator's name ("blobs")
+    VolumeOptions options;                   // as written; the format or generator judges them
 };
 
 struct ControlPoint {
@@ -156,6 +154,9 @@ struct Scene {
     OutputSpec output;
     std::optional<Animation> animation;   // absent: a single frame, number 0
     std::string canonical_json;      // the parsed document, re-serialized: the basis of the scene hash
+    // The document it was read from, so that what later stages find wrong (an option the volume's format
+    // refuses) can still be shown at its line and column; null for scenes built by hand.
+    std::shared_ptr<const JsonDocument> document;
 };
 
 }  // namespace volcast::scene

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "volume/registry.h"
 #include "volume/volume.h"
 
 namespace volcast::volume {
@@ -389,5 +390,31 @@ Volume load_nifti(const std::filesystem::path& file) {
     finish_volume(volume);
     return volume;
 }
+
+}  // namespace volcast::volume
+
+namespace volcast::volume {
+namespace {
+
+// NIfTI-1's magic at byte 344 ("n+1" single file, "ni1" a .hdr of a pair) and NIfTI-2's at byte 4: both
+// versions and both layouts are recognised, so that the loader can say which one a file is.
+bool is_nifti(const FileHead& head) {
+    const auto has = [&](std::size_t at, const char* magic) {
+        return head.bytes.size() >= at + 4 && std::memcmp(head.bytes.data() + at, magic, 4) == 0;
+    };
+    return has(at_magic, "n+1\0") || has(at_magic, "ni1\0") || has(4, "n+2\0") || has(4, "ni2\0");
+}
+
+}  // namespace
+
+extern const FileFormat nifti_format{
+    .name = "NIfTI-1",
+    .extensions = {".nii", ".nii.gz"},
+    .recognised_by = "NIfTI magic (\"n+1\" at byte 344)",
+    .sniff = is_nifti,
+    .options = {},
+    .why_no_options = "dims, type and spacing come from the NIfTI header",
+    .load = [](const std::filesystem::path& file, const VolumeOptions&) { return load_nifti(file); },
+};
 
 }  // namespace volcast::volume

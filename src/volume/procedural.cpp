@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "volume/registry.h"
 #include "volume/volume.h"
 
 namespace volcast::volume {
@@ -126,5 +127,26 @@ Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, gl
     finish_volume(volume);
     return volume;
 }
+
+}  // namespace volcast::volume
+
+namespace volcast::volume {
+namespace {
+
+constexpr std::string_view kGridOnly =
+    "it applies to raw files; procedural volumes take \"dims\" and \"spacing\" only";
+
+template <ProceduralKind kind>
+Volume make(const VolumeOptions& options) {
+    require_option(options.dims.has_value(), "dims", "a procedural volume needs its dims");
+    return make_procedural(kind, *options.dims, options.spacing.value_or(glm::dvec3(1.0)));
+}
+
+}  // namespace
+
+extern const Generator sphere_generator{"sphere", {"dims", "spacing"}, kGridOnly, make<ProceduralKind::sphere>};
+extern const Generator blobs_generator{"blobs", {"dims", "spacing"}, kGridOnly, make<ProceduralKind::blobs>};
+extern const Generator marschner_lobb_generator{"marschner_lobb", {"dims", "spacing"}, kGridOnly,
+                                                make<ProceduralKind::marschner_lobb>};
 
 }  // namespace volcast::volume

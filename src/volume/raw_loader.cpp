@@ -8,6 +8,7 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "volume/registry.h"
 #include "volume/volume.h"
 
 namespace volcast::volume {
@@ -68,5 +69,26 @@ Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
     finish_volume(volume);
     return volume;
 }
+
+}  // namespace volcast::volume
+
+namespace volcast::volume {
+
+// Raw voxels carry no header, so nothing in the bytes says "raw": a file is taken for raw when the scene
+// gives a raw layout, or when it is called .raw (and then the layout's absence is the error to report).
+extern const FileFormat raw_format{
+    .name = "raw",
+    .extensions = {".raw"},
+    .recognised_by = "the scene gives no \"dims\" and \"type\" (raw voxels may have any file name)",
+    .sniff = nullptr,
+    .options = {"dims", "type", "endian", "offset", "spacing"},
+    .why_no_options = "",
+    .load = [](const std::filesystem::path& file, const VolumeOptions& options) {
+        require_option(options.dims.has_value(), "dims", "a raw file needs its dims");
+        require_option(options.type.has_value(), "type", "a raw file needs its voxel type");
+        return load_raw(file, {*options.dims, *options.type, options.endian.value_or(Endian::little),
+                               options.offset.value_or(0), options.spacing.value_or(glm::dvec3(1.0))});
+    },
+};
 
 }  // namespace volcast::volume

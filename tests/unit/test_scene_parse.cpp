@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "render/scene_volume.h"
 #include "scene/parse.h"
 
 namespace volcast::scene {
@@ -71,10 +72,10 @@ TEST(SceneParse, MinimalSceneTakesTheDefaults) {
     Scene scene = parse_scene(kMinimal, kOrigin);
     EXPECT_EQ(scene.version, 1);
     EXPECT_EQ(scene.source, kOrigin);
-    EXPECT_EQ(scene.volume.kind, VolumeKind::procedural);
-    EXPECT_EQ(scene.volume.procedural, Procedural::sphere);
-    EXPECT_EQ(scene.volume.dims, (std::array<std::int64_t, 3>{8, 8, 8}));
-    EXPECT_EQ(scene.volume.spacing, glm::dvec3(1.0));
+    EXPECT_TRUE(scene.volume.file.empty());
+    EXPECT_EQ(scene.volume.procedural, "sphere");
+    EXPECT_EQ(scene.volume.options.dims, (std::array<std::int64_t, 3>{8, 8, 8}));
+    EXPECT_FALSE(scene.volume.options.spacing) << "absent options stay absent: the generator has the default";
     ASSERT_EQ(scene.transfer_function.points.size(), 2u);
     EXPECT_EQ(scene.transfer_function.points[1].rgb, glm::dvec3(1.0));
     EXPECT_EQ(scene.transfer_function.points[1].alpha, 1.0);
@@ -107,13 +108,12 @@ TEST(SceneParse, EveryKeyReachesTheScene) {
                  "early_termination": 0.01},
       "output": {"path": "/abs/frame.EXR", "pixel_type": "float"}
     })", kOrigin);
-    EXPECT_EQ(scene.volume.kind, VolumeKind::raw);
     EXPECT_EQ(scene.volume.file, fs::path("scenes/data/ct.raw"));
-    EXPECT_EQ(scene.volume.dims, (std::array<std::int64_t, 3>{4, 5, 6}));
-    EXPECT_EQ(scene.volume.type, VoxelType::int16);
-    EXPECT_EQ(scene.volume.spacing, glm::dvec3(0.5, 0.5, 2));
-    EXPECT_EQ(scene.volume.endian, Endian::big);
-    EXPECT_EQ(scene.volume.offset, 352u);
+    EXPECT_EQ(scene.volume.options.dims, (std::array<std::int64_t, 3>{4, 5, 6}));
+    EXPECT_EQ(scene.volume.options.type, VoxelType::int16);
+    EXPECT_EQ(scene.volume.options.spacing, glm::dvec3(0.5, 0.5, 2));
+    EXPECT_EQ(scene.volume.options.endian, Endian::big);
+    EXPECT_EQ(scene.volume.options.offset, 352u);
     ASSERT_EQ(scene.transfer_function.points.size(), 3u);   // equal values make a step
     EXPECT_EQ(scene.transfer_function.points[1].rgb, glm::dvec3(2.5, 1, 0.5));
     EXPECT_EQ(scene.transfer_function.points[1].alpha, 0.25);
@@ -198,24 +198,18 @@ TEST(SceneParse, VolumeNeedsExactlyOneSource) {
                  "give either \"file\" or \"procedural\", not both");
     expect_error(scene_with([](json& s) { s["volume"] = {{"dims", {1, 1, 1}}}; }), "/volume",
                  "missing required key \"file\" or \"procedural\"");
-    expect_error(scene_with([](json& s) { s["volume"]["procedural"] = "spheres"; }), "/volume/procedural",
-                 "unknown procedural volume \"spheres\" (did you mean \"sphere\"?)");
-    expect_error(scene_with([](json& s) { s["volume"]["type"] = "uint8"; }), "/volume/type",
-                 "\"type\" is not allowed here: it applies to raw files");
-    expect_error(scene_with([](json& s) { s["volume"].erase("dims"); }), "/volume", "missing required key \"dims\"");
 }
 
-TEST(SceneParse, RawVolumeChecks) {
+TEST(SceneParse, VolumeOptionsAreCheckedAsWritten) {
     auto raw = [](json& s) { s["volume"] = {{"file", "ct.raw"}, {"dims", {2, 2, 2}}, {"type", "uint8"}}; };
     Scene scene = parse_scene(scene_with(raw), kOrigin);
-    EXPECT_EQ(scene.volume.kind, VolumeKind::raw);
-    EXPECT_EQ(scene.volume.endian, Endian::little);
-    EXPECT_EQ(scene.volume.offset, 0u);
+    EXPECT_FALSE(scene.volume.options.endian) << "the raw loader has the defaults";
+    EXPECT_FALSE(scene.volume.options.offset);
+    EXPECT_EQ(parse_scene(scene_with([](json& s) { s["volume"] = {{"file", "Brain.NII.GZ"}}; }), kOrigin).volume.file,
+              fs::path("scenes/Brain.NII.GZ"));
 
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["type"] = "unit8"; }), "/volume/type",
                  "unknown voxel type \"unit8\" (did you mean \"uint8\"?); expected one of \"uint8\", \"int8\"");
-    expect_error(scene_with([&](json& s) { raw(s), s["volume"].erase("type"); }), "/volume",
-                 "missing required key \"type\"");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["dims"][2] = 0; }), "/volume/dims/2",
                  "dims must be >= 1 (got 0)");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["spacing"] = {1, -1, 1}; }), "/volume/spacing/1",
@@ -227,14 +221,42 @@ TEST(SceneParse, RawVolumeChecks) {
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["file"] = ""; }), "/volume/file", "must not be empty");
 }
 
-TEST(SceneParse, NiftiTakesOnlyAFile) {
-    Scene scene = parse_scene(scene_with([](json& s) { s["volume"] = {{"file", "Brain.NII.GZ"}}; }), kOrigin);
-    EXPECT_EQ(scene.volume.kind, VolumeKind::nifti);
-    EXPECT_EQ(scene.volume.file, fs::path("scenes/Brain.NII.GZ"));
-    EXPECT_EQ(parse_scene(scene_with([](json& s) { s["volume"] = {{"file", "b.nii"}}; }), kOrigin).volume.kind,
-              VolumeKind::nifti);
-    expect_error(scene_with([](json& s) { s["volume"] = {{"file", "b.nii"}, {"spacing", {1, 1, 1}}}; }),
-                 "/volume/spacing", "dims, type and spacing come from the NIfTI header");
+// Which options a source takes is the volume registry's to judge; the message still points into the scene.
+std::string load_error_of(const std::string& text) {
+    try {
+        render::load_scene_volume(parse_scene(text, kOrigin));
+    } catch (const InputError& error) {
+        return error.what();
+    }
+    return "";
+}
+
+void expect_load_error(const std::string& text, const std::string& pointer, const std::string& what) {
+    const std::string message = load_error_of(text);
+    EXPECT_TRUE(has_prefix(message, pointer)) << "pointer " << pointer << "\nmessage: " << message;
+    EXPECT_NE(message.find(what), std::string::npos) << "expected: " << what << "\nmessage: " << message;
+}
+
+TEST(VolumeSources, EachSourceJudgesItsOptionsAtTheirPlaceInTheScene) {
+    expect_load_error(scene_with([](json& s) { s["volume"]["procedural"] = "spheres"; }), "/volume/procedural",
+                      "unknown procedural volume \"spheres\" (did you mean \"sphere\"?)");
+    expect_load_error(scene_with([](json& s) { s["volume"]["type"] = "uint8"; }), "/volume/type",
+                      "\"type\" is not allowed here: it applies to raw files");
+    expect_load_error(scene_with([](json& s) { s["volume"].erase("dims"); }), "/volume",
+                      "missing required key \"dims\"");
+    // Raw is taken for a raw layout or a .raw name, then needs both dims and type.
+    expect_load_error(scene_with([](json& s) { s["volume"] = {{"file", "ct.raw"}, {"dims", {2, 2, 2}}}; }), "/volume",
+                      "missing required key \"type\" (a raw file needs its voxel type)");
+    expect_load_error(scene_with([](json& s) { s["volume"] = {{"file", "ct.raw"}}; }), "/volume",
+                      "missing required key \"dims\" (a raw file needs its dims)");
+    expect_load_error(scene_with([](json& s) { s["volume"] = {{"file", "b.nii"}, {"spacing", {1, 1, 1}}}; }),
+                      "/volume/spacing", "dims, type and spacing come from the NIfTI header");
+    // The location is the scene's own: file, line and column of the key.
+    const std::string message = load_error_of("{\"volume\": {\"file\": \"b.nii\",\n \"spacing\": [1, 1, 1]},"
+                                              "\"transfer_function\": {\"points\": [[0, 0, 0, 0, 0]]},"
+                                              "\"camera\": {\"eye\": [0, -3, 0], \"target\": [0, 0, 0]},"
+                                              "\"output\": {\"path\": \"out.exr\"}}");
+    EXPECT_NE(message.find("scenes/head.json:2:2: /volume/spacing"), std::string::npos) << message;
 }
 
 TEST(SceneParse, PathsResolveAgainstTheSceneFolder) {

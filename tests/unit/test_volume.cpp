@@ -17,11 +17,13 @@
 #include <vector>
 
 #include "core/error.h"
+#include "volume/registry.h"
 #include "volume/volume.h"
 
 namespace fs = std::filesystem;
 using volcast::Endian;
 using volcast::InputError;
+using volcast::VolumeOptions;
 using volcast::VoxelType;
 using namespace volcast::volume;
 
@@ -798,3 +800,70 @@ TEST(Procedural, RejectsBadDimsAndSpacing) {
 }
 
 }  // namespace
+
+// The registry recognises a file by its content first, then by a raw layout in the scene, then by its
+// name; what it cannot place is "unsupported" with every format's reason.
+class VolumeRegistry : public VolumeFiles {};
+
+TEST_F(VolumeRegistry, ContentDecidesOverTheName) {
+    const Bytes nifti = make_nifti(NiftiSpec{}, encode(ramp16(24), Endian::little));
+    const Volume plain = load_file(write("brain.dat", nifti), {});
+    EXPECT_EQ(plain.dims, (std::array<std::int64_t, 3>{2, 3, 4}));
+    EXPECT_EQ(plain.type, VoxelType::int16);
+    const Volume gz = load_file(write_gz("brain.bin", nifti), {});
+    EXPECT_EQ(gz.voxels, plain.voxels) << "a gzip stream is inflated before sniffing";
+    EXPECT_EQ(choose_format(write("looks.raw", nifti), {}).name, "NIfTI-1") << "magic beats the extension";
+}
+
+TEST_F(VolumeRegistry, ARawLayoutMakesAnyNameRaw) {
+    const fs::path file = write("frame.exr", Bytes(8, std::byte{7}));
+    VolumeOptions options;
+    options.dims = {2, 2, 2};
+    options.type = VoxelType::uint8;
+    const Volume vol = load_file(file, options);
+    EXPECT_EQ(vol.dims, (std::array<std::int64_t, 3>{2, 2, 2}));
+    EXPECT_EQ(vol.max_value, 7.0);
+    EXPECT_EQ(&choose_format(dir_ / "absent.raw", {}), file_formats().back()) << "a .raw name is raw";
+}
+
+TEST_F(VolumeRegistry, UnknownContentIsUnsupportedWithEveryReason) {
+    const std::string message = input_error([&] { load_file(write("head.nrrd", Bytes(400, std::byte{'N'})), {}); });
+    EXPECT_NE(message.find("head.nrrd: unsupported volume format"), std::string::npos) << message;
+    EXPECT_NE(message.find("not NIfTI-1: no NIfTI magic"), std::string::npos) << message;
+    EXPECT_NE(message.find("not raw: the scene gives no \"dims\""), std::string::npos) << message;
+    EXPECT_NE(message.find("Supported: NIfTI-1 (.nii, .nii.gz), raw (.raw)"), std::string::npos) << message;
+    EXPECT_EQ(message.find("a raw file needs its dims"), std::string::npos) << "not the raw loader's complaint";
+    EXPECT_NE(input_error([&] { load_file(dir_ / "missing.nrrd", {}); }).find("missing.nrrd: volume file not found"),
+              std::string::npos);
+}
+
+TEST_F(VolumeRegistry, SourcesRefuseOptionsTheyDoNotTakeNamingTheKey) {
+    VolumeOptions options;
+    options.spacing = glm::dvec3(1.0);
+    const Bytes nifti = make_nifti(NiftiSpec{}, encode(ramp16(24), Endian::little));
+    try {
+        load_file(write("b.nii", nifti), options);
+        FAIL() << "NIfTI takes its spacing from the header";
+    } catch (const OptionError& e) {
+        EXPECT_EQ(e.option, "spacing");
+        EXPECT_EQ(e.kind, OptionError::Kind::refused);
+    }
+    options = {};
+    options.type = VoxelType::uint8;
+    try {
+        generate("blobs", options);
+        FAIL() << "a generator takes no voxel type";
+    } catch (const OptionError& e) {
+        EXPECT_EQ(e.option, "type");
+    }
+    options = {};
+    options.dims = {4, 4, 4};
+    EXPECT_EQ(generate("sphere", options).dims, (std::array<std::int64_t, 3>{4, 4, 4}));
+    try {
+        generate("marschner-lobb", options);
+        FAIL();
+    } catch (const OptionError& e) {
+        EXPECT_EQ(e.kind, OptionError::Kind::invalid);
+        EXPECT_NE(std::string(e.what()).find("did you mean \"marschner_lobb\"?"), std::string::npos) << e.what();
+    }
+}

@@ -1,0 +1,36 @@
+#pragma once
+// What a scene says about its volume beyond naming it: the layout a headerless file needs, the grid of a
+// generated volume. The scene reads these as they are written; the volume room's format (or generator)
+// judges which apply, so neither room needs to know the other's list of formats.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "core/voxel_type.h"
+
+namespace volcast {
+
+struct VolumeOptions {
+    std::optional<std::array<std::int64_t, 3>> dims;
+    std::optional<VoxelType> type;
+    std::optional<Endian> endian;
+    std::optional<std::uint64_t> offset;   // bytes to skip before the voxels
+    std::optional<glm::dvec3> spacing;
+
+    // The scene keys of the options given, in the scene format's order.
+    std::vector<std::string_view> given() const {
+        std::vector<std::string_view> keys;
+        if (dims) keys.push_back("dims");
+        if (type) keys.push_back("type");
+        if (endian) keys.push_back("endian");
+        if (offset) keys.push_back("offset");
+        if (spacing) keys.push_back("spacing");
+        return keys;
+    }
+};
+
+}  // namespace volcast

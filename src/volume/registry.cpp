@@ -1,0 +1,145 @@
+#include "volume/registry.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+#include <memory>
+
+#include "core/suggest.h"
+#include "core/text.h"
+
+namespace volcast::volume {
+
+// Each loader file defines its entry.
+extern const FileFormat nifti_format;
+extern const FileFormat raw_format;
+extern const Generator sphere_generator, blobs_generator, marschner_lobb_generator;
+
+namespace {
+
+// Sniffed in this order; raw, which has no magic, last.
+constexpr std::array<const FileFormat*, 2> kFormats{&nifti_format, &raw_format};
+constexpr std::array<const Generator*, 3> kGenerators{&sphere_generator, &blobs_generator,
+                                                      &marschner_lobb_generator};
+
+// Enough for every header we sniff (NIfTI-1's magic ends at byte 348).
+constexpr std::size_t kHeadBytes = 4096;
+
+std::string lowercase(std::string_view text) {
+    std::string out(text);
+    for (char& c : out) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c + 32 : c);
+    return out;
+}
+
+std::string quoted(std::string_view text) { return "\"" + std::string(text) + "\""; }
+
+std::string joined(std::span<const std::string_view> names, std::string_view separator) {
+    std::string out;
+    for (std::string_view name : names) out += (out.empty() ? "" : std::string(separator)) + std::string(name);
+    return out;
+}
+
+// Reads the first bytes of a regular file (never a FIFO or device, which could block); empty when the
+// file cannot be read, in which case the chosen loader says why.
+FileHead read_head(const std::filesystem::path& file) {
+    FileHead head;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(file, ec)) return head;
+    struct Closer {
+        void operator()(gzFile f) const { gzclose(f); }
+    };
+    std::unique_ptr<gzFile_s, Closer> in(gzopen(file.c_str(), "rb"));
+    if (!in) return head;
+    head.bytes.resize(kHeadBytes);
+    const int got = gzread(in.get(), head.bytes.data(), static_cast<unsigned>(kHeadBytes));
+    head.bytes.resize(got > 0 ? static_cast<std::size_t>(got) : 0);
+    head.gzip = gzdirect(in.get()) == 0;
+    return head;
+}
+
+bool has_extension(const std::filesystem::path& file, const FileFormat& format) {
+    const std::string name = lowercase(file.filename().string());
+    return std::any_of(format.extensions.begin(), format.extensions.end(),
+                       [&](std::string_view ext) { return name.size() > ext.size() && name.ends_with(ext); });
+}
+
+std::string describe(const FileFormat& format) {
+    std::string text(format.name);
+    if (!format.extensions.empty()) text += " (" + joined(format.extensions, ", ") + ")";
+    return text;
+}
+
+}  // namespace
+
+std::span<const FileFormat* const> file_formats() { return kFormats; }
+std::span<const Generator* const> generators() { return kGenerators; }
+
+void refuse_options_outside(const VolumeOptions& options, std::span<const std::string_view> accepted,
+                            std::string_view why) {
+    for (std::string_view key : options.given()) {
+        if (std::find(accepted.begin(), accepted.end(), key) == accepted.end())
+            throw OptionError(OptionError::Kind::refused, std::string(key),
+                              quoted(key) + " is not allowed here: " + std::string(why));
+    }
+}
+
+void require_option(bool present, std::string_view option, std::string_view why) {
+    if (!present)
+        throw OptionError(OptionError::Kind::missing, std::string(option),
+                          "missing required key " + quoted(option) + " (" + std::string(why) + ")");
+}
+
+const FileFormat& choose_format(const std::filesystem::path& file, const VolumeOptions& options) {
+    const FileHead head = read_head(file);
+    for (const FileFormat* format : kFormats)
+        if (format->sniff && !head.bytes.empty() && format->sniff(head)) return *format;
+    // No magic matched. A raw layout in the scene says what the bytes are; else the name may.
+    if (options.dims || options.type) return raw_format;
+    for (const FileFormat* format : kFormats)
+        if (has_extension(file, *format)) return *format;
+
+    std::error_code ec;
+    const auto status = std::filesystem::status(file, ec);
+    if (status.type() == std::filesystem::file_type::not_found)
+        throw InputError(file.string() + ": volume file not found");
+    if (status.type() == std::filesystem::file_type::directory)
+        throw InputError(file.string() + ": is a directory, not a volume file");
+    std::string reasons;
+    std::vector<std::string> supported;
+    for (const FileFormat* format : kFormats) {
+        reasons += "; not " + std::string(format->name) + ": ";
+        reasons += format->sniff ? "no " + std::string(format->recognised_by) + (head.gzip ? " (after gunzip)" : "")
+                                 : std::string(format->recognised_by);
+        supported.push_back(describe(*format));
+    }
+    std::string list;
+    for (const auto& s : supported) list += (list.empty() ? "" : ", ") + s;
+    throw InputError(file.string() + ": unsupported volume format" + reasons + ". Supported: " + list);
+}
+
+Volume load_file(const std::filesystem::path& file, const VolumeOptions& options) {
+    const FileFormat& format = choose_format(file, options);
+    refuse_options_outside(options, format.options, format.why_no_options);
+    return format.load(file, options);
+}
+
+Volume generate(std::string_view name, const VolumeOptions& options) {
+    std::vector<std::string_view> names;
+    for (const Generator* generator : kGenerators) {
+        if (generator->name == name) {
+            refuse_options_outside(options, generator->options, generator->why_no_options);
+            return generator->make(options);
+        }
+        names.push_back(generator->name);
+    }
+    const auto hint = closest(name, names);
+    std::string expected;
+    for (std::string_view n : names) expected += (expected.empty() ? "" : ", ") + quoted(n);
+    throw OptionError(OptionError::Kind::invalid, "procedural",
+                      "unknown procedural volume " + quoted(name.substr(0, utf8_floor(name, 60))) +
+                          (hint ? " (did you mean " + quoted(*hint) + "?)" : "") + "; expected one of " + expected);
+}
+
+}  // namespace volcast::volume

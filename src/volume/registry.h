@@ -1,0 +1,75 @@
+#pragma once
+// The volume sources volcast knows: file formats, recognised by their content (magic bytes) and then by
+// their name, and generated volumes, by name. Each format or generator is one file that defines its
+// entry; registry.cpp lists them, one line each. Whatever the source, the scene's options go to it
+// whole, and it refuses those it does not take (OptionError), so the scene room needs no list of formats.
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/error.h"
+#include "core/volume_options.h"
+#include "volume/volume.h"
+
+namespace volcast::volume {
+
+// An option the source cannot take, one it needs and lacks, or a value it does not know. `option` is
+// its scene key ("dims"), so the caller, which knows where the scene wrote it, can say so.
+class OptionError : public InputError {
+public:
+    enum class Kind : std::uint8_t { refused, missing, invalid };
+    OptionError(Kind kind, std::string option, const std::string& what)
+        : InputError(what), kind(kind), option(std::move(option)) {}
+    Kind kind;
+    std::string option;
+};
+
+// The first bytes of a file, inflated when the file is gzip-compressed, for content sniffing.
+struct FileHead {
+    std::vector<std::byte> bytes;
+    bool gzip = false;
+};
+
+struct FileFormat {
+    std::string_view name;                         // "NIfTI-1", for messages
+    std::vector<std::string_view> extensions;      // lower case, e.g. ".nii", ".nii.gz"
+    std::string_view recognised_by;                // what its sniffer looks for, for messages
+    // True when `head` is this format's. Null for a format with no magic (raw), which a file is taken
+    // for only when the scene gives its layout (dims or type) or the file has its extension.
+    bool (*sniff)(const FileHead& head);
+    std::vector<std::string_view> options;         // the VolumeOptions keys it takes
+    std::string_view why_no_options;               // why it refuses the others ("... come from the header")
+    Volume (*load)(const std::filesystem::path& file, const VolumeOptions& options);
+};
+
+struct Generator {
+    std::string_view name;                         // "blobs", the scene's "procedural" value
+    std::vector<std::string_view> options;
+    std::string_view why_no_options;
+    Volume (*make)(const VolumeOptions& options);
+};
+
+std::span<const FileFormat* const> file_formats();
+std::span<const Generator* const> generators();
+
+// The format of `file`: the one whose sniffer knows its content; else raw when the scene gives a raw
+// layout; else the one its name ends with. Otherwise an InputError "unsupported volume format" that
+// says, for every format, why it was not taken, and lists what is supported.
+const FileFormat& choose_format(const std::filesystem::path& file, const VolumeOptions& options);
+
+// Chooses the format, holds the options to what it takes (OptionError otherwise), and loads.
+Volume load_file(const std::filesystem::path& file, const VolumeOptions& options);
+// The same for a generated volume; an unknown name is an OptionError on "procedural" with a hint.
+Volume generate(std::string_view name, const VolumeOptions& options);
+
+// Throws OptionError(refused) for the first given option not in `accepted`, saying `why`.
+void refuse_options_outside(const VolumeOptions& options, std::span<const std::string_view> accepted,
+                            std::string_view why);
+
+// Throws OptionError(missing) naming `option` and `why` it is needed when `present` is false.
+void require_option(bool present, std::string_view option, std::string_view why);
+
+}  // namespace volcast::volume
