@@ -1,6 +1,9 @@
-// volcast: the command line. Parses arguments, wires the rooms together, and maps errors to exit codes:
-// 0 success, 1 runtime failure (no device, out of memory, a failed write), 2 bad input or usage.
+// volcast: the command line. Parses arguments, wires the rooms together, and maps errors to exit codes
+// (cli/errors.h): 0 success, 1 runtime failure (no device, out of memory, a failed write), 2 bad input or
+// usage, 128 + signal for a sequence stopped by SIGINT or SIGTERM.
 #include <CLI/CLI.hpp>
+
+#include "errors.h"
 
 #include <cctype>
 #include <cstdio>
@@ -13,14 +16,12 @@
 #include "core/log.h"
 #include "gpu/context.h"
 #include "render/renderer.h"
-#include "render/scene_volume.h"
-#include "scene/camera_path.h"
 #include "scene/parse.h"
 
 namespace {
 
-constexpr int kExitRuntime = 1;
-constexpr int kExitInput = 2;
+using volcast::cli::kExitInput;
+using volcast::cli::kExitRuntime;
 
 int run_devices(const std::string& selector) {
     const auto choice = volcast::gpu::survey_devices(selector);
@@ -38,9 +39,10 @@ int run_devices(const std::string& selector) {
 
 int run_render(const std::string& scene_file, const std::vector<volcast::scene::Override>& overrides,
                const volcast::batch::JobOptions& options) {
-    const auto scene = volcast::scene::load_scene(scene_file, overrides);
+    const auto job = volcast::batch::prepare_job(scene_file, overrides, options);
+    const auto& scene = job.scene;
     volcast::batch::stop_between_frames_on_signals();
-    const auto result = volcast::batch::render_scene(scene, options);
+    const auto result = volcast::batch::render_job(job, options);
     if (result.images.empty()) {
         // A shard with no frame, or a resumed sequence with nothing left: say so, not "rendered 0 ms".
         volcast::log::info(result.skipped ? "nothing to render: the " + std::to_string(result.skipped) +
@@ -161,10 +163,9 @@ int main(int argc, char** argv) {
             // Everything short of rendering: the scene, its volume, and what the kernels can do with them.
             std::vector<volcast::scene::Override> overrides;
             for (const auto& text : validate_set_texts) overrides.push_back(volcast::scene::parse_override(text));
-            const auto scene = volcast::scene::load_scene(validate_file, overrides);
-            volcast::scene::check_camera_path(scene);
-            const auto volume = volcast::render::load_scene_volume(scene);
-            volcast::render::check_feasible(volume, scene);
+            const auto job = volcast::batch::prepare_job(validate_file, overrides, {});
+            const auto& scene = job.scene;
+            const auto& volume = job.volume;
             std::printf("%s: valid (version %d); volume %s, %lldx%lldx%lld %s, values %g .. %g\n", validate_file.c_str(),
                         scene.version, volume.origin.c_str(), static_cast<long long>(volume.dims[0]),
                         static_cast<long long>(volume.dims[1]), static_cast<long long>(volume.dims[2]),
@@ -172,22 +173,11 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*devices) return run_devices(device_selector);
-    } catch (const volcast::batch::Interrupted& stop) {
-        std::fprintf(stderr, "volcast: stopped by signal %d after the frame in progress; the frames written are complete\n",
-                     stop.signal);
-        return 128 + stop.signal;   // 130 for SIGINT, 143 for SIGTERM, as shells report them
-    } catch (const volcast::InputError& e) {
-        std::fprintf(stderr, "volcast: error: %s\n", e.what());
-        return kExitInput;
-    } catch (const volcast::RuntimeError& e) {
-        std::fprintf(stderr, "volcast: error: %s\n", e.what());
-        return kExitRuntime;
-    } catch (const std::bad_alloc&) {
-        std::fprintf(stderr, "volcast: error: out of memory; try a smaller volume or output size\n");
-        return kExitRuntime;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "volcast: error: internal: %s\n", e.what());
-        return kExitRuntime;
+        const auto verdict = volcast::cli::judge(e);
+        const bool interrupted = dynamic_cast<const volcast::Interrupted*>(&e) != nullptr;
+        std::fprintf(stderr, "volcast: %s%s\n", interrupted ? "" : "error: ", verdict.message.c_str());
+        return verdict.exit_code;
     }
     return 0;
 }

@@ -4,9 +4,10 @@ include(GoogleTest)
 add_executable(volcast_unit_tests
   unit/test_json_document.cpp unit/test_scene_parse.cpp unit/test_volume.cpp unit/test_device_choice.cpp
   unit/test_classification.cpp unit/test_layout.cpp unit/test_image_writer.cpp unit/test_frame_pattern.cpp unit/test_camera_path.cpp
-  unit/test_occupancy.cpp)
+  unit/test_occupancy.cpp unit/test_errors.cpp)
 target_link_libraries(volcast_unit_tests PRIVATE volcast_scene volcast_volume volcast_render volcast_output
   volcast_kernels volcast_layout OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB GTest::gtest_main)
+target_include_directories(volcast_unit_tests PRIVATE ${PROJECT_SOURCE_DIR})   # cli/errors.h
 gtest_discover_tests(volcast_unit_tests DISCOVERY_TIMEOUT 60)
 
 # The independent CPU reference renderer: written from the contract, shares no math with glsl/.

@@ -151,7 +151,7 @@ public:
         write_.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
         if (options.stats) {
             stats_.open(*options.stats, std::ios::trunc);
-            if (!stats_) throw RuntimeError(options.stats->string() + ": cannot write the statistics file");
+            if (!stats_) throw OutputError(options.stats->string(), "cannot write the statistics file");
         }
     }
 
@@ -199,7 +199,7 @@ private:
                                {"device", result_.device}};
         // File names need not be UTF-8 (-o takes any bytes); JSON must be: replace what is not.
         stats_ << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n' << std::flush;
-        if (!stats_) throw RuntimeError(options_.stats->string() + ": cannot write the statistics file");
+        if (!stats_) throw OutputError(options_.stats->string(), "cannot write the statistics file");
     }
 
     const scene::Scene& scene_;
@@ -234,56 +234,60 @@ std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume) 
     return hash.hex();
 }
 
-JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
+PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const scene::Override> overrides,
+                        const JobOptions& options) {
     // What can be judged from the scene alone is judged before any loading.
+    scene::Scene scene = scene::load_scene(scene_file, overrides);
     scene::check_camera_path(scene);
-    const FramePattern pattern = FramePattern::parse(options.output_override ? options.output_override->string()
-                                                                             : scene.output.pattern);
-    const std::vector<std::int64_t> frames = select_frames(scene::frame_count(scene), options.frames);
+    FramePattern pattern =
+        FramePattern::parse(options.output_override ? options.output_override->string() : scene.output.pattern);
+    std::vector<std::int64_t> frames = select_frames(scene::frame_count(scene), options.frames);
     check_unique_frame_names(pattern, frames);
     // Before anything is read or written: no output may replace one of the scene's own inputs.
     check_outputs_spare_inputs(scene_inputs(scene),
                                job_outputs(pattern, options.output_override ? "--output" : "output.path", frames,
                                            options.stats ? &*options.stats : nullptr));
-    if (frames.empty()) return {};   // a shard with no frame: nothing to load
+    PreparedJob job{std::move(scene), {}, std::move(pattern), std::move(frames), {}, {}};
+    if (job.frames.empty()) return job;   // a shard with no frame: nothing to load
 
-    const volume::Volume volume = render::load_scene_volume(scene);
+    job.volume = render::load_scene_volume(job.scene);
+    const volume::Volume& volume = job.volume;
     log::detail("volume " + volume.origin + ": " + std::to_string(volume.dims[0]) + "x" +
                 std::to_string(volume.dims[1]) + "x" + std::to_string(volume.dims[2]) + " " +
                 std::string(to_string(volume.type)) + ", values " + std::to_string(volume.min_value) + " .. " +
                 std::to_string(volume.max_value));
 
-    // What the volume tells (a keyframed step no ray could finish) is judged before any device work,
-    // not after the frames before it are rendered.
-    render::check_feasible(volume, scene);
+    // What the volume tells (a keyframed step no ray could finish) is judged for every frame before any
+    // device work, not after the frames before it are rendered.
+    render::check_feasible(volume, job.scene);
 
     // --resume: the frames already on disk from this very scene are found before the device is woken, so
     // a resubmitted farm job whose frames are all done costs a volume load and nothing more.
-    JobResult result;
-    result.scene_hash = scene_hash(scene, volume);
-    std::vector<std::int64_t> todo;
-    for (const std::int64_t f : frames) {
-        if (options.resume && output::read_metadata(pattern.name(f), "scene_hash") == result.scene_hash)
-            ++result.skipped;
-        else
-            todo.push_back(f);
+    job.scene_hash = scene_hash(job.scene, volume);
+    for (const std::int64_t f : job.frames) {
+        if (!(options.resume && output::read_metadata(job.pattern.name(f), "scene_hash") == job.scene_hash))
+            job.todo.push_back(f);
     }
+    return job;
+}
+
+JobResult render_job(const PreparedJob& job, const JobOptions& options) {
+    JobResult result;
+    result.scene_hash = job.scene_hash;
+    result.skipped = job.frames.size() - job.todo.size();
     if (result.skipped) log::info("resumed: " + std::to_string(result.skipped) + " frame(s) already done");
-    if (todo.empty()) return result;
+    if (job.todo.empty()) return result;
+    const scene::Scene& scene = job.scene;
+    const volume::Volume& volume = job.volume;
+    const std::vector<std::int64_t>& todo = job.todo;
+    const FramePattern& pattern = job.pattern;
 
     gpu::Context context({options.device_selector, options.validation});
     const auto& device = context.device_info();
     log::info("device: " + device.name + " (" + gpu::to_string(device.kind) + "), driver " + device.driver);
 
-    std::unique_ptr<render::Renderer> renderer_owner;
-    try {
-        renderer_owner = std::make_unique<render::Renderer>(context, volume, scene.transfer_function, scene.render,
-                                                            scene.camera.projection);
-    } catch (const InputError& e) {
-        // The renderer judges what only the volume and the device can tell; say which scene it was.
-        throw InputError(scene.source.string() + ": " + e.what());
-    }
-    render::Renderer& renderer = *renderer_owner;
+    // prepare_job judged the settings of every frame, so neither this nor update() below refuses them.
+    render::Renderer renderer(context, volume, scene.transfer_function, scene.render, scene.camera.projection);
     log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()));
     result.device = device.name + " / " + device.driver;
 
@@ -308,11 +312,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
         if (g_stop_signal) break;   // the frames already on the device are finished and written below
         const scene::Camera camera = scene::camera_at(scene, f);
         scene::RenderSettings settings = scene::settings_at(scene, f);
-        try {
-            renderer.update(settings);
-        } catch (const InputError& e) {
-            throw InputError(scene.source.string() + ": frame " + std::to_string(f) + ": " + e.what());
-        }
+        renderer.update(settings);
         renderer.submit(camera);
         check_validation(context, options, f);   // recording and submission are validated here, before it runs
         on_device.push_back({f, std::move(settings)});
@@ -320,7 +320,7 @@ JobResult render_scene(const scene::Scene& scene, const JobOptions& options) {
     }
     while (!on_device.empty()) finish_oldest();
     sink.drain();
-    if (g_stop_signal) throw Interrupted{int(g_stop_signal)};
+    if (g_stop_signal) throw Interrupted(int(g_stop_signal));
     return result;
 }
 

@@ -1,14 +1,18 @@
 #pragma once
-// One scene, start to finish: load its volume, bring up the device, render, write the image with its
-// provenance (version, device, scene hash, settings). Frame sequences will grow here.
+// One scene, start to finish, in two halves: prepare_job does everything that needs no device (parse the
+// scene with its overrides, check it, load and check the volume, select and name the frames, guard the
+// inputs, find the frames --resume may skip), each once; render_job brings up the device and renders the
+// frames, writing each image with its provenance (version, device, scene hash, settings).
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "core/frame_pattern.h"
 #include "render/renderer.h"
+#include "scene/parse.h"
 #include "scene/scene.h"
 #include "volume/volume.h"
 
@@ -35,17 +39,26 @@ struct JobResult {
     std::string scene_hash;
 };
 
-// Thrown between frames when SIGINT or SIGTERM arrived: every frame written so far is complete.
-struct Interrupted {
-    int signal = 0;
+// A job ready for the device. `volume` is empty when no frame is selected (a shard with none).
+struct PreparedJob {
+    scene::Scene scene;
+    volume::Volume volume;
+    FramePattern pattern;                 // the frames' names: --output, else output.path
+    std::vector<std::int64_t> frames;     // selected by --frames and --shard, in order
+    std::vector<std::int64_t> todo;       // those still to render (--resume skips the rest)
+    std::string scene_hash;
 };
 
-// Makes SIGINT and SIGTERM stop a sequence after the frame in progress (see Interrupted).
+// Throws the typed errors of core/error.h; touches no device and writes nothing.
+PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const scene::Override> overrides,
+                        const JobOptions& options);
+
+// Makes SIGINT and SIGTERM stop a sequence after the frame in progress (volcast::Interrupted).
 void stop_between_frames_on_signals();
 
-// Renders the frames the options select (all of them by default), each to its file. The volume is
-// uploaded and the pipeline built once for the whole sequence.
-JobResult render_scene(const scene::Scene& scene, const JobOptions& options);
+// Renders the job's frames still to do, each to its file. The volume is uploaded and the pipeline built
+// once for the whole sequence.
+JobResult render_job(const PreparedJob& job, const JobOptions& options);
 
 // Hash of the canonical scene and the voxels it reads: equal hashes mean the same image.
 std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume);

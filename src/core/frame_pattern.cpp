@@ -83,13 +83,9 @@ std::optional<std::int64_t> parse_number(std::string_view text, bool& too_large)
     return value;
 }
 
-[[noreturn]] void option_error(std::string_view option, std::string_view text, std::string_view what) {
-    std::string message(option);
-    message += ' ';
-    message += text;
-    message += ": ";
-    message += what;
-    throw InputError(message);
+// The value as typed and what is wrong with it; the CLI names its own option (--frames, --shard).
+[[noreturn]] void option_error(UsageError::Subject subject, std::string_view text, std::string_view what) {
+    throw UsageError(subject, std::string(text), std::string(what));
 }
 
 }  // namespace
@@ -175,7 +171,7 @@ std::string FramePattern::name(std::int64_t frame) const {
 }
 
 FrameRange parse_frame_range(std::string_view text) {
-    constexpr std::string_view option = "--frames";
+    constexpr auto option = UsageError::Subject::frame_range;
     const auto expected = [&]() {
         option_error(option, text,
                      "expected a frame A or a range A-B (frame numbers are whole numbers from 0)");
@@ -198,7 +194,7 @@ FrameRange parse_frame_range(std::string_view text) {
 }
 
 FrameShard parse_frame_shard(std::string_view text) {
-    constexpr std::string_view option = "--shard";
+    constexpr auto option = UsageError::Subject::shard;
     const std::size_t slash = text.find('/');
     if (slash == std::string_view::npos) {
         option_error(option, text, "expected K/N, shard K of N counted from 0 (for example 0/4)");
@@ -236,7 +232,7 @@ std::vector<std::int64_t> select_frames(std::int64_t frame_count, const FrameSel
                                  : "which has " + std::to_string(frame_count) + " frame" +
                                        (frame_count == 1 ? "" : "s") + " (" +
                                        describe(FrameRange{0, frame_count - 1}) + ")";
-            throw InputError("--frames " + describe(range) + ": outside the sequence, " + sequence);
+            throw UsageError(UsageError::Subject::frame_range, describe(range), "outside the sequence, " + sequence);
         }
     }
     if (frame_count == 0) return {};
@@ -246,8 +242,8 @@ std::vector<std::int64_t> select_frames(std::int64_t frame_count, const FrameSel
     if (selection.shard) {
         const FrameShard& shard = *selection.shard;
         if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count) {
-            throw InputError("--shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count) +
-                             ": not a shard (needs N >= 1 and 0 <= K < N)");
+            throw UsageError(UsageError::Subject::shard, std::to_string(shard.index) + "/" + std::to_string(shard.count),
+                             "not a shard (needs N >= 1 and 0 <= K < N)");
         }
         step = shard.count;
         // The first frame >= range.first with frame mod count == index. Both terms lie in [0, step), and

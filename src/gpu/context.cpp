@@ -157,8 +157,7 @@ std::string no_device_message(const DeviceChoice& choice, const std::string& sel
     if (choice.verdicts.empty())
         return "no Vulkan device found; install a Vulkan driver (e.g. the Debian package mesa-vulkan-drivers "
                "for the CPU device lavapipe)";
-    std::string text = "no Vulkan device fits" + (selector.empty() ? std::string() : " --device " + selector) +
-                       " (run `volcast devices` to see them):";
+    std::string text = "no Vulkan device fits" + (selector.empty() ? std::string() : " the selector \"" + selector + "\"") + ":";
     for (const auto& v : choice.verdicts)
         text += "\n  [" + std::to_string(v.candidate.index) + "] " + v.candidate.name + ": " + v.reason;
     return text;
@@ -168,10 +167,11 @@ std::string no_device_message(const DeviceChoice& choice, const std::string& sel
 
 void check(VkResult result, const char* what) {
     if (result == VK_SUCCESS) return;
-    std::string hint;
+    const std::string text = std::string(what) + " failed: " + result_name(result);
+    // Out of memory is the one failure a smaller request or another device may cure.
     if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY)
-        hint = "; the volume or image may be too large for this device: try a smaller output or another --device";
-    throw RuntimeError(std::string(what) + " failed: " + result_name(result) + hint);
+        throw DeviceError(DeviceError::Kind::out_of_memory, text + " (the volume or image may be too large for this device)");
+    throw RuntimeError(text);
 }
 
 DeviceChoice survey_devices(const std::string& selector) {
@@ -201,7 +201,8 @@ Context::Context(const ContextOptions& options) {
 
         std::vector<VkPhysicalDevice> devices;
         const DeviceChoice choice = choose_device(candidates_of(instance_, devices), options.device_selector);
-        if (choice.chosen < 0) throw RuntimeError(no_device_message(choice, options.device_selector));
+        if (choice.chosen < 0) throw DeviceError(choice.verdicts.empty() ? DeviceError::Kind::no_driver : DeviceError::Kind::none_fits,
+                                                 no_device_message(choice, options.device_selector));
         info_ = choice.verdicts[std::size_t(choice.chosen)].candidate;
         physical_ = devices[info_.index];
         VkPhysicalDeviceProperties props;

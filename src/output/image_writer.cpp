@@ -136,8 +136,7 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
     std::error_code ec;
     if (!path.parent_path().empty()) {
         std::filesystem::create_directories(path.parent_path(), ec);
-        if (ec) throw RuntimeError(path.string() + ": cannot create folder " + path.parent_path().string() + ": " +
-                                   ec.message());
+        if (ec) throw OutputError(path.string(), "cannot create folder " + path.parent_path().string() + ": " + ec.message());
     }
 
     Pixels px = ext == ".exr" ? exr_pixels(frame, options) : png_pixels(frame);
@@ -149,7 +148,7 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
     std::vector<unsigned char> encoded;
     OIIO::Filesystem::IOVecOutput memory(encoded);
     auto out = OIIO::ImageOutput::create(path.string());
-    auto fail = [&](const std::string& why) { throw RuntimeError(path.string() + ": cannot write image: " + why); };
+    auto fail = [&](const std::string& why) { throw OutputError(path.string(), "cannot write image: " + why); };
     if (!out) fail(OIIO::geterror());
     if (!out->supports("ioproxy") || !out->set_ioproxy(&memory)) fail("this OpenImageIO cannot encode to memory");
     if (!out->open(path.string(), px.spec)) fail(out->geterror());

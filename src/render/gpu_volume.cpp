@@ -40,9 +40,10 @@ std::vector<float> to_float(const volume::Volume& v, double subtract) {
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
     for (int axis = 0; axis < 3; ++axis)
         if (std::uint64_t(v.dims[axis]) > context.limits().maxImageDimension3D)
-            throw RuntimeError(v.origin + ": dimension " + std::to_string(v.dims[axis]) +
-                               " exceeds this device's 3-D image limit of " +
-                               std::to_string(context.limits().maxImageDimension3D) + "; try another --device");
+            throw DeviceError(DeviceError::Kind::over_limit,
+                              v.origin + ": dimension " + std::to_string(v.dims[axis]) +
+                                  " exceeds this device's 3-D image limit of " +
+                                  std::to_string(context.limits().maxImageDimension3D));
 
     std::vector<std::uint16_t> unorm;
     std::vector<float> floats;

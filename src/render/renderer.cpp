@@ -60,16 +60,16 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 
 }  // namespace
 
-void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings) {
+std::optional<Infeasible> find_infeasible(const volume::Volume& volume, const scene::RenderSettings& settings) {
     // lavapipe ends any shader loop after 65535 iterations: refuse what a ray could not finish.
     if (settings.mode == scene::Mode::iso || settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip) {
         // These walk cells, not steps: one iteration per cell a ray crosses.
         const double cells = double(volume.dims[0] + volume.dims[1] + volume.dims[2] + 3);
         if (!(cells <= double(kMaxStepsPerRay)))
-            throw InputError("/volume/dims: this mode walks up to " + std::to_string(std::int64_t(cells)) +
-                             " cells per ray in this volume; a ray may take at most " +
-                             std::to_string(kMaxStepsPerRay));
-        return;
+            return Infeasible{"/volume/dims", "this mode walks up to " + std::to_string(std::int64_t(cells)) +
+                                                  " cells per ray in this volume; a ray may take at most " +
+                                                  std::to_string(kMaxStepsPerRay)};
+        return std::nullopt;
     }
     // The error probe marches at half the step, hence the factor 2.
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
@@ -78,12 +78,17 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
     if (!(steps_per_ray <= double(kMaxStepsPerRay))) {
         char text[256];
         std::snprintf(text, sizeof text,
-                      "/render/step: a step of %g voxels needs up to %.3g samples on a ray across this volume; a "
+                      "a step of %g voxels needs up to %.3g samples on a ray across this volume; a "
                       "ray may take at most %u: use a step of at least %.3g",
                       settings.step, steps_per_ray, kMaxStepsPerRay,
                       settings.step * steps_per_ray / double(kMaxStepsPerRay));
-        throw InputError(text);
+        return Infeasible{"/render/step", text};
     }
+    return std::nullopt;
+}
+
+void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings) {
+    if (const auto why = find_infeasible(volume, settings)) throw InputError(why->pointer + ": " + why->reason);
 }
 
 std::string describe(const KernelVariant& v, double occupied) {
@@ -98,20 +103,13 @@ std::string describe(const KernelVariant& v, double occupied) {
 }
 
 void check_feasible(const volume::Volume& volume, const scene::Scene& scene) {
-    const std::string source = scene.source.string() + ": ";
-    try {
-        check_feasible(volume, scene.render);
-    } catch (const InputError& e) {
-        throw InputError(source + e.what());
-    }
+    if (const auto why = find_infeasible(volume, scene.render)) throw SceneError(scene.source.string(), why->pointer, why->reason);
     if (!scene.animation) return;
     const std::int64_t frames = scene::frame_count(scene);
     for (std::int64_t f = 0; f < frames; ++f) {
-        try {
-            check_feasible(volume, scene::settings_at(scene, f));
-        } catch (const InputError& e) {
-            throw InputError(source + "frame " + std::to_string(f) + ": " + e.what());
-        }
+        // An animated setting has no one place in the file: the frame says where it was reached.
+        if (const auto why = find_infeasible(volume, scene::settings_at(scene, f)))
+            throw SceneError(scene.source.string() + ": frame " + std::to_string(f), why->pointer, why->reason);
     }
 }
 

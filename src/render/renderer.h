@@ -83,11 +83,17 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
                                   glm::dvec3 extent, double step_world, double early_termination,
                                   const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid);
 
-// Throws InputError (naming the JSON pointer) when the settings ask what no kernel can do for this
-// volume, e.g. more samples per ray than a shader loop may take. Needs no device: `validate` uses it.
+// What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the
+// scene value at fault and why. Needs no device.
+struct Infeasible {
+    std::string pointer;   // "/render/step"
+    std::string reason;
+};
+std::optional<Infeasible> find_infeasible(const volume::Volume& volume, const scene::RenderSettings& settings);
+// Throws InputError naming the pointer: the renderer's own precondition.
 void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings);
-// The same for the scene's settings and, when it is animated, every frame's (a keyframed step). The
-// message names the scene file and, for an animated setting, the frame.
+// Throws SceneError for the scene's settings and, when it is animated, every frame's (a keyframed step),
+// naming the scene file and, for an animated setting, the frame.
 void check_feasible(const volume::Volume& volume, const scene::Scene& scene);
 
 // A frame read back from the device, with what it was marched with.

@@ -15,9 +15,10 @@ volume::Volume load_scene_volume(const scene::Scene& scene) {
         // The volume room names the scene key it judged; the scene knows where that key was written.
         using Kind = volume::OptionError::Kind;
         const std::string pointer = e.kind == Kind::missing ? "/volume" : "/volume/" + e.option;
-        throw InputError(scene::locate(scene, pointer, e.kind == Kind::refused) + ": " + e.what());
+        throw scene::scene_error(scene, pointer, e.what(), e.kind == Kind::refused);
     } catch (const InputError& e) {
-        throw InputError(scene.source.string() + ": /volume: " + e.what());
+        // What the loader says names the volume file; the scene file and its key say whose volume it is.
+        throw SceneError(scene.source.string(), "/volume", e.what());
     }
 }
 

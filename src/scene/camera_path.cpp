@@ -131,8 +131,9 @@ void check_camera_path(const Scene& scene) {
         const Camera c = camera_at(scene, f);
         const glm::dvec3 view = c.target - c.eye;
         if (!(glm::length(view) > 0.0) || !(glm::length(glm::cross(glm::normalize(view), glm::normalize(c.up))) >= 1e-6))
-            throw InputError(scene.source.string() + ": /animation: at frame " + std::to_string(f) +
-                             " the camera's up is parallel to its view direction (or the eye meets the target)");
+            throw SceneError(scene.source.string(), "/animation",
+                             "at frame " + std::to_string(f) +
+                                 " the camera's up is parallel to its view direction (or the eye meets the target)");
     }
 }
 

@@ -195,7 +195,7 @@ public:
 
 private:
     [[noreturn]] void fail_at(const std::string& where, const std::string& what) const {
-        throw InputError(where + ": " + (pointer_.empty() ? "/" : shorten_pointer(pointer_)) + ": " + what);
+        throw SceneError(where, shorten_pointer(pointer_), what);
     }
 
     const JsonDocument* document_;
@@ -784,10 +784,11 @@ Scene load_scene(const fs::path& file, std::span<const Override> overrides) {
     return parse_scene(text, file, overrides);
 }
 
-std::string locate(const Scene& scene, std::string_view pointer, bool at_key) {
-    const std::string shown = pointer.empty() ? "/" : shorten_pointer(pointer);
-    if (!scene.document) return scene.source.string() + ": " + shown;
-    return (at_key ? scene.document->where_key(pointer) : scene.document->where(pointer)) + ": " + shown;
+SceneError scene_error(const Scene& scene, std::string_view pointer, std::string reason, bool at_key) {
+    std::string where = !scene.document ? scene.source.string()
+                        : at_key        ? scene.document->where_key(pointer)
+                                        : scene.document->where(pointer);
+    return SceneError(std::move(where), shorten_pointer(pointer), std::move(reason));
 }
 
 Scene parse_scene(std::string_view text, const fs::path& origin, std::span<const Override> overrides) {

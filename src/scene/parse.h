@@ -4,6 +4,7 @@
 #include <string>
 #include <string_view>
 
+#include "core/error.h"
 #include "scene/scene.h"
 
 namespace volcast::scene {
@@ -25,8 +26,8 @@ Scene load_scene(const std::filesystem::path& file, std::span<const Override> ov
 // The same for text already in memory; `origin` names it in messages and anchors relative paths.
 Scene parse_scene(std::string_view text, const std::filesystem::path& origin, std::span<const Override> overrides = {});
 
-// The start of a message about the scene's value at `pointer` (or the key naming it), as the parser begins
-// its own: "FILE:LINE:COL: /pointer". For stages after parsing that find a value wrong.
-std::string locate(const Scene& scene, std::string_view pointer, bool at_key = false);
+// The error to throw about the scene's value at `pointer` (or the key naming it), placed at its line and
+// column as the parser places its own. For stages after parsing that find a value wrong.
+SceneError scene_error(const Scene& scene, std::string_view pointer, std::string reason, bool at_key = false);
 
 }  // namespace volcast::scene

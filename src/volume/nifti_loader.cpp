@@ -117,7 +117,7 @@ public:
         errno = 0;
         file_.reset(gzopen(name_.c_str(), "rb"));
         if (!file_) {
-            throw InputError(name_ + ": cannot open: " +
+            throw VolumeError(name_, std::nullopt, std::string("cannot open: ") +
                              (errno != 0 ? std::generic_category().message(errno) : "out of memory"));
         }
         gzbuffer(file_.get(), 1u << 18);  // fewer, larger reads for big volumes
@@ -194,7 +194,7 @@ private:
         int code = Z_OK;
         const char* message = gzerror(file_.get(), &code);
         // zlib reports a fault per call, not per byte, so the offset is where the failed read began.
-        throw InputError(name_ + ": cannot read the data after byte " + std::to_string(position_) + ": " +
+        throw VolumeError(name_, std::nullopt, std::string("cannot read the data after byte ") + std::to_string(position_) + ": " +
                          zlib_message(code, message));
     }
 
@@ -240,7 +240,7 @@ Header read_header(Reader& reader) {
     const std::uint64_t got = reader.read(header.bytes.data(), header_bytes);
     const std::string& name = reader.name();
     if (got < header_bytes) {
-        throw InputError(name + ": file " + reader.size_phrase(got) + ", too short for the " +
+        throw VolumeError(name, std::nullopt, std::string("file ") + reader.size_phrase(got) + ", too short for the " +
                          std::to_string(header_bytes) + "-byte NIfTI-1 header" + reader.fault());
     }
     // sizeof_hdr is 348 in the writer's byte order: the one reliable byte-order mark in NIfTI-1.
@@ -254,22 +254,22 @@ Header read_header(Reader& reader) {
     } else if (as_other == static_cast<std::int32_t>(header_bytes)) {
         header.endian = other;
     } else if (as_host == nifti2_header_bytes || as_other == nifti2_header_bytes) {
-        throw InputError(name + ": byte 0: sizeof_hdr is 540, a NIfTI-2 header; volcast reads NIfTI-1");
+        throw VolumeError(name, at_sizeof_hdr, "sizeof_hdr is 540, a NIfTI-2 header; volcast reads NIfTI-1");
     } else {
         const std::string swapped =
             as_other == as_host ? "" : " (byte-swapped " + std::to_string(as_other) + ")";
-        throw InputError(name + ": byte 0: sizeof_hdr is " + std::to_string(as_host) + swapped +
+        throw VolumeError(name, at_sizeof_hdr, std::string("sizeof_hdr is ") + std::to_string(as_host) + swapped +
                          ", not 348: not a NIfTI-1 file");
     }
 
     const std::byte* magic = header.bytes.data() + at_magic;
     if (std::memcmp(magic, "n+1\0", 4) == 0) return header;
     if (std::memcmp(magic, "ni1\0", 4) == 0) {
-        throw InputError(name + ": byte 344: magic is \"ni1\", a header whose voxels live in a separate "
+        throw VolumeError(name, at_magic, "magic is \"ni1\", a header whose voxels live in a separate "
                          ".img file; volcast reads single-file NIfTI-1 (.nii or .nii.gz) only, so convert "
                          "the .hdr/.img pair to one .nii first");
     }
-    throw InputError(name + ": byte 344: magic is \"" + printable(magic, 4) +
+    throw VolumeError(name, at_magic, std::string("magic is \"") + printable(magic, 4) +
                      "\", not \"n+1\\x00\": not a single-file NIfTI-1 image");
 }
 
@@ -283,7 +283,7 @@ Volume load_nifti(const std::filesystem::path& file) {
 
     const auto rank = header.get<std::int16_t>(at_dim);
     if (rank < 3 || rank > 7) {
-        throw InputError(field(at_dim) + "dim[0] is " + std::to_string(rank) +
+        throw VolumeError(name, at_dim, std::string("dim[0] is ") + std::to_string(rank) +
                          "; volcast reads single 3-D volumes (dim[0] from 3 to 7, with dim[4..] all 1)");
     }
     std::array<std::int64_t, 3> dims{};
@@ -292,7 +292,7 @@ Volume load_nifti(const std::filesystem::path& file) {
     for (int n = 4; n <= rank; ++n) {
         const auto extra = header.get<std::int16_t>(at_dim + 2 * n);
         if (extra != 1) {
-            throw InputError(field(at_dim + 2 * n) + "dim[" + std::to_string(n) + "] is " +
+            throw VolumeError(name, at_dim + 2 * n, std::string("dim[") + std::to_string(n) + "] is " +
                              std::to_string(extra) +
                              "; volcast reads single 3-D volumes (every dim past dim[3] must be 1)");
         }
@@ -301,7 +301,7 @@ Volume load_nifti(const std::filesystem::path& file) {
     const auto code = header.get<std::int16_t>(at_datatype);
     const std::optional<VoxelType> type = voxel_type_from_nifti(code);
     if (!type) {
-        throw InputError(field(at_datatype) + "datatype " + std::to_string(code) + " (" +
+        throw VolumeError(name, at_datatype, std::string("datatype ") + std::to_string(code) + " (" +
                          nifti_type_name(code) +
                          ") is not supported; volcast reads uint8, int8, uint16, int16, uint32, int32, "
                          "float32 and float64");
@@ -321,7 +321,7 @@ Volume load_nifti(const std::filesystem::path& file) {
         const bool in_range = magnitude >= static_cast<float>(min_spacing) &&
                               magnitude <= static_cast<float>(max_spacing);
         if (!in_range) {
-            throw InputError(field(at) + "pixdim[" + std::to_string(axis + 1) + "] is " +
+            throw VolumeError(name, at, std::string("pixdim[") + std::to_string(axis + 1) + "] is " +
                              number_string(p) + "; voxel spacing must be from " +
                              number_string(min_spacing) + " to " + number_string(max_spacing) +
                              " in magnitude (volcast renders in float32)");
@@ -332,7 +332,7 @@ Volume load_nifti(const std::filesystem::path& file) {
     const auto vox_offset = header.get<float>(at_vox_offset);
     if (!std::isfinite(vox_offset) || vox_offset < static_cast<float>(min_vox_offset) ||
         vox_offset != std::floor(vox_offset) || vox_offset > static_cast<float>(max_volume_bytes)) {
-        throw InputError(field(at_vox_offset) + "vox_offset is " + std::to_string(vox_offset) +
+        throw VolumeError(name, at_vox_offset, std::string("vox_offset is ") + std::to_string(vox_offset) +
                          "; a single-file NIfTI-1 needs a whole number of bytes, at least " +
                          std::to_string(min_vox_offset));
     }
@@ -345,7 +345,7 @@ Volume load_nifti(const std::filesystem::path& file) {
     double offset = 0.0;
     if (std::isfinite(slope) && slope != 0.0f) {
         if (!std::isfinite(inter)) {
-            throw InputError(field(at_scl_inter) + "scl_inter is " + std::to_string(inter) +
+            throw VolumeError(name, at_scl_inter, std::string("scl_inter is ") + std::to_string(inter) +
                              " while scl_slope is " + std::to_string(slope) + "; it must be finite");
         }
         scale = slope;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <system_error>
 
@@ -32,18 +33,18 @@ Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
     const std::uint64_t data_bytes = static_cast<std::uint64_t>(count) * width;  // <= max_volume_bytes
     std::uint64_t needed = 0;
     if (__builtin_add_overflow(layout.offset, data_bytes, &needed)) {
-        throw InputError(name + ": offset " + std::to_string(layout.offset) + " plus " +
+        throw VolumeError(name, std::nullopt, std::string("offset ") + std::to_string(layout.offset) + " plus " +
                          std::to_string(data_bytes) + " bytes of voxels overflows a 64-bit size");
     }
 
     std::error_code ec;
     check_regular_file(file, "raw");
     File f(std::fopen(name.c_str(), "rb"));
-    if (!f) throw InputError(name + ": cannot open: " + os_reason(errno));
+    if (!f) throw VolumeError(name, std::nullopt, std::string("cannot open: ") + os_reason(errno));
     const std::uintmax_t size = std::filesystem::file_size(file, ec);
-    if (ec) throw InputError(name + ": cannot read its size: " + ec.message());
+    if (ec) throw VolumeError(name, std::nullopt, std::string("cannot read its size: ") + ec.message());
     if (size != needed) {
-        throw InputError(name + ": file is " + std::to_string(size) + " bytes, but dims " +
+        throw VolumeError(name, std::nullopt, std::string("file is ") + std::to_string(size) + " bytes, but dims " +
                          dims_string(layout.dims) + " of " + std::string(to_string(layout.type)) +
                          " at offset " + std::to_string(layout.offset) + " need " + std::to_string(needed) +
                          " bytes");
@@ -56,13 +57,13 @@ Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
     volume.origin = name;
     volume.voxels.resize(static_cast<std::size_t>(data_bytes));
     if (fseeko(f.get(), static_cast<off_t>(layout.offset), SEEK_SET) != 0) {
-        throw InputError(name + ": cannot seek to offset " + std::to_string(layout.offset) + ": " +
+        throw VolumeError(name, std::nullopt, std::string("cannot seek to offset ") + std::to_string(layout.offset) + ": " +
                          os_reason(errno));
     }
     const std::size_t got = std::fread(volume.voxels.data(), 1, volume.voxels.size(), f.get());
     if (got != volume.voxels.size()) {
         const std::string why = std::ferror(f.get()) ? os_reason(errno) : "the file ended early";
-        throw InputError(name + ": read " + std::to_string(got) + " of " + std::to_string(data_bytes) +
+        throw VolumeError(name, std::nullopt, std::string("read ") + std::to_string(got) + " of " + std::to_string(data_bytes) +
                          " voxel bytes from offset " + std::to_string(layout.offset) + ": " + why);
     }
     to_host_byte_order(volume.voxels, width, layout.endian);

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <limits>
 #include <stdexcept>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -96,7 +97,7 @@ std::string number_string(double value) {
 void check_spacing(glm::dvec3 spacing, const std::string& what) {
     for (int axis = 0; axis < 3; ++axis) {
         if (!(spacing[axis] >= min_spacing && spacing[axis] <= max_spacing)) {  // false for NaN too
-            throw InputError(what + ": spacing along " + "xyz"[axis] + " is " + number_string(spacing[axis]) +
+            throw VolumeError(what, std::nullopt, std::string("spacing along ") + "xyz"[axis] + " is " + number_string(spacing[axis]) +
                              "; it must be positive, from " + number_string(min_spacing) + " to " +
                              number_string(max_spacing) + " (volcast renders in float32)");
         }
@@ -110,15 +111,15 @@ void check_regular_file(const std::filesystem::path& file, const char* kind) {
         status.type() == std::filesystem::file_type::regular)
         return;
     if (status.type() == std::filesystem::file_type::directory)
-        throw InputError(file.string() + ": is a directory, not a " + kind + " file");
-    throw InputError(file.string() + ": is not a regular file (a FIFO, socket or device), not a " + kind + " file");
+        throw VolumeError(file.string(), std::nullopt, std::string("is a directory, not a ") + kind + " file");
+    throw VolumeError(file.string(), std::nullopt, std::string("is not a regular file (a FIFO, socket or device), not a ") + kind + " file");
 }
 
 std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes,
                                 const std::string& what) {
     for (int axis = 0; axis < 3; ++axis) {
         if (dims[axis] < 1) {
-            throw InputError(what + ": dims " + dims_string(dims) +
+            throw VolumeError(what, std::nullopt, std::string("dims ") + dims_string(dims) +
                              " are invalid: every dimension must be at least 1 (axis " +
                              "xyz"[axis] + " is " + std::to_string(dims[axis]) + ")");
         }
@@ -131,11 +132,11 @@ std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t vo
         __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[2]), &count) ||
         __builtin_mul_overflow(count, static_cast<std::uint64_t>(voxel_bytes), &bytes);
     if (overflow) {
-        throw InputError(what + ": dims " + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
+        throw VolumeError(what, std::nullopt, std::string("dims ") + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
                          "-byte voxels overflow a 64-bit byte count");
     }
     if (bytes > max_volume_bytes || count > std::numeric_limits<std::size_t>::max()) {
-        throw InputError(what + ": dims " + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
+        throw VolumeError(what, std::nullopt, std::string("dims ") + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
                          "-byte voxels need " + std::to_string(bytes) + " bytes, more than the limit of " +
                          std::to_string(max_volume_bytes) + " bytes (16 GiB)");
     }
@@ -176,7 +177,7 @@ void finish_volume(Volume& volume) {
             stored_hi = v > stored_hi ? v : stored_hi;
         }
         if (bad > 0) {
-            throw InputError(volume.origin + ": " + std::to_string(bad) + " of " +
+            throw VolumeError(volume.origin, std::nullopt, std::to_string(bad) + " of " +
                              std::to_string(count) + " voxels are NaN or infinite; the first is at " +
                              index_text(volume, first_bad));
         }
@@ -187,7 +188,7 @@ void finish_volume(Volume& volume) {
     double b = volume.scale * hi + volume.offset;
     if (a > b) std::swap(a, b);  // a negative scale reverses the range
     if (!std::isfinite(a) || !std::isfinite(b)) {
-        throw InputError(volume.origin + ": scaling the stored range [" + number_string(lo) + ", " +
+        throw VolumeError(volume.origin, std::nullopt, std::string("scaling the stored range [") + number_string(lo) + ", " +
                          number_string(hi) + "] by " + number_string(volume.scale) + " plus " +
                          number_string(volume.offset) + " gives values that are not finite");
     }
@@ -198,7 +199,7 @@ void finish_volume(Volume& volume) {
         const std::string scaling = " (stored " + number_string(lo) + " .. " + number_string(hi) +
                                     " scaled by " + number_string(volume.scale) + " plus " +
                                     number_string(volume.offset) + ")";
-        throw InputError(volume.origin + ": values span " + number_string(a) + " .. " + number_string(b) +
+        throw VolumeError(volume.origin, std::nullopt, std::string("values span ") + number_string(a) + " .. " + number_string(b) +
                          (scaled ? scaling : "") + "; volcast renders in float32 and needs |values| <= " +
                          number_string(max_abs_value) + " and max - min <= " + number_string(max_abs_value));
     }
@@ -206,7 +207,7 @@ void finish_volume(Volume& volume) {
     // scale can bring huge stored numbers into range above while their differences still overflow.
     const bool floating = volume.type == VoxelType::float32 || volume.type == VoxelType::float64;
     if (floating && hi - lo > max_abs_value) {
-        throw InputError(volume.origin + ": stored values span " + number_string(lo) + " .. " +
+        throw VolumeError(volume.origin, std::nullopt, std::string("stored values span ") + number_string(lo) + " .. " +
                          number_string(hi) + " (scaled to " + number_string(a) + " .. " + number_string(b) +
                          "); volcast uploads them as float32 and needs max - min <= " +
                          number_string(max_abs_value));
