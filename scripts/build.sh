@@ -1,6 +1,13 @@
 #!/usr/bin/env bash
-# Configures and builds volcast in build/ (Release, Ninja, two jobs).
+# Configures and builds volcast (Ninja, two jobs): Release in build/, or with --sanitize an
+# AddressSanitizer + UndefinedBehaviorSanitizer build of the program and its tests in build-asan/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+if [ "${1:-}" = --sanitize ]; then
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOLCAST_BUILD_BENCH=OFF \
+    -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" >/dev/null
+  cmake --build build-asan -j2
+  exit
+fi
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j2

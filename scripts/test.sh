@@ -1,9 +1,29 @@
 #!/usr/bin/env bash
 # Installs, builds and runs every test (unit, CPU reference, GPU under the validation layer, end-to-end).
+#   scripts/test.sh              the tests on the Release build
+#   scripts/test.sh --sanitize   then the unit, reference and end-to-end tests again on an
+#                                AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/)
+# CI (CI=true) always adds the sanitizer pass.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+sanitize=${CI:+1}
+for arg in "$@"; do
+  case "$arg" in
+    --sanitize) sanitize=1 ;;
+    *) echo "test.sh: unknown argument $arg (usage: scripts/test.sh [--sanitize])" >&2; exit 2 ;;
+  esac
+done
 scripts/install-deps.sh
 scripts/build.sh
 # The Slurm end-to-end test renders through a real single-node cluster on this machine.
 scripts/slurm/local-cluster.sh start
 ctest --test-dir build --output-on-failure -j2
+if [ -n "$sanitize" ]; then
+  scripts/build.sh --sanitize
+  # Any error stops the test that met it. Leaks are checked where only our code allocates (unit and
+  # reference tests); the end-to-end runs load the Vulkan driver and the validation layer, whose
+  # allocations outlive their unloading at exit and show as leaks in no module LeakSanitizer can name.
+  export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -LE 'gpu|e2e' -E '^deps\.'
+  ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 -L e2e
+fi
