@@ -21,6 +21,20 @@
 #define VC_BINDING_COUNTERS 9   // storage buffer uint[2]: samples taken by the dispatch, low and high word
                                 //   (cleared before it; glsl/lib/counters.glsl)
 
+// Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
+// this list (render/kernel_catalogue.cpp), so a binding is declared here once. GLSL never expands it.
+#define VC_BINDING_TYPES(X)                      \
+    X(VC_BINDING_PARAMS, UNIFORM_BUFFER)         \
+    X(VC_BINDING_VOLUME, COMBINED_IMAGE_SAMPLER) \
+    X(VC_BINDING_TF_TABLE, STORAGE_BUFFER)       \
+    X(VC_BINDING_OUTPUT, STORAGE_IMAGE)          \
+    X(VC_BINDING_AOV, STORAGE_IMAGE)             \
+    X(VC_BINDING_ISO, UNIFORM_BUFFER)            \
+    X(VC_BINDING_AOV_NORMAL, STORAGE_IMAGE)      \
+    X(VC_BINDING_OCCUPANCY, STORAGE_BUFFER)      \
+    X(VC_BINDING_BRICK_RANGE, STORAGE_BUFFER)    \
+    X(VC_BINDING_COUNTERS, STORAGE_BUFFER)
+
 #define VC_MAX_ISOSURFACES 8
 #define VC_BRICK_SIZE 8u        // voxels per brick edge of the occupancy grid
 #define VC_BRICK_SHIFT 3        // log2(VC_BRICK_SIZE)

@@ -15,12 +15,6 @@
 #include "core/error.h"
 #include "scene/camera_path.h"
 
-namespace volcast::shaders {
-extern const std::span<const std::uint32_t> dvr;
-extern const std::span<const std::uint32_t> projection;
-extern const std::span<const std::uint32_t> iso;
-}
-
 namespace volcast::render {
 namespace {
 
@@ -121,87 +115,42 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
     step_world_ = settings.step * min_spacing;
     check_feasible(volume, settings);
-    const bool dvr = settings.mode == scene::Mode::dvr;
-    const bool iso = settings.mode == scene::Mode::iso;
-    max_emission_ = max_emission(tf);
-    if (iso) {
-        // What one surface can send back: its colour under the brightest possible Phong term.
-        max_emission_ = 0.0;
-        for (const auto& surface : settings.isosurfaces) {
-            const glm::dvec3 c = surface.color ? *surface.color : glm::dvec3(evaluate_transfer_function(tf, surface.value));
-            const double brightest = std::max({c.r, c.g, c.b});
-            max_emission_ = std::max(max_emission_, settings.shading == scene::Shading::phong
-                                                        ? brightest * (settings.phong.ka + settings.phong.kd) + settings.phong.ks
-                                                        : brightest);
-        }
-    }
-    early_termination_ = dvr || iso ? early_termination_threshold(max_emission_, settings) : 0.0;
+    kernel_ = &kernel_entry(settings.mode);
+    const KernelEntry& kernel = *kernel_;
+    const bool per_step = kernel.classification == Classification::per_step;
+    max_emission_ = kernel.max_emission(tf, settings);
+    early_termination_ = kernel.terminates_early ? early_termination_threshold(max_emission_, settings) : 0.0;
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
 
     volume_ = upload_volume(context, volume);
 
     // The frame's and the probe's tables come first: whether skipping is worth compiling in depends on
     // what the frame's table leaves transparent.
-    TransferTable frame_table = dvr ? make_step_table(tf, kTableResolution, step_world_) : make_color_table(tf, kTableResolution);
-    TransferTable probe_table = dvr ? make_step_table(tf, kTableResolution, 0.5 * step_world_) : frame_table;
-    const bool cell_walk = iso || settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip;
-    if (dvr && options.empty_space_skipping) occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table));
-    variant_.skip_empty = dvr ? occupied_fraction_ < 1.0 : cell_walk && options.empty_space_skipping;
+    TransferTable frame_table = per_step ? make_step_table(tf, kTableResolution, step_world_) : make_color_table(tf, kTableResolution);
+    TransferTable probe_table = per_step ? make_step_table(tf, kTableResolution, 0.5 * step_world_) : frame_table;
+    if (kernel.skipping == Skipping::occupancy && options.empty_space_skipping)
+        occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table));
+    variant_.skip_empty = kernel.skipping == Skipping::occupancy ? occupied_fraction_ < 1.0
+                                                                : kernel.skipping == Skipping::brick_ranges &&
+                                                                      options.empty_space_skipping;
     {
         // Read only by the cell walks that skip; the others get a placeholder.
-        const std::vector<glm::vec2> ranges = variant_.skip_empty && !dvr ? widened_brick_ranges(volume_.bricks)
-                                                                         : std::vector<glm::vec2>(1);
+        const std::vector<glm::vec2> ranges = variant_.skip_empty && kernel.skipping == Skipping::brick_ranges
+                                                  ? widened_brick_ranges(volume_.bricks)
+                                                  : std::vector<glm::vec2>(1);
         brick_range_ = gpu::Buffer(context, ranges.size() * sizeof(glm::vec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                                    gpu::MemoryLocation::device_local);
         brick_range_.upload(context, std::as_bytes(std::span(ranges)));
     }
 
-    const std::array<VkDescriptorType, 10> bindings = {
-        VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_PARAMS
-        VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,  // VC_BINDING_VOLUME
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_TF_TABLE
-        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_OUTPUT
-        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_AOV
-        VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,          // VC_BINDING_ISO
-        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,           // VC_BINDING_AOV_NORMAL
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_OCCUPANCY
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_BRICK_RANGE
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,          // VC_BINDING_COUNTERS
-    };
-    static_assert(VC_BINDING_PARAMS == 0 && VC_BINDING_VOLUME == 1 && VC_BINDING_TF_TABLE == 2 &&
-                  VC_BINDING_OUTPUT == 3 && VC_BINDING_AOV == 4 && VC_BINDING_ISO == 5 &&
-                  VC_BINDING_AOV_NORMAL == 6 && VC_BINDING_OCCUPANCY == 7 && VC_BINDING_BRICK_RANGE == 8 &&
-                  VC_BINDING_COUNTERS == 9);
     std::vector<gpu::SpecializationConstant> constants = {
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
         {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
         {VC_SPEC_ORTHOGRAPHIC, variant_.projection == scene::Projection::orthographic ? 1u : 0u},
     };
-    if (dvr) {
-        constants.push_back({VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u});
-        constants.push_back({VC_SPEC_AOV_DEPTH, settings.aovs.depth ? 1u : 0u});
-        constants.push_back({VC_SPEC_AOV_TRANSMITTANCE, settings.aovs.transmittance ? 1u : 0u});
-        constants.push_back({VC_SPEC_SKIP_EMPTY, variant_.skip_empty ? 1u : 0u});
-    } else if (iso) {
-        constants.push_back({VC_SPEC_EARLY_TERMINATION, variant_.early_termination ? 1u : 0u});
-        constants.push_back({VC_SPEC_ISO_COUNT, std::uint32_t(settings.isosurfaces.size())});
-        constants.push_back({VC_SPEC_PHONG, settings.shading == scene::Shading::phong ? 1u : 0u});
-        constants.push_back({VC_SPEC_AOV_DEPTH, settings.aovs.depth ? 1u : 0u});
-        constants.push_back({VC_SPEC_AOV_VALUE, settings.aovs.value ? 1u : 0u});
-        constants.push_back({VC_SPEC_AOV_NORMAL, settings.aovs.normal ? 1u : 0u});
-        constants.push_back({VC_SPEC_SKIP_EMPTY, variant_.skip_empty ? 1u : 0u});
-    } else {
-        constants.push_back({VC_SPEC_AOV_VALUE, settings.aovs.value ? 1u : 0u});
-        const std::uint32_t mode = settings.mode == scene::Mode::mip     ? VC_PROJECTION_MAXIMUM
-                                   : settings.mode == scene::Mode::minip ? VC_PROJECTION_MINIMUM
-                                                                         : VC_PROJECTION_AVERAGE;
-        constants.push_back({VC_SPEC_PROJECTION_MODE, mode});
-        constants.push_back({VC_SPEC_VALUE_RANGE, settings.value_range ? 1u : 0u});
-        constants.push_back({VC_SPEC_SKIP_EMPTY, variant_.skip_empty ? 1u : 0u});
-    }
-    pipeline_ = std::make_unique<gpu::ComputePipeline>(
-        context, dvr ? shaders::dvr : iso ? shaders::iso : shaders::projection, bindings, constants,
-        std::uint32_t(2 * kMaxFramesInFlight));
+    kernel.add_constants(settings, variant_, constants);
+    pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
+                                                       std::uint32_t(2 * kMaxFramesInFlight));
 
     // The probe: the centre pixel of every 8x8 block (or the whole frame when it is smaller), half step.
     const std::uint32_t stride = std::min({kProbeStride, settings.width, settings.height});
@@ -294,7 +243,7 @@ void Renderer::prepare(Slot& slot) {
     if (slot.step != settings_.step) {
         slot.frame.step_world = step_world_;
         slot.probe.step_world = 0.5 * step_world_;
-        if (settings_.mode == scene::Mode::dvr) {
+        if (kernel_->classification == Classification::per_step) {
             // Staged here, copied by the slot's own submission: the host never waits on the queue for it.
             for (Pass* pass : {&slot.frame, &slot.probe}) {
                 pass->table = make_step_table(tf_, kTableResolution, pass->step_world);
@@ -318,7 +267,7 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.table_buffer = gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table.entries)),
                                           VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // Without skipping the kernel never reads the grid: one placeholder brick.
-    const bool dvr_skipping = variant_.skip_empty && settings_.mode == scene::Mode::dvr;
+    const bool dvr_skipping = variant_.skip_empty && kernel_->skipping == Skipping::occupancy;
     const std::vector<std::uint32_t> occupancy = dvr_skipping ? occupancy_for(pass.table) : std::vector<std::uint32_t>{1u};
     pass.occupancy = gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
 
@@ -562,10 +511,8 @@ Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEs
 }
 
 ErrorEstimate Renderer::estimate_error(const Slot& slot, const Frame& frame) const {
-    // Richardson: for a second-order march (dvr, average: midpoint rule), I_h - I_exact ~ (4/3) (I_h - I_{h/2}).
-    // MIP and MinIP refine their extremum between samples; the difference itself is the estimate.
-    // Iso hits are exact whatever the step: the difference only shows float rounding.
-    const double richardson = settings_.mode == scene::Mode::dvr || settings_.mode == scene::Mode::average ? 4.0 / 3.0 : 1.0;
+    // Richardson for the second-order marches: I_h - I_exact ~ (4/3) (I_h - I_{h/2}) (KernelEntry).
+    const double richardson = kernel_->probe_error_factor;
     const auto* probe = reinterpret_cast<const glm::vec4*>(slot.probe.readback.mapped());
     const PixelGrid& g = slot.probe.grid;
     ErrorEstimate e;

@@ -22,6 +22,7 @@
 #include "gpu/resources.h"
 #include "render/classification.h"
 #include "render/gpu_volume.h"
+#include "render/kernel_catalogue.h"
 #include "scene/scene.h"
 #include "shared/layout.h"
 #include "volume/volume.h"
@@ -42,15 +43,6 @@ struct ErrorEstimate {
     double max = 0.0;
     std::uint32_t pixels = 0;           // probe pixels it rests on
     double early_termination = 0.0;     // bound on what early termination may add (not in rms/max)
-};
-
-struct KernelVariant {
-    scene::Mode mode = scene::Mode::dvr;
-    scene::Projection projection = scene::Projection::perspective;
-    bool early_termination = true;
-    // Skip bricks that cannot change a ray: dvr, those the occupancy grid marks empty; iso, those wholly on
-    // one side of every surface; mip/minip, those that cannot beat the extremum so far.
-    bool skip_empty = false;
 };
 
 // "dvr, perspective, early termination on, empty-space skipping on (35.0% of the bricks empty ...)": what
@@ -188,6 +180,7 @@ private:
     scene::RenderSettings settings_;
     scene::TransferFunction tf_;
     volume::Volume geometry_;   // dims and spacing of the volume (no voxels), for feasibility checks
+    const KernelEntry* kernel_ = nullptr;   // the catalogue's entry for the mode
     KernelVariant variant_;
     glm::dvec3 extent_;
     double step_world_ = 0.0;

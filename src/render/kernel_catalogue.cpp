@@ -1,0 +1,100 @@
+#include "render/kernel_catalogue.h"
+
+#include <algorithm>
+#include <array>
+
+#include <glm/vec3.hpp>
+
+#include "core/error.h"
+#include "render/classification.h"
+#include "shared/layout.h"
+
+namespace volcast::shaders {
+extern const std::span<const std::uint32_t> dvr;
+extern const std::span<const std::uint32_t> projection;
+extern const std::span<const std::uint32_t> iso;
+}  // namespace volcast::shaders
+
+namespace volcast::render {
+namespace {
+
+using Constants = std::vector<gpu::SpecializationConstant>;
+constexpr std::uint32_t on(bool flag) { return flag ? 1u : 0u; }
+
+#define VC_AS_DESCRIPTOR_TYPE(binding, type) VK_DESCRIPTOR_TYPE_##type,
+#define VC_AS_BINDING_ID(binding, type) binding,
+constexpr std::array kBindingTypes = {VC_BINDING_TYPES(VC_AS_DESCRIPTOR_TYPE)};
+constexpr std::array kBindingIds = {VC_BINDING_TYPES(VC_AS_BINDING_ID)};
+#undef VC_AS_DESCRIPTOR_TYPE
+#undef VC_AS_BINDING_ID
+// The list's order is the binding ids' order, so a position is an id.
+static_assert([] {
+    for (std::size_t i = 0; i < kBindingIds.size(); ++i)
+        if (kBindingIds[i] != int(i)) return false;
+    return true;
+}());
+
+double tf_emission(const scene::TransferFunction& tf, const scene::RenderSettings&) { return max_emission(tf); }
+
+// What one surface can send back: its colour under the brightest possible Phong term.
+double surface_emission(const scene::TransferFunction& tf, const scene::RenderSettings& settings) {
+    double bound = 0.0;
+    for (const auto& surface : settings.isosurfaces) {
+        const glm::dvec3 c = surface.color ? *surface.color : glm::dvec3(evaluate_transfer_function(tf, surface.value));
+        const double brightest = std::max({c.r, c.g, c.b});
+        bound = std::max(bound, settings.shading == scene::Shading::phong
+                                    ? brightest * (settings.phong.ka + settings.phong.kd) + settings.phong.ks
+                                    : brightest);
+    }
+    return bound;
+}
+
+void dvr_constants(const scene::RenderSettings& settings, const KernelVariant& variant, Constants& constants) {
+    constants.push_back({VC_SPEC_EARLY_TERMINATION, on(variant.early_termination)});
+    constants.push_back({VC_SPEC_AOV_DEPTH, on(settings.aovs.depth)});
+    constants.push_back({VC_SPEC_AOV_TRANSMITTANCE, on(settings.aovs.transmittance)});
+    constants.push_back({VC_SPEC_SKIP_EMPTY, on(variant.skip_empty)});
+}
+
+void iso_constants(const scene::RenderSettings& settings, const KernelVariant& variant, Constants& constants) {
+    constants.push_back({VC_SPEC_EARLY_TERMINATION, on(variant.early_termination)});
+    constants.push_back({VC_SPEC_ISO_COUNT, std::uint32_t(settings.isosurfaces.size())});
+    constants.push_back({VC_SPEC_PHONG, on(settings.shading == scene::Shading::phong)});
+    constants.push_back({VC_SPEC_AOV_DEPTH, on(settings.aovs.depth)});
+    constants.push_back({VC_SPEC_AOV_VALUE, on(settings.aovs.value)});
+    constants.push_back({VC_SPEC_AOV_NORMAL, on(settings.aovs.normal)});
+    constants.push_back({VC_SPEC_SKIP_EMPTY, on(variant.skip_empty)});
+}
+
+template <std::uint32_t kProjectionMode>
+void projection_constants(const scene::RenderSettings& settings, const KernelVariant& variant, Constants& constants) {
+    constants.push_back({VC_SPEC_AOV_VALUE, on(settings.aovs.value)});
+    constants.push_back({VC_SPEC_PROJECTION_MODE, kProjectionMode});
+    constants.push_back({VC_SPEC_VALUE_RANGE, on(settings.value_range.has_value())});
+    constants.push_back({VC_SPEC_SKIP_EMPTY, on(variant.skip_empty)});
+}
+
+}  // namespace
+
+const KernelEntry& kernel_entry(scene::Mode mode) {
+    using scene::Mode;
+    static const std::array<KernelEntry, 5> catalogue = {{
+        {Mode::dvr, shaders::dvr, Classification::per_step, Skipping::occupancy, true, 4.0 / 3.0, tf_emission,
+         dvr_constants},
+        {Mode::mip, shaders::projection, Classification::per_value, Skipping::brick_ranges, false, 1.0, tf_emission,
+         projection_constants<VC_PROJECTION_MAXIMUM>},
+        {Mode::minip, shaders::projection, Classification::per_value, Skipping::brick_ranges, false, 1.0, tf_emission,
+         projection_constants<VC_PROJECTION_MINIMUM>},
+        {Mode::average, shaders::projection, Classification::per_value, Skipping::none, false, 4.0 / 3.0, tf_emission,
+         projection_constants<VC_PROJECTION_AVERAGE>},
+        {Mode::iso, shaders::iso, Classification::per_value, Skipping::brick_ranges, true, 1.0, surface_emission,
+         iso_constants},
+    }};
+    for (const KernelEntry& entry : catalogue)
+        if (entry.mode == mode) return entry;
+    throw RuntimeError("internal: no kernel for mode " + std::string(scene::to_string(mode)));
+}
+
+std::span<const VkDescriptorType> kernel_bindings() { return kBindingTypes; }
+
+}  // namespace volcast::render

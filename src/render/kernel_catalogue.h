@@ -1,0 +1,59 @@
+#pragma once
+// One entry per compositing mode: its kernel, how it classifies samples, what it reads beyond the common
+// bindings, what bounds the light one ray returns, and the specialization constants a scene's settings
+// set. Adding a mode (or a lit variant of one) touches its entry, its kernel and its tests.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <vulkan/vulkan.h>
+
+#include "gpu/pipeline.h"
+#include "scene/scene.h"
+
+namespace volcast::render {
+
+// What a frame's kernel compiles in (-v reports it).
+struct KernelVariant {
+    scene::Mode mode = scene::Mode::dvr;
+    scene::Projection projection = scene::Projection::perspective;
+    bool early_termination = true;
+    // Skip bricks that cannot change a ray: dvr, those the occupancy grid marks empty; iso, those wholly on
+    // one side of every surface; mip/minip, those that cannot beat the extremum so far.
+    bool skip_empty = false;
+};
+
+enum class Classification : std::uint8_t {
+    per_step,   // a table of one step's emission and transmittance, rebuilt whenever the step changes (dvr)
+    per_value,  // the transfer function itself, one lookup per value (mip, minip, average; iso colours)
+};
+
+enum class Skipping : std::uint8_t {
+    occupancy,     // bricks the step table leaves transparent (dvr): worth it only when some are
+    brick_ranges,  // bricks a cell walk cannot be changed by (iso, mip, minip)
+    none,          // average: every sample counts
+};
+
+struct KernelEntry {
+    scene::Mode mode;
+    std::span<const std::uint32_t> spirv;
+    Classification classification;
+    Skipping skipping;
+    bool terminates_early;   // stops a ray once its transmittance is negligible
+    // The probe's difference (frame at h minus probe at h/2) times this estimates the frame's error: 4/3 is
+    // Richardson's factor for the second-order marches (midpoint rule); extrema refined between samples
+    // and exact iso hits take the difference itself.
+    double probe_error_factor;
+    // The brightest light one unit of opacity can send back: bounds what early termination drops.
+    double (*max_emission)(const scene::TransferFunction& tf, const scene::RenderSettings& settings);
+    // The mode's own specialization constants (the common ones are set by the renderer).
+    void (*add_constants)(const scene::RenderSettings& settings, const KernelVariant& variant,
+                          std::vector<gpu::SpecializationConstant>& constants);
+};
+
+const KernelEntry& kernel_entry(scene::Mode mode);
+
+// The descriptor types of every binding, in binding order, from glsl/shared/layout.h's list.
+std::span<const VkDescriptorType> kernel_bindings();
+
+}  // namespace volcast::render
