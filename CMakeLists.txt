@@ -43,6 +43,9 @@ add_subdirectory(src/output)
 add_subdirectory(src/batch)
 add_subdirectory(cli)
 
+if(VOLCAST_BUILD_TESTS OR VOLCAST_BUILD_BENCH)
+  add_subdirectory(bench/support)
+endif()
 if(VOLCAST_BUILD_TESTS)
   # Found here, not in tests/, so its imported targets are visible to the system-file list below.
   find_package(GTest REQUIRED)

@@ -17,9 +17,11 @@
 
 #include "gpu/context.h"
 #include "gpu/pipeline.h"
+#include "render/march_params.h"
 #include "render/renderer.h"
 #include "render/scene_volume.h"
 #include "scene/parse.h"
+#include "support/dense_samples.h"
 
 namespace volcast::shaders {
 extern const std::span<const std::uint32_t> plain_march;
@@ -51,7 +53,7 @@ void frame(benchmark::State& state, const char* scene_name, bool skip_empty = tr
     options.empty_space_skipping = skip_empty;
     render::Renderer renderer(context(), v, s.transfer_function, s.render, s.camera.projection, options);
     state.counters["occupied"] = renderer.occupied_fraction();
-    const std::uint64_t samples = renderer.count_samples(s.camera);
+    const std::uint64_t samples = bench::dense_sample_count(s.camera, s.render, v.extent(), renderer.step_world());
     double total = 0.0;
     for (auto _ : state) {
         render::FrameTiming t;
@@ -68,7 +70,7 @@ void plain_march(benchmark::State& state) {
     gpu::Context& ctx = context();
     // A Renderer for its sample count and resources' shapes; the yardstick kernel gets its own pipeline.
     render::Renderer renderer(ctx, v, s.transfer_function, s.render, s.camera.projection);
-    const std::uint64_t samples = renderer.count_samples(s.camera);
+    const std::uint64_t samples = bench::dense_sample_count(s.camera, s.render, v.extent(), renderer.step_world());
     render::GpuVolume gv = render::upload_volume(ctx, v);
     const auto table = render::make_step_table(s.transfer_function, 2, 0.5);
     const auto params_value = render::make_params(s.camera, s.render, v.extent(), renderer.step_world(), 0.0, gv, table,

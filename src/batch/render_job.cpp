@@ -155,8 +155,8 @@ public:
         }
     }
 
-    void take(std::int64_t frame, const scene::RenderSettings& settings, render::RenderedFrame rendered,
-              double early_termination) {
+    void take(render::RenderedFrame rendered) {
+        const std::int64_t frame = rendered.number;
         result_.timing.dispatch_ms += rendered.timing.dispatch_ms;
         result_.timing.total_ms += rendered.timing.total_ms;
         const render::ErrorEstimate& error = *rendered.error;
@@ -174,7 +174,8 @@ public:
                            {"device", result_.device},
                            {"scene_hash", result_.scene_hash},
                            {"frame", std::to_string(frame)},
-                           {"settings", settings_json(scene_, settings, rendered.step_world, early_termination)},
+                           {"settings", settings_json(scene_, rendered.settings, rendered.step_world,
+                                                      rendered.early_termination)},
                            {"error_estimate", error_json(error)}};
         writes_.push(frame, image, std::move(rendered.frame), write_);
         result_.images.push_back(image);
@@ -292,33 +293,21 @@ JobResult render_job(const PreparedJob& job, const JobOptions& options) {
     result.device = device.name + " / " + device.driver;
 
     FrameSink sink(scene, pattern, options, todo.size(), result);
-    // Frames submitted to the device and not yet read back, oldest first.
-    struct OnDevice {
-        std::int64_t frame;
-        scene::RenderSettings settings;
-    };
-    std::deque<OnDevice> on_device;
     auto finish_oldest = [&] {
-        const OnDevice done = std::move(on_device.front());
-        on_device.pop_front();
         render::RenderedFrame rendered = renderer.collect();
-        check_validation(context, options, done.frame);
-        sink.take(done.frame, done.settings, std::move(rendered), renderer.early_termination());
+        check_validation(context, options, rendered.number);
+        sink.take(std::move(rendered));
     };
-
     // The device always holds the next frame while the host reads back, judges and hands the previous
     // one to the encoders.
     for (const std::int64_t f : todo) {
         if (g_stop_signal) break;   // the frames already on the device are finished and written below
-        const scene::Camera camera = scene::camera_at(scene, f);
-        scene::RenderSettings settings = scene::settings_at(scene, f);
-        renderer.update(settings);
-        renderer.submit(camera);
+        renderer.update(scene::settings_at(scene, f));
+        renderer.submit({f, scene::camera_at(scene, f)});
         check_validation(context, options, f);   // recording and submission are validated here, before it runs
-        on_device.push_back({f, std::move(settings)});
-        if (on_device.size() == renderer.frames_in_flight()) finish_oldest();
+        if (renderer.in_flight() == renderer.frames_in_flight()) finish_oldest();
     }
-    while (!on_device.empty()) finish_oldest();
+    while (renderer.in_flight() > 0) finish_oldest();
     sink.drain();
     if (g_stop_signal) throw Interrupted(int(g_stop_signal));
     return result;

@@ -1,5 +1,7 @@
 #include "render/renderer.h"
 
+#include "render/march_params.h"
+
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -28,25 +30,6 @@ constexpr std::uint32_t kProbeStride = 8;
 constexpr std::uint32_t kMaxStepsPerRay = 65535;
 // Entries in the step table across the TF's value range (see TransferTable): 1 MiB, nearest lookup.
 constexpr std::size_t kTableResolution = 65536;
-
-struct CameraBasis {
-    glm::dvec3 forward, right, true_up;
-    double u_scale, v_scale;
-};
-
-CameraBasis basis_of(const scene::Camera& c, std::uint32_t width, std::uint32_t height) {
-    CameraBasis b;
-    b.forward = glm::normalize(c.target - c.eye);
-    b.right = glm::normalize(glm::cross(b.forward, c.up));
-    b.true_up = glm::cross(b.right, b.forward);
-    const double aspect = double(width) / double(height);
-    const double half = c.projection == scene::Projection::perspective
-                            ? std::tan(glm::radians(c.fov_y_degrees) * 0.5)
-                            : c.ortho_height * 0.5;
-    b.u_scale = aspect * half;
-    b.v_scale = half;
-    return b;
-}
 
 double ms_since(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -320,39 +303,6 @@ Renderer::~Renderer() {
     if (timestamps_) vkDestroyQueryPool(context_.device(), timestamps_, nullptr);
 }
 
-gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
-                                  glm::dvec3 extent, double step_world, double early_termination,
-                                  const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid) {
-    const CameraBasis b = basis_of(camera, settings.width, settings.height);
-    gpu_layout::MarchParams p{};
-    p.eye = glm::vec4(glm::vec3(camera.eye), 0.0f);
-    p.right = glm::vec4(glm::vec3(b.right), float(b.u_scale));
-    p.true_up = glm::vec4(glm::vec3(b.true_up), float(b.v_scale));
-    p.forward = glm::vec4(glm::vec3(b.forward), 0.0f);
-    p.box_min = glm::vec4(glm::vec3(-extent * 0.5), 0.0f);
-    p.box_max = glm::vec4(glm::vec3(extent * 0.5), 0.0f);
-    p.inv_extent = glm::vec4(glm::vec3(1.0 / extent), 0.0f);
-    const auto [to_table_scale, to_table_offset] = texel_to_entry(volume, table);
-    p.classify = glm::vec4(float(to_table_scale), float(to_table_offset), float(volume.value_scale),
-                           float(volume.value_offset));
-    p.background = glm::vec4(settings.background);
-    p.march = glm::vec4(float(step_world), float(early_termination), float(double(table.entries.size()) - 0.5),
-                        float(1.0 / step_world));
-    p.image = glm::uvec4(settings.width, settings.height, grid.stride, grid.offset);
-    if (settings.value_range) p.value_range = glm::vec4(float(settings.value_range->x), float(settings.value_range->y), 0, 0);
-    p.aov = glm::vec4(float(settings.depth_opacity), 0.0f, 0.0f, 0.0f);
-    p.bricks = glm::uvec4(volume.bricks.grid[0], volume.bricks.grid[1], volume.bricks.grid[2], 0u);
-    const gpu::ImageDesc& dims = volume.image.desc();
-    p.texels = glm::vec4(float(dims.width), float(dims.height), float(dims.depth), 0.0f);
-    return p;
-}
-
-std::pair<double, double> texel_to_entry(const GpuVolume& volume, const TransferTable& table) {
-    // texel -> data value -> table index, folded in double precision; + 0.5 so truncation rounds.
-    return {volume.value_scale * table.coordinate_scale,
-            volume.value_offset * table.coordinate_scale + table.coordinate_offset + 0.5};
-}
-
 std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table) const {
     const auto [scale, offset] = texel_to_entry(volume_, table);
     return brick_occupancy(volume_.bricks, table, scale, offset);
@@ -426,7 +376,9 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
                          std::uint32_t(to_host.size()), to_host.data(), 0, nullptr);
 }
 
-void Renderer::submit(const scene::Camera& camera, bool probe_error) {
+void Renderer::submit(const FrameRequest& request) {
+    const scene::Camera& camera = request.camera;
+    const bool probe_error = request.probe_error;
     if (in_flight_ == frames_in_flight_)
         throw RuntimeError("internal: a frame was submitted with " + std::to_string(in_flight_) +
                            " already in flight; collect one first");
@@ -438,6 +390,8 @@ void Renderer::submit(const scene::Camera& camera, bool probe_error) {
         std::memcpy(pass->params.mapped(), &p, sizeof p);
     }
     slot.probed = probe_error;
+    slot.number = request.frame;
+    slot.settings = settings_;
     slot.submitted = std::chrono::steady_clock::now();
     slot.commands->submit([&](VkCommandBuffer cmd) {
         for (Pass* pass : {&slot.frame, &slot.probe}) {
@@ -457,6 +411,9 @@ RenderedFrame Renderer::collect() {
     --in_flight_;
     slot.commands->wait();
     RenderedFrame out;
+    out.number = slot.number;
+    out.settings = slot.settings;
+    out.early_termination = early_termination_;
     out.step_world = slot.frame.step_world;
     std::uint32_t counted[2];
     std::memcpy(counted, slot.frame.counters.mapped(), sizeof counted);
@@ -532,38 +489,6 @@ ErrorEstimate Renderer::estimate_error(const Slot& slot, const Frame& frame) con
     const glm::dvec4& bg = settings_.background;
     e.early_termination = early_termination_ * std::max({1.0, max_emission_, bg.r, bg.g, bg.b, bg.a});
     return e;
-}
-
-std::uint64_t Renderer::count_samples(const scene::Camera& camera) const {
-    const CameraBasis b = basis_of(camera, settings_.width, settings_.height);
-    const glm::dvec3 lo = -extent_ * 0.5, hi = extent_ * 0.5;
-    std::uint64_t total = 0;
-    for (std::uint32_t py = 0; py < settings_.height; ++py) {
-        for (std::uint32_t px = 0; px < settings_.width; ++px) {
-            const double u = (2.0 * (px + 0.5) / settings_.width - 1.0) * b.u_scale;
-            const double v = (1.0 - 2.0 * (py + 0.5) / settings_.height) * b.v_scale;
-            glm::dvec3 origin = camera.eye, dir;
-            if (camera.projection == scene::Projection::orthographic) {
-                origin += u * b.right + v * b.true_up;
-                dir = b.forward;
-            } else {
-                dir = glm::normalize(b.forward + u * b.right + v * b.true_up);
-            }
-            double t0 = 0.0, t1 = INFINITY;
-            bool hit = true;
-            for (int a = 0; a < 3 && hit; ++a) {
-                if (dir[a] == 0.0) {
-                    hit = origin[a] >= lo[a] && origin[a] <= hi[a];
-                } else {
-                    const double ta = (lo[a] - origin[a]) / dir[a], tb = (hi[a] - origin[a]) / dir[a];
-                    t0 = std::max(t0, std::min(ta, tb));
-                    t1 = std::min(t1, std::max(ta, tb));
-                }
-            }
-            if (hit && t0 < t1) total += std::uint64_t(std::ceil((t1 - t0) / step_world_));
-        }
-    }
-    return total;
 }
 
 }  // namespace volcast::render

@@ -22,6 +22,7 @@
 #include "gpu/resources.h"
 #include "render/classification.h"
 #include "render/gpu_volume.h"
+#include "render/march_params.h"
 #include "render/kernel_catalogue.h"
 #include "scene/scene.h"
 #include "shared/layout.h"
@@ -59,22 +60,6 @@ struct RendererOptions {
     std::size_t second_frame_budget = std::size_t(256) << 20;
 };
 
-// Which pixels a dispatch renders: (gid * stride + offset), so a probe can take a sparse subset.
-struct PixelGrid {
-    std::uint32_t stride = 1;
-    std::uint32_t offset = 0;
-    std::uint32_t width = 0;    // pixels of the grid in x and y
-    std::uint32_t height = 0;
-};
-
-// The map from a filtered texel to the nearest table entry's fractional index: x = texel * first + second.
-std::pair<double, double> texel_to_entry(const GpuVolume& volume, const TransferTable& table);
-
-// The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
-gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
-                                  glm::dvec3 extent, double step_world, double early_termination,
-                                  const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid);
-
 // What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the
 // scene value at fault and why. Needs no device.
 struct Infeasible {
@@ -88,8 +73,19 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
 // naming the scene file and, for an animated setting, the frame.
 void check_feasible(const volume::Volume& volume, const scene::Scene& scene);
 
+// A frame to render: its number in the sequence (handed back with it by collect()), its camera, and
+// whether to probe its error.
+struct FrameRequest {
+    std::int64_t frame = 0;
+    scene::Camera camera;
+    bool probe_error = true;
+};
+
 // A frame read back from the device, with what it was marched with.
 struct RenderedFrame {
+    std::int64_t number = 0;              // FrameRequest::frame
+    scene::RenderSettings settings;       // as rendered: the step and isovalues update() gave it
+    double early_termination = 0.0;       // the transmittance at which its rays stopped (0: never)
     Frame frame;
     FrameTiming timing;
     std::optional<ErrorEstimate> error;   // when it was asked for at submit()
@@ -113,9 +109,10 @@ public:
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
-    // Queues a frame for `camera` with the current settings and returns at once. At most
-    // frames_in_flight() frames may wait for collect(); submitting one more is a logic error.
-    void submit(const scene::Camera& camera, bool probe_error = true);
+    // Queues a frame with the current settings and returns at once. At most frames_in_flight() frames
+    // may wait for collect(); submitting one more is a logic error.
+    void submit(const FrameRequest& request);
+    void submit(const scene::Camera& camera, bool probe_error = true) { submit({0, camera, probe_error}); }
     // Waits for the oldest frame submitted and not yet collected, and reads it back.
     RenderedFrame collect();
     std::size_t in_flight() const { return in_flight_; }
@@ -134,10 +131,6 @@ public:
     double step_world() const { return step_world_; }
     // Fraction of the occupancy grid's bricks that the frame's kernel cannot step over (1 without skipping).
     double occupied_fraction() const { return occupied_fraction_; }
-
-    // Samples a march takes for this camera without early termination or skipping (host-side count of
-    // the same chords and steps): the dense-equivalent work, for effective throughput figures.
-    std::uint64_t count_samples(const scene::Camera& camera) const;
 
 private:
     // One dispatch's own resources: its step, table, parameters, output and readback.
@@ -165,6 +158,8 @@ private:
         double step = 0.0;                  // the settings' step its tables were built for
         std::vector<double> isovalues;      // the isovalues its IsoParams hold
         bool probed = false;                // whether the probe ran with the frame
+        std::int64_t number = 0;            // the frame's number in its sequence
+        scene::RenderSettings settings;     // what it was submitted with
         std::uint32_t first_query = 0;      // its two timestamps
         std::chrono::steady_clock::time_point submitted;
         std::unique_ptr<gpu::CommandStream> commands;   // last: destroyed (waited for) first

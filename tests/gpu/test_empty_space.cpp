@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "gpu_test.h"
+#include "support/dense_samples.h"
 
 using namespace volcast;
 using volcast::testing::GpuTest;
@@ -282,7 +283,7 @@ TEST_F(EmptySpace, SamplesTakenCountWhatTheKernelDid) {
         render::Renderer r(context(), v, tf, s, camera.projection, o);
         r.submit(camera);
         const std::uint64_t n = r.collect().samples_taken;
-        return std::pair{n, r.count_samples(camera)};
+        return std::pair{n, bench::dense_sample_count(camera, s, v.extent(), r.step_world())};
     };
     const auto [all, chords] = taken(opaque_everywhere, true);
     EXPECT_GT(all, 10000u);

@@ -1,0 +1,39 @@
+#pragma once
+// What the host hands one march: the camera's basis and the parameter block of glsl/shared/layout.h.
+// The renderer fills it for every dispatch; the benchmarks' plain march (bench/) fills it the same way.
+#include <cstdint>
+#include <utility>
+
+#include <glm/vec3.hpp>
+
+#include "render/classification.h"
+#include "render/gpu_volume.h"
+#include "scene/scene.h"
+#include "shared/layout.h"
+
+namespace volcast::render {
+
+// The contract's camera: forward, right and true up, and the image plane's half extents.
+struct CameraBasis {
+    glm::dvec3 forward, right, true_up;
+    double u_scale, v_scale;
+};
+CameraBasis camera_basis(const scene::Camera& camera, std::uint32_t width, std::uint32_t height);
+
+// Which pixels a dispatch renders: (gid * stride + offset), so a probe can take a sparse subset.
+struct PixelGrid {
+    std::uint32_t stride = 1;
+    std::uint32_t offset = 0;
+    std::uint32_t width = 0;    // pixels of the grid in x and y
+    std::uint32_t height = 0;
+};
+
+// The map from a filtered texel to the nearest table entry's fractional index: x = texel * first + second.
+std::pair<double, double> texel_to_entry(const GpuVolume& volume, const TransferTable& table);
+
+// The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
+gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
+                                    glm::dvec3 extent, double step_world, double early_termination,
+                                    const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid);
+
+}  // namespace volcast::render
