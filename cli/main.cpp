@@ -140,12 +140,7 @@ int main(int argc, char** argv) {
             // Empty values are mistakes, not requests for the default; check them before any work.
             if (render->count("--output")) {
                 if (output_path.empty()) throw volcast::InputError("--output: empty path");
-                std::string ext = std::filesystem::path(output_path).extension().string();
-                for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-                if (ext != ".exr" && ext != ".png")
-                    throw volcast::InputError("--output " + output_path + ": unknown image format \"" + ext +
-                                              "\" (use .exr or .png)");
-                options.output_override = output_path;
+                options.output_override = output_path;   // its format is judged with the job (prepare_job)
             }
             if (render->count("--stats")) {
                 if (stats_path.empty()) throw volcast::InputError("--stats: empty path");

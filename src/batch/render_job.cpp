@@ -144,11 +144,12 @@ void check_validation(const gpu::Context& context, const JobOptions& options, st
 // on worker threads), --stats lines, progress and the job's totals.
 class FrameSink {
 public:
-    FrameSink(const scene::Scene& scene, const FramePattern& pattern, const JobOptions& options, std::size_t frames,
+    FrameSink(const scene::Scene& scene, const OutputTarget& output, const JobOptions& options, std::size_t frames,
               JobResult& result)
-        : scene_(scene), pattern_(pattern), options_(options), result_(result), progress_(frames),
+        : scene_(scene), output_(output), options_(options), result_(result), progress_(frames),
           writes_(kEncodeWorkers, progress_) {
-        write_.float_pixels = scene.output.pixel_type == scene::PixelType::float32;
+        write_.format = output.format;
+        write_.pixel_type = output.pixel_type;
         if (options.stats) {
             stats_.open(*options.stats, std::ios::trunc);
             if (!stats_) throw OutputError(options.stats->string(), "cannot write the statistics file");
@@ -165,8 +166,8 @@ public:
             result_.worst_frame = frame;
         }
         result_.samples += rendered.samples_taken;
-        const std::filesystem::path image = pattern_.name(frame);
-        if (scene_.render.aovs.any() && image.extension() != ".exr" && image.extension() != ".EXR" && !warned_aovs_) {
+        const std::filesystem::path image = output_.pattern.name(frame);
+        if (scene_.render.aovs.any() && output_.format != ImageFormat::exr && !warned_aovs_) {
             log::warn(image.string() + ": AOVs are written to EXR only; PNG frames get the colour alone");
             warned_aovs_ = true;
         }
@@ -204,7 +205,7 @@ private:
     }
 
     const scene::Scene& scene_;
-    const FramePattern& pattern_;
+    const OutputTarget& output_;
     const JobOptions& options_;
     JobResult& result_;
     std::ofstream stats_;
@@ -240,15 +241,22 @@ PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const
     // What can be judged from the scene alone is judged before any loading.
     scene::Scene scene = scene::load_scene(scene_file, overrides);
     scene::check_camera_path(scene);
-    FramePattern pattern =
-        FramePattern::parse(options.output_override ? options.output_override->string() : scene.output.pattern);
+    OutputTarget output = scene.output;
+    if (options.output_override) {
+        const std::string name = options.output_override->string();
+        const auto format = image_format_of(name);
+        if (!format)
+            throw InputError("--output " + name + ": unknown image format \"" +
+                             options.output_override->extension().string() + "\" (use " + kImageExtensions + ")");
+        output = {FramePattern::parse(name), *format, scene.output.pixel_type};
+    }
     std::vector<std::int64_t> frames = select_frames(scene::frame_count(scene), options.frames);
-    check_unique_frame_names(pattern, frames);
+    check_unique_frame_names(output.pattern, frames);
     // Before anything is read or written: no output may replace one of the scene's own inputs.
     check_outputs_spare_inputs(scene_inputs(scene),
-                               job_outputs(pattern, options.output_override ? "--output" : "output.path", frames,
+                               job_outputs(output.pattern, options.output_override ? "--output" : "output.path", frames,
                                            options.stats ? &*options.stats : nullptr));
-    PreparedJob job{std::move(scene), {}, std::move(pattern), std::move(frames), {}, {}};
+    PreparedJob job{std::move(scene), {}, std::move(output), std::move(frames), {}, {}};
     if (job.frames.empty()) return job;   // a shard with no frame: nothing to load
 
     job.volume = render::load_scene_volume(job.scene);
@@ -266,7 +274,7 @@ PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const
     // a resubmitted farm job whose frames are all done costs a volume load and nothing more.
     job.scene_hash = scene_hash(job.scene, volume);
     for (const std::int64_t f : job.frames) {
-        if (!(options.resume && output::read_metadata(job.pattern.name(f), "scene_hash") == job.scene_hash))
+        if (!(options.resume && output::read_metadata(job.output.pattern.name(f), "scene_hash") == job.scene_hash))
             job.todo.push_back(f);
     }
     return job;
@@ -281,7 +289,6 @@ JobResult render_job(const PreparedJob& job, const JobOptions& options) {
     const scene::Scene& scene = job.scene;
     const volume::Volume& volume = job.volume;
     const std::vector<std::int64_t>& todo = job.todo;
-    const FramePattern& pattern = job.pattern;
 
     gpu::Context context({options.device_selector, options.validation});
     const auto& device = context.device_info();
@@ -292,7 +299,7 @@ JobResult render_job(const PreparedJob& job, const JobOptions& options) {
     log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()));
     result.device = device.name + " / " + device.driver;
 
-    FrameSink sink(scene, pattern, options, todo.size(), result);
+    FrameSink sink(scene, job.output, options, todo.size(), result);
     auto finish_oldest = [&] {
         render::RenderedFrame rendered = renderer.collect();
         check_validation(context, options, rendered.number);

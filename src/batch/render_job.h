@@ -43,7 +43,7 @@ struct JobResult {
 struct PreparedJob {
     scene::Scene scene;
     volume::Volume volume;
-    FramePattern pattern;                 // the frames' names: --output, else output.path
+    OutputTarget output;                  // where the frames go: --output, else output.path
     std::vector<std::int64_t> frames;     // selected by --frames and --shard, in order
     std::vector<std::int64_t> todo;       // those still to render (--resume skips the rest)
     std::string scene_hash;

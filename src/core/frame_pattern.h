@@ -17,6 +17,7 @@ namespace volcast {
 class FramePattern {
 public:
     static FramePattern parse(std::string_view path);
+    FramePattern() = default;   // the empty path, until assigned a parsed one
 
     bool has_field() const { return has_field_; }
 
@@ -30,7 +31,6 @@ public:
     std::string text() const { return text_; }
 
 private:
-    FramePattern() = default;
 
     std::string text_;
     std::string prefix_;   // before the field, "%%" already unescaped; the whole name without a field

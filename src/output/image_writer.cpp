@@ -20,12 +20,6 @@
 namespace volcast::output {
 namespace {
 
-std::string lower_extension(const std::filesystem::path& path) {
-    std::string ext = path.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    return ext;
-}
-
 // A sibling of the target, so the final rename never crosses file systems. It keeps the extension
 // because OpenImageIO picks the format from it.
 // The stem is cut (between UTF-8 characters) to kMaxTemporaryStem bytes, which leaves room for
@@ -52,7 +46,7 @@ Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
     const std::size_t channels = names.size();
     Pixels px;
     px.spec = OIIO::ImageSpec(int(frame.width), int(frame.height), int(channels),
-                              options.float_pixels ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
+                              options.pixel_type == PixelType::float32 ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
     px.spec.channelnames = names;
     px.spec.alpha_channel = 3;
     // AOVs are measurements (depth, values): always full float.
@@ -63,7 +57,7 @@ Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
     const std::size_t n = std::size_t(frame.width) * frame.height;
     px.floats.resize(n * channels);
     // Half floats end at 65504: a brighter finite value is stored as the largest half, not as infinity.
-    const float largest = options.float_pixels ? std::numeric_limits<float>::max() : 65504.0f;
+    const float largest = options.pixel_type == PixelType::float32 ? std::numeric_limits<float>::max() : 65504.0f;
     for (std::size_t i = 0; i < n; ++i) {
         for (int c = 0; c < 4; ++c)
             px.floats[i * channels + std::size_t(c)] = std::clamp(frame.rgba[i][c], -largest, largest);
@@ -130,16 +124,18 @@ void write_file(const std::filesystem::path& path, const std::vector<unsigned ch
 }  // namespace
 
 void write_image(const Frame& frame, const std::filesystem::path& path, const WriteOptions& options) {
-    const std::string ext = lower_extension(path);
-    if (ext != ".exr" && ext != ".png")
-        throw InputError(path.string() + ": unknown image format \"" + ext + "\" (use .exr or .png)");
+    // OpenImageIO picks its writer by the name's extension: it must say what the job decided.
+    if (image_format_of(path) != options.format)
+        throw InputError(path.string() + ": the name does not end in the image format's extension (" +
+                         kImageExtensions + ")");
+    const bool exr = options.format == ImageFormat::exr;
     std::error_code ec;
     if (!path.parent_path().empty()) {
         std::filesystem::create_directories(path.parent_path(), ec);
         if (ec) throw OutputError(path.string(), "cannot create folder " + path.parent_path().string() + ": " + ec.message());
     }
 
-    Pixels px = ext == ".exr" ? exr_pixels(frame, options) : png_pixels(frame);
+    Pixels px = exr ? exr_pixels(frame, options) : png_pixels(frame);
     for (const auto& [key, value] : options.metadata) px.spec.attribute("volcast:" + key, value);
     px.spec.attribute("Software", "volcast");
 
@@ -152,7 +148,7 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
     if (!out) fail(OIIO::geterror());
     if (!out->supports("ioproxy") || !out->set_ioproxy(&memory)) fail("this OpenImageIO cannot encode to memory");
     if (!out->open(path.string(), px.spec)) fail(out->geterror());
-    const bool encoded_ok = ext == ".exr" ? out->write_image(OIIO::TypeDesc::FLOAT, px.floats.data())
+    const bool encoded_ok = exr ? out->write_image(OIIO::TypeDesc::FLOAT, px.floats.data())
                                           : out->write_image(OIIO::TypeDesc::UINT8, px.bytes.data());
     if (!encoded_ok) fail(out->geterror());
     if (!out->close()) fail(out->geterror());

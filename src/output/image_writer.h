@@ -1,18 +1,20 @@
 #pragma once
 // Frames to image files through OpenImageIO, written to a temporary name in the target folder and renamed,
-// so no half-written image is ever left behind. The format follows the extension:
-//   .exr  linear premultiplied RGBA (half, or float on request) plus AOV planes as float channels;
-//   .png  8-bit sRGB, straight (un-premultiplied) alpha.
+// so no half-written image is ever left behind. The format is the job's (core/image_format.h):
+//   EXR  linear premultiplied RGBA (half, or float on request) plus AOV planes as float channels;
+//   PNG  8-bit sRGB, straight (un-premultiplied) alpha.
 #include <filesystem>
 #include <map>
 #include <string>
 
 #include "core/frame.h"
+#include "core/image_format.h"
 
 namespace volcast::output {
 
 struct WriteOptions {
-    bool float_pixels = false;                     // EXR: float32 instead of half
+    ImageFormat format = ImageFormat::exr;
+    PixelType pixel_type = PixelType::half;        // EXR colour channels
     std::map<std::string, std::string> metadata;   // recorded in the header as "volcast:<key>"
 };
 

@@ -60,12 +60,6 @@ std::string format_number(double value) {
 // A name from the scene for a message, in quotes and cut to kMaxShownChars characters.
 std::string in_quotes(std::string_view text) { return "\"" + shorten(text) + "\""; }
 
-std::string lowercase(std::string_view text) {
-    std::string out(text);
-    std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return std::tolower(c); });
-    return out;
-}
-
 // What a value is, for "expected X, got Y".
 std::string describe(const json& value) {
     switch (value.type()) {
@@ -610,18 +604,15 @@ OutputSpec read_output(ObjectReader output, const fs::path& base) {
     std::string folder = fs::path(name).is_absolute() ? std::string() : base.string();
     std::string escaped;
     for (char c : folder) escaped += c == '%' ? std::string("%%") : std::string(1, c);
-    out.pattern = escaped.empty() ? fs::path(name).lexically_normal().string()
-                                  : (fs::path(escaped) / name).lexically_normal().string();
-    out.path = FramePattern::parse(out.pattern).name(0);
-    std::string extension = lowercase(fs::path(name).extension().string());
-    if (extension == ".exr") {
-        out.format = ImageFormat::exr;
-    } else if (extension == ".png") {
-        out.format = ImageFormat::png;
-    } else {
-        path.fail("unsupported image extension " + in_quotes(fs::path(name).extension().string()) +
-                  "; use .exr or .png");
+    out.pattern = FramePattern::parse(escaped.empty() ? fs::path(name).lexically_normal().string()
+                                                      : (fs::path(escaped) / name).lexically_normal().string());
+    out.path = out.pattern.name(0);
+    const auto format = image_format_of(name);
+    if (!format) {
+        path.fail("unsupported image extension " + in_quotes(fs::path(name).extension().string()) + "; use " +
+                  kImageExtensions);
     }
+    out.format = *format;
     if (out.format == ImageFormat::png) {
         output.reject("pixel_type", "pixel_type applies to EXR output only");
     } else if (auto pixel_type = output.optional("pixel_type")) {
@@ -699,7 +690,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
             out.orbit = value;
         }
         reader.finish();
-        if (out.frames > 1 && !FramePattern::parse(scene.output.pattern).has_field())
+        if (out.frames > 1 && !scene.output.pattern.has_field())
             Node(document, "/output/path", document.root().at("output").at("path")).fail(
                 "a sequence of " + std::to_string(out.frames) +
                 " frames needs a frame field in the output path, such as frame_%04d.exr");

@@ -13,6 +13,7 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "core/image_format.h"
 #include "core/volume_options.h"
 #include "core/voxel_type.h"
 
@@ -109,15 +110,10 @@ struct RenderSettings {
     double depth_opacity = 0.5;                  // dvr with Z: the accumulated opacity that defines depth
 };
 
-enum class ImageFormat : std::uint8_t { exr, png };
-enum class PixelType : std::uint8_t { half, float32 };
-
-struct OutputSpec {
-    std::filesystem::path path;      // resolved against the scene file's folder (frame 0 of a sequence)
-    std::string pattern;             // the same as a frame pattern (core/frame_pattern.h): one %d field
-                                     // at most, the scene folder's own % signs escaped as %%
-    ImageFormat format = ImageFormat::exr;   // follows the extension
-    PixelType pixel_type = PixelType::half;  // EXR only
+// output.path resolved against the scene file's folder (its own % signs escaped as %%) and parsed once;
+// the format follows its extension, pixel_type applies to EXR only.
+struct OutputSpec : OutputTarget {
+    std::filesystem::path path;      // frame 0's file
 };
 
 // A camera that orbits its target: frame f of n is turned by degrees * f / n about `axis` through the

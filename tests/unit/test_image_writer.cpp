@@ -34,7 +34,7 @@ Frame test_frame() {
 TEST(ImageWriter, ExrIsLinearPremultipliedWithMetadataAndAovs) {
     const fs::path path = fresh_dir("exr") / "sub" / "frame.exr";   // missing folders are created
     output::WriteOptions options;
-    options.float_pixels = true;
+    options.pixel_type = PixelType::float32;
     options.metadata = {{"scene_hash", "0123abcd"}, {"device", "llvmpipe"}};
     output::write_image(test_frame(), path, options);
 
@@ -69,7 +69,9 @@ TEST(ImageWriter, HalfIsTheDefaultExrPixelType) {
 
 TEST(ImageWriter, PngIsSrgbWithStraightAlpha) {
     const fs::path path = fresh_dir("png") / "frame.png";
-    output::write_image(test_frame(), path, {});
+    output::WriteOptions png;
+    png.format = ImageFormat::png;
+    output::write_image(test_frame(), path, png);
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);   // read the stored bytes, not premultiplied ones
     auto in = OIIO::ImageInput::open(path.string(), &config);
@@ -105,6 +107,8 @@ TEST(ImageWriter, FailedWriteNamesTheFileAndLeavesNothing) {
     }
     EXPECT_FALSE(fs::exists(path));
     EXPECT_THROW(output::write_image(test_frame(), dir / "frame.tiff", {}), InputError);
+    EXPECT_THROW(output::write_image(test_frame(), dir / "frame.png", {}), InputError)
+        << "the name must say the format the job decided (EXR here)";
 }
 
 TEST(ImageWriter, ANameNearTheFileSystemLimitStillGetsATemporarySibling) {

@@ -1,0 +1,32 @@
+#pragma once
+// The image files volcast writes, and the one description of where a job's frames go: decided once from
+// the path the user gave (the scene's output.path or --output), then read by every room after it.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+
+#include "core/frame_pattern.h"
+
+namespace volcast {
+
+enum class ImageFormat : std::uint8_t { exr, png };
+enum class PixelType : std::uint8_t { half, float32 };
+
+// What the path's extension (any case) asks for; nothing for an extension we do not write.
+inline std::optional<ImageFormat> image_format_of(const std::filesystem::path& path) {
+    std::string ext = path.extension().string();
+    for (char& c : ext) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c + 32 : c);
+    if (ext == ".exr") return ImageFormat::exr;
+    if (ext == ".png") return ImageFormat::png;
+    return std::nullopt;
+}
+
+inline constexpr const char* kImageExtensions = ".exr or .png";
+
+struct OutputTarget {
+    FramePattern pattern;                     // each frame's file name
+    ImageFormat format = ImageFormat::exr;    // from the pattern's extension
+    PixelType pixel_type = PixelType::half;   // EXR colour channels (AOVs are always float)
+};
+
+}  // namespace volcast
