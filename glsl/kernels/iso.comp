@@ -134,6 +134,8 @@ void main() {
                         mix(mix(k.v001 - k.v000, k.v101 - k.v100, x.x), mix(k.v011 - k.v010, k.v111 - k.v110, x.x), x.y)) *
                         iso.grid.xyz;
                     float len = length(grad);
+                    // A vanishing gradient (a flat saddle exactly at the isovalue) has no direction: face
+                    // the viewer. 1e-20 is far below any gradient of data in float32 texels, far above 0.
                     vec3 n = len > 1e-20 ? grad / len : -ray.dir;
                     if (dot(n, ray.dir) > 0.0) n = -n;
                     vec3 color = iso.color[best].rgb;

@@ -40,6 +40,8 @@ TransferTable tabulate(const scene::TransferFunction& tf, std::size_t resolution
     table.last_value = tf.points.back().value;
     const double range = table.last_value - table.first_value;
     const double magnitude = std::max(std::abs(table.first_value), 1.0);
+    // A range within 1e-12 of the values' magnitude is a handful of double ulps: no table can spread
+    // entries over it, so it is treated as the single step it is in float32 anyway.
     if (!(range > 1e-12 * magnitude)) {
         // All points at one value: a single step. Entry 0 is the TF below it, entry 1 at and above it
         // (the TF is right-continuous at a step); the index ramps from one to the other over 1e-4 of

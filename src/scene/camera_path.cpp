@@ -33,7 +33,10 @@ glm::dquat orientation(const Camera& c) {
 glm::dvec3 centripetal(glm::dvec3 p0, glm::dvec3 p1, glm::dvec3 p2, glm::dvec3 p3, double u) {
     auto knot = [](glm::dvec3 a, glm::dvec3 b) { return std::sqrt(glm::length(b - a)); };
     const double t0 = 0.0, t1 = t0 + knot(p0, p1), t2 = t1 + knot(p1, p2), t3 = t2 + knot(p2, p3);
-    if (!(t1 - t0 > 1e-12) || !(t2 - t1 > 1e-12) || !(t3 - t2 > 1e-12)) return glm::mix(p1, p2, u);
+    // Knots closer than this (square roots of distances, so points within 1e-24 world units) would divide
+    // by next to nothing below: such points count as one.
+    constexpr double kCoincident = 1e-12;
+    if (!(t1 - t0 > kCoincident) || !(t2 - t1 > kCoincident) || !(t3 - t2 > kCoincident)) return glm::mix(p1, p2, u);
     const double t = t1 + u * (t2 - t1);
     // Barry and Goldman's pyramid.
     const glm::dvec3 a1 = (t1 - t) / (t1 - t0) * p0 + (t - t0) / (t1 - t0) * p1;

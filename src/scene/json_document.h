@@ -6,6 +6,7 @@
 // before validation and labels what it changed, so errors in patched values name the patch instead of a
 // line.
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -82,8 +83,11 @@ private:
         bool operator==(const MemberName&) const = default;
     };
     struct MemberNameHash {
+        // 2^64 / golden ratio (Knuth's multiplicative hashing): spreads consecutive object indices over
+        // all 64 bits, so members of neighbouring objects with the same key do not collide.
+        static constexpr std::uint64_t kGoldenRatio64 = 0x9E3779B97F4A7C15ull;
         std::size_t operator()(const MemberName& name) const {
-            return std::hash<std::string>{}(name.key) ^ (name.object * 0x9E3779B97F4A7C15ull);
+            return std::hash<std::string>{}(name.key) ^ (name.object * kGoldenRatio64);
         }
     };
 

@@ -12,6 +12,7 @@
 
 namespace volcast::shaders {
 extern const std::span<const std::uint32_t> dvr;
+extern const std::span<const std::uint32_t> iso;
 }
 
 namespace {
@@ -75,4 +76,21 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         EXPECT_EQ(s.member_offsets.at(index), host.at(member)) << member;
     }
     EXPECT_EQ(sizeof(MarchParams), 15u * 16u);
+}
+
+TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
+    using volcast::gpu_layout::IsoParams;
+    const SpirvStruct s = find_struct(volcast::shaders::iso, "IsoParams");
+    const std::map<std::string, std::size_t> host = {
+        {"surface", offsetof(IsoParams, surface)}, {"color", offsetof(IsoParams, color)},
+        {"phong", offsetof(IsoParams, phong)},     {"grid", offsetof(IsoParams, grid)},
+        {"dims", offsetof(IsoParams, dims)},
+    };
+    ASSERT_EQ(s.member_names.size(), host.size()) << "GLSL and C++ IsoParams have different member counts";
+    ASSERT_EQ(s.member_offsets.size(), host.size());
+    for (const auto& [index, member] : s.member_names) {
+        ASSERT_TRUE(host.count(member)) << "GLSL member " << member << " unknown to C++";
+        EXPECT_EQ(s.member_offsets.at(index), host.at(member)) << member;
+    }
+    EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 3u) * 16u);
 }
