@@ -36,9 +36,7 @@ gpu::Context& context() {
     return ctx;
 }
 
-scene::Scene bundled(const char* name) {
-    return scene::load_scene(std::filesystem::path(VOLCAST_SCENES) / name);
-}
+scene::Scene bundled(const char* name) { return scene::load_scene(std::filesystem::path(VOLCAST_SCENES) / name); }
 
 void report(benchmark::State& state, double ms_total, std::uint64_t samples) {
     const double frames = double(state.iterations());
@@ -85,10 +83,10 @@ void plain_march(benchmark::State& state) {
     out_desc.usage = VK_IMAGE_USAGE_STORAGE_BIT;
     gpu::Image out(ctx, out_desc, false);
     const std::array<VkDescriptorType, 4> bindings = {
-        VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE};
-    const std::array<gpu::SpecializationConstant, 3> constants = {{{VC_SPEC_LOCAL_SIZE_X, 8}, {VC_SPEC_LOCAL_SIZE_Y, 8},
-                                                                   {VC_SPEC_ORTHOGRAPHIC, 0}}};
+        VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_STORAGE_IMAGE};
+    const std::array<gpu::SpecializationConstant, 3> constants = {
+        {{VC_SPEC_LOCAL_SIZE_X, 8}, {VC_SPEC_LOCAL_SIZE_Y, 8}, {VC_SPEC_ORTHOGRAPHIC, 0}}};
     gpu::ComputePipeline pipeline(ctx, shaders::plain_march, bindings, constants);
     pipeline.bind_buffer(VC_BINDING_PARAMS, params);
     pipeline.bind_sampled_image(VC_BINDING_VOLUME, gv.image);
@@ -110,7 +108,7 @@ void plain_march(benchmark::State& state) {
             pipeline.record_dispatch(cmd, (s.render.width + 7) / 8, (s.render.height + 7) / 8);
         });
     };
-    dispatch();   // warm-up
+    dispatch();  // warm-up
     double total = 0.0;
     for (auto _ : state) {
         const auto start = std::chrono::steady_clock::now();
@@ -125,16 +123,64 @@ void plain_march(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(plain_march)->Name("PlainMarch/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, blobs256, "blobs.json")->Name("Dvr/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, blobs256_dense, "blobs.json", false)->Name("Dvr/blobs256/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, blobs256_sparse, "blobs-sparse.json")->Name("Dvr/blobs256-sparse")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, blobs256_sparse_dense, "blobs-sparse.json", false)->Name("Dvr/blobs256-sparse/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, head, "head.json")->Name("Dvr/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, head_dense, "head.json", false)->Name("Dvr/head/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, head_mip, "head-mip.json")->Name("Mip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, head_minip, "head-minip.json")->Name("Minip/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, head_average, "head-average.json")->Name("Average/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, head_mip_dense, "head-mip.json", false)->Name("Mip/head/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK_CAPTURE(frame, head_iso, "head-iso.json")->Name("Iso/head")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK_CAPTURE(frame, head_iso_dense, "head-iso.json", false)->Name("Iso/head/no_skipping")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(frame, blobs256, "blobs.json")
+    ->Name("Dvr/blobs256")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, blobs256_dense, "blobs.json", false)
+    ->Name("Dvr/blobs256/no_skipping")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, blobs256_sparse, "blobs-sparse.json")
+    ->Name("Dvr/blobs256-sparse")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, blobs256_sparse_dense, "blobs-sparse.json", false)
+    ->Name("Dvr/blobs256-sparse/no_skipping")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, head, "head.json")
+    ->Name("Dvr/head")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_dense, "head.json", false)
+    ->Name("Dvr/head/no_skipping")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_mip, "head-mip.json")
+    ->Name("Mip/head")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_minip, "head-minip.json")
+    ->Name("Minip/head")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_average, "head-average.json")
+    ->Name("Average/head")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_mip_dense, "head-mip.json", false)
+    ->Name("Mip/head/no_skipping")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(frame, head_iso, "head-iso.json")
+    ->Name("Iso/head")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK_CAPTURE(frame, head_iso_dense, "head-iso.json", false)
+    ->Name("Iso/head/no_skipping")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 BENCHMARK_MAIN();

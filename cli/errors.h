@@ -11,8 +11,8 @@
 namespace volcast::cli {
 
 inline constexpr int kExitSuccess = 0;
-inline constexpr int kExitRuntime = 1;   // the machine could not: no device, out of memory, a failed write
-inline constexpr int kExitInput = 2;     // the input is wrong: a scene, a volume, an option, a clashing output
+inline constexpr int kExitRuntime = 1;  // the machine could not: no device, out of memory, a failed write
+inline constexpr int kExitInput = 2;    // the input is wrong: a scene, a volume, an option, a clashing output
 
 // What the user reads (after "volcast: error: ") and the exit code, for any exception. Checked in order:
 // the most specific type first.
@@ -25,7 +25,7 @@ inline Verdict judge(const std::exception& error) {
     if (const auto* e = dynamic_cast<const Interrupted*>(&error))
         return {"stopped by signal " + std::to_string(e->signal) +
                     " after the frame in progress; the frames written are complete",
-                128 + e->signal};   // 130 for SIGINT, 143 for SIGTERM, as shells report them
+                128 + e->signal};  // 130 for SIGINT, 143 for SIGTERM, as shells report them
     if (const auto* e = dynamic_cast<const UsageError*>(&error)) {
         const char* option = e->subject == UsageError::Subject::frame_range ? "--frames" : "--shard";
         return {std::string(option) + " " + e->what(), kExitInput};

@@ -53,7 +53,8 @@ int run_render(const std::string& scene_file, const std::vector<volcast::scene::
     const std::size_t frames = result.images.size();
     const double msamples = double(result.samples) * 1e-6;
     char line[256];
-    std::snprintf(line, sizeof line, "%s%ux%u, dispatch %.1f ms, total %.1f ms, %.1f M samples taken (%.0f M samples/s)",
+    std::snprintf(line, sizeof line,
+                  "%s%ux%u, dispatch %.1f ms, total %.1f ms, %.1f M samples taken (%.0f M samples/s)",
                   frames > 1 ? (std::to_string(frames) + " frames of ").c_str() : "", scene.render.width,
                   scene.render.height, result.timing.dispatch_ms, result.timing.total_ms, msamples,
                   result.timing.dispatch_ms > 0 ? msamples / (result.timing.dispatch_ms * 1e-3) : 0.0);
@@ -64,7 +65,7 @@ int run_render(const std::string& scene_file, const std::vector<volcast::scene::
                   "termination)",
                   of_which.c_str(), result.error.rms, result.error.max, result.error.early_termination);
     volcast::log::info(line);
-    for (const auto& image : result.images) std::printf("%s\n", image.string().c_str());   // for scripts
+    for (const auto& image : result.images) std::printf("%s\n", image.string().c_str());  // for scripts
     return 0;
 }
 
@@ -74,7 +75,7 @@ int main(int argc, char** argv) {
     CLI::App app{"volcast: batch volume rendering through Vulkan compute"};
     app.set_version_flag("--version", std::string("volcast ") + VOLCAST_VERSION);
     app.require_subcommand(1);
-    app.fallthrough();   // -v and -q work after the subcommand too: `volcast render -q scene.json`
+    app.fallthrough();  // -v and -q work after the subcommand too: `volcast render -q scene.json`
     bool verbose = false, quiet = false;
     app.add_flag("-v,--verbose", verbose, "Say more: volume statistics, kernel variant");
     app.add_flag("-q,--quiet", quiet, "Only errors and warnings");
@@ -90,7 +91,8 @@ int main(int argc, char** argv) {
     std::vector<std::string> set_texts;
     render->add_flag("--resume", options.resume, "Skip frames whose file exists from this same scene (by scene hash)");
     std::string stats_path;
-    render->add_option("--stats", stats_path, "Write one JSON line per frame: frame, file, dispatch_ms, total_ms, samples (taken), device");
+    render->add_option("--stats", stats_path,
+                       "Write one JSON line per frame: frame, file, dispatch_ms, total_ms, samples (taken), device");
     render->add_option("--set", set_texts, "Override a scene value: PATH=VALUE, e.g. render.width=256")->take_all();
     render->add_option("--frames", frames_text, "Frames A-B (inclusive) or A of the scene's animation");
     render->add_option("--shard", shard_text, "Render only frames f with f mod N == K (K/N)");
@@ -101,7 +103,8 @@ int main(int argc, char** argv) {
     auto* validate = app.add_subcommand("validate", "Check a scene without rendering");
     validate->add_option("scene", validate_file, "Scene file (JSON)")->required();
     std::vector<std::string> validate_set_texts;
-    validate->add_option("--set", validate_set_texts, "Override a scene value first, as render does: PATH=VALUE")->take_all();
+    validate->add_option("--set", validate_set_texts, "Override a scene value first, as render does: PATH=VALUE")
+        ->take_all();
 
     std::string device_selector;
     auto* devices = app.add_subcommand("devices", "List Vulkan devices and which one a render would use");
@@ -132,15 +135,16 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "volcast: error: %s (see volcast --help)\n", e.what());
         return kExitInput;
     }
-    volcast::log::set_level(quiet ? volcast::log::Level::quiet
-                                  : verbose ? volcast::log::Level::verbose : volcast::log::Level::normal);
+    volcast::log::set_level(quiet     ? volcast::log::Level::quiet
+                            : verbose ? volcast::log::Level::verbose
+                                      : volcast::log::Level::normal);
 
     try {
         if (*render) {
             // Empty values are mistakes, not requests for the default; check them before any work.
             if (render->count("--output")) {
                 if (output_path.empty()) throw volcast::InputError("--output: empty path");
-                options.output_override = output_path;   // its format is judged with the job (prepare_job)
+                options.output_override = output_path;  // its format is judged with the job (prepare_job)
             }
             if (render->count("--stats")) {
                 if (stats_path.empty()) throw volcast::InputError("--stats: empty path");
@@ -161,10 +165,11 @@ int main(int argc, char** argv) {
             const auto job = volcast::batch::prepare_job(validate_file, overrides, {});
             const auto& scene = job.scene;
             const auto& volume = job.volume;
-            std::printf("%s: valid (version %d); volume %s, %lldx%lldx%lld %s, values %g .. %g\n", validate_file.c_str(),
-                        scene.version, volume.origin.c_str(), static_cast<long long>(volume.dims[0]),
-                        static_cast<long long>(volume.dims[1]), static_cast<long long>(volume.dims[2]),
-                        std::string(volcast::to_string(volume.type)).c_str(), volume.min_value, volume.max_value);
+            std::printf("%s: valid (version %d); volume %s, %lldx%lldx%lld %s, values %g .. %g\n",
+                        validate_file.c_str(), scene.version, volume.origin.c_str(),
+                        static_cast<long long>(volume.dims[0]), static_cast<long long>(volume.dims[1]),
+                        static_cast<long long>(volume.dims[2]), std::string(volcast::to_string(volume.type)).c_str(),
+                        volume.min_value, volume.max_value);
             return 0;
         }
         if (*devices) return run_devices(device_selector);

@@ -9,8 +9,8 @@
 
 namespace volcast::bench {
 
-std::uint64_t dense_sample_count(const scene::Camera& camera, const scene::RenderSettings& settings,
-                                 glm::dvec3 extent, double step_world) {
+std::uint64_t dense_sample_count(const scene::Camera& camera, const scene::RenderSettings& settings, glm::dvec3 extent,
+                                 double step_world) {
     const render::CameraBasis b = render::camera_basis(camera, settings.width, settings.height);
     const glm::dvec3 lo = -extent * 0.5, hi = extent * 0.5;
     std::uint64_t total = 0;

@@ -10,7 +10,7 @@
 
 namespace volcast::bench {
 
-std::uint64_t dense_sample_count(const scene::Camera& camera, const scene::RenderSettings& settings,
-                                 glm::dvec3 extent, double step_world);
+std::uint64_t dense_sample_count(const scene::Camera& camera, const scene::RenderSettings& settings, glm::dvec3 extent,
+                                 double step_world);
 
 }  // namespace volcast::bench

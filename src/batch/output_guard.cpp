@@ -15,7 +15,7 @@ namespace {
 using FileId = std::pair<dev_t, ino_t>;
 
 std::optional<FileId> file_id(const std::filesystem::path& path) {
-    struct stat st{};
+    struct stat st {};
     if (::stat(path.c_str(), &st) != 0) return std::nullopt;
     return FileId{st.st_dev, st.st_ino};
 }
@@ -25,7 +25,9 @@ std::string describe(const NamedFile& file) { return file.role + " " + file.path
 // "the same file", or how two different names reach it.
 std::string how_same(const NamedFile& a, const NamedFile& b) {
     std::error_code ec;
-    const auto normal = [&](const std::filesystem::path& p) { return std::filesystem::absolute(p, ec).lexically_normal(); };
+    const auto normal = [&](const std::filesystem::path& p) {
+        return std::filesystem::absolute(p, ec).lexically_normal();
+    };
     if (normal(a.path) == normal(b.path)) return "the same file";
     const auto real_a = std::filesystem::weakly_canonical(a.path, ec);
     const auto real_b = std::filesystem::weakly_canonical(b.path, ec);
@@ -47,9 +49,9 @@ std::vector<NamedFile> job_outputs(const FramePattern& pattern, const std::strin
     std::vector<NamedFile> outputs;
     outputs.reserve(frames.size() + 1);
     for (const std::int64_t f : frames) {
-        const std::string role = pattern.has_field() ? "frame " + std::to_string(f) + " of " + pattern_role + " " +
-                                                           pattern.text() + ":"
-                                                     : pattern_role;
+        const std::string role = pattern.has_field()
+                                     ? "frame " + std::to_string(f) + " of " + pattern_role + " " + pattern.text() + ":"
+                                     : pattern_role;
         outputs.push_back({role, pattern.name(f)});
     }
     if (stats) outputs.push_back({"--stats", *stats});
@@ -76,7 +78,8 @@ void check_outputs_spare_inputs(std::span<const NamedFile> inputs, std::span<con
         std::error_code ec;
         const auto normal = std::filesystem::absolute(output.path, ec).lexically_normal();
         if (const auto [it, fresh] = output_paths.emplace(normal, &output); !fresh && it->second->role != output.role)
-            throw InputError(describe(output) + " and " + describe(*it->second) + " are the same file; give them different names");
+            throw InputError(describe(output) + " and " + describe(*it->second) +
+                             " are the same file; give them different names");
     }
 }
 

@@ -2,9 +2,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <chrono>
 #include <csignal>
-#include <unistd.h>
 #include <cstdio>
 #include <deque>
 #include <fstream>
@@ -171,13 +171,13 @@ public:
             log::warn(image.string() + ": AOVs are written to EXR only; PNG frames get the colour alone");
             warned_aovs_ = true;
         }
-        write_.metadata = {{"version", VOLCAST_VERSION},
-                           {"device", result_.device},
-                           {"scene_hash", result_.scene_hash},
-                           {"frame", std::to_string(frame)},
-                           {"settings", settings_json(scene_, rendered.settings, rendered.step_world,
-                                                      rendered.early_termination)},
-                           {"error_estimate", error_json(error)}};
+        write_.metadata = {
+            {"version", VOLCAST_VERSION},
+            {"device", result_.device},
+            {"scene_hash", result_.scene_hash},
+            {"frame", std::to_string(frame)},
+            {"settings", settings_json(scene_, rendered.settings, rendered.step_world, rendered.early_termination)},
+            {"error_estimate", error_json(error)}};
         writes_.push(frame, image, std::move(rendered.frame), write_);
         result_.images.push_back(image);
         result_.image = image;
@@ -210,7 +210,7 @@ private:
     JobResult& result_;
     std::ofstream stats_;
     Progress progress_;
-    WriteQueue writes_;   // after progress_, which it reports to
+    WriteQueue writes_;  // after progress_, which it reports to
     output::WriteOptions write_;
     bool warned_aovs_ = false;
 };
@@ -257,7 +257,7 @@ PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const
                                job_outputs(output.pattern, options.output_override ? "--output" : "output.path", frames,
                                            options.stats ? &*options.stats : nullptr));
     PreparedJob job{std::move(scene), {}, std::move(output), std::move(frames), {}, {}};
-    if (job.frames.empty()) return job;   // a shard with no frame: nothing to load
+    if (job.frames.empty()) return job;  // a shard with no frame: nothing to load
 
     job.volume = render::load_scene_volume(job.scene);
     const volume::Volume& volume = job.volume;
@@ -308,10 +308,10 @@ JobResult render_job(const PreparedJob& job, const JobOptions& options) {
     // The device always holds the next frame while the host reads back, judges and hands the previous
     // one to the encoders.
     for (const std::int64_t f : todo) {
-        if (g_stop_signal) break;   // the frames already on the device are finished and written below
+        if (g_stop_signal) break;  // the frames already on the device are finished and written below
         renderer.update(scene::settings_at(scene, f));
         renderer.submit({f, scene::camera_at(scene, f)});
-        check_validation(context, options, f);   // recording and submission are validated here, before it runs
+        check_validation(context, options, f);  // recording and submission are validated here, before it runs
         if (renderer.in_flight() == renderer.frames_in_flight()) finish_oldest();
     }
     while (renderer.in_flight() > 0) finish_oldest();

@@ -19,23 +19,23 @@
 namespace volcast::batch {
 
 struct JobOptions {
-    FrameSelection frames;                                // --frames, --shard
+    FrameSelection frames;  // --frames, --shard
     std::string device_selector;
-    bool validation = false;                              // Khronos validation; any message fails the job
-    std::optional<std::filesystem::path> output_override; // --output
-    std::optional<std::filesystem::path> stats;           // --stats: one JSON line per frame
-    bool resume = false;                                  // skip frames already on disk from this scene
+    bool validation = false;                               // Khronos validation; any message fails the job
+    std::optional<std::filesystem::path> output_override;  // --output
+    std::optional<std::filesystem::path> stats;            // --stats: one JSON line per frame
+    bool resume = false;                                   // skip frames already on disk from this scene
 };
 
 struct JobResult {
-    std::vector<std::filesystem::path> images;           // one per frame rendered, in order
-    std::size_t skipped = 0;                              // frames --resume found done
-    std::filesystem::path image;                          // the last of them
+    std::vector<std::filesystem::path> images;  // one per frame rendered, in order
+    std::size_t skipped = 0;                    // frames --resume found done
+    std::filesystem::path image;                // the last of them
     std::string device;
     render::FrameTiming timing;
-    render::ErrorEstimate error;                          // the worst frame's (largest RMS)
-    std::int64_t worst_frame = 0;                         // which frame that was
-    std::uint64_t samples = 0;                            // taken by the kernels, summed over the frames
+    render::ErrorEstimate error;   // the worst frame's (largest RMS)
+    std::int64_t worst_frame = 0;  // which frame that was
+    std::uint64_t samples = 0;     // taken by the kernels, summed over the frames
     std::string scene_hash;
 };
 
@@ -43,9 +43,9 @@ struct JobResult {
 struct PreparedJob {
     scene::Scene scene;
     volume::Volume volume;
-    OutputTarget output;                  // where the frames go: --output, else output.path
-    std::vector<std::int64_t> frames;     // selected by --frames and --shard, in order
-    std::vector<std::int64_t> todo;       // those still to render (--resume skips the rest)
+    OutputTarget output;               // where the frames go: --output, else output.path
+    std::vector<std::int64_t> frames;  // selected by --frames and --shard, in order
+    std::vector<std::int64_t> todo;    // those still to render (--resume skips the rest)
     std::string scene_hash;
 };
 

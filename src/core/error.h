@@ -79,8 +79,7 @@ public:
 // SIGINT or SIGTERM stopped a sequence between frames: every frame written so far is complete.
 class Interrupted : public Error {
 public:
-    explicit Interrupted(int signal)
-        : Error("stopped by signal " + std::to_string(signal)), signal(signal) {}
+    explicit Interrupted(int signal) : Error("stopped by signal " + std::to_string(signal)), signal(signal) {}
     int signal;
 };
 

@@ -12,8 +12,8 @@ namespace volcast {
 struct Frame {
     std::uint32_t width = 0;
     std::uint32_t height = 0;
-    std::vector<glm::vec4> rgba;                         // width * height, row-major, premultiplied
-    std::map<std::string, std::vector<float>> aovs;      // extra float planes (e.g. "Z", "T")
+    std::vector<glm::vec4> rgba;                     // width * height, row-major, premultiplied
+    std::map<std::string, std::vector<float>> aovs;  // extra float planes (e.g. "Z", "T")
 
     const glm::vec4& at(std::uint32_t x, std::uint32_t y) const { return rgba[std::size_t(y) * width + x]; }
 };

@@ -45,7 +45,7 @@ std::size_t spec_length(std::string_view text, std::size_t at, bool& complete) {
     skip("hlLqjzt");
     complete = i < text.size();
     if (complete) {
-        ++i;   // the conversion character, with its UTF-8 continuation bytes so the quote stays valid
+        ++i;  // the conversion character, with its UTF-8 continuation bytes so the quote stays valid
         while (i < text.size() && (static_cast<unsigned char>(text[i]) & 0xC0) == 0x80) ++i;
     }
     return i - at;
@@ -54,7 +54,7 @@ std::size_t spec_length(std::string_view text, std::size_t at, bool& complete) {
 // The decimal digits of |value|, valid for every int64 including the minimum.
 std::string magnitude_digits(std::int64_t value) {
     std::uint64_t magnitude = static_cast<std::uint64_t>(value);
-    if (value < 0) magnitude = ~magnitude + 1;   // two's complement negation, defined for INT64_MIN
+    if (value < 0) magnitude = ~magnitude + 1;  // two's complement negation, defined for INT64_MIN
     char buffer[std::numeric_limits<std::uint64_t>::digits10 + 1];
     const auto result = std::to_chars(buffer, buffer + sizeof buffer, magnitude);
     return std::string(buffer, result.ptr);
@@ -99,7 +99,7 @@ FramePattern FramePattern::parse(std::string_view path) {
     FramePattern pattern;
     pattern.text_ = std::string(path);
     std::string_view first_field;
-    std::string* literal = &pattern.prefix_;   // where unescaped text goes: before or after the field
+    std::string* literal = &pattern.prefix_;  // where unescaped text goes: before or after the field
 
     for (std::size_t i = 0; i < path.size(); ++i) {
         const char c = path[i];
@@ -118,8 +118,7 @@ FramePattern FramePattern::parse(std::string_view path) {
         const std::size_t length = spec_length(path, i, complete);
         const std::string_view field = path.substr(i, length);
         if (!complete) {
-            fail("the field " + quoted(field) + " is cut off by the end of the path (" +
-                 std::string(kFieldHint) + ")");
+            fail("the field " + quoted(field) + " is cut off by the end of the path (" + std::string(kFieldHint) + ")");
         }
 
         int width = 0;
@@ -128,8 +127,7 @@ FramePattern FramePattern::parse(std::string_view path) {
             width = 0;
         } else if (field.size() == 3 && field[1] >= '1' && field[1] <= '9' && field[2] == 'd') {
             width = field[1] - '0';
-        } else if (field.size() == 4 && field[1] == '0' && field[2] >= '1' && field[2] <= '9' &&
-                   field[3] == 'd') {
+        } else if (field.size() == 4 && field[1] == '0' && field[2] >= '1' && field[2] <= '9' && field[3] == 'd') {
             width = field[2] - '0';
             zero_padded = true;
         } else {
@@ -173,13 +171,11 @@ std::string FramePattern::name(std::int64_t frame) const {
 FrameRange parse_frame_range(std::string_view text) {
     constexpr auto option = UsageError::Subject::frame_range;
     const auto expected = [&]() {
-        option_error(option, text,
-                     "expected a frame A or a range A-B (frame numbers are whole numbers from 0)");
+        option_error(option, text, "expected a frame A or a range A-B (frame numbers are whole numbers from 0)");
     };
     const std::size_t dash = text.find('-');
     const std::string_view first_text = text.substr(0, dash);
-    const std::string_view last_text =
-        dash == std::string_view::npos ? first_text : text.substr(dash + 1);
+    const std::string_view last_text = dash == std::string_view::npos ? first_text : text.substr(dash + 1);
 
     FrameRange range;
     bool too_large = false;
@@ -201,8 +197,8 @@ FrameShard parse_frame_shard(std::string_view text) {
     }
     FrameShard shard;
     bool too_large = false;
-    for (auto [part, value] : {std::pair{text.substr(0, slash), &shard.index},
-                               std::pair{text.substr(slash + 1), &shard.count}}) {
+    for (auto [part, value] :
+         {std::pair{text.substr(0, slash), &shard.index}, std::pair{text.substr(slash + 1), &shard.count}}) {
         const std::optional<std::int64_t> number = parse_number(part, too_large);
         if (too_large) option_error(option, text, std::string(part) + " is too large");
         if (!number) {
@@ -213,8 +209,7 @@ FrameShard parse_frame_shard(std::string_view text) {
     if (shard.count < 1) option_error(option, text, "the shard count must be at least 1");
     if (shard.index >= shard.count) {
         option_error(option, text,
-                     "the shard index must be below the shard count (0 to " +
-                         std::to_string(shard.count - 1) + ")");
+                     "the shard index must be below the shard count (0 to " + std::to_string(shard.count - 1) + ")");
     }
     return shard;
 }
@@ -227,11 +222,10 @@ std::vector<std::int64_t> select_frames(std::int64_t frame_count, const FrameSel
     if (selection.range) {
         range = *selection.range;
         if (range.first < 0 || range.first > range.last || range.last >= frame_count) {
-            const std::string sequence =
-                frame_count == 0 ? "which has no frames"
-                                 : "which has " + std::to_string(frame_count) + " frame" +
-                                       (frame_count == 1 ? "" : "s") + " (" +
-                                       describe(FrameRange{0, frame_count - 1}) + ")";
+            const std::string sequence = frame_count == 0 ? "which has no frames"
+                                                          : "which has " + std::to_string(frame_count) + " frame" +
+                                                                (frame_count == 1 ? "" : "s") + " (" +
+                                                                describe(FrameRange{0, frame_count - 1}) + ")";
             throw UsageError(UsageError::Subject::frame_range, describe(range), "outside the sequence, " + sequence);
         }
     }
@@ -242,7 +236,8 @@ std::vector<std::int64_t> select_frames(std::int64_t frame_count, const FrameSel
     if (selection.shard) {
         const FrameShard& shard = *selection.shard;
         if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count) {
-            throw UsageError(UsageError::Subject::shard, std::to_string(shard.index) + "/" + std::to_string(shard.count),
+            throw UsageError(UsageError::Subject::shard,
+                             std::to_string(shard.index) + "/" + std::to_string(shard.count),
                              "not a shard (needs N >= 1 and 0 <= K < N)");
         }
         step = shard.count;
@@ -258,7 +253,7 @@ std::vector<std::int64_t> select_frames(std::int64_t frame_count, const FrameSel
     frames.reserve(static_cast<std::size_t>((range.last - first) / step + 1));
     for (std::int64_t frame = first;; frame += step) {
         frames.push_back(frame);
-        if (range.last - frame < step) break;   // checked before adding, so frame never overflows
+        if (range.last - frame < step) break;  // checked before adding, so frame never overflows
     }
     return frames;
 }
@@ -272,9 +267,8 @@ void check_unique_frame_names(const FramePattern& pattern, std::span<const std::
         if (inserted) continue;
         const std::string both = it->second == frame
                                      ? "frame " + std::to_string(frame) + " is selected twice"
-                                     : "frames " + std::to_string(it->second) + " and " +
-                                           std::to_string(frame) + " would both be written to " +
-                                           quoted(name);
+                                     : "frames " + std::to_string(it->second) + " and " + std::to_string(frame) +
+                                           " would both be written to " + quoted(name);
         if (!pattern.has_field()) {
             throw InputError("output path " + quoted(pattern.text()) + " has no frame field but " +
                              std::to_string(frames.size()) + " frames are selected: " + both +

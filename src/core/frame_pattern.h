@@ -17,7 +17,7 @@ namespace volcast {
 class FramePattern {
 public:
     static FramePattern parse(std::string_view path);
-    FramePattern() = default;   // the empty path, until assigned a parsed one
+    FramePattern() = default;  // the empty path, until assigned a parsed one
 
     bool has_field() const { return has_field_; }
 
@@ -31,11 +31,10 @@ public:
     std::string text() const { return text_; }
 
 private:
-
     std::string text_;
-    std::string prefix_;   // before the field, "%%" already unescaped; the whole name without a field
-    std::string suffix_;   // after the field, unescaped
-    int width_ = 0;        // 0 for plain %d
+    std::string prefix_;  // before the field, "%%" already unescaped; the whole name without a field
+    std::string suffix_;  // after the field, unescaped
+    int width_ = 0;       // 0 for plain %d
     bool zero_padded_ = false;
     bool has_field_ = false;
 };
@@ -54,8 +53,8 @@ struct FrameShard {
 };
 
 struct FrameSelection {
-    std::optional<FrameRange> range;   // none: the whole sequence
-    std::optional<FrameShard> shard;   // none: every selected frame
+    std::optional<FrameRange> range;  // none: the whole sequence
+    std::optional<FrameShard> shard;  // none: every selected frame
 };
 
 // The value of --frames: "A-B" (0 <= A <= B) or "A". Plain decimal digits only, no signs or spaces.

@@ -24,9 +24,9 @@ inline std::optional<ImageFormat> image_format_of(const std::filesystem::path& p
 inline constexpr const char* kImageExtensions = ".exr or .png";
 
 struct OutputTarget {
-    FramePattern pattern;                     // each frame's file name
-    ImageFormat format = ImageFormat::exr;    // from the pattern's extension
-    PixelType pixel_type = PixelType::half;   // EXR colour channels (AOVs are always float)
+    FramePattern pattern;                    // each frame's file name
+    ImageFormat format = ImageFormat::exr;   // from the pattern's extension
+    PixelType pixel_type = PixelType::half;  // EXR colour channels (AOVs are always float)
 };
 
 }  // namespace volcast

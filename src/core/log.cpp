@@ -11,8 +11,7 @@ std::mutex g_mutex;
 
 void emit(std::string_view prefix, std::string_view message) {
     std::lock_guard lock(g_mutex);
-    std::fprintf(stderr, "volcast: %.*s%.*s\n", int(prefix.size()), prefix.data(), int(message.size()),
-                 message.data());
+    std::fprintf(stderr, "volcast: %.*s%.*s\n", int(prefix.size()), prefix.data(), int(message.size()), message.data());
 }
 }  // namespace
 

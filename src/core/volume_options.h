@@ -18,7 +18,7 @@ struct VolumeOptions {
     std::optional<std::array<std::int64_t, 3>> dims;
     std::optional<VoxelType> type;
     std::optional<Endian> endian;
-    std::optional<std::uint64_t> offset;   // bytes to skip before the voxels
+    std::optional<std::uint64_t> offset;  // bytes to skip before the voxels
     std::optional<glm::dvec3> spacing;
 
     // The scene keys of the options given, in the scene format's order.

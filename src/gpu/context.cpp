@@ -13,15 +13,24 @@ constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
 
 const char* result_name(VkResult r) {
     switch (r) {
-        case VK_ERROR_OUT_OF_HOST_MEMORY: return "VK_ERROR_OUT_OF_HOST_MEMORY";
-        case VK_ERROR_OUT_OF_DEVICE_MEMORY: return "VK_ERROR_OUT_OF_DEVICE_MEMORY";
-        case VK_ERROR_INITIALIZATION_FAILED: return "VK_ERROR_INITIALIZATION_FAILED";
-        case VK_ERROR_DEVICE_LOST: return "VK_ERROR_DEVICE_LOST";
-        case VK_ERROR_LAYER_NOT_PRESENT: return "VK_ERROR_LAYER_NOT_PRESENT";
-        case VK_ERROR_EXTENSION_NOT_PRESENT: return "VK_ERROR_EXTENSION_NOT_PRESENT";
-        case VK_ERROR_INCOMPATIBLE_DRIVER: return "VK_ERROR_INCOMPATIBLE_DRIVER";
-        case VK_ERROR_FEATURE_NOT_PRESENT: return "VK_ERROR_FEATURE_NOT_PRESENT";
-        default: return "VkResult error";
+        case VK_ERROR_OUT_OF_HOST_MEMORY:
+            return "VK_ERROR_OUT_OF_HOST_MEMORY";
+        case VK_ERROR_OUT_OF_DEVICE_MEMORY:
+            return "VK_ERROR_OUT_OF_DEVICE_MEMORY";
+        case VK_ERROR_INITIALIZATION_FAILED:
+            return "VK_ERROR_INITIALIZATION_FAILED";
+        case VK_ERROR_DEVICE_LOST:
+            return "VK_ERROR_DEVICE_LOST";
+        case VK_ERROR_LAYER_NOT_PRESENT:
+            return "VK_ERROR_LAYER_NOT_PRESENT";
+        case VK_ERROR_EXTENSION_NOT_PRESENT:
+            return "VK_ERROR_EXTENSION_NOT_PRESENT";
+        case VK_ERROR_INCOMPATIBLE_DRIVER:
+            return "VK_ERROR_INCOMPATIBLE_DRIVER";
+        case VK_ERROR_FEATURE_NOT_PRESENT:
+            return "VK_ERROR_FEATURE_NOT_PRESENT";
+        default:
+            return "VkResult error";
     }
 }
 
@@ -54,8 +63,9 @@ VkInstance create_instance(bool validation) {
     std::vector<const char*> layers, extensions;
     if (validation) {
         if (!layer_available(kValidationLayer))
-            throw RuntimeError("Vulkan validation was requested but VK_LAYER_KHRONOS_validation is not installed "
-                               "(install the Debian package vulkan-validationlayers)");
+            throw RuntimeError(
+                "Vulkan validation was requested but VK_LAYER_KHRONOS_validation is not installed "
+                "(install the Debian package vulkan-validationlayers)");
         layers.push_back(kValidationLayer);
         extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     }
@@ -65,7 +75,8 @@ VkInstance create_instance(bool validation) {
     VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
     features.enabledValidationFeatureCount = 1;
     features.pEnabledValidationFeatures = enables;
-    const bool sync_validation = validation && layer_extension_available(kValidationLayer, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
+    const bool sync_validation =
+        validation && layer_extension_available(kValidationLayer, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
     if (sync_validation) extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
     VkInstanceCreateInfo info{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
     info.pNext = sync_validation ? &features : nullptr;
@@ -85,11 +96,16 @@ VkInstance create_instance(bool validation) {
 
 DeviceKind kind_of(VkPhysicalDeviceType type) {
     switch (type) {
-        case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return DeviceKind::discrete_gpu;
-        case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return DeviceKind::integrated_gpu;
-        case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return DeviceKind::virtual_gpu;
-        case VK_PHYSICAL_DEVICE_TYPE_CPU: return DeviceKind::cpu;
-        default: return DeviceKind::other;
+        case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+            return DeviceKind::discrete_gpu;
+        case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+            return DeviceKind::integrated_gpu;
+        case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+            return DeviceKind::virtual_gpu;
+        case VK_PHYSICAL_DEVICE_TYPE_CPU:
+            return DeviceKind::cpu;
+        default:
+            return DeviceKind::other;
     }
 }
 
@@ -157,7 +173,8 @@ std::string no_device_message(const DeviceChoice& choice, const std::string& sel
     if (choice.verdicts.empty())
         return "no Vulkan device found; install a Vulkan driver (e.g. the Debian package mesa-vulkan-drivers "
                "for the CPU device lavapipe)";
-    std::string text = "no Vulkan device fits" + (selector.empty() ? std::string() : " the selector \"" + selector + "\"") + ":";
+    std::string text =
+        "no Vulkan device fits" + (selector.empty() ? std::string() : " the selector \"" + selector + "\"") + ":";
     for (const auto& v : choice.verdicts)
         text += "\n  [" + std::to_string(v.candidate.index) + "] " + v.candidate.name + ": " + v.reason;
     return text;
@@ -170,7 +187,8 @@ void check(VkResult result, const char* what) {
     const std::string text = std::string(what) + " failed: " + result_name(result);
     // Out of memory is the one failure a smaller request or another device may cure.
     if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY)
-        throw DeviceError(DeviceError::Kind::out_of_memory, text + " (the volume or image may be too large for this device)");
+        throw DeviceError(DeviceError::Kind::out_of_memory,
+                          text + " (the volume or image may be too large for this device)");
     throw RuntimeError(text);
 }
 
@@ -187,10 +205,10 @@ Context::Context(const ContextOptions& options) {
     try {
         if (options.validation) {
             VkDebugUtilsMessengerCreateInfoEXT info{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
-            info.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT |
-                                   VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
-            info.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
-                               VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT;
+            info.messageSeverity =
+                VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+            info.messageType =
+                VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT;
             info.pfnUserCallback = &Context::on_debug_message;
             info.pUserData = this;
             auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
@@ -201,8 +219,9 @@ Context::Context(const ContextOptions& options) {
 
         std::vector<VkPhysicalDevice> devices;
         const DeviceChoice choice = choose_device(candidates_of(instance_, devices), options.device_selector);
-        if (choice.chosen < 0) throw DeviceError(choice.verdicts.empty() ? DeviceError::Kind::no_driver : DeviceError::Kind::none_fits,
-                                                 no_device_message(choice, options.device_selector));
+        if (choice.chosen < 0)
+            throw DeviceError(choice.verdicts.empty() ? DeviceError::Kind::no_driver : DeviceError::Kind::none_fits,
+                              no_device_message(choice, options.device_selector));
         info_ = choice.verdicts[std::size_t(choice.chosen)].candidate;
         physical_ = devices[info_.index];
         VkPhysicalDeviceProperties props;
@@ -322,8 +341,7 @@ std::vector<std::string> Context::validation_messages() const {
 
 VKAPI_ATTR VkBool32 VKAPI_CALL Context::on_debug_message(VkDebugUtilsMessageSeverityFlagBitsEXT,
                                                          VkDebugUtilsMessageTypeFlagsEXT,
-                                                         const VkDebugUtilsMessengerCallbackDataEXT* data,
-                                                         void* user) {
+                                                         const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
     auto* self = static_cast<Context*>(user);
     const std::string text = data && data->pMessage ? data->pMessage : "(no message)";
     {

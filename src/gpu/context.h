@@ -14,8 +14,8 @@
 namespace volcast::gpu {
 
 struct ContextOptions {
-    std::string device_selector;   // see choose_device
-    bool validation = false;       // enable VK_LAYER_KHRONOS_validation and record every message
+    std::string device_selector;  // see choose_device
+    bool validation = false;      // enable VK_LAYER_KHRONOS_validation and record every message
 };
 
 // Enumerates devices and judges each one, without creating a logical device (for `volcast devices`).
@@ -47,7 +47,7 @@ public:
     std::vector<std::string> validation_messages() const;
 
 private:
-    void release();   // destroys what exists; safe on a partly built Context
+    void release();  // destroys what exists; safe on a partly built Context
     static VKAPI_ATTR VkBool32 VKAPI_CALL on_debug_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                            VkDebugUtilsMessageTypeFlagsEXT types,
                                                            const VkDebugUtilsMessengerCallbackDataEXT* data,
@@ -73,7 +73,7 @@ private:
 class CommandStream {
 public:
     explicit CommandStream(Context& context);
-    ~CommandStream();   // waits for what is in flight
+    ~CommandStream();  // waits for what is in flight
     CommandStream(const CommandStream&) = delete;
     CommandStream& operator=(const CommandStream&) = delete;
 

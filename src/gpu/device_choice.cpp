@@ -9,18 +9,22 @@ namespace {
 
 int rank(DeviceKind kind) {
     switch (kind) {
-        case DeviceKind::discrete_gpu: return 0;
-        case DeviceKind::integrated_gpu: return 1;
-        case DeviceKind::virtual_gpu: return 2;
-        case DeviceKind::other: return 3;
-        case DeviceKind::cpu: return 4;
+        case DeviceKind::discrete_gpu:
+            return 0;
+        case DeviceKind::integrated_gpu:
+            return 1;
+        case DeviceKind::virtual_gpu:
+            return 2;
+        case DeviceKind::other:
+            return 3;
+        case DeviceKind::cpu:
+            return 4;
     }
     return 5;
 }
 
 bool is_gpu(DeviceKind kind) {
-    return kind == DeviceKind::discrete_gpu || kind == DeviceKind::integrated_gpu ||
-           kind == DeviceKind::virtual_gpu;
+    return kind == DeviceKind::discrete_gpu || kind == DeviceKind::integrated_gpu || kind == DeviceKind::virtual_gpu;
 }
 
 std::string lower(std::string text) {
@@ -32,11 +36,16 @@ std::string lower(std::string text) {
 
 std::string to_string(DeviceKind kind) {
     switch (kind) {
-        case DeviceKind::discrete_gpu: return "discrete GPU";
-        case DeviceKind::integrated_gpu: return "integrated GPU";
-        case DeviceKind::virtual_gpu: return "virtual GPU";
-        case DeviceKind::cpu: return "CPU";
-        case DeviceKind::other: return "other";
+        case DeviceKind::discrete_gpu:
+            return "discrete GPU";
+        case DeviceKind::integrated_gpu:
+            return "integrated GPU";
+        case DeviceKind::virtual_gpu:
+            return "virtual GPU";
+        case DeviceKind::cpu:
+            return "CPU";
+        case DeviceKind::other:
+            return "other";
     }
     return "unknown";
 }
@@ -85,8 +94,9 @@ DeviceChoice choose_device(const std::vector<DeviceCandidate>& candidates, const
         DeviceVerdict& v = choice.verdicts[i];
         if (int(i) == choice.chosen) {
             v.chosen = true;
-            v.reason = selector.empty() ? "chosen: the best-ranked suitable device (" + to_string(v.candidate.kind) + ")"
-                                        : "chosen: matches --device " + selector;
+            v.reason = selector.empty()
+                           ? "chosen: the best-ranked suitable device (" + to_string(v.candidate.kind) + ")"
+                           : "chosen: matches --device " + selector;
         } else {
             const DeviceCandidate& best = candidates[std::size_t(choice.chosen)];
             v.reason = "not chosen: " + std::string(rank(v.candidate.kind) > rank(best.kind)

@@ -14,19 +14,19 @@ struct DeviceCandidate {
     std::uint32_t index = 0;
     std::string name;
     DeviceKind kind = DeviceKind::other;
-    std::string driver;               // e.g. "llvmpipe (Mesa 22.3.6 (LLVM 15.0.6))"
-    std::string unsuitable_reason;    // empty when the device can run volcast
+    std::string driver;             // e.g. "llvmpipe (Mesa 22.3.6 (LLVM 15.0.6))"
+    std::string unsuitable_reason;  // empty when the device can run volcast
 };
 
 struct DeviceVerdict {
     DeviceCandidate candidate;
     bool chosen = false;
-    std::string reason;               // why chosen, or why not
+    std::string reason;  // why chosen, or why not
 };
 
 struct DeviceChoice {
-    std::vector<DeviceVerdict> verdicts;   // one per candidate, in enumeration order
-    int chosen = -1;                       // index into verdicts, -1 when none fits
+    std::vector<DeviceVerdict> verdicts;  // one per candidate, in enumeration order
+    int chosen = -1;                      // index into verdicts, -1 when none fits
 };
 
 std::string to_string(DeviceKind kind);

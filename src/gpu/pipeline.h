@@ -15,13 +15,12 @@ namespace volcast::gpu {
 
 struct SpecializationConstant {
     std::uint32_t id;
-    std::uint32_t value;   // bools as 0/1, floats bit-cast
+    std::uint32_t value;  // bools as 0/1, floats bit-cast
 };
 
 class ComputePipeline {
 public:
-    ComputePipeline(Context& context, std::span<const std::uint32_t> spirv,
-                    std::span<const VkDescriptorType> bindings,
+    ComputePipeline(Context& context, std::span<const std::uint32_t> spirv, std::span<const VkDescriptorType> bindings,
                     std::span<const SpecializationConstant> constants, std::uint32_t set_count = 1);
     ~ComputePipeline();
     ComputePipeline(const ComputePipeline&) = delete;
@@ -40,7 +39,7 @@ private:
                std::uint32_t set_count);
     void write(std::uint32_t set, std::uint32_t binding, const VkDescriptorImageInfo* image,
                const VkDescriptorBufferInfo* buffer);
-    void release();   // destroys what exists; safe on a partly built pipeline
+    void release();  // destroys what exists; safe on a partly built pipeline
 
     VkDevice device_;
     std::vector<VkDescriptorType> bindings_;

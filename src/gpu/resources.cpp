@@ -9,11 +9,16 @@ namespace volcast::gpu {
 
 std::size_t texel_size(VkFormat format) {
     switch (format) {
-        case VK_FORMAT_R8_UNORM: return 1;
-        case VK_FORMAT_R16_UNORM: return 2;
-        case VK_FORMAT_R32_SFLOAT: return 4;
-        case VK_FORMAT_R32G32B32A32_SFLOAT: return 16;
-        default: throw RuntimeError("internal: texel size of an unexpected VkFormat");
+        case VK_FORMAT_R8_UNORM:
+            return 1;
+        case VK_FORMAT_R16_UNORM:
+            return 2;
+        case VK_FORMAT_R32_SFLOAT:
+            return 4;
+        case VK_FORMAT_R32G32B32A32_SFLOAT:
+            return 16;
+        default:
+            throw RuntimeError("internal: texel size of an unexpected VkFormat");
     }
 }
 
@@ -38,9 +43,10 @@ Buffer::Buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage, Me
     VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     alloc.allocationSize = req.size;
     try {
-        alloc.memoryTypeIndex = context.memory_type(
-            req.memoryTypeBits, host_visible ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
-                                             : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+        alloc.memoryTypeIndex =
+            context.memory_type(req.memoryTypeBits, host_visible ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
+                                                                       VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+                                                                 : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
         check(vkAllocateMemory(device_, &alloc, nullptr, &memory_), "vkAllocateMemory (buffer)");
         check(vkBindBufferMemory(device_, buffer_, memory_, 0), "vkBindBufferMemory");
         if (host_visible) {
@@ -202,8 +208,7 @@ void Image::release() {
 }
 
 void Image::upload(Context& context, std::span<const std::byte> texels, VkImageLayout final_layout) {
-    const VkDeviceSize expected =
-        VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
+    const VkDeviceSize expected = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
     if (texels.size() != expected) throw RuntimeError("internal: image upload size mismatch");
     Buffer staging(context, expected, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
     std::memcpy(staging.mapped(), texels.data(), texels.size());
@@ -217,8 +222,8 @@ void Image::upload(Context& context, std::span<const std::byte> texels, VkImageL
         to_dst.srcQueueFamilyIndex = to_dst.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
         to_dst.image = image_;
         to_dst.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr,
-                             0, nullptr, 1, &to_dst);
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
+                             nullptr, 1, &to_dst);
         VkBufferImageCopy region{};
         region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
         region.imageExtent = {desc_.width, desc_.height, desc_.depth};
@@ -228,8 +233,8 @@ void Image::upload(Context& context, std::span<const std::byte> texels, VkImageL
         to_final.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
         to_final.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
         to_final.newLayout = final_layout;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
-                             nullptr, 0, nullptr, 1, &to_final);
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
+                             0, nullptr, 1, &to_final);
     });
 }
 

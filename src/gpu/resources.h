@@ -12,8 +12,8 @@
 namespace volcast::gpu {
 
 enum class MemoryLocation : std::uint8_t {
-    host_visible,   // mapped and coherent: staging, readbacks, parameters rewritten every frame
-    device_local,   // read by kernels many times per frame: filled once through upload()
+    host_visible,  // mapped and coherent: staging, readbacks, parameters rewritten every frame
+    device_local,  // read by kernels many times per frame: filled once through upload()
 };
 
 class Buffer {
@@ -27,7 +27,7 @@ public:
 
     VkBuffer handle() const { return buffer_; }
     VkDeviceSize size() const { return size_; }
-    std::byte* mapped() const { return mapped_; }   // null for device-local memory
+    std::byte* mapped() const { return mapped_; }  // null for device-local memory
 
     // Copies `bytes` to the start of the buffer (through a staging buffer when it is not mapped).
     void upload(Context& context, std::span<const std::byte> bytes);

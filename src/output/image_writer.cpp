@@ -7,9 +7,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <cmath>
 #include <limits>
 #include <system_error>
 #include <vector>
@@ -29,15 +29,15 @@ std::filesystem::path temporary_sibling(const std::filesystem::path& path) {
     static std::atomic<unsigned> counter{0};
     std::string stem = path.stem().string();
     stem.resize(utf8_floor(stem, kMaxTemporaryStem));
-    const std::string name = "." + stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) +
-                             path.extension().string();
+    const std::string name =
+        "." + stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + path.extension().string();
     return path.parent_path() / name;
 }
 
 struct Pixels {
     OIIO::ImageSpec spec;
-    std::vector<float> floats;             // EXR
-    std::vector<unsigned char> bytes;      // PNG
+    std::vector<float> floats;         // EXR
+    std::vector<unsigned char> bytes;  // PNG
 };
 
 Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
@@ -94,14 +94,14 @@ std::string read_metadata(const std::filesystem::path& path, const std::string& 
     if (!std::filesystem::is_regular_file(path, ec)) return {};
     auto in = OIIO::ImageInput::open(path.string());
     if (!in) {
-        (void)OIIO::geterror();   // a broken file is simply not trusted
+        (void)OIIO::geterror();  // a broken file is simply not trusted
         return {};
     }
     return in->spec().get_string_attribute("volcast:" + key);
 }
 
 unsigned char encode_srgb8(float linear) {
-    if (!(linear > 0.0f)) return 0;   // also NaN
+    if (!(linear > 0.0f)) return 0;  // also NaN
     if (linear >= 1.0f) return 255;
     const double v = linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(double(linear), 1.0 / 2.4) - 0.055;
     return static_cast<unsigned char>(std::lround(v * 255.0));
@@ -132,7 +132,9 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
     std::error_code ec;
     if (!path.parent_path().empty()) {
         std::filesystem::create_directories(path.parent_path(), ec);
-        if (ec) throw OutputError(path.string(), "cannot create folder " + path.parent_path().string() + ": " + ec.message());
+        if (ec)
+            throw OutputError(path.string(),
+                              "cannot create folder " + path.parent_path().string() + ": " + ec.message());
     }
 
     Pixels px = exr ? exr_pixels(frame, options) : png_pixels(frame);
@@ -149,7 +151,7 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
     if (!out->supports("ioproxy") || !out->set_ioproxy(&memory)) fail("this OpenImageIO cannot encode to memory");
     if (!out->open(path.string(), px.spec)) fail(out->geterror());
     const bool encoded_ok = exr ? out->write_image(OIIO::TypeDesc::FLOAT, px.floats.data())
-                                          : out->write_image(OIIO::TypeDesc::UINT8, px.bytes.data());
+                                : out->write_image(OIIO::TypeDesc::UINT8, px.bytes.data());
     if (!encoded_ok) fail(out->geterror());
     if (!out->close()) fail(out->geterror());
     out.reset();

@@ -14,8 +14,8 @@ namespace volcast::output {
 
 struct WriteOptions {
     ImageFormat format = ImageFormat::exr;
-    PixelType pixel_type = PixelType::half;        // EXR colour channels
-    std::map<std::string, std::string> metadata;   // recorded in the header as "volcast:<key>"
+    PixelType pixel_type = PixelType::half;       // EXR colour channels
+    std::map<std::string, std::string> metadata;  // recorded in the header as "volcast:<key>"
 };
 
 // Throws RuntimeError naming the file when it cannot be written; the target is untouched then.

@@ -19,7 +19,7 @@ glm::dvec4 evaluate_transfer_function(const scene::TransferFunction& tf, double 
                                         [](double v, const scene::ControlPoint& p) { return v < p.value; });
     const auto& hi = *upper;
     const auto& lo = *(upper - 1);
-    const double span = hi.value - lo.value;   // > 0: lo.value <= value < hi.value
+    const double span = hi.value - lo.value;  // > 0: lo.value <= value < hi.value
     const double w = (value - lo.value) / span;
     return glm::mix(as_vec(lo), as_vec(hi), w);
 }

@@ -22,8 +22,8 @@ double extinction(const scene::TransferFunction& tf, double alpha);
 // entries that is 8e-6 of the TF's range, far below what a float march resolves.
 struct TransferTable {
     std::vector<glm::vec4> entries;
-    double first_value = 0.0;         // data value at entry 0
-    double last_value = 0.0;          // data value at the last entry
+    double first_value = 0.0;  // data value at entry 0
+    double last_value = 0.0;   // data value at the last entry
     // Fractional entry index of a data value: x = value * coordinate_scale + coordinate_offset; the
     // nearest entry is round(x) clamped to [0, n-1].
     double coordinate_scale = 0.0;

@@ -2,8 +2,8 @@
 
 #include <cmath>
 #include <cstring>
-#include <span>
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "core/error.h"
@@ -40,23 +40,28 @@ std::vector<float> to_float(const volume::Volume& v, double subtract) {
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
     for (int axis = 0; axis < 3; ++axis)
         if (std::uint64_t(v.dims[axis]) > context.limits().maxImageDimension3D)
-            throw DeviceError(DeviceError::Kind::over_limit,
-                              v.origin + ": dimension " + std::to_string(v.dims[axis]) +
-                                  " exceeds this device's 3-D image limit of " +
-                                  std::to_string(context.limits().maxImageDimension3D));
+            throw DeviceError(DeviceError::Kind::over_limit, v.origin + ": dimension " + std::to_string(v.dims[axis]) +
+                                                                 " exceeds this device's 3-D image limit of " +
+                                                                 std::to_string(context.limits().maxImageDimension3D));
 
     std::vector<std::uint16_t> unorm;
     std::vector<float> floats;
     GpuVolume out;
-    double stored_scale = 1.0, stored_offset = 0.0;   // stored = stored_scale * texel + stored_offset
+    double stored_scale = 1.0, stored_offset = 0.0;  // stored = stored_scale * texel + stored_offset
     switch (v.type) {
-        case VoxelType::uint8: unorm = to_unorm16<std::uint8_t>(v, 0, 257); stored_scale = 255.0; break;
+        case VoxelType::uint8:
+            unorm = to_unorm16<std::uint8_t>(v, 0, 257);
+            stored_scale = 255.0;
+            break;
         case VoxelType::int8:
             unorm = to_unorm16<std::int8_t>(v, 128, 257);
             stored_scale = 255.0;
             stored_offset = -128.0;
             break;
-        case VoxelType::uint16: unorm = to_unorm16<std::uint16_t>(v, 0, 1); stored_scale = 65535.0; break;
+        case VoxelType::uint16:
+            unorm = to_unorm16<std::uint16_t>(v, 0, 1);
+            stored_scale = 65535.0;
+            break;
         case VoxelType::int16:
             unorm = to_unorm16<std::int16_t>(v, 32768, 1);
             stored_scale = 65535.0;
@@ -67,13 +72,21 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
         case VoxelType::int32:
         case VoxelType::float32:
         case VoxelType::float64: {
-            const double lo = (v.min_value - v.offset) / v.scale;   // minimum stored number
+            const double lo = (v.min_value - v.offset) / v.scale;  // minimum stored number
             stored_offset = std::isfinite(lo) ? lo : 0.0;
             switch (v.type) {
-                case VoxelType::uint32: floats = to_float<std::uint32_t>(v, stored_offset); break;
-                case VoxelType::int32: floats = to_float<std::int32_t>(v, stored_offset); break;
-                case VoxelType::float32: floats = to_float<float>(v, stored_offset); break;
-                default: floats = to_float<double>(v, stored_offset); break;
+                case VoxelType::uint32:
+                    floats = to_float<std::uint32_t>(v, stored_offset);
+                    break;
+                case VoxelType::int32:
+                    floats = to_float<std::int32_t>(v, stored_offset);
+                    break;
+                case VoxelType::float32:
+                    floats = to_float<float>(v, stored_offset);
+                    break;
+                default:
+                    floats = to_float<double>(v, stored_offset);
+                    break;
             }
             break;
         }

@@ -12,9 +12,9 @@ namespace volcast::render {
 
 struct GpuVolume {
     gpu::Image image;
-    double value_scale = 1.0;    // data value = value_scale * texel + value_offset
+    double value_scale = 1.0;  // data value = value_scale * texel + value_offset
     double value_offset = 0.0;
-    BrickRanges bricks;          // texel ranges per 8^3 brick, for empty-space skipping
+    BrickRanges bricks;  // texel ranges per 8^3 brick, for empty-space skipping
 };
 
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume);

@@ -39,7 +39,7 @@ struct KernelEntry {
     std::span<const std::uint32_t> spirv;
     Classification classification;
     Skipping skipping;
-    bool terminates_early;   // stops a ray once its transmittance is negligible
+    bool terminates_early;  // stops a ray once its transmittance is negligible
     // The probe's difference (frame at h minus probe at h/2) times this estimates the frame's error: 4/3 is
     // Richardson's factor for the second-order marches (midpoint rule); extrema refined between samples
     // and exact iso hits take the difference itself.

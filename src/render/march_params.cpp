@@ -13,17 +13,16 @@ CameraBasis camera_basis(const scene::Camera& c, std::uint32_t width, std::uint3
     b.right = glm::normalize(glm::cross(b.forward, c.up));
     b.true_up = glm::cross(b.right, b.forward);
     const double aspect = double(width) / double(height);
-    const double half = c.projection == scene::Projection::perspective
-                            ? std::tan(glm::radians(c.fov_y_degrees) * 0.5)
-                            : c.ortho_height * 0.5;
+    const double half = c.projection == scene::Projection::perspective ? std::tan(glm::radians(c.fov_y_degrees) * 0.5)
+                                                                       : c.ortho_height * 0.5;
     b.u_scale = aspect * half;
     b.v_scale = half;
     return b;
 }
 
 gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
-                                  glm::dvec3 extent, double step_world, double early_termination,
-                                  const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid) {
+                                    glm::dvec3 extent, double step_world, double early_termination,
+                                    const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid) {
     const CameraBasis b = camera_basis(camera, settings.width, settings.height);
     gpu_layout::MarchParams p{};
     p.eye = glm::vec4(glm::vec3(camera.eye), 0.0f);
@@ -34,13 +33,14 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
     p.box_max = glm::vec4(glm::vec3(extent * 0.5), 0.0f);
     p.inv_extent = glm::vec4(glm::vec3(1.0 / extent), 0.0f);
     const auto [to_table_scale, to_table_offset] = texel_to_entry(volume, table);
-    p.classify = glm::vec4(float(to_table_scale), float(to_table_offset), float(volume.value_scale),
-                           float(volume.value_offset));
+    p.classify =
+        glm::vec4(float(to_table_scale), float(to_table_offset), float(volume.value_scale), float(volume.value_offset));
     p.background = glm::vec4(settings.background);
     p.march = glm::vec4(float(step_world), float(early_termination), float(double(table.entries.size()) - 0.5),
                         float(1.0 / step_world));
     p.image = glm::uvec4(settings.width, settings.height, grid.stride, grid.offset);
-    if (settings.value_range) p.value_range = glm::vec4(float(settings.value_range->x), float(settings.value_range->y), 0, 0);
+    if (settings.value_range)
+        p.value_range = glm::vec4(float(settings.value_range->x), float(settings.value_range->y), 0, 0);
     p.aov = glm::vec4(float(settings.depth_opacity), 0.0f, 0.0f, 0.0f);
     p.bricks = glm::uvec4(volume.bricks.grid[0], volume.bricks.grid[1], volume.bricks.grid[2], 0u);
     const gpu::ImageDesc& dims = volume.image.desc();

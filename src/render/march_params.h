@@ -24,7 +24,7 @@ CameraBasis camera_basis(const scene::Camera& camera, std::uint32_t width, std::
 struct PixelGrid {
     std::uint32_t stride = 1;
     std::uint32_t offset = 0;
-    std::uint32_t width = 0;    // pixels of the grid in x and y
+    std::uint32_t width = 0;  // pixels of the grid in x and y
     std::uint32_t height = 0;
 };
 

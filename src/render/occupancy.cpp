@@ -22,8 +22,8 @@ std::pair<std::int64_t, std::int64_t> window(std::uint32_t brick, std::int64_t n
 
 // Min and max over each brick's window along the middle axis of a (outer, n, inner) array of ranges,
 // into an (outer, bricks_along(n), inner) one.
-void reduce_middle_axis(const std::vector<float>& lo, const std::vector<float>& hi, std::int64_t inner,
-                        std::int64_t n, std::int64_t outer, std::vector<float>& lo_out, std::vector<float>& hi_out) {
+void reduce_middle_axis(const std::vector<float>& lo, const std::vector<float>& hi, std::int64_t inner, std::int64_t n,
+                        std::int64_t outer, std::vector<float>& lo_out, std::vector<float>& hi_out) {
     const std::int64_t bricks = bricks_along(n);
     lo_out.assign(std::size_t(outer * bricks * inner), 0.0f);
     hi_out.assign(lo_out.size(), 0.0f);
@@ -65,8 +65,8 @@ BrickRanges ranges(std::span<const Texel> texels, const std::array<std::int64_t,
         }
     }
     std::vector<float> lo_y, hi_y;
-    reduce_middle_axis(lo_x, hi_x, gx, ny, nz, lo_y, hi_y);                  // (nz, gy, gx)
-    reduce_middle_axis(lo_y, hi_y, gx * gy, nz, 1, out.min, out.max);        // (gz, gy, gx)
+    reduce_middle_axis(lo_x, hi_x, gx, ny, nz, lo_y, hi_y);            // (nz, gy, gx)
+    reduce_middle_axis(lo_y, hi_y, gx * gy, nz, 1, out.min, out.max);  // (gz, gy, gx)
     return out;
 }
 
@@ -84,8 +84,8 @@ BrickRanges brick_ranges(std::span<const std::uint16_t> unorm, const std::array<
     return out;
 }
 
-std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
-                                           double to_table_scale, double to_table_offset) {
+std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table, double to_table_scale,
+                                           double to_table_offset) {
     const std::size_t n = table.entries.size();
     // visible_before[i]: entries before i that are not exactly transparent.
     std::vector<std::uint32_t> visible_before(n + 1, 0);

@@ -16,12 +16,12 @@
 
 namespace volcast::render {
 
-inline constexpr std::uint32_t kBrickSize = VC_BRICK_SIZE;   // the kernels' bricks (glsl/shared/layout.h)
+inline constexpr std::uint32_t kBrickSize = VC_BRICK_SIZE;  // the kernels' bricks (glsl/shared/layout.h)
 static_assert((1u << VC_BRICK_SHIFT) == VC_BRICK_SIZE);
 
 struct BrickRanges {
-    std::array<std::uint32_t, 3> grid{};   // bricks per axis: ceil(dims / kBrickSize)
-    std::vector<float> min, max;           // per brick, x fastest, in texel units (as the kernel filters)
+    std::array<std::uint32_t, 3> grid{};  // bricks per axis: ceil(dims / kBrickSize)
+    std::vector<float> min, max;          // per brick, x fastest, in texel units (as the kernel filters)
 };
 
 // From the texels as uploaded: floats (R32_SFLOAT) or 16-bit unorms (texel = u / 65535).
@@ -31,8 +31,8 @@ BrickRanges brick_ranges(std::span<const std::uint16_t> unorm, const std::array<
 // Per brick, 1 where a sample may classify as anything but exactly transparent, else 0. A texel t
 // reads table entry trunc(clamp(t * to_table_scale + to_table_offset, 0, n - 0.5)); the range a brick
 // can reach is widened by two entries for the float rounding of that map.
-std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
-                                           double to_table_scale, double to_table_offset);
+std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table, double to_table_scale,
+                                           double to_table_offset);
 
 // The ranges as the cell walks read them, (min, max) per brick, widened by 2^-16 of the larger end (and
 // the smallest normal float): a texel fetch that rounds unlike the host's division, and a cell's cubic

@@ -80,7 +80,8 @@ std::string describe(const KernelVariant& v, double occupied) {
 }
 
 void check_feasible(const volume::Volume& volume, const scene::Scene& scene) {
-    if (const auto why = find_infeasible(volume, scene.render)) throw SceneError(scene.source.string(), why->pointer, why->reason);
+    if (const auto why = find_infeasible(volume, scene.render))
+        throw SceneError(scene.source.string(), why->pointer, why->reason);
     if (!scene.animation) return;
     const std::int64_t frames = scene::frame_count(scene);
     for (std::int64_t f = 0; f < frames; ++f) {
@@ -109,13 +110,14 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     // The frame's and the probe's tables come first: whether skipping is worth compiling in depends on
     // what the frame's table leaves transparent.
-    TransferTable frame_table = per_step ? make_step_table(tf, kTableResolution, step_world_) : make_color_table(tf, kTableResolution);
+    TransferTable frame_table =
+        per_step ? make_step_table(tf, kTableResolution, step_world_) : make_color_table(tf, kTableResolution);
     TransferTable probe_table = per_step ? make_step_table(tf, kTableResolution, 0.5 * step_world_) : frame_table;
     if (kernel.skipping == Skipping::occupancy && options.empty_space_skipping)
         occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table));
-    variant_.skip_empty = kernel.skipping == Skipping::occupancy ? occupied_fraction_ < 1.0
-                                                                : kernel.skipping == Skipping::brick_ranges &&
-                                                                      options.empty_space_skipping;
+    variant_.skip_empty = kernel.skipping == Skipping::occupancy
+                              ? occupied_fraction_ < 1.0
+                              : kernel.skipping == Skipping::brick_ranges && options.empty_space_skipping;
     {
         // Read only by the cell walks that skip; the others get a placeholder.
         const std::vector<glm::vec2> ranges = variant_.skip_empty && kernel.skipping == Skipping::brick_ranges
@@ -176,8 +178,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                 to_general.srcQueueFamilyIndex = to_general.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
                 to_general.image = image->handle();
                 to_general.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-                vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0,
-                                     0, nullptr, 0, nullptr, 1, &to_general);
+                vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
+                                     nullptr, 0, nullptr, 1, &to_general);
             }
         }
         pipeline_->record_dispatch(cmd, 1, 1, slots_[0].frame.set);
@@ -198,7 +200,8 @@ void Renderer::write_iso_params(Slot& slot) {
         const scene::IsoSurface& surface = settings_.isosurfaces[i];
         const double texel = (surface.value - volume_.value_offset) / volume_.value_scale;
         iso_params.surface[i] = glm::vec4(float(texel), float(surface.opacity), float(surface.value), 0.0f);
-        const glm::dvec3 color = surface.color ? *surface.color : glm::dvec3(evaluate_transfer_function(tf_, surface.value));
+        const glm::dvec3 color =
+            surface.color ? *surface.color : glm::dvec3(evaluate_transfer_function(tf_, surface.value));
         iso_params.color[i] = glm::vec4(glm::vec3(color), 0.0f);
     }
     iso_params.phong = glm::vec4(float(settings_.phong.ka), float(settings_.phong.kd), float(settings_.phong.ks),
@@ -247,12 +250,14 @@ void Renderer::prepare(Slot& slot) {
 
 void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.set = set;
-    pass.table_buffer = gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table.entries)),
-                                          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    pass.table_buffer =
+        gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table.entries)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // Without skipping the kernel never reads the grid: one placeholder brick.
     const bool dvr_skipping = variant_.skip_empty && kernel_->skipping == Skipping::occupancy;
-    const std::vector<std::uint32_t> occupancy = dvr_skipping ? occupancy_for(pass.table) : std::vector<std::uint32_t>{1u};
-    pass.occupancy = gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    const std::vector<std::uint32_t> occupancy =
+        dvr_skipping ? occupancy_for(pass.table) : std::vector<std::uint32_t>{1u};
+    pass.occupancy =
+        gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
 
     gpu::ImageDesc out_desc;
     out_desc.type = VK_IMAGE_TYPE_2D;
@@ -320,7 +325,7 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
         VkImageMemoryBarrier barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
         barrier.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
         barrier.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        barrier.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;   // every texel is overwritten
+        barrier.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;  // every texel is overwritten
         barrier.newLayout = VK_IMAGE_LAYOUT_GENERAL;
         barrier.srcQueueFamilyIndex = barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
         barrier.image = image->handle();
@@ -386,7 +391,7 @@ void Renderer::submit(const FrameRequest& request) {
     prepare(slot);
     for (Pass* pass : {&slot.frame, &slot.probe}) {
         const gpu_layout::MarchParams p = make_params(camera, settings_, extent_, pass->step_world, early_termination_,
-                                                    volume_, pass->table, pass->grid);
+                                                      volume_, pass->table, pass->grid);
         std::memcpy(pass->params.mapped(), &p, sizeof p);
     }
     slot.probed = probe_error;

@@ -22,8 +22,8 @@
 #include "gpu/resources.h"
 #include "render/classification.h"
 #include "render/gpu_volume.h"
-#include "render/march_params.h"
 #include "render/kernel_catalogue.h"
+#include "render/march_params.h"
 #include "scene/scene.h"
 #include "shared/layout.h"
 #include "volume/volume.h"
@@ -31,7 +31,7 @@
 namespace volcast::render {
 
 struct FrameTiming {
-    double dispatch_ms = 0.0;   // GPU time of the frame's kernel (timestamps; total_ms where unsupported)
+    double dispatch_ms = 0.0;  // GPU time of the frame's kernel (timestamps; total_ms where unsupported)
     // What the frame added to the wall clock: from its submission, or from the frame before it being read
     // back when that came later (frames in flight overlap), to its own readback. Over a sequence they sum
     // to the time from the first submission to the last readback.
@@ -42,8 +42,8 @@ struct FrameTiming {
 struct ErrorEstimate {
     double rms = 0.0;
     double max = 0.0;
-    std::uint32_t pixels = 0;           // probe pixels it rests on
-    double early_termination = 0.0;     // bound on what early termination may add (not in rms/max)
+    std::uint32_t pixels = 0;        // probe pixels it rests on
+    double early_termination = 0.0;  // bound on what early termination may add (not in rms/max)
 };
 
 // "dvr, perspective, early termination on, empty-space skipping on (35.0% of the bricks empty ...)": what
@@ -63,7 +63,7 @@ struct RendererOptions {
 // What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the
 // scene value at fault and why. Needs no device.
 struct Infeasible {
-    std::string pointer;   // "/render/step"
+    std::string pointer;  // "/render/step"
     std::string reason;
 };
 std::optional<Infeasible> find_infeasible(const volume::Volume& volume, const scene::RenderSettings& settings);
@@ -83,12 +83,12 @@ struct FrameRequest {
 
 // A frame read back from the device, with what it was marched with.
 struct RenderedFrame {
-    std::int64_t number = 0;              // FrameRequest::frame
-    scene::RenderSettings settings;       // as rendered: the step and isovalues update() gave it
-    double early_termination = 0.0;       // the transmittance at which its rays stopped (0: never)
+    std::int64_t number = 0;         // FrameRequest::frame
+    scene::RenderSettings settings;  // as rendered: the step and isovalues update() gave it
+    double early_termination = 0.0;  // the transmittance at which its rays stopped (0: never)
     Frame frame;
     FrameTiming timing;
-    std::optional<ErrorEstimate> error;   // when it was asked for at submit()
+    std::optional<ErrorEstimate> error;  // when it was asked for at submit()
     double step_world = 0.0;
     // Samples the kernel took, after early termination and skipping: classified steps (dvr), fetched
     // step ends (average), cells whose corners were read (mip, minip, iso).
@@ -105,7 +105,7 @@ public:
     // Builds and warms the pipeline so the first frame pays no compilation.
     Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
              const scene::RenderSettings& settings, scene::Projection projection, RendererOptions options = {});
-    ~Renderer();   // waits for the frames in flight
+    ~Renderer();  // waits for the frames in flight
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
@@ -139,30 +139,30 @@ private:
         PixelGrid grid;
         TransferTable table;
         gpu::StagedBuffer table_buffer;
-        gpu::StagedBuffer occupancy;    // per brick of the volume, from this pass's table (dvr)
+        gpu::StagedBuffer occupancy;  // per brick of the volume, from this pass's table (dvr)
         gpu::Buffer params;
         gpu::Image output;
         gpu::Buffer readback;
-        gpu::Image aov;             // x = Z, y = T, z = value; 1x1 and never written without AOVs
+        gpu::Image aov;  // x = Z, y = T, z = value; 1x1 and never written without AOVs
         gpu::Buffer aov_readback;
-        gpu::Image normal;          // xyz = N (iso); 1x1 and never written without it
+        gpu::Image normal;  // xyz = N (iso); 1x1 and never written without it
         gpu::Buffer normal_readback;
-        gpu::Buffer counters;       // samples taken, two words (glsl/lib/counters.glsl)
-        std::uint32_t set = 0;   // descriptor set of the pipeline
+        gpu::Buffer counters;   // samples taken, two words (glsl/lib/counters.glsl)
+        std::uint32_t set = 0;  // descriptor set of the pipeline
     };
     // Everything one frame in flight owns, so the next frame never touches it before it is collected.
     struct Slot {
         Pass frame;
         Pass probe;
-        gpu::Buffer iso_params;             // IsoParams (iso), a placeholder otherwise
-        double step = 0.0;                  // the settings' step its tables were built for
-        std::vector<double> isovalues;      // the isovalues its IsoParams hold
-        bool probed = false;                // whether the probe ran with the frame
-        std::int64_t number = 0;            // the frame's number in its sequence
-        scene::RenderSettings settings;     // what it was submitted with
-        std::uint32_t first_query = 0;      // its two timestamps
+        gpu::Buffer iso_params;          // IsoParams (iso), a placeholder otherwise
+        double step = 0.0;               // the settings' step its tables were built for
+        std::vector<double> isovalues;   // the isovalues its IsoParams hold
+        bool probed = false;             // whether the probe ran with the frame
+        std::int64_t number = 0;         // the frame's number in its sequence
+        scene::RenderSettings settings;  // what it was submitted with
+        std::uint32_t first_query = 0;   // its two timestamps
         std::chrono::steady_clock::time_point submitted;
-        std::unique_ptr<gpu::CommandStream> commands;   // last: destroyed (waited for) first
+        std::unique_ptr<gpu::CommandStream> commands;  // last: destroyed (waited for) first
     };
     void init_pass(Pass& pass, std::uint32_t set);
     std::vector<std::uint32_t> occupancy_for(const TransferTable& table) const;
@@ -174,8 +174,8 @@ private:
     gpu::Context& context_;
     scene::RenderSettings settings_;
     scene::TransferFunction tf_;
-    volume::Volume geometry_;   // dims and spacing of the volume (no voxels), for feasibility checks
-    const KernelEntry* kernel_ = nullptr;   // the catalogue's entry for the mode
+    volume::Volume geometry_;              // dims and spacing of the volume (no voxels), for feasibility checks
+    const KernelEntry* kernel_ = nullptr;  // the catalogue's entry for the mode
     KernelVariant variant_;
     glm::dvec3 extent_;
     double step_world_ = 0.0;
@@ -183,13 +183,13 @@ private:
     double max_emission_ = 0.0;
     double occupied_fraction_ = 1.0;
     GpuVolume volume_;
-    gpu::Buffer brick_range_;   // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
+    gpu::Buffer brick_range_;  // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
-    std::array<Slot, kMaxFramesInFlight> slots_;   // after what their frames use: destroyed first
-    std::size_t frames_in_flight_ = kMaxFramesInFlight;   // slots in use
-    std::size_t next_slot_ = 0;                 // where the next submit() goes
-    std::size_t in_flight_ = 0;                 // submitted, not collected; the oldest is next_slot_ - in_flight_
+    std::array<Slot, kMaxFramesInFlight> slots_;         // after what their frames use: destroyed first
+    std::size_t frames_in_flight_ = kMaxFramesInFlight;  // slots in use
+    std::size_t next_slot_ = 0;                          // where the next submit() goes
+    std::size_t in_flight_ = 0;  // submitted, not collected; the oldest is next_slot_ - in_flight_
     std::optional<std::chrono::steady_clock::time_point> last_collected_;
 };
 

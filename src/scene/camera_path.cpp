@@ -48,8 +48,8 @@ glm::dvec3 centripetal(glm::dvec3 p0, glm::dvec3 p1, glm::dvec3 p2, glm::dvec3 p
 }
 
 struct Segment {
-    std::size_t k = 0;   // keyframes k and k + 1
-    double u = 0.0;      // position between them
+    std::size_t k = 0;  // keyframes k and k + 1
+    double u = 0.0;     // position between them
 };
 
 Segment segment_of(const std::vector<Keyframe>& keys, std::int64_t frame) {
@@ -82,7 +82,8 @@ Camera interpolate(const Animation& a, std::int64_t frame) {
         };
         const auto k = std::ptrdiff_t(s.k);
         out.eye = centripetal(point(k - 1, &Camera::eye), c1.eye, c2.eye, point(k + 2, &Camera::eye), s.u);
-        out.target = centripetal(point(k - 1, &Camera::target), c1.target, c2.target, point(k + 2, &Camera::target), s.u);
+        out.target =
+            centripetal(point(k - 1, &Camera::target), c1.target, c2.target, point(k + 2, &Camera::target), s.u);
     }
     // Orientation: shortest-path slerp (glm negates one quaternion when their dot is negative, so q and
     // -q give the same rotation, and near-equal ones fall back to a normalized lerp: never NaN). Only
@@ -133,7 +134,8 @@ void check_camera_path(const Scene& scene) {
     for (std::int64_t f = 0; f < frame_count(scene); ++f) {
         const Camera c = camera_at(scene, f);
         const glm::dvec3 view = c.target - c.eye;
-        if (!(glm::length(view) > 0.0) || !(glm::length(glm::cross(glm::normalize(view), glm::normalize(c.up))) >= 1e-6))
+        if (!(glm::length(view) > 0.0) ||
+            !(glm::length(glm::cross(glm::normalize(view), glm::normalize(c.up))) >= 1e-6))
             throw SceneError(scene.source.string(), "/animation",
                              "at frame " + std::to_string(f) +
                                  " the camera's up is parallel to its view direction (or the eye meets the target)");

@@ -127,7 +127,7 @@ public:
 
 private:
     std::string_view text_;
-    SourceLocation at_;   // of the last offset located
+    SourceLocation at_;  // of the last offset located
 };
 
 // Recursive descent over the text, depth-limited by kMaxJsonDepth. Records where every value and key
@@ -151,7 +151,7 @@ private:
     JsonDocument& document_;
     LineCounter lines_;
     std::size_t pos_ = 0;
-    std::vector<std::size_t> elements_;   // element places of the arrays being parsed, innermost last
+    std::vector<std::size_t> elements_;  // element places of the arrays being parsed, innermost last
 
     bool at_end() const { return pos_ >= text_.size(); }
     char peek() const { return text_[pos_]; }
@@ -176,13 +176,20 @@ private:
         document_.places_.push_back({lines_.locate(pos_)});
         char c = peek();
         switch (c) {
-            case '{': return parse_object(place, depth + 1);
-            case '[': return parse_array(place, depth + 1);
-            case '"': return json(parse_string());
-            case 't': return parse_literal("true", json(true));
-            case 'f': return parse_literal("false", json(false));
-            case 'n': return parse_literal("null", json(nullptr));
-            default: break;
+            case '{':
+                return parse_object(place, depth + 1);
+            case '[':
+                return parse_array(place, depth + 1);
+            case '"':
+                return json(parse_string());
+            case 't':
+                return parse_literal("true", json(true));
+            case 'f':
+                return parse_literal("false", json(false));
+            case 'n':
+                return parse_literal("null", json(nullptr));
+            default:
+                break;
         }
         if (c == '-' || is_digit(c)) return parse_number();
         if (text_.substr(pos_, 3) == "NaN") fail(pos_, "NaN is not valid JSON");
@@ -354,14 +361,30 @@ private:
             char e = peek();
             ++pos_;
             switch (e) {
-                case '"': out += '"'; break;
-                case '\\': out += '\\'; break;
-                case '/': out += '/'; break;
-                case 'b': out += '\b'; break;
-                case 'f': out += '\f'; break;
-                case 'n': out += '\n'; break;
-                case 'r': out += '\r'; break;
-                case 't': out += '\t'; break;
+                case '"':
+                    out += '"';
+                    break;
+                case '\\':
+                    out += '\\';
+                    break;
+                case '/':
+                    out += '/';
+                    break;
+                case 'b':
+                    out += '\b';
+                    break;
+                case 'f':
+                    out += '\f';
+                    break;
+                case 'n':
+                    out += '\n';
+                    break;
+                case 'r':
+                    out += '\r';
+                    break;
+                case 't':
+                    out += '\t';
+                    break;
                 case 'u': {
                     std::uint32_t unit = parse_hex4();
                     if (unit >= 0xDC00 && unit <= 0xDFFF) fail(escape_start, "lone low surrogate in \\u escape");
@@ -378,7 +401,8 @@ private:
                     append_utf8(out, unit);
                     break;
                 }
-                default: fail(escape_start, "invalid escape \\" + std::string(1, e) + " in a string");
+                default:
+                    fail(escape_start, "invalid escape \\" + std::string(1, e) + " in a string");
             }
         }
     }
@@ -542,9 +566,9 @@ void JsonDocument::set(std::string_view pointer, nlohmann::json value, std::stri
     auto tokens = split_pointer(pointer);
     if (!tokens) throw InputError(label + ": \"" + std::string(pointer) + "\" is not a valid JSON pointer");
     json* node = &root_;
-    std::string resolved;   // the pointer with "-" replaced by the index it appends at
+    std::string resolved;  // the pointer with "-" replaced by the index it appends at
     for (const std::string& token : *tokens) {
-        if (node->is_null()) *node = json::object();   // a missing enclosing object is created
+        if (node->is_null()) *node = json::object();  // a missing enclosing object is created
         if (node->is_object()) {
             resolved = pointer_append(resolved, token);
             node = &(*node)[token];

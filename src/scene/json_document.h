@@ -25,9 +25,9 @@ inline constexpr std::size_t kMaxJsonDepth = 256;
 inline constexpr std::size_t kMaxShownChars = 60;
 
 struct SourceLocation {
-    std::size_t line = 1;     // 1-based; "\r\n", "\n" and a lone "\r" each end a line
-    std::size_t column = 1;   // 1-based, counted in characters (UTF-8 code points; a tab is one)
-    std::size_t offset = 0;   // 0-based byte offset into the text
+    std::size_t line = 1;    // 1-based; "\r\n", "\n" and a lone "\r" each end a line
+    std::size_t column = 1;  // 1-based, counted in characters (UTF-8 code points; a tab is one)
+    std::size_t offset = 0;  // 0-based byte offset into the text
 };
 
 class JsonDocument {
@@ -70,15 +70,15 @@ private:
     // with nesting depth times key length.
     struct Place {
         SourceLocation value;
-        std::size_t first_element = 0;   // an array's elements: element_places_[first_element, + count)
+        std::size_t first_element = 0;  // an array's elements: element_places_[first_element, + count)
         std::size_t element_count = 0;
     };
     struct Member {
-        std::size_t place;     // index into places_
-        SourceLocation key;    // where its key starts
+        std::size_t place;   // index into places_
+        SourceLocation key;  // where its key starts
     };
     struct MemberName {
-        std::size_t object;    // index into places_
+        std::size_t object;  // index into places_
         std::string key;
         bool operator==(const MemberName&) const = default;
     };
@@ -97,10 +97,10 @@ private:
 
     nlohmann::json root_;
     std::string origin_;
-    std::vector<Place> places_;                  // places_[0] is the root
-    std::vector<std::size_t> element_places_;    // indices into places_, per array in order
+    std::vector<Place> places_;                // places_[0] is the root
+    std::vector<std::size_t> element_places_;  // indices into places_, per array in order
     std::unordered_map<MemberName, Member, MemberNameHash> members_;
-    std::unordered_map<std::string, std::string> labels_;   // pointer -> set() label
+    std::unordered_map<std::string, std::string> labels_;  // pointer -> set() label
 
     friend class JsonParser;
 };

@@ -23,8 +23,8 @@
 #include <glm/geometric.hpp>
 
 #include "core/error.h"
-#include "core/suggest.h"
 #include "core/frame_pattern.h"
+#include "core/suggest.h"
 #include "scene/json_document.h"
 
 namespace volcast::scene {
@@ -63,16 +63,21 @@ std::string in_quotes(std::string_view text) { return "\"" + shorten(text) + "\"
 // What a value is, for "expected X, got Y".
 std::string describe(const json& value) {
     switch (value.type()) {
-        case json::value_t::object: return "an object";
-        case json::value_t::array: return "an array";
+        case json::value_t::object:
+            return "an object";
+        case json::value_t::array:
+            return "an array";
         case json::value_t::string: {
             // Long strings are cut: the message should point at the value, not repeat it.
             json shown = shorten(value.get_ref<const std::string&>());
             return "the string " + shown.dump(-1, ' ', false, json::error_handler_t::replace);
         }
-        case json::value_t::boolean: return value.get<bool>() ? "true" : "false";
-        case json::value_t::null: return "null";
-        default: return "the number " + value.dump();
+        case json::value_t::boolean:
+            return value.get<bool>() ? "true" : "false";
+        case json::value_t::null:
+            return "null";
+        default:
+            return "the number " + value.dump();
     }
 }
 
@@ -166,7 +171,8 @@ public:
 
     // An array of exactly `count` elements.
     std::size_t array(std::size_t count, const char* of) const {
-        if (!value_->is_array()) fail("expected an array of " + std::to_string(count) + " " + of + ", got " + describe(*value_));
+        if (!value_->is_array())
+            fail("expected an array of " + std::to_string(count) + " " + of + ", got " + describe(*value_));
         if (value_->size() != count) {
             fail("expected an array of " + std::to_string(count) + " " + of + ", got " +
                  std::to_string(value_->size()) + " element" + (value_->size() == 1 ? "" : "s"));
@@ -220,9 +226,9 @@ public:
         if (first_unknown) {
             std::string key = unescaped(first_unknown->pointer());
             auto hint = closest(key, allowed_);
-            first_unknown->fail_at_key("unknown key " + in_quotes(key) +
-                                       (hint ? " (did you mean " + in_quotes(*hint) + "?)"
-                                             : "; known keys here: " + list_of(allowed_)));
+            first_unknown->fail_at_key(
+                "unknown key " + in_quotes(key) +
+                (hint ? " (did you mean " + in_quotes(*hint) + "?)" : "; known keys here: " + list_of(allowed_)));
         }
     }
 
@@ -309,18 +315,21 @@ constexpr std::array<Named<Aov>, 4> kAovs{
 constexpr std::array<Named<Mode>, 5> kModes{
     {{"dvr", Mode::dvr}, {"mip", Mode::mip}, {"minip", Mode::minip}, {"average", Mode::average}, {"iso", Mode::iso}}};
 constexpr std::array<Named<Shading>, 2> kShadings{{{"none", Shading::none}, {"phong", Shading::phong}}};
-constexpr std::size_t kMaxIsosurfaces = 8;   // VC_MAX_ISOSURFACES in glsl/shared/layout.h
+constexpr std::size_t kMaxIsosurfaces = 8;  // VC_MAX_ISOSURFACES in glsl/shared/layout.h
 
-constexpr std::array<Named<VoxelType>, 8> kVoxelTypes{{
-    {to_string(VoxelType::uint8), VoxelType::uint8}, {to_string(VoxelType::int8), VoxelType::int8},
-    {to_string(VoxelType::uint16), VoxelType::uint16}, {to_string(VoxelType::int16), VoxelType::int16},
-    {to_string(VoxelType::uint32), VoxelType::uint32}, {to_string(VoxelType::int32), VoxelType::int32},
-    {to_string(VoxelType::float32), VoxelType::float32}, {to_string(VoxelType::float64), VoxelType::float64}}};
+constexpr std::array<Named<VoxelType>, 8> kVoxelTypes{{{to_string(VoxelType::uint8), VoxelType::uint8},
+                                                       {to_string(VoxelType::int8), VoxelType::int8},
+                                                       {to_string(VoxelType::uint16), VoxelType::uint16},
+                                                       {to_string(VoxelType::int16), VoxelType::int16},
+                                                       {to_string(VoxelType::uint32), VoxelType::uint32},
+                                                       {to_string(VoxelType::int32), VoxelType::int32},
+                                                       {to_string(VoxelType::float32), VoxelType::float32},
+                                                       {to_string(VoxelType::float64), VoxelType::float64}}};
 
 constexpr std::array<Named<Endian>, 2> kEndians{{{"little", Endian::little}, {"big", Endian::big}}};
 
-constexpr std::array<Named<Projection>, 2> kProjections{{
-    {"perspective", Projection::perspective}, {"orthographic", Projection::orthographic}}};
+constexpr std::array<Named<Projection>, 2> kProjections{
+    {{"perspective", Projection::perspective}, {"orthographic", Projection::orthographic}}};
 
 constexpr std::array<Named<PixelType>, 2> kPixelTypes{{{"half", PixelType::half}, {"float", PixelType::float32}}};
 
@@ -425,7 +434,8 @@ ControlPoint read_control_point(const Node& node) {
     }
     Node alpha = node.element(4);
     point.alpha = alpha.number();
-    if (point.alpha < 0 || point.alpha > 1) alpha.fail("alpha must be in [0, 1] (got " + format_number(point.alpha) + ")");
+    if (point.alpha < 0 || point.alpha > 1)
+        alpha.fail("alpha must be in [0, 1] (got " + format_number(point.alpha) + ")");
     return point;
 }
 
@@ -456,7 +466,8 @@ Camera read_camera(ObjectReader camera) {
     out.target = target.vec3_within(kMaxCoordinate, "target component");
     std::optional<Node> up = camera.optional("up");
     if (up) out.up = up->vec3_within(kMaxCoordinate, "up component");
-    if (auto projection = camera.optional("projection")) out.projection = choice(*projection, kProjections, "projection");
+    if (auto projection = camera.optional("projection"))
+        out.projection = choice(*projection, kProjections, "projection");
 
     if (out.projection == Projection::perspective) {
         camera.reject("ortho_height", "it applies to orthographic cameras; perspective cameras take \"fov_y\"");
@@ -496,11 +507,14 @@ Camera read_camera(ObjectReader camera) {
 RenderSettings read_render(ObjectReader render) {
     RenderSettings out;
     if (auto mode = render.optional("mode")) out.mode = choice(*mode, kModes, "render mode");
-    if (auto width = render.optional("width")) out.width = static_cast<std::uint32_t>(width->integer_in(1, kMaxImageSize));
-    if (auto height = render.optional("height")) out.height = static_cast<std::uint32_t>(height->integer_in(1, kMaxImageSize));
+    if (auto width = render.optional("width"))
+        out.width = static_cast<std::uint32_t>(width->integer_in(1, kMaxImageSize));
+    if (auto height = render.optional("height"))
+        out.height = static_cast<std::uint32_t>(height->integer_in(1, kMaxImageSize));
     if (auto step = render.optional("step")) {
         out.step = step->positive();
-        if (out.step > kMaxStep) step->fail("step must be <= " + format_number(kMaxStep) + " (got " + format_number(out.step) + ")");
+        if (out.step > kMaxStep)
+            step->fail("step must be <= " + format_number(kMaxStep) + " (got " + format_number(out.step) + ")");
     }
     if (auto background = render.optional("background")) {
         background->array(4, "numbers [r, g, b, a]");
@@ -517,7 +531,8 @@ RenderSettings read_render(ObjectReader render) {
     }
     if (auto early = render.optional("early_termination")) {
         double value = early->number();
-        if (!(value >= 0 && value < 1)) early->fail("early_termination must be in [0, 1) (got " + format_number(value) + ")");
+        if (!(value >= 0 && value < 1))
+            early->fail("early_termination must be in [0, 1) (got " + format_number(value) + ")");
         if (out.mode == Mode::mip || out.mode == Mode::minip || out.mode == Mode::average)  // iso may stop early
             early->fail("early_termination does not apply to this mode: mip, minip and average read the whole chord");
         out.early_termination = value;
@@ -527,7 +542,8 @@ RenderSettings read_render(ObjectReader render) {
         range->array(2, "numbers [lo, hi]");
         const double lo = range->element(0).number_in(-kMaxDataValue, kMaxDataValue, "lo");
         const double hi = range->element(1).number_in(-kMaxDataValue, kMaxDataValue, "hi");
-        if (lo > hi) range->element(1).fail("hi must be >= lo (got " + format_number(hi) + " < " + format_number(lo) + ")");
+        if (lo > hi)
+            range->element(1).fail("hi must be >= lo (got " + format_number(hi) + " < " + format_number(lo) + ")");
         out.value_range = glm::dvec2(lo, hi);
     }
     if (auto aovs = render.optional("aovs")) {
@@ -539,10 +555,22 @@ RenderSettings read_render(ObjectReader render) {
             bool* flag = nullptr;
             const char* needs = "";
             switch (aov) {
-                case Aov::depth: flag = &out.aovs.depth; needs = dvr || iso ? "" : "mode dvr or iso"; break;
-                case Aov::transmittance: flag = &out.aovs.transmittance; needs = dvr ? "" : "mode dvr"; break;
-                case Aov::value: flag = &out.aovs.value; needs = dvr ? "mode mip, minip, average or iso" : ""; break;
-                case Aov::normal: flag = &out.aovs.normal; needs = iso ? "" : "mode iso"; break;
+                case Aov::depth:
+                    flag = &out.aovs.depth;
+                    needs = dvr || iso ? "" : "mode dvr or iso";
+                    break;
+                case Aov::transmittance:
+                    flag = &out.aovs.transmittance;
+                    needs = dvr ? "" : "mode dvr";
+                    break;
+                case Aov::value:
+                    flag = &out.aovs.value;
+                    needs = dvr ? "mode mip, minip, average or iso" : "";
+                    break;
+                case Aov::normal:
+                    flag = &out.aovs.normal;
+                    needs = iso ? "" : "mode iso";
+                    break;
             }
             if (*needs) name.fail("AOV " + in_quotes(name.value().get<std::string>()) + " needs " + needs);
             if (*flag) name.fail("AOV " + in_quotes(name.value().get<std::string>()) + " is listed twice");
@@ -551,8 +579,10 @@ RenderSettings read_render(ObjectReader render) {
     }
     if (auto depth_opacity = render.optional("depth_opacity")) {
         const double value = depth_opacity->number();
-        if (!(value > 0 && value <= 1)) depth_opacity->fail("depth_opacity must be in (0, 1] (got " + format_number(value) + ")");
-        if (!out.aovs.depth || out.mode != Mode::dvr) depth_opacity->fail("depth_opacity applies to the Z AOV of mode dvr");
+        if (!(value > 0 && value <= 1))
+            depth_opacity->fail("depth_opacity must be in (0, 1] (got " + format_number(value) + ")");
+        if (!out.aovs.depth || out.mode != Mode::dvr)
+            depth_opacity->fail("depth_opacity applies to the Z AOV of mode dvr");
         out.depth_opacity = value;
     }
     if (out.mode == Mode::iso) {
@@ -566,7 +596,8 @@ RenderSettings read_render(ObjectReader render) {
             if (auto color = surface.optional("color")) {
                 color->array(3, "numbers [r, g, b]");
                 glm::dvec3 rgb;
-                for (std::size_t c = 0; c < 3; ++c) rgb[int(c)] = color->element(c).number_in(0, kMaxRadiance, "channel");
+                for (std::size_t c = 0; c < 3; ++c)
+                    rgb[int(c)] = color->element(c).number_in(0, kMaxRadiance, "channel");
                 iso.color = rgb;
             }
             if (auto opacity = surface.optional("opacity")) iso.opacity = opacity->number_in(0, 1, "opacity");
@@ -626,19 +657,26 @@ OutputSpec read_output(ObjectReader output, const fs::path& base) {
 // (JsonDocument::set) takes the same path.
 Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     Node root_node(document, "", document.root());
-    if (!root_node.value().is_object()) root_node.fail("a scene must be a JSON object, got " + describe(root_node.value()));
+    if (!root_node.value().is_object())
+        root_node.fail("a scene must be a JSON object, got " + describe(root_node.value()));
     check_version(root_node);
     ObjectReader root(root_node, {"version", "volume", "transfer_function", "camera", "render", "output", "animation"});
     fs::path base = origin.parent_path();
 
     Scene scene;
     scene.source = origin;
-    if (root.optional("version")) scene.version = 1;   // check_version accepted it
-    scene.volume = read_volume(ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian", "offset"}), base);
-    scene.transfer_function = read_transfer_function(ObjectReader(root.required("transfer_function"), {"points", "opacity_unit"}));
-    scene.camera = read_camera(ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
+    if (root.optional("version")) scene.version = 1;  // check_version accepted it
+    scene.volume = read_volume(
+        ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian", "offset"}),
+        base);
+    scene.transfer_function =
+        read_transfer_function(ObjectReader(root.required("transfer_function"), {"points", "opacity_unit"}));
+    scene.camera = read_camera(
+        ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
     if (auto render = root.optional("render")) {
-        scene.render = read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range", "aovs", "depth_opacity", "isosurfaces", "shading", "phong"}));
+        scene.render = read_render(
+            ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range",
+                                   "aovs", "depth_opacity", "isosurfaces", "shading", "phong"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     if (auto animation = root.optional("animation")) {
@@ -657,7 +695,8 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
                 if (!out.keyframes.empty() && key.frame <= out.keyframes.back().frame)
                     frame.fail("keyframe frames must increase (" + std::to_string(key.frame) + " after " +
                                std::to_string(out.keyframes.back().frame) + ")");
-                key.camera = read_camera(ObjectReader(k.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
+                key.camera = read_camera(
+                    ObjectReader(k.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
                 if (key.camera.projection != scene.camera.projection)
                     k.required("camera").fail("a keyframe's camera must keep the scene camera's projection");
                 if (auto iso = k.optional("isovalue")) {
@@ -681,7 +720,8 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
                 value.axis = axis->vec3();
                 // Scaled by its largest component first: [1e200, 1e200, 1e200] must not square to
                 // infinity, nor [1e-200, 0, 0] to zero, on the way to unit length.
-                const double largest = std::max({std::abs(value.axis.x), std::abs(value.axis.y), std::abs(value.axis.z)});
+                const double largest =
+                    std::max({std::abs(value.axis.x), std::abs(value.axis.y), std::abs(value.axis.z)});
                 if (!(largest > 0.0)) axis->fail("axis must not be zero");
                 value.axis = glm::normalize(value.axis / largest);
             }
@@ -691,9 +731,9 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
         }
         reader.finish();
         if (out.frames > 1 && !scene.output.pattern.has_field())
-            Node(document, "/output/path", document.root().at("output").at("path")).fail(
-                "a sequence of " + std::to_string(out.frames) +
-                " frames needs a frame field in the output path, such as frame_%04d.exr");
+            Node(document, "/output/path", document.root().at("output").at("path"))
+                .fail("a sequence of " + std::to_string(out.frames) +
+                      " frames needs a frame field in the output path, such as frame_%04d.exr");
         scene.animation = out;
     }
     root.finish();
@@ -729,7 +769,8 @@ std::string json_string_literal(const std::string& text) {
 // parses as such; anything else is a plain string (--set output.path=a.png), which must still be UTF-8.
 json override_value(const std::string& text, const std::string& label) {
     const std::size_t first = text.find_first_not_of(" \t\r\n");
-    const bool json_syntax = first != std::string::npos && (text[first] == '{' || text[first] == '[' || text[first] == '"');
+    const bool json_syntax =
+        first != std::string::npos && (text[first] == '{' || text[first] == '[' || text[first] == '"');
     try {
         return JsonDocument::parse(text, label).root();
     } catch (const InputError&) {

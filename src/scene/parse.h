@@ -11,8 +11,8 @@ namespace volcast::scene {
 
 // A value replacing one in the scene before validation: `--set render.width=256`.
 struct Override {
-    std::string path;    // dotted (render.width, transfer_function.points.2) or a JSON pointer (/render/width)
-    std::string value;   // JSON text; anything that is not JSON is taken as a string
+    std::string path;   // dotted (render.width, transfer_function.points.2) or a JSON pointer (/render/width)
+    std::string value;  // JSON text; anything that is not JSON is taken as a string
 };
 
 // Parses "PATH=VALUE" as given to --set; throws InputError naming the text when there is no '='.

@@ -24,20 +24,20 @@ class JsonDocument;
 // Where the voxels come from: a file (its format is the volume room's to recognise) or a generator, with
 // the options the scene gave. Exactly one of `file` and `procedural` is set.
 struct VolumeSpec {
-    std::filesystem::path file;              // resolved against the scene file's folder
-    std::string procedural;                  // a generator's name ("blobs")
-    VolumeOptions options;                   // as written; the format or generator judges them
+    std::filesystem::path file;  // resolved against the scene file's folder
+    std::string procedural;      // a generator's name ("blobs")
+    VolumeOptions options;       // as written; the format or generator judges them
 };
 
 struct ControlPoint {
-    double value = 0;        // data units: values as stored, after NIfTI scaling
-    glm::dvec3 rgb{0.0};     // >= 0, may exceed 1
-    double alpha = 0;        // [0, 1]
+    double value = 0;     // data units: values as stored, after NIfTI scaling
+    glm::dvec3 rgb{0.0};  // >= 0, may exceed 1
+    double alpha = 0;     // [0, 1]
 };
 
 struct TransferFunction {
-    std::vector<ControlPoint> points;   // non-decreasing values; two equal values make a step
-    double opacity_unit = 1.0;          // world length over which alpha is reached: kappa = -ln(1-a)/unit
+    std::vector<ControlPoint> points;  // non-decreasing values; two equal values make a step
+    double opacity_unit = 1.0;         // world length over which alpha is reached: kappa = -ln(1-a)/unit
 };
 
 enum class Projection : std::uint8_t { perspective, orthographic };
@@ -52,8 +52,8 @@ struct Camera {
     glm::dvec3 target{0.0};
     glm::dvec3 up{0.0, 0.0, 1.0};
     Projection projection = Projection::perspective;
-    double fov_y_degrees = 36.0;    // perspective
-    double ortho_height = 1.0;      // orthographic, world units
+    double fov_y_degrees = 36.0;  // perspective
+    double ortho_height = 1.0;    // orthographic, world units
 };
 
 // dvr: emission-absorption; mip / minip: the maximum / minimum value along the chord; average: its mean;
@@ -63,35 +63,40 @@ enum class Mode : std::uint8_t { dvr, mip, minip, average, iso };
 // The scene format's own spelling of render.mode.
 constexpr const char* to_string(Mode mode) {
     switch (mode) {
-        case Mode::dvr: return "dvr";
-        case Mode::mip: return "mip";
-        case Mode::minip: return "minip";
-        case Mode::average: return "average";
-        case Mode::iso: return "iso";
+        case Mode::dvr:
+            return "dvr";
+        case Mode::mip:
+            return "mip";
+        case Mode::minip:
+            return "minip";
+        case Mode::average:
+            return "average";
+        case Mode::iso:
+            return "iso";
     }
     return "?";
 }
 
 struct IsoSurface {
-    double value = 0.0;                 // data units
-    std::optional<glm::dvec3> color;    // default: the TF's rgb at the isovalue
+    double value = 0.0;               // data units
+    std::optional<glm::dvec3> color;  // default: the TF's rgb at the isovalue
     double opacity = 1.0;
 };
 
 enum class Shading : std::uint8_t { none, phong };
 
-struct Phong {   // two-sided Blinn-Phong with a headlight: c = color (ka + kd |n.l|) + ks |n.h|^shininess
+struct Phong {  // two-sided Blinn-Phong with a headlight: c = color (ka + kd |n.l|) + ks |n.h|^shininess
     double ka = 0.2, kd = 0.7, ks = 0.3, shininess = 32.0;
 };
 
 // Extra float channels of the EXR (render.aovs); each is computed only when asked for.
-enum class Aov : std::uint8_t { depth, normal, value, transmittance };   // "Z", "N", "value", "T"
+enum class Aov : std::uint8_t { depth, normal, value, transmittance };  // "Z", "N", "value", "T"
 
 struct AovSet {
-    bool depth = false;           // Z: distance to where accumulated opacity reaches depth_opacity (dvr)
-    bool normal = false;          // N.X, N.Y, N.Z (iso)
-    bool value = false;           // the data value behind the pixel (mip, minip, average)
-    bool transmittance = false;   // T: what the volume leaves of the background (dvr)
+    bool depth = false;          // Z: distance to where accumulated opacity reaches depth_opacity (dvr)
+    bool normal = false;         // N.X, N.Y, N.Z (iso)
+    bool value = false;          // the data value behind the pixel (mip, minip, average)
+    bool transmittance = false;  // T: what the volume leaves of the background (dvr)
     bool any() const { return depth || normal || value || transmittance; }
 };
 
@@ -99,21 +104,21 @@ struct RenderSettings {
     Mode mode = Mode::dvr;
     std::uint32_t width = 512;
     std::uint32_t height = 512;
-    double step = 0.5;                           // in units of the smallest voxel spacing
-    glm::dvec4 background{0.0};                  // premultiplied RGBA, composited under the volume
-    std::optional<double> early_termination;     // transmittance below which a ray stops; 0 = off
-    std::optional<glm::dvec2> value_range;       // average only: values outside [lo, hi] do not count
+    double step = 0.5;                        // in units of the smallest voxel spacing
+    glm::dvec4 background{0.0};               // premultiplied RGBA, composited under the volume
+    std::optional<double> early_termination;  // transmittance below which a ray stops; 0 = off
+    std::optional<glm::dvec2> value_range;    // average only: values outside [lo, hi] do not count
     AovSet aovs;
-    std::vector<IsoSurface> isosurfaces;         // iso: 1 to 8, in any order
-    Shading shading = Shading::phong;            // iso
-    Phong phong;                                 // iso with phong shading
-    double depth_opacity = 0.5;                  // dvr with Z: the accumulated opacity that defines depth
+    std::vector<IsoSurface> isosurfaces;  // iso: 1 to 8, in any order
+    Shading shading = Shading::phong;     // iso
+    Phong phong;                          // iso with phong shading
+    double depth_opacity = 0.5;           // dvr with Z: the accumulated opacity that defines depth
 };
 
 // output.path resolved against the scene file's folder (its own % signs escaped as %%) and parsed once;
 // the format follows its extension, pixel_type applies to EXR only.
 struct OutputSpec : OutputTarget {
-    std::filesystem::path path;      // frame 0's file
+    std::filesystem::path path;  // frame 0's file
 };
 
 // A camera that orbits its target: frame f of n is turned by degrees * f / n about `axis` through the
@@ -126,9 +131,9 @@ struct Orbit {
 // A camera (and optionally numeric settings) pinned to a frame; frames between keyframes interpolate.
 struct Keyframe {
     std::int64_t frame = 0;
-    Camera camera;                       // a full camera, validated like the scene's
-    std::optional<double> isovalue;      // iso: the first isosurface's value
-    std::optional<double> step;          // render.step
+    Camera camera;                   // a full camera, validated like the scene's
+    std::optional<double> isovalue;  // iso: the first isosurface's value
+    std::optional<double> step;      // render.step
 };
 
 enum class Interpolation : std::uint8_t { smooth, linear };
@@ -136,20 +141,20 @@ enum class Interpolation : std::uint8_t { smooth, linear };
 struct Animation {
     std::int64_t frames = 1;
     std::optional<Orbit> orbit;
-    std::vector<Keyframe> keyframes;     // increasing frames; empty: the scene's camera throughout
+    std::vector<Keyframe> keyframes;  // increasing frames; empty: the scene's camera throughout
     Interpolation interpolation = Interpolation::smooth;
 };
 
 struct Scene {
     int version = 1;
-    std::filesystem::path source;    // the scene file ("<string>" when parsed from text)
+    std::filesystem::path source;  // the scene file ("<string>" when parsed from text)
     VolumeSpec volume;
     TransferFunction transfer_function;
     Camera camera;
     RenderSettings render;
     OutputSpec output;
-    std::optional<Animation> animation;   // absent: a single frame, number 0
-    std::string canonical_json;      // the parsed document, re-serialized: the basis of the scene hash
+    std::optional<Animation> animation;  // absent: a single frame, number 0
+    std::string canonical_json;          // the parsed document, re-serialized: the basis of the scene hash
     // The document it was read from, so that what later stages find wrong (an option the volume's format
     // refuses) can still be shown at its line and column; null for scenes built by hand.
     std::shared_ptr<const JsonDocument> document;

@@ -30,13 +30,13 @@ constexpr std::int32_t nifti2_header_bytes = 540;  // recognised only to say it 
 
 // Byte offsets of the fields we read (nifti1.h).
 constexpr std::size_t at_sizeof_hdr = 0;
-constexpr std::size_t at_dim = 40;         // short dim[8]
-constexpr std::size_t at_datatype = 70;    // short
-constexpr std::size_t at_pixdim = 76;      // float pixdim[8]
-constexpr std::size_t at_vox_offset = 108; // float
-constexpr std::size_t at_scl_slope = 112;  // float
-constexpr std::size_t at_scl_inter = 116;  // float
-constexpr std::size_t at_magic = 344;      // char magic[4]
+constexpr std::size_t at_dim = 40;          // short dim[8]
+constexpr std::size_t at_datatype = 70;     // short
+constexpr std::size_t at_pixdim = 76;       // float pixdim[8]
+constexpr std::size_t at_vox_offset = 108;  // float
+constexpr std::size_t at_scl_slope = 112;   // float
+constexpr std::size_t at_scl_inter = 116;   // float
+constexpr std::size_t at_magic = 344;       // char magic[4]
 
 constexpr Endian host_endian = std::endian::native == std::endian::little ? Endian::little : Endian::big;
 
@@ -63,32 +63,52 @@ struct Header {
 
 std::optional<VoxelType> voxel_type_from_nifti(std::int16_t code) {
     switch (code) {
-        case 2: return VoxelType::uint8;
-        case 4: return VoxelType::int16;
-        case 8: return VoxelType::int32;
-        case 16: return VoxelType::float32;
-        case 64: return VoxelType::float64;
-        case 256: return VoxelType::int8;
-        case 512: return VoxelType::uint16;
-        case 768: return VoxelType::uint32;
-        default: return std::nullopt;
+        case 2:
+            return VoxelType::uint8;
+        case 4:
+            return VoxelType::int16;
+        case 8:
+            return VoxelType::int32;
+        case 16:
+            return VoxelType::float32;
+        case 64:
+            return VoxelType::float64;
+        case 256:
+            return VoxelType::int8;
+        case 512:
+            return VoxelType::uint16;
+        case 768:
+            return VoxelType::uint32;
+        default:
+            return std::nullopt;
     }
 }
 
 // Names for the NIfTI datatypes we reject, so the message says what the file holds.
 const char* nifti_type_name(std::int16_t code) {
     switch (code) {
-        case 0: return "unknown";
-        case 1: return "binary";
-        case 32: return "complex64";
-        case 128: return "RGB24";
-        case 1024: return "int64";
-        case 1280: return "uint64";
-        case 1536: return "float128";
-        case 1792: return "complex128";
-        case 2048: return "complex256";
-        case 2304: return "RGBA32";
-        default: return "not a NIfTI-1 datatype";
+        case 0:
+            return "unknown";
+        case 1:
+            return "binary";
+        case 32:
+            return "complex64";
+        case 128:
+            return "RGB24";
+        case 1024:
+            return "int64";
+        case 1280:
+            return "uint64";
+        case 1536:
+            return "float128";
+        case 1792:
+            return "complex128";
+        case 2048:
+            return "complex256";
+        case 2304:
+            return "RGBA32";
+        default:
+            return "not a NIfTI-1 datatype";
     }
 }
 
@@ -117,8 +137,9 @@ public:
         errno = 0;
         file_.reset(gzopen(name_.c_str(), "rb"));
         if (!file_) {
-            throw VolumeError(name_, std::nullopt, std::string("cannot open: ") +
-                             (errno != 0 ? std::generic_category().message(errno) : "out of memory"));
+            throw VolumeError(
+                name_, std::nullopt,
+                std::string("cannot open: ") + (errno != 0 ? std::generic_category().message(errno) : "out of memory"));
         }
         gzbuffer(file_.get(), 1u << 18);  // fewer, larger reads for big volumes
     }
@@ -194,8 +215,9 @@ private:
         int code = Z_OK;
         const char* message = gzerror(file_.get(), &code);
         // zlib reports a fault per call, not per byte, so the offset is where the failed read began.
-        throw VolumeError(name_, std::nullopt, std::string("cannot read the data after byte ") + std::to_string(position_) + ": " +
-                         zlib_message(code, message));
+        throw VolumeError(name_, std::nullopt,
+                          std::string("cannot read the data after byte ") + std::to_string(position_) + ": " +
+                              zlib_message(code, message));
     }
 
     std::string zlib_message(int code, const char* message) const {
@@ -240,8 +262,9 @@ Header read_header(Reader& reader) {
     const std::uint64_t got = reader.read(header.bytes.data(), header_bytes);
     const std::string& name = reader.name();
     if (got < header_bytes) {
-        throw VolumeError(name, std::nullopt, std::string("file ") + reader.size_phrase(got) + ", too short for the " +
-                         std::to_string(header_bytes) + "-byte NIfTI-1 header" + reader.fault());
+        throw VolumeError(name, std::nullopt,
+                          std::string("file ") + reader.size_phrase(got) + ", too short for the " +
+                              std::to_string(header_bytes) + "-byte NIfTI-1 header" + reader.fault());
     }
     // sizeof_hdr is 348 in the writer's byte order: the one reliable byte-order mark in NIfTI-1.
     const Endian other = host_endian == Endian::little ? Endian::big : Endian::little;
@@ -256,21 +279,23 @@ Header read_header(Reader& reader) {
     } else if (as_host == nifti2_header_bytes || as_other == nifti2_header_bytes) {
         throw VolumeError(name, at_sizeof_hdr, "sizeof_hdr is 540, a NIfTI-2 header; volcast reads NIfTI-1");
     } else {
-        const std::string swapped =
-            as_other == as_host ? "" : " (byte-swapped " + std::to_string(as_other) + ")";
-        throw VolumeError(name, at_sizeof_hdr, std::string("sizeof_hdr is ") + std::to_string(as_host) + swapped +
-                         ", not 348: not a NIfTI-1 file");
+        const std::string swapped = as_other == as_host ? "" : " (byte-swapped " + std::to_string(as_other) + ")";
+        throw VolumeError(
+            name, at_sizeof_hdr,
+            std::string("sizeof_hdr is ") + std::to_string(as_host) + swapped + ", not 348: not a NIfTI-1 file");
     }
 
     const std::byte* magic = header.bytes.data() + at_magic;
     if (std::memcmp(magic, "n+1\0", 4) == 0) return header;
     if (std::memcmp(magic, "ni1\0", 4) == 0) {
-        throw VolumeError(name, at_magic, "magic is \"ni1\", a header whose voxels live in a separate "
-                         ".img file; volcast reads single-file NIfTI-1 (.nii or .nii.gz) only, so convert "
-                         "the .hdr/.img pair to one .nii first");
+        throw VolumeError(name, at_magic,
+                          "magic is \"ni1\", a header whose voxels live in a separate "
+                          ".img file; volcast reads single-file NIfTI-1 (.nii or .nii.gz) only, so convert "
+                          "the .hdr/.img pair to one .nii first");
     }
-    throw VolumeError(name, at_magic, std::string("magic is \"") + printable(magic, 4) +
-                     "\", not \"n+1\\x00\": not a single-file NIfTI-1 image");
+    throw VolumeError(
+        name, at_magic,
+        std::string("magic is \"") + printable(magic, 4) + "\", not \"n+1\\x00\": not a single-file NIfTI-1 image");
 }
 
 }  // namespace
@@ -283,8 +308,9 @@ Volume load_nifti(const std::filesystem::path& file) {
 
     const auto rank = header.get<std::int16_t>(at_dim);
     if (rank < 3 || rank > 7) {
-        throw VolumeError(name, at_dim, std::string("dim[0] is ") + std::to_string(rank) +
-                         "; volcast reads single 3-D volumes (dim[0] from 3 to 7, with dim[4..] all 1)");
+        throw VolumeError(name, at_dim,
+                          std::string("dim[0] is ") + std::to_string(rank) +
+                              "; volcast reads single 3-D volumes (dim[0] from 3 to 7, with dim[4..] all 1)");
     }
     std::array<std::int64_t, 3> dims{};
     for (int axis = 0; axis < 3; ++axis) dims[axis] = header.get<std::int16_t>(at_dim + 2 * (axis + 1));
@@ -292,19 +318,19 @@ Volume load_nifti(const std::filesystem::path& file) {
     for (int n = 4; n <= rank; ++n) {
         const auto extra = header.get<std::int16_t>(at_dim + 2 * n);
         if (extra != 1) {
-            throw VolumeError(name, at_dim + 2 * n, std::string("dim[") + std::to_string(n) + "] is " +
-                             std::to_string(extra) +
-                             "; volcast reads single 3-D volumes (every dim past dim[3] must be 1)");
+            throw VolumeError(name, at_dim + 2 * n,
+                              std::string("dim[") + std::to_string(n) + "] is " + std::to_string(extra) +
+                                  "; volcast reads single 3-D volumes (every dim past dim[3] must be 1)");
         }
     }
 
     const auto code = header.get<std::int16_t>(at_datatype);
     const std::optional<VoxelType> type = voxel_type_from_nifti(code);
     if (!type) {
-        throw VolumeError(name, at_datatype, std::string("datatype ") + std::to_string(code) + " (" +
-                         nifti_type_name(code) +
-                         ") is not supported; volcast reads uint8, int8, uint16, int16, uint32, int32, "
-                         "float32 and float64");
+        throw VolumeError(name, at_datatype,
+                          std::string("datatype ") + std::to_string(code) + " (" + nifti_type_name(code) +
+                              ") is not supported; volcast reads uint8, int8, uint16, int16, uint32, int32, "
+                              "float32 and float64");
     }
     // bitpix (byte 72) is redundant with datatype and known to be wrong in some writers; ignored.
     const std::size_t width = voxel_size(*type);
@@ -318,13 +344,13 @@ Volume load_nifti(const std::filesystem::path& file) {
         const float magnitude = std::fabs(p);  // a negative pixdim only flips the affine
         // Compared as floats, so a writer's 1e-9f (just under 1e-9 as a double) is still in range;
         // false for NaN, so the check rejects it too.
-        const bool in_range = magnitude >= static_cast<float>(min_spacing) &&
-                              magnitude <= static_cast<float>(max_spacing);
+        const bool in_range =
+            magnitude >= static_cast<float>(min_spacing) && magnitude <= static_cast<float>(max_spacing);
         if (!in_range) {
-            throw VolumeError(name, at, std::string("pixdim[") + std::to_string(axis + 1) + "] is " +
-                             number_string(p) + "; voxel spacing must be from " +
-                             number_string(min_spacing) + " to " + number_string(max_spacing) +
-                             " in magnitude (volcast renders in float32)");
+            throw VolumeError(name, at,
+                              std::string("pixdim[") + std::to_string(axis + 1) + "] is " + number_string(p) +
+                                  "; voxel spacing must be from " + number_string(min_spacing) + " to " +
+                                  number_string(max_spacing) + " in magnitude (volcast renders in float32)");
         }
         spacing[axis] = magnitude;
     }
@@ -332,9 +358,10 @@ Volume load_nifti(const std::filesystem::path& file) {
     const auto vox_offset = header.get<float>(at_vox_offset);
     if (!std::isfinite(vox_offset) || vox_offset < static_cast<float>(min_vox_offset) ||
         vox_offset != std::floor(vox_offset) || vox_offset > static_cast<float>(max_volume_bytes)) {
-        throw VolumeError(name, at_vox_offset, std::string("vox_offset is ") + std::to_string(vox_offset) +
-                         "; a single-file NIfTI-1 needs a whole number of bytes, at least " +
-                         std::to_string(min_vox_offset));
+        throw VolumeError(name, at_vox_offset,
+                          std::string("vox_offset is ") + std::to_string(vox_offset) +
+                              "; a single-file NIfTI-1 needs a whole number of bytes, at least " +
+                              std::to_string(min_vox_offset));
     }
     const auto data_start = static_cast<std::uint64_t>(vox_offset);
 
@@ -345,8 +372,9 @@ Volume load_nifti(const std::filesystem::path& file) {
     double offset = 0.0;
     if (std::isfinite(slope) && slope != 0.0f) {
         if (!std::isfinite(inter)) {
-            throw VolumeError(name, at_scl_inter, std::string("scl_inter is ") + std::to_string(inter) +
-                             " while scl_slope is " + std::to_string(slope) + "; it must be finite");
+            throw VolumeError(name, at_scl_inter,
+                              std::string("scl_inter is ") + std::to_string(inter) + " while scl_slope is " +
+                                  std::to_string(slope) + "; it must be finite");
         }
         scale = slope;
         offset = inter;
@@ -359,10 +387,9 @@ Volume load_nifti(const std::filesystem::path& file) {
     const auto wrong_size = [&](std::uint64_t have) {
         const std::string after =
             have > needed ? "; NIfTI-1 allows nothing after the voxels (extensions go before them)" : "";
-        return InputError(name + ": file " + reader.size_phrase(have) + ", but dims " +
-                          dims_string(dims) + " of " + std::string(to_string(*type)) + " at vox_offset " +
-                          std::to_string(data_start) + " need " + std::to_string(needed) + " bytes" +
-                          after + reader.fault());
+        return InputError(name + ": file " + reader.size_phrase(have) + ", but dims " + dims_string(dims) + " of " +
+                          std::string(to_string(*type)) + " at vox_offset " + std::to_string(data_start) + " need " +
+                          std::to_string(needed) + " bytes" + after + reader.fault());
     };
     // A plain file's length is checked before anything is allocated; a .gz says how long it is only
     // as it inflates, so its voxels arrive in chunks and a short stream costs what it held.

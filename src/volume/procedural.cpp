@@ -17,9 +17,12 @@ namespace {
 
 const char* kind_name(ProceduralKind kind) {
     switch (kind) {
-        case ProceduralKind::sphere: return "sphere";
-        case ProceduralKind::blobs: return "blobs";
-        case ProceduralKind::marschner_lobb: return "marschner_lobb";
+        case ProceduralKind::sphere:
+            return "sphere";
+        case ProceduralKind::blobs:
+            return "blobs";
+        case ProceduralKind::marschner_lobb:
+            return "marschner_lobb";
     }
     return "?";
 }
@@ -133,8 +136,7 @@ Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, gl
 namespace volcast::volume {
 namespace {
 
-constexpr std::string_view kGridOnly =
-    "it applies to raw files; procedural volumes take \"dims\" and \"spacing\" only";
+constexpr std::string_view kGridOnly = "it applies to raw files; procedural volumes take \"dims\" and \"spacing\" only";
 
 template <ProceduralKind kind>
 Volume make(const VolumeOptions& options) {
@@ -146,7 +148,7 @@ Volume make(const VolumeOptions& options) {
 
 extern const Generator sphere_generator{"sphere", {"dims", "spacing"}, kGridOnly, make<ProceduralKind::sphere>};
 extern const Generator blobs_generator{"blobs", {"dims", "spacing"}, kGridOnly, make<ProceduralKind::blobs>};
-extern const Generator marschner_lobb_generator{"marschner_lobb", {"dims", "spacing"}, kGridOnly,
-                                                make<ProceduralKind::marschner_lobb>};
+extern const Generator marschner_lobb_generator{
+    "marschner_lobb", {"dims", "spacing"}, kGridOnly, make<ProceduralKind::marschner_lobb>};
 
 }  // namespace volcast::volume

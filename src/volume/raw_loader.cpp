@@ -33,8 +33,9 @@ Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
     const std::uint64_t data_bytes = static_cast<std::uint64_t>(count) * width;  // <= max_volume_bytes
     std::uint64_t needed = 0;
     if (__builtin_add_overflow(layout.offset, data_bytes, &needed)) {
-        throw VolumeError(name, std::nullopt, std::string("offset ") + std::to_string(layout.offset) + " plus " +
-                         std::to_string(data_bytes) + " bytes of voxels overflows a 64-bit size");
+        throw VolumeError(name, std::nullopt,
+                          std::string("offset ") + std::to_string(layout.offset) + " plus " +
+                              std::to_string(data_bytes) + " bytes of voxels overflows a 64-bit size");
     }
 
     std::error_code ec;
@@ -44,10 +45,10 @@ Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
     const std::uintmax_t size = std::filesystem::file_size(file, ec);
     if (ec) throw VolumeError(name, std::nullopt, std::string("cannot read its size: ") + ec.message());
     if (size != needed) {
-        throw VolumeError(name, std::nullopt, std::string("file is ") + std::to_string(size) + " bytes, but dims " +
-                         dims_string(layout.dims) + " of " + std::string(to_string(layout.type)) +
-                         " at offset " + std::to_string(layout.offset) + " need " + std::to_string(needed) +
-                         " bytes");
+        throw VolumeError(name, std::nullopt,
+                          std::string("file is ") + std::to_string(size) + " bytes, but dims " +
+                              dims_string(layout.dims) + " of " + std::string(to_string(layout.type)) + " at offset " +
+                              std::to_string(layout.offset) + " need " + std::to_string(needed) + " bytes");
     }
 
     Volume volume;
@@ -57,14 +58,16 @@ Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
     volume.origin = name;
     volume.voxels.resize(static_cast<std::size_t>(data_bytes));
     if (fseeko(f.get(), static_cast<off_t>(layout.offset), SEEK_SET) != 0) {
-        throw VolumeError(name, std::nullopt, std::string("cannot seek to offset ") + std::to_string(layout.offset) + ": " +
-                         os_reason(errno));
+        throw VolumeError(
+            name, std::nullopt,
+            std::string("cannot seek to offset ") + std::to_string(layout.offset) + ": " + os_reason(errno));
     }
     const std::size_t got = std::fread(volume.voxels.data(), 1, volume.voxels.size(), f.get());
     if (got != volume.voxels.size()) {
         const std::string why = std::ferror(f.get()) ? os_reason(errno) : "the file ended early";
-        throw VolumeError(name, std::nullopt, std::string("read ") + std::to_string(got) + " of " + std::to_string(data_bytes) +
-                         " voxel bytes from offset " + std::to_string(layout.offset) + ": " + why);
+        throw VolumeError(name, std::nullopt,
+                          std::string("read ") + std::to_string(got) + " of " + std::to_string(data_bytes) +
+                              " voxel bytes from offset " + std::to_string(layout.offset) + ": " + why);
     }
     to_host_byte_order(volume.voxels, width, layout.endian);
     finish_volume(volume);
@@ -84,12 +87,13 @@ extern const FileFormat raw_format{
     .sniff = nullptr,
     .options = {"dims", "type", "endian", "offset", "spacing"},
     .why_no_options = "",
-    .load = [](const std::filesystem::path& file, const VolumeOptions& options) {
-        require_option(options.dims.has_value(), "dims", "a raw file needs its dims");
-        require_option(options.type.has_value(), "type", "a raw file needs its voxel type");
-        return load_raw(file, {*options.dims, *options.type, options.endian.value_or(Endian::little),
-                               options.offset.value_or(0), options.spacing.value_or(glm::dvec3(1.0))});
-    },
+    .load =
+        [](const std::filesystem::path& file, const VolumeOptions& options) {
+            require_option(options.dims.has_value(), "dims", "a raw file needs its dims");
+            require_option(options.type.has_value(), "type", "a raw file needs its voxel type");
+            return load_raw(file, {*options.dims, *options.type, options.endian.value_or(Endian::little),
+                                   options.offset.value_or(0), options.spacing.value_or(glm::dvec3(1.0))});
+        },
 };
 
 }  // namespace volcast::volume

@@ -21,8 +21,7 @@ namespace {
 
 // Sniffed in this order; raw, which has no magic, last.
 constexpr std::array<const FileFormat*, 2> kFormats{&nifti_format, &raw_format};
-constexpr std::array<const Generator*, 3> kGenerators{&sphere_generator, &blobs_generator,
-                                                      &marschner_lobb_generator};
+constexpr std::array<const Generator*, 3> kGenerators{&sphere_generator, &blobs_generator, &marschner_lobb_generator};
 
 // Enough for every header we sniff (NIfTI-1's magic ends at byte 348).
 constexpr std::size_t kHeadBytes = 4096;

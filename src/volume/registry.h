@@ -34,19 +34,19 @@ struct FileHead {
 };
 
 struct FileFormat {
-    std::string_view name;                         // "NIfTI-1", for messages
-    std::vector<std::string_view> extensions;      // lower case, e.g. ".nii", ".nii.gz"
-    std::string_view recognised_by;                // what its sniffer looks for, for messages
+    std::string_view name;                     // "NIfTI-1", for messages
+    std::vector<std::string_view> extensions;  // lower case, e.g. ".nii", ".nii.gz"
+    std::string_view recognised_by;            // what its sniffer looks for, for messages
     // True when `head` is this format's. Null for a format with no magic (raw), which a file is taken
     // for only when the scene gives its layout (dims or type) or the file has its extension.
     bool (*sniff)(const FileHead& head);
-    std::vector<std::string_view> options;         // the VolumeOptions keys it takes
-    std::string_view why_no_options;               // why it refuses the others ("... come from the header")
+    std::vector<std::string_view> options;  // the VolumeOptions keys it takes
+    std::string_view why_no_options;        // why it refuses the others ("... come from the header")
     Volume (*load)(const std::filesystem::path& file, const VolumeOptions& options);
 };
 
 struct Generator {
-    std::string_view name;                         // "blobs", the scene's "procedural" value
+    std::string_view name;  // "blobs", the scene's "procedural" value
     std::vector<std::string_view> options;
     std::string_view why_no_options;
     Volume (*make)(const VolumeOptions& options);

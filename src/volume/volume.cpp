@@ -8,8 +8,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <stdexcept>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -23,14 +23,22 @@ namespace {
 template <class F>
 decltype(auto) with_stored_type(VoxelType type, F&& f) {
     switch (type) {
-        case VoxelType::uint8: return f(std::uint8_t{});
-        case VoxelType::int8: return f(std::int8_t{});
-        case VoxelType::uint16: return f(std::uint16_t{});
-        case VoxelType::int16: return f(std::int16_t{});
-        case VoxelType::uint32: return f(std::uint32_t{});
-        case VoxelType::int32: return f(std::int32_t{});
-        case VoxelType::float32: return f(float{});
-        case VoxelType::float64: return f(double{});
+        case VoxelType::uint8:
+            return f(std::uint8_t{});
+        case VoxelType::int8:
+            return f(std::int8_t{});
+        case VoxelType::uint16:
+            return f(std::uint16_t{});
+        case VoxelType::int16:
+            return f(std::int16_t{});
+        case VoxelType::uint32:
+            return f(std::uint32_t{});
+        case VoxelType::int32:
+            return f(std::int32_t{});
+        case VoxelType::float32:
+            return f(float{});
+        case VoxelType::float64:
+            return f(double{});
     }
     return f(std::uint8_t{});  // unreachable for a valid enum
 }
@@ -66,15 +74,13 @@ std::string index_text(const Volume& volume, std::size_t index) {
 }  // namespace
 
 std::size_t Volume::voxel_count() const {
-    return static_cast<std::size_t>(dims[0]) * static_cast<std::size_t>(dims[1]) *
-           static_cast<std::size_t>(dims[2]);
+    return static_cast<std::size_t>(dims[0]) * static_cast<std::size_t>(dims[1]) * static_cast<std::size_t>(dims[2]);
 }
 
 double Volume::stored(std::size_t index) const {
     assert((index + 1) * voxel_size(type) <= voxels.size());
-    return with_stored_type(type, [&](auto tag) {
-        return static_cast<double>(load_at<decltype(tag)>(voxels.data(), index));
-    });
+    return with_stored_type(
+        type, [&](auto tag) { return static_cast<double>(load_at<decltype(tag)>(voxels.data(), index)); });
 }
 
 double Volume::value(std::int64_t i, std::int64_t j, std::int64_t k) const {
@@ -89,17 +95,17 @@ std::string dims_string(std::array<std::int64_t, 3> dims) {
 
 std::string number_string(double value) {
     char buffer[32];  // %g needs at most 13: "-1.23457e+308"
-    const auto [end, ec] =
-        std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 6);
+    const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 6);
     return ec == std::errc() ? std::string(buffer, end) : std::to_string(value);
 }
 
 void check_spacing(glm::dvec3 spacing, const std::string& what) {
     for (int axis = 0; axis < 3; ++axis) {
         if (!(spacing[axis] >= min_spacing && spacing[axis] <= max_spacing)) {  // false for NaN too
-            throw VolumeError(what, std::nullopt, std::string("spacing along ") + "xyz"[axis] + " is " + number_string(spacing[axis]) +
-                             "; it must be positive, from " + number_string(min_spacing) + " to " +
-                             number_string(max_spacing) + " (volcast renders in float32)");
+            throw VolumeError(what, std::nullopt,
+                              std::string("spacing along ") + "xyz"[axis] + " is " + number_string(spacing[axis]) +
+                                  "; it must be positive, from " + number_string(min_spacing) + " to " +
+                                  number_string(max_spacing) + " (volcast renders in float32)");
         }
     }
 }
@@ -112,33 +118,35 @@ void check_regular_file(const std::filesystem::path& file, const char* kind) {
         return;
     if (status.type() == std::filesystem::file_type::directory)
         throw VolumeError(file.string(), std::nullopt, std::string("is a directory, not a ") + kind + " file");
-    throw VolumeError(file.string(), std::nullopt, std::string("is not a regular file (a FIFO, socket or device), not a ") + kind + " file");
+    throw VolumeError(file.string(), std::nullopt,
+                      std::string("is not a regular file (a FIFO, socket or device), not a ") + kind + " file");
 }
 
-std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes,
-                                const std::string& what) {
+std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes, const std::string& what) {
     for (int axis = 0; axis < 3; ++axis) {
         if (dims[axis] < 1) {
-            throw VolumeError(what, std::nullopt, std::string("dims ") + dims_string(dims) +
-                             " are invalid: every dimension must be at least 1 (axis " +
-                             "xyz"[axis] + " is " + std::to_string(dims[axis]) + ")");
+            throw VolumeError(what, std::nullopt,
+                              std::string("dims ") + dims_string(dims) +
+                                  " are invalid: every dimension must be at least 1 (axis " + "xyz"[axis] + " is " +
+                                  std::to_string(dims[axis]) + ")");
         }
     }
     std::uint64_t count = 1;
     std::uint64_t bytes = 0;
-    const bool overflow =
-        __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[0]), &count) ||
-        __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[1]), &count) ||
-        __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[2]), &count) ||
-        __builtin_mul_overflow(count, static_cast<std::uint64_t>(voxel_bytes), &bytes);
+    const bool overflow = __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[0]), &count) ||
+                          __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[1]), &count) ||
+                          __builtin_mul_overflow(count, static_cast<std::uint64_t>(dims[2]), &count) ||
+                          __builtin_mul_overflow(count, static_cast<std::uint64_t>(voxel_bytes), &bytes);
     if (overflow) {
-        throw VolumeError(what, std::nullopt, std::string("dims ") + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
-                         "-byte voxels overflow a 64-bit byte count");
+        throw VolumeError(what, std::nullopt,
+                          std::string("dims ") + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
+                              "-byte voxels overflow a 64-bit byte count");
     }
     if (bytes > max_volume_bytes || count > std::numeric_limits<std::size_t>::max()) {
-        throw VolumeError(what, std::nullopt, std::string("dims ") + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
-                         "-byte voxels need " + std::to_string(bytes) + " bytes, more than the limit of " +
-                         std::to_string(max_volume_bytes) + " bytes (16 GiB)");
+        throw VolumeError(what, std::nullopt,
+                          std::string("dims ") + dims_string(dims) + " of " + std::to_string(voxel_bytes) +
+                              "-byte voxels need " + std::to_string(bytes) + " bytes, more than the limit of " +
+                              std::to_string(max_volume_bytes) + " bytes (16 GiB)");
     }
     return static_cast<std::size_t>(count);
 }
@@ -177,9 +185,9 @@ void finish_volume(Volume& volume) {
             stored_hi = v > stored_hi ? v : stored_hi;
         }
         if (bad > 0) {
-            throw VolumeError(volume.origin, std::nullopt, std::to_string(bad) + " of " +
-                             std::to_string(count) + " voxels are NaN or infinite; the first is at " +
-                             index_text(volume, first_bad));
+            throw VolumeError(volume.origin, std::nullopt,
+                              std::to_string(bad) + " of " + std::to_string(count) +
+                                  " voxels are NaN or infinite; the first is at " + index_text(volume, first_bad));
         }
         lo = static_cast<double>(stored_lo);
         hi = static_cast<double>(stored_hi);
@@ -188,29 +196,31 @@ void finish_volume(Volume& volume) {
     double b = volume.scale * hi + volume.offset;
     if (a > b) std::swap(a, b);  // a negative scale reverses the range
     if (!std::isfinite(a) || !std::isfinite(b)) {
-        throw VolumeError(volume.origin, std::nullopt, std::string("scaling the stored range [") + number_string(lo) + ", " +
-                         number_string(hi) + "] by " + number_string(volume.scale) + " plus " +
-                         number_string(volume.offset) + " gives values that are not finite");
+        throw VolumeError(volume.origin, std::nullopt,
+                          std::string("scaling the stored range [") + number_string(lo) + ", " + number_string(hi) +
+                              "] by " + number_string(volume.scale) + " plus " + number_string(volume.offset) +
+                              " gives values that are not finite");
     }
     // The renderer maps values to transfer-function entries in float32, so the ends and the range must
     // stay far from float32's limit (3.4e38); b - a is inf, and so rejected, if it overflows a double.
     if (std::fabs(a) > max_abs_value || std::fabs(b) > max_abs_value || b - a > max_abs_value) {
         const bool scaled = volume.scale != 1.0 || volume.offset != 0.0;
-        const std::string scaling = " (stored " + number_string(lo) + " .. " + number_string(hi) +
-                                    " scaled by " + number_string(volume.scale) + " plus " +
-                                    number_string(volume.offset) + ")";
-        throw VolumeError(volume.origin, std::nullopt, std::string("values span ") + number_string(a) + " .. " + number_string(b) +
-                         (scaled ? scaling : "") + "; volcast renders in float32 and needs |values| <= " +
-                         number_string(max_abs_value) + " and max - min <= " + number_string(max_abs_value));
+        const std::string scaling = " (stored " + number_string(lo) + " .. " + number_string(hi) + " scaled by " +
+                                    number_string(volume.scale) + " plus " + number_string(volume.offset) + ")";
+        throw VolumeError(volume.origin, std::nullopt,
+                          std::string("values span ") + number_string(a) + " .. " + number_string(b) +
+                              (scaled ? scaling : "") + "; volcast renders in float32 and needs |values| <= " +
+                              number_string(max_abs_value) + " and max - min <= " + number_string(max_abs_value));
     }
     // Floats go to the GPU as float32 stored numbers relative to their minimum, scaled there: a tiny
     // scale can bring huge stored numbers into range above while their differences still overflow.
     const bool floating = volume.type == VoxelType::float32 || volume.type == VoxelType::float64;
     if (floating && hi - lo > max_abs_value) {
-        throw VolumeError(volume.origin, std::nullopt, std::string("stored values span ") + number_string(lo) + " .. " +
-                         number_string(hi) + " (scaled to " + number_string(a) + " .. " + number_string(b) +
-                         "); volcast uploads them as float32 and needs max - min <= " +
-                         number_string(max_abs_value));
+        throw VolumeError(
+            volume.origin, std::nullopt,
+            std::string("stored values span ") + number_string(lo) + " .. " + number_string(hi) + " (scaled to " +
+                number_string(a) + " .. " + number_string(b) +
+                "); volcast uploads them as float32 and needs max - min <= " + number_string(max_abs_value));
     }
     volume.min_value = a;
     volume.max_value = b;
@@ -224,9 +234,12 @@ void to_host_byte_order(std::span<std::byte> bytes, std::size_t width, Endian st
     const std::size_t n = bytes.size() / width;
     // The widths voxels come in get a byte-swap instruction; anything else the generic loop.
     switch (width) {
-        case 2: return swap_each<std::uint16_t>(data, n);
-        case 4: return swap_each<std::uint32_t>(data, n);
-        case 8: return swap_each<std::uint64_t>(data, n);
+        case 2:
+            return swap_each<std::uint16_t>(data, n);
+        case 4:
+            return swap_each<std::uint32_t>(data, n);
+        case 8:
+            return swap_each<std::uint64_t>(data, n);
         default:
             for (std::size_t e = 0; e < n; ++e) {
                 std::byte* element = data + e * width;

@@ -19,15 +19,15 @@ struct Volume {
     std::array<std::int64_t, 3> dims{};
     glm::dvec3 spacing{1.0};
     VoxelType type = VoxelType::float32;
-    std::vector<std::byte> voxels;          // dims[0]*dims[1]*dims[2]*voxel_size(type) bytes
+    std::vector<std::byte> voxels;  // dims[0]*dims[1]*dims[2]*voxel_size(type) bytes
     double scale = 1.0;
     double offset = 0.0;
-    double min_value = 0.0;                 // data units, over all voxels
+    double min_value = 0.0;  // data units, over all voxels
     double max_value = 0.0;
-    std::string origin;                     // where it came from, for messages and metadata
+    std::string origin;  // where it came from, for messages and metadata
 
     std::size_t voxel_count() const;
-    double stored(std::size_t index) const;                       // the stored number, as double
+    double stored(std::size_t index) const;                              // the stored number, as double
     double value(std::int64_t i, std::int64_t j, std::int64_t k) const;  // data units
     glm::dvec3 extent() const { return glm::dvec3(dims[0], dims[1], dims[2]) * spacing; }
 };
@@ -47,7 +47,7 @@ enum class ProceduralKind : std::uint8_t { sphere, blobs, marschner_lobb };
 // the float32 renderer cannot hold, and fills min_value / max_value.
 // Errors are InputError naming the file and, where it helps, the byte offset.
 Volume load_raw(const std::filesystem::path& file, const RawLayout& layout);
-Volume load_nifti(const std::filesystem::path& file);   // .nii or .nii.gz
+Volume load_nifti(const std::filesystem::path& file);  // .nii or .nii.gz
 Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, glm::dvec3 spacing);
 
 // The largest voxel array a loader will allocate: 16 GiB, well past any GPU's 3D-image limit, so a
@@ -73,8 +73,7 @@ void check_regular_file(const std::filesystem::path& file, const char* kind);
 
 // Checks dims (each >= 1) and returns the voxel count, throwing InputError on overflow or when
 // count * `voxel_bytes` exceeds `max_volume_bytes`. `what` names the source in the message.
-std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes,
-                                const std::string& what);
+std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t voxel_bytes, const std::string& what);
 
 // Fills min/max and throws InputError if any voxel is NaN or infinite, or if the values (data units)
 // or the stored floats the renderer uploads reach past max_abs_value.

@@ -20,12 +20,13 @@ namespace {
 
 struct CliResult {
     int code = -1;
-    std::string output;   // stdout and stderr together
+    std::string output;  // stdout and stderr together
 };
 
 // `env` is prefixed to the command line, e.g. "VK_ICD_FILENAMES=/nowhere.json".
 CliResult run(const std::string& args, const std::string& env = "") {
-    const std::string command = (env.empty() ? "" : "env " + env + " ") + std::string(VOLCAST_CLI) + " " + args + " 2>&1";
+    const std::string command =
+        (env.empty() ? "" : "env " + env + " ") + std::string(VOLCAST_CLI) + " " + args + " 2>&1";
     CliResult r;
     FILE* pipe = popen(command.c_str(), "r");
     if (!pipe) return r;
@@ -66,11 +67,14 @@ std::string scene(const std::string& volume, const std::string& output = "out/fr
                   const std::string& render = R"("width": 48, "height": 32, "step": 0.5)") {
     return R"({
   "version": 1,
-  "volume": )" + volume + R"(,
+  "volume": )" +
+           volume + R"(,
   "transfer_function": {"points": [[0, 0,0,0,0], [0.3, 0.2,0.4,1,0.1], [1, 1,0.8,0.5,0.8]], "opacity_unit": 4},
   "camera": {"eye": [60, -70, 40], "target": [0, 0, 0], "up": [0, 0, 1], "fov_y": 35},
-  "render": {)" + render + R"(},
-  "output": {"path": ")" + output + R"("}
+  "render": {)" +
+           render + R"(},
+  "output": {"path": ")" +
+           output + R"("}
 })";
 }
 
@@ -79,7 +83,8 @@ const std::string kBlobs = R"({"procedural": "blobs", "dims": [32, 32, 32]})";
 void expect_input_error(const CliResult& r, const std::vector<std::string>& needles) {
     EXPECT_EQ(r.code, 2) << r.output;
     EXPECT_NE(r.output.find("volcast: error: "), std::string::npos) << r.output;
-    for (const auto& n : needles) EXPECT_NE(r.output.find(n), std::string::npos) << "missing '" << n << "' in: " << r.output;
+    for (const auto& n : needles)
+        EXPECT_NE(r.output.find(n), std::string::npos) << "missing '" << n << "' in: " << r.output;
 }
 
 }  // namespace
@@ -227,7 +232,7 @@ TEST_F(Cli, RawSizeMismatchSaysBothNumbers) {
     write_raw("v.raw", std::vector<std::uint16_t>(100, 7));
     const auto file = write("s.json", scene(R"({"file": "v.raw", "dims": [10, 10, 10], "type": "uint16"})"));
     expect_input_error(run("render " + file.string()), {"v.raw", "200", "2000"});
-    expect_input_error(run("validate " + file.string()), {"v.raw", "200", "2000"});   // validate reads the volume
+    expect_input_error(run("validate " + file.string()), {"v.raw", "200", "2000"});  // validate reads the volume
     EXPECT_TRUE(out_is_empty());
 }
 
@@ -243,7 +248,7 @@ TEST_F(Cli, BadDimsAreRejectedBeforeAllocating) {
 
 TEST_F(Cli, NonFiniteVoxelsNameCountAndFirstIndex) {
     std::vector<float> voxels(4 * 4 * 4, 0.5f);
-    voxels[1 + 4 * (2 + 4 * 3)] = std::numeric_limits<float>::quiet_NaN();   // (1, 2, 3)
+    voxels[1 + 4 * (2 + 4 * 3)] = std::numeric_limits<float>::quiet_NaN();  // (1, 2, 3)
     voxels[63] = std::numeric_limits<float>::infinity();
     write_raw("v.raw", voxels);
     const auto file = write("s.json", scene(R"({"file": "v.raw", "dims": [4, 4, 4], "type": "float32"})"));
@@ -295,7 +300,7 @@ TEST_F(Cli, NoVulkanDriverIsARuntimeErrorThatSaysWhatToDo) {
 }
 
 TEST_F(Cli, UnreadableVolumeFile) {
-    fs::create_directories(dir_ / "folder.raw");   // exists, but is no file
+    fs::create_directories(dir_ / "folder.raw");  // exists, but is no file
     const auto file = write("s.json", scene(R"({"file": "folder.raw", "dims": [4, 4, 4], "type": "uint8"})"));
     expect_input_error(run("render " + file.string()), {"s.json: /volume: ", "folder.raw: is a directory"});
     EXPECT_TRUE(out_is_empty());
@@ -330,7 +335,8 @@ TEST_F(Cli, ProjectionModesRenderAndCheckTheirSettings) {
         EXPECT_EQ(r.code, 0) << mode << ": " << r.output;
         EXPECT_TRUE(fs::exists(dir_ / "out" / (mode + ".exr"))) << mode;
     }
-    const auto ranged = write("ranged.json", scene(kBlobs, "out/r.exr", R"("mode": "average", "value_range": [0.2, 2])"));
+    const auto ranged =
+        write("ranged.json", scene(kBlobs, "out/r.exr", R"("mode": "average", "value_range": [0.2, 2])"));
     EXPECT_EQ(run("render -q " + ranged.string()).code, 0);
     const auto misplaced = write("dvr.json", scene(kBlobs, "out/d.exr", R"("value_range": [0, 1])"));
     expect_input_error(run("render " + misplaced.string()), {"/render/value_range", "average"});
@@ -343,7 +349,8 @@ TEST_F(Cli, ProjectionModesRenderAndCheckTheirSettings) {
 }
 
 TEST_F(Cli, AovsBecomeFloatChannelsOfTheExr) {
-    const auto dvr = write("dvr.json", scene(kBlobs, "out/dvr.exr", R"("width": 16, "height": 16, "aovs": ["Z", "T"])"));
+    const auto dvr =
+        write("dvr.json", scene(kBlobs, "out/dvr.exr", R"("width": 16, "height": 16, "aovs": ["Z", "T"])"));
     ASSERT_EQ(run("render -q --vk-validation " + dvr.string()).code, 0);
     auto in = OIIO::ImageInput::open((dir_ / "out" / "dvr.exr").string());
     ASSERT_TRUE(in);
@@ -357,7 +364,8 @@ TEST_F(Cli, AovsBecomeFloatChannelsOfTheExr) {
     EXPECT_TRUE(std::isinf(px[z])) << "the corner ray misses: Z = +inf";
     EXPECT_EQ(px[t], 1.0f) << "and T = 1";
 
-    const auto mip = write("mip.json", scene(kBlobs, "out/mip.exr", R"("mode": "mip", "width": 16, "height": 16, "aovs": ["value"])"));
+    const auto mip = write(
+        "mip.json", scene(kBlobs, "out/mip.exr", R"("mode": "mip", "width": 16, "height": 16, "aovs": ["value"])"));
     ASSERT_EQ(run("render -q " + mip.string()).code, 0);
     auto mip_in = OIIO::ImageInput::open((dir_ / "out" / "mip.exr").string());
     ASSERT_TRUE(mip_in);
@@ -402,7 +410,8 @@ TEST_F(Cli, IsoScenesRenderWithTheirAovsAndCheckTheirSettings) {
     const std::string iso = R"("mode": "iso", "width": 16, "height": 16,
         "isosurfaces": [{"value": 0.3, "opacity": 0.5}, {"value": 0.6, "color": [1, 0, 0]}],
         "shading": "phong", "phong": {"ks": 0.5, "shininess": 16}, "aovs": ["Z", "N", "value"])";
-    ASSERT_EQ(run("render -q --vk-validation " + write("iso.json", scene(kBlobs, "out/iso.exr", iso)).string()).code, 0);
+    ASSERT_EQ(run("render -q --vk-validation " + write("iso.json", scene(kBlobs, "out/iso.exr", iso)).string()).code,
+              0);
     auto in = OIIO::ImageInput::open((dir_ / "out" / "iso.exr").string());
     ASSERT_TRUE(in);
     for (const char* channel : {"Z", "N.X", "N.Y", "N.Z", "value"})
@@ -410,18 +419,27 @@ TEST_F(Cli, IsoScenesRenderWithTheirAovsAndCheckTheirSettings) {
 
     expect_input_error(run("render " + write("none.json", scene(kBlobs, "out/n.exr", R"("mode": "iso")")).string()),
                        {"/render", "isosurfaces"});
-    expect_input_error(run("render " + write("many.json", scene(kBlobs, "out/m.exr",
-                                             R"("mode": "iso", "isosurfaces": [)" + std::string(
-                                                 "{\"value\": 1},{\"value\": 1},{\"value\": 1},{\"value\": 1},"
-                                                 "{\"value\": 1},{\"value\": 1},{\"value\": 1},{\"value\": 1},"
-                                                 "{\"value\": 1}]"))).string()),
-                       {"/render/isosurfaces", "1 to 8"});
-    expect_input_error(run("render " + write("op.json", scene(kBlobs, "out/o.exr",
-                                             R"("mode": "iso", "isosurfaces": [{"value": 1, "opacity": 2}])")).string()),
-                       {"/render/isosurfaces/0/opacity"});
-    expect_input_error(run("render " + write("flat.json", scene(kBlobs, "out/f.exr",
-                                             R"("mode": "iso", "isosurfaces": [{"value": 1}], "shading": "none", "phong": {"ka": 1})")).string()),
-                       {"/render/phong"});
+    expect_input_error(
+        run("render " +
+            write("many.json", scene(kBlobs, "out/m.exr",
+                                     R"("mode": "iso", "isosurfaces": [)" +
+                                         std::string("{\"value\": 1},{\"value\": 1},{\"value\": 1},{\"value\": 1},"
+                                                     "{\"value\": 1},{\"value\": 1},{\"value\": 1},{\"value\": 1},"
+                                                     "{\"value\": 1}]")))
+                .string()),
+        {"/render/isosurfaces", "1 to 8"});
+    expect_input_error(
+        run("render " + write("op.json", scene(kBlobs, "out/o.exr",
+                                               R"("mode": "iso", "isosurfaces": [{"value": 1, "opacity": 2}])"))
+                            .string()),
+        {"/render/isosurfaces/0/opacity"});
+    expect_input_error(
+        run("render " +
+            write("flat.json",
+                  scene(kBlobs, "out/f.exr",
+                        R"("mode": "iso", "isosurfaces": [{"value": 1}], "shading": "none", "phong": {"ka": 1})"))
+                .string()),
+        {"/render/phong"});
     expect_input_error(run("render " + write("dvr.json", scene(kBlobs, "out/d.exr", R"("shading": "phong")")).string()),
                        {"/render/shading", "iso"});
     EXPECT_FALSE(fs::exists(dir_ / "out" / "n.exr"));
@@ -442,8 +460,10 @@ std::string orbit_scene(const std::string& path, int frames) {
     return R"({"volume": {"procedural": "blobs", "dims": [24, 24, 24]},
   "transfer_function": {"points": [[0, 0,0,0,0], [0.3, 0.2,0.4,1,0.1], [1, 1,0.8,0.5,0.8]], "opacity_unit": 4},
   "camera": {"eye": [50, -60, 30], "target": [0, 0, 0]}, "render": {"width": 24, "height": 16},
-  "animation": {"frames": )" + std::to_string(frames) + R"(, "orbit": {"axis": [0, 0, 1], "degrees": 360}},
-  "output": {"path": ")" + path + R"("}})";
+  "animation": {"frames": )" +
+           std::to_string(frames) + R"(, "orbit": {"axis": [0, 0, 1], "degrees": 360}},
+  "output": {"path": ")" +
+           path + R"("}})";
 }
 
 }  // namespace
@@ -467,7 +487,8 @@ TEST_F(Cli, OrbitSequencesRenderEveryFrameAndShardsMatchOneRun) {
     std::size_t count = 0;
     for (const auto& entry : fs::directory_iterator(dir_ / "out" / "shard")) {
         ++count;
-        EXPECT_EQ(read_pixels(entry.path()), read_pixels(dir_ / "out" / "all" / entry.path().filename())) << entry.path();
+        EXPECT_EQ(read_pixels(entry.path()), read_pixels(dir_ / "out" / "all" / entry.path().filename()))
+            << entry.path();
     }
     EXPECT_EQ(count, 7u);
 
@@ -480,7 +501,8 @@ TEST_F(Cli, OrbitSequencesRenderEveryFrameAndShardsMatchOneRun) {
     ASSERT_TRUE(std::getline(lines, first));
     ASSERT_TRUE(std::getline(lines, second));
     EXPECT_FALSE(std::getline(lines, third)) << "one line per frame rendered";
-    for (const char* key : {"\"frame\":2", "\"file\":", "\"dispatch_ms\":", "\"total_ms\":", "\"samples\":", "\"device\":"})
+    for (const char* key :
+         {"\"frame\":2", "\"file\":", "\"dispatch_ms\":", "\"total_ms\":", "\"samples\":", "\"device\":"})
         EXPECT_NE(first.find(key), std::string::npos) << key << " in " << first;
     EXPECT_NE(second.find("\"frame\":3"), std::string::npos) << second;
     EXPECT_TRUE(fs::exists(dir_ / "out/some/f_002.exr"));
@@ -496,8 +518,8 @@ TEST_F(Cli, OrbitSequencesRenderEveryFrameAndShardsMatchOneRun) {
     EXPECT_TRUE(names_a_frame) << two.output;
 
     // More shards than frames: the empty ones succeed and say so, writing nothing.
-    const CliResult empty = run("render " + file.string() + " --frames 2 --shard 1/2 -o " +
-                                (dir_ / "out/empty/f_%03d.exr").string());
+    const CliResult empty =
+        run("render " + file.string() + " --frames 2 --shard 1/2 -o " + (dir_ / "out/empty/f_%03d.exr").string());
     EXPECT_EQ(empty.code, 0) << empty.output;
     EXPECT_NE(empty.output.find("nothing to render: the selection holds no frame"), std::string::npos) << empty.output;
     EXPECT_FALSE(fs::exists(dir_ / "out/empty"));
@@ -535,7 +557,10 @@ TEST_F(Cli, AnOutputNameThatIsNotUtf8IsWrittenAndReportedAsJson) {
 
 TEST_F(Cli, SetOverridesSceneValuesWithTheirOwnErrors) {
     const auto file = write("orbit.json", orbit_scene("out/f_%d.exr", 3));
-    ASSERT_EQ(run("render -q " + file.string() + " --set render.width=10 --set /render/height=6 --set animation.frames=2").code, 0);
+    ASSERT_EQ(
+        run("render -q " + file.string() + " --set render.width=10 --set /render/height=6 --set animation.frames=2")
+            .code,
+        0);
     auto in = OIIO::ImageInput::open((dir_ / "out" / "f_1.exr").string());
     ASSERT_TRUE(in);
     EXPECT_EQ(in->spec().width, 10);
@@ -543,15 +568,19 @@ TEST_F(Cli, SetOverridesSceneValuesWithTheirOwnErrors) {
     EXPECT_FALSE(fs::exists(dir_ / "out" / "f_2.exr")) << "animation.frames=2 leaves frame 2 out";
     fs::remove_all(dir_ / "out");
     fs::create_directories(dir_ / "out");
-    expect_input_error(run("render " + file.string() + " --set render.width=0"), {"--set render.width=0", "/render/width"});
+    expect_input_error(run("render " + file.string() + " --set render.width=0"),
+                       {"--set render.width=0", "/render/width"});
     expect_input_error(run("render " + file.string() + " --set render.wdth=3"), {"did you mean \"width\""});
     expect_input_error(run("render " + file.string() + " --set oops"), {"PATH=VALUE"});
-    expect_input_error(run("validate " + file.string() + " --set render.width=0"), {"--set render.width=0", "/render/width"});
+    expect_input_error(run("validate " + file.string() + " --set render.width=0"),
+                       {"--set render.width=0", "/render/width"});
     EXPECT_EQ(run("validate " + file.string() + " --set render.width=10").code, 0);
     // A value in JSON syntax is held to the scene file's rules; a plain string must still be UTF-8.
-    expect_input_error(run("render " + file.string() + R"( --set 'render={"width":16,"width":17}')"), {"duplicate key \"width\""});
+    expect_input_error(run("render " + file.string() + R"( --set 'render={"width":16,"width":17}')"),
+                       {"duplicate key \"width\""});
     expect_input_error(run("render " + file.string() + R"( --set 'output.path="out/a\u0000.exr"')"), {"NUL character"});
-    expect_input_error(run("render " + file.string() + " --set \"$(printf 'output.path=out/\\377_%%d.exr')\""), {"invalid UTF-8"});
+    expect_input_error(run("render " + file.string() + " --set \"$(printf 'output.path=out/\\377_%%d.exr')\""),
+                       {"invalid UTF-8"});
     EXPECT_TRUE(out_is_empty());
 }
 
@@ -572,7 +601,8 @@ TEST_F(Cli, ResumeRendersOnlyMissingOrStaleFrames) {
     // All done: the device is never asked for (a device that does not exist does not matter).
     const CliResult done = run("render --resume --device no-such-device " + file.string());
     EXPECT_EQ(done.code, 0) << done.output;
-    EXPECT_NE(done.output.find("nothing to render: the 6 selected frame(s) are done"), std::string::npos) << done.output;
+    EXPECT_NE(done.output.find("nothing to render: the 6 selected frame(s) are done"), std::string::npos)
+        << done.output;
     // Another scene (here a different width) has another hash: everything is stale.
     ASSERT_EQ(run("render -q --resume " + file.string() + " --set render.width=20 --stats " + stats.string()).code, 0);
     std::ifstream again(stats);
@@ -590,9 +620,10 @@ TEST_F(Cli, SigintStopsAfterTheFrameInProgressWithNoPartialFile) {
         fs::remove_all(dir_ / "out");
         fs::create_directories(dir_ / "out");
         // Start the render, wait for its first frames, then signal it.
-        const std::string script = std::string(VOLCAST_CLI) + " render -q " + file.string() + " > /dev/null 2>&1 & pid=$!; " +
-                                   "for i in $(seq 200); do [ -e " + (dir_ / "out" / "f_0001.exr").string() +
-                                   " ] && break; sleep 0.05; done; kill -" + signal + " $pid; wait $pid; echo $?";
+        const std::string script = std::string(VOLCAST_CLI) + " render -q " + file.string() +
+                                   " > /dev/null 2>&1 & pid=$!; " + "for i in $(seq 200); do [ -e " +
+                                   (dir_ / "out" / "f_0001.exr").string() + " ] && break; sleep 0.05; done; kill -" +
+                                   signal + " $pid; wait $pid; echo $?";
         FILE* pipe = popen(("bash -c '" + script + "'").c_str(), "r");
         ASSERT_TRUE(pipe);
         char buffer[64] = {0};
@@ -721,7 +752,8 @@ TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
 
     std::string backwards = keyframed;
     backwards.replace(backwards.find(R"("frame": 4)"), 10, R"("frame": 0)");
-    expect_input_error(run("render " + write("b.json", backwards).string()), {"/animation/keyframes/1/frame", "increase"});
+    expect_input_error(run("render " + write("b.json", backwards).string()),
+                       {"/animation/keyframes/1/frame", "increase"});
     std::string outside = keyframed;
     outside.replace(outside.find(R"("frame": 4)"), 10, R"("frame": 9)");
     expect_input_error(run("render " + write("o.json", outside).string()), {"/animation/keyframes/1/frame"});
@@ -730,16 +762,17 @@ TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
 TEST_F(Cli, SlurmJobArrayFramesEqualOneProcessBitForBit) {
     // A real single-node Slurm cluster (scripts/slurm/local-cluster.sh, started by scripts/test.sh).
     if (std::system("sinfo -h > /dev/null 2>&1") != 0) {
-        std::fprintf(stderr, "\n*** SLURM TEST NOT RUN: no Slurm cluster answers sinfo on this machine. ***\n"
-                             "*** Start one with scripts/slurm/local-cluster.sh start (scripts/test.sh does). ***\n\n");
+        std::fprintf(stderr,
+                     "\n*** SLURM TEST NOT RUN: no Slurm cluster answers sinfo on this machine. ***\n"
+                     "*** Start one with scripts/slurm/local-cluster.sh start (scripts/test.sh does). ***\n\n");
         GTEST_SKIP() << "no Slurm cluster here: scripts/slurm/local-cluster.sh start brings one up";
     }
     const auto file = write("orbit.json", orbit_scene("out/single/f_%02d.exr", 7));
     ASSERT_EQ(run("render -q " + file.string()).code, 0);
     const std::string script = std::string(VOLCAST_SOURCE) + "/scripts/slurm/render-array.sbatch";
     const std::string command = "cd " + dir_.string() + " && VOLCAST=" + VOLCAST_CLI +
-                                " timeout 300 sbatch --wait --array=0-2 " + script + " " + file.string() +
-                                " -q -o " + (dir_ / "out" / "slurm" / "f_%02d.exr").string() + " > sbatch.log 2>&1";
+                                " timeout 300 sbatch --wait --array=0-2 " + script + " " + file.string() + " -q -o " +
+                                (dir_ / "out" / "slurm" / "f_%02d.exr").string() + " > sbatch.log 2>&1";
     ASSERT_EQ(std::system(command.c_str()), 0) << "sbatch failed; see " << (dir_ / "sbatch.log");
     std::size_t frames = 0;
     for (const auto& entry : fs::directory_iterator(dir_ / "out" / "slurm")) {
@@ -749,14 +782,16 @@ TEST_F(Cli, SlurmJobArrayFramesEqualOneProcessBitForBit) {
         auto a = OIIO::ImageInput::open(entry.path().string());
         auto b = OIIO::ImageInput::open(single.string());
         ASSERT_TRUE(a && b);
-        EXPECT_EQ(a->spec().get_string_attribute("volcast:scene_hash"), b->spec().get_string_attribute("volcast:scene_hash"));
+        EXPECT_EQ(a->spec().get_string_attribute("volcast:scene_hash"),
+                  b->spec().get_string_attribute("volcast:scene_hash"));
     }
     EXPECT_EQ(frames, 7u) << "the array's three tasks together render every frame once";
 }
 
 TEST_F(Cli, GnuParallelShardsEqualOneProcessBitForBit) {
     if (std::system("parallel --version > /dev/null 2>&1") != 0) {
-        std::fprintf(stderr, "\n*** GNU PARALLEL TEST NOT RUN: parallel is not installed (Debian package parallel). ***\n\n");
+        std::fprintf(stderr,
+                     "\n*** GNU PARALLEL TEST NOT RUN: parallel is not installed (Debian package parallel). ***\n\n");
         GTEST_SKIP() << "GNU parallel is not installed (scripts/install-deps.sh installs it)";
     }
     const auto file = write("orbit.json", orbit_scene("out/single/f_%02d.exr", 5));
@@ -768,7 +803,8 @@ TEST_F(Cli, GnuParallelShardsEqualOneProcessBitForBit) {
     std::size_t frames = 0;
     for (const auto& entry : fs::directory_iterator(dir_ / "out" / "parallel")) {
         ++frames;
-        EXPECT_EQ(read_pixels(entry.path()), read_pixels(dir_ / "out" / "single" / entry.path().filename())) << entry.path();
+        EXPECT_EQ(read_pixels(entry.path()), read_pixels(dir_ / "out" / "single" / entry.path().filename()))
+            << entry.path();
     }
     EXPECT_EQ(frames, 5u);
 }
@@ -789,8 +825,10 @@ std::string raw_orbit_scene(const std::string& file, const std::string& path, in
     return R"({"volume": )" + raw_volume(file) + R"(,
   "transfer_function": {"points": [[0, 0,0,0,0], [255, 1,1,1,1]], "opacity_unit": 4},
   "camera": {"eye": [50, -60, 30], "target": [0, 0, 0]}, "render": {"width": 24, "height": 16},
-  "animation": {"frames": )" + std::to_string(frames) + R"(, "orbit": {"axis": [0, 0, 1], "degrees": 360}},
-  "output": {"path": ")" + path + R"("}})";
+  "animation": {"frames": )" +
+           std::to_string(frames) + R"(, "orbit": {"axis": [0, 0, 1], "degrees": 360}},
+  "output": {"path": ")" +
+           path + R"("}})";
 }
 
 }  // namespace
@@ -811,25 +849,52 @@ TEST_F(Cli, AnOutputThatIsAnInputIsRefusedAndTheInputKept) {
     };
     const std::string plain = scene(raw_volume("vol.exr"), "out/frame.exr");
     const std::vector<Case> cases = {
-        {"output.path is the raw volume", "a.json", scene(raw_volume("vol.exr"), "vol.exr"), "",
+        {"output.path is the raw volume",
+         "a.json",
+         scene(raw_volume("vol.exr"), "vol.exr"),
+         "",
          {"output.path", "the volume file", "vol.exr", "(the same file)"}},
-        {"output.path reaches the volume through a symlink", "a.json", scene(raw_volume("vol.exr"), "link.exr"), "",
+        {"output.path reaches the volume through a symlink",
+         "a.json",
+         scene(raw_volume("vol.exr"), "link.exr"),
+         "",
          {"output.path", "link.exr", "the volume file", "symbolic link"}},
         {"-o is the volume", "a.json", plain, "-o " + volume.string(), {"--output", "the volume file"}},
-        {"-o is the volume through a hard link", "a.json", plain, "-o " + (dir_ / "hard.exr").string(),
+        {"-o is the volume through a hard link",
+         "a.json",
+         plain,
+         "-o " + (dir_ / "hard.exr").string(),
          {"--output", "hard.exr", "the volume file", "vol.exr", "hard link"}},
-        {"-o is the scene file", "scene.png", plain, "-o " + (dir_ / "scene.png").string(),
+        {"-o is the scene file",
+         "scene.png",
+         plain,
+         "-o " + (dir_ / "scene.png").string(),
          {"--output", "the scene file", "scene.png"}},
-        {"frame 1 of a pattern is the volume", "a.json", raw_orbit_scene("f_1.exr", "f_%d.exr", 3), "",
+        {"frame 1 of a pattern is the volume",
+         "a.json",
+         raw_orbit_scene("f_1.exr", "f_%d.exr", 3),
+         "",
          {"frame 1 of output.path", "f_%d.exr", "the volume file", "f_1.exr"}},
-        {"frame 1 of -o's pattern is the volume", "a.json", raw_orbit_scene("f_1.exr", "out/f_%d.exr", 3),
-         "-o " + (dir_ / "f_%d.exr").string(), {"frame 1 of --output", "the volume file"}},
-        {"--stats is the scene file", "a.json", plain, "--stats " + (dir_ / "a.json").string(),
+        {"frame 1 of -o's pattern is the volume",
+         "a.json",
+         raw_orbit_scene("f_1.exr", "out/f_%d.exr", 3),
+         "-o " + (dir_ / "f_%d.exr").string(),
+         {"frame 1 of --output", "the volume file"}},
+        {"--stats is the scene file",
+         "a.json",
+         plain,
+         "--stats " + (dir_ / "a.json").string(),
          {"--stats", "the scene file", "a.json"}},
-        {"--stats is the scene file by a relative detour", "a.json", plain,
-         "--stats " + (dir_ / "out" / ".." / "a.json").string(), {"--stats", "the scene file"}},
+        {"--stats is the scene file by a relative detour",
+         "a.json",
+         plain,
+         "--stats " + (dir_ / "out" / ".." / "a.json").string(),
+         {"--stats", "the scene file"}},
         {"--stats is the volume", "a.json", plain, "--stats " + volume.string(), {"--stats", "the volume file"}},
-        {"--stats is the volume through a symlink", "a.json", plain, "--stats " + (dir_ / "link.exr").string(),
+        {"--stats is the volume through a symlink",
+         "a.json",
+         plain,
+         "--stats " + (dir_ / "link.exr").string(),
          {"--stats", "the volume file", "symbolic link"}},
     };
     for (const auto& c : cases) {

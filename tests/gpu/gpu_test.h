@@ -5,8 +5,8 @@
 
 #include <cmath>
 #include <filesystem>
-#include <stdexcept>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "core/frame.h"

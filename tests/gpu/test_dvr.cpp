@@ -94,8 +94,8 @@ namespace {
 
 scene::TransferFunction blobs_tf() {
     scene::TransferFunction tf;
-    tf.points = {{0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4},
-                 {1.2, {1, 1, 1}, 0.9}};
+    tf.points = {
+        {0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4}, {1.2, {1, 1, 1}, 0.9}};
     tf.opacity_unit = 4.0;
     return tf;
 }
@@ -106,8 +106,8 @@ struct ReferenceCase {
     glm::dvec3 spacing;
     glm::dvec3 eye;
     std::uint32_t width, height;
-    double max_rmse, max_abs;   // about 5x what lavapipe measures (in the figures line), room for GPUs'
-                                // 8-bit filter weights, far below what a misplaced voxel or ray causes
+    double max_rmse, max_abs;  // about 5x what lavapipe measures (in the figures line), room for GPUs'
+                               // 8-bit filter weights, far below what a misplaced voxel or ray causes
 };
 
 // The blobs volume rendered by the GPU and by the CPU reference; reports and bounds RMSE and max error.
@@ -137,20 +137,20 @@ struct MarschnerLobbCase {
         tf.opacity_unit = 3.0;
         camera.eye = {50, -60, 40};
         camera.fov_y_degrees = 40;
-        settings.early_termination = 0.0;   // measure the quadrature alone
+        settings.early_termination = 0.0;  // measure the quadrature alone
     }
 };
 
 }  // namespace
 
 TEST_F(GpuTest, BlobsMatchReference) {
-    expect_blobs_match_reference({"blobs 64^3 96x96 step 0.5", {64, 64, 64}, {1, 1, 1}, {80, -95, 60}, 96, 96,
-                                  3e-4, 5e-3});
+    expect_blobs_match_reference(
+        {"blobs 64^3 96x96 step 0.5", {64, 64, 64}, {1, 1, 1}, {80, -95, 60}, 96, 96, 3e-4, 5e-3});
 }
 
 TEST_F(GpuTest, AnisotropicNonCubicVolumeMatchesReference) {
-    expect_blobs_match_reference({"blobs 300x20x7 spacing 1,1,3 128x64", {300, 20, 7}, {1, 1, 3},
-                                  {120, -260, 150}, 128, 64, 3e-4, 8e-3});
+    expect_blobs_match_reference(
+        {"blobs 300x20x7 spacing 1,1,3 128x64", {300, 20, 7}, {1, 1, 3}, {120, -260, 150}, 128, 64, 3e-4, 8e-3});
 }
 
 TEST_F(GpuTest, ErrorFallsAsStepShrinks) {
@@ -175,7 +175,7 @@ TEST_F(GpuTest, ErrorFallsAsStepShrinks) {
 TEST_F(GpuTest, DefaultEarlyTerminationCostsLessThan1e3) {
     const auto volume = volume::make_procedural(volume::ProceduralKind::blobs, {64, 64, 64}, {1, 1, 1});
     auto tf = blobs_tf();
-    tf.opacity_unit = 0.5;   // dense, so rays do terminate early
+    tf.opacity_unit = 0.5;  // dense, so rays do terminate early
     scene::Camera camera;
     camera.eye = {80, -95, 60};
     auto s = settings(64, 64);
@@ -199,8 +199,8 @@ TEST_F(GpuTest, ErrorEstimateTracksTheTrueError) {
         render::ErrorEstimate estimate;
         const Frame frame = renderer.render(ml.camera, nullptr, &estimate);
         const auto truth = volcast::testing::compare(frame, ref);
-        std::printf("[ figures ] step %.2f: estimated RMS %.3g max %.3g, true RMS %.3g max %.3g\n", step,
-                    estimate.rms, estimate.max, truth.rmse, truth.max_abs);
+        std::printf("[ figures ] step %.2f: estimated RMS %.3g max %.3g, true RMS %.3g max %.3g\n", step, estimate.rms,
+                    estimate.max, truth.rmse, truth.max_abs);
         EXPECT_EQ(estimate.pixels, 64u);
         EXPECT_GT(estimate.rms, 0.5 * truth.rmse) << "step " << step;
         EXPECT_LT(estimate.rms, 2.0 * truth.rmse) << "step " << step;
@@ -218,7 +218,7 @@ TEST_F(GpuTest, DepthAndTransmittanceAovsMatchClosedForm) {
     camera.projection = scene::Projection::orthographic;
     camera.eye = {-20, 0, 0};
     camera.target = {0, 0, 0};
-    camera.ortho_height = 32;   // half the frame misses the box
+    camera.ortho_height = 32;  // half the frame misses the box
     auto s = settings(32, 32);
     s.early_termination = 0.0;
     s.aovs.depth = s.aovs.transmittance = true;

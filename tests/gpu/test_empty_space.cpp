@@ -93,9 +93,13 @@ class EmptySpace : public GpuTest {};
 
 TEST_F(EmptySpace, TheHeadIsBitIdenticalWithAndWithoutSkipping) {
     const volume::Volume head = volcast::testing::colin27_head();
-    scene::TransferFunction tf;   // scenes/head.json
-    tf.points = {{0, {0, 0, 0}, 0},           {30, {0, 0, 0}, 0},           {50, {0.9, 0.6, 0.5}, 0.1},
-                 {85, {0.9, 0.75, 0.65}, 0.15}, {110, {1.0, 0.95, 0.9}, 0.6}, {255, {1, 1, 1}, 0.95}};
+    scene::TransferFunction tf;  // scenes/head.json
+    tf.points = {{0, {0, 0, 0}, 0},
+                 {30, {0, 0, 0}, 0},
+                 {50, {0.9, 0.6, 0.5}, 0.1},
+                 {85, {0.9, 0.75, 0.65}, 0.15},
+                 {110, {1.0, 0.95, 0.9}, 0.6},
+                 {255, {1, 1, 1}, 0.95}};
     tf.opacity_unit = 3.0;
     scene::Camera camera;
     camera.eye = {230, 470, 150};
@@ -215,7 +219,8 @@ void expect_frames_agree(const Frame& a, const Frame& b, const std::string& what
             const float x = plane[i], y = other[i];
             const bool same = (std::isnan(x) && std::isnan(y)) || x == y ||
                               std::abs(x - y) <= std::max(1e-4 * std::abs(x), 1e-5 * value_span);
-            if (!same && differ < 5) ADD_FAILURE() << what << ", AOV " << name << " pixel " << i << ": " << x << " vs " << y;
+            if (!same && differ < 5)
+                ADD_FAILURE() << what << ", AOV " << name << " pixel " << i << ": " << x << " vs " << y;
             differ += same ? 0 : 1;
         }
         EXPECT_EQ(differ, 0u) << what << ", AOV " << name;
@@ -250,7 +255,8 @@ TEST_F(EmptySpace, IsoAndProjectionsOfLoneVoxelsAgreeWithAndWithoutSkipping) {
     scene::TransferFunction tf;
     tf.points = {{0, {0, 0, 0}, 0}, {1, {1, 1, 1}, 1}};
     std::vector<scene::Camera> cameras;
-    for (const glm::dvec3 dir : {glm::dvec3(1, 0, 0), glm::dvec3(0, -1, 0), glm::dvec3(0, 0, 1), glm::dvec3(2, -1.5, 1)}) {
+    for (const glm::dvec3 dir :
+         {glm::dvec3(1, 0, 0), glm::dvec3(0, -1, 0), glm::dvec3(0, 0, 1), glm::dvec3(2, -1.5, 1)}) {
         scene::Camera ortho;
         ortho.projection = scene::Projection::orthographic;
         ortho.eye = -60.0 * glm::normalize(dir);
@@ -274,7 +280,7 @@ TEST_F(EmptySpace, SamplesTakenCountWhatTheKernelDid) {
     const volume::Volume v = lone_voxels();
     const scene::Camera camera = oblique_camera();
     scene::RenderSettings s = settings(64, 64, 0.5);
-    s.early_termination = 0.0;   // off: every step of every chord is taken
+    s.early_termination = 0.0;  // off: every step of every chord is taken
     scene::TransferFunction opaque_everywhere = lone_voxel_tf();
     opaque_everywhere.points[0].alpha = opaque_everywhere.points[1].alpha = 0.001;
     auto taken = [&](const scene::TransferFunction& tf, bool skip) {

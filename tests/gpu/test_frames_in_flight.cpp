@@ -83,7 +83,7 @@ TEST_F(FramesInFlight, ASettingsChangeReachesOnlyTheFramesSubmittedAfterIt) {
 
     render::Renderer renderer(context(), volume_, blob_tf(), settings_, scene::Projection::perspective);
     renderer.submit(camera);
-    renderer.update(fine);       // while the coarse frame is in flight
+    renderer.update(fine);  // while the coarse frame is in flight
     renderer.submit(camera);
     const render::RenderedFrame first = renderer.collect();
     const render::RenderedFrame second = renderer.collect();
@@ -114,7 +114,7 @@ TEST_F(FramesInFlight, AFrameOverTheBudgetKeepsOneInFlight) {
     render::Renderer two(context(), volume_, blob_tf(), settings_, scene::Projection::perspective);
     EXPECT_EQ(two.frames_in_flight(), 2u);
     render::RendererOptions tight;
-    tight.second_frame_budget = 1024;   // bytes: less than any frame
+    tight.second_frame_budget = 1024;  // bytes: less than any frame
     render::Renderer one(context(), volume_, blob_tf(), settings_, scene::Projection::perspective, tight);
     ASSERT_EQ(one.frames_in_flight(), 1u);
     one.submit(orbit_camera(20));

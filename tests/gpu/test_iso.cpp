@@ -31,10 +31,10 @@ IsoCase iso_case(std::uint32_t size, std::vector<scene::IsoSurface> surfaces, bo
 }
 
 struct DepthFigures {
-    double within = 0.0;          // fraction of pixels both hit whose depth agrees within 1e-2 voxel
-    double mask_mismatch = 0.0;   // fraction of all pixels where one hits and the other does not
-    double worst = 0.0;           // largest depth difference, voxels
-    double rgba_max = 0.0;        // largest RGBA difference
+    double within = 0.0;         // fraction of pixels both hit whose depth agrees within 1e-2 voxel
+    double mask_mismatch = 0.0;  // fraction of all pixels where one hits and the other does not
+    double worst = 0.0;          // largest depth difference, voxels
+    double rgba_max = 0.0;       // largest RGBA difference
 };
 
 DepthFigures compare_iso(const Frame& gpu, const reference::IsoImage& ref, double voxel) {
@@ -55,7 +55,8 @@ DepthFigures compare_iso(const Frame& gpu, const reference::IsoImage& ref, doubl
         f.worst = std::max(f.worst, d);
     }
     for (std::size_t i = 0; i < gpu.rgba.size(); ++i)
-        for (int c = 0; c < 4; ++c) f.rgba_max = std::max(f.rgba_max, std::abs(double(gpu.rgba[i][c]) - ref.frame.rgba[i][c]));
+        for (int c = 0; c < 4; ++c)
+            f.rgba_max = std::max(f.rgba_max, std::abs(double(gpu.rgba[i][c]) - ref.frame.rgba[i][c]));
     f.within = both ? double(within) / double(both) : 0.0;
     f.mask_mismatch = double(mismatch) / double(z.size());
     return f;
@@ -82,8 +83,8 @@ TEST_F(GpuTest, IsoDepthOnASphereDistanceFieldMatchesReference) {
     scene::Camera camera;
     camera.eye = {70, -80, 50};
     camera.fov_y_degrees = 35;
-    const auto f = iso_against_reference(v, camera, iso_case(96, {{2.0, glm::dvec3(0.9, 0.7, 0.5), 1.0}}, true),
-                                         "sphere iso");
+    const auto f =
+        iso_against_reference(v, camera, iso_case(96, {{2.0, glm::dvec3(0.9, 0.7, 0.5), 1.0}}, true), "sphere iso");
     EXPECT_GE(f.within, 0.995);
     EXPECT_LT(f.mask_mismatch, 0.005);
     EXPECT_LT(f.rgba_max, 1e-2);
@@ -139,11 +140,11 @@ TEST_F(GpuTest, IsoStaysFiniteWhereTheIsovalueEqualsVoxelValues) {
     v.type = VoxelType::uint8;
     v.voxels.resize(10 * 9 * 8);
     std::mt19937 rng(3);
-    for (auto& b : v.voxels) b = std::byte((rng() % 3) * 64);   // 0, 64, 128 only
+    for (auto& b : v.voxels) b = std::byte((rng() % 3) * 64);  // 0, 64, 128 only
     v.max_value = 128;
     v.origin = "levels";
     scene::Camera camera;
-    camera.eye = {-3, 2, 1};   // inside
+    camera.eye = {-3, 2, 1};  // inside
     camera.target = {10, 5, -3};
     for (double value : {0.0, 64.0, 128.0}) {
         auto c = iso_case(32, {{value, glm::dvec3(1, 0.5, 0.2), 0.7}}, true);

@@ -87,7 +87,7 @@ TEST_F(GpuTest, AverageOfAHomogeneousBoxIsTheConstant) {
     int hits = 0;
     for (const auto& c : f.rgba) {
         ASSERT_TRUE(std::isfinite(c.r) && std::isfinite(c.a));
-        if (c.a == 0.0f) continue;   // a ray that misses the box
+        if (c.a == 0.0f) continue;  // a ray that misses the box
         ++hits;
         EXPECT_NEAR(255.0 * c.a, 77.0, kTableTolerance);
         EXPECT_NEAR(c.r, c.a, 1e-6) << "premultiplied: rgb(v) * a(v), rgb = 1";
@@ -113,7 +113,7 @@ TEST_F(GpuTest, AverageValueRangeExcludesWhatItShould) {
     const Frame none = render(v, gray_ramp(), s, camera);
     // The field is 10 up to the centre of voxel 7 (z = 7.5 from the face), 200 from the centre of voxel 8,
     // linear between: the exact means over the parts in range.
-    const double low_ramp = 90.0 / 190.0, high_ramp = 50.0 / 190.0;   // lengths of the ramp in range
+    const double low_ramp = 90.0 / 190.0, high_ramp = 50.0 / 190.0;  // lengths of the ramp in range
     const double exact_low = (10 * 7.5 + 55 * low_ramp) / (7.5 + low_ramp);
     const double exact_high = (200 * 7.5 + 175 * high_ramp) / (7.5 + high_ramp);
     // Midpoint samples decide in or out per step, so a range edge inside the ramp moves the mean by at
@@ -131,7 +131,7 @@ TEST_F(GpuTest, AverageValueRangeExcludesWhatItShould) {
 TEST_F(GpuTest, ProjectionsStayFiniteOnAConstantVolume) {
     const auto v = volcast::testing::constant_volume({8, 8, 8}, {1, 1, 1}, 128.0f);
     scene::Camera camera;
-    camera.eye = {1, 2, 3};   // inside the box
+    camera.eye = {1, 2, 3};  // inside the box
     camera.target = {20, -10, 4};
     for (scene::Mode mode : {scene::Mode::mip, scene::Mode::minip, scene::Mode::average}) {
         scene::RenderSettings s;
@@ -141,8 +141,8 @@ TEST_F(GpuTest, ProjectionsStayFiniteOnAConstantVolume) {
         const Frame f = render(v, gray_ramp(), s, camera);
         for (const auto& c : f.rgba) {
             for (int k = 0; k < 4; ++k) ASSERT_TRUE(std::isfinite(c[k]));
-            EXPECT_NEAR(c.a, 1.0, 1e-6);   // 128/255 over an opaque background
-            EXPECT_NEAR(c.r, 128.0 / 255 + (1 - 128.0 / 255) * 0.1, 1e-4);   // rgb 1 * a, over the background
+            EXPECT_NEAR(c.a, 1.0, 1e-6);                                    // 128/255 over an opaque background
+            EXPECT_NEAR(c.r, 128.0 / 255 + (1 - 128.0 / 255) * 0.1, 1e-4);  // rgb 1 * a, over the background
         }
     }
 }
@@ -150,7 +150,7 @@ TEST_F(GpuTest, ProjectionsStayFiniteOnAConstantVolume) {
 TEST_F(GpuTest, ValueAovIsTheExactColumnExtremeAndMarksMisses) {
     const auto v = random_uint8({16, 12, 10}, 11);
     auto camera = down_the_columns(v);
-    camera.ortho_height *= 2.0;   // the outer half of the frame misses the box
+    camera.ortho_height *= 2.0;  // the outer half of the frame misses the box
     for (scene::Mode mode : {scene::Mode::mip, scene::Mode::minip, scene::Mode::average}) {
         auto s = columns_settings(v, mode);
         s.width *= 2;
@@ -166,9 +166,15 @@ TEST_F(GpuTest, ValueAovIsTheExactColumnExtremeAndMarksMisses) {
                 const std::int64_t i = std::int64_t(px) - v.dims[0] / 2;
                 const std::int64_t j = v.dims[1] - 1 - (std::int64_t(py) - v.dims[1] / 2);
                 if (i < 0 || i >= v.dims[0] || j < 0 || j >= v.dims[1]) {
-                    if (mode == scene::Mode::mip) { EXPECT_TRUE(std::isinf(got) && got < 0); }
-                    if (mode == scene::Mode::minip) { EXPECT_TRUE(std::isinf(got) && got > 0); }
-                    if (mode == scene::Mode::average) { EXPECT_TRUE(std::isnan(got)); }
+                    if (mode == scene::Mode::mip) {
+                        EXPECT_TRUE(std::isinf(got) && got < 0);
+                    }
+                    if (mode == scene::Mode::minip) {
+                        EXPECT_TRUE(std::isinf(got) && got > 0);
+                    }
+                    if (mode == scene::Mode::average) {
+                        EXPECT_TRUE(std::isnan(got));
+                    }
                     EXPECT_EQ(f.at(px, py).a, 0.0f);
                     continue;
                 }
@@ -178,7 +184,7 @@ TEST_F(GpuTest, ValueAovIsTheExactColumnExtremeAndMarksMisses) {
                     if (mode == scene::Mode::mip) expected = std::max(expected, x);
                     if (mode == scene::Mode::minip) expected = std::min(expected, x);
                 }
-                if (mode == scene::Mode::average) continue;   // its closed form is checked elsewhere
+                if (mode == scene::Mode::average) continue;  // its closed form is checked elsewhere
                 // Float sample positions land within ~1e-5 voxel of the centres: 1e-5 of the value range.
                 EXPECT_NEAR(got, expected, 1e-5 * 255.0) << "column " << i << ", " << j;
             }
@@ -188,13 +194,13 @@ TEST_F(GpuTest, ValueAovIsTheExactColumnExtremeAndMarksMisses) {
 namespace {
 
 struct ValueError {
-    double worst = 0.0;           // as a fraction of the volume's value range
-    double fraction_over = 0.0;   // of the pixels, those off by more than 1e-3 of the range
+    double worst = 0.0;          // as a fraction of the volume's value range
+    double fraction_over = 0.0;  // of the pixels, those off by more than 1e-3 of the range
 };
 
 // The per-pixel value of a projection against the exact reference, over pixels where both see a value.
 ValueError value_error(const volume::Volume& v, const scene::Camera& camera, const scene::RenderSettings& s,
-                         const Frame& gpu) {
+                       const Frame& gpu) {
     const reference::Field field(v);
     const auto mode = s.mode == scene::Mode::mip     ? reference::ProjectionMode::maximum
                       : s.mode == scene::Mode::minip ? reference::ProjectionMode::minimum
@@ -232,13 +238,16 @@ TEST_F(GpuTest, ObliqueProjectionsOfTheHeadMatchTheReference) {
         s.mode = mode;
         s.width = s.height = 64;
         s.aovs.value = true;
-        if (mode == scene::Mode::average) s.value_range = glm::dvec2(20.0, 255.0);   // leave out the air
+        if (mode == scene::Mode::average) s.value_range = glm::dvec2(20.0, 255.0);  // leave out the air
         const Frame f = render(v, gray_ramp(), s, camera);
         const ValueError e = value_error(v, camera, s, f);
-        std::printf("[ figures ] head %s 64x64 step 0.5: worst value error %.3g of the range, %.2f%% of pixels "
-                    "over 1e-3\n",
-                    mode == scene::Mode::mip ? "mip" : mode == scene::Mode::minip ? "minip" : "average", e.worst,
-                    100.0 * e.fraction_over);
+        std::printf(
+            "[ figures ] head %s 64x64 step 0.5: worst value error %.3g of the range, %.2f%% of pixels "
+            "over 1e-3\n",
+            mode == scene::Mode::mip     ? "mip"
+            : mode == scene::Mode::minip ? "minip"
+                                         : "average",
+            e.worst, 100.0 * e.fraction_over);
         if (mode == scene::Mode::average) {
             // The trapezoid rule at step 0.5 (measured: 0.49% of pixels over 1e-3, worst 3.0e-3).
             EXPECT_LE(e.fraction_over, 0.01);

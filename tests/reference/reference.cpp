@@ -37,11 +37,11 @@
 #include "reference.h"
 
 #include <algorithm>
-#include <span>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <numbers>
+#include <span>
 #include <string>
 #include <thread>
 
@@ -66,8 +66,8 @@ constexpr int kPieceBudget = 4096;
 struct GaussRule {
     double x[kNodes];
     double w[kNodes];
-    double collocation[kNodes][kNodes];   // integral from 0 to x[i] of the Lagrange basis polynomial j
-    double legendre[4][kNodes];           // coefficient k = 4 + r of sum_k c_k P_k(2x - 1)
+    double collocation[kNodes][kNodes];  // integral from 0 to x[i] of the Lagrange basis polynomial j
+    double legendre[4][kNodes];          // coefficient k = 4 + r of sum_k c_k P_k(2x - 1)
 
     GaussRule() {
         // Nodes on [-1, 1] by Newton's method on P_8 (standard starting guesses, converged to 1 ulp).
@@ -87,7 +87,7 @@ struct GaussRule {
                 if (std::abs(dz) < 1e-17) break;
             }
             x[kNodes - 1 - i] = 0.5 * (1 + z);
-            w[kNodes - 1 - i] = 1.0 / ((1 - z * z) * dp * dp);   // 2/((1-z^2)P'^2) halved for [0, 1]
+            w[kNodes - 1 - i] = 1.0 / ((1 - z * z) * dp * dp);  // 2/((1-z^2)P'^2) halved for [0, 1]
         }
         auto lagrange = [&](int j, double y) {
             double l = 1;
@@ -97,7 +97,7 @@ struct GaussRule {
         };
         for (int i = 0; i < kNodes; ++i)
             for (int j = 0; j < kNodes; ++j) {
-                double s = 0;   // exact: the integrand has degree 7
+                double s = 0;  // exact: the integrand has degree 7
                 for (int q = 0; q < kNodes; ++q) s += w[q] * lagrange(j, x[i] * x[q]);
                 collocation[i][j] = x[i] * s;
             }
@@ -122,7 +122,7 @@ struct PreparedTf {
     std::vector<double> values;
     std::vector<glm::dvec3> rgb;
     std::vector<double> alpha;
-    std::vector<double> breaks;   // sorted: control-point values and where a(v) crosses kAlphaMax
+    std::vector<double> breaks;  // sorted: control-point values and where a(v) crosses kAlphaMax
     double inv_unit = 1;
     double max_rgb = 0;
 
@@ -220,8 +220,7 @@ CameraBasis make_basis(const scene::Camera& camera) {
     return b;
 }
 
-Ray basis_ray(const CameraBasis& b, std::uint32_t width, std::uint32_t height, std::uint32_t px,
-              std::uint32_t py) {
+Ray basis_ray(const CameraBasis& b, std::uint32_t width, std::uint32_t height, std::uint32_t px, std::uint32_t py) {
     // The contract's pixel formula, literally.
     const double aspect = double(width) / double(height);
     const double sx = 2.0 * (px + 0.5) / width - 1.0;
@@ -239,7 +238,7 @@ Ray basis_ray(const CameraBasis& b, std::uint32_t width, std::uint32_t height, s
     return ray;
 }
 
-using Cubic = std::array<double, 4>;   // c0 + c1 u + c2 u^2 + c3 u^3
+using Cubic = std::array<double, 4>;  // c0 + c1 u + c2 u^2 + c3 u^3
 
 double eval(const Cubic& p, double u) { return p[0] + u * (p[1] + u * (p[2] + u * p[3])); }
 
@@ -284,7 +283,7 @@ void cut_chord(const Field& field, const Ray& ray, const Chord& chord, std::vect
 // (or margin) it lies in and, per axis, the cell coordinate f0 + df u of the local parameter
 // u = (t - ta) / (tb - ta) in [0, 1].
 struct Piece {
-    double corner[2][2][2];   // [z][y][x]
+    double corner[2][2][2];  // [z][y][x]
     double f0[3], df[3];
     // The range of the corners. The value is a convex combination of them, so it bounds the cubic.
     double lo = INFINITY, hi = -INFINITY;
@@ -296,8 +295,7 @@ struct Piece {
         Cubic line[2][2], plane[2];
         for (int z = 0; z < 2; ++z) {
             for (int y = 0; y < 2; ++y)
-                line[z][y] = lerp(Cubic{corner[z][y][0] - offset}, Cubic{corner[z][y][1] - offset}, f0[0],
-                                  df[0], 1);
+                line[z][y] = lerp(Cubic{corner[z][y][0] - offset}, Cubic{corner[z][y][1] - offset}, f0[0], df[0], 1);
             plane[z] = lerp(line[z][0], line[z][1], f0[1], df[1], 2);
         }
         return lerp(plane[0], plane[1], f0[2], df[2], 3);
@@ -312,12 +310,10 @@ Piece make_piece(const Field& field, const Ray& ray, double ta, double tb) {
     Piece piece;
     std::int64_t i0[3], i1[3];
     for (int a = 0; a < 3; ++a) {
-        auto g = [&](double t) {
-            return (ray.origin[a] + t * ray.direction[a] + extent[a] / 2) / spacing[a] - 0.5;
-        };
+        auto g = [&](double t) { return (ray.origin[a] + t * ray.direction[a] + extent[a] / 2) / spacing[a] - 0.5; };
         const double gm = g(tm);
         const std::int64_t n = dims[a];
-        if (n == 1 || gm <= 0) {   // clamp-to-edge margin (or a single layer): constant along this axis
+        if (n == 1 || gm <= 0) {  // clamp-to-edge margin (or a single layer): constant along this axis
             i0[a] = i1[a] = 0;
             piece.f0[a] = piece.df[a] = 0;
         } else if (gm >= double(n - 1)) {
@@ -351,7 +347,7 @@ int critical_points(const Cubic& p, double out[2]) {
         if (B != 0) r[nr++] = -C / B;
     } else {
         const double disc = B * B - 4 * A * C;
-        if (disc > 0) {   // the stable form of the quadratic formula: no cancellation in either root
+        if (disc > 0) {  // the stable form of the quadratic formula: no cancellation in either root
             const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
             r[nr++] = q / A;
             if (q != 0) r[nr++] = C / q;
@@ -371,7 +367,10 @@ double crossing(const Cubic& p, double ua, double ub, double b, bool rising) {
     for (int iter = 0; iter < 200; ++iter) {
         const double mid = 0.5 * (l + h);
         if (mid <= l || mid >= h) break;
-        if ((eval(p, mid) < b) == rising) l = mid; else h = mid;
+        if ((eval(p, mid) < b) == rising)
+            l = mid;
+        else
+            h = mid;
     }
     return 0.5 * (l + h);
 }
@@ -399,7 +398,7 @@ private:
     double tau_ = 0;
     glm::dvec3 radiance_{0.0};
     bool done_ = false;
-    int evaluations_ = 0;   // in the current piece
+    int evaluations_ = 0;  // in the current piece
     std::vector<double> cuts_;
     std::vector<double> u_cuts_;
 };
@@ -484,8 +483,8 @@ void RayIntegrator::smooth_interval(const Cubic& p, double u0, double u1, double
                 coef[r] = 0;
                 for (int i = 0; i < kNodes; ++i) coef[r] += rule_.legendre[r][i] * kappa[i];
             }
-            const double head = std::abs(coef[0]) + std::abs(coef[1]);   // degrees 4, 5
-            const double tail = std::abs(coef[2]) + std::abs(coef[3]);   // degrees 6, 7
+            const double head = std::abs(coef[0]) + std::abs(coef[1]);  // degrees 4, 5
+            const double tail = std::abs(coef[2]) + std::abs(coef[3]);  // degrees 6, 7
             // The tail, extrapolated along its geometric decay to the degrees the rule neglects (it is
             // exact to degree 15, ~8 degrees past the tail). When the decay is too slow to extrapolate
             // (near-singular log) the tail itself is the estimate, and halving shrinks it. Judged in
@@ -526,9 +525,9 @@ void check_projection(ProjectionMode mode, const std::optional<ValueRange>& rang
     if (!range) return;
     if (mode != ProjectionMode::average)
         throw InputError("reference: a value range applies to average projections only");
-    if (!(range->lo <= range->hi))   // also a NaN bound
-        throw InputError("reference: value range [" + std::to_string(range->lo) + ", " +
-                         std::to_string(range->hi) + "] must have lo <= hi");
+    if (!(range->lo <= range->hi))  // also a NaN bound
+        throw InputError("reference: value range [" + std::to_string(range->lo) + ", " + std::to_string(range->hi) +
+                         "] must have lo <= hi");
 }
 
 // Traces one projection ray at a time. The same pieces as the integrator (steps 1 and 2 of the method),
@@ -559,9 +558,9 @@ private:
     std::optional<ValueRange> range_;
 
     bool found_ = false;
-    double best_ = 0;       // maximum, minimum: the extreme so far
-    double integral_ = 0;   // average: integral of v dt over the counted parts
-    double measure_ = 0;    // average: their length
+    double best_ = 0;      // maximum, minimum: the extreme so far
+    double integral_ = 0;  // average: integral of v dt over the counted parts
+    double measure_ = 0;   // average: their length
     std::vector<double> cuts_;
     std::vector<double> u_cuts_;
 };
@@ -579,8 +578,10 @@ std::optional<double> ProjectionTracer::run(const Ray& ray) {
     cut_chord(field_, ray, chord, cuts_);
     for (std::size_t c = 0; c + 1 < cuts_.size(); ++c) {
         if (!(cuts_[c + 1] > cuts_[c])) continue;
-        if (mode_ == ProjectionMode::average) mean(ray, cuts_[c], cuts_[c + 1]);
-        else extreme(ray, cuts_[c], cuts_[c + 1]);
+        if (mode_ == ProjectionMode::average)
+            mean(ray, cuts_[c], cuts_[c + 1]);
+        else
+            extreme(ray, cuts_[c], cuts_[c + 1]);
     }
     if (mode_ == ProjectionMode::average) {
         if (!(measure_ > 0)) return std::nullopt;
@@ -593,7 +594,7 @@ std::optional<double> ProjectionTracer::run(const Ray& ray) {
 void ProjectionTracer::extreme(const Ray& ray, double ta, double tb) {
     const Piece corners = make_piece(field_, ray, ta, tb);
     const bool maximum = mode_ == ProjectionMode::maximum;
-    if (found_ && (maximum ? corners.hi <= best_ : corners.lo >= best_)) return;   // cannot win here
+    if (found_ && (maximum ? corners.hi <= best_ : corners.lo >= best_)) return;  // cannot win here
     const Cubic p = corners.cubic();
     double u[4] = {0, 1, 0, 0};
     const int n = 2 + critical_points(p, u + 2);
@@ -615,10 +616,10 @@ void ProjectionTracer::mean(const Ray& ray, double ta, double tb) {
         measure_ += length * (u1 - u0);
     };
     if (!range_ || (corners.lo >= range_->lo && corners.hi <= range_->hi)) {
-        count(corners.cubic(), 0, 1);   // all of the piece is in range
+        count(corners.cubic(), 0, 1);  // all of the piece is in range
         return;
     }
-    if (corners.hi < range_->lo || corners.lo > range_->hi) return;   // none of it is
+    if (corners.hi < range_->lo || corners.lo > range_->hi) return;  // none of it is
     const Cubic p = corners.cubic();
     const double bounds[2] = {range_->lo, range_->hi};
     cut_at_values(p, bounds, u_cuts_);
@@ -655,7 +656,7 @@ private:
     enum class Side : std::uint8_t { unknown, below, above };
     struct State {
         Side side = Side::unknown;
-        bool pending = false;   // below, and the field has reached the value exactly at `pending_hit`
+        bool pending = false;  // below, and the field has reached the value exactly at `pending_hit`
         IsoHit pending_hit;
     };
 
@@ -707,9 +708,8 @@ void IsoTracer::run(const Ray& ray, std::vector<IsoHit>& hits) {
     for (std::size_t c = 0; c + 1 < cuts_.size(); ++c)
         if (cuts_[c + 1] > cuts_[c]) piece(ray, cuts_[c], cuts_[c + 1], hits);
     // Pending hits resolve in later pieces than other surfaces' hits behind them: order the whole list.
-    std::sort(hits.begin(), hits.end(), [](const IsoHit& a, const IsoHit& b) {
-        return a.t < b.t || (a.t == b.t && a.surface < b.surface);
-    });
+    std::sort(hits.begin(), hits.end(),
+              [](const IsoHit& a, const IsoHit& b) { return a.t < b.t || (a.t == b.t && a.surface < b.surface); });
 }
 
 void IsoTracer::piece(const Ray& ray, double ta, double tb, std::vector<IsoHit>& hits) {
@@ -721,9 +721,9 @@ void IsoTracer::piece(const Ray& ray, double ta, double tb, std::vector<IsoHit>&
     for (std::size_t s = 0; s < surfaces_.size(); ++s) {
         const double iso = surfaces_[s].value;
         State& st = states_[s];
-        const bool below = iso > corners.hi, above = iso < corners.lo;   // all of the piece is
+        const bool below = iso > corners.hi, above = iso < corners.lo;  // all of the piece is
         if (!entered_ && (below || above)) st.side = below ? Side::below : Side::above;
-        if (below && st.side != Side::above) {   // and so is the ray already: nothing changes
+        if (below && st.side != Side::above) {  // and so is the ray already: nothing changes
             st.side = Side::below;
             st.pending = false;
             continue;
@@ -740,7 +740,7 @@ void IsoTracer::piece(const Ray& ray, double ta, double tb, std::vector<IsoHit>&
         const int nseg = 1 + critical_points(q, seg + 1);
         seg[nseg] = 1;
         for (int k = 0; k <= nseg; ++k) v[k] = std::clamp(eval(q, seg[k]), corners.lo - iso, corners.hi - iso);
-        if (!entered_)   // the side the ray enters the box on (or starts inside it on)
+        if (!entered_)  // the side the ray enters the box on (or starts inside it on)
             st.side = v[0] > 0 ? Side::above : v[0] < 0 ? Side::below : Side::unknown;
         for (int k = 0; k < nseg; ++k) {
             const double ua = seg[k], ub = seg[k + 1], va = v[k], vb = v[k + 1];
@@ -750,15 +750,14 @@ void IsoTracer::piece(const Ray& ray, double ta, double tb, std::vector<IsoHit>&
             auto first_above = [&] { return va >= 0 ? ua : crossing(q, ua, ub, 0, true); };
             auto first_below = [&] { return va < 0 ? ua : crossing(q, ua, ub, 0, false); };
             if (vb > 0) {
-                if (st.side == Side::below)
-                    hits.push_back(st.pending ? st.pending_hit : hit_at(first_above(), s));
+                if (st.side == Side::below) hits.push_back(st.pending ? st.pending_hit : hit_at(first_above(), s));
                 st.side = Side::above;
                 st.pending = false;
             } else if (vb < 0) {
                 if (st.side == Side::above) hits.push_back(hit_at(first_below(), s));
                 st.side = Side::below;
                 st.pending = false;
-            } else if (st.side == Side::below && !st.pending) {   // reached the value exactly, from below
+            } else if (st.side == Side::below && !st.pending) {  // reached the value exactly, from below
                 st.pending = true;
                 st.pending_hit = hit_at(first_above(), s);
             }
@@ -786,22 +785,22 @@ void check_shading(const Shading& shading) {
             throw InputError("reference: shading ka, kd, ks and shininess must be finite and >= 0");
 }
 
-glm::dvec4 composite_hits(const std::vector<IsoHit>& hits, std::span<const IsoSurface> surfaces,
-                          const Shading& shading, glm::dvec3 direction, glm::dvec4 background) {
+glm::dvec4 composite_hits(const std::vector<IsoHit>& hits, std::span<const IsoSurface> surfaces, const Shading& shading,
+                          glm::dvec3 direction, glm::dvec4 background) {
     glm::dvec3 out(0.0);
     double transmittance = 1;
     for (const IsoHit& hit : hits) {
         const IsoSurface& iso = surfaces[hit.surface];
         out += transmittance * iso.opacity * shade_hit(iso, hit.normal, direction, shading);
         transmittance *= 1 - iso.opacity;
-        if (iso.opacity >= 1) break;   // opaque: nothing behind it is seen
+        if (iso.opacity >= 1) break;  // opaque: nothing behind it is seen
     }
     return glm::dvec4(out, 1 - transmittance) + transmittance * background;
 }
 
 glm::dvec4 shade_prepared(const PreparedTf& tf, std::optional<double> value, glm::dvec4 background) {
     if (!value) return background;
-    const Classified c = tf.interpolate(*value);   // no points: black and transparent
+    const Classified c = tf.interpolate(*value);  // no points: black and transparent
     return glm::dvec4(c.rgb * c.alpha, c.alpha) + (1 - c.alpha) * background;
 }
 
@@ -814,14 +813,22 @@ double read_as_double(const std::byte* at) {
 
 double decode(VoxelType type, const std::byte* at) {
     switch (type) {
-        case VoxelType::uint8: return read_as_double<std::uint8_t>(at);
-        case VoxelType::int8: return read_as_double<std::int8_t>(at);
-        case VoxelType::uint16: return read_as_double<std::uint16_t>(at);
-        case VoxelType::int16: return read_as_double<std::int16_t>(at);
-        case VoxelType::uint32: return read_as_double<std::uint32_t>(at);
-        case VoxelType::int32: return read_as_double<std::int32_t>(at);
-        case VoxelType::float32: return read_as_double<float>(at);
-        case VoxelType::float64: return read_as_double<double>(at);
+        case VoxelType::uint8:
+            return read_as_double<std::uint8_t>(at);
+        case VoxelType::int8:
+            return read_as_double<std::int8_t>(at);
+        case VoxelType::uint16:
+            return read_as_double<std::uint16_t>(at);
+        case VoxelType::int16:
+            return read_as_double<std::int16_t>(at);
+        case VoxelType::uint32:
+            return read_as_double<std::uint32_t>(at);
+        case VoxelType::int32:
+            return read_as_double<std::int32_t>(at);
+        case VoxelType::float32:
+            return read_as_double<float>(at);
+        case VoxelType::float64:
+            return read_as_double<double>(at);
     }
     return 0;
 }
@@ -840,7 +847,7 @@ Chord box_chord(const Ray& ray, glm::dvec3 extent) {
         const double lo = -extent[a] / 2, hi = extent[a] / 2;
         const double o = ray.origin[a], d = ray.direction[a];
         if (d == 0) {
-            if (o < lo || o > hi) return Chord{};   // parallel and outside the slab (closed: == is inside)
+            if (o < lo || o > hi) return Chord{};  // parallel and outside the slab (closed: == is inside)
             continue;
         }
         double ta = (lo - o) / d, tb = (hi - o) / d;
@@ -870,9 +877,8 @@ Field::Field(const volume::Volume& volume) : dims_(volume.dims), spacing_(volume
             throw InputError("reference: volume '" + volume.origin + "' has a non-positive spacing");
     const std::size_t size = voxel_size(volume.type);
     if (volume.voxels.size() != count * size)
-        throw InputError("reference: volume '" + volume.origin + "' holds " +
-                         std::to_string(volume.voxels.size()) + " bytes, dims and type need " +
-                         std::to_string(count * size));
+        throw InputError("reference: volume '" + volume.origin + "' holds " + std::to_string(volume.voxels.size()) +
+                         " bytes, dims and type need " + std::to_string(count * size));
     values_.resize(count);
     for (std::size_t n = 0; n < count; ++n)
         values_[n] = volume.scale * decode(volume.type, volume.voxels.data() + n * size) + volume.offset;
@@ -904,24 +910,23 @@ double Field::sample(glm::dvec3 world) const {
     return v;
 }
 
-glm::dvec4 integrate_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf,
-                         const Options& options, double* transmittance) {
+glm::dvec4 integrate_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf, const Options& options,
+                         double* transmittance) {
     const PreparedTf prepared(tf);
     RayIntegrator integrator(field, prepared, options);
     return integrator.run(ray, transmittance);
 }
 
-glm::dvec4 shade_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf,
-                     glm::dvec4 background, const Options& options) {
+glm::dvec4 shade_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf, glm::dvec4 background,
+                     const Options& options) {
     double t_end = 1;
     const glm::dvec4 c = integrate_ray(ray, field, tf, options, &t_end);
     return c + t_end * background;
 }
 
-Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
-                 const scene::RenderSettings& settings, const Field& field, const Options& options) {
-    if (settings.width == 0 || settings.height == 0)
-        throw InputError("reference: image width and height must be >= 1");
+Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf, const scene::RenderSettings& settings,
+                 const Field& field, const Options& options) {
+    if (settings.width == 0 || settings.height == 0) throw InputError("reference: image width and height must be >= 1");
     const CameraBasis basis = make_basis(camera);
     const PreparedTf prepared(tf);
     Frame frame;
@@ -934,21 +939,20 @@ Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
         for (std::uint32_t py = first; py < settings.height; py += stride)
             for (std::uint32_t px = 0; px < settings.width; ++px) {
                 double t_end = 1;
-                const glm::dvec4 c =
-                    integrator.run(basis_ray(basis, settings.width, settings.height, px, py), &t_end);
+                const glm::dvec4 c = integrator.run(basis_ray(basis, settings.width, settings.height, px, py), &t_end);
                 frame.rgba[std::size_t(py) * settings.width + px] = glm::vec4(c + t_end * settings.background);
             }
     };
     const std::uint32_t threads = std::uint32_t(std::clamp(options.threads, 1, 64));
     std::vector<std::thread> pool;
     for (std::uint32_t k = 1; k < threads; ++k) pool.emplace_back(rows, k, threads);
-    rows(0, threads);   // interleaved rows balance the load between threads
+    rows(0, threads);  // interleaved rows balance the load between threads
     for (std::thread& t : pool) t.join();
     return frame;
 }
 
-Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
-                 const scene::RenderSettings& settings, const volume::Volume& volume, const Options& options) {
+Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf, const scene::RenderSettings& settings,
+                 const volume::Volume& volume, const Options& options) {
     return render_dvr(camera, tf, settings, Field(volume), options);
 }
 
@@ -965,8 +969,7 @@ glm::dvec4 shade_value(const scene::TransferFunction& tf, std::optional<double> 
 Frame render_projection(const scene::Camera& camera, const scene::TransferFunction& tf,
                         const scene::RenderSettings& settings, const Field& field, ProjectionMode mode,
                         std::optional<ValueRange> range, std::vector<double>* values, const Options& options) {
-    if (settings.width == 0 || settings.height == 0)
-        throw InputError("reference: image width and height must be >= 1");
+    if (settings.width == 0 || settings.height == 0) throw InputError("reference: image width and height must be >= 1");
     check_projection(mode, range);
     const CameraBasis basis = make_basis(camera);
     const PreparedTf prepared(tf);
@@ -982,8 +985,7 @@ Frame render_projection(const scene::Camera& camera, const scene::TransferFuncti
         for (std::uint32_t py = first; py < settings.height; py += stride)
             for (std::uint32_t px = 0; px < settings.width; ++px) {
                 const std::size_t n = std::size_t(py) * settings.width + px;
-                const std::optional<double> v =
-                    tracer.run(basis_ray(basis, settings.width, settings.height, px, py));
+                const std::optional<double> v = tracer.run(basis_ray(basis, settings.width, settings.height, px, py));
                 frame.rgba[n] = glm::vec4(shade_prepared(prepared, v, settings.background));
                 if (values && v) (*values)[n] = *v;
             }
@@ -1004,13 +1006,11 @@ std::vector<IsoHit> iso_hits(const Ray& ray, const Field& field, std::span<const
     return hits;
 }
 
-glm::dvec3 shade_hit(const IsoSurface& surface, glm::dvec3 normal, glm::dvec3 direction,
-                     const Shading& shading) {
+glm::dvec3 shade_hit(const IsoSurface& surface, glm::dvec3 normal, glm::dvec3 direction, const Shading& shading) {
     if (shading.model == ShadingModel::none) return surface.color;
     // The light at the eye: l = -direction, and the viewer there too, so h = normalize(l + v) = l.
     const double nl = std::abs(glm::dot(normal, direction));
-    return surface.color * (shading.ka + shading.kd * nl) +
-           glm::dvec3(shading.ks * std::pow(nl, shading.shininess));
+    return surface.color * (shading.ka + shading.kd * nl) + glm::dvec3(shading.ks * std::pow(nl, shading.shininess));
 }
 
 glm::dvec4 shade_iso_ray(const Ray& ray, const Field& field, std::span<const IsoSurface> surfaces,
@@ -1023,8 +1023,7 @@ glm::dvec4 shade_iso_ray(const Ray& ray, const Field& field, std::span<const Iso
 
 IsoImage render_iso(const scene::Camera& camera, const scene::RenderSettings& settings, const Field& field,
                     std::span<const IsoSurface> surfaces, const Shading& shading, const Options& options) {
-    if (settings.width == 0 || settings.height == 0)
-        throw InputError("reference: image width and height must be >= 1");
+    if (settings.width == 0 || settings.height == 0) throw InputError("reference: image width and height must be >= 1");
     check_surfaces(surfaces);
     check_shading(shading);
     const CameraBasis basis = make_basis(camera);

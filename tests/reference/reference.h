@@ -42,7 +42,7 @@ struct Options {
 
 struct Ray {
     glm::dvec3 origin{0.0};
-    glm::dvec3 direction{0.0, 0.0, 1.0};   // unit length: t is a world distance
+    glm::dvec3 direction{0.0, 0.0, 1.0};  // unit length: t is a world distance
 };
 
 // The part [t0, t1] of a ray inside the closed box, clipped to t >= 0. Empty when t1 < t0.
@@ -64,7 +64,7 @@ Chord box_chord(const Ray& ray, glm::dvec3 extent);
 
 struct Classified {
     glm::dvec3 rgb{0.0};
-    double alpha = 0.0;   // clamped to [0, 1 - 1e-6]
+    double alpha = 0.0;  // clamped to [0, 1 - 1e-6]
 };
 
 // The transfer function at a data value: piecewise linear, clamped outside the first and last point.
@@ -77,7 +77,7 @@ double extinction(const scene::TransferFunction& tf, double value);
 // centres with clamp-to-edge inside the box.
 class Field {
 public:
-    explicit Field(const volume::Volume& volume);   // throws InputError on bad dims or a short voxel buffer
+    explicit Field(const volume::Volume& volume);  // throws InputError on bad dims or a short voxel buffer
 
     double voxel(std::int64_t i, std::int64_t j, std::int64_t k) const {
         return values_[std::size_t((k * dims_[1] + j) * dims_[0] + i)];
@@ -101,15 +101,14 @@ glm::dvec4 integrate_ray(const Ray& ray, const Field& field, const scene::Transf
                          const Options& options = {}, double* transmittance = nullptr);
 
 // integrate_ray with the background composited under it: out = I + T_end * bg, all four channels.
-glm::dvec4 shade_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf,
-                     glm::dvec4 background, const Options& options = {});
+glm::dvec4 shade_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf, glm::dvec4 background,
+                     const Options& options = {});
 
 // The whole image: width, height and background from `settings`; step and early termination are ignored.
-Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
-                 const scene::RenderSettings& settings, const volume::Volume& volume,
-                 const Options& options = {});
-Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
-                 const scene::RenderSettings& settings, const Field& field, const Options& options = {});
+Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf, const scene::RenderSettings& settings,
+                 const volume::Volume& volume, const Options& options = {});
+Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf, const scene::RenderSettings& settings,
+                 const Field& field, const Options& options = {});
 
 // ------------------------------------------------------------------------------------------- projections
 // What a ray reports of the reconstructed value along its chord, instead of integrating emission: the
@@ -150,30 +149,30 @@ Frame render_projection(const scene::Camera& camera, const scene::TransferFuncti
 // isovalue, exactly (to rounding) rather than where a march first sees a sample past it.
 
 struct IsoSurface {
-    double value = 0;              // the isovalue, data units; finite
-    glm::dvec3 color{1.0};         // finite, >= 0 (radiance; may exceed 1)
-    double opacity = 1;            // in [0, 1]; 1 is opaque: nothing behind it is seen
+    double value = 0;       // the isovalue, data units; finite
+    glm::dvec3 color{1.0};  // finite, >= 0 (radiance; may exceed 1)
+    double opacity = 1;     // in [0, 1]; 1 is opaque: nothing behind it is seen
 };
 
 enum class ShadingModel : std::uint8_t {
-    none,    // c = color
-    phong,   // two-sided Blinn-Phong under a headlight at the ray origin (below)
+    none,   // c = color
+    phong,  // two-sided Blinn-Phong under a headlight at the ray origin (below)
 };
 
 // Blinn-Phong with the light at the eye: l = v = h = -direction, so
 // c = color * (ka + kd |n.l|) + ks |n.h|^shininess. All four finite and >= 0.
 struct Shading {
     ShadingModel model = ShadingModel::phong;
-    double ka = 0.2;           // ambient
-    double kd = 0.7;           // diffuse
-    double ks = 0.3;           // specular (white)
+    double ka = 0.2;  // ambient
+    double kd = 0.7;  // diffuse
+    double ks = 0.3;  // specular (white)
     double shininess = 32;
 };
 
 struct IsoHit {
-    double t = 0;              // distance from the ray origin
-    std::size_t surface = 0;   // index into the surface list
-    glm::dvec3 normal{0.0};    // unit, facing the ray origin: dot(normal, direction) <= 0
+    double t = 0;             // distance from the ray origin
+    std::size_t surface = 0;  // index into the surface list
+    glm::dvec3 normal{0.0};   // unit, facing the ray origin: dot(normal, direction) <= 0
 };
 
 // Every hit of every surface along the chord of `ray` through the closed box, in ray order (ties by
@@ -192,8 +191,7 @@ std::vector<IsoHit> iso_hits(const Ray& ray, const Field& field, std::span<const
 
 // The colour a hit reflects: `surface.color` (ShadingModel::none) or the Blinn-Phong headlight of
 // `shading` with unit `normal` and unit ray `direction`.
-glm::dvec3 shade_hit(const IsoSurface& surface, glm::dvec3 normal, glm::dvec3 direction,
-                     const Shading& shading);
+glm::dvec3 shade_hit(const IsoSurface& surface, glm::dvec3 normal, glm::dvec3 direction, const Shading& shading);
 
 // One iso ray's pixel: the hits composited front to back, out += T * opacity * c, T *= 1 - opacity,
 // stopping after the first hit of opacity 1; then (out, 1 - T) + T * background in all four channels.

@@ -9,8 +9,8 @@
 #include <numbers>
 #include <random>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "core/error.h"
 
@@ -74,19 +74,19 @@ TEST(PixelRay, PerspectiveMatchesTheContractFormula) {
     // W=4, H=2, fov 90: tan = 1, aspect = 2. forward +y, right +x, true_up +z.
     Camera cam = looking({0, -5, 0}, {0, 0, 0}, {0, 0, 1}, Projection::perspective);
     cam.fov_y_degrees = 90;
-    const Ray r00 = pixel_ray(cam, 4, 2, 0, 0);   // u = (0.25 - 1) * 2 = -1.5, v = 0.5
+    const Ray r00 = pixel_ray(cam, 4, 2, 0, 0);  // u = (0.25 - 1) * 2 = -1.5, v = 0.5
     expect_vec_near(r00.origin, {0, -5, 0}, 0);
     expect_vec_near(r00.direction, glm::normalize(glm::dvec3(-1.5, 1, 0.5)), 1e-15);
-    const Ray r31 = pixel_ray(cam, 4, 2, 3, 1);   // u = 0.75 * 2 = 1.5, v = -0.5
+    const Ray r31 = pixel_ray(cam, 4, 2, 3, 1);  // u = 0.75 * 2 = 1.5, v = -0.5
     expect_vec_near(r31.direction, glm::normalize(glm::dvec3(1.5, 1, -0.5)), 1e-15);
-    const Ray r21 = pixel_ray(cam, 4, 2, 2, 1);   // u = 0.25 * 2 = 0.5, v = -0.5
+    const Ray r21 = pixel_ray(cam, 4, 2, 2, 1);  // u = 0.25 * 2 = 0.5, v = -0.5
     expect_vec_near(r21.direction, glm::normalize(glm::dvec3(0.5, 1, -0.5)), 1e-15);
 }
 
 TEST(PixelRay, OrthographicOffsetsTheOrigin) {
     Camera cam = looking({0, -5, 0}, {0, 0, 0}, {0, 0, 1}, Projection::orthographic);
-    cam.ortho_height = 2;   // half height 1
-    const Ray r00 = pixel_ray(cam, 4, 2, 0, 0);   // u' = -0.75 * 2 * 1 = -1.5, v' = 0.5
+    cam.ortho_height = 2;                        // half height 1
+    const Ray r00 = pixel_ray(cam, 4, 2, 0, 0);  // u' = -0.75 * 2 * 1 = -1.5, v' = 0.5
     expect_vec_near(r00.origin, {-1.5, -5, 0.5}, 1e-15);
     expect_vec_near(r00.direction, {0, 1, 0}, 0);
     const Ray r31 = pixel_ray(cam, 4, 2, 3, 1);
@@ -104,15 +104,13 @@ TEST(PixelRay, ObliqueCameraBasisIsOrthonormalAndCentredOnForward) {
     const glm::dvec3 up = glm::cross(right, forward);
     EXPECT_NEAR(glm::dot(up, forward), 0, 1e-15);
     EXPECT_GT(glm::dot(up, glm::dvec3(0.3, 0, 1)), 0);
-    expect_vec_near(pixel_ray(cam, 3, 3, 2, 0).direction,
-                    glm::normalize(forward + (2.0 / 3) * right + (2.0 / 3) * up), 1e-15);
+    expect_vec_near(pixel_ray(cam, 3, 3, 2, 0).direction, glm::normalize(forward + (2.0 / 3) * right + (2.0 / 3) * up),
+                    1e-15);
 }
 
 TEST(PixelRay, DegenerateCamerasAreErrors) {
-    EXPECT_THROW(pixel_ray(looking({0, 0, 5}, {0, 0, 0}, {0, 0, 1}, Projection::perspective), 4, 4, 0, 0),
-                 InputError);
-    EXPECT_THROW(pixel_ray(looking({1, 1, 1}, {1, 1, 1}, {0, 0, 1}, Projection::perspective), 4, 4, 0, 0),
-                 InputError);
+    EXPECT_THROW(pixel_ray(looking({0, 0, 5}, {0, 0, 0}, {0, 0, 1}, Projection::perspective), 4, 4, 0, 0), InputError);
+    EXPECT_THROW(pixel_ray(looking({1, 1, 1}, {1, 1, 1}, {0, 0, 1}, Projection::perspective), 4, 4, 0, 0), InputError);
     EXPECT_NO_THROW(pixel_ray(looking({0, -5, 0}, {0, 0, 0}, {0, 0, 1}, Projection::perspective), 4, 4, 0, 0));
 }
 
@@ -123,13 +121,13 @@ TEST(BoxChord, ThroughParallelInsideAndBehind) {
     Chord c = box_chord({{-10, 0, 0}, {1, 0, 0}}, extent);
     EXPECT_DOUBLE_EQ(c.t0, 9);
     EXPECT_DOUBLE_EQ(c.t1, 11);
-    EXPECT_TRUE(box_chord({{-10, 2.5, 0}, {1, 0, 0}}, extent).empty());    // parallel, outside in y
-    c = box_chord({{0.25, 0, 0}, {1, 0, 0}}, extent);                       // starts inside: t0 = 0
+    EXPECT_TRUE(box_chord({{-10, 2.5, 0}, {1, 0, 0}}, extent).empty());  // parallel, outside in y
+    c = box_chord({{0.25, 0, 0}, {1, 0, 0}}, extent);                    // starts inside: t0 = 0
     EXPECT_EQ(c.t0, 0);
     EXPECT_DOUBLE_EQ(c.t1, 0.75);
-    EXPECT_TRUE(box_chord({{10, 0, 0}, {1, 0, 0}}, extent).empty());       // box behind the ray
+    EXPECT_TRUE(box_chord({{10, 0, 0}, {1, 0, 0}}, extent).empty());  // box behind the ray
     c = box_chord({{0, 0, -10}, glm::normalize(glm::dvec3(0.05, 0.1, 1))}, extent);
-    EXPECT_NEAR(c.length(), 6 * std::sqrt(1.0125), 1e-13);                    // enters z=-3, leaves z=+3
+    EXPECT_NEAR(c.length(), 6 * std::sqrt(1.0125), 1e-13);  // enters z=-3, leaves z=+3
 }
 
 TEST(BoxChord, ClosedBoxKeepsFacesAndEdges) {
@@ -166,8 +164,8 @@ TEST(TransferFunction, InterpolatesAndClampsOutside) {
 
 TEST(TransferFunction, EqualValuesMakeARightContinuousStep) {
     TransferFunction tf;
-    tf.points = {ControlPoint{0, {1, 1, 1}, 0.1}, ControlPoint{5, {1, 1, 1}, 0.1},
-                 ControlPoint{5, {0, 0, 3}, 0.9}, ControlPoint{10, {0, 0, 3}, 0.9}};
+    tf.points = {ControlPoint{0, {1, 1, 1}, 0.1}, ControlPoint{5, {1, 1, 1}, 0.1}, ControlPoint{5, {0, 0, 3}, 0.9},
+                 ControlPoint{10, {0, 0, 3}, 0.9}};
     EXPECT_EQ(classify(tf, 4.999999).alpha, 0.1);
     EXPECT_EQ(classify(tf, 5).alpha, 0.9);
     expect_vec_near(classify(tf, 5).rgb, {0, 0, 3}, 0);
@@ -194,7 +192,7 @@ TEST(Field, TrilinearBetweenCentresClampedAtTheEdge) {
     const auto vol = make_volume({4, 3, 5}, {0.5, 1, 2}, [](glm::dvec3 p) { return p.x + 2 * p.y + 3 * p.z; });
     const Field field(vol);
     EXPECT_DOUBLE_EQ(field.voxel(0, 0, 0), -0.75 - 2 - 12);
-    EXPECT_NEAR(field.sample({0.1, -0.3, 1.7}), 0.1 - 0.6 + 5.1, 1e-6);   // float32 voxels
+    EXPECT_NEAR(field.sample({0.1, -0.3, 1.7}), 0.1 - 0.6 + 5.1, 1e-6);  // float32 voxels
     // In the half-voxel margin the value is held at the outer centre (x centre at -0.75).
     EXPECT_NEAR(field.sample({-0.99, 0, 0}), -0.75, 1e-6);
     EXPECT_NEAR(field.sample({0, 0, 4.9}), 3 * 4, 1e-6);
@@ -219,13 +217,15 @@ TEST(Field, DecodesNativeTypesWithScaleAndOffset) {
 // ----------------------------------------------------------------------------------- homogeneous closed form
 
 // A 2 x 2 x 2 box of value 1, anisotropic voxels.
-volume::Volume unit_box() { return make_volume({4, 8, 5}, {0.5, 0.25, 0.4}, [](glm::dvec3) { return 1.0; }); }
+volume::Volume unit_box() {
+    return make_volume({4, 8, 5}, {0.5, 0.25, 0.4}, [](glm::dvec3) { return 1.0; });
+}
 
 TEST(Homogeneous, OrthographicAcrossKappaDecades) {
     const Field field(unit_box());
     const glm::dvec3 rgb(0.9, 0.5, 2.0);
     for (double kappa : {1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0}) {
-        const double unit = 0.01;   // reaches kappa = 100 with a = 1 - e^-1, far from the alpha clamp
+        const double unit = 0.01;  // reaches kappa = 100 with a = 1 - e^-1, far from the alpha clamp
         const TransferFunction tf = flat_tf(rgb, alpha_for(kappa, unit), unit);
         // Along y through the box: L = 2, including a ray in the face plane x = +1.
         for (double x : {0.0, 0.37, 1.0}) {
@@ -258,7 +258,7 @@ TEST(Homogeneous, PerspectivePixelsSeeTheirChord) {
                 const glm::dvec3 out = r.origin + (7 / r.direction.z) * r.direction;
                 if (std::max({std::abs(in.x), std::abs(in.y), std::abs(out.x), std::abs(out.y)}) > 1) continue;
                 const double expected = -std::expm1(-kappa * 2 / r.direction.z);
-                EXPECT_NEAR(frame.at(px, py).r, expected, 2e-7) << px << "," << py;   // float32 frame
+                EXPECT_NEAR(frame.at(px, py).r, expected, 2e-7) << px << "," << py;  // float32 frame
                 EXPECT_NEAR(integrate_ray(r, field, tf).a, expected, 1e-13);
                 ++checked;
             }
@@ -271,7 +271,7 @@ TEST(Homogeneous, CameraInsideTheBoxStartsAtTheEye) {
     const TransferFunction tf = flat_tf({1, 0.5, 0.25}, alpha_for(3.0, 0.1), 0.1);
     Camera cam = looking({0.3, 0.1, -0.2}, {5, 0.1, -0.2}, {0, 0, 1}, Projection::perspective);
     RenderSettings settings;
-    settings.width = settings.height = 1;   // the one pixel looks along forward: L = 1 - 0.3
+    settings.width = settings.height = 1;  // the one pixel looks along forward: L = 1 - 0.3
     const Frame f = render_dvr(cam, tf, settings, unit_box());
     EXPECT_NEAR(f.at(0, 0).a, -std::expm1(-3.0 * 0.7), 1e-7);
     EXPECT_NEAR(f.at(0, 0).g, 0.5 * -std::expm1(-3.0 * 0.7), 1e-7);
@@ -286,7 +286,7 @@ TEST(Homogeneous, GrazingRaysInFacesAndEdgesAreInside) {
     const TransferFunction tf = flat_tf({1, 1, 1}, alpha_for(0.8, 1), 1);
     Camera cam = looking({-6, 1, 0}, {0, 1, 0}, {0, 0, 1}, Projection::orthographic);
     RenderSettings settings;
-    settings.width = settings.height = 1;   // the single pixel's origin is the eye: in the plane y = +1
+    settings.width = settings.height = 1;  // the single pixel's origin is the eye: in the plane y = +1
     settings.background = {0, 0, 0, 0};
     EXPECT_NEAR(render_dvr(cam, tf, settings, field).at(0, 0).a, -std::expm1(-0.8 * 2), 1e-7);
     // Along the edge y = +1, z = +1.
@@ -305,10 +305,10 @@ TEST(Homogeneous, BackgroundIsCompositedUnderAllFourChannels) {
     cam.ortho_height = 4;
     RenderSettings settings;
     settings.width = 4;
-    settings.height = 2;   // aspect 2: pixel centres at x = -3, -1, 1, 3 and z = +1, -1
+    settings.height = 2;  // aspect 2: pixel centres at x = -3, -1, 1, 3 and z = +1, -1
     settings.background = {0.1, 0.2, 0.3, 0.4};
     const Frame f = render_dvr(cam, tf, settings, unit_box());
-    const double T = std::exp(-0.5 * 2);   // x, z = +-1 are edges of the closed box: inside, L = 2
+    const double T = std::exp(-0.5 * 2);  // x, z = +-1 are edges of the closed box: inside, L = 2
     for (std::uint32_t py : {0u, 1u}) {
         for (std::uint32_t px : {1u, 2u}) {
             const glm::vec4 c = f.at(px, py);
@@ -317,7 +317,7 @@ TEST(Homogeneous, BackgroundIsCompositedUnderAllFourChannels) {
             EXPECT_NEAR(c.b, 0.1 * (1 - T) + T * 0.3, 1e-7);
             EXPECT_NEAR(c.a, 1 - T + T * 0.4, 1e-7);
         }
-        for (std::uint32_t px : {0u, 3u}) {   // x = +-3 misses the box: exactly the background
+        for (std::uint32_t px : {0u, 3u}) {  // x = +-3 misses the box: exactly the background
             EXPECT_EQ(f.at(px, py), glm::vec4(0.1f, 0.2f, 0.3f, 0.4f));
         }
     }
@@ -336,15 +336,17 @@ TEST(Homogeneous, StepAndEarlyTerminationAreIgnored) {
     EXPECT_EQ(fa.rgba, fb.rgba);
     float max_alpha = 0;
     for (const glm::vec4& c : fa.rgba) max_alpha = std::max(max_alpha, c.a);
-    EXPECT_GT(max_alpha, 0.2f);   // rays that early termination would have cut did reach T < 0.9
+    EXPECT_GT(max_alpha, 0.2f);  // rays that early termination would have cut did reach T < 0.9
 }
 
 // ---------------------------------------------------------------------------------- linear ramp closed forms
 
 // value = x on a 16 x 4 x 3 grid, spacing 0.5: centres from -3.75 to 3.75, box x in [-4, 4].
-volume::Volume ramp() { return make_volume({16, 4, 3}, {0.5, 0.5, 0.5}, [](glm::dvec3 p) { return p.x; }); }
-constexpr double kRampCentre = 3.75;   // outermost centre; clamp-to-edge beyond it
-constexpr double kRampHalf = 4.0;      // box half width in x
+volume::Volume ramp() {
+    return make_volume({16, 4, 3}, {0.5, 0.5, 0.5}, [](glm::dvec3 p) { return p.x; });
+}
+constexpr double kRampCentre = 3.75;  // outermost centre; clamp-to-edge beyond it
+constexpr double kRampHalf = 4.0;     // box half width in x
 
 // Integral over x in [x1, x2] of -ln(1 - a(x)), a(x) = a0 + s (x - v0): with y = 1 - a, dx = -dy / s,
 // it is (1/s) [y ln y - y] from y(x1) to y(x2).
@@ -405,8 +407,9 @@ TEST(Ramp, LinearColourUnderConstantAlphaWeighsEmissionByDepth) {
         EXPECT_EQ(c.g, 0);
     }
     // The two directions differ (front-weighted), so a wrong weighting cannot pass both.
-    EXPECT_GT(integrate_ray({{10, 0, 0}, {-1, 0, 0}}, field, tf).r - integrate_ray({{-10, 0, 0}, {1, 0, 0}}, field, tf).r,
-              0.05);
+    EXPECT_GT(
+        integrate_ray({{10, 0, 0}, {-1, 0, 0}}, field, tf).r - integrate_ray({{-10, 0, 0}, {1, 0, 0}}, field, tf).r,
+        0.05);
 }
 
 TEST(Ramp, StepInsideACellIsFoundExactly) {
@@ -437,7 +440,7 @@ TEST(Ramp, AlphaReachingOneIsClampedAndIntegratedAccurately) {
     TransferFunction tf;
     tf.points = {ControlPoint{v0, {1, 1, 1}, 0}, ControlPoint{v1, {1, 1, 1}, 1}};
     tf.opacity_unit = unit;
-    const double s = 1 / (v1 - v0), x_cap = v0 + (1 - 1e-6) / s;   // where a reaches 1 - 1e-6
+    const double s = 1 / (v1 - v0), x_cap = v0 + (1 - 1e-6) / s;  // where a reaches 1 - 1e-6
     const double tau = log_integral(v0, x_cap, 0, v0, s) / unit + (kRampHalf - x_cap) * -std::log(1e-6) / unit;
     double t_end = 0;
     integrate_ray({{-10, 0, 0}, {1, 0, 0}}, field, tf, {}, &t_end);
@@ -454,7 +457,7 @@ TEST(Ramp, SingleVoxelAxesAreConstantAlongThem) {
     auto kappa = [&](double x) { return -std::log(1 - (a0 + s * (x - v0))) / unit; };
     const double tau_x = (kappa(-3.5) + kappa(3.5)) * 0.5 + log_integral(-3.5, 3.5, a0, v0, s) / unit;
     const glm::dvec3 d = glm::normalize(glm::dvec3(1, 0.3, -0.2));
-    const glm::dvec3 origin = glm::dvec3(-4, -1.2, 0.8) - 2.0 * d / d.x;   // y, z stay within +-1.5, +-1
+    const glm::dvec3 origin = glm::dvec3(-4, -1.2, 0.8) - 2.0 * d / d.x;  // y, z stay within +-1.5, +-1
     double t_end = 0;
     integrate_ray({origin, d}, field, tf, {}, &t_end);
     EXPECT_NEAR(t_end, std::exp(-tau_x / d.x), 1e-13);
@@ -567,7 +570,7 @@ TEST(General, NoNaNOnGrazingAndInsideCameras) {
         for (int sy : {-1, 1}) {
             const glm::dvec4 c = integrate_ray({{-50, sx * half.y, sy * half.z}, {1, 0, 0}}, field, scene.tf);
             EXPECT_TRUE(std::isfinite(c.r) && std::isfinite(c.a));
-            EXPECT_GT(c.a, 0);   // the edge is inside: the data there is not all transparent
+            EXPECT_GT(c.a, 0);  // the edge is inside: the data there is not all transparent
         }
 }
 
@@ -616,7 +619,7 @@ TEST(Projection, AxisAlignedRaysThroughCentresSeeTheColumnExtremes) {
             EXPECT_EQ(ray_value(r, field, ProjectionMode::minimum), lo);
             spread = std::max(spread, hi - maxima[0]);
         }
-    EXPECT_GT(spread, 0.5);   // the columns differ: a wrong column cannot pass
+    EXPECT_GT(spread, 0.5);  // the columns differ: a wrong column cannot pass
 }
 
 // The single-cell volume v = fx fy fz (fx, fy, fz the cell coordinates, voxel (1, 1, 1) = 1, the others
@@ -625,11 +628,10 @@ TEST(Projection, AxisAlignedRaysThroughCentresSeeTheColumnExtremes) {
 // point x = u - 1/2, y = 1/2 - u, z = u / 2, so 1.5 world units per unit of u, and the chord is
 // u in [-0.5, 1.5] (from edge to edge), where outside [0, 1] clamp-to-edge holds v = 0.
 struct OneCellCubic {
-    volume::Volume vol = make_volume({2, 2, 2}, {1, 1, 1}, [](glm::dvec3 p) {
-        return p.x > 0 && p.y > 0 && p.z > 0 ? 1.0 : 0.0;
-    });
+    volume::Volume vol =
+        make_volume({2, 2, 2}, {1, 1, 1}, [](glm::dvec3 p) { return p.x > 0 && p.y > 0 && p.z > 0 ? 1.0 : 0.0; });
     glm::dvec3 d = glm::normalize(glm::dvec3(1, -1, 0.5));
-    Ray ray{glm::dvec3(-0.5, 0.5, 0) - 3.0 * d, d};   // u = 0 at t = 3
+    Ray ray{glm::dvec3(-0.5, 0.5, 0) - 3.0 * d, d};  // u = 0 at t = 3
     static constexpr double kWorldPerU = 1.5;
     static constexpr double kChord = 3;
     glm::dvec3 at(double u) const { return ray.origin + (3 + u * kWorldPerU) * ray.direction; }
@@ -651,7 +653,7 @@ TEST(Projection, ObliqueRayFindsTheInteriorMaximumOfACubic) {
     double at_cuts = 0;
     for (double u : {-0.5, 0.0, 1.0, 1.5}) at_cuts = std::max(at_cuts, field.sample(c.at(u)));
     EXPECT_NEAR(at_cuts, 0, 1e-15);
-    EXPECT_NEAR(field.sample(c.at(1 / std::sqrt(3.0))), peak, 1e-15);   // the sampler agrees at the peak
+    EXPECT_NEAR(field.sample(c.at(1 / std::sqrt(3.0))), peak, 1e-15);  // the sampler agrees at the peak
     const std::optional<double> vmax = ray_value(c.ray, field, ProjectionMode::maximum);
     ASSERT_TRUE(vmax);
     EXPECT_NEAR(*vmax, peak, 1e-15);
@@ -659,9 +661,8 @@ TEST(Projection, ObliqueRayFindsTheInteriorMaximumOfACubic) {
     // Mean: 1.5 * integral_0^1 (u - u^3)/2 du = 1.5 / 8 over the chord of 3.
     EXPECT_NEAR(*ray_value(c.ray, field, ProjectionMode::average), 1.5 / 8 / 3, 1e-15);
     // The complement 1 - v: its minimum is the interior one.
-    const Field inverse(make_volume({2, 2, 2}, {1, 1, 1}, [](glm::dvec3 p) {
-        return p.x > 0 && p.y > 0 && p.z > 0 ? 0.0 : 1.0;
-    }));
+    const Field inverse(
+        make_volume({2, 2, 2}, {1, 1, 1}, [](glm::dvec3 p) { return p.x > 0 && p.y > 0 && p.z > 0 ? 0.0 : 1.0; }));
     EXPECT_NEAR(*ray_value(c.ray, inverse, ProjectionMode::minimum), 1 - peak, 1e-15);
     EXPECT_NEAR(*ray_value(c.ray, inverse, ProjectionMode::maximum), 1, 1e-15);
     // Looking back along the same line: the same values.
@@ -727,11 +728,11 @@ TEST(Projection, ValueRangeAveragesOnlyThePartInside) {
     // A cubic that rises and falls inside one cell, cut by one bound (two crossings) and by two (four).
     const OneCellCubic c;
     const Field cell(c.vol);
-    auto F = [](double u) { return (u * u / 2 - u * u * u * u / 4) / 2; };   // antiderivative of (u - u^3)/2
+    auto F = [](double u) { return (u * u / 2 - u * u * u * u / 4) / 2; };  // antiderivative of (u - u^3)/2
     const auto [a1, a2] = cubic_roots(0.1);
-    EXPECT_NEAR(*ray_value(c.ray, cell, ProjectionMode::average, ValueRange{0.1, 1}),
-                (F(a2) - F(a1)) / (a2 - a1), 1e-14);
-    const auto [b1, b2] = cubic_roots(0.15);   // in [0.1, 0.15]: [a1, b1] and [b2, a2]
+    EXPECT_NEAR(*ray_value(c.ray, cell, ProjectionMode::average, ValueRange{0.1, 1}), (F(a2) - F(a1)) / (a2 - a1),
+                1e-14);
+    const auto [b1, b2] = cubic_roots(0.15);  // in [0.1, 0.15]: [a1, b1] and [b2, a2]
     EXPECT_NEAR(*ray_value(c.ray, cell, ProjectionMode::average, ValueRange{0.1, 0.15}),
                 (F(b1) - F(a1) + F(a2) - F(b2)) / (b1 - a1 + a2 - b2), 1e-14);
     // Below 0.1: the zero margins (length 1.5 + 1.5 - 1.5 (a2 - a1) of the 3) and the cubic's flanks.
@@ -741,7 +742,7 @@ TEST(Projection, ValueRangeAveragesOnlyThePartInside) {
 }
 
 TEST(Projection, ARangeThatExcludesEverythingGivesBackgroundAndNaN) {
-    const Field field(ramp());   // values within [-3.75, 3.75]
+    const Field field(ramp());  // values within [-3.75, 3.75]
     EXPECT_FALSE(ray_value({{-10, 0, 0}, {1, 0, 0}}, field, ProjectionMode::average, ValueRange{3.8, 5}));
     EXPECT_FALSE(ray_value({{-10, 0, 0}, {1, 0, 0}}, field, ProjectionMode::average, ValueRange{-9, -3.76}));
     Camera cam = looking({0, -6, 0}, {0, 0, 0}, {0, 0, 1}, Projection::orthographic);
@@ -759,11 +760,13 @@ TEST(Projection, ARangeThatExcludesEverythingGivesBackgroundAndNaN) {
     }
     // The same view with a range that holds part of the data sees it: each ray along y sees the constant
     // x of its column, x = -7/6, -0.7, ..., 7/6; only the last column lies in [1, 5].
-    render_projection(cam, flat_tf({1, 1, 1}, 1, 1), settings, field, ProjectionMode::average,
-                      ValueRange{1, 5}, &values);
+    render_projection(cam, flat_tf({1, 1, 1}, 1, 1), settings, field, ProjectionMode::average, ValueRange{1, 5},
+                      &values);
     for (std::size_t n = 0; n < values.size(); ++n) {
-        if (n % 6 == 5) EXPECT_NEAR(values[n], 7.0 / 6, 1e-7) << n;   // float32 voxels
-        else EXPECT_TRUE(std::isnan(values[n])) << n;
+        if (n % 6 == 5)
+            EXPECT_NEAR(values[n], 7.0 / 6, 1e-7) << n;  // float32 voxels
+        else
+            EXPECT_TRUE(std::isnan(values[n])) << n;
     }
 }
 
@@ -779,7 +782,7 @@ TEST(Projection, ValuesMapThroughTheTransferFunctionOverTheBackground) {
     EXPECT_NEAR(c.a, 0.4 + 0.6 * 0.4, 1e-15);
     // Alpha 1 is opaque: the TF's alpha, not the 1 - 1e-6 that keeps extinction finite.
     EXPECT_EQ(shade_value(tf, 9.0, bg), glm::dvec4(2, 2, 2, 1));
-    EXPECT_EQ(shade_value(tf, -1.0, bg), bg);        // alpha 0
+    EXPECT_EQ(shade_value(tf, -1.0, bg), bg);          // alpha 0
     EXPECT_EQ(shade_value(tf, std::nullopt, bg), bg);  // no value
 
     // The image: MIP of the ramp along x is 3.75 (rgb = 3.75/4 of the way to (1, 0.5, 2), a = 0.75),
@@ -787,7 +790,7 @@ TEST(Projection, ValuesMapThroughTheTransferFunctionOverTheBackground) {
     Camera cam = looking({-9, 0, 0}, {0, 0, 0}, {0, 0, 1}, Projection::orthographic);
     cam.ortho_height = 2;
     RenderSettings settings;
-    settings.width = 4;   // aspect 4: pixel centres at y = -3, -1, 1, 3 (right is -y), the box y in [-1, 1]
+    settings.width = 4;  // aspect 4: pixel centres at y = -3, -1, 1, 3 (right is -y), the box y in [-1, 1]
     settings.height = 1;
     settings.background = bg;
     std::vector<double> values;
@@ -807,12 +810,12 @@ TEST(Projection, ValuesMapThroughTheTransferFunctionOverTheBackground) {
 }
 
 TEST(Projection, MissesAndGrazingRays) {
-    const Field field(ramp());   // box [-4, 4] x [-1, 1] x [-0.75, 0.75]
+    const Field field(ramp());  // box [-4, 4] x [-1, 1] x [-0.75, 0.75]
     for (ProjectionMode mode : kAllModes) {
-        EXPECT_FALSE(ray_value({{-10, 1.5, 0}, {1, 0, 0}}, field, mode));   // parallel, outside in y
-        EXPECT_FALSE(ray_value({{10, 0, 0}, {1, 0, 0}}, field, mode));      // the box is behind
-        EXPECT_FALSE(ray_value({{-10, 0, 5}, glm::normalize(glm::dvec3(1, 0, 0.1))}, field, mode));   // over it
-        EXPECT_TRUE(ray_value({{-10, 1, 0.75}, {1, 0, 0}}, field, mode));   // along an edge: inside
+        EXPECT_FALSE(ray_value({{-10, 1.5, 0}, {1, 0, 0}}, field, mode));  // parallel, outside in y
+        EXPECT_FALSE(ray_value({{10, 0, 0}, {1, 0, 0}}, field, mode));     // the box is behind
+        EXPECT_FALSE(ray_value({{-10, 0, 5}, glm::normalize(glm::dvec3(1, 0, 0.1))}, field, mode));  // over it
+        EXPECT_TRUE(ray_value({{-10, 1, 0.75}, {1, 0, 0}}, field, mode));  // along an edge: inside
     }
     // Touching only the edge x = 4, y = 1 at z = 0.2: a zero-length chord. Maximum and minimum are the
     // value there (the clamped ramp, 3.75); an average has no length to average over.
@@ -884,10 +887,10 @@ std::vector<double> axis_crossings(const Field& field, int a, glm::dvec3 at, dou
     const glm::dvec3 e = field.extent(), sp = field.spacing();
     const auto& dims = field.dims();
     std::int64_t i0[3] = {0, 0, 0}, i1[3] = {0, 0, 0};
-    double f[3] = {0, 0, 0};   // axis a stays 0: it is the one the ray runs along
+    double f[3] = {0, 0, 0};  // axis a stays 0: it is the one the ray runs along
     for (int b = 0; b < 3; ++b) {
         if (b == a) continue;
-        const double g = (at[b] + e[b] / 2) / sp[b] - 0.5;   // kept inside the centres by the callers
+        const double g = (at[b] + e[b] / 2) / sp[b] - 0.5;  // kept inside the centres by the callers
         i0[b] = std::int64_t(std::floor(g));
         i1[b] = i0[b] + 1;
         f[b] = g - double(i0[b]);
@@ -901,7 +904,10 @@ std::vector<double> axis_crossings(const Field& field, int a, glm::dvec3 at, dou
                 double w = 1;
                 int n = 0;
                 for (int b = 0; b < 3; ++b) {
-                    if (b == a) { idx[b] = m; continue; }
+                    if (b == a) {
+                        idx[b] = m;
+                        continue;
+                    }
                     const int hi = n++ == 0 ? hi_b : hi_c;
                     idx[b] = hi ? i1[b] : i0[b];
                     w *= hi ? f[b] : 1 - f[b];
@@ -923,10 +929,10 @@ TEST(Iso, SphereDepthOnAxisRaysIsTheTrilinearRoot) {
     const Field field(sphere_volume());
     struct Line {
         int axis;
-        glm::dvec3 at;   // the other two coordinates; the axis' own is ignored
+        glm::dvec3 at;  // the other two coordinates; the axis' own is ignored
     };
-    const Line lines[] = {{0, {0, 0, 0}}, {0, {0, 0.3, -0.45}}, {0, {0, 1.1, 2.0}}, {1, {0, 0, 0}},
-                          {1, {-0.7, 0, 0.25}}, {2, {0.2, 0.1, 0}}, {2, {-3.1, 2.2, 0}}};
+    const Line lines[] = {{0, {0, 0, 0}},       {0, {0, 0.3, -0.45}}, {0, {0, 1.1, 2.0}}, {1, {0, 0, 0}},
+                          {1, {-0.7, 0, 0.25}}, {2, {0.2, 0.1, 0}},   {2, {-3.1, 2.2, 0}}};
     double worst = 0;
     for (const Line& line : lines)
         for (double sign : {1.0, -1.0}) {
@@ -938,7 +944,7 @@ TEST(Iso, SphereDepthOnAxisRaysIsTheTrilinearRoot) {
             const std::vector<IsoHit> hits = hits_of({origin, dir}, field, 0);
             ASSERT_EQ(hits.size(), 2u) << line.axis << " " << sign;
             for (int k = 0; k < 2; ++k) {
-                const double x = roots[sign > 0 ? k : 1 - k];   // in ray order
+                const double x = roots[sign > 0 ? k : 1 - k];  // in ray order
                 EXPECT_NEAR(hits[k].t, std::abs(x - origin[line.axis]), 1e-12);
                 worst = std::max(worst, std::abs(hits[k].t - std::abs(x - origin[line.axis])));
                 // The trilinear gradient of a sampled distance field is close to the radial direction.
@@ -1008,7 +1014,7 @@ TEST(Iso, ObliqueRaysAgreeWithDenseSamplingForTwoSurfaces) {
         hits_seen += int(hits.size());
     }
     EXPECT_GE(rays, 12);
-    EXPECT_GE(hits_seen, 40);   // most rays cross both shells twice
+    EXPECT_GE(hits_seen, 40);  // most rays cross both shells twice
     std::printf("iso depth vs dense sampling + bisection, oblique rays: %.3g\n", worst);
 }
 
@@ -1034,7 +1040,7 @@ TEST(Iso, ThinShellInsideOnePieceGivesTwoHits) {
         // Rising into the shell, the gradient points along the ray and is flipped; falling out, it is not.
         EXPECT_LT(glm::dot(hits[0].normal, glm::normalize(glm::dvec3(1 - u1, u1, u1 * (1 - u1)))), 0);
     }
-    EXPECT_TRUE(hits_of(c.ray, field, 0.2).empty());   // above the peak: no shell at all
+    EXPECT_TRUE(hits_of(c.ray, field, 0.2).empty());  // above the peak: no shell at all
     // Two shells in the one piece, listed outer value last: in ray order the hits interleave.
     const std::vector<IsoSurface> two = {IsoSurface{0.15, {1, 1, 1}, 0.5}, IsoSurface{0.1, {1, 1, 1}, 0.5}};
     const std::vector<IsoHit> nested = iso_hits(c.ray, field, surfaces_of(two));
@@ -1051,9 +1057,8 @@ TEST(Iso, ThinShellInsideOnePieceGivesTwoHits) {
     // their precision: the cubic is built from the corners less the isovalue, so the power basis does not
     // carry the offset's 1e-10 rounding.
     const double offset = 1048576;
-    const Field lifted(make_volume({2, 2, 2}, {1, 1, 1}, [&](glm::dvec3 p) {
-        return offset + (p.x > 0 && p.y > 0 && p.z > 0 ? 1.0 : 0.0);
-    }));
+    const Field lifted(make_volume({2, 2, 2}, {1, 1, 1},
+                                   [&](glm::dvec3 p) { return offset + (p.x > 0 && p.y > 0 && p.z > 0 ? 1.0 : 0.0); }));
     const auto [l1, l2] = cubic_roots(0.125);
     std::vector<IsoHit> high = hits_of(c.ray, lifted, offset + 0.125);
     ASSERT_EQ(high.size(), 2u);
@@ -1073,18 +1078,17 @@ TEST(Iso, ThinShellInsideOnePieceGivesTwoHits) {
 // A row of voxels along x (spacing 1, one layer in y and z) and the ray along +x from x = -10.
 std::vector<IsoHit> row_hits(const std::vector<double>& row, double value) {
     const double n = double(row.size());
-    const Field field(make_volume({std::int64_t(row.size()), 1, 1}, {1, 1, 1}, [&](glm::dvec3 p) {
-        return row[std::size_t(std::lround(p.x + n / 2 - 0.5))];
-    }));
+    const Field field(make_volume({std::int64_t(row.size()), 1, 1}, {1, 1, 1},
+                                  [&](glm::dvec3 p) { return row[std::size_t(std::lround(p.x + n / 2 - 0.5))]; }));
     return hits_of({{-10, 0.1, -0.2}, {1, 0, 0}}, field, value);
 }
 
 TEST(Iso, TouchesAndPlateausHitOnlyWhenTheSideChanges) {
     // Centres at x = -(n-1)/2 .. (n-1)/2; t = x + 10. Every value is exact, so touches are exact.
-    EXPECT_TRUE(row_hits({0, 1, 0}, 1).empty());         // touches 1 from below at one point
-    EXPECT_TRUE(row_hits({2, 1, 2}, 1).empty());         // touches from above: inside throughout
-    EXPECT_TRUE(row_hits({0, 1, 1, 0}, 1).empty());      // equal over [-0.5, 0.5], back below
-    EXPECT_TRUE(row_hits({0, 0.5, 1}, 1).empty());       // reaches it at the last centre, equal to the exit
+    EXPECT_TRUE(row_hits({0, 1, 0}, 1).empty());     // touches 1 from below at one point
+    EXPECT_TRUE(row_hits({2, 1, 2}, 1).empty());     // touches from above: inside throughout
+    EXPECT_TRUE(row_hits({0, 1, 1, 0}, 1).empty());  // equal over [-0.5, 0.5], back below
+    EXPECT_TRUE(row_hits({0, 0.5, 1}, 1).empty());   // reaches it at the last centre, equal to the exit
     const std::vector<IsoHit> across = row_hits({0, 1, 0}, 0.5);
     ASSERT_EQ(across.size(), 2u);
     EXPECT_NEAR(across[0].t, 9.5, 1e-14);
@@ -1106,14 +1110,14 @@ TEST(Iso, TouchesAndPlateausHitOnlyWhenTheSideChanges) {
 }
 
 TEST(Iso, EnteringOrStartingInsideIsNoHit) {
-    const Field field(ramp());   // value = x, centres to +-3.75, box x in [-4, 4]
+    const Field field(ramp());  // value = x, centres to +-3.75, box x in [-4, 4]
     // Both ways through x = 0: one hit each, the gradient +x turned to face the ray.
     std::vector<IsoHit> h = hits_of({{10, 0.1, 0.2}, {-1, 0, 0}}, field, 0);
-    ASSERT_EQ(h.size(), 1u);   // enters at 3.75 >= 0: inside, so the face at x = 4 is no hit
+    ASSERT_EQ(h.size(), 1u);  // enters at 3.75 >= 0: inside, so the face at x = 4 is no hit
     EXPECT_NEAR(h[0].t, 10, 1e-14);
     expect_vec_near(h[0].normal, {1, 0, 0}, 0);
     h = hits_of({{-10, 0.1, 0.2}, {1, 0, 0}}, field, 0);
-    ASSERT_EQ(h.size(), 1u);   // leaves at 3.75 >= 0: inside, so the exit face is no hit either
+    ASSERT_EQ(h.size(), 1u);  // leaves at 3.75 >= 0: inside, so the exit face is no hit either
     expect_vec_near(h[0].normal, {-1, 0, 0}, 0);
     // Everything inside: no hit either way.
     EXPECT_TRUE(hits_of({{10, 0.1, 0.2}, {-1, 0, 0}}, field, -5).empty());
@@ -1164,7 +1168,7 @@ TEST(Iso, NormalsAreTheTrilinearGradientFacingTheRay) {
     // clamped axis drops out in the margin.
     const glm::dvec3 spacing(0.5, 0.75, 0.25);
     const Field field(make_volume({6, 5, 7}, spacing, [](glm::dvec3 p) { return 2 * p.x + 3 * p.y - p.z; }));
-    const glm::dvec3 centres = field.extent() / 2.0 - spacing / 2.0;   // the outer centres, each axis
+    const glm::dvec3 centres = field.extent() / 2.0 - spacing / 2.0;  // the outer centres, each axis
     Camera cam = looking({4, -5, 3}, {0.1, 0, -0.1}, {0, 0, 1}, Projection::perspective);
     cam.fov_y_degrees = 24;
     int checked = 0, in_margin = 0;
@@ -1233,8 +1237,8 @@ TEST(Iso, NestedTransparentSpheresCompositeInRayOrder) {
     EXPECT_EQ(hits[2].surface, 0u);
     EXPECT_EQ(hits[3].surface, 1u);
     const double to = 1 - a_outer, ti = 1 - a_inner;
-    const glm::dvec3 rgb = a_outer * c_outer + to * a_inner * c_inner + to * ti * a_inner * c_inner +
-                           to * ti * ti * a_outer * c_outer;
+    const glm::dvec3 rgb =
+        a_outer * c_outer + to * a_inner * c_inner + to * ti * a_inner * c_inner + to * ti * ti * a_outer * c_outer;
     const double T = to * to * ti * ti;
     std::optional<IsoHit> first;
     const glm::dvec4 c = shade_iso_ray(ray, field, surfaces_of(surfaces), flat, bg, &first);

@@ -22,7 +22,7 @@ TEST(Classification, PiecewiseLinearClampedWithSteps) {
     EXPECT_DOUBLE_EQ(render::evaluate_transfer_function(tf, 50).a, 0.25);
     EXPECT_DOUBLE_EQ(render::evaluate_transfer_function(tf, 50).r, 0.5);
     EXPECT_DOUBLE_EQ(render::evaluate_transfer_function(tf, 99.999999).a, 0.5 * 0.99999999);
-    EXPECT_DOUBLE_EQ(render::evaluate_transfer_function(tf, 100).a, 0.9);   // at a step: the later point
+    EXPECT_DOUBLE_EQ(render::evaluate_transfer_function(tf, 100).a, 0.9);  // at a step: the later point
     EXPECT_DOUBLE_EQ(render::evaluate_transfer_function(tf, 150).r, 3.0);
     EXPECT_DOUBLE_EQ(render::evaluate_transfer_function(tf, 1e9).a, 1.0);
 }
@@ -45,7 +45,7 @@ TEST(Classification, StepTableHoldsOneHomogeneousStepPerValue) {
     const double f = std::exp(-render::extinction(tf, c.a) * h);
     EXPECT_NEAR(table.entries[150].w, f, 1e-7);
     EXPECT_NEAR(table.entries[150].x, c.r * (1.0 - f), 1e-6);
-    EXPECT_FLOAT_EQ(table.entries[0].w, 1.0f);   // transparent: transmits everything, emits nothing
+    EXPECT_FLOAT_EQ(table.entries[0].w, 1.0f);  // transparent: transmits everything, emits nothing
     EXPECT_FLOAT_EQ(table.entries[0].x, 0.0f);
 }
 
@@ -55,7 +55,7 @@ TEST(Classification, APureStepTableSwitchesAtTheStep) {
     step.points = {{100, {0, 0, 0}, 0}, {100, {1, 1, 1}, 0.9}};
     const auto table = render::make_color_table(step, 65536);
     ASSERT_EQ(table.entries.size(), 2u);
-    auto entry = [&](double v) {   // the kernel's nearest lookup: index round(x), clamped
+    auto entry = [&](double v) {  // the kernel's nearest lookup: index round(x), clamped
         const double x = v * table.coordinate_scale + table.coordinate_offset + 0.5;
         return table.entries[std::size_t(std::clamp(x, 0.0, 1.5))];
     };
@@ -75,7 +75,7 @@ TEST(Classification, DefaultEarlyTerminationBoundsTheError) {
     auto tf = ramp();
     scene::RenderSettings s;
     const double eps = render::early_termination_threshold(render::max_emission(tf), s);
-    EXPECT_LE(eps * 4.0, 1e-3);   // the remainder is at most eps * max rgb (4 here)
+    EXPECT_LE(eps * 4.0, 1e-3);  // the remainder is at most eps * max rgb (4 here)
     EXPECT_GT(eps, 0.0);
     s.early_termination = 0.0;
     EXPECT_EQ(render::early_termination_threshold(render::max_emission(tf), s), 0.0);

@@ -32,7 +32,7 @@ TEST(DeviceChoice, SelectorsNarrowTheChoice) {
     EXPECT_EQ(choose_device(machine(), "cpu").chosen, 0);
     EXPECT_EQ(choose_device(machine(), "gpu").chosen, 2);
     EXPECT_EQ(choose_device(machine(), "1").chosen, 1);
-    EXPECT_EQ(choose_device(machine(), "intel").chosen, 1);    // case-insensitive substring
+    EXPECT_EQ(choose_device(machine(), "intel").chosen, 1);  // case-insensitive substring
     EXPECT_EQ(choose_device(machine(), "LLVMPIPE").chosen, 0);
 }
 
@@ -41,6 +41,6 @@ TEST(DeviceChoice, NoMatchExplainsEveryCandidate) {
     EXPECT_EQ(c.chosen, -1);
     ASSERT_EQ(c.verdicts.size(), 4u);
     for (const auto& v : c.verdicts) EXPECT_FALSE(v.reason.empty());
-    EXPECT_EQ(choose_device(machine(), "3").chosen, -1);   // unsuitable even when named
+    EXPECT_EQ(choose_device(machine(), "3").chosen, -1);  // unsuitable even when named
     EXPECT_EQ(choose_device({}, "").chosen, -1);
 }

@@ -26,8 +26,9 @@ TEST(ErrorTable, EachTypeHasItsExitCode) {
 }
 
 TEST(ErrorTable, TheCliPhrasesTheHintsForItsOwnOptions) {
-    EXPECT_EQ(cli::judge(UsageError(UsageError::Subject::frame_range, "5-2", "the first frame is after the last")).message,
-              "--frames 5-2: the first frame is after the last");
+    EXPECT_EQ(
+        cli::judge(UsageError(UsageError::Subject::frame_range, "5-2", "the first frame is after the last")).message,
+        "--frames 5-2: the first frame is after the last");
     EXPECT_EQ(cli::judge(UsageError(UsageError::Subject::shard, "4/4", "too far")).message, "--shard 4/4: too far");
     const auto none = cli::judge(DeviceError(DeviceError::Kind::none_fits, "no Vulkan device fits"));
     EXPECT_EQ(none.exit_code, 1);

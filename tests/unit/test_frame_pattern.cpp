@@ -31,9 +31,7 @@ std::string error_of(const std::function<void()>& action) {
     return "";
 }
 
-bool contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
-}
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 // What printf writes for a field of `width` (0: plain %d), used as the reference for our formatting.
 std::string printf_field(int width, bool zero_padded, std::int64_t value) {
@@ -64,8 +62,7 @@ TEST(FramePattern, WiderNumbersAreNeverTruncated) {
     EXPECT_EQ(FramePattern::parse("f_%02d.png").name(105), "f_105.png");
     EXPECT_EQ(FramePattern::parse("f_%2d.png").name(12345), "f_12345.png");
     EXPECT_EQ(FramePattern::parse("f_%04d.png").name(1234), "f_1234.png");
-    EXPECT_EQ(FramePattern::parse("%03d").name(std::numeric_limits<std::int64_t>::max()),
-              "9223372036854775807");
+    EXPECT_EQ(FramePattern::parse("%03d").name(std::numeric_limits<std::int64_t>::max()), "9223372036854775807");
 }
 
 // Our choice for negative frames (documented in the header): formatted as printf would.
@@ -74,13 +71,23 @@ TEST(FramePattern, NegativeFramesAreFormattedLikePrintf) {
     EXPECT_EQ(FramePattern::parse("f%4d").name(-5), "f  -5");
     EXPECT_EQ(FramePattern::parse("f%d").name(-5), "f-5");
     EXPECT_EQ(FramePattern::parse("%02d").name(-123), "-123");
-    EXPECT_EQ(FramePattern::parse("%d").name(std::numeric_limits<std::int64_t>::min()),
-              "-9223372036854775808");
+    EXPECT_EQ(FramePattern::parse("%d").name(std::numeric_limits<std::int64_t>::min()), "-9223372036854775808");
 }
 
 TEST(FramePattern, AgreesWithPrintfOnEveryFieldShape) {
-    const std::int64_t values[] = {0, 1, -1, 9, 10, 99, 100, 12345, 123456789, 1234567890, -42,
-                                   -123456789, std::numeric_limits<std::int64_t>::max(),
+    const std::int64_t values[] = {0,
+                                   1,
+                                   -1,
+                                   9,
+                                   10,
+                                   99,
+                                   100,
+                                   12345,
+                                   123456789,
+                                   1234567890,
+                                   -42,
+                                   -123456789,
+                                   std::numeric_limits<std::int64_t>::max(),
                                    std::numeric_limits<std::int64_t>::min()};
     for (int width = 0; width <= 9; ++width) {
         for (bool zero_padded : {false, true}) {
@@ -129,15 +136,15 @@ TEST(FramePattern, TheFieldMayBeInADirectory) {
 TEST(FramePattern, RejectsEveryOtherField) {
     const struct {
         const char* path;
-        const char* field;   // what the message must quote
+        const char* field;  // what the message must quote
     } cases[] = {
-        {"out/%s.exr", "\"%s\""},         {"out/%n.exr", "\"%n\""},       {"out/%x.exr", "\"%x\""},
-        {"out/%5.2f.exr", "\"%5.2f\""},   {"out/%-4d.exr", "\"%-4d\""},   {"out/%+d.exr", "\"%+d\""},
-        {"out/% d.exr", "\"% d\""},       {"out/%*d.exr", "\"%*d\""},     {"out/%ld.exr", "\"%ld\""},
-        {"out/%lld.exr", "\"%lld\""},     {"out/%i.exr", "\"%i\""},       {"out/%u.exr", "\"%u\""},
-        {"out/%0d.exr", "\"%0d\""},       {"out/%00d.exr", "\"%00d\""},   {"out/%10d.exr", "\"%10d\""},
-        {"out/%010d.exr", "\"%010d\""},   {"out/%#d.exr", "\"%#d\""},     {"out/%.3d.exr", "\"%.3d\""},
-        {"out/%5%.exr", "\"%5%\""},       {"out/%p.exr", "\"%p\""},       {"out/%a.exr", "\"%a\""},
+        {"out/%s.exr", "\"%s\""},       {"out/%n.exr", "\"%n\""},     {"out/%x.exr", "\"%x\""},
+        {"out/%5.2f.exr", "\"%5.2f\""}, {"out/%-4d.exr", "\"%-4d\""}, {"out/%+d.exr", "\"%+d\""},
+        {"out/% d.exr", "\"% d\""},     {"out/%*d.exr", "\"%*d\""},   {"out/%ld.exr", "\"%ld\""},
+        {"out/%lld.exr", "\"%lld\""},   {"out/%i.exr", "\"%i\""},     {"out/%u.exr", "\"%u\""},
+        {"out/%0d.exr", "\"%0d\""},     {"out/%00d.exr", "\"%00d\""}, {"out/%10d.exr", "\"%10d\""},
+        {"out/%010d.exr", "\"%010d\""}, {"out/%#d.exr", "\"%#d\""},   {"out/%.3d.exr", "\"%.3d\""},
+        {"out/%5%.exr", "\"%5%\""},     {"out/%p.exr", "\"%p\""},     {"out/%a.exr", "\"%a\""},
     };
     for (const auto& c : cases) {
         SCOPED_TRACE(c.path);
@@ -194,8 +201,8 @@ TEST(FrameRange, RejectsAReversedRange) {
 }
 
 TEST(FrameRange, RejectsMalformedText) {
-    for (const char* text : {"", "-", "-5", "5-", "1-2-3", "a", "1-x", " 1", "1 ", "+1", "1..4", "3--1",
-                             "1,2", "0x10", "1.5"}) {
+    for (const char* text :
+         {"", "-", "-5", "5-", "1-2-3", "a", "1-x", " 1", "1 ", "+1", "1..4", "3--1", "1,2", "0x10", "1.5"}) {
         SCOPED_TRACE(text);
         const std::string message = error_of([&] { parse_frame_range(text); });
         EXPECT_EQ(message.rfind(std::string("--frames ") + text + ": ", 0), 0u) << message;
@@ -246,13 +253,21 @@ TEST(SelectFrames, ARangeIsInclusive) {
 }
 
 TEST(SelectFrames, ARangeOutsideTheSequenceNamesBoth) {
-    EXPECT_EQ(error_of([] { select_frames(50, {FrameRange{40, 60}, {}}); }),
+    EXPECT_EQ(error_of([] {
+                  select_frames(50, {FrameRange{40, 60}, {}});
+              }),
               "--frames 40-60: outside the sequence, which has 50 frames (0-49)");
-    EXPECT_EQ(error_of([] { select_frames(50, {FrameRange{50, 50}, {}}); }),
+    EXPECT_EQ(error_of([] {
+                  select_frames(50, {FrameRange{50, 50}, {}});
+              }),
               "--frames 50: outside the sequence, which has 50 frames (0-49)");
-    EXPECT_EQ(error_of([] { select_frames(1, {FrameRange{1, 2}, {}}); }),
+    EXPECT_EQ(error_of([] {
+                  select_frames(1, {FrameRange{1, 2}, {}});
+              }),
               "--frames 1-2: outside the sequence, which has 1 frame (0)");
-    EXPECT_EQ(error_of([] { select_frames(0, {FrameRange{0, 3}, {}}); }),
+    EXPECT_EQ(error_of([] {
+                  select_frames(0, {FrameRange{0, 3}, {}});
+              }),
               "--frames 0-3: outside the sequence, which has no frames");
     EXPECT_FALSE(error_of([] { select_frames(-1, {}); }).empty());
 }
@@ -317,7 +332,7 @@ TEST(SelectFrames, ARangeAndAShardCombine) {
 
 TEST(SelectFrames, ARangeAtTheTopOfInt64DoesNotOverflow) {
     constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
-    const FrameRange top{kMax - 3, kMax - 1};   // frames ...804, ...805, ...806
+    const FrameRange top{kMax - 3, kMax - 1};  // frames ...804, ...805, ...806
     EXPECT_EQ(select_frames(kMax, {top, {}}), (Frames{kMax - 3, kMax - 2, kMax - 1}));
     EXPECT_EQ(select_frames(kMax, {top, FrameShard{804, 1000}}), (Frames{kMax - 3}));
     EXPECT_EQ(select_frames(kMax, {top, FrameShard{806, 1000}}), (Frames{kMax - 1}));
@@ -346,8 +361,9 @@ TEST(FrameNames, APathWithoutAFieldTakesOneFrame) {
 }
 
 TEST(FrameNames, AFrameListedTwiceIsReported) {
-    const std::string message =
-        error_of([] { check_unique_frame_names(FramePattern::parse("f_%04d.exr"), Frames{1, 2, 1}); });
+    const std::string message = error_of([] {
+        check_unique_frame_names(FramePattern::parse("f_%04d.exr"), Frames{1, 2, 1});
+    });
     EXPECT_TRUE(contains(message, "frame 1 is selected twice")) << message;
     EXPECT_TRUE(contains(message, "\"f_0001.exr\"")) << message;
 }
@@ -371,7 +387,7 @@ TEST(FramePattern, AVeryLongPathIsQuotedByItsStartAndEnd) {
     EXPECT_TRUE(contains(message, "/frame_%s.exr\" (" + std::to_string(path.size()) + " bytes)")) << message;
     EXPECT_TRUE(contains(message, "\"out/\xC3\xA9")) << message;
     EXPECT_TRUE(contains(message, "unsupported field \"%s\"")) << message;
-    for (std::size_t i = 0; i + 1 < message.size(); ++i)   // never half of a two-byte character
+    for (std::size_t i = 0; i + 1 < message.size(); ++i)  // never half of a two-byte character
         if (static_cast<unsigned char>(message[i]) == 0xC3) {
             EXPECT_EQ(static_cast<unsigned char>(message[i + 1]), 0xA9);
         }

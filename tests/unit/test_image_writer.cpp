@@ -24,7 +24,8 @@ Frame test_frame() {
     Frame f;
     f.width = 3;
     f.height = 2;
-    f.rgba = {{0.25f, 0.5f, 0.125f, 0.5f}, {0, 0, 0, 0}, {1, 1, 1, 1}, {2, 0, 0, 1}, {0.1f, 0.2f, 0.3f, 0.75f}, {0, 0, 0, 1}};
+    f.rgba = {{0.25f, 0.5f, 0.125f, 0.5f}, {0, 0, 0, 0}, {1, 1, 1, 1}, {2, 0, 0, 1},
+              {0.1f, 0.2f, 0.3f, 0.75f},   {0, 0, 0, 1}};
     f.aovs["T"] = {0.5f, 1.0f, 0.0f, 0.0f, 0.25f, 0.0f};
     return f;
 }
@@ -32,7 +33,7 @@ Frame test_frame() {
 }  // namespace
 
 TEST(ImageWriter, ExrIsLinearPremultipliedWithMetadataAndAovs) {
-    const fs::path path = fresh_dir("exr") / "sub" / "frame.exr";   // missing folders are created
+    const fs::path path = fresh_dir("exr") / "sub" / "frame.exr";  // missing folders are created
     output::WriteOptions options;
     options.pixel_type = PixelType::float32;
     options.metadata = {{"scene_hash", "0123abcd"}, {"device", "llvmpipe"}};
@@ -51,7 +52,7 @@ TEST(ImageWriter, ExrIsLinearPremultipliedWithMetadataAndAovs) {
     EXPECT_FLOAT_EQ(px[0], 0.25f);
     EXPECT_FLOAT_EQ(px[3], 0.5f);
     EXPECT_FLOAT_EQ(px[4], 0.5f);
-    EXPECT_FLOAT_EQ(px[3 * 5 + 0], 2.0f);   // HDR values survive
+    EXPECT_FLOAT_EQ(px[3 * 5 + 0], 2.0f);  // HDR values survive
     EXPECT_FLOAT_EQ(px[4 * 5 + 4], 0.25f);
     in->close();
     for (const auto& entry : fs::directory_iterator(path.parent_path()))
@@ -64,7 +65,7 @@ TEST(ImageWriter, HalfIsTheDefaultExrPixelType) {
     auto in = OIIO::ImageInput::open(path.string());
     ASSERT_TRUE(in);
     EXPECT_EQ(in->spec().channelformat(0), OIIO::TypeDesc::HALF);
-    EXPECT_EQ(in->spec().channelformat(4), OIIO::TypeDesc::FLOAT);   // AOVs stay float
+    EXPECT_EQ(in->spec().channelformat(4), OIIO::TypeDesc::FLOAT);  // AOVs stay float
 }
 
 TEST(ImageWriter, PngIsSrgbWithStraightAlpha) {
@@ -73,7 +74,7 @@ TEST(ImageWriter, PngIsSrgbWithStraightAlpha) {
     png.format = ImageFormat::png;
     output::write_image(test_frame(), path, png);
     OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);   // read the stored bytes, not premultiplied ones
+    config.attribute("oiio:UnassociatedAlpha", 1);  // read the stored bytes, not premultiplied ones
     auto in = OIIO::ImageInput::open(path.string(), &config);
     ASSERT_TRUE(in);
     std::vector<unsigned char> px(3 * 2 * 4);
@@ -83,15 +84,15 @@ TEST(ImageWriter, PngIsSrgbWithStraightAlpha) {
     EXPECT_EQ(px[1], 255);
     EXPECT_EQ(px[2], output::encode_srgb8(0.25f));
     EXPECT_EQ(px[3], 128);
-    EXPECT_EQ(px[4 + 3], 0);     // empty pixel
-    EXPECT_EQ(px[12], 255);      // 2.0 clamps
+    EXPECT_EQ(px[4 + 3], 0);  // empty pixel
+    EXPECT_EQ(px[12], 255);   // 2.0 clamps
 }
 
 TEST(ImageWriter, SrgbEncodingMatchesTheStandardCurve) {
     EXPECT_EQ(output::encode_srgb8(0.0f), 0);
     EXPECT_EQ(output::encode_srgb8(1.0f), 255);
-    EXPECT_EQ(output::encode_srgb8(0.5f), 188);     // 0.7354 * 255
-    EXPECT_EQ(output::encode_srgb8(0.001f), 3);     // linear segment: 12.92 * 0.001 * 255
+    EXPECT_EQ(output::encode_srgb8(0.5f), 188);  // 0.7354 * 255
+    EXPECT_EQ(output::encode_srgb8(0.001f), 3);  // linear segment: 12.92 * 0.001 * 255
     EXPECT_EQ(output::encode_srgb8(-1.0f), 0);
 }
 

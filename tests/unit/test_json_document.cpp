@@ -46,7 +46,7 @@ TEST(JsonDocument, UnderflowIsZeroAndOnlyOverflowIsAnError) {
     EXPECT_TRUE(std::signbit(doc.root()[1].get<double>()));
     EXPECT_EQ(doc.root()[2].get<double>(), 0.0);
     EXPECT_EQ(doc.root()[3].get<double>(), 0.0);
-    EXPECT_EQ(doc.root()[4].get<double>(), 1e-310);   // a denormal is kept, not flushed
+    EXPECT_EQ(doc.root()[4].get<double>(), 1e-310);  // a denormal is kept, not flushed
     EXPECT_NE(parse_error("[0.0001e400]").find("is too large for a double"), std::string::npos);
     EXPECT_NE(parse_error("[1000e306]").find("is too large for a double"), std::string::npos);
     EXPECT_NE(parse_error("[0." + std::string(400, '0') + "1e800]").find("too large"), std::string::npos);
@@ -57,14 +57,14 @@ TEST(JsonDocument, UnderflowIsZeroAndOnlyOverflowIsAnError) {
 }
 
 TEST(JsonDocument, IntegersBeyondInt64BecomeDoubles) {
-    JsonDocument doc = JsonDocument::parse(
-        "[9223372036854775807, -9223372036854775808, 9223372036854775808, 1e-400]", "in.json");
+    JsonDocument doc =
+        JsonDocument::parse("[9223372036854775807, -9223372036854775808, 9223372036854775808, 1e-400]", "in.json");
     EXPECT_TRUE(doc.root()[0].is_number_integer());
     EXPECT_EQ(doc.root()[0].get<std::int64_t>(), INT64_MAX);
     EXPECT_EQ(doc.root()[1].get<std::int64_t>(), INT64_MIN);
     EXPECT_TRUE(doc.root()[2].is_number_float());
     EXPECT_DOUBLE_EQ(doc.root()[2].get<double>(), 9223372036854775808.0);
-    EXPECT_EQ(doc.root()[3].get<double>(), 0.0);   // underflow rounds to zero, it is not an error
+    EXPECT_EQ(doc.root()[3].get<double>(), 0.0);  // underflow rounds to zero, it is not an error
 }
 
 TEST(JsonDocument, RecordsLocationsOfValuesAndKeys) {
@@ -82,7 +82,7 @@ TEST(JsonDocument, RecordsLocationsOfValuesAndKeys) {
     ASSERT_TRUE(key);
     EXPECT_EQ(key->line, 3u);
     EXPECT_EQ(key->column, 5u);
-    EXPECT_FALSE(doc.key_location("/tf/points/1"));   // array elements have no key
+    EXPECT_FALSE(doc.key_location("/tf/points/1"));  // array elements have no key
     auto root = doc.location("");
     ASSERT_TRUE(root);
     EXPECT_EQ(root->line, 1u);
@@ -94,7 +94,7 @@ TEST(JsonDocument, ColumnsCountCharactersNotBytes) {
     JsonDocument doc = JsonDocument::parse("{\"é\": 1, \"b\": 2}", "in.json");
     auto key = doc.key_location("/b");
     ASSERT_TRUE(key);
-    EXPECT_EQ(key->column, 10u);   // "é" is two bytes but one column
+    EXPECT_EQ(key->column, 10u);  // "é" is two bytes but one column
     EXPECT_EQ(key->offset, 10u);
 }
 
@@ -119,7 +119,7 @@ TEST(JsonDocument, CrLfLfAndLoneCrEachEndALine) {
 TEST(JsonDocument, LocationsOnAVeryLongLineAreExact) {
     // Every value is located by scanning only the text since the previous one, so a one-line document of
     // megabytes is linear; positions must still be exact at its far end.
-    std::string text = "[\"\xC3\xA9\"";   // one two-byte character first: columns count characters
+    std::string text = "[\"\xC3\xA9\"";  // one two-byte character first: columns count characters
     for (int i = 0; i < 200'000; ++i) text += ", 1.25";
     text += ", {\"last\": \"x\"}]";
     JsonDocument doc = JsonDocument::parse(text, "in.json");
@@ -127,7 +127,7 @@ TEST(JsonDocument, LocationsOnAVeryLongLineAreExact) {
     ASSERT_TRUE(last);
     EXPECT_EQ(last->line, 1u);
     EXPECT_EQ(last->offset, text.size() - 5);
-    EXPECT_EQ(last->column, text.size() - 5);   // offset + 1 - the extra byte of "é"
+    EXPECT_EQ(last->column, text.size() - 5);  // offset + 1 - the extra byte of "é"
     EXPECT_EQ(doc.where("/100000"), "in.json:1:" + std::to_string(6 * 100'000 + 1));
     // An error after a long line reports its own position.
     std::string message = parse_error(text.substr(0, text.size() - 1) + "}");
@@ -210,8 +210,8 @@ TEST(JsonDocument, RejectsWhatRfc8259Forbids) {
         {"  \n ", "empty document"},
         {"[", "unexpected end of input"},
         {"[\"\xC3\"]", "invalid UTF-8"},
-        {"[\"\xC0\xAF\"]", "invalid UTF-8"},          // overlong '/'
-        {"[\"\xED\xA0\x80\"]", "invalid UTF-8"},      // an encoded surrogate
+        {"[\"\xC0\xAF\"]", "invalid UTF-8"},      // overlong '/'
+        {"[\"\xED\xA0\x80\"]", "invalid UTF-8"},  // an encoded surrogate
     };
     for (const Case& c : cases) {
         std::string message = parse_error(c.text);
@@ -222,10 +222,10 @@ TEST(JsonDocument, RejectsWhatRfc8259Forbids) {
 }
 
 TEST(JsonDocument, DecodesUnicodeEscapes) {
-    JsonDocument doc = JsonDocument::parse(
-        R"(["\u00e9", "\ud83d\ude00", "\u0001", "\"\\\/\b\f\n\r\t", "\u20AC"])", "in.json");
+    JsonDocument doc =
+        JsonDocument::parse(R"(["\u00e9", "\ud83d\ude00", "\u0001", "\"\\\/\b\f\n\r\t", "\u20AC"])", "in.json");
     EXPECT_EQ(doc.root()[0].get<std::string>(), "\xC3\xA9");
-    EXPECT_EQ(doc.root()[1].get<std::string>(), "\xF0\x9F\x98\x80");   // U+1F600 from a surrogate pair
+    EXPECT_EQ(doc.root()[1].get<std::string>(), "\xF0\x9F\x98\x80");  // U+1F600 from a surrogate pair
     EXPECT_EQ(doc.root()[2].get<std::string>(), "\x01");
     EXPECT_EQ(doc.root()[3].get<std::string>(), "\"\\/\b\f\n\r\t");
     EXPECT_EQ(doc.root()[4].get<std::string>(), "\xE2\x82\xAC");
@@ -277,28 +277,29 @@ TEST(JsonDocument, ShortenCutsNamesForMessages) {
     EXPECT_EQ(shorten(std::string(60, 'a')), std::string(60, 'a'));
     EXPECT_EQ(shorten(std::string(61, 'a')), std::string(60, 'a') + "...");
     std::string accents;
-    for (int i = 0; i < 70; ++i) accents += "\xC3\xA9";   // never split inside a character
+    for (int i = 0; i < 70; ++i) accents += "\xC3\xA9";  // never split inside a character
     std::string expected;
     for (int i = 0; i < 60; ++i) expected += "\xC3\xA9";
     EXPECT_EQ(shorten(accents), expected + "...");
     EXPECT_EQ(shorten_pointer("/volume/" + std::string(100, 'k') + "/0"), "/volume/" + std::string(59, 'k') + ".../0");
-    EXPECT_EQ(shorten_pointer("/" + std::string(58, 'k') + "~0~1"), "/" + std::string(58, 'k') + "...");   // no half escape
+    EXPECT_EQ(shorten_pointer("/" + std::string(58, 'k') + "~0~1"),
+              "/" + std::string(58, 'k') + "...");  // no half escape
 }
 
 TEST(JsonDocument, SetPatchesValuesAndLabelsThem) {
-    JsonDocument doc = JsonDocument::parse("{\n \"render\": {\"width\": 512, \"height\": 512},\n \"list\": [1]\n}",
-                                           "in.json");
+    JsonDocument doc =
+        JsonDocument::parse("{\n \"render\": {\"width\": 512, \"height\": 512},\n \"list\": [1]\n}", "in.json");
     doc.set("/render/width", json({{"deep", 1}}), "--set render.width={...}");
     EXPECT_EQ(doc.root()["render"]["width"]["deep"], 1);
     EXPECT_EQ(doc.where("/render/width"), "--set render.width={...}");
     EXPECT_EQ(doc.where("/render/width/deep"), "--set render.width={...}");
     EXPECT_EQ(doc.where_key("/render/width"), "--set render.width={...}");
     EXPECT_FALSE(doc.location("/render/width"));
-    EXPECT_EQ(doc.where("/render/height"), "in.json:2:37");   // siblings keep their place in the text
+    EXPECT_EQ(doc.where("/render/height"), "in.json:2:37");  // siblings keep their place in the text
 
-    doc.set("/output/path", "x.png", "--set output.path=x.png");   // enclosing object created
+    doc.set("/output/path", "x.png", "--set output.path=x.png");  // enclosing object created
     EXPECT_EQ(doc.root()["output"]["path"], "x.png");
-    EXPECT_EQ(doc.where("/output"), "in.json:1:1");   // no label above the patch: the enclosing value's place
+    EXPECT_EQ(doc.where("/output"), "in.json:1:1");  // no label above the patch: the enclosing value's place
 
     doc.set("/list/-", 2, "--set list.-=2");
     doc.set("/list/0", 0, "--set list.0=0");

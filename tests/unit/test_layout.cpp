@@ -13,7 +13,7 @@
 namespace volcast::shaders {
 extern const std::span<const std::uint32_t> dvr;
 extern const std::span<const std::uint32_t> iso;
-}
+}  // namespace volcast::shaders
 
 namespace {
 
@@ -43,7 +43,8 @@ SpirvStruct find_struct(std::span<const std::uint32_t> spirv, const std::string&
             if (count == 0) break;
             const auto args = spirv.subspan(i + 1, count - 1);
             if (pass == 0 && op == kOpName && literal_string(args.subspan(1)) == name) id = args[0];
-            if (pass == 1 && op == kOpMemberName && args[0] == id) found.member_names[args[1]] = literal_string(args.subspan(2));
+            if (pass == 1 && op == kOpMemberName && args[0] == id)
+                found.member_names[args[1]] = literal_string(args.subspan(2));
             if (pass == 1 && op == kOpMemberDecorate && args[0] == id && args[2] == kDecorationOffset)
                 found.member_offsets[args[1]] = args[3];
             i += count;
@@ -60,13 +61,20 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
     ASSERT_EQ(volcast::shaders::dvr[0], 0x07230203u) << "not SPIR-V";
     const SpirvStruct s = find_struct(volcast::shaders::dvr, "MarchParams");
     const std::map<std::string, std::size_t> host = {
-        {"eye", offsetof(MarchParams, eye)},           {"right", offsetof(MarchParams, right)},
-        {"true_up", offsetof(MarchParams, true_up)},   {"forward", offsetof(MarchParams, forward)},
-        {"box_min", offsetof(MarchParams, box_min)},   {"box_max", offsetof(MarchParams, box_max)},
-        {"inv_extent", offsetof(MarchParams, inv_extent)}, {"classify", offsetof(MarchParams, classify)},
-        {"background", offsetof(MarchParams, background)}, {"march", offsetof(MarchParams, march)},
-        {"image", offsetof(MarchParams, image)},     {"value_range", offsetof(MarchParams, value_range)},
-        {"aov", offsetof(MarchParams, aov)},         {"bricks", offsetof(MarchParams, bricks)},
+        {"eye", offsetof(MarchParams, eye)},
+        {"right", offsetof(MarchParams, right)},
+        {"true_up", offsetof(MarchParams, true_up)},
+        {"forward", offsetof(MarchParams, forward)},
+        {"box_min", offsetof(MarchParams, box_min)},
+        {"box_max", offsetof(MarchParams, box_max)},
+        {"inv_extent", offsetof(MarchParams, inv_extent)},
+        {"classify", offsetof(MarchParams, classify)},
+        {"background", offsetof(MarchParams, background)},
+        {"march", offsetof(MarchParams, march)},
+        {"image", offsetof(MarchParams, image)},
+        {"value_range", offsetof(MarchParams, value_range)},
+        {"aov", offsetof(MarchParams, aov)},
+        {"bricks", offsetof(MarchParams, bricks)},
         {"texels", offsetof(MarchParams, texels)},
     };
     ASSERT_EQ(s.member_names.size(), host.size()) << "GLSL and C++ MarchParams have different member counts";

@@ -12,7 +12,7 @@ using render::BrickRanges;
 
 namespace {
 
-constexpr std::array<std::int64_t, 3> kDims = {19, 10, 27};   // partial bricks on every axis
+constexpr std::array<std::int64_t, 3> kDims = {19, 10, 27};  // partial bricks on every axis
 
 template <typename T>
 void expect_ranges_match_brute_force(const std::vector<T>& voxels, const BrickRanges& r, float unit) {
@@ -22,9 +22,12 @@ void expect_ranges_match_brute_force(const std::vector<T>& voxels, const BrickRa
             for (std::int64_t bx = 0; bx < r.grid[0]; ++bx) {
                 float lo = INFINITY, hi = -INFINITY;
                 // The window: the brick and two voxels on each side, clipped to the volume.
-                for (std::int64_t z = std::max<std::int64_t>(0, bz * 8 - 2); z < std::min<std::int64_t>(kDims[2], bz * 8 + 10); ++z)
-                    for (std::int64_t y = std::max<std::int64_t>(0, by * 8 - 2); y < std::min<std::int64_t>(kDims[1], by * 8 + 10); ++y)
-                        for (std::int64_t x = std::max<std::int64_t>(0, bx * 8 - 2); x < std::min<std::int64_t>(kDims[0], bx * 8 + 10); ++x) {
+                for (std::int64_t z = std::max<std::int64_t>(0, bz * 8 - 2);
+                     z < std::min<std::int64_t>(kDims[2], bz * 8 + 10); ++z)
+                    for (std::int64_t y = std::max<std::int64_t>(0, by * 8 - 2);
+                         y < std::min<std::int64_t>(kDims[1], by * 8 + 10); ++y)
+                        for (std::int64_t x = std::max<std::int64_t>(0, bx * 8 - 2);
+                             x < std::min<std::int64_t>(kDims[0], bx * 8 + 10); ++x) {
                             const float v = float(voxels[std::size_t((z * kDims[1] + y) * kDims[0] + x)]) / unit;
                             lo = std::min(lo, v);
                             hi = std::max(hi, v);
@@ -48,7 +51,8 @@ TEST(Occupancy, UnormRangesAreInTexelUnits) {
     std::uniform_int_distribution<int> value(0, 65535);
     std::vector<std::uint16_t> voxels(std::size_t(kDims[0] * kDims[1] * kDims[2]));
     for (auto& v : voxels) v = std::uint16_t(value(rng));
-    expect_ranges_match_brute_force(voxels, render::brick_ranges(std::span<const std::uint16_t>(voxels), kDims), 65535.0f);
+    expect_ranges_match_brute_force(voxels, render::brick_ranges(std::span<const std::uint16_t>(voxels), kDims),
+                                    65535.0f);
 }
 
 // A table of 1000 entries, transparent (0, 0, 0, 1) except for entries [600, 700).
@@ -77,13 +81,13 @@ TEST(Occupancy, ABrickIsEmptyOnlyWhenEveryEntryItCanReachIsTransparent) {
     // Texel t reads entry trunc(t * 1000 + 0.5).
     EXPECT_FALSE(occupied(0.0f, 0.5f));
     EXPECT_FALSE(occupied(0.71f, 0.79f));
-    EXPECT_TRUE(occupied(0.0f, 0.6f));       // reaches entry 600
+    EXPECT_TRUE(occupied(0.0f, 0.6f));  // reaches entry 600
     EXPECT_TRUE(occupied(0.65f, 0.65f));
-    EXPECT_TRUE(occupied(0.5966f, 0.5966f)); // entry 597: within the rounding margin of 600
-    EXPECT_TRUE(occupied(0.79f, 0.81f));     // entry 800
+    EXPECT_TRUE(occupied(0.5966f, 0.5966f));  // entry 597: within the rounding margin of 600
+    EXPECT_TRUE(occupied(0.79f, 0.81f));      // entry 800
     EXPECT_TRUE(occupied(0.0f, 1.0f));
-    EXPECT_FALSE(occupied(2.0f, 3.0f));      // clamps to the last entry, transparent
-    EXPECT_TRUE(occupied(-5.0f, 0.7f));      // clamps to entry 0 and runs into 600
+    EXPECT_FALSE(occupied(2.0f, 3.0f));  // clamps to the last entry, transparent
+    EXPECT_TRUE(occupied(-5.0f, 0.7f));  // clamps to entry 0 and runs into 600
     // A decreasing map (negative slope): texel 0.35 reads entry 650.
     EXPECT_TRUE(occupied(0.35f, 0.35f, -1000.0, 1000.5));
     EXPECT_FALSE(occupied(0.5f, 0.55f, -1000.0, 1000.5));
@@ -94,7 +98,7 @@ TEST(Occupancy, TheRoundingMarginGrowsWhenTheMapsTermsCancel) {
     // Texels near 1e6 mapped back to entries near 0..1000: float rounding of the terms (~1e9) is
     // worth many entries, so a brick reaching entry 590 in exact arithmetic must count as occupied.
     const double scale = 1000.0, offset = -1e9 + 0.5;
-    const float texel = 1e6f + 0.59f;   // as float: the nearest representable, 1000000.5625
+    const float texel = 1e6f + 0.59f;  // as float: the nearest representable, 1000000.5625
     EXPECT_TRUE(render::brick_occupancy(one_brick(texel, texel), table, scale, offset)[0] == 1u);
 }
 

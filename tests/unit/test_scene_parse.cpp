@@ -8,8 +8,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -53,7 +53,7 @@ bool has_prefix(const std::string& message, const std::string& pointer) {
     const std::string file = kOrigin.string() + ":";
     if (message.rfind(file, 0) != 0) return false;
     std::size_t pos = file.size();
-    for (int number = 0; number < 2; ++number) {   // "LINE:" then "COL:"
+    for (int number = 0; number < 2; ++number) {  // "LINE:" then "COL:"
         std::size_t end = message.find_first_not_of("0123456789", pos);
         if (end == pos || end == std::string::npos || message[end] != ':') return false;
         pos = end + 1;
@@ -107,14 +107,15 @@ TEST(SceneParse, EveryKeyReachesTheScene) {
       "render": {"mode": "dvr", "width": 64, "height": 32.0, "step": 0.25, "background": [0.1, 0.2, 0.3, 1],
                  "early_termination": 0.01},
       "output": {"path": "/abs/frame.EXR", "pixel_type": "float"}
-    })", kOrigin);
+    })",
+                              kOrigin);
     EXPECT_EQ(scene.volume.file, fs::path("scenes/data/ct.raw"));
     EXPECT_EQ(scene.volume.options.dims, (std::array<std::int64_t, 3>{4, 5, 6}));
     EXPECT_EQ(scene.volume.options.type, VoxelType::int16);
     EXPECT_EQ(scene.volume.options.spacing, glm::dvec3(0.5, 0.5, 2));
     EXPECT_EQ(scene.volume.options.endian, Endian::big);
     EXPECT_EQ(scene.volume.options.offset, 352u);
-    ASSERT_EQ(scene.transfer_function.points.size(), 3u);   // equal values make a step
+    ASSERT_EQ(scene.transfer_function.points.size(), 3u);  // equal values make a step
     EXPECT_EQ(scene.transfer_function.points[1].rgb, glm::dvec3(2.5, 1, 0.5));
     EXPECT_EQ(scene.transfer_function.points[1].alpha, 0.25);
     EXPECT_EQ(scene.transfer_function.opacity_unit, 0.1);
@@ -122,12 +123,12 @@ TEST(SceneParse, EveryKeyReachesTheScene) {
     EXPECT_EQ(scene.camera.projection, Projection::orthographic);
     EXPECT_EQ(scene.camera.ortho_height, 4.0);
     EXPECT_EQ(scene.render.width, 64u);
-    EXPECT_EQ(scene.render.height, 32u);   // 32.0 is the integer 32
+    EXPECT_EQ(scene.render.height, 32u);  // 32.0 is the integer 32
     EXPECT_EQ(scene.render.step, 0.25);
     EXPECT_EQ(scene.render.background, glm::dvec4(0.1, 0.2, 0.3, 1));
     ASSERT_TRUE(scene.render.early_termination.has_value());
     EXPECT_EQ(*scene.render.early_termination, 0.01);
-    EXPECT_EQ(scene.output.path, fs::path("/abs/frame.EXR"));   // absolute paths stay
+    EXPECT_EQ(scene.output.path, fs::path("/abs/frame.EXR"));  // absolute paths stay
     EXPECT_EQ(scene.output.format, ImageFormat::exr);
     EXPECT_EQ(scene.output.pixel_type, PixelType::float32);
 }
@@ -168,13 +169,16 @@ TEST(SceneParse, MissingKeyIsReportedAtTheEnclosingObject) {
 TEST(SceneParse, WrongTypesAreReportedAtTheValue) {
     expect_error(scene_with([](json& s) { s["volume"]["dims"] = "8"; }), "/volume/dims",
                  "expected an array of 3 integers, got the string \"8\"");
-    expect_error(scene_with([](json& s) { s["volume"]["dims"] = {8, 8}; }), "/volume/dims",
-                 "expected an array of 3 integers, got 2 elements");
+    expect_error(scene_with([](json& s) {
+                     s["volume"]["dims"] = {8, 8};
+                 }),
+                 "/volume/dims", "expected an array of 3 integers, got 2 elements");
     expect_error(scene_with([](json& s) { s["volume"]["dims"][1] = 1.5; }), "/volume/dims/1",
                  "expected an integer, got the number 1.5");
     expect_error(scene_with([](json& s) { s["camera"]["eye"][2] = true; }), "/camera/eye/2",
                  "expected a number, got true");
-    expect_error(scene_with([](json& s) { s["camera"] = json::array(); }), "/camera", "expected an object, got an array");
+    expect_error(scene_with([](json& s) { s["camera"] = json::array(); }), "/camera",
+                 "expected an object, got an array");
     expect_error(scene_with([](json& s) { s["output"]["path"] = 3; }), "/output/path", "expected a string");
     expect_error("[1, 2]", "/", "a scene must be a JSON object, got an array");
 }
@@ -196,8 +200,10 @@ TEST(SceneParse, Version) {
 TEST(SceneParse, VolumeNeedsExactlyOneSource) {
     expect_error(scene_with([](json& s) { s["volume"]["file"] = "a.raw"; }), "/volume/procedural",
                  "give either \"file\" or \"procedural\", not both");
-    expect_error(scene_with([](json& s) { s["volume"] = {{"dims", {1, 1, 1}}}; }), "/volume",
-                 "missing required key \"file\" or \"procedural\"");
+    expect_error(scene_with([](json& s) {
+                     s["volume"] = {{"dims", {1, 1, 1}}};
+                 }),
+                 "/volume", "missing required key \"file\" or \"procedural\"");
 }
 
 TEST(SceneParse, VolumeOptionsAreCheckedAsWritten) {
@@ -205,15 +211,21 @@ TEST(SceneParse, VolumeOptionsAreCheckedAsWritten) {
     Scene scene = parse_scene(scene_with(raw), kOrigin);
     EXPECT_FALSE(scene.volume.options.endian) << "the raw loader has the defaults";
     EXPECT_FALSE(scene.volume.options.offset);
-    EXPECT_EQ(parse_scene(scene_with([](json& s) { s["volume"] = {{"file", "Brain.NII.GZ"}}; }), kOrigin).volume.file,
+    EXPECT_EQ(parse_scene(scene_with([](json& s) {
+                              s["volume"] = {{"file", "Brain.NII.GZ"}};
+                          }),
+                          kOrigin)
+                  .volume.file,
               fs::path("scenes/Brain.NII.GZ"));
 
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["type"] = "unit8"; }), "/volume/type",
                  "unknown voxel type \"unit8\" (did you mean \"uint8\"?); expected one of \"uint8\", \"int8\"");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["dims"][2] = 0; }), "/volume/dims/2",
                  "dims must be >= 1 (got 0)");
-    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["spacing"] = {1, -1, 1}; }), "/volume/spacing/1",
-                 "spacing must be in [1e-9, 1000000000] (got -1)");
+    expect_error(scene_with([&](json& s) {
+                     raw(s), s["volume"]["spacing"] = {1, -1, 1};
+                 }),
+                 "/volume/spacing/1", "spacing must be in [1e-9, 1000000000] (got -1)");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["endian"] = "middle"; }), "/volume/endian",
                  "unknown byte order \"middle\"");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["offset"] = -4; }), "/volume/offset",
@@ -245,17 +257,24 @@ TEST(VolumeSources, EachSourceJudgesItsOptionsAtTheirPlaceInTheScene) {
     expect_load_error(scene_with([](json& s) { s["volume"].erase("dims"); }), "/volume",
                       "missing required key \"dims\"");
     // Raw is taken for a raw layout or a .raw name, then needs both dims and type.
-    expect_load_error(scene_with([](json& s) { s["volume"] = {{"file", "ct.raw"}, {"dims", {2, 2, 2}}}; }), "/volume",
-                      "missing required key \"type\" (a raw file needs its voxel type)");
-    expect_load_error(scene_with([](json& s) { s["volume"] = {{"file", "ct.raw"}}; }), "/volume",
-                      "missing required key \"dims\" (a raw file needs its dims)");
-    expect_load_error(scene_with([](json& s) { s["volume"] = {{"file", "b.nii"}, {"spacing", {1, 1, 1}}}; }),
+    expect_load_error(scene_with([](json& s) {
+                          s["volume"] = {{"file", "ct.raw"}, {"dims", {2, 2, 2}}};
+                      }),
+                      "/volume", "missing required key \"type\" (a raw file needs its voxel type)");
+    expect_load_error(scene_with([](json& s) {
+                          s["volume"] = {{"file", "ct.raw"}};
+                      }),
+                      "/volume", "missing required key \"dims\" (a raw file needs its dims)");
+    expect_load_error(scene_with([](json& s) {
+                          s["volume"] = {{"file", "b.nii"}, {"spacing", {1, 1, 1}}};
+                      }),
                       "/volume/spacing", "dims, type and spacing come from the NIfTI header");
     // The location is the scene's own: file, line and column of the key.
-    const std::string message = load_error_of("{\"volume\": {\"file\": \"b.nii\",\n \"spacing\": [1, 1, 1]},"
-                                              "\"transfer_function\": {\"points\": [[0, 0, 0, 0, 0]]},"
-                                              "\"camera\": {\"eye\": [0, -3, 0], \"target\": [0, 0, 0]},"
-                                              "\"output\": {\"path\": \"out.exr\"}}");
+    const std::string message = load_error_of(
+        "{\"volume\": {\"file\": \"b.nii\",\n \"spacing\": [1, 1, 1]},"
+        "\"transfer_function\": {\"points\": [[0, 0, 0, 0, 0]]},"
+        "\"camera\": {\"eye\": [0, -3, 0], \"target\": [0, 0, 0]},"
+        "\"output\": {\"path\": \"out.exr\"}}");
     EXPECT_NE(message.find("scenes/head.json:2:2: /volume/spacing"), std::string::npos) << message;
 }
 
@@ -288,7 +307,9 @@ TEST(SceneParse, TransferFunctionChecks) {
     EXPECT_EQ(error_of(text),
               "scenes/head.json:7:5: /transfer_function/points/3: values must be non-decreasing (0.8 after 0.9)");
 
-    expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1] = {1, 1, 1, 1}; }),
+    expect_error(scene_with([](json& s) {
+                     s["transfer_function"]["points"][1] = {1, 1, 1, 1};
+                 }),
                  "/transfer_function/points/1", "expected an array of 5 numbers [value, r, g, b, a], got 4 elements");
     expect_error(scene_with([](json& s) { s["transfer_function"]["points"][1][2] = -0.5; }),
                  "/transfer_function/points/1/2", "green must be in [0, 1000000] (got -0.5)");
@@ -303,14 +324,23 @@ TEST(SceneParse, TransferFunctionChecks) {
 }
 
 TEST(SceneParse, CameraChecks) {
-    expect_error(scene_with([](json& s) { s["camera"]["target"] = {0, -3, 0}; }), "/camera/target",
-                 "target equals eye");
-    expect_error(scene_with([](json& s) { s["camera"]["up"] = {0, 2, 0}; }), "/camera/up",
-                 "up is parallel to the view direction");
-    expect_error(scene_with([](json& s) { s["camera"]["up"] = {0, 0, 0}; }), "/camera/up", "up must not be the zero vector");
+    expect_error(scene_with([](json& s) {
+                     s["camera"]["target"] = {0, -3, 0};
+                 }),
+                 "/camera/target", "target equals eye");
+    expect_error(scene_with([](json& s) {
+                     s["camera"]["up"] = {0, 2, 0};
+                 }),
+                 "/camera/up", "up is parallel to the view direction");
+    expect_error(scene_with([](json& s) {
+                     s["camera"]["up"] = {0, 0, 0};
+                 }),
+                 "/camera/up", "up must not be the zero vector");
     // Default up parallel to the view: reported at the camera, since the key is absent.
-    expect_error(scene_with([](json& s) { s["camera"]["eye"] = {0, 0, 5}; }), "/camera",
-                 "up is parallel to the view direction");
+    expect_error(scene_with([](json& s) {
+                     s["camera"]["eye"] = {0, 0, 5};
+                 }),
+                 "/camera", "up is parallel to the view direction");
     expect_error(scene_with([](json& s) { s["camera"]["fov_y"] = 180; }), "/camera/fov_y",
                  "fov_y must be in (0, 180) degrees (got 180)");
     expect_error(scene_with([](json& s) { s["camera"]["ortho_height"] = 2; }), "/camera/ortho_height",
@@ -334,12 +364,18 @@ TEST(SceneParse, RenderChecks) {
     expect_error(scene_with([](json& s) { s["render"]["width"] = 100.5; }), "/render/width", "expected an integer");
     expect_error(scene_with([](json& s) { s["render"]["step"] = 0; }), "/render/step", "must be > 0");
     expect_error(scene_with([](json& s) { s["render"]["step"] = 1e4; }), "/render/step", "step must be <= 1000");
-    expect_error(scene_with([](json& s) { s["render"]["background"] = {0, 0, 0}; }), "/render/background",
-                 "expected an array of 4 numbers");
-    expect_error(scene_with([](json& s) { s["render"]["background"] = {0, 0, 0, 1.5}; }), "/render/background/3",
-                 "alpha must be in [0, 1]");
-    expect_error(scene_with([](json& s) { s["render"]["background"] = {2e6, 0, 0, 1}; }), "/render/background/0",
-                 "channel must be in [0, 65504] (got 2000000)");
+    expect_error(scene_with([](json& s) {
+                     s["render"]["background"] = {0, 0, 0};
+                 }),
+                 "/render/background", "expected an array of 4 numbers");
+    expect_error(scene_with([](json& s) {
+                     s["render"]["background"] = {0, 0, 0, 1.5};
+                 }),
+                 "/render/background/3", "alpha must be in [0, 1]");
+    expect_error(scene_with([](json& s) {
+                     s["render"]["background"] = {2e6, 0, 0, 1};
+                 }),
+                 "/render/background/0", "channel must be in [0, 65504] (got 2000000)");
     expect_error(scene_with([](json& s) { s["render"]["early_termination"] = 1; }), "/render/early_termination",
                  "must be in [0, 1)");
     expect_error(scene_with([](json& s) { s["render"]["mode"] = "volume"; }), "/render/mode",
@@ -354,8 +390,10 @@ TEST(SceneParse, RenderChecks) {
     ASSERT_TRUE(ranged.render.value_range.has_value());
     EXPECT_EQ(ranged.render.value_range->x, -5.0);
     EXPECT_EQ(ranged.render.value_range->y, 7.5);
-    expect_error(scene_with([](json& s) { s["render"]["value_range"] = {0, 1}; }), "/render/value_range",
-                 "applies to mode \"average\" only");
+    expect_error(scene_with([](json& s) {
+                     s["render"]["value_range"] = {0, 1};
+                 }),
+                 "/render/value_range", "applies to mode \"average\" only");
     Scene off = parse_scene(scene_with([](json& s) { s["render"]["early_termination"] = 0; }), kOrigin);
     ASSERT_TRUE(off.render.early_termination.has_value());
     EXPECT_EQ(*off.render.early_termination, 0.0);
@@ -392,8 +430,10 @@ TEST(SceneParse, ValuesTheFloatRendererCannotHoldAreRejected) {
                  "/transfer_function/points/1/1", "red must be in [0, 1000000] (got 2000000)");
     // Background: the largest finite half float.
     EXPECT_EQ(error_of(scene_with([](json& s) { s["render"]["background"] = {65504, 65504, 65504, 1}; })), "");
-    expect_error(scene_with([](json& s) { s["render"]["background"] = {0, 65505, 0, 1}; }), "/render/background/1",
-                 "channel must be in [0, 65504] (got 65505)");
+    expect_error(scene_with([](json& s) {
+                     s["render"]["background"] = {0, 65505, 0, 1};
+                 }),
+                 "/render/background/1", "channel must be in [0, 65504] (got 65505)");
     // Camera coordinates within 1e15.
     EXPECT_EQ(error_of(scene_with([](json& s) {
                   s["camera"]["eye"] = {1e15, -1e15, 0};
@@ -405,10 +445,14 @@ TEST(SceneParse, ValuesTheFloatRendererCannotHoldAreRejected) {
                  "eye component must be in [-1e15, 1e15] (got 2e15)");
     expect_error(scene_with([](json& s) { s["camera"]["target"][2] = -1e300; }), "/camera/target/2",
                  "target component must be in [-1e15, 1e15] (got -1e300)");
-    expect_error(scene_with([](json& s) { s["camera"]["up"] = {0, 0, 1e300}; }), "/camera/up/2",
-                 "up component must be in [-1e15, 1e15] (got 1e300)");
-    expect_error(scene_with([](json& s) { s["camera"]["up"] = {0, 0, 1e-300}; }), "/camera/up",
-                 "up is too short to normalize");
+    expect_error(scene_with([](json& s) {
+                     s["camera"]["up"] = {0, 0, 1e300};
+                 }),
+                 "/camera/up/2", "up component must be in [-1e15, 1e15] (got 1e300)");
+    expect_error(scene_with([](json& s) {
+                     s["camera"]["up"] = {0, 0, 1e-300};
+                 }),
+                 "/camera/up", "up is too short to normalize");
     auto ortho = [](double height) {
         return scene_with([height](json& s) {
             s["camera"]["projection"] = "orthographic";
@@ -419,12 +463,15 @@ TEST(SceneParse, ValuesTheFloatRendererCannotHoldAreRejected) {
     expect_error(ortho(2e15), "/camera/ortho_height", "ortho_height must be <= 1e15 (got 2e15)");
     // Spacing in [1e-9, 1e9], for procedural and raw volumes alike.
     EXPECT_EQ(error_of(scene_with([](json& s) { s["volume"]["spacing"] = {1e-9, 1e9, 1}; })), "");
-    expect_error(scene_with([](json& s) { s["volume"]["spacing"] = {1, 1e-10, 1}; }), "/volume/spacing/1",
-                 "spacing must be in [1e-9, 1000000000] (got 1e-10)");
     expect_error(scene_with([](json& s) {
-                     s["volume"] = {{"file", "v.raw"}, {"dims", {2, 2, 2}}, {"type", "uint8"}, {"spacing", {1, 1, 2e9}}};
+                     s["volume"]["spacing"] = {1, 1e-10, 1};
                  }),
-                 "/volume/spacing/2", "spacing must be in [1e-9, 1000000000] (got 2000000000)");
+                 "/volume/spacing/1", "spacing must be in [1e-9, 1000000000] (got 1e-10)");
+    expect_error(
+        scene_with([](json& s) {
+            s["volume"] = {{"file", "v.raw"}, {"dims", {2, 2, 2}}, {"type", "uint8"}, {"spacing", {1, 1, 2e9}}};
+        }),
+        "/volume/spacing/2", "spacing must be in [1e-9, 1000000000] (got 2000000000)");
     // A number that underflows is zero, so a tiny spacing is a range error, not a JSON one.
     std::string tiny = scene_with([](json& s) { s["volume"]["spacing"] = {1, 1, 12345}; });
     tiny.replace(tiny.find("12345"), 5, "0." + std::string(400, '0') + "1e10");
@@ -455,7 +502,8 @@ TEST(SceneParse, LongNamesAreCutInMessagesAndGetNoHint) {
     message = error_of(scene_with([](json& s) { s["render"]["mode"] = "mip" + std::string(1'000'000, 'p'); }));
     EXPECT_TRUE(has_prefix(message, "/render/mode")) << message.substr(0, 300);
     EXPECT_NE(message.find("unknown render mode \"mip" + std::string(57, 'p') + "...\"; expected one of \"dvr\""),
-              std::string::npos) << message;
+              std::string::npos)
+        << message;
     EXPECT_LT(message.size(), 400u);
     message = error_of(scene_with([](json& s) { s["output"]["path"] = "f." + std::string(1'000'000, 'x'); }));
     EXPECT_NE(message.find("unsupported image extension \"." + std::string(59, 'x') + "...\""), std::string::npos);
@@ -509,7 +557,8 @@ TEST(SceneParse, LoadSceneReadsOnlyRegularFilesOfBoundedSize) {
     // Devices, FIFOs and directories are refused before anything is read (/dev/zero never ends, a FIFO
     // blocks until someone writes).
     if (fs::exists("/dev/zero")) {
-        EXPECT_EQ(load_error("/dev/zero"), "/dev/zero: is not a regular file (a FIFO, device or socket), not a scene file");
+        EXPECT_EQ(load_error("/dev/zero"),
+                  "/dev/zero: is not a regular file (a FIFO, device or socket), not a scene file");
     }
     fs::path fifo = folder / "fifo.json";
     ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
@@ -520,7 +569,8 @@ TEST(SceneParse, LoadSceneReadsOnlyRegularFilesOfBoundedSize) {
     fs::path big = folder / "big.json";
     std::ofstream(big).put(' ');
     fs::resize_file(big, (16u << 20) + 1);
-    EXPECT_EQ(load_error(big), big.string() + ": scene file is 16777217 bytes, more than the limit of 16777216 bytes (16 MiB)");
+    EXPECT_EQ(load_error(big),
+              big.string() + ": scene file is 16777217 bytes, more than the limit of 16777216 bytes (16 MiB)");
     // Exactly 16 MiB is read (and fails as JSON, since it is all NUL bytes after the space).
     fs::resize_file(big, 16u << 20);
     EXPECT_NE(load_error(big).find("malformed JSON"), std::string::npos);
@@ -537,8 +587,9 @@ TEST(SceneParse, LoadSceneReadsOnlyRegularFilesOfBoundedSize) {
 }
 
 TEST(SceneParse, MalformedJsonAndDuplicateKeysNameTheFile) {
-    EXPECT_EQ(error_of("{\n  \"volume\": {,}\n}"),
-              "scenes/head.json:2:14: malformed JSON: unexpected ',', expected a key in double quotes (byte offset 15)");
+    EXPECT_EQ(
+        error_of("{\n  \"volume\": {,}\n}"),
+        "scenes/head.json:2:14: malformed JSON: unexpected ',', expected a key in double quotes (byte offset 15)");
     std::string duplicate = error_of("{\"output\": {\"path\": \"a.exr\", \"path\": \"b.exr\"}}");
     EXPECT_NE(duplicate.find("scenes/head.json:1:30: malformed JSON: duplicate key \"path\""), std::string::npos)
         << duplicate;
@@ -549,7 +600,7 @@ TEST(SceneParse, CanonicalJsonIgnoresFormattingAndKeyOrder) {
     Scene b = parse_scene(json::parse(kMinimal).dump(), "elsewhere/b.json");
     EXPECT_EQ(a.canonical_json, b.canonical_json);
     EXPECT_EQ(a.canonical_json.find('\n'), std::string::npos);
-    EXPECT_LT(a.canonical_json.find("\"camera\""), a.canonical_json.find("\"volume\""));   // keys sorted
+    EXPECT_LT(a.canonical_json.find("\"camera\""), a.canonical_json.find("\"volume\""));  // keys sorted
     Scene c = parse_scene(scene_with([](json& s) { s["render"]["width"] = 64; }), kOrigin);
     EXPECT_NE(a.canonical_json, c.canonical_json);
 }
@@ -585,7 +636,7 @@ TEST(SceneParse, LoadSceneReadsAFileAndNamesItInErrors) {
         EXPECT_NE(std::string(error.what()).find(missing.string()), std::string::npos) << error.what();
         EXPECT_NE(std::string(error.what()).find("not found"), std::string::npos) << error.what();
     }
-    EXPECT_THROW(load_scene(folder), InputError);   // a directory
+    EXPECT_THROW(load_scene(folder), InputError);  // a directory
     fs::remove_all(folder);
 }
 
@@ -608,8 +659,7 @@ TEST(SceneParse, AnOrbitAxisOfAnyFiniteSizeIsItsDirection) {
     EXPECT_NE(error_of(scene_with([](json& j) {
                   j["animation"] = {{"frames", 4}, {"orbit", {{"axis", {0, 0, 0}}}}};
                   j["output"]["path"] = "out/f_%d.exr";
-              })).find(
-                  "/animation/orbit/axis"),
+              })).find("/animation/orbit/axis"),
               std::string::npos);
 }
 

@@ -46,8 +46,9 @@ std::string input_error(F&& f) {
     return {};
 }
 
-#define EXPECT_CONTAINS(text, part) EXPECT_NE(std::string(text).find(part), std::string::npos) \
-    << "message: " << (text) << "\nexpected to contain: " << (part)
+#define EXPECT_CONTAINS(text, part)                            \
+    EXPECT_NE(std::string(text).find(part), std::string::npos) \
+        << "message: " << (text) << "\nexpected to contain: " << (part)
 
 template <class T>
 void append(Bytes& out, T value, Endian endian) {
@@ -69,8 +70,7 @@ class VolumeFiles : public ::testing::Test {
 protected:
     void SetUp() override {
         const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        dir_ = fs::temp_directory_path() /
-               ("volcast_test_volume_" + std::to_string(::getpid()) + "_" + info->name());
+        dir_ = fs::temp_directory_path() / ("volcast_test_volume_" + std::to_string(::getpid()) + "_" + info->name());
         fs::remove_all(dir_);
         fs::create_directories(dir_);
     }
@@ -225,8 +225,9 @@ TEST_F(RawLoader, SizeMismatchStatesBothNumbers) {
     const fs::path path = write("head.raw", Bytes(1000));
     RawLayout layout{{10, 10, 10}, VoxelType::uint16, Endian::little, 0, {1, 1, 1}};
     std::string m = input_error([&] { load_raw(path, layout); });
-    EXPECT_CONTAINS(m, path.string() + ": file is 1000 bytes, but dims 10x10x10 of uint16 at offset 0 need "
-                                       "2000 bytes");
+    EXPECT_CONTAINS(m, path.string() +
+                           ": file is 1000 bytes, but dims 10x10x10 of uint16 at offset 0 need "
+                           "2000 bytes");
     // One byte too many is as wrong as too few.
     layout.type = VoxelType::uint8;
     layout.offset = 0;
@@ -364,9 +365,9 @@ Bytes make_nifti(const NiftiSpec& spec, const Bytes& data) {
     append(h, spec.bitpix, spec.endian);    // 72
     h.resize(76);
     for (float p : spec.pixdim) append(h, p, spec.endian);  // 76
-    append(h, spec.vox_offset, spec.endian);  // 108
-    append(h, spec.scl_slope, spec.endian);   // 112
-    append(h, spec.scl_inter, spec.endian);   // 116
+    append(h, spec.vox_offset, spec.endian);                // 108
+    append(h, spec.scl_slope, spec.endian);                 // 112
+    append(h, spec.scl_inter, spec.endian);                 // 116
     h.resize(344);
     for (char c : spec.magic) h.push_back(static_cast<std::byte>(c));
     EXPECT_EQ(h.size(), 348u);
@@ -611,8 +612,8 @@ TEST_F(NiftiLoader, RejectsPixdimTheFloat32RendererCannotHold) {
 TEST_F(NiftiLoader, RejectsScaledValuesTheFloat32RendererCannotHold) {
     NiftiSpec spec;
     spec.scl_slope = 3e38f;
-    std::string m = input_error(
-        [&] { load_nifti(write("slope.nii", make_nifti(spec, encode(ramp16(24), Endian::little)))); });
+    std::string m =
+        input_error([&] { load_nifti(write("slope.nii", make_nifti(spec, encode(ramp16(24), Endian::little)))); });
     EXPECT_CONTAINS(m, "slope.nii: values span -1.5e+40 .. 5.4e+40 (stored -50 .. 180 scaled by 3e+38");
     EXPECT_CONTAINS(m, "volcast renders in float32");
 
@@ -629,8 +630,8 @@ TEST_F(NiftiLoader, RejectsScaledValuesTheFloat32RendererCannotHold) {
 // A gzip file of stored (uncompressed) deflate blocks, so its layout is exact: a 10-byte header,
 // 5 bytes before each block of at most 65535 bytes, then CRC-32 and size (RFC 1952, RFC 1951 3.2.4).
 Bytes stored_gzip(const Bytes& content, std::uint32_t crc_flip) {
-    Bytes gz{std::byte{0x1f}, std::byte{0x8b}, std::byte{8}, std::byte{0}, std::byte{0}, std::byte{0},
-             std::byte{0}, std::byte{0}, std::byte{0}, std::byte{0xff}};
+    Bytes gz{std::byte{0x1f}, std::byte{0x8b}, std::byte{8}, std::byte{0}, std::byte{0},
+             std::byte{0},    std::byte{0},    std::byte{0}, std::byte{0}, std::byte{0xff}};
     for (std::size_t at = 0; at < content.size(); at += 65535) {
         const auto len = static_cast<std::uint16_t>(std::min<std::size_t>(65535, content.size() - at));
         gz.push_back(std::byte{at + len == content.size() ? std::uint8_t{1} : std::uint8_t{0}});
@@ -710,8 +711,8 @@ TEST_F(NiftiLoader, RejectsNonFiniteVoxels) {
     spec.datatype = 64;  // float64
     std::vector<double> values(24, 0.0);
     values[13] = std::numeric_limits<double>::quiet_NaN();  // (1, 0, 2)
-    const std::string m = input_error(
-        [&] { load_nifti(write("nan.nii", make_nifti(spec, encode(values, Endian::little)))); });
+    const std::string m =
+        input_error([&] { load_nifti(write("nan.nii", make_nifti(spec, encode(values, Endian::little)))); });
     EXPECT_CONTAINS(m, "1 of 24 voxels");
     EXPECT_CONTAINS(m, "(1, 0, 2), linear index 13");
 }
@@ -769,9 +770,9 @@ TEST(Procedural, MarschnerLobbMatchesTheFormulaAndStaysInZeroOne) {
     // An off-centre point against the formula written out here.
     const auto n = [](int i) { return 2.0 * (-2.05 + (i + 0.5) * 0.1) / 4.1; };
     const double x = n(30), y = n(8), z = n(35), pi = std::numbers::pi;
-    const double rho = (1 - std::sin(pi * z / 2) +
-                        0.25 * (1 + std::cos(2 * pi * 6 * std::cos(pi * std::sqrt(x * x + y * y) / 2)))) /
-                       2.5;
+    const double rho =
+        (1 - std::sin(pi * z / 2) + 0.25 * (1 + std::cos(2 * pi * 6 * std::cos(pi * std::sqrt(x * x + y * y) / 2)))) /
+        2.5;
     EXPECT_NEAR(vol.value(30, 8, 35), rho, 1e-6);
 }
 
@@ -787,14 +788,22 @@ TEST(Procedural, BlobsArePositiveBoundedAndDeterministic) {
 }
 
 TEST(Procedural, RejectsBadDimsAndSpacing) {
-    EXPECT_CONTAINS(input_error([] { make_procedural(ProceduralKind::sphere, {0, 4, 4}, {1, 1, 1}); }),
+    EXPECT_CONTAINS(input_error([] {
+                        make_procedural(ProceduralKind::sphere, {0, 4, 4}, {1, 1, 1});
+                    }),
                     "procedural:sphere 0x4x4");
-    EXPECT_CONTAINS(input_error([] { make_procedural(ProceduralKind::blobs, {4, 4, 4}, {1, -1, 1}); }),
+    EXPECT_CONTAINS(input_error([] {
+                        make_procedural(ProceduralKind::blobs, {4, 4, 4}, {1, -1, 1});
+                    }),
                     "spacing along y");
     // Past what the float32 renderer can hold, naming the value.
-    EXPECT_CONTAINS(input_error([] { make_procedural(ProceduralKind::sphere, {4, 4, 4}, {1, 1, 1e-10}); }),
+    EXPECT_CONTAINS(input_error([] {
+                        make_procedural(ProceduralKind::sphere, {4, 4, 4}, {1, 1, 1e-10});
+                    }),
                     "procedural:sphere 4x4x4: spacing along z is 1e-10");
-    EXPECT_CONTAINS(input_error([] { make_procedural(ProceduralKind::sphere, {4, 4, 4}, {2e9, 1, 1}); }),
+    EXPECT_CONTAINS(input_error([] {
+                        make_procedural(ProceduralKind::sphere, {4, 4, 4}, {2e9, 1, 1});
+                    }),
                     "spacing along x is 2e+09");
     EXPECT_NO_THROW(make_procedural(ProceduralKind::sphere, {4, 4, 4}, {1e-9, 1e9, 1}));
 }
