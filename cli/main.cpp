@@ -155,12 +155,14 @@ int main(int argc, char** argv) {
             if (render->count("--device") && options.device_selector.empty())
                 throw volcast::InputError("--device: empty selector (use an index, a name substring, cpu or gpu)");
             std::vector<volcast::scene::Override> overrides;
+            overrides.reserve(set_texts.size());
             for (const auto& text : set_texts) overrides.push_back(volcast::scene::parse_override(text));
             return run_render(scene_file, overrides, options);
         }
         if (*validate) {
             // Everything short of rendering: the scene, its volume, and what the kernels can do with them.
             std::vector<volcast::scene::Override> overrides;
+            overrides.reserve(validate_set_texts.size());
             for (const auto& text : validate_set_texts) overrides.push_back(volcast::scene::parse_override(text));
             const auto job = volcast::batch::prepare_job(validate_file, overrides, {});
             const auto& scene = job.scene;

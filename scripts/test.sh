@@ -24,6 +24,6 @@ if [ -n "$sanitize" ]; then
   # reference tests); the end-to-end runs load the Vulkan driver and the validation layer, whose
   # allocations outlive their unloading at exit and show as leaks in no module LeakSanitizer can name.
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-  ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -LE 'gpu|e2e' -E '^deps\.'
+  ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -LE 'gpu|e2e' -E '^(deps|style)\.'
   ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 -L e2e
 fi

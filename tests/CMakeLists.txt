@@ -32,6 +32,10 @@ target_compile_definitions(volcast_e2e_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:
 add_dependencies(volcast_e2e_tests volcast)
 gtest_discover_tests(volcast_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e)
 
+# The code follows .clang-format and is clean under .clang-tidy.
+add_test(NAME style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/style.sh format)
+add_test(NAME style.ClangTidy COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/style.sh tidy ${PROJECT_BINARY_DIR})
+
 # The install list (scripts/debian-packages.txt) holds every package the build and the tests need.
 add_test(NAME deps.InstallListIsComplete
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deps/test_check_deps.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})

@@ -121,7 +121,7 @@ private:
         std::filesystem::path image;
         std::future<void> done;
     };
-    std::deque<Pending>::iterator finish(std::deque<Pending>::iterator it) {
+    std::deque<Pending>::iterator finish(const std::deque<Pending>::iterator& it) {
         it->done.get();
         progress_.frame_done(it->frame, it->image);
         return pending_.erase(it);

@@ -24,11 +24,11 @@ struct VolumeOptions {
     // The scene keys of the options given, in the scene format's order.
     std::vector<std::string_view> given() const {
         std::vector<std::string_view> keys;
-        if (dims) keys.push_back("dims");
-        if (type) keys.push_back("type");
-        if (endian) keys.push_back("endian");
-        if (offset) keys.push_back("offset");
-        if (spacing) keys.push_back("spacing");
+        if (dims) keys.emplace_back("dims");
+        if (type) keys.emplace_back("type");
+        if (endian) keys.emplace_back("endian");
+        if (offset) keys.emplace_back("offset");
+        if (spacing) keys.emplace_back("spacing");
         return keys;
     }
 };

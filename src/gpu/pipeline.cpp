@@ -60,6 +60,7 @@ void ComputePipeline::build(std::span<const std::uint32_t> spirv, std::span<cons
           "vkCreateComputePipelines");
 
     std::vector<VkDescriptorPoolSize> sizes;
+    sizes.reserve(type_counts.size());
     for (const auto& [type, count] : type_counts) sizes.push_back({type, count * set_count});
     VkDescriptorPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     pool_info.maxSets = set_count;

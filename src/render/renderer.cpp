@@ -317,8 +317,8 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
     // The images this pass writes and reads back: the colour, and the AOVs when the scene asks for any.
     std::vector<std::pair<const gpu::Image*, const gpu::Buffer*>> targets = {{&pass.output, &pass.readback}};
     const auto& aovs = settings_.aovs;
-    if (aovs.depth || aovs.transmittance || aovs.value) targets.push_back({&pass.aov, &pass.aov_readback});
-    if (aovs.normal) targets.push_back({&pass.normal, &pass.normal_readback});
+    if (aovs.depth || aovs.transmittance || aovs.value) targets.emplace_back(&pass.aov, &pass.aov_readback);
+    if (aovs.normal) targets.emplace_back(&pass.normal, &pass.normal_readback);
 
     std::vector<VkImageMemoryBarrier> barriers;
     for (const auto& [image, readback] : targets) {

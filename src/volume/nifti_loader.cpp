@@ -313,12 +313,12 @@ Volume load_nifti(const std::filesystem::path& file) {
                               "; volcast reads single 3-D volumes (dim[0] from 3 to 7, with dim[4..] all 1)");
     }
     std::array<std::int64_t, 3> dims{};
-    for (int axis = 0; axis < 3; ++axis) dims[axis] = header.get<std::int16_t>(at_dim + 2 * (axis + 1));
+    for (int axis = 0; axis < 3; ++axis) dims[axis] = header.get<std::int16_t>(at_dim + 2 * std::size_t(axis + 1));
     // dim[n] past dim[0] are unused by definition, so only the declared ones must be 1.
     for (int n = 4; n <= rank; ++n) {
-        const auto extra = header.get<std::int16_t>(at_dim + 2 * n);
+        const auto extra = header.get<std::int16_t>(at_dim + 2 * std::size_t(n));
         if (extra != 1) {
-            throw VolumeError(name, at_dim + 2 * n,
+            throw VolumeError(name, at_dim + 2 * std::size_t(n),
                               std::string("dim[") + std::to_string(n) + "] is " + std::to_string(extra) +
                                   "; volcast reads single 3-D volumes (every dim past dim[3] must be 1)");
         }
@@ -426,10 +426,13 @@ namespace {
 // NIfTI-1's magic at byte 344 ("n+1" single file, "ni1" a .hdr of a pair) and NIfTI-2's at byte 4: both
 // versions and both layouts are recognised, so that the loader can say which one a file is.
 bool is_nifti(const FileHead& head) {
-    const auto has = [&](std::size_t at, const char* magic) {
-        return head.bytes.size() >= at + 4 && std::memcmp(head.bytes.data() + at, magic, 4) == 0;
+    // Four bytes each, the last a NUL (nifti1.h, nifti2.h).
+    using Magic = std::array<char, 4>;
+    const auto has = [&](std::size_t at, const Magic& magic) {
+        return head.bytes.size() >= at + 4 && std::memcmp(head.bytes.data() + at, magic.data(), 4) == 0;
     };
-    return has(at_magic, "n+1\0") || has(at_magic, "ni1\0") || has(4, "n+2\0") || has(4, "ni2\0");
+    return has(at_magic, {'n', '+', '1', '\0'}) || has(at_magic, {'n', 'i', '1', '\0'}) ||
+           has(4, {'n', '+', '2', '\0'}) || has(4, {'n', 'i', '2', '\0'});
 }
 
 }  // namespace
