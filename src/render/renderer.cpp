@@ -137,6 +137,21 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
                                                        std::uint32_t(2 * kMaxFramesInFlight));
 
+    init_slots(frame_table, probe_table, options.second_frame_budget);
+    warm_up();
+
+    // Last: nothing after it may throw, or the pool would leak (a throwing constructor runs no destructor).
+    if (context.timestamps_supported()) {
+        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        info.queryCount = std::uint32_t(2 * kMaxFramesInFlight);
+        gpu::check(vkCreateQueryPool(context.device(), &info, nullptr, &timestamps_), "vkCreateQueryPool");
+    }
+}
+
+void Renderer::init_slots(const TransferTable& frame_table, const TransferTable& probe_table,
+                          std::size_t second_frame_budget) {
+    const scene::RenderSettings& settings = settings_;
     // The probe: the centre pixel of every 8x8 block (or the whole frame when it is smaller), half step.
     const std::uint32_t stride = std::min({kProbeStride, settings.width, settings.height});
     const PixelGrid probe_grid = {stride, stride / 2, (settings.width - stride / 2 + stride - 1) / stride,
@@ -145,7 +160,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     const std::size_t planes = 1 + (settings.aovs.depth || settings.aovs.transmittance || settings.aovs.value ? 1 : 0) +
                                (settings.aovs.normal ? 1 : 0);
     const std::size_t frame_bytes = std::size_t(settings.width) * settings.height * sizeof(glm::vec4) * 2 * planes;
-    frames_in_flight_ = frame_bytes <= options.second_frame_budget ? kMaxFramesInFlight : 1;
+    frames_in_flight_ = frame_bytes <= second_frame_budget ? kMaxFramesInFlight : 1;
     for (std::size_t s = 0; s < frames_in_flight_; ++s) {
         Slot& slot = slots_[s];
         slot.frame.step_world = step_world_;
@@ -154,7 +169,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         slot.probe.grid = probe_grid;
         slot.frame.table = frame_table;
         slot.probe.table = probe_table;
-        slot.iso_params = gpu::Buffer(context, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+        slot.iso_params = gpu::Buffer(context_, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
         write_iso_params(slot);
         init_pass(slot.frame, std::uint32_t(2 * s));
         init_pass(slot.probe, std::uint32_t(2 * s + 1));
@@ -162,10 +177,13 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
             pipeline_->bind_buffer(VC_BINDING_ISO, slot.iso_params, pass->set);
         slot.step = settings.step;
         slot.first_query = std::uint32_t(2 * s);
-        slot.commands = std::make_unique<gpu::CommandStream>(context);
+        slot.commands = std::make_unique<gpu::CommandStream>(context_);
     }
+}
 
-    // Warm-up: a 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one.
+// A 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one; the images start
+// in the layout the kernels write.
+void Renderer::warm_up() {
     context_.submit_and_wait([&](VkCommandBuffer cmd) {
         for (std::size_t s = 0; s < frames_in_flight_; ++s) {
             const Slot& slot = slots_[s];
@@ -184,14 +202,6 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         }
         pipeline_->record_dispatch(cmd, 1, 1, slots_[0].frame.set);
     });
-
-    // Last: nothing after it may throw, or the pool would leak (a throwing constructor runs no destructor).
-    if (context.timestamps_supported()) {
-        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        info.queryCount = std::uint32_t(2 * kMaxFramesInFlight);
-        gpu::check(vkCreateQueryPool(context.device(), &info, nullptr, &timestamps_), "vkCreateQueryPool");
-    }
 }
 
 void Renderer::write_iso_params(Slot& slot) {

@@ -165,6 +165,9 @@ private:
         std::unique_ptr<gpu::CommandStream> commands;  // last: destroyed (waited for) first
     };
     void init_pass(Pass& pass, std::uint32_t set);
+    void init_slots(const TransferTable& frame_table, const TransferTable& probe_table,
+                    std::size_t second_frame_budget);
+    void warm_up();
     std::vector<std::uint32_t> occupancy_for(const TransferTable& table) const;
     void prepare(Slot& slot);
     void write_iso_params(Slot& slot);
