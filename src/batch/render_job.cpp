@@ -236,6 +236,26 @@ std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume) 
     return hash.hex();
 }
 
+namespace {
+
+// What no kernel can do, for the scene's settings and, when it is animated, every frame's (a keyframed
+// step), named by the scene key at fault and, for an animated setting, the frame.
+void check_feasible(const volume::Volume& volume, const scene::Scene& scene) {
+    const auto pointer = [](const render::Infeasible& why) {
+        return why.setting == render::Infeasible::Setting::step ? "/render/step" : "/volume/dims";
+    };
+    if (const auto why = render::find_infeasible(volume, scene.render))
+        throw SceneError(scene.source.string(), pointer(*why), why->reason);
+    if (!scene.animation) return;
+    for (std::int64_t f = 0; f < scene::frame_count(scene); ++f) {
+        // An animated setting has no one place in the file: the frame says where it was reached.
+        if (const auto why = render::find_infeasible(volume, scene::settings_at(scene, f)))
+            throw SceneError(scene.source.string() + ": frame " + std::to_string(f), pointer(*why), why->reason);
+    }
+}
+
+}  // namespace
+
 PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const scene::Override> overrides,
                         const JobOptions& options) {
     // What can be judged from the scene alone is judged before any loading.
@@ -268,7 +288,7 @@ PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const
 
     // What the volume tells (a keyframed step no ray could finish) is judged for every frame before any
     // device work, not after the frames before it are rendered.
-    render::check_feasible(volume, job.scene);
+    check_feasible(volume, job.scene);
 
     // --resume: the frames already on disk from this very scene are found before the device is woken, so
     // a resubmitted farm job whose frames are all done costs a volume load and nothing more.

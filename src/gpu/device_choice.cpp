@@ -66,17 +66,17 @@ DeviceChoice choose_device(const std::vector<DeviceCandidate>& candidates, const
             verdict.reason = "unsuitable: " + c.unsuitable_reason;
             ok = false;
         } else if (by_index && c.index != wanted_index) {
-            verdict.reason = "not device " + selector + " (--device)";
+            verdict.reason = "not device " + selector;
             ok = false;
         } else if (wanted == "cpu" && c.kind != DeviceKind::cpu) {
-            verdict.reason = "not a CPU device (--device cpu)";
+            verdict.reason = "not a CPU device";
             ok = false;
         } else if (wanted == "gpu" && !is_gpu(c.kind)) {
-            verdict.reason = "not a GPU (--device gpu)";
+            verdict.reason = "not a GPU";
             ok = false;
         } else if (!wanted.empty() && !by_index && wanted != "cpu" && wanted != "gpu" &&
                    lower(c.name).find(wanted) == std::string::npos) {
-            verdict.reason = "name does not contain \"" + selector + "\" (--device)";
+            verdict.reason = "name does not contain \"" + selector + "\"";
             ok = false;
         }
         eligible.push_back(ok);
@@ -96,7 +96,7 @@ DeviceChoice choose_device(const std::vector<DeviceCandidate>& candidates, const
             v.chosen = true;
             v.reason = selector.empty()
                            ? "chosen: the best-ranked suitable device (" + to_string(v.candidate.kind) + ")"
-                           : "chosen: matches --device " + selector;
+                           : "chosen: matches the selector \"" + selector + "\"";
         } else {
             const DeviceCandidate& best = candidates[std::size_t(choice.chosen)];
             v.reason = "not chosen: " + std::string(rank(v.candidate.kind) > rank(best.kind)

@@ -43,9 +43,10 @@ std::optional<Infeasible> find_infeasible(const volume::Volume& volume, const sc
         // These walk cells, not steps: one iteration per cell a ray crosses.
         const double cells = double(volume.dims[0] + volume.dims[1] + volume.dims[2] + 3);
         if (!(cells <= double(kMaxStepsPerRay)))
-            return Infeasible{"/volume/dims", "this mode walks up to " + std::to_string(std::int64_t(cells)) +
-                                                  " cells per ray in this volume; a ray may take at most " +
-                                                  std::to_string(kMaxStepsPerRay)};
+            return Infeasible{Infeasible::Setting::volume_dims,
+                              "this mode walks up to " + std::to_string(std::int64_t(cells)) +
+                                  " cells per ray in this volume; a ray may take at most " +
+                                  std::to_string(kMaxStepsPerRay)};
         return std::nullopt;
     }
     // The error probe marches at half the step, hence the factor 2.
@@ -59,13 +60,13 @@ std::optional<Infeasible> find_infeasible(const volume::Volume& volume, const sc
                       "ray may take at most %u: use a step of at least %.3g",
                       settings.step, steps_per_ray, kMaxStepsPerRay,
                       settings.step * steps_per_ray / double(kMaxStepsPerRay));
-        return Infeasible{"/render/step", text};
+        return Infeasible{Infeasible::Setting::step, text};
     }
     return std::nullopt;
 }
 
 void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings) {
-    if (const auto why = find_infeasible(volume, settings)) throw InputError(why->pointer + ": " + why->reason);
+    if (const auto why = find_infeasible(volume, settings)) throw InputError(why->reason);
 }
 
 std::string describe(const KernelVariant& v, double occupied) {
@@ -77,18 +78,6 @@ std::string describe(const KernelVariant& v, double occupied) {
     std::snprintf(share, sizeof share, "on (%.1f%% of the %u^3-voxel bricks empty under this transfer function)",
                   100.0 * (1.0 - occupied), kBrickSize);
     return text + share;
-}
-
-void check_feasible(const volume::Volume& volume, const scene::Scene& scene) {
-    if (const auto why = find_infeasible(volume, scene.render))
-        throw SceneError(scene.source.string(), why->pointer, why->reason);
-    if (!scene.animation) return;
-    const std::int64_t frames = scene::frame_count(scene);
-    for (std::int64_t f = 0; f < frames; ++f) {
-        // An animated setting has no one place in the file: the frame says where it was reached.
-        if (const auto why = find_infeasible(volume, scene::settings_at(scene, f)))
-            throw SceneError(scene.source.string() + ": frame " + std::to_string(f), why->pointer, why->reason);
-    }
 }
 
 Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,

@@ -63,15 +63,13 @@ struct RendererOptions {
 // What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the
 // scene value at fault and why. Needs no device.
 struct Infeasible {
-    std::string pointer;  // "/render/step"
+    enum class Setting : std::uint8_t { step, volume_dims } setting;  // which one is at fault
     std::string reason;
 };
 std::optional<Infeasible> find_infeasible(const volume::Volume& volume, const scene::RenderSettings& settings);
-// Throws InputError naming the pointer: the renderer's own precondition.
+// Throws InputError saying why: the renderer's own precondition (prepare_job judges scenes first, and
+// names the scene's key).
 void check_feasible(const volume::Volume& volume, const scene::RenderSettings& settings);
-// Throws SceneError for the scene's settings and, when it is animated, every frame's (a keyframed step),
-// naming the scene file and, for an animated setting, the frame.
-void check_feasible(const volume::Volume& volume, const scene::Scene& scene);
 
 // A frame to render: its number in the sequence (handed back with it by collect()), its camera, and
 // whether to probe its error.
