@@ -129,7 +129,6 @@ std::string unsuitable_reason(VkPhysicalDevice device, const VkPhysicalDevicePro
         const char* what;
     };
     const Need needs[] = {
-        {VK_FORMAT_R16_UNORM, VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT, "linear filtering of R16_UNORM"},
         {VK_FORMAT_R32_SFLOAT, VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT, "linear filtering of R32_SFLOAT"},
         {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,
          "linear filtering of R32G32B32A32_SFLOAT"},

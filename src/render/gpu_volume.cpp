@@ -16,16 +16,6 @@ const T* typed(const volume::Volume& v) {
     return reinterpret_cast<const T*>(v.voxels.data());
 }
 
-// 8/16-bit integers: shift to unsigned and widen to 16 bits so that texel * 65535 is the shifted value.
-template <typename T>
-std::vector<std::uint16_t> to_unorm16(const volume::Volume& v, std::uint32_t shift, std::uint32_t widen) {
-    const std::size_t n = v.voxel_count();
-    std::vector<std::uint16_t> out(n);
-    const T* in = typed<T>(v);
-    for (std::size_t i = 0; i < n; ++i) out[i] = std::uint16_t((std::int32_t(in[i]) + std::int32_t(shift)) * widen);
-    return out;
-}
-
 template <typename T>
 std::vector<float> to_float(const volume::Volume& v, double subtract) {
     const std::size_t n = v.voxel_count();
@@ -44,28 +34,24 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
                                                                  " exceeds this device's 3-D image limit of " +
                                                                  std::to_string(context.limits().maxImageDimension3D));
 
-    std::vector<std::uint16_t> unorm;
     std::vector<float> floats;
     GpuVolume out;
-    double stored_scale = 1.0, stored_offset = 0.0;  // stored = stored_scale * texel + stored_offset
+    double stored_offset = 0.0;  // stored = texel + stored_offset
     switch (v.type) {
+        // 8- and 16-bit integers are exact in float32 as they are: the texel is the stored number, so a
+        // threshold at one of the data's own values (an isovalue, a TF step, a value range) compares
+        // exactly with it, and MIP returns the voxel's value unchanged.
         case VoxelType::uint8:
-            unorm = to_unorm16<std::uint8_t>(v, 0, 257);
-            stored_scale = 255.0;
+            floats = to_float<std::uint8_t>(v, 0.0);
             break;
         case VoxelType::int8:
-            unorm = to_unorm16<std::int8_t>(v, 128, 257);
-            stored_scale = 255.0;
-            stored_offset = -128.0;
+            floats = to_float<std::int8_t>(v, 0.0);
             break;
         case VoxelType::uint16:
-            unorm = to_unorm16<std::uint16_t>(v, 0, 1);
-            stored_scale = 65535.0;
+            floats = to_float<std::uint16_t>(v, 0.0);
             break;
         case VoxelType::int16:
-            unorm = to_unorm16<std::int16_t>(v, 32768, 1);
-            stored_scale = 65535.0;
-            stored_offset = -32768.0;
+            floats = to_float<std::int16_t>(v, 0.0);
             break;
         // Wider types are stored relative to their minimum so float32 keeps the detail, not the offset.
         case VoxelType::uint32:
@@ -91,19 +77,18 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
             break;
         }
     }
-    out.value_scale = v.scale * stored_scale;
+    out.value_scale = v.scale;
     out.value_offset = v.scale * stored_offset + v.offset;
 
     gpu::ImageDesc desc;
     desc.type = VK_IMAGE_TYPE_3D;
-    desc.format = unorm.empty() ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R16_UNORM;
+    desc.format = VK_FORMAT_R32_SFLOAT;
     desc.width = std::uint32_t(v.dims[0]);
     desc.height = std::uint32_t(v.dims[1]);
     desc.depth = std::uint32_t(v.dims[2]);
     out.image = gpu::Image(context, desc, true);
-    out.bricks = unorm.empty() ? brick_ranges(std::span<const float>(floats), v.dims)
-                               : brick_ranges(std::span<const std::uint16_t>(unorm), v.dims);
-    const auto bytes = unorm.empty() ? std::as_bytes(std::span(floats)) : std::as_bytes(std::span(unorm));
+    out.bricks = brick_ranges(std::span<const float>(floats), v.dims);
+    const auto bytes = std::as_bytes(std::span(floats));
     out.image.upload(context, bytes, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
     return out;
 }

@@ -1,8 +1,9 @@
 #pragma once
-// A Volume as a 3-D texture with linear filtering. Integer voxels of 8 and 16 bits become R16_UNORM
-// (exact, and filtered in float on every driver, unlike 8-bit formats that some drivers filter with
-// 8-bit weights); wider and floating types become R32_SFLOAT. `texel_to_value` maps the filtered texel
-// back to data units.
+// A Volume as a 3-D R32_SFLOAT texture with linear filtering (in float on every driver, unlike 8-bit
+// formats that some drivers filter with 8-bit weights). Integers of 8 and 16 bits are their stored
+// numbers, exactly, so thresholds at the data's own values compare exactly (a normalized R16_UNORM code
+// put uint8 128 at 127.99999 and hid isosurfaces at powers of two); wider and floating types are stored
+// relative to their minimum. value_scale and value_offset map the filtered texel back to data units.
 #include "gpu/context.h"
 #include "gpu/resources.h"
 #include "render/occupancy.h"

@@ -76,14 +76,6 @@ BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::in
     return ranges(texels, dims);
 }
 
-BrickRanges brick_ranges(std::span<const std::uint16_t> unorm, const std::array<std::int64_t, 3>& dims) {
-    // Min and max commute with the increasing map u -> u / 65535; the division is the texture unit's.
-    BrickRanges out = ranges(unorm, dims);
-    for (float& v : out.min) v /= 65535.0f;
-    for (float& v : out.max) v /= 65535.0f;
-    return out;
-}
-
 std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table, double to_table_scale,
                                            double to_table_offset) {
     const std::size_t n = table.entries.size();

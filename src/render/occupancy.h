@@ -24,9 +24,8 @@ struct BrickRanges {
     std::vector<float> min, max;          // per brick, x fastest, in texel units (as the kernel filters)
 };
 
-// From the texels as uploaded: floats (R32_SFLOAT) or 16-bit unorms (texel = u / 65535).
+// From the texels as uploaded (R32_SFLOAT).
 BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::int64_t, 3>& dims);
-BrickRanges brick_ranges(std::span<const std::uint16_t> unorm, const std::array<std::int64_t, 3>& dims);
 
 // Per brick, 1 where a sample may classify as anything but exactly transparent, else 0. A texel t
 // reads table entry trunc(clamp(t * to_table_scale + to_table_offset, 0, n - 0.5)); the range a brick

@@ -15,7 +15,7 @@ namespace {
 constexpr std::array<std::int64_t, 3> kDims = {19, 10, 27};  // partial bricks on every axis
 
 template <typename T>
-void expect_ranges_match_brute_force(const std::vector<T>& voxels, const BrickRanges& r, float unit) {
+void expect_ranges_match_brute_force(const std::vector<T>& voxels, const BrickRanges& r) {
     ASSERT_EQ(r.grid, (std::array<std::uint32_t, 3>{3, 2, 4}));
     for (std::int64_t bz = 0; bz < r.grid[2]; ++bz)
         for (std::int64_t by = 0; by < r.grid[1]; ++by)
@@ -28,7 +28,7 @@ void expect_ranges_match_brute_force(const std::vector<T>& voxels, const BrickRa
                          y < std::min<std::int64_t>(kDims[1], by * 8 + 10); ++y)
                         for (std::int64_t x = std::max<std::int64_t>(0, bx * 8 - 2);
                              x < std::min<std::int64_t>(kDims[0], bx * 8 + 10); ++x) {
-                            const float v = float(voxels[std::size_t((z * kDims[1] + y) * kDims[0] + x)]) / unit;
+                            const float v = float(voxels[std::size_t((z * kDims[1] + y) * kDims[0] + x)]);
                             lo = std::min(lo, v);
                             hi = std::max(hi, v);
                         }
@@ -43,16 +43,7 @@ TEST(Occupancy, FloatRangesCoverEachBrickAndItsApron) {
     std::uniform_real_distribution<float> value(-3.0f, 5.0f);
     std::vector<float> voxels(std::size_t(kDims[0] * kDims[1] * kDims[2]));
     for (float& v : voxels) v = value(rng);
-    expect_ranges_match_brute_force(voxels, render::brick_ranges(std::span<const float>(voxels), kDims), 1.0f);
-}
-
-TEST(Occupancy, UnormRangesAreInTexelUnits) {
-    std::mt19937 rng(11);
-    std::uniform_int_distribution<int> value(0, 65535);
-    std::vector<std::uint16_t> voxels(std::size_t(kDims[0] * kDims[1] * kDims[2]));
-    for (auto& v : voxels) v = std::uint16_t(value(rng));
-    expect_ranges_match_brute_force(voxels, render::brick_ranges(std::span<const std::uint16_t>(voxels), kDims),
-                                    65535.0f);
+    expect_ranges_match_brute_force(voxels, render::brick_ranges(std::span<const float>(voxels), kDims));
 }
 
 // A table of 1000 entries, transparent (0, 0, 0, 1) except for entries [600, 700).
