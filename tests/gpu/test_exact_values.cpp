@@ -135,3 +135,44 @@ TEST_F(ExactValues, Uint16AndInt16Sweeps) {
 }
 
 }  // namespace
+
+namespace {
+
+volume::Volume constant_uint8(std::uint8_t value) {
+    return columns(VoxelType::uint8, std::vector<std::uint8_t>(256, value), value);
+}
+
+TEST_F(ExactValues, ATransferFunctionStepAtTheDataValueShowsItsUpperSideInEveryMode) {
+    // [[64, 0,0,0,0], [64, 1,0,0,1]]: right-continuous, so a voxel of exactly 64 is opaque red.
+    scene::TransferFunction step;
+    step.points = {{64.0, glm::dvec3(0.0), 0.0}, {64.0, glm::dvec3(1.0, 0.0, 0.0), 1.0}};
+    const volume::Volume v = constant_uint8(64);
+    for (const scene::Mode mode : {scene::Mode::dvr, scene::Mode::mip, scene::Mode::minip, scene::Mode::average}) {
+        SCOPED_TRACE(scene::to_string(mode));
+        scene::RenderSettings s;
+        s.mode = mode;
+        s.width = s.height = kColumns;
+        const Frame f = render(v, step, s, from_above());
+        const glm::vec4 centre = f.at(kColumns / 2, kColumns / 2);
+        EXPECT_GT(centre.r, 0.5f);
+        EXPECT_GT(centre.a, 0.5f);
+        EXPECT_EQ(centre.g, 0.0f);
+    }
+}
+
+TEST_F(ExactValues, AValueRangeStartingAtTheDataValueCountsIt) {
+    scene::TransferFunction ramp;
+    ramp.points = {{0.0, glm::dvec3(0.0), 0.0}, {255.0, glm::dvec3(1.0), 1.0}};
+    scene::RenderSettings s;
+    s.mode = scene::Mode::average;
+    s.width = s.height = kColumns;
+    s.value_range = glm::dvec2(64.0, 255.0);
+    s.aovs.value = true;
+    const Frame f = render(constant_uint8(64), ramp, s, from_above());
+    for (const glm::vec4& p : f.rgba)
+        for (int c = 0; c < 4; ++c) ASSERT_TRUE(std::isfinite(p[c]));
+    EXPECT_EQ(f.aovs.at("value")[std::size_t(kColumns / 2) * kColumns + kColumns / 2], 64.0f)
+        << "the mean of a chord of 64s, all inside [64, 255], is 64";
+}
+
+}  // namespace
