@@ -5,7 +5,11 @@
 
 #include "errors.h"
 
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <new>
@@ -17,11 +21,15 @@
 #include "gpu/context.h"
 #include "render/renderer.h"
 #include "scene/parse.h"
+#include "volume/registry.h"
+#include "volume/statistics.h"
 
 namespace {
 
 using volcast::cli::kExitInput;
 using volcast::cli::kExitRuntime;
+
+constexpr std::size_t kInfoBins = 32;  // a terminal's worth of lines
 
 int run_devices(const std::string& selector) {
     const auto choice = volcast::gpu::survey_devices(selector);
@@ -35,6 +43,50 @@ int run_devices(const std::string& selector) {
                     v.candidate.driver.c_str(), v.reason.c_str());
     }
     return choice.chosen >= 0 ? 0 : kExitRuntime;
+}
+
+// volcast info: what a transfer-function designer needs to know about a volume file, from the same
+// loaders render uses.
+int run_info(const std::string& file, bool as_json) {
+    if (file.empty()) throw volcast::InputError("info: empty volume file name");
+    const auto& format = volcast::volume::choose_format(file, {});
+    const volcast::volume::Volume volume = volcast::volume::load_file(file, {});
+    const auto stats = volcast::volume::value_statistics(volume, kInfoBins);
+    const std::string type(volcast::to_string(volume.type));
+    if (as_json) {
+        nlohmann::json j = {{"file", file},
+                            {"format", std::string(format.name)},
+                            {"dims", volume.dims},
+                            {"type", type},
+                            {"spacing", {volume.spacing.x, volume.spacing.y, volume.spacing.z}},
+                            {"orientation", "voxel axes"},
+                            {"min", stats.min},
+                            {"max", stats.max},
+                            {"fraction_at_min", stats.fraction_at_min},
+                            {"histogram", {{"min", stats.min}, {"max", stats.max}, {"counts", stats.histogram}}}};
+        for (std::size_t k = 0; k < stats.percentiles.size(); ++k)
+            j["percentiles"][volcast::volume::number_string(stats.kPercentiles[k])] = stats.percentiles[k];
+        std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+        return 0;
+    }
+    std::printf("%s: %s, %s %s, spacing %g x %g x %g (world units per voxel), placed in voxel axes\n", file.c_str(),
+                std::string(format.name).c_str(), volcast::volume::dims_string(volume.dims).c_str(), type.c_str(),
+                volume.spacing.x, volume.spacing.y, volume.spacing.z);
+    std::printf("values %g .. %g; percentiles 1 / 50 / 99: %g / %g / %g; %.1f%% of the voxels at the minimum\n",
+                stats.min, stats.max, stats.percentiles[0], stats.percentiles[1], stats.percentiles[2],
+                100.0 * stats.fraction_at_min);
+    // Bars on a log scale: background voxels outnumber tissue by orders of magnitude.
+    const std::uint64_t most = *std::max_element(stats.histogram.begin(), stats.histogram.end());
+    const double width = (stats.max - stats.min) / double(stats.histogram.size());
+    std::printf("histogram, %zu bins, log scale:\n", stats.histogram.size());
+    for (std::size_t b = 0; b < stats.histogram.size(); ++b) {
+        const std::uint64_t count = stats.histogram[b];
+        const int bar = most > 0 ? int(std::lround(40.0 * std::log1p(double(count)) / std::log1p(double(most)))) : 0;
+        std::printf("  %12.6g .. %-12.6g %-40s %llu\n", stats.min + width * double(b),
+                    stats.min + width * double(b + 1), std::string(std::size_t(bar), '#').c_str(),
+                    static_cast<unsigned long long>(count));
+    }
+    return 0;
 }
 
 int run_render(const std::string& scene_file, const std::vector<volcast::scene::Override>& overrides,
@@ -107,6 +159,13 @@ int main(int argc, char** argv) {
         ->take_all();
 
     std::string device_selector;
+    std::string info_file;
+    bool info_json = false;
+    auto* info =
+        app.add_subcommand("info", "Describe a volume file: format, grid, value range, percentiles, histogram");
+    info->add_option("volume", info_file, "Volume file (NIfTI, or anything the loaders recognise)")->required();
+    info->add_flag("--json", info_json, "One JSON object instead of text");
+
     auto* devices = app.add_subcommand("devices", "List Vulkan devices and which one a render would use");
     devices->add_option("--device", device_selector, "Device selector to judge against");
 
@@ -117,7 +176,7 @@ int main(int argc, char** argv) {
         for (const auto* sub : app.get_subcommands([](const CLI::App*) { return true; }))
             known = known || sub->get_name() == command;
         if (!known) {
-            std::fprintf(stderr, "volcast: error: unknown command \"%s\" (commands: render, validate, devices)\n",
+            std::fprintf(stderr, "volcast: error: unknown command \"%s\" (commands: render, validate, info, devices)\n",
                          command.c_str());
             return kExitInput;
         }
@@ -174,6 +233,7 @@ int main(int argc, char** argv) {
                         volume.min_value, volume.max_value);
             return 0;
         }
+        if (*info) return run_info(info_file, info_json);
         if (*devices) return run_devices(device_selector);
     } catch (const std::exception& e) {
         const auto verdict = volcast::cli::judge(e);

@@ -1,3 +1,4 @@
 # One loader file per format; each includes only what its format needs.
-add_library(volcast_volume STATIC volume.cpp registry.cpp raw_loader.cpp nifti_loader.cpp procedural.cpp)
+add_library(volcast_volume STATIC volume.cpp registry.cpp raw_loader.cpp nifti_loader.cpp procedural.cpp
+  statistics.cpp)
 target_link_libraries(volcast_volume PUBLIC volcast_core PRIVATE ZLIB::ZLIB)

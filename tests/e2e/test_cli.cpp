@@ -943,3 +943,35 @@ TEST_F(Cli, AnUnknownVolumeFormatSaysWhatIsSupported) {
     EXPECT_TRUE(out_is_empty());
     expect_input_error(run("validate " + file.string()), {"unsupported volume format"});
 }
+
+// volcast info: the Colin27 head through the same loaders as render, as text and as JSON.
+TEST_F(Cli, InfoDescribesAVolumeFile) {
+    const std::string head = "/usr/share/mricron/templates/ch2.nii.gz";
+    const CliResult text = run("info " + head);
+    ASSERT_EQ(text.code, 0) << text.output;
+    EXPECT_NE(text.output.find("NIfTI-1, 181x217x181 uint8, spacing 1 x 1 x 1"), std::string::npos) << text.output;
+    EXPECT_NE(text.output.find("percentiles 1 / 50 / 99"), std::string::npos) << text.output;
+    EXPECT_NE(text.output.find("histogram, 32 bins, log scale"), std::string::npos) << text.output;
+
+    const CliResult json = run("info --json " + head);
+    ASSERT_EQ(json.code, 0) << json.output;
+    const std::string& j = json.output;
+    EXPECT_NE(j.find("\"dims\":[181,217,181]"), std::string::npos) << j;
+    EXPECT_NE(j.find("\"format\":\"NIfTI-1\""), std::string::npos) << j;
+    EXPECT_NE(j.find("\"percentiles\":{\"1\":"), std::string::npos) << j;
+    // The counts add up to every voxel.
+    const auto counts = j.find("\"counts\":[");
+    ASSERT_NE(counts, std::string::npos) << j;
+    std::uint64_t total = 0;
+    for (std::size_t at = counts + 10; j[at] != ']';) {
+        std::size_t used = 0;
+        total += std::stoull(j.substr(at), &used);
+        at += used;
+        if (j[at] == ',') ++at;
+    }
+    EXPECT_EQ(total, 181u * 217u * 181u);
+
+    write("v.nrrd", "NRRD0004\n");
+    expect_input_error(run("info " + (dir_ / "v.nrrd").string()), {"v.nrrd: unsupported volume format"});
+    expect_input_error(run("info " + (dir_ / "missing.nii").string()), {"missing.nii"});
+}

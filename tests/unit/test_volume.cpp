@@ -18,6 +18,7 @@
 
 #include "core/error.h"
 #include "volume/registry.h"
+#include "volume/statistics.h"
 #include "volume/volume.h"
 
 namespace fs = std::filesystem;
@@ -875,4 +876,38 @@ TEST_F(VolumeRegistry, SourcesRefuseOptionsTheyDoNotTakeNamingTheKey) {
         EXPECT_EQ(e.kind, OptionError::Kind::invalid);
         EXPECT_NE(std::string(e.what()).find("did you mean \"marschner_lobb\"?"), std::string::npos) << e.what();
     }
+}
+
+// volcast info's figures, on a ramp whose answers are known.
+TEST(ValueStatistics, PercentilesFractionAtMinimumAndHistogramOfARamp) {
+    Volume v;
+    v.dims = {10, 10, 1};
+    v.type = VoxelType::uint8;
+    v.voxels.resize(100);
+    for (int i = 0; i < 100; ++i) v.voxels[std::size_t(i)] = std::byte(i);
+    v.scale = 2.0;  // data values 2i + 1: the statistics are in data units
+    v.offset = 1.0;
+    finish_volume(v);
+    const ValueStatistics s = value_statistics(v, 10);
+    EXPECT_EQ(s.min, 1.0);
+    EXPECT_EQ(s.max, 199.0);
+    EXPECT_EQ(s.percentiles[0], 1.0);    // nearest rank: the 1st of 100
+    EXPECT_EQ(s.percentiles[1], 99.0);   // the 50th: stored 49
+    EXPECT_EQ(s.percentiles[2], 197.0);  // the 99th: stored 98
+    EXPECT_DOUBLE_EQ(s.fraction_at_min, 0.01);
+    ASSERT_EQ(s.histogram.size(), 10u);
+    for (const std::uint64_t count : s.histogram) EXPECT_EQ(count, 10u);
+}
+
+TEST(ValueStatistics, AConstantVolumeIsOneBin) {
+    Volume v;
+    v.dims = {2, 2, 2};
+    v.type = VoxelType::uint8;
+    v.voxels.assign(8, std::byte{7});
+    finish_volume(v);
+    const ValueStatistics s = value_statistics(v, 32);
+    ASSERT_EQ(s.histogram.size(), 1u);
+    EXPECT_EQ(s.histogram[0], 8u);
+    EXPECT_EQ(s.fraction_at_min, 1.0);
+    EXPECT_EQ(s.percentiles[1], 7.0);
 }
