@@ -167,10 +167,6 @@ public:
         }
         result_.samples += rendered.samples_taken;
         const std::filesystem::path image = output_.pattern.name(frame);
-        if (scene_.render.aovs.any() && output_.format != ImageFormat::exr && !warned_aovs_) {
-            log::warn(image.string() + ": AOVs are written to EXR only; PNG frames get the colour alone");
-            warned_aovs_ = true;
-        }
         write_.metadata = {
             {"version", VOLCAST_VERSION},
             {"device", result_.device},
@@ -212,7 +208,6 @@ private:
     Progress progress_;
     WriteQueue writes_;  // after progress_, which it reports to
     output::WriteOptions write_;
-    bool warned_aovs_ = false;
 };
 
 volatile std::sig_atomic_t g_stop_signal = 0;
@@ -276,6 +271,9 @@ PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const
     check_outputs_spare_inputs(scene_inputs(scene),
                                job_outputs(output.pattern, options.output_override ? "--output" : "output.path", frames,
                                            options.stats ? &*options.stats : nullptr));
+    // Warned here, so validate says it too.
+    if (scene.render.aovs.any() && output.format != ImageFormat::exr)
+        log::warn(output.pattern.text() + ": AOVs are written to EXR only; PNG frames get the colour alone");
     PreparedJob job{std::move(scene), {}, std::move(output), std::move(frames), {}, {}};
     if (job.frames.empty()) return job;  // a shard with no frame: nothing to load
 

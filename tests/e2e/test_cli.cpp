@@ -975,3 +975,14 @@ TEST_F(Cli, InfoDescribesAVolumeFile) {
     expect_input_error(run("info " + (dir_ / "v.nrrd").string()), {"v.nrrd: unsupported volume format"});
     expect_input_error(run("info " + (dir_ / "missing.nii").string()), {"missing.nii"});
 }
+
+// What render warns about before rendering, validate warns about too.
+TEST_F(Cli, ValidateWarnsAsRenderDoes) {
+    const auto file =
+        write("s.json", scene(kBlobs, "out/frame.png", R"("width": 16, "height": 16, "aovs": ["Z", "T"])"));
+    for (const std::string command : {"render", "validate"}) {
+        const CliResult r = run(command + " " + file.string());
+        EXPECT_EQ(r.code, 0) << r.output;
+        EXPECT_NE(r.output.find("AOVs are written to EXR only"), std::string::npos) << command << ": " << r.output;
+    }
+}
