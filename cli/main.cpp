@@ -31,8 +31,25 @@ using volcast::cli::kExitRuntime;
 
 constexpr std::size_t kInfoBins = 32;  // a terminal's worth of lines
 
-int run_devices(const std::string& selector) {
+// JSON for scripts; file names need not be UTF-8, so what is not is replaced.
+void print_json(const nlohmann::json& j) {
+    std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+}
+
+int run_devices(const std::string& selector, bool as_json) {
     const auto choice = volcast::gpu::survey_devices(selector);
+    if (as_json) {
+        nlohmann::json devices = nlohmann::json::array();
+        for (const auto& v : choice.verdicts)
+            devices.push_back({{"index", v.candidate.index},
+                               {"name", v.candidate.name},
+                               {"kind", volcast::gpu::to_string(v.candidate.kind)},
+                               {"driver", v.candidate.driver},
+                               {"chosen", v.chosen},
+                               {"reason", v.reason}});
+        print_json({{"devices", devices}});
+        return choice.chosen >= 0 ? 0 : kExitRuntime;
+    }
     if (choice.verdicts.empty()) {
         std::printf("no Vulkan devices (install a driver, e.g. mesa-vulkan-drivers for lavapipe)\n");
         return kExitRuntime;
@@ -66,7 +83,7 @@ int run_info(const std::string& file, bool as_json) {
                             {"histogram", {{"min", stats.min}, {"max", stats.max}, {"counts", stats.histogram}}}};
         for (std::size_t k = 0; k < stats.percentiles.size(); ++k)
             j["percentiles"][volcast::volume::number_string(stats.kPercentiles[k])] = stats.percentiles[k];
-        std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+        print_json(j);
         return 0;
     }
     std::printf("%s: %s, %s %s, spacing %g x %g x %g (world units per voxel), placed in voxel axes\n", file.c_str(),
@@ -159,6 +176,8 @@ int main(int argc, char** argv) {
         ->take_all();
 
     std::string device_selector;
+    bool devices_json = false, validate_json = false;
+    validate->add_flag("--json", validate_json, "One JSON object instead of text");
     std::string info_file;
     bool info_json = false;
     auto* info =
@@ -168,6 +187,7 @@ int main(int argc, char** argv) {
 
     auto* devices = app.add_subcommand("devices", "List Vulkan devices and which one a render would use");
     devices->add_option("--device", device_selector, "Device selector to judge against");
+    devices->add_flag("--json", devices_json, "One JSON object instead of text");
 
     // "volcast rendr x.json": name the unknown command instead of CLI11's "a subcommand is required".
     if (argc > 1 && argv[1][0] != '-') {
@@ -226,6 +246,20 @@ int main(int argc, char** argv) {
             const auto job = volcast::batch::prepare_job(validate_file, overrides, {});
             const auto& scene = job.scene;
             const auto& volume = job.volume;
+            if (validate_json) {
+                print_json({{"file", validate_file},
+                            {"valid", true},
+                            {"version", scene.version},
+                            {"mode", volcast::scene::to_string(scene.render.mode)},
+                            {"frames", job.frames.size()},
+                            {"volume",
+                             {{"origin", volume.origin},
+                              {"dims", volume.dims},
+                              {"type", std::string(volcast::to_string(volume.type))},
+                              {"min", volume.min_value},
+                              {"max", volume.max_value}}}});
+                return 0;
+            }
             std::printf("%s: valid (version %d); volume %s, %lldx%lldx%lld %s, values %g .. %g\n",
                         validate_file.c_str(), scene.version, volume.origin.c_str(),
                         static_cast<long long>(volume.dims[0]), static_cast<long long>(volume.dims[1]),
@@ -234,7 +268,7 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*info) return run_info(info_file, info_json);
-        if (*devices) return run_devices(device_selector);
+        if (*devices) return run_devices(device_selector, devices_json);
     } catch (const std::exception& e) {
         const auto verdict = volcast::cli::judge(e);
         const bool interrupted = dynamic_cast<const volcast::Interrupted*>(&e) != nullptr;

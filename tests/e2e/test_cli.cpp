@@ -986,3 +986,21 @@ TEST_F(Cli, ValidateWarnsAsRenderDoes) {
         EXPECT_NE(r.output.find("AOVs are written to EXR only"), std::string::npos) << command << ": " << r.output;
     }
 }
+
+// Scripts read devices and validate as JSON.
+TEST_F(Cli, DevicesAndValidateSpeakJson) {
+    const CliResult devices = run("devices --json");
+    ASSERT_EQ(devices.code, 0) << devices.output;
+    EXPECT_EQ(devices.output.rfind("{\"devices\":[{", 0), 0u) << devices.output;
+    EXPECT_NE(devices.output.find("\"chosen\":true"), std::string::npos) << devices.output;
+    const CliResult none = run("devices --json --device no-such-device-anywhere");
+    EXPECT_EQ(none.code, 1) << none.output;
+    EXPECT_NE(none.output.find("\"chosen\":false"), std::string::npos) << none.output;
+
+    const auto file = write("orbit.json", orbit_scene("out/f_%d.exr", 3));
+    const CliResult valid = run("validate --json " + file.string());
+    ASSERT_EQ(valid.code, 0) << valid.output;
+    for (const std::string part : {"\"valid\":true", "\"frames\":3", "\"mode\":\"dvr\"", "\"dims\":[24,24,24]"})
+        EXPECT_NE(valid.output.find(part), std::string::npos) << part << " in " << valid.output;
+    EXPECT_TRUE(out_is_empty());
+}
