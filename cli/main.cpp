@@ -67,7 +67,7 @@ int run_devices(const std::string& selector, bool as_json) {
 int run_info(const std::string& file, bool as_json) {
     if (file.empty()) throw volcast::InputError("info: empty volume file name");
     const auto& format = volcast::volume::choose_format(file, {});
-    const volcast::volume::Volume volume = volcast::volume::load_file(file, {});
+    const volcast::volume::Volume volume = format.load(file, {});  // no options: nothing to refuse
     const auto stats = volcast::volume::value_statistics(volume, kInfoBins);
     const std::string type(volcast::to_string(volume.type));
     if (as_json) {

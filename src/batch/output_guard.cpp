@@ -77,7 +77,7 @@ void check_outputs_spare_inputs(std::span<const NamedFile> inputs, std::span<con
         }
         std::error_code ec;
         const auto normal = std::filesystem::absolute(output.path, ec).lexically_normal();
-        if (const auto [it, fresh] = output_paths.emplace(normal, &output); !fresh && it->second->role != output.role)
+        if (const auto [it, fresh] = output_paths.emplace(normal, &output); !fresh)
             throw InputError(describe(output) + " and " + describe(*it->second) +
                              " are the same file; give them different names");
     }

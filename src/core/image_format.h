@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "core/frame_pattern.h"
+#include "core/text.h"
 
 namespace volcast {
 
@@ -14,8 +15,7 @@ enum class PixelType : std::uint8_t { half, float32 };
 
 // What the path's extension (any case) asks for; nothing for an extension we do not write.
 inline std::optional<ImageFormat> image_format_of(const std::filesystem::path& path) {
-    std::string ext = path.extension().string();
-    for (char& c : ext) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c + 32 : c);
+    const std::string ext = ascii_lowercase(path.extension().string());
     if (ext == ".exr") return ImageFormat::exr;
     if (ext == ".png") return ImageFormat::png;
     return std::nullopt;

@@ -1,5 +1,7 @@
 #include "core/suggest.h"
 
+#include "core/text.h"
+
 #include <algorithm>
 #include <limits>
 #include <string>
@@ -31,9 +33,7 @@ std::optional<std::string_view> closest(std::string_view word, std::span<const s
     std::optional<std::string_view> best;
     if (word.size() > kMaxHintedLength) return best;
     std::size_t best_distance = std::numeric_limits<std::size_t>::max();
-    std::string lower(word);
-    std::transform(lower.begin(), lower.end(), lower.begin(),
-                   [](unsigned char c) { return static_cast<char>(c >= 'A' && c <= 'Z' ? c + 32 : c); });
+    const std::string lower = ascii_lowercase(word);
     for (std::string_view candidate : candidates) {
         std::size_t distance = edit_distance(lower, candidate);
         std::size_t allowed = std::max<std::size_t>(1, (candidate.size() + 1) / 3);

@@ -4,6 +4,8 @@
 #include <cctype>
 #include <charconv>
 
+#include "core/text.h"
+
 namespace volcast::gpu {
 namespace {
 
@@ -27,11 +29,6 @@ bool is_gpu(DeviceKind kind) {
     return kind == DeviceKind::discrete_gpu || kind == DeviceKind::integrated_gpu || kind == DeviceKind::virtual_gpu;
 }
 
-std::string lower(std::string text) {
-    std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
-    return text;
-}
-
 }  // namespace
 
 std::string to_string(DeviceKind kind) {
@@ -52,7 +49,7 @@ std::string to_string(DeviceKind kind) {
 
 DeviceChoice choose_device(const std::vector<DeviceCandidate>& candidates, const std::string& selector) {
     DeviceChoice choice;
-    const std::string wanted = lower(selector);
+    const std::string wanted = ascii_lowercase(selector);
     std::uint32_t wanted_index = 0;
     const auto [end, ec] = std::from_chars(wanted.data(), wanted.data() + wanted.size(), wanted_index);
     const bool by_index = !wanted.empty() && ec == std::errc() && end == wanted.data() + wanted.size();
@@ -75,7 +72,7 @@ DeviceChoice choose_device(const std::vector<DeviceCandidate>& candidates, const
             verdict.reason = "not a GPU";
             ok = false;
         } else if (!wanted.empty() && !by_index && wanted != "cpu" && wanted != "gpu" &&
-                   lower(c.name).find(wanted) == std::string::npos) {
+                   ascii_lowercase(c.name).find(wanted) == std::string::npos) {
             verdict.reason = "name does not contain \"" + selector + "\"";
             ok = false;
         }

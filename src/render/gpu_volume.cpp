@@ -37,45 +37,39 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
     std::vector<float> floats;
     GpuVolume out;
     double stored_offset = 0.0;  // stored = texel + stored_offset
+    // 8- and 16-bit integers are exact in float32 as they are: the texel is the stored number, so a
+    // threshold at one of the data's own values (an isovalue, a TF step, a value range) compares exactly
+    // with it, and MIP returns the voxel's value unchanged. Wider types are stored relative to their
+    // minimum so float32 keeps the detail, not the offset.
+    if (voxel_size(v.type) > 2) {
+        const double lo = (v.min_value - v.offset) / v.scale;  // minimum stored number
+        stored_offset = std::isfinite(lo) ? lo : 0.0;
+    }
     switch (v.type) {
-        // 8- and 16-bit integers are exact in float32 as they are: the texel is the stored number, so a
-        // threshold at one of the data's own values (an isovalue, a TF step, a value range) compares
-        // exactly with it, and MIP returns the voxel's value unchanged.
         case VoxelType::uint8:
-            floats = to_float<std::uint8_t>(v, 0.0);
+            floats = to_float<std::uint8_t>(v, stored_offset);
             break;
         case VoxelType::int8:
-            floats = to_float<std::int8_t>(v, 0.0);
+            floats = to_float<std::int8_t>(v, stored_offset);
             break;
         case VoxelType::uint16:
-            floats = to_float<std::uint16_t>(v, 0.0);
+            floats = to_float<std::uint16_t>(v, stored_offset);
             break;
         case VoxelType::int16:
-            floats = to_float<std::int16_t>(v, 0.0);
+            floats = to_float<std::int16_t>(v, stored_offset);
             break;
-        // Wider types are stored relative to their minimum so float32 keeps the detail, not the offset.
         case VoxelType::uint32:
-        case VoxelType::int32:
-        case VoxelType::float32:
-        case VoxelType::float64: {
-            const double lo = (v.min_value - v.offset) / v.scale;  // minimum stored number
-            stored_offset = std::isfinite(lo) ? lo : 0.0;
-            switch (v.type) {
-                case VoxelType::uint32:
-                    floats = to_float<std::uint32_t>(v, stored_offset);
-                    break;
-                case VoxelType::int32:
-                    floats = to_float<std::int32_t>(v, stored_offset);
-                    break;
-                case VoxelType::float32:
-                    floats = to_float<float>(v, stored_offset);
-                    break;
-                default:
-                    floats = to_float<double>(v, stored_offset);
-                    break;
-            }
+            floats = to_float<std::uint32_t>(v, stored_offset);
             break;
-        }
+        case VoxelType::int32:
+            floats = to_float<std::int32_t>(v, stored_offset);
+            break;
+        case VoxelType::float32:
+            floats = to_float<float>(v, stored_offset);
+            break;
+        case VoxelType::float64:
+            floats = to_float<double>(v, stored_offset);
+            break;
     }
     out.value_scale = v.scale;
     out.value_offset = v.scale * stored_offset + v.offset;

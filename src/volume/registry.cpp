@@ -26,17 +26,11 @@ constexpr std::array<const Generator*, 3> kGenerators{&sphere_generator, &blobs_
 // Enough for every header we sniff (NIfTI-1's magic ends at byte 348).
 constexpr std::size_t kHeadBytes = 4096;
 
-std::string lowercase(std::string_view text) {
-    std::string out(text);
-    for (char& c : out) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c + 32 : c);
-    return out;
-}
-
 std::string quoted(std::string_view text) { return "\"" + std::string(text) + "\""; }
 
-std::string joined(std::span<const std::string_view> names, std::string_view separator) {
+std::string joined(std::span<const std::string_view> names) {
     std::string out;
-    for (std::string_view name : names) out += (out.empty() ? "" : std::string(separator)) + std::string(name);
+    for (std::string_view name : names) out += (out.empty() ? "" : ", ") + std::string(name);
     return out;
 }
 
@@ -59,15 +53,9 @@ FileHead read_head(const std::filesystem::path& file) {
 }
 
 bool has_extension(const std::filesystem::path& file, const FileFormat& format) {
-    const std::string name = lowercase(file.filename().string());
+    const std::string name = ascii_lowercase(file.filename().string());
     return std::any_of(format.extensions.begin(), format.extensions.end(),
                        [&](std::string_view ext) { return name.size() > ext.size() && name.ends_with(ext); });
-}
-
-std::string describe(const FileFormat& format) {
-    std::string text(format.name);
-    if (!format.extensions.empty()) text += " (" + joined(format.extensions, ", ") + ")";
-    return text;
 }
 
 }  // namespace
@@ -105,17 +93,16 @@ const FileFormat& choose_format(const std::filesystem::path& file, const VolumeO
         throw InputError(file.string() + ": volume file not found");
     if (status.type() == std::filesystem::file_type::directory)
         throw InputError(file.string() + ": is a directory, not a volume file");
-    std::string reasons;
-    std::vector<std::string> supported;
+    // Every format's reason, then the list of what is supported: "NIfTI-1 (.nii, .nii.gz), raw (.raw)".
+    std::string reasons, supported;
     for (const FileFormat* format : kFormats) {
         reasons += "; not " + std::string(format->name) + ": ";
         reasons += format->sniff ? "no " + std::string(format->recognised_by) + (head.gzip ? " (after gunzip)" : "")
                                  : std::string(format->recognised_by);
-        supported.push_back(describe(*format));
+        supported +=
+            (supported.empty() ? "" : ", ") + std::string(format->name) + " (" + joined(format->extensions) + ")";
     }
-    std::string list;
-    for (const auto& s : supported) list += (list.empty() ? "" : ", ") + s;
-    throw InputError(file.string() + ": unsupported volume format" + reasons + ". Supported: " + list);
+    throw InputError(file.string() + ": unsupported volume format" + reasons + ". Supported: " + supported);
 }
 
 Volume load_file(const std::filesystem::path& file, const VolumeOptions& options) {

@@ -456,8 +456,9 @@ std::vector<float> read_pixels(const fs::path& file) {
     return px;
 }
 
-std::string orbit_scene(const std::string& path, int frames) {
-    return R"({"volume": {"procedural": "blobs", "dims": [24, 24, 24]},
+std::string orbit_scene(const std::string& path, int frames,
+                        const std::string& volume = R"({"procedural": "blobs", "dims": [24, 24, 24]})") {
+    return R"({"volume": )" + volume + R"(,
   "transfer_function": {"points": [[0, 0,0,0,0], [0.3, 0.2,0.4,1,0.1], [1, 1,0.8,0.5,0.8]], "opacity_unit": 4},
   "camera": {"eye": [50, -60, 30], "target": [0, 0, 0]}, "render": {"width": 24, "height": 16},
   "animation": {"frames": )" +
@@ -821,16 +822,6 @@ std::string raw_volume(const std::string& file) {
     return R"({"file": ")" + file + R"(", "dims": [8, 8, 8], "type": "uint8"})";
 }
 
-std::string raw_orbit_scene(const std::string& file, const std::string& path, int frames) {
-    return R"({"volume": )" + raw_volume(file) + R"(,
-  "transfer_function": {"points": [[0, 0,0,0,0], [255, 1,1,1,1]], "opacity_unit": 4},
-  "camera": {"eye": [50, -60, 30], "target": [0, 0, 0]}, "render": {"width": 24, "height": 16},
-  "animation": {"frames": )" +
-           std::to_string(frames) + R"(, "orbit": {"axis": [0, 0, 1], "degrees": 360}},
-  "output": {"path": ")" +
-           path + R"("}})";
-}
-
 }  // namespace
 
 // Every way an output can name an input is refused before anything is written (exit 2, both named),
@@ -872,12 +863,12 @@ TEST_F(Cli, AnOutputThatIsAnInputIsRefusedAndTheInputKept) {
          {"--output", "the scene file", "scene.png"}},
         {"frame 1 of a pattern is the volume",
          "a.json",
-         raw_orbit_scene("f_1.exr", "f_%d.exr", 3),
+         orbit_scene("f_%d.exr", 3, raw_volume("f_1.exr")),
          "",
          {"frame 1 of output.path", "f_%d.exr", "the volume file", "f_1.exr"}},
         {"frame 1 of -o's pattern is the volume",
          "a.json",
-         raw_orbit_scene("f_1.exr", "out/f_%d.exr", 3),
+         orbit_scene("out/f_%d.exr", 3, raw_volume("f_1.exr")),
          "-o " + (dir_ / "f_%d.exr").string(),
          {"frame 1 of --output", "the volume file"}},
         {"--stats is the scene file",

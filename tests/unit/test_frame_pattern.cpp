@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/errors.h"
 #include "core/error.h"
 #include "core/frame_pattern.h"
 
@@ -19,12 +20,12 @@ namespace {
 using Frames = std::vector<std::int64_t>;
 
 // The message of the InputError `action` throws, or "" when it throws nothing. A UsageError is shown as
-// the CLI shows it, after the option its subject is (core knows no flags).
+// the CLI shows it (cli/errors.h), after the option its subject is: core knows no flags.
 std::string error_of(const std::function<void()>& action) {
     try {
         action();
     } catch (const UsageError& error) {
-        return std::string(error.subject == UsageError::Subject::frame_range ? "--frames " : "--shard ") + error.what();
+        return cli::judge(error).message;
     } catch (const InputError& error) {
         return error.what();
     }

@@ -54,6 +54,16 @@ SpirvStruct find_struct(std::span<const std::uint32_t> spirv, const std::string&
     return {};
 }
 
+// Every member the kernel declares is one the host knows, at the same offset, and none is missing.
+void expect_offsets_match(const SpirvStruct& s, const std::map<std::string, std::size_t>& host, const char* name) {
+    ASSERT_EQ(s.member_names.size(), host.size()) << "GLSL and C++ " << name << " have different member counts";
+    ASSERT_EQ(s.member_offsets.size(), host.size());
+    for (const auto& [index, member] : s.member_names) {
+        ASSERT_TRUE(host.count(member)) << "GLSL member " << member << " unknown to C++";
+        EXPECT_EQ(s.member_offsets.at(index), host.at(member)) << name << "::" << member;
+    }
+}
+
 }  // namespace
 
 TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
@@ -77,12 +87,7 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         {"bricks", offsetof(MarchParams, bricks)},
         {"texels", offsetof(MarchParams, texels)},
     };
-    ASSERT_EQ(s.member_names.size(), host.size()) << "GLSL and C++ MarchParams have different member counts";
-    ASSERT_EQ(s.member_offsets.size(), host.size());
-    for (const auto& [index, member] : s.member_names) {
-        ASSERT_TRUE(host.count(member)) << "GLSL member " << member << " unknown to C++";
-        EXPECT_EQ(s.member_offsets.at(index), host.at(member)) << member;
-    }
+    expect_offsets_match(s, host, "MarchParams");
     EXPECT_EQ(sizeof(MarchParams), 15u * 16u);
 }
 
@@ -94,11 +99,6 @@ TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
         {"phong", offsetof(IsoParams, phong)},     {"grid", offsetof(IsoParams, grid)},
         {"dims", offsetof(IsoParams, dims)},
     };
-    ASSERT_EQ(s.member_names.size(), host.size()) << "GLSL and C++ IsoParams have different member counts";
-    ASSERT_EQ(s.member_offsets.size(), host.size());
-    for (const auto& [index, member] : s.member_names) {
-        ASSERT_TRUE(host.count(member)) << "GLSL member " << member << " unknown to C++";
-        EXPECT_EQ(s.member_offsets.at(index), host.at(member)) << member;
-    }
+    expect_offsets_match(s, host, "IsoParams");
     EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 3u) * 16u);
 }
