@@ -106,6 +106,39 @@ int run_info(const std::string& file, bool as_json) {
     return 0;
 }
 
+std::vector<volcast::scene::Override> parse_overrides(const std::vector<std::string>& texts) {
+    std::vector<volcast::scene::Override> overrides;
+    overrides.reserve(texts.size());
+    for (const auto& text : texts) overrides.push_back(volcast::scene::parse_override(text));
+    return overrides;
+}
+
+// Everything short of rendering: the scene, its volume, and what the kernels can do with them.
+int run_validate(const std::string& file, const std::vector<volcast::scene::Override>& overrides, bool as_json) {
+    const auto job = volcast::batch::prepare_job(file, overrides, {});
+    const auto& scene = job.scene;
+    const auto& volume = job.volume;
+    if (as_json) {
+        print_json({{"file", file},
+                    {"valid", true},
+                    {"version", scene.version},
+                    {"mode", volcast::scene::to_string(scene.render.mode)},
+                    {"frames", job.frames.size()},
+                    {"volume",
+                     {{"origin", volume.origin},
+                      {"dims", volume.dims},
+                      {"type", std::string(volcast::to_string(volume.type))},
+                      {"min", volume.min_value},
+                      {"max", volume.max_value}}}});
+        return 0;
+    }
+    std::printf("%s: valid (version %d); volume %s, %lldx%lldx%lld %s, values %g .. %g\n", file.c_str(), scene.version,
+                volume.origin.c_str(), static_cast<long long>(volume.dims[0]), static_cast<long long>(volume.dims[1]),
+                static_cast<long long>(volume.dims[2]), std::string(volcast::to_string(volume.type)).c_str(),
+                volume.min_value, volume.max_value);
+    return 0;
+}
+
 int run_render(const std::string& scene_file, const std::vector<volcast::scene::Override>& overrides,
                const volcast::batch::JobOptions& options) {
     const auto job = volcast::batch::prepare_job(scene_file, overrides, options);
@@ -233,40 +266,9 @@ int main(int argc, char** argv) {
             if (render->count("--shard")) options.frames.shard = volcast::parse_frame_shard(shard_text);
             if (render->count("--device") && options.device_selector.empty())
                 throw volcast::InputError("--device: empty selector (use an index, a name substring, cpu or gpu)");
-            std::vector<volcast::scene::Override> overrides;
-            overrides.reserve(set_texts.size());
-            for (const auto& text : set_texts) overrides.push_back(volcast::scene::parse_override(text));
-            return run_render(scene_file, overrides, options);
+            return run_render(scene_file, parse_overrides(set_texts), options);
         }
-        if (*validate) {
-            // Everything short of rendering: the scene, its volume, and what the kernels can do with them.
-            std::vector<volcast::scene::Override> overrides;
-            overrides.reserve(validate_set_texts.size());
-            for (const auto& text : validate_set_texts) overrides.push_back(volcast::scene::parse_override(text));
-            const auto job = volcast::batch::prepare_job(validate_file, overrides, {});
-            const auto& scene = job.scene;
-            const auto& volume = job.volume;
-            if (validate_json) {
-                print_json({{"file", validate_file},
-                            {"valid", true},
-                            {"version", scene.version},
-                            {"mode", volcast::scene::to_string(scene.render.mode)},
-                            {"frames", job.frames.size()},
-                            {"volume",
-                             {{"origin", volume.origin},
-                              {"dims", volume.dims},
-                              {"type", std::string(volcast::to_string(volume.type))},
-                              {"min", volume.min_value},
-                              {"max", volume.max_value}}}});
-                return 0;
-            }
-            std::printf("%s: valid (version %d); volume %s, %lldx%lldx%lld %s, values %g .. %g\n",
-                        validate_file.c_str(), scene.version, volume.origin.c_str(),
-                        static_cast<long long>(volume.dims[0]), static_cast<long long>(volume.dims[1]),
-                        static_cast<long long>(volume.dims[2]), std::string(volcast::to_string(volume.type)).c_str(),
-                        volume.min_value, volume.max_value);
-            return 0;
-        }
+        if (*validate) return run_validate(validate_file, parse_overrides(validate_set_texts), validate_json);
         if (*info) return run_info(info_file, info_json);
         if (*devices) return run_devices(device_selector, devices_json);
     } catch (const std::exception& e) {
