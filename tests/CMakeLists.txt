@@ -24,6 +24,12 @@ add_executable(volcast_gpu_tests gpu/test_dvr.cpp gpu/test_head.cpp gpu/test_pro
 target_link_libraries(volcast_gpu_tests PRIVATE volcast_render volcast_reference volcast_bench_support GTest::gtest_main)
 gtest_discover_tests(volcast_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
 
+# The hard-case suite: valid inputs at the edges of float and of the contract, held to the reference.
+add_executable(volcast_hard_tests hard/test_hard_cases.cpp)
+target_include_directories(volcast_hard_tests PRIVATE gpu)
+target_link_libraries(volcast_hard_tests PRIVATE volcast_render volcast_reference volcast_scene GTest::gtest_main)
+gtest_discover_tests(volcast_hard_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS hard)
+
 # End-to-end: the real CLI on real scene files.
 add_executable(volcast_e2e_tests e2e/test_cli.cpp)
 target_link_libraries(volcast_e2e_tests PRIVATE OpenImageIO::OpenImageIO GTest::gtest_main)

@@ -21,7 +21,7 @@ void main() {
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
     float sum = 0.0;
     float t0, t1;
-    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1)) {
+    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1)) {
         vec3 tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
         vec3 tc_dir = ray.dir * p.inv_extent.xyz;
         uint steps = uint(ceil((t1 - t0) / p.march.x));

@@ -7,7 +7,7 @@
 // table lookup, a handful of multiply-adds.
 //
 // With SKIP_EMPTY, the steps centred in bricks the occupancy grid marks empty are not taken at the ends
-// of the chord: every one of them would have read an exactly transparent table entry (0, 0, 0, 1), so
+// of the chord: every one of them would have read an exactly transparent table entry (0, 0, 0, 0), so
 // the image is bit for bit the one without skipping (src/render/occupancy.h).
 #extension GL_GOOGLE_include_directive : require
 
@@ -33,17 +33,28 @@ layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 #include "lib/counters.glsl"
 #include "lib/brick_grid.glsl"
 
-// Z: where the accumulated opacity 1 - T first reaches p.aov.x. Within the step that crosses it the
-// medium is homogeneous, so T(t_a + s) = T_a f^(s / h_step) gives the crossing exactly.
+// Z: where the accumulated opacity first reaches p.aov.x, as a distance along the ray from its start.
+// Within the step that crosses it the medium is homogeneous: the opacity after s of the step is
+// alpha_a + T_a (1 - (1 - a)^(s / h_step)), which gives the crossing in closed form.
 float depth = uintBitsToFloat(0x7f800000u);   // +inf: not reached
-void note_depth(float t_a, float h_step, float t_before, float f) {
-    float target = 1.0 - p.aov.x;
-    // f < 1: a transparent step never sets Z, even when a depth opacity below float's resolution rounds
-    // the target to 1 (and skipped steps, all transparent, must not move it).
-    if (AOV_DEPTH && isinf(depth) && f < 1.0 && t_before * f <= target) {
-        float s = clamp(log(target / t_before) / log(f), 0.0, 1.0);
+void note_depth(float t_a, float h_step, float alpha_before, float t_before, float w) {
+    float a = step_opacity(w);
+    // a > 0: a transparent step never sets Z (and skipped steps, all transparent, must not move it).
+    if (AOV_DEPTH && isinf(depth) && a > 0.0 && alpha_before + t_before * a >= p.aov.x) {
+        float needed = (p.aov.x - alpha_before) / t_before;   // of the step's opacity, in (.., a]
+        float s = clamp(log_one_minus(clamp(needed, 0.0, 1.0)) / step_log_transmittance(w), 0.0, 1.0);
         depth = t_a + s * h_step;
     }
+}
+
+// One step of the front-to-back composite.
+vec3 radiance = vec3(0.0);
+float alpha = 0.0;
+float transmittance = 1.0;
+void composite_step(vec4 step) {
+    radiance += transmittance * step.rgb;
+    alpha = fma(transmittance, step_opacity(step.w), alpha);
+    transmittance *= step_transmittance(step.w);
 }
 
 // Empty-space skipping, at the ends of the chord only: the steps before the first occupied brick and
@@ -92,12 +103,13 @@ void main() {
     if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
 
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
-    vec3 radiance = vec3(0.0);
-    float transmittance = 1.0;
+    // Front to back: the radiance and the opacity reached so far, and the transmittance that weighs the
+    // next step. Opacity is summed from the steps' own opacities (alpha += T a), never taken as 1 - T:
+    // a thin medium's 1 - T is below float's resolution at 1, its opacities are not.
     uint taken = 0u;
 
     float t0, t1;
-    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1)) {
+    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1)) {
         // March in texture space: tc(t) = tc_origin + t * tc_dir.
         vec3 tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
         vec3 tc_dir = ray.dir * p.inv_extent.xyz;
@@ -111,9 +123,8 @@ void main() {
         for (uint i = first; i < end; ++i) {
             ++taken;
             vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir, 0.0).r);
-            radiance += transmittance * step.rgb;
-            note_depth(t0 + float(i) * h, h, transmittance, step.w);
-            transmittance *= step.w;
+            note_depth(t0 + float(i) * h - ray.t_min, h, alpha, transmittance, step.w);
+            composite_step(step);
             if (EARLY_TERMINATION && transmittance < p.march.y) break;
         }
         float rest = chord - float(full_steps) * h;
@@ -121,14 +132,16 @@ void main() {
             ++taken;
             vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t1 - 0.5 * rest) * tc_dir, 0.0).r);
             step = shorten_step(step, rest);
-            radiance += transmittance * step.rgb;
-            note_depth(t1 - rest, rest, transmittance, step.w);
-            transmittance *= step.w;
+            note_depth(t1 - rest - ray.t_min, rest, alpha, transmittance, step.w);
+            composite_step(step);
         }
     }
     count_samples(taken);
     imageStore(output_image, ivec2(gl_GlobalInvocationID.xy),
-               vec4(radiance + transmittance * p.background.rgb, 1.0 - transmittance + transmittance * p.background.a));
+               vec4(radiance + transmittance * p.background.rgb, alpha + transmittance * p.background.a));
+    // T: the product where it is small (its relative precision), 1 - alpha where it is near 1 (there the
+    // product has rounded each (1 - a) to float, 1 - alpha keeps what float can hold).
     if (AOV_DEPTH || AOV_TRANSMITTANCE)
-        imageStore(aov_image, ivec2(gl_GlobalInvocationID.xy), vec4(depth, transmittance, 0.0, 0.0));
+        imageStore(aov_image, ivec2(gl_GlobalInvocationID.xy),
+                   vec4(depth, transmittance < 0.5 ? transmittance : 1.0 - alpha, 0.0, 0.0));
 }

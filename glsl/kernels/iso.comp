@@ -3,9 +3,10 @@
 // half-voxel clamp margin at the faces); in each cell the trilinear field along the ray is a cubic in
 // the ray parameter, built from the cell's 8 corners. The cubic is cut at its extrema into monotone
 // pieces, so every crossing of every isovalue is found, even two in one cell (a shell thinner than a
-// voxel), and refined by bisection far below the contract's 1e-3 voxel. A hit is a change of side
-// (value >= isovalue or not) along the ray: the box faces are not part of the surface. Hits composite
-// front to back in ray order until the first opaque one.
+// voxel), and refined by bisection far below the contract's 1e-3 voxel. The rule (docs/scene-format.md,
+// "Isosurfaces"): the inside is where value >= isovalue; a hit is where the ray enters or leaves the
+// inside; an inside of zero length (a touch) is no hit; the box faces are not part of the surface. Hits
+// composite front to back in ray order until the first opaque one.
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/layout.h"
@@ -36,24 +37,84 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 
 const int kBisections = 24;   // a cell piece / 2^24: ~6e-8 voxel
 
+vec3 radiance = vec3(0.0);
+float transmittance = 1.0;
+float depth = uintBitsToFloat(0x7f800000u);
+vec3 first_normal = vec3(0.0);
+float first_value = uintBitsToFloat(0x7fc00000u);
+bool done = false;
+
+// The gradient of the trilinear field at x (cell coordinates, clamped to the cell), scaled by its largest
+// component, so that no magnitude of data underflows or overflows its squares; (0, 0, 0) where it is at the
+// rounding level of the corners and has no direction (a flat saddle or a plateau).
+vec3 gradient_direction(Corners k, vec3 x) {
+    x = clamp(x, 0.0, 1.0);
+    vec3 grad = vec3(
+        mix(mix(k.v100 - k.v000, k.v110 - k.v010, x.y), mix(k.v101 - k.v001, k.v111 - k.v011, x.y), x.z),
+        mix(mix(k.v010 - k.v000, k.v110 - k.v100, x.x), mix(k.v011 - k.v001, k.v111 - k.v101, x.x), x.z),
+        mix(mix(k.v001 - k.v000, k.v101 - k.v100, x.x), mix(k.v011 - k.v010, k.v111 - k.v110, x.x), x.y)) *
+        iso.grid.xyz;
+    float largest = max(max(abs(grad.x), abs(grad.y)), abs(grad.z));
+    float magnitude = max(abs(corner_min(k)), abs(corner_max(k))) * max(max(iso.grid.x, iso.grid.y), iso.grid.z);
+    return largest > 1e-12 * magnitude && !isinf(largest) ? grad / largest : vec3(0.0);
+}
+
+// The normal of a hit at cell coordinates x (corners k), facing the ray origin; the viewer's direction
+// where the gradient vanishes.
+vec3 hit_normal(Corners k, vec3 x, vec3 dir) {
+    vec3 g = gradient_direction(k, x);
+    vec3 n = g == vec3(0.0) ? -dir : normalize(g);
+    return dot(n, dir) > 0.0 ? -n : n;
+}
+
+// a + w (b - a): exact where a == b, which mix's a (1 - w) + b w is not.
+float lerp_exact(float a, float b, float w) { return fma(b - a, w, a); }
+
+// The field where the ray leaves the cell through the face of `axis` (its coordinate exactly 0 or 1 there),
+// blended from that face's four corners only, as the field is: a face whose corners are equal gives their
+// value exactly, so a rise that ends on the face of a plateau at the isovalue reaches it in this cell
+// (and takes its normal from the rise), instead of rounding to just below and hitting the flat plateau.
+float exit_value(Corners k, vec3 x, int axis, bool upward) {
+    x = clamp(x, 0.0, 1.0);
+    x[axis] = upward ? 1.0 : 0.0;
+    float y0 = lerp_exact(lerp_exact(k.v000, k.v100, x.x), lerp_exact(k.v010, k.v110, x.x), x.y);
+    float y1 = lerp_exact(lerp_exact(k.v001, k.v101, x.x), lerp_exact(k.v011, k.v111, x.x), x.y);
+    return lerp_exact(y0, y1, x.z);
+}
+
+// One hit of surface s at distance `t` from the eye, composited behind what came before it.
+void composite_hit(int s, float t, vec3 n, vec3 dir) {
+    vec3 color = iso.color[s].rgb;
+    if (PHONG) {
+        float ndl = abs(dot(n, -dir));   // headlight: l = v = h = -dir
+        color = color * (iso.phong.x + iso.phong.y * ndl) + iso.phong.z * pow(ndl, iso.phong.w);
+    }
+    float opacity = iso.surface[s].y;
+    if (isinf(depth)) {
+        depth = t;
+        first_normal = n;
+        first_value = iso.surface[s].z;
+    }
+    radiance += transmittance * opacity * color;
+    transmittance *= 1.0 - opacity;
+    done = transmittance <= 0.0 || (EARLY_TERMINATION && transmittance < p.march.y);
+}
+
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
     if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
-
-    vec3 radiance = vec3(0.0);
-    float transmittance = 1.0;
-    float depth = uintBitsToFloat(0x7f800000u);
-    vec3 first_normal = vec3(0.0);
-    float first_value = uintBitsToFloat(0x7fc00000u);
     uint taken = 0u;
 
     float t0, t1;
-    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1)) {
+    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1)) {
         CellWalk walk = cell_walk_start(ray.origin, ray.dir, p.box_min.xyz, t0, t1);
         bool inside[VC_MAX_ISOSURFACES];
+        // Entered the inside at a point whose length the next piece decides: where, and its normal.
+        uint pending = 0u;   // bit s: surface s
+        float pending_t[VC_MAX_ISOSURFACES];
+        vec3 pending_n[VC_MAX_ISOSURFACES];
         bool started = false;
-        bool done = false;
         float t_in = t0;
         int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
         for (int n = 0; n < max_cells && !done && t_in < t1; ++n) {
@@ -68,7 +129,7 @@ void main() {
                 for (int s = 0; s < ISO_COUNT; ++s)
                     uncrossable_brick = uncrossable_brick &&
                                         (inside[s] ? range.x >= iso.surface[s].x : range.y < iso.surface[s].x);
-                if (uncrossable_brick) {
+                if (uncrossable_brick && pending == 0u) {
                     t_in = cell_walk_leave_brick(walk, brick, t_in);
                     continue;
                 }
@@ -79,79 +140,78 @@ void main() {
             vec3 a = walk.g0 + t_in * walk.gd - vec3(walk.cell);
             vec3 d = walk.gd;
             vec4 f = cell_cubic(k, a, d);
+            // The trilinear field stays within its corners' range, and so do the values used here.
+            float lowest = corner_min(k), highest = corner_max(k);
             if (!started) {
-                for (int s = 0; s < ISO_COUNT; ++s) inside[s] = f.x >= iso.surface[s].x;
+                for (int s = 0; s < ISO_COUNT; ++s) inside[s] = field_at(f, 0.0, lowest, highest) >= iso.surface[s].x;
                 started = true;
             }
-            // The trilinear field stays within its corners' range: a cell wholly on the side the ray is
-            // already on cannot be crossed, so most cells end here.
-            float lowest = min(min(min(k.v000, k.v100), min(k.v010, k.v110)), min(min(k.v001, k.v101), min(k.v011, k.v111)));
-            float highest = max(max(max(k.v000, k.v100), max(k.v010, k.v110)), max(max(k.v001, k.v101), max(k.v011, k.v111)));
-            bool crossable = false;
+            // A cell wholly on the side the ray is already on cannot be crossed, so most cells end here.
+            bool crossable = pending != 0u;
             for (int s = 0; s < ISO_COUNT; ++s)
                 crossable = crossable || (inside[s] ? lowest < iso.surface[s].x : highest >= iso.surface[s].x);
-            if (!crossable) {
+            if (!crossable || L <= 0.0) {
                 cell_advance(walk);
                 t_in = t_out;
                 continue;
             }
+            // The value where the ray leaves the cell: on the face it crosses, from that face alone (the
+            // chord's end is no face: there the cubic).
+            int exit_axis = (walk.t_next.x <= walk.t_next.y && walk.t_next.x <= walk.t_next.z) ? 0
+                            : (walk.t_next.y <= walk.t_next.z ? 1 : 2);
+            float leaving = t_out < t1 ? clamp(exit_value(k, a + L * d, exit_axis, walk.step_dir[exit_axis] > 0), lowest, highest)
+                                       : field_at(f, L, lowest, highest);
             // Monotone pieces: cut [0, L] at the turns of the cubic.
             vec2 turns = cubic_turns(f, L);
             float piece_end[3] = float[3](turns.x, turns.y, L);
             float piece_start = 0.0;
             for (int piece = 0; piece < 3 && !done; ++piece) {
                 float r = piece_end[piece];
-                if (r <= piece_start && piece < 2) continue;
+                if (r <= piece_start) continue;
+                // An entry pending since the last piece had length if this piece ends inside; else the
+                // field fell straight back (a touch) and nothing happened. Pending entries all sit where
+                // this piece starts, before any crossing in it.
+                for (int s = 0; s < ISO_COUNT && !done && pending != 0u; ++s) {
+                    if ((pending & (1u << s)) == 0u) continue;
+                    pending &= ~(1u << s);
+                    inside[s] = (r == L ? leaving : field_at(f, r, lowest, highest)) >= iso.surface[s].x;
+                    if (inside[s]) composite_hit(s, pending_t[s], pending_n[s], ray.dir);
+                }
                 // Crossings in (piece_start, r], one per surface at most (the piece is monotone), taken in
                 // ray order by repeatedly choosing the nearest.
                 float hit_s[VC_MAX_ISOSURFACES];
-                bool pending[VC_MAX_ISOSURFACES];
+                bool crossed[VC_MAX_ISOSURFACES];
+                float start_value = field_at(f, piece_start, lowest, highest);
+                float end_value = r == L ? leaving : field_at(f, r, lowest, highest);
                 for (int s = 0; s < ISO_COUNT; ++s) {
-                    bool side = cubic_at(f, r) >= iso.surface[s].x;
-                    pending[s] = side != inside[s];
+                    float value = iso.surface[s].x;
+                    bool side = end_value >= value;
+                    crossed[s] = side != inside[s];
                     hit_s[s] = r;
-                    if (pending[s]) {
+                    if (crossed[s]) {
                         float lo = piece_start, hi = r;
                         for (int b = 0; b < kBisections; ++b) {
                             float mid = 0.5 * (lo + hi);
-                            if ((cubic_at(f, mid) >= iso.surface[s].x) == side) hi = mid; else lo = mid;
+                            if ((cubic_at(f, mid) >= value) == side) hi = mid; else lo = mid;
                         }
                         hit_s[s] = hi;
                         inside[s] = side;
+                        // Reaching the value only at the piece's end, from below: inside at a point so far.
+                        if (side && end_value == value && start_value < value) {
+                            crossed[s] = false;
+                            pending |= 1u << s;
+                            pending_t[s] = t_in + r - ray.t_min;
+                            pending_n[s] = hit_normal(k, a + r * d, ray.dir);
+                        }
                     }
                 }
                 for (int picked = 0; picked < ISO_COUNT && !done; ++picked) {
                     int best = -1;
                     for (int s = 0; s < ISO_COUNT; ++s)
-                        if (pending[s] && (best < 0 || hit_s[s] < hit_s[best])) best = s;
+                        if (crossed[s] && (best < 0 || hit_s[s] < hit_s[best])) best = s;
                     if (best < 0) break;
-                    pending[best] = false;
-                    // Normal: the gradient of the trilinear field at the hit, facing the ray origin.
-                    vec3 x = clamp(a + hit_s[best] * d, 0.0, 1.0);
-                    vec3 grad = vec3(
-                        mix(mix(k.v100 - k.v000, k.v110 - k.v010, x.y), mix(k.v101 - k.v001, k.v111 - k.v011, x.y), x.z),
-                        mix(mix(k.v010 - k.v000, k.v110 - k.v100, x.x), mix(k.v011 - k.v001, k.v111 - k.v101, x.x), x.z),
-                        mix(mix(k.v001 - k.v000, k.v101 - k.v100, x.x), mix(k.v011 - k.v010, k.v111 - k.v110, x.x), x.y)) *
-                        iso.grid.xyz;
-                    float len = length(grad);
-                    // A vanishing gradient (a flat saddle exactly at the isovalue) has no direction: face
-                    // the viewer. 1e-20 is far below any gradient of data in float32 texels, far above 0.
-                    vec3 n = len > 1e-20 ? grad / len : -ray.dir;
-                    if (dot(n, ray.dir) > 0.0) n = -n;
-                    vec3 color = iso.color[best].rgb;
-                    if (PHONG) {
-                        float ndl = abs(dot(n, -ray.dir));   // headlight: l = v = h = -dir
-                        color = color * (iso.phong.x + iso.phong.y * ndl) + iso.phong.z * pow(ndl, iso.phong.w);
-                    }
-                    float opacity = iso.surface[best].y;
-                    if (isinf(depth)) {
-                        depth = t_in + hit_s[best];
-                        first_normal = n;
-                        first_value = iso.surface[best].z;
-                    }
-                    radiance += transmittance * opacity * color;
-                    transmittance *= 1.0 - opacity;
-                    done = transmittance <= 0.0 || (EARLY_TERMINATION && transmittance < p.march.y);
+                    crossed[best] = false;
+                    composite_hit(best, t_in + hit_s[best] - ray.t_min, hit_normal(k, a + hit_s[best] * d, ray.dir), ray.dir);
                 }
                 piece_start = max(piece_start, r);
             }

@@ -3,7 +3,11 @@
 // minimum (MinIP) or mean (average, a radiograph), mapped through the TF: rgb * a premultiplied, alpha a,
 // the background composited under. These read the whole chord: no early termination.
 //   maximum / minimum: exact, whatever the step: the ray walks the cells between voxel centres, where
-//     the trilinear field is a cubic, and takes each cubic's extremum over its segment (ends and turns).
+//     the trilinear field is a cubic, and takes each cubic's extremum over its segment (ends and turns),
+//     held to the cell's corner range (where the exact extremum lies), so that rounding never returns a
+//     value the data does not reach.
+// The TF is evaluated exactly at the projected value, from its control points (not a table): narrow TFs
+// keep their shape at any magnitude of the data.
 //   average: trapezoid rule for the integral of the value over the chord, divided by its length; with
 //     a value range, only the parts of each step whose (linearly interpolated) value lies inside count,
 //     in both.
@@ -21,6 +25,8 @@ layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
+// The TF's control points in texel order (src/render/classification.h, make_point_table): per point,
+// (position hi, position lo, 1 / distance to the next point, 0) in sign-adjusted texel units, then rgba.
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
@@ -32,6 +38,27 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 #include "lib/bricks.glsl"
 #include "lib/counters.glsl"
 
+// x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the
+// difference dwarfs lo.
+bool at_or_past(float x, int k) { return x - tf_table[2 * k].x >= tf_table[2 * k].y; }
+
+// The TF at a texel: piecewise linear between the points, clamped outside them, right-continuous at a
+// step (the later of two equal points wins at the step).
+vec4 transfer_function_at(float texel) {
+    float x = texel * p.lookup.y;
+    int n = int(p.lookup.z);
+    if (!at_or_past(x, 0)) return tf_table[1];
+    // The last point at or before x: lo is, hi is not (or is the end).
+    int lo = 0, hi = n;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (at_or_past(x, mid)) lo = mid; else hi = mid;
+    }
+    if (lo == n - 1) return tf_table[2 * lo + 1];
+    float past = (x - tf_table[2 * lo].x) - tf_table[2 * lo].y;
+    float w = past > 0.0 ? min(past * tf_table[2 * lo].z, 1.0) : 0.0;
+    return mix(tf_table[2 * lo + 1], tf_table[2 * lo + 3], w);
+}
 
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
@@ -40,7 +67,7 @@ void main() {
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
     vec4 color = vec4(0.0);
     float t0, t1;
-    bool seen = box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, t0, t1);
+    bool seen = box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1);
     float texel = 0.0;
     uint taken = 0u;
     if (seen) {
@@ -52,7 +79,8 @@ void main() {
         if (PROJECTION_MODE == VC_PROJECTION_AVERAGE) {
             // Trapezoid rule on the samples at step boundaries; with a value range, each step's value is
             // taken as linear between its ends and only the part of it inside [lo, hi] counts.
-            float sum = 0.0, length = 0.0;
+            // The mean lies within the values it averages: held to them, a constant reads back exactly.
+            float sum = 0.0, length = 0.0, lowest = uintBitsToFloat(0x7f800000u), highest = -lowest;
             taken = steps + 1u;
             float t_a = t0;
             float a = fma(textureLod(volume_texture, tc_origin + t0 * tc_dir, 0.0).r, p.classify.z, p.classify.w);
@@ -76,12 +104,18 @@ void main() {
                 }
                 sum += mean * w;
                 length += w;
+                if (w > 0.0) {
+                    float part_lo = VALUE_RANGE ? max(min(a, b), p.value_range.x) : min(a, b);
+                    float part_hi = VALUE_RANGE ? min(max(a, b), p.value_range.y) : max(a, b);
+                    lowest = min(lowest, part_lo);
+                    highest = max(highest, part_hi);
+                }
                 a = b;
                 t_a = t_b;
             }
             seen = length > 0.0;
             // Back to texel units, which the TF lookup below expects.
-            texel = seen ? (sum / length - p.classify.w) / p.classify.z : 0.0;
+            texel = seen ? (clamp(sum / length, lowest, highest) - p.classify.w) / p.classify.z : 0.0;
         } else {
             // Exact: walk the cells; in each, the field along the ray is a cubic whose extremum over the
             // segment lies at an end or at one of its turns.
@@ -104,9 +138,11 @@ void main() {
                 }
                 float L = max(t_out - t_in, 0.0);
                 ++taken;
-                vec4 f = sign_ * cell_cubic(cell_corners(walk.cell), walk.g0 + t_in * walk.gd - vec3(walk.cell), walk.gd);
+                Corners k = cell_corners(walk.cell);
+                vec4 f = sign_ * cell_cubic(k, walk.g0 + t_in * walk.gd - vec3(walk.cell), walk.gd);
                 vec2 turns = cubic_turns(f, L);
-                best = max(best, max(max(f.x, cubic_at(f, L)), max(cubic_at(f, turns.x), cubic_at(f, turns.y))));
+                float extremum = max(max(f.x, cubic_at(f, L)), max(cubic_at(f, turns.x), cubic_at(f, turns.y)));
+                best = max(best, min(extremum, sign_ * (PROJECTION_MODE == VC_PROJECTION_MINIMUM ? corner_min(k) : corner_max(k))));
                 if (t_out >= t1) break;
                 cell_advance(walk);
                 t_in = t_out;
@@ -115,7 +151,7 @@ void main() {
         }
     }
     if (seen) {
-        vec4 tf = tf_table[uint(clamp(fma(texel, p.classify.x, p.classify.y), 0.0, p.march.z))];
+        vec4 tf = transfer_function_at(texel);
         color = vec4(tf.rgb * tf.a, tf.a);
     }
     count_samples(taken);

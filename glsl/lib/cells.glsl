@@ -60,6 +60,13 @@ Corners cell_corners(ivec3 c) {
     return k;
 }
 
+float corner_min(Corners k) {
+    return min(min(min(k.v000, k.v100), min(k.v010, k.v110)), min(min(k.v001, k.v101), min(k.v011, k.v111)));
+}
+float corner_max(Corners k) {
+    return max(max(max(k.v000, k.v100), max(k.v010, k.v110)), max(max(k.v001, k.v101), max(k.v011, k.v111)));
+}
+
 // The trilinear field along x(s) = a + s d inside the cell, as c.x + c.y s + c.z s^2 + c.w s^3:
 // interpolate along x (linear in s), then y (quadratic), then z (cubic).
 vec4 cell_cubic(Corners k, vec3 a, vec3 d) {
@@ -75,6 +82,10 @@ vec4 cell_cubic(Corners k, vec3 a, vec3 d) {
 }
 
 float cubic_at(vec4 c, float s) { return fma(fma(fma(c.w, s, c.z), s, c.y), s, c.x); }
+
+// The cubic at s held to [lo, hi], the corners' range, where the trilinear field lies: the power basis
+// rounds a few ulps past it, which would put a field that only reaches a corner's value past it.
+float field_at(vec4 c, float s, float lo, float hi) { return clamp(cubic_at(c, s), lo, hi); }
 
 // The roots of the cubic's derivative clamped to [0, L], in order (L where there is none): the ends of
 // its monotone pieces.

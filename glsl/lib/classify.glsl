@@ -1,24 +1,40 @@
 // Classification of one march step from a filtered volume texel, through the step table the host
 // builds (src/render/classification.h): entry i holds, for the data value v_i, the step's emission
-// rgb(v_i) (1 - f) and transmittance f = exp(-kappa(v_i) h). The table is fine enough (65536 entries
-// across the TF's range) that the nearest entry is as good as interpolating, and one lookup replaces
-// the TF evaluation, a log and an exp per sample.
+// rgb(v_i) (1 - f) and, in w, its opacity 1 - f where that is at most 1/2, else minus its transmittance
+// f = exp(-kappa(v_i) h): each where float holds it to full relative precision. Opacity alone would lose
+// thick media (1 - 1e-22 is 1, and a short last step could not be scaled from it); transmittance alone
+// would lose thin ones (1 - 1e-9 is 1 too, and the medium would vanish). The table is fine enough (65536
+// entries across the TF's range) that the nearest entry is as good as interpolating, and one lookup
+// replaces the TF evaluation, a log and an exp per sample.
 // Needs, declared before inclusion: MarchParams p and the buffer tf_table.
 #ifndef VOLCAST_CLASSIFY_GLSL
 #define VOLCAST_CLASSIFY_GLSL
 
+// The index is taken relative to the texel of entry 0 (lookup.x, its float part; classify.y holds the
+// rest): a difference of two nearby floats is exact, so the index keeps float's relative precision even
+// where the TF's range is a millionth of its values (a narrow spike at 128), which texel * scale + offset
+// loses to cancellation.
 vec4 classify_step(float texel) {
-    return tf_table[uint(clamp(fma(texel, p.classify.x, p.classify.y), 0.0, p.march.z))];
+    return tf_table[uint(clamp(fma(texel - p.lookup.x, p.classify.x, p.classify.y), 0.0, p.march.z))];
 }
 
-// The same medium over a shorter step of length `rest` (the last one of a chord): f_rest = f^(rest/h),
-// emission scaled by (1 - f_rest) / (1 - f). A fully transparent entry (f = 1) emits nothing.
+// log(1 - a) and 1 - exp(y), accurate where a and y are small: float's log(1 - a) is 0 below a = 6e-8.
+float log_one_minus(float a) { return a < 1e-3 ? -a * (1.0 + a * (0.5 + a * (1.0 / 3.0))) : log(1.0 - a); }
+float one_minus_exp(float y) { return y > -1e-3 ? -y * (1.0 + y * (0.5 + y * (1.0 / 6.0))) : 1.0 - exp(y); }
+
+float step_opacity(float w) { return w >= 0.0 ? w : 1.0 + w; }
+float step_transmittance(float w) { return w >= 0.0 ? 1.0 - w : -w; }
+float step_log_transmittance(float w) { return w >= 0.0 ? log_one_minus(w) : log(-w); }
+
+// The same medium over a shorter step of length `rest` (the last one of a chord): transmittance
+// f^(rest/h), emission scaled by the shorter step's opacity over the full step's. A fully transparent entry
+// emits nothing.
 vec4 shorten_step(vec4 step, float rest) {
-    float f = step.w;
-    float f_rest = exp2(log2(f) * (rest * p.march.w));
-    float opacity = 1.0 - f;
-    vec3 emitted = opacity > 0.0 ? step.rgb * ((1.0 - f_rest) / opacity) : vec3(0.0);
-    return vec4(emitted, f_rest);
+    float opacity = step_opacity(step.w);
+    float log_f = step_log_transmittance(step.w) * (rest * p.march.w);
+    float rest_opacity = one_minus_exp(log_f);
+    vec3 emitted = opacity > 0.0 ? step.rgb * (rest_opacity / opacity) : vec3(0.0);
+    return vec4(emitted, rest_opacity <= 0.5 ? rest_opacity : -exp(log_f));
 }
 
 #endif

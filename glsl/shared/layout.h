@@ -8,8 +8,8 @@
 // Descriptor bindings (set 0).
 #define VC_BINDING_PARAMS 0     // uniform MarchParams
 #define VC_BINDING_VOLUME 1     // sampler3D: the volume, one channel
-#define VC_BINDING_TF_TABLE 2   // storage buffer vec4[]: per data value, dvr: one step's (emitted rgb,
-                                //   transmittance); mip/minip/average: the TF's (rgb, a)
+#define VC_BINDING_TF_TABLE 2   // storage buffer vec4[]: dvr: per data value, one step's (emitted rgb,
+                                //   opacity); mip/minip/average: the TF's points, (position, rgba) pairs
 #define VC_BINDING_OUTPUT 3     // image2D rgba32f: premultiplied RGBA
 #define VC_BINDING_AOV 4        // image2D rgba32f: x = Z, y = T, z = value (only the AOVs asked for)
 #define VC_BINDING_ISO 5        // uniform IsoParams (iso kernel)
@@ -68,14 +68,16 @@ using ivec4 = glm::ivec4;
 #endif
 
 struct MarchParams {
-    vec4 eye;          // xyz: ray origin of a perspective camera (world)
+    vec4 eye;          // xyz: the eye moved w along forward (w >= 0: an anchor near the volume, so that a
+                       // distant eye loses no precision; glsl/lib/camera.glsl), volume frame
     vec4 right;        // xyz: camera right; w: u scale (aspect * tan(fov_y/2), or aspect * ortho_height/2)
     vec4 true_up;      // xyz: camera up; w: v scale (tan(fov_y/2), or ortho_height/2)
     vec4 forward;      // xyz: view direction
     vec4 box_min;      // xyz: -extent/2 (world)
     vec4 box_max;      // xyz: +extent/2 (world)
     vec4 inv_extent;   // xyz: 1/extent, world offset from box_min -> texture coordinate
-    vec4 classify;     // xy: texel -> TF table index + 0.5 (x * texel + y); zw: texel -> data value
+    vec4 classify;     // xy: texel -> TF table index + 0.5 ((texel - lookup.x) * x + y); zw: texel -> data
+                       // value (z * texel + w)
     vec4 background;   // premultiplied RGBA composited under the volume
     vec4 march;        // x: step h (world units); y: early-termination transmittance;
                        // z: last table index + 0.5; w: 1 / h
@@ -84,6 +86,8 @@ struct MarchParams {
     vec4 aov;          // x: depth opacity (Z of dvr)
     uvec4 bricks;      // xyz: bricks per axis of the brick grid (every kernel that skips empty space)
     vec4 texels;       // xyz: volume dims: texel coordinates (brick = floor(texel / 8)) = texture coordinates * dims
+    vec4 lookup;       // dvr: x = the texel at step-table entry 0, rounded to float; mip/minip/average: y = +1
+                       // or -1, the sign that puts texels in the TF's order, z = the number of TF points
 };
 
 // The isosurfaces, in the volume's texel units, and what the iso kernel needs of the voxel grid.
@@ -96,7 +100,7 @@ struct IsoParams {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(MarchParams) == 15 * 16, "MarchParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == 16 * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <glm/common.hpp>
 
@@ -33,26 +34,26 @@ namespace {
 
 // `resolution` entries across the TF's value range, entry i = entry_of(TF at value_i).
 template <typename EntryOf>
-TransferTable tabulate(const scene::TransferFunction& tf, std::size_t resolution, EntryOf entry_of) {
+TransferTable tabulate(const scene::TransferFunction& tf, std::size_t resolution, double texel_scale,
+                       EntryOf entry_of) {
     if (tf.points.empty()) throw RuntimeError("internal: a transfer function without points reached the renderer");
     TransferTable table;
     table.first_value = tf.points.front().value;
     table.last_value = tf.points.back().value;
     const double range = table.last_value - table.first_value;
-    const double magnitude = std::max(std::abs(table.first_value), 1.0);
-    // A range within 1e-12 of the values' magnitude is a handful of double ulps: no table can spread
-    // entries over it, so it is treated as the single step it is in float32 anyway.
-    if (!(range > 1e-12 * magnitude)) {
-        // All points at one value: a single step. Entry 0 is the TF below it, entry 1 at and above it
-        // (the TF is right-continuous at a step); the index ramps from one to the other over 1e-4 of
-        // the value's magnitude, which is what float32 texels resolve there anyway.
+    const double magnitude = std::max(std::abs(table.first_value), std::abs(table.last_value));
+    const std::size_t n = std::max<std::size_t>(resolution, 2);
+    // A range within 1e-12 of the values' magnitude is a handful of double ulps, and one whose entries
+    // would be under 2^-100 of a texel apart needs an index scale beyond float's range: no table can
+    // spread entries over either, so each is treated as the single step it is in float32 anyway.
+    if (!(range > 1e-12 * magnitude) || !(range / double(n - 1) > 0x1p-100 * std::abs(texel_scale))) {
+        // Entry 0 is the TF below the last point, entry 1 at and above it (right-continuous at a step);
+        // texel_lookup places the switch at the first float texel at or past it.
         table.entries = {entry_of(glm::dvec4(tf.points.front().rgb, tf.points.front().alpha)),
                          entry_of(glm::dvec4(tf.points.back().rgb, tf.points.back().alpha))};
-        table.coordinate_scale = 1e4 / magnitude;
-        table.coordinate_offset = 0.5 - table.first_value * table.coordinate_scale;
+        table.single_step = true;
         return table;
     }
-    const std::size_t n = std::max<std::size_t>(resolution, 2);
     table.entries.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         const double v = table.first_value + range * double(i) / double(n - 1);
@@ -66,15 +67,80 @@ TransferTable tabulate(const scene::TransferFunction& tf, std::size_t resolution
 
 }  // namespace
 
-TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step) {
-    return tabulate(tf, resolution, [&](const glm::dvec4& c) {
-        const double f = std::exp(-extinction(tf, c.a) * step);
-        return glm::vec4(glm::dvec3(c) * (1.0 - f), f);
+TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step,
+                              double texel_scale) {
+    return tabulate(tf, resolution, texel_scale, [&](const glm::dvec4& c) {
+        const double depth = extinction(tf, c.a) * step;
+        const double opacity = -std::expm1(-depth);
+        return glm::vec4(glm::dvec3(c) * opacity, opacity <= 0.5 ? opacity : -std::exp(-depth));
     });
 }
 
-TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t resolution) {
-    return tabulate(tf, resolution, [](const glm::dvec4& c) { return glm::vec4(c); });
+namespace {
+
+constexpr double kFloatMin = 0x1p-126;  // the smallest normal float
+
+// A texel threshold as a float a GPU compares exactly: a subnormal moves to the nearest normal float away
+// from zero, or to zero, whichever keeps `texel passes` (texel >= it, or <= it when `descending`) true
+// for exactly the normal floats it held for.
+float comparable(float threshold, bool descending) {
+    if (threshold == 0.0f || std::abs(double(threshold)) >= kFloatMin) return threshold;
+    const bool toward_passing_side = (threshold > 0.0f) != descending;
+    return toward_passing_side ? std::copysign(float(kFloatMin), threshold) : 0.0f;
+}
+
+}  // namespace
+
+TexelLookup texel_lookup(const TransferTable& table, double texel_scale, double texel_offset) {
+    TexelLookup lookup;
+    const bool descending = texel_scale < 0.0;
+    if (table.single_step) {
+        // The first float texel whose value is at or past the step (the last when the map descends),
+        // then a scale that sends every float on the other side at least one entry away.
+        const double at = (table.last_value - texel_offset) / texel_scale;
+        float threshold = float(at);
+        if (!descending && double(threshold) < at) threshold = std::nextafter(threshold, INFINITY);
+        if (descending && double(threshold) > at) threshold = std::nextafter(threshold, -INFINITY);
+        threshold = comparable(threshold, descending);
+        const double gap =
+            std::max(double(std::nextafter(std::abs(threshold), INFINITY) - std::abs(threshold)), kFloatMin);
+        const double scale = std::min(2.0 / gap, 0x1p127);
+        lookup.origin = threshold;
+        lookup.scale = descending ? -scale : scale;
+        lookup.offset = 1.0;  // x = 1 at the threshold: entry 1 at and past it, x <= 0 (entry 0) before
+        return lookup;
+    }
+    // texel -> data value -> table index, folded in double precision; + 0.5 so truncation rounds.
+    const double first_texel = (table.first_value - texel_offset) / texel_scale;
+    lookup.origin = float(first_texel);
+    lookup.scale = texel_scale * table.coordinate_scale;
+    lookup.offset = -(first_texel - double(lookup.origin)) * lookup.scale + 0.5;
+    return lookup;
+}
+
+TransferPoints make_point_table(const scene::TransferFunction& tf, double texel_scale, double texel_offset) {
+    if (tf.points.empty()) throw RuntimeError("internal: a transfer function without points reached the renderer");
+    const bool descending = texel_scale < 0.0;
+    TransferPoints points;
+    points.sign = descending ? -1.0f : 1.0f;
+    points.count = std::uint32_t(tf.points.size());
+    std::vector<double> x(tf.points.size());
+    for (std::size_t k = 0; k < x.size(); ++k) x[k] = (tf.points[k].value - texel_offset) / std::abs(texel_scale);
+    for (std::size_t k = 0; k < x.size(); ++k) {
+        float hi = comparable(float(x[k]), false);
+        // Past a subnormal's move the point is the float itself (lo 0), so the comparison stays exact.
+        const double lo = hi == float(x[k]) ? x[k] - double(hi) : 0.0;
+        const double width = k + 1 < x.size() ? x[k + 1] - x[k] : 0.0;
+        const double inverse = width > 0.0 ? std::min(1.0 / width, double(std::numeric_limits<float>::max())) : 0.0;
+        points.entries.emplace_back(hi, float(lo), float(inverse), 0.0f);
+        const scene::ControlPoint& p = tf.points[k];
+        points.entries.emplace_back(glm::vec4(glm::dvec4(p.rgb, p.alpha)));
+    }
+    return points;
+}
+
+TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t resolution, double texel_scale) {
+    return tabulate(tf, resolution, texel_scale, [](const glm::dvec4& c) { return glm::vec4(c); });
 }
 
 double max_emission(const scene::TransferFunction& tf) {

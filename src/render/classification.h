@@ -2,6 +2,7 @@
 // Host side of classification: the transfer function sampled into the table the kernels read, and the
 // map from a volume's texels to that table. Double precision; the GPU only interpolates.
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include <glm/vec4.hpp>
@@ -19,7 +20,8 @@ double extinction(const scene::TransferFunction& tf, double alpha);
 
 // Something of the TF tabulated over data values: entry i belongs to value first + i * (last - first) /
 // (n - 1). The kernels look up the nearest entry, so a value is off by at most half an entry: with 65536
-// entries that is 8e-6 of the TF's range, far below what a float march resolves.
+// entries that is 8e-6 of the TF's range, far below what a float march resolves. (The lookup keeps that
+// bound at any ratio of the TF's range to its values: see TexelLookup.)
 struct TransferTable {
     std::vector<glm::vec4> entries;
     double first_value = 0.0;  // data value at entry 0
@@ -28,14 +30,49 @@ struct TransferTable {
     // nearest entry is round(x) clamped to [0, n-1].
     double coordinate_scale = 0.0;
     double coordinate_offset = 0.0;
+    // A TF whose points span less than double precision can spread entries over (1e-12 of their
+    // magnitude), or less than float texels can index: two entries, the TF below last_value and at or
+    // above it, the step exact at float resolution of the texels.
+    bool single_step = false;
 };
 
-// DVR: one march step of length `step` (world units) through a homogeneous medium per entry,
-// (rgb (1 - f), f) with f = exp(-kappa step).
-TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step);
+// How a kernel finds a texel's entry: x = (texel - origin) * scale + offset, entry trunc(clamp(x, 0,
+// n - 0.5)). origin is a float (the texel of entry 0, or of a single step, rounded to float): the kernel's
+// texel - origin is then exact where the two are close, so no cancellation loses the index when the TF's
+// range is a millionth of its values; offset holds the rest of the origin and the 0.5 that makes
+// truncation round.
+struct TexelLookup {
+    float origin = 0.0f;
+    double scale = 0.0;
+    double offset = 0.0;
+};
 
-// The TF itself, (rgb, a) per entry, for the modes that classify one value per ray (mip, minip, average).
-TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t resolution);
+// For texels that are data values through value = texel_scale * texel + texel_offset.
+TexelLookup texel_lookup(const TransferTable& table, double texel_scale, double texel_offset);
+
+// DVR: one march step of length `step` (world units) through a homogeneous medium per entry: rgb (1 - f)
+// with f = exp(-kappa step), and in w the opacity 1 - f where it is at most 1/2, else -f: each where
+// float holds it to full relative precision (thin media, where f rounds to 1; thick ones, where 1 - f
+// does). glsl/lib/classify.glsl reads it.
+// texel_scale: data units per texel of the volume it classifies (GpuVolume::value_scale).
+TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step,
+                              double texel_scale = 1.0);
+
+// The TF itself, (rgb, a) per entry.
+TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t resolution, double texel_scale = 1.0);
+
+// The TF's control points for a kernel that evaluates it exactly at one value per ray (mip, minip,
+// average), in texel units: x = sign * texel runs the way the data values do (sign = the sign of
+// texel_scale), and point k sits at x_k = sign * (value_k - texel_offset) / texel_scale. Per point two
+// entries: (hi, lo, 1 / (x_{k+1} - x_k), 0), where hi + lo = x_k (hi its float part, lo the rest; a
+// subnormal hi, which GPUs may flush to 0, moves to the nearest normal float away from zero), and the
+// point's (rgb, a).
+struct TransferPoints {
+    std::vector<glm::vec4> entries;
+    float sign = 1.0f;
+    std::uint32_t count = 0;
+};
+TransferPoints make_point_table(const scene::TransferFunction& tf, double texel_scale, double texel_offset);
 
 // The largest emitted colour component of the TF (bounds what one unit of opacity can contribute).
 double max_emission(const scene::TransferFunction& tf);

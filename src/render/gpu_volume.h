@@ -3,7 +3,8 @@
 // formats that some drivers filter with 8-bit weights). Integers of 8 and 16 bits are their stored
 // numbers, exactly, so thresholds at the data's own values compare exactly (a normalized R16_UNORM code
 // put uint8 128 at 127.99999 and hid isosurfaces at powers of two); wider and floating types are stored
-// relative to their minimum. value_scale and value_offset map the filtered texel back to data units.
+// relative to their minimum, scaled into [0, 2) by a power of two. value_scale and value_offset map the
+// filtered texel back to data units.
 #include "gpu/context.h"
 #include "gpu/resources.h"
 #include "render/occupancy.h"

@@ -20,21 +20,32 @@ CameraBasis camera_basis(const scene::Camera& c, std::uint32_t width, std::uint3
     return b;
 }
 
+double anchor_distance(const scene::Camera& camera, const CameraBasis& basis, glm::dvec3 extent) {
+    // The volume is centred on the origin. An eye within a box diagonal or so of it keeps its rays as they
+    // are (anchor 0: they start at the eye); a farther one starts them on the plane one diagonal in front
+    // of the centre, where float holds the box entry to the box's own resolution.
+    const double centre_distance = glm::dot(-camera.eye, basis.forward);
+    return std::max(0.0, centre_distance - glm::length(extent));
+}
+
 gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                     glm::dvec3 extent, double step_world, double early_termination,
-                                    const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid) {
+                                    const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid,
+                                    const TransferPoints* points) {
     const CameraBasis b = camera_basis(camera, settings.width, settings.height);
     gpu_layout::MarchParams p{};
-    p.eye = glm::vec4(glm::vec3(camera.eye), 0.0f);
+    const double anchor = anchor_distance(camera, b, extent);
+    p.eye = glm::vec4(glm::vec3(camera.eye + anchor * b.forward), float(anchor));
     p.right = glm::vec4(glm::vec3(b.right), float(b.u_scale));
     p.true_up = glm::vec4(glm::vec3(b.true_up), float(b.v_scale));
     p.forward = glm::vec4(glm::vec3(b.forward), 0.0f);
     p.box_min = glm::vec4(glm::vec3(-extent * 0.5), 0.0f);
     p.box_max = glm::vec4(glm::vec3(extent * 0.5), 0.0f);
     p.inv_extent = glm::vec4(glm::vec3(1.0 / extent), 0.0f);
-    const auto [to_table_scale, to_table_offset] = texel_to_entry(volume, table);
+    const TexelLookup lookup = texel_lookup(table, volume.value_scale, volume.value_offset);
     p.classify =
-        glm::vec4(float(to_table_scale), float(to_table_offset), float(volume.value_scale), float(volume.value_offset));
+        glm::vec4(float(lookup.scale), float(lookup.offset), float(volume.value_scale), float(volume.value_offset));
+    p.lookup = glm::vec4(lookup.origin, points ? points->sign : 1.0f, points ? float(points->count) : 0.0f, 0.0f);
     p.background = glm::vec4(settings.background);
     p.march = glm::vec4(float(step_world), float(early_termination), float(double(table.entries.size()) - 0.5),
                         float(1.0 / step_world));
@@ -46,12 +57,6 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
     const gpu::ImageDesc& dims = volume.image.desc();
     p.texels = glm::vec4(float(dims.width), float(dims.height), float(dims.depth), 0.0f);
     return p;
-}
-
-std::pair<double, double> texel_to_entry(const GpuVolume& volume, const TransferTable& table) {
-    // texel -> data value -> table index, folded in double precision; + 0.5 so truncation rounds.
-    return {volume.value_scale * table.coordinate_scale,
-            volume.value_offset * table.coordinate_scale + table.coordinate_offset + 0.5};
 }
 
 }  // namespace volcast::render

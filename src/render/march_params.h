@@ -28,12 +28,16 @@ struct PixelGrid {
     std::uint32_t height = 0;
 };
 
-// The map from a filtered texel to the nearest table entry's fractional index: x = texel * first + second.
-std::pair<double, double> texel_to_entry(const GpuVolume& volume, const TransferTable& table);
+// How far in front of the eye the kernels start the rays (glsl/lib/camera.glsl): 0 for an eye near the
+// volume, else the distance to the plane one box diagonal in front of the volume's centre.
+double anchor_distance(const scene::Camera& camera, const CameraBasis& basis, glm::dvec3 extent);
 
 // The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
+// `points`: the TF's points a projection kernel evaluates (their sign and count; the entries are its
+// table buffer).
 gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
                                     glm::dvec3 extent, double step_world, double early_termination,
-                                    const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid);
+                                    const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid,
+                                    const TransferPoints* points = nullptr);
 
 }  // namespace volcast::render

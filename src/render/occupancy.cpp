@@ -76,29 +76,42 @@ BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::in
     return ranges(texels, dims);
 }
 
-std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table, double to_table_scale,
-                                           double to_table_offset) {
+std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
+                                           const TexelLookup& lookup) {
     const std::size_t n = table.entries.size();
     // visible_before[i]: entries before i that are not exactly transparent.
     std::vector<std::uint32_t> visible_before(n + 1, 0);
     for (std::size_t i = 0; i < n; ++i) {
         const glm::vec4& e = table.entries[i];
-        const bool transparent = e.r == 0.0f && e.g == 0.0f && e.b == 0.0f && e.a == 1.0f;
+        const bool transparent = e.r == 0.0f && e.g == 0.0f && e.b == 0.0f && e.a == 0.0f;
         visible_before[i + 1] = visible_before[i] + (transparent ? 0u : 1u);
     }
+    const double origin = double(lookup.origin);
     auto entry_of = [&](double texel) {
-        const double x = std::clamp(texel * to_table_scale + to_table_offset, 0.0, double(n) - 0.5);
+        const double x = std::clamp((texel - origin) * lookup.scale + lookup.offset, 0.0, double(n) - 0.5);
         return std::int64_t(x);
     };
     std::vector<std::uint32_t> occupancy(bricks.min.size());
     for (std::size_t b = 0; b < occupancy.size(); ++b) {
+        if (table.single_step) {
+            // The switch is a comparison with an exact float: only the filtered texel's own few ulps count.
+            const double lo = bricks.min[b], hi = bricks.max[b];
+            const double margin = std::max(std::abs(lo), std::abs(hi)) * 0x1p-20 + 0x1p-126;
+            const std::int64_t first = entry_of(lo - margin), last = entry_of(hi + margin);
+            occupancy[b] = visible_before[std::size_t(std::max(first, last)) + 1] -
+                                       visible_before[std::size_t(std::min(first, last))] >
+                                   0
+                               ? 1u
+                               : 0u;
+            continue;
+        }
         const std::int64_t a = entry_of(bricks.min[b]), c = entry_of(bricks.max[b]);
         // The kernel evaluates the map in float, with the scale and offset rounded to float, on a
         // filtered texel a few ulps from the exact blend: a few ulps of the terms it adds (large when
         // they cancel), plus two entries.
         const double largest = std::max(std::abs(double(bricks.min[b])), std::abs(double(bricks.max[b])));
-        const double terms = largest * std::abs(to_table_scale) + std::abs(to_table_offset);
-        const std::int64_t pad = 2 + std::int64_t(std::ceil(terms * 0x1p-20));
+        const double terms = (largest + std::abs(origin)) * std::abs(lookup.scale) + std::abs(lookup.offset);
+        const std::int64_t pad = 2 + std::int64_t(std::min(std::ceil(terms * 0x1p-20), double(n)));
         // The map may decrease (a negative NIfTI slope): take both ends.
         const std::int64_t lo = std::max<std::int64_t>(0, std::min(a, c) - pad);
         const std::int64_t hi = std::min<std::int64_t>(std::int64_t(n) - 1, std::max(a, c) + pad);

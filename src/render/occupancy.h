@@ -2,7 +2,7 @@
 // Empty-space skipping. The volume is cut into bricks of 8^3 voxels; each brick knows the range of
 // texel values a trilinear sample inside it can take (the min and max over the brick and an apron of
 // two voxels: one the filter reaches into, one for the rounding of sample positions). A brick whose
-// whole range maps to step-table entries that are exactly transparent, (0, 0, 0, 1), changes no ray
+// whole range maps to step-table entries that are exactly transparent, (0, 0, 0, 0), changes no ray
 // that crosses it: the march may step over it and the image keeps every bit.
 #include <array>
 #include <cstdint>
@@ -27,11 +27,11 @@ struct BrickRanges {
 // From the texels as uploaded (R32_SFLOAT).
 BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::int64_t, 3>& dims);
 
-// Per brick, 1 where a sample may classify as anything but exactly transparent, else 0. A texel t
-// reads table entry trunc(clamp(t * to_table_scale + to_table_offset, 0, n - 0.5)); the range a brick
-// can reach is widened by two entries for the float rounding of that map.
-std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table, double to_table_scale,
-                                           double to_table_offset);
+// Per brick, 1 where a sample may classify as anything but exactly transparent (an entry (0, 0, 0, 0):
+// no emission, no opacity), else 0. A texel t reads the entry `lookup` gives it; the range a brick can
+// reach is widened by two entries for the float rounding of that map.
+std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
+                                           const TexelLookup& lookup);
 
 // The ranges as the cell walks read them, (min, max) per brick, widened by 2^-16 of the larger end (and
 // the smallest normal float): a texel fetch that rounds unlike the host's division, and a cell's cubic

@@ -99,9 +99,16 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
 
     // The frame's and the probe's tables come first: whether skipping is worth compiling in depends on
     // what the frame's table leaves transparent.
-    TransferTable frame_table =
-        per_step ? make_step_table(tf, kTableResolution, step_world_) : make_color_table(tf, kTableResolution);
-    TransferTable probe_table = per_step ? make_step_table(tf, kTableResolution, 0.5 * step_world_) : frame_table;
+    // The per-value kernels evaluate the TF itself at one value per ray: their table holds its points.
+    TransferTable frame_table;
+    if (per_step) {
+        frame_table = make_step_table(tf, kTableResolution, step_world_, volume_.value_scale);
+    } else {
+        points_ = make_point_table(tf, volume_.value_scale, volume_.value_offset);
+        frame_table.entries = points_.entries;
+    }
+    TransferTable probe_table =
+        per_step ? make_step_table(tf, kTableResolution, 0.5 * step_world_, volume_.value_scale) : frame_table;
     if (kernel.skipping == Skipping::occupancy && options.empty_space_skipping)
         occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table));
     variant_.skip_empty = kernel.skipping == Skipping::occupancy
@@ -231,7 +238,7 @@ void Renderer::prepare(Slot& slot) {
         if (kernel_->classification == Classification::per_step) {
             // Staged here, copied by the slot's own submission: the host never waits on the queue for it.
             for (Pass* pass : {&slot.frame, &slot.probe}) {
-                pass->table = make_step_table(tf_, kTableResolution, pass->step_world);
+                pass->table = make_step_table(tf_, kTableResolution, pass->step_world, volume_.value_scale);
                 pass->table_buffer.stage(context_, std::as_bytes(std::span(pass->table.entries)));
                 if (variant_.skip_empty) {
                     const std::vector<std::uint32_t> occupancy = occupancy_for(pass->table);
@@ -308,8 +315,7 @@ Renderer::~Renderer() {
 }
 
 std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table) const {
-    const auto [scale, offset] = texel_to_entry(volume_, table);
-    return brick_occupancy(volume_.bricks, table, scale, offset);
+    return brick_occupancy(volume_.bricks, table, texel_lookup(table, volume_.value_scale, volume_.value_offset));
 }
 
 void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const {
@@ -389,8 +395,9 @@ void Renderer::submit(const FrameRequest& request) {
     Slot& slot = slots_[next_slot_];
     prepare(slot);
     for (Pass* pass : {&slot.frame, &slot.probe}) {
-        const gpu_layout::MarchParams p = make_params(camera, settings_, extent_, pass->step_world, early_termination_,
-                                                      volume_, pass->table, pass->grid);
+        const gpu_layout::MarchParams p =
+            make_params(camera, settings_, extent_, pass->step_world, early_termination_, volume_, pass->table,
+                        pass->grid, points_.count > 0 ? &points_ : nullptr);
         std::memcpy(pass->params.mapped(), &p, sizeof p);
     }
     slot.probed = probe_error;

@@ -135,7 +135,7 @@ private:
     struct Pass {
         double step_world = 0.0;
         PixelGrid grid;
-        TransferTable table;
+        TransferTable table;  // dvr: its step table; the per-value kernels: the TF's points (points_)
         gpu::StagedBuffer table_buffer;
         gpu::StagedBuffer occupancy;  // per brick of the volume, from this pass's table (dvr)
         gpu::Buffer params;
@@ -175,6 +175,7 @@ private:
     gpu::Context& context_;
     scene::RenderSettings settings_;
     scene::TransferFunction tf_;
+    TransferPoints points_;                // the TF's points, for the kernels that evaluate it per value
     volume::Volume geometry_;              // dims and spacing of the volume (no voxels), for feasibility checks
     const KernelEntry* kernel_ = nullptr;  // the catalogue's entry for the mode
     KernelVariant variant_;

@@ -569,12 +569,9 @@ std::optional<double> ProjectionTracer::run(const Ray& ray) {
     found_ = false;
     best_ = integral_ = measure_ = 0;
     const Chord chord = box_chord(ray, field_.extent());
-    if (chord.empty()) return std::nullopt;
-    if (!(chord.length() > 0)) {
-        // Only an edge or corner touched: a point, which has a value but no length to average over.
-        if (mode_ == ProjectionMode::average) return std::nullopt;
-        return field_.sample(ray.origin + chord.t0 * ray.direction);
-    }
+    // Only an edge or corner touched (or an eye on a face, looking away): a chord of length 0
+    // contributes nothing, in every mode.
+    if (!(chord.length() > 0)) return std::nullopt;
     cut_chord(field_, ray, chord, cuts_);
     for (std::size_t c = 0; c + 1 < cuts_.size(); ++c) {
         if (!(cuts_[c + 1] > cuts_[c])) continue;
@@ -633,15 +630,18 @@ void ProjectionTracer::mean(const Ray& ray, double ta, double tb) {
 
 // Isosurfaces. Steps 1 and 2 of the method give pieces on which the field along the ray is one cubic
 // v(u); each piece is split at the roots of v' into monotone segments (critical_points), on which v
-// crosses an isovalue at most once, found by bisection to the last bit (crossing). For each surface the
-// ray's side is carried across segments and pieces: below (f < value) or above (f > value) as last seen,
-// unknown while f has equalled the value ever since the entry; f == value keeps the side. A hit is a
-// change between below and above, placed where the inside set f >= value begins or ends:
+// crosses an isovalue at most once, found by bisection to the last bit (crossing). The rule
+// (docs/scene-format.md, "Isosurfaces"): the inside of surface s is where f >= value; a hit is where the
+// ray enters or leaves the inside; an inside of zero length (a touch) is no hit; the box faces are not
+// surfaces. For each surface the ray's side is carried across segments and pieces:
 //  - the side at the entry is the entry value's, so the box face is never a hit;
 //  - only a segment's end decides its side, so a crossing at a piece boundary, which rounding may put at
 //    the end of one piece or the start of the next, is found once;
-//  - reaching the value exactly from below only marks where the field got there (pending): it becomes the
-//    hit if the field goes on above, and is forgotten if it falls back (a tangent touch, or a plateau).
+//  - reaching the value exactly at a segment's end, from outside, enters the inside at a point (pending):
+//    the next segment of positive length decides. If it ends inside, the inside has length and the entry
+//    is a hit; if it ends outside, the field fell straight back (a touch) and nothing happened. A
+//    plateau at exactly the value is inside, so its ends are hits; the end of the chord drops a pending
+//    entry.
 // A piece whose corners all lie on the side the ray is already on cannot hold a hit (the value is a convex
 // combination of the corners), which skips all but a few pieces per surface.
 class IsoTracer {
@@ -653,10 +653,9 @@ public:
     void run(const Ray& ray, std::vector<IsoHit>& hits);
 
 private:
-    enum class Side : std::uint8_t { unknown, below, above };
     struct State {
-        Side side = Side::unknown;
-        bool pending = false;  // below, and the field has reached the value exactly at `pending_hit`
+        bool inside = false;
+        bool pending = false;  // inside since `pending_hit`, which has no length yet
         IsoHit pending_hit;
     };
 
@@ -666,15 +665,17 @@ private:
     std::span<const IsoSurface> surfaces_;
     std::vector<State> states_;
     bool entered_ = false;
+    Piece previous_;  // the piece before the current one (has_previous_), for normals on its boundary
+    bool has_previous_ = false;
     std::vector<double> cuts_;
 };
 
 // The gradient of the trilinear value on `piece` at local parameter u, per world length: the derivative of
 // the interpolant along each cell axis divided by that axis' spacing. An axis in the clamp-to-edge margin
 // (or a single layer) has equal corners on both sides and so derivative 0, as the contract's clamp makes
-// it. Normalized and turned to face the ray origin; -direction where it vanishes: below 1e-12 of the data's
-// magnitude per voxel (largest |corner| / smallest spacing) it is rounding noise with no direction.
-glm::dvec3 hit_normal(const Piece& piece, double u, glm::dvec3 spacing, glm::dvec3 direction) {
+// it. Normalized; std::nullopt where it vanishes: below 1e-12 of the data's magnitude per voxel (largest
+// |corner| / smallest spacing) it is rounding noise with no direction.
+std::optional<glm::dvec3> gradient_direction(const Piece& piece, double u, glm::dvec3 spacing) {
     double f[3];
     for (int a = 0; a < 3; ++a) f[a] = std::clamp(piece.f0[a] + piece.df[a] * u, 0.0, 1.0);
     auto w = [&](int a, int side) { return side ? f[a] : 1 - f[a]; };
@@ -692,15 +693,15 @@ glm::dvec3 hit_normal(const Piece& piece, double u, glm::dvec3 spacing, glm::dve
     g /= spacing;
     scale /= std::min({spacing.x, spacing.y, spacing.z});
     const double length = glm::length(g);
-    if (!(length > 1e-12 * scale) || !std::isfinite(length)) return -direction;
-    const glm::dvec3 n = g / length;
-    return glm::dot(n, direction) > 0 ? -n : n;
+    if (!(length > 1e-12 * scale) || !std::isfinite(length)) return std::nullopt;
+    return g / length;
 }
 
 void IsoTracer::run(const Ray& ray, std::vector<IsoHit>& hits) {
     hits.clear();
     for (State& s : states_) s = State{};
     entered_ = false;
+    has_previous_ = false;
     const Chord chord = box_chord(ray, field_.extent());
     // A zero-length chord (an edge or corner touched) is one point: no side can change.
     if (!(chord.length() > 0) || surfaces_.empty()) return;
@@ -715,21 +716,24 @@ void IsoTracer::run(const Ray& ray, std::vector<IsoHit>& hits) {
 void IsoTracer::piece(const Ray& ray, double ta, double tb, std::vector<IsoHit>& hits) {
     const Piece corners = make_piece(field_, ray, ta, tb);
     const double length = tb - ta;
+    // The normal: the gradient in the piece the hit lies in, or, for a hit where the piece begins and the
+    // gradient vanishes in it (the face of a plateau at the value, reached from a rising cell), in the
+    // piece the ray came from; -direction where both vanish. Turned to face the ray origin.
     auto hit_at = [&](double u, std::size_t s) {
-        return IsoHit{ta + u * length, s, hit_normal(corners, u, field_.spacing(), ray.direction)};
+        std::optional<glm::dvec3> g = gradient_direction(corners, u, field_.spacing());
+        if (!g && u == 0 && has_previous_) g = gradient_direction(previous_, 1, field_.spacing());
+        const glm::dvec3 n = g ? *g : -ray.direction;
+        return IsoHit{ta + u * length, s, glm::dot(n, ray.direction) > 0 ? -n : n};
     };
     for (std::size_t s = 0; s < surfaces_.size(); ++s) {
         const double iso = surfaces_[s].value;
         State& st = states_[s];
-        const bool below = iso > corners.hi, above = iso < corners.lo;  // all of the piece is
-        if (!entered_ && (below || above)) st.side = below ? Side::below : Side::above;
-        if (below && st.side != Side::above) {  // and so is the ray already: nothing changes
-            st.side = Side::below;
+        const bool all_outside = corners.hi < iso, all_inside = corners.lo >= iso;
+        if (!entered_ && (all_outside || all_inside)) st.inside = all_inside;
+        if (all_outside && !st.inside) continue;  // and so is the ray already: nothing changes
+        if (all_inside && st.inside) {            // a pending entry has its length now
+            if (st.pending) hits.push_back(st.pending_hit);
             st.pending = false;
-            continue;
-        }
-        if (above && st.side != Side::below) {
-            st.side = Side::above;
             continue;
         }
         // The cubic of value - iso, its monotone segments and its values at their ends. Mathematically
@@ -740,30 +744,38 @@ void IsoTracer::piece(const Ray& ray, double ta, double tb, std::vector<IsoHit>&
         const int nseg = 1 + critical_points(q, seg + 1);
         seg[nseg] = 1;
         for (int k = 0; k <= nseg; ++k) v[k] = std::clamp(eval(q, seg[k]), corners.lo - iso, corners.hi - iso);
-        if (!entered_)  // the side the ray enters the box on (or starts inside it on)
-            st.side = v[0] > 0 ? Side::above : v[0] < 0 ? Side::below : Side::unknown;
+        if (!entered_) st.inside = v[0] >= 0;  // the side the ray enters the box on (or starts inside it on)
         for (int k = 0; k < nseg; ++k) {
             const double ua = seg[k], ub = seg[k + 1], va = v[k], vb = v[k + 1];
-            // On a monotone segment: the first u with q >= 0 (given q(ub) >= 0), and the first with q < 0
-            // (given q(ub) < 0). Where q(ua) is already there, that is ua itself: the change happened at
-            // the boundary, and rounding put the previous piece's end on the other side.
-            auto first_above = [&] { return va >= 0 ? ua : crossing(q, ua, ub, 0, true); };
-            auto first_below = [&] { return va < 0 ? ua : crossing(q, ua, ub, 0, false); };
-            if (vb > 0) {
-                if (st.side == Side::below) hits.push_back(st.pending ? st.pending_hit : hit_at(first_above(), s));
-                st.side = Side::above;
+            if (!(ub > ua)) continue;  // no length: nothing can be decided on it
+            if (st.pending) {
+                // Inside at a point since the segment before: this one shows whether that point has length.
+                if (vb >= 0) hits.push_back(st.pending_hit);
+                st.inside = vb >= 0;
                 st.pending = false;
-            } else if (vb < 0) {
-                if (st.side == Side::above) hits.push_back(hit_at(first_below(), s));
-                st.side = Side::below;
-                st.pending = false;
-            } else if (st.side == Side::below && !st.pending) {  // reached the value exactly, from below
-                st.pending = true;
-                st.pending_hit = hit_at(first_above(), s);
+                continue;
+            }
+            if (!st.inside && vb >= 0) {
+                // The first u with q >= 0; where q(ua) is already there, ua itself: the change happened at
+                // the boundary, and rounding put the previous piece's end on the other side.
+                const IsoHit entry = hit_at(va >= 0 ? ua : crossing(q, ua, ub, 0, true), s);
+                st.inside = true;
+                // Reaching the value only at the segment's end, from below: a point so far.
+                if (vb == 0 && va < 0) {
+                    st.pending = true;
+                    st.pending_hit = entry;
+                } else {
+                    hits.push_back(entry);
+                }
+            } else if (st.inside && vb < 0) {
+                hits.push_back(hit_at(va < 0 ? ua : crossing(q, ua, ub, 0, false), s));
+                st.inside = false;
             }
         }
     }
     entered_ = true;
+    previous_ = corners;
+    has_previous_ = true;
 }
 
 void check_surfaces(std::span<const IsoSurface> surfaces) {

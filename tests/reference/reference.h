@@ -124,9 +124,9 @@ struct ValueRange {
 };
 
 // The data value `ray` sees: the max, min or mean of the trilinear value over its chord through the closed
-// box. std::nullopt when the chord is empty, for an average also when it has zero length (a ray touching
-// only an edge) or when no part of positive length lies in `range`; maximum and minimum of a zero-length
-// chord are the value at its point. `range` is for averages only: with maximum or minimum it is an
+// box. std::nullopt when the chord is empty or has zero length (a ray touching only an edge or corner, an
+// eye on a face looking away: a chord of length 0 contributes nothing), for an average also when no part
+// of positive length lies in `range`. `range` is for averages only: with maximum or minimum it is an
 // InputError, as is lo > hi or a NaN bound.
 std::optional<double> ray_value(const Ray& ray, const Field& field, ProjectionMode mode,
                                 std::optional<ValueRange> range = {});
@@ -176,15 +176,17 @@ struct IsoHit {
 };
 
 // Every hit of every surface along the chord of `ray` through the closed box, in ray order (ties by
-// surface index). A hit of surface s is a point where the field changes side between inside
-// (f >= value) and outside (f < value) along the ray. The box faces are not surfaces: the side the ray
-// enters on is where it starts, so entering (or starting) inside gives no hit there, nor does leaving.
-// A field that only touches the value (tangent to it, or equal to it over an interval, then back to the
-// side it came from) does not hit; one that stays at the value for a while and then goes on to the other
-// side hits where it first reached the value (from outside) or where it leaves it (from inside). The normal
+// surface index). The inside of surface s is where the field f >= value; a hit is a point where the ray
+// enters or leaves the inside; an inside of zero length (a touch: f reaches the value at one point and
+// falls back) is no hit; the box faces are not surfaces: the side the ray enters on is where it starts,
+// so entering (or starting) inside gives no hit there, nor does leaving. A plateau at exactly the value is
+// inside: reached from below and left below it gives two hits, at its ends. A constant volume has no hit,
+// whatever its value. The normal
 // is the normalized gradient of the trilinear interpolant (world units; an axis in the clamp-to-edge
-// margin has derivative 0) in the cell the hit lies in, flipped to face the ray origin; -direction where
-// the gradient vanishes (|g| <= 1e-12 * (largest |corner value| / smallest spacing)).
+// margin has derivative 0) in the cell the hit lies in, flipped to face the ray origin. Where the gradient
+// vanishes (|g| <= 1e-12 * (largest |corner value| / smallest spacing)) at a hit where the ray enters the
+// cell (the face of a plateau at the value), the cell the ray came from gives it; -direction where both
+// vanish.
 // Throws InputError on a surface with a NaN or infinite value, an opacity outside [0, 1] or a negative
 // or non-finite color.
 std::vector<IsoHit> iso_hits(const Ray& ray, const Field& field, std::span<const IsoSurface> surfaces);

@@ -817,13 +817,15 @@ TEST(Projection, MissesAndGrazingRays) {
         EXPECT_FALSE(ray_value({{-10, 0, 5}, glm::normalize(glm::dvec3(1, 0, 0.1))}, field, mode));  // over it
         EXPECT_TRUE(ray_value({{-10, 1, 0.75}, {1, 0, 0}}, field, mode));  // along an edge: inside
     }
-    // Touching only the edge x = 4, y = 1 at z = 0.2: a zero-length chord. Maximum and minimum are the
-    // value there (the clamped ramp, 3.75); an average has no length to average over.
+    // Touching only the edge x = 4, y = 1 at z = 0.2, or an eye on the face x = 4 looking away: chords of
+    // length 0, which contribute nothing in any mode.
     const Ray edge{{3, 2, 0.2}, glm::normalize(glm::dvec3(1, -1, 0))};
-    ASSERT_FALSE(box_chord(edge, field.extent()).empty());
-    EXPECT_NEAR(*ray_value(edge, field, ProjectionMode::maximum), kRampCentre, 1e-6);
-    EXPECT_NEAR(*ray_value(edge, field, ProjectionMode::minimum), kRampCentre, 1e-6);
-    EXPECT_FALSE(ray_value(edge, field, ProjectionMode::average));
+    const Ray away{{4, 0.1, 0.2}, {1, 0, 0}};
+    for (const Ray& ray : {edge, away}) {
+        ASSERT_FALSE(box_chord(ray, field.extent()).empty());
+        ASSERT_EQ(box_chord(ray, field.extent()).length(), 0.0);
+        for (ProjectionMode mode : kAllModes) EXPECT_FALSE(ray_value(ray, field, mode));
+    }
     // Ranges belong to averages, and must be ordered.
     EXPECT_THROW(ray_value(edge, field, ProjectionMode::maximum, ValueRange{0, 1}), InputError);
     EXPECT_THROW(ray_value(edge, field, ProjectionMode::average, ValueRange{1, 0}), InputError);
@@ -1083,12 +1085,23 @@ std::vector<IsoHit> row_hits(const std::vector<double>& row, double value) {
     return hits_of({{-10, 0.1, -0.2}, {1, 0, 0}}, field, value);
 }
 
-TEST(Iso, TouchesAndPlateausHitOnlyWhenTheSideChanges) {
+TEST(Iso, TouchesAreNoHitAndPlateausAreInside) {
     // Centres at x = -(n-1)/2 .. (n-1)/2; t = x + 10. Every value is exact, so touches are exact.
-    EXPECT_TRUE(row_hits({0, 1, 0}, 1).empty());     // touches 1 from below at one point
-    EXPECT_TRUE(row_hits({2, 1, 2}, 1).empty());     // touches from above: inside throughout
-    EXPECT_TRUE(row_hits({0, 1, 1, 0}, 1).empty());  // equal over [-0.5, 0.5], back below
-    EXPECT_TRUE(row_hits({0, 0.5, 1}, 1).empty());   // reaches it at the last centre, equal to the exit
+    EXPECT_TRUE(row_hits({0, 1, 0}, 1).empty());  // touches 1 from below at one point: no length
+    EXPECT_TRUE(row_hits({2, 1, 2}, 1).empty());  // touches from above: inside throughout
+    // Equal over [-0.5, 0.5], back below: the plateau is inside, entered and left (as marching cubes
+    // shows a 0/1 mask at isovalue 1).
+    const std::vector<IsoHit> plateau = row_hits({0, 1, 1, 0}, 1);
+    ASSERT_EQ(plateau.size(), 2u);
+    EXPECT_NEAR(plateau[0].t, 9.5, 1e-14);
+    EXPECT_NEAR(plateau[1].t, 10.5, 1e-14);
+    expect_vec_near(plateau[0].normal, {-1, 0, 0}, 0);
+    expect_vec_near(plateau[1].normal, {-1, 0, 0}, 0);
+    // Reaches it at the last centre: inside over the clamp margin behind it, so that centre is a hit (the
+    // exit face is not).
+    const std::vector<IsoHit> last = row_hits({0, 0.5, 1}, 1);
+    ASSERT_EQ(last.size(), 1u);
+    EXPECT_NEAR(last[0].t, 11, 1e-14);
     const std::vector<IsoHit> across = row_hits({0, 1, 0}, 0.5);
     ASSERT_EQ(across.size(), 2u);
     EXPECT_NEAR(across[0].t, 9.5, 1e-14);
@@ -1126,8 +1139,11 @@ TEST(Iso, EnteringOrStartingInsideIsNoHit) {
     h = hits_of({{10, 0.1, 0.2}, {-1, 0, 0}}, field, 3.7);
     ASSERT_EQ(h.size(), 1u);
     EXPECT_NEAR(h[0].t, 6.3, 1e-14);
-    // Entering exactly at the value, then falling below it: nothing changed side.
-    EXPECT_TRUE(hits_of({{10, 0.1, 0.2}, {-1, 0, 0}}, field, kRampCentre).empty());
+    // Entering exactly at the value, then falling below it: inside over the clamp margin, so where it
+    // falls below (the last centre) is a hit; the face is not.
+    h = hits_of({{10, 0.1, 0.2}, {-1, 0, 0}}, field, kRampCentre);
+    ASSERT_EQ(h.size(), 1u);
+    EXPECT_NEAR(h[0].t, 10 - kRampCentre, 1e-14);
     // An eye inside the box sees only what lies in front of it, from the side it stands on.
     EXPECT_TRUE(hits_of({{2, 0.1, 0.2}, {1, 0, 0}}, field, 0).empty());
     h = hits_of({{2, 0.1, 0.2}, {1, 0, 0}}, field, 3);

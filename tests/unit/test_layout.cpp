@@ -86,9 +86,10 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         {"aov", offsetof(MarchParams, aov)},
         {"bricks", offsetof(MarchParams, bricks)},
         {"texels", offsetof(MarchParams, texels)},
+        {"lookup", offsetof(MarchParams, lookup)},
     };
     expect_offsets_match(s, host, "MarchParams");
-    EXPECT_EQ(sizeof(MarchParams), 15u * 16u);
+    EXPECT_EQ(sizeof(MarchParams), 16u * 16u);
 }
 
 TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {

@@ -46,13 +46,13 @@ TEST(Occupancy, FloatRangesCoverEachBrickAndItsApron) {
     expect_ranges_match_brute_force(voxels, render::brick_ranges(std::span<const float>(voxels), kDims));
 }
 
-// A table of 1000 entries, transparent (0, 0, 0, 1) except for entries [600, 700).
+// A table of 1000 entries, transparent (0, 0, 0, 0) except for entries [600, 700).
 render::TransferTable table_visible_from_600_to_700() {
     render::TransferTable t;
-    t.entries.assign(1000, glm::vec4(0, 0, 0, 1));
+    t.entries.assign(1000, glm::vec4(0, 0, 0, 0));
     for (int i = 600; i < 700; ++i) t.entries[std::size_t(i)] = glm::vec4(0.1f, 0.0f, 0.0f, 0.9f);
-    // A transmittance below 1 alone, with no emission, is visible too.
-    t.entries[800] = glm::vec4(0.0f, 0.0f, 0.0f, 0.999f);
+    // Opacity alone, with no emission, is visible too.
+    t.entries[800] = glm::vec4(0.0f, 0.0f, 0.0f, 0.001f);
     return t;
 }
 
@@ -67,7 +67,7 @@ BrickRanges one_brick(float lo, float hi) {
 TEST(Occupancy, ABrickIsEmptyOnlyWhenEveryEntryItCanReachIsTransparent) {
     const auto table = table_visible_from_600_to_700();
     auto occupied = [&](float lo, float hi, double scale = 1000.0, double offset = 0.5) {
-        return render::brick_occupancy(one_brick(lo, hi), table, scale, offset)[0] == 1u;
+        return render::brick_occupancy(one_brick(lo, hi), table, render::TexelLookup{0.0f, scale, offset})[0] == 1u;
     };
     // Texel t reads entry trunc(t * 1000 + 0.5).
     EXPECT_FALSE(occupied(0.0f, 0.5f));
@@ -90,7 +90,8 @@ TEST(Occupancy, TheRoundingMarginGrowsWhenTheMapsTermsCancel) {
     // worth many entries, so a brick reaching entry 590 in exact arithmetic must count as occupied.
     const double scale = 1000.0, offset = -1e9 + 0.5;
     const float texel = 1e6f + 0.59f;  // as float: the nearest representable, 1000000.5625
-    EXPECT_TRUE(render::brick_occupancy(one_brick(texel, texel), table, scale, offset)[0] == 1u);
+    EXPECT_TRUE(render::brick_occupancy(one_brick(texel, texel), table, render::TexelLookup{0.0f, scale, offset})[0] ==
+                1u);
 }
 
 TEST(Occupancy, OccupiedFraction) {
