@@ -9,8 +9,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <new>
 #include <string>
@@ -251,7 +253,7 @@ int main(int argc, char** argv) {
                             : verbose ? volcast::log::Level::verbose
                                       : volcast::log::Level::normal);
 
-    try {
+    auto run_command = [&]() -> int {
         if (*render) {
             // Empty values are mistakes, not requests for the default; check them before any work.
             if (render->count("--output")) {
@@ -271,11 +273,19 @@ int main(int argc, char** argv) {
         if (*validate) return run_validate(validate_file, parse_overrides(validate_set_texts), validate_json);
         if (*info) return run_info(info_file, info_json);
         if (*devices) return run_devices(device_selector, devices_json);
+        return 0;
+    };
+    try {
+        const int code = run_command();
+        // What scripts read comes through stdout (the image names, --json): a failed write of it, such
+        // as a full disk, fails the command.
+        if (std::fflush(stdout) != 0 || std::ferror(stdout))
+            throw volcast::OutputError("standard output", std::string("cannot write: ") + std::strerror(errno));
+        return code;
     } catch (const std::exception& e) {
         const auto verdict = volcast::cli::judge(e);
         const bool interrupted = dynamic_cast<const volcast::Interrupted*>(&e) != nullptr;
         std::fprintf(stderr, "volcast: %s%s\n", interrupted ? "" : "error: ", verdict.message.c_str());
         return verdict.exit_code;
     }
-    return 0;
 }

@@ -3,9 +3,11 @@
 #include <nlohmann/json.hpp>
 
 #include <unistd.h>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <fstream>
 #include <future>
@@ -140,6 +142,9 @@ void check_validation(const gpu::Context& context, const JobOptions& options, st
                            std::to_string(messages.size()) + " message(s); first: " + messages.front());
 }
 
+// ": <what the system said>" after a failed stream operation, when it said anything.
+std::string os_reason() { return errno ? std::string(": ") + std::strerror(errno) : std::string(); }
+
 // Where a sequence's frames go once read back: image files with their provenance (encoded and written
 // on worker threads), --stats lines, progress and the job's totals.
 class FrameSink {
@@ -151,8 +156,9 @@ public:
         write_.format = output.format;
         write_.pixel_type = output.pixel_type;
         if (options.stats) {
+            errno = 0;
             stats_.open(*options.stats, std::ios::trunc);
-            if (!stats_) throw OutputError(options.stats->string(), "cannot write the statistics file");
+            if (!stats_) throw OutputError(options.stats->string(), "cannot write the statistics file" + os_reason());
         }
     }
 
@@ -196,8 +202,9 @@ private:
                                {"samples", rendered.samples_taken},
                                {"device", result_.device}};
         // File names need not be UTF-8 (-o takes any bytes); JSON must be: replace what is not.
+        errno = 0;
         stats_ << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n' << std::flush;
-        if (!stats_) throw OutputError(options_.stats->string(), "cannot write the statistics file");
+        if (!stats_) throw OutputError(options_.stats->string(), "cannot write the statistics file" + os_reason());
     }
 
     const scene::Scene& scene_;
@@ -291,8 +298,16 @@ PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const
     // --resume: the frames already on disk from this very scene are found before the device is woken, so
     // a resubmitted farm job whose frames are all done costs a volume load and nothing more.
     job.scene_hash = scene_hash(job.scene, volume);
+    if (options.resume) {
+        // A killed run's temporary files go first; then a frame counts as done only if it reads back
+        // whole and matches its checksum.
+        std::vector<std::filesystem::path> names;
+        for (const std::int64_t f : job.frames) names.emplace_back(job.output.pattern.name(f));
+        if (const std::size_t removed = output::remove_stale_temporaries(names))
+            log::info("resume: removed " + std::to_string(removed) + " temporary file(s) an interrupted run left");
+    }
     for (const std::int64_t f : job.frames) {
-        if (!(options.resume && output::read_metadata(job.output.pattern.name(f), "scene_hash") == job.scene_hash))
+        if (!(options.resume && output::is_finished_frame(job.output.pattern.name(f), job.scene_hash)))
             job.todo.push_back(f);
     }
     return job;

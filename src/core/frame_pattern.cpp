@@ -1,5 +1,7 @@
 #include "core/frame_pattern.h"
 
+#include <cstdio>
+
 #include <charconv>
 #include <limits>
 #include <system_error>
@@ -16,13 +18,33 @@ constexpr std::string_view kFieldHint =
 
 // In quotes; a path longer than a message can carry keeps its start and its end (where the file name
 // and the frame field usually are), cut at UTF-8 character boundaries.
+// Control characters as \n, \t or \xHH, so that a message about a name stays on one line.
+std::string visible(std::string_view text) {
+    std::string out;
+    for (const char c : text) {
+        const auto byte = static_cast<unsigned char>(c);
+        if (byte >= 0x20 && byte != 0x7f) {
+            out += c;
+        } else if (c == '\n') {
+            out += "\\n";
+        } else if (c == '\t') {
+            out += "\\t";
+        } else {
+            char code[8];
+            std::snprintf(code, sizeof code, "\\x%02X", unsigned(byte));
+            out += code;
+        }
+    }
+    return out;
+}
+
 std::string quoted(std::string_view text) {
     // Bytes kept of each end; a path at most kSlack longer than both is quoted whole, since "...", the
     // closing quote and " (N bytes)" would take about as much.
     constexpr std::size_t kHead = 60, kTail = 40, kSlack = 16;
-    if (text.size() <= kHead + kTail + kSlack) return "\"" + std::string(text) + "\"";
+    if (text.size() <= kHead + kTail + kSlack) return "\"" + visible(text) + "\"";
     const std::size_t head = utf8_floor(text, kHead), tail = utf8_floor(text, text.size() - kTail);
-    return "\"" + std::string(text.substr(0, head)) + "..." + std::string(text.substr(tail)) + "\" (" +
+    return "\"" + visible(text.substr(0, head)) + "..." + visible(text.substr(tail)) + "\" (" +
            std::to_string(text.size()) + " bytes)";
 }
 
@@ -103,6 +125,14 @@ FramePattern FramePattern::parse(std::string_view path) {
 
     for (std::size_t i = 0; i < path.size(); ++i) {
         const char c = path[i];
+        // volcast prints each image's name on a line of its own for scripts: a newline (or any control
+        // character) in a name would split or garble that line.
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+            char code[16];
+            std::snprintf(code, sizeof code, "U+%04X", unsigned(static_cast<unsigned char>(c)));
+            fail(std::string("a control character (") + code + ") at byte " + std::to_string(i) +
+                 "; image names are printed one per line, so they may not hold one");
+        }
         if (c != '%') {
             *literal += c;
             continue;

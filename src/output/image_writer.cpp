@@ -2,6 +2,7 @@
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,27 +12,57 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <map>
+#include <set>
 #include <system_error>
 #include <vector>
 
 #include "core/error.h"
+#include "core/hash.h"
 #include "core/text.h"
 
 namespace volcast::output {
 namespace {
 
-// A sibling of the target, so the final rename never crosses file systems. It keeps the extension
-// because OpenImageIO picks the format from it.
-// The stem is cut (between UTF-8 characters) to kMaxTemporaryStem bytes, which leaves room for
-// ".tmp-PID-N" and the extension under the 255-byte name limit of file systems.
-std::filesystem::path temporary_sibling(const std::filesystem::path& path) {
+// This machine's name as it goes into temporary names: letters, digits, '.' and '_' only (a '-' would
+// make the name ambiguous to read back), at most 32 of them.
+std::string host_tag() {
+    char name[256] = {};
+    if (::gethostname(name, sizeof name - 1) != 0) return "host";
+    std::string tag;
+    for (const char* c = name; *c && tag.size() < 32; ++c) {
+        const bool plain =
+            (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') || *c == '.' || *c == '_';
+        tag += plain ? *c : '_';
+    }
+    return tag.empty() ? "host" : tag;
+}
+
+// kMaxTemporaryStem bytes of the target's stem (cut between UTF-8 characters), which leaves room for
+// ".tmp-HOST-PID-N" and the extension under the 255-byte name limit of file systems.
+std::string temporary_stem(const std::filesystem::path& path) {
     constexpr std::size_t kMaxTemporaryStem = 100;
-    static std::atomic<unsigned> counter{0};
     std::string stem = path.stem().string();
     stem.resize(utf8_floor(stem, kMaxTemporaryStem));
-    const std::string name =
-        "." + stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + path.extension().string();
+    return stem;
+}
+
+// A sibling of the target, so the final rename never crosses file systems. It keeps the extension
+// because OpenImageIO picks the format from it, and names the machine and process writing it, so that a
+// later --resume can tell a killed run's leftovers from another shard's write in progress.
+std::filesystem::path temporary_sibling(const std::filesystem::path& path) {
+    static std::atomic<unsigned> counter{0};
+    const std::string name = "." + temporary_stem(path) + ".tmp-" + host_tag() + "-" + std::to_string(::getpid()) +
+                             "-" + std::to_string(counter++) + path.extension().string();
     return path.parent_path() / name;
+}
+
+// The checksum of an image's pixels as they are stored: EXR channels as float32 after the rounding to
+// half that half channels get, PNG as its bytes. Recorded in the header, checked by is_finished_frame.
+std::string pixel_checksum(const void* pixels, std::size_t bytes) {
+    ContentHash hash;
+    hash.add(pixels, bytes);
+    return hash.hex();
 }
 
 struct Pixels {
@@ -89,15 +120,68 @@ Pixels png_pixels(const Frame& frame) {
 
 }  // namespace
 
-std::string read_metadata(const std::filesystem::path& path, const std::string& key) {
+bool is_finished_frame(const std::filesystem::path& path, const std::string& scene_hash) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) return {};
-    auto in = OIIO::ImageInput::open(path.string());
+    if (!std::filesystem::is_regular_file(path, ec)) return false;
+    // As written: PNG alpha left straight, so the bytes read are the bytes stored.
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto in = OIIO::ImageInput::open(path.string(), &config);
     if (!in) {
         (void)OIIO::geterror();  // a broken file is simply not trusted
-        return {};
+        return false;
     }
-    return in->spec().get_string_attribute("volcast:" + key);
+    const OIIO::ImageSpec& spec = in->spec();
+    const std::string expected = spec.get_string_attribute("volcast:pixels");
+    if (spec.get_string_attribute("volcast:scene_hash") != scene_hash || expected.empty()) return false;
+    const bool exr = image_format_of(path) == ImageFormat::exr;
+    const std::size_t values = std::size_t(spec.width) * std::size_t(spec.height) * std::size_t(spec.nchannels);
+    std::string actual;
+    bool read = false;
+    if (exr) {
+        std::vector<float> pixels(values);
+        read = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data());
+        if (read) actual = pixel_checksum(pixels.data(), pixels.size() * sizeof(float));
+    } else {
+        std::vector<unsigned char> pixels(values);
+        read = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, pixels.data());
+        if (read) actual = pixel_checksum(pixels.data(), pixels.size());
+    }
+    if (!read) (void)in->geterror();  // truncated or corrupt: render it again
+    return read && actual == expected;
+}
+
+std::size_t remove_stale_temporaries(const std::vector<std::filesystem::path>& targets) {
+    // Per folder, the temporary-name prefixes and extensions of its targets.
+    std::map<std::filesystem::path, std::set<std::pair<std::string, std::string>>> wanted;
+    for (const auto& target : targets)
+        wanted[target.parent_path()].insert({"." + temporary_stem(target) + ".tmp-", target.extension().string()});
+    const std::string host = host_tag() + "-";
+    std::size_t removed = 0;
+    for (const auto& [folder, names] : wanted) {
+        std::error_code ec;
+        std::filesystem::directory_iterator it(folder.empty() ? std::filesystem::path(".") : folder, ec), end;
+        for (; !ec && it != end; it.increment(ec)) {
+            const std::string name = it->path().filename().string();
+            for (const auto& [prefix, extension] : names) {
+                if (!name.starts_with(prefix) || !name.ends_with(extension)) continue;
+                // HOST-PID-N between them; only this machine's, and only of a process that is gone.
+                const std::string middle = name.substr(prefix.size(), name.size() - prefix.size() - extension.size());
+                if (!middle.starts_with(host)) continue;
+                const std::string pid_and_n = middle.substr(host.size());
+                const std::size_t dash = pid_and_n.find('-');
+                if (dash == std::string::npos || dash == 0) continue;
+                const std::string pid_text = pid_and_n.substr(0, dash);
+                if (pid_text.find_first_not_of("0123456789") != std::string::npos || pid_text.size() > 9) continue;
+                const pid_t pid = pid_t(std::stol(pid_text));
+                if (::kill(pid, 0) == 0 || errno != ESRCH) continue;  // alive (or not ours to judge)
+                std::error_code removed_ec;
+                if (std::filesystem::remove(it->path(), removed_ec)) ++removed;
+                break;
+            }
+        }
+    }
+    return removed;
 }
 
 unsigned char encode_srgb8(float linear) {
@@ -139,6 +223,22 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
 
     Pixels px = exr ? exr_pixels(frame, options) : png_pixels(frame);
     for (const auto& [key, value] : options.metadata) px.spec.attribute("volcast:" + key, value);
+    if (exr) {
+        // What a reader gets back: the half channels rounded as OpenImageIO stores them.
+        std::vector<float> stored = px.floats;
+        const std::size_t channels = px.spec.channelformats.size();
+        for (std::size_t c = 0; c < channels; ++c) {
+            if (px.spec.channelformats[c] != OIIO::TypeDesc::HALF) continue;
+            for (std::size_t i = c; i < stored.size(); i += channels) {
+                std::uint16_t half = 0;
+                OIIO::convert_pixel_values(OIIO::TypeDesc::FLOAT, &stored[i], OIIO::TypeDesc::HALF, &half, 1);
+                OIIO::convert_pixel_values(OIIO::TypeDesc::HALF, &half, OIIO::TypeDesc::FLOAT, &stored[i], 1);
+            }
+        }
+        px.spec.attribute("volcast:pixels", pixel_checksum(stored.data(), stored.size() * sizeof(float)));
+    } else {
+        px.spec.attribute("volcast:pixels", pixel_checksum(px.bytes.data(), px.bytes.size()));
+    }
     px.spec.attribute("Software", "volcast");
 
     // Encode in memory first: OpenImageIO's PNG writer does not report a full disk, so the bytes go to

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "core/frame.h"
 #include "core/image_format.h"
@@ -21,9 +22,15 @@ struct WriteOptions {
 // Throws RuntimeError naming the file when it cannot be written; the target is untouched then.
 void write_image(const Frame& frame, const std::filesystem::path& path, const WriteOptions& options);
 
-// The "volcast:<key>" metadata of an image volcast wrote; empty when the file is missing, unreadable
-// or has no such entry (for --resume, which re-renders anything it cannot trust).
-std::string read_metadata(const std::filesystem::path& path, const std::string& key);
+// Whether `path` is a complete image volcast wrote for `scene_hash` (for --resume): its header names the
+// scene, and its pixels, read in full, match the checksum written with them. A truncated file, one whose
+// pixels were overwritten, or one written before checksums were, is not: it is rendered again.
+bool is_finished_frame(const std::filesystem::path& path, const std::string& scene_hash);
+
+// Removes the temporary files that a killed run left beside `targets` (".NAME.tmp-HOST-PID-N.EXT"): those
+// of this machine whose process is gone. Another machine's, or a live process's, may be a write in
+// progress and are left. Returns how many were removed.
+std::size_t remove_stale_temporaries(const std::vector<std::filesystem::path>& targets);
 
 // The 8-bit sRGB code of a linear value in [0, 1] (clamped).
 unsigned char encode_srgb8(float linear);

@@ -567,10 +567,15 @@ void JsonDocument::set(std::string_view pointer, nlohmann::json value, std::stri
     if (!tokens) throw InputError(label + ": \"" + std::string(pointer) + "\" is not a valid JSON pointer");
     json* node = &root_;
     std::string resolved;  // the pointer with "-" replaced by the index it appends at
+    // The outermost member this set creates: the label covers it, so a message about a key the patch
+    // invented ("--set render..width=3" makes "/render/") names the patch, not the scene file.
+    std::optional<std::string> created;
     for (const std::string& token : *tokens) {
         if (node->is_null()) *node = json::object();  // a missing enclosing object is created
         if (node->is_object()) {
+            const bool exists = node->contains(token);
             resolved = pointer_append(resolved, token);
+            if (!exists && !created) created = resolved;
             node = &(*node)[token];
         } else if (node->is_array()) {
             std::optional<std::size_t> index = token == "-" ? std::optional(node->size()) : parse_index(token);
@@ -578,8 +583,10 @@ void JsonDocument::set(std::string_view pointer, nlohmann::json value, std::stri
                 throw InputError(label + ": " + (resolved.empty() ? "/" : resolved) + " has no element \"" + token +
                                  "\" (array of " + std::to_string(node->size()) + ")");
             }
-            if (*index == node->size()) node->push_back(nullptr);
+            const bool appends = *index == node->size();
+            if (appends) node->push_back(nullptr);
             resolved = pointer_append(resolved, *index);
+            if (appends && !created) created = resolved;
             node = &(*node)[*index];
         } else {
             throw InputError(label + ": " + (resolved.empty() ? "/" : resolved) + " is a " + node->type_name() +
@@ -590,8 +597,9 @@ void JsonDocument::set(std::string_view pointer, nlohmann::json value, std::stri
 
     // What the text said about the replaced value and everything inside it is hidden by the label
     // (place_of stops at it); labels of earlier patches inside it are forgotten.
-    std::erase_if(labels_, [&](const auto& entry) { return is_within(entry.first, resolved); });
-    labels_[resolved] = std::move(label);
+    const std::string& labelled = created ? *created : resolved;
+    std::erase_if(labels_, [&](const auto& entry) { return is_within(entry.first, labelled); });
+    labels_[labelled] = std::move(label);
 }
 
 std::string pointer_append(std::string_view parent, std::string_view key) {

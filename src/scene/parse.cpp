@@ -525,6 +525,9 @@ Scene load_scene(const fs::path& file, std::span<const Override> overrides) {
     // Only regular files: a FIFO or a device (/dev/zero) has no size to check and may never end.
     std::error_code ec;
     fs::file_status status = fs::status(file, ec);
+    // A symlink loop or an unreadable folder is not "not found": say what the system said.
+    if (ec && ec != std::errc::no_such_file_or_directory)
+        throw InputError(name + ": cannot read the scene file (" + ec.message() + ")");
     if (!fs::exists(status)) throw InputError(name + ": scene file not found");
     if (fs::is_directory(status)) throw InputError(name + ": is a directory, not a scene file");
     if (!fs::is_regular_file(status)) {

@@ -89,6 +89,9 @@ const FileFormat& choose_format(const std::filesystem::path& file, const VolumeO
 
     std::error_code ec;
     const auto status = std::filesystem::status(file, ec);
+    // A symlink loop or an unreadable folder is not "not found": say what the system said.
+    if (ec && ec != std::errc::no_such_file_or_directory)
+        throw InputError(file.string() + ": cannot read the volume file (" + ec.message() + ")");
     if (status.type() == std::filesystem::file_type::not_found)
         throw InputError(file.string() + ": volume file not found");
     if (status.type() == std::filesystem::file_type::directory)

@@ -203,19 +203,29 @@ void finish_volume(Volume& volume) {
     }
     // The renderer maps values to transfer-function entries in float32, so the ends and the range must
     // stay far from float32's limit (3.4e38); b - a is inf, and so rejected, if it overflows a double.
-    if (std::fabs(a) > max_abs_value || std::fabs(b) > max_abs_value || b - a > max_abs_value) {
+    // float32(1e30), 1.0000000150e30, is the limit as float32 data can state it: it passes.
+    const auto over = [](double v) { return v > max_abs_value && float(v) > float(max_abs_value); };
+    if (over(std::fabs(a)) || over(std::fabs(b)) || over(b - a)) {
+        // Six digits, unless they would print a value past the limit as the limit itself.
+        auto exact = [](double value) {
+            std::string six = number_string(value);
+            if (six != number_string(max_abs_value) && six != number_string(-max_abs_value)) return six;
+            char buffer[32];
+            const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
+            return ec == std::errc() ? std::string(buffer, end) : six;
+        };
         const bool scaled = volume.scale != 1.0 || volume.offset != 0.0;
-        const std::string scaling = " (stored " + number_string(lo) + " .. " + number_string(hi) + " scaled by " +
-                                    number_string(volume.scale) + " plus " + number_string(volume.offset) + ")";
+        const std::string scaling = " (stored " + exact(lo) + " .. " + exact(hi) + " scaled by " + exact(volume.scale) +
+                                    " plus " + exact(volume.offset) + ")";
         throw VolumeError(volume.origin, std::nullopt,
-                          std::string("values span ") + number_string(a) + " .. " + number_string(b) +
-                              (scaled ? scaling : "") + "; volcast renders in float32 and needs |values| <= " +
-                              number_string(max_abs_value) + " and max - min <= " + number_string(max_abs_value));
+                          std::string("values span ") + exact(a) + " .. " + exact(b) + (scaled ? scaling : "") +
+                              "; volcast renders in float32 and needs |values| <= " + exact(max_abs_value) +
+                              " and max - min <= " + exact(max_abs_value));
     }
     // Floats go to the GPU as float32 stored numbers relative to their minimum, scaled there: a tiny
     // scale can bring huge stored numbers into range above while their differences still overflow.
     const bool floating = volume.type == VoxelType::float32 || volume.type == VoxelType::float64;
-    if (floating && hi - lo > max_abs_value) {
+    if (floating && over(hi - lo)) {
         throw VolumeError(
             volume.origin, std::nullopt,
             std::string("stored values span ") + number_string(lo) + " .. " + number_string(hi) + " (scaled to " +

@@ -4,8 +4,10 @@
 #include <OpenImageIO/imageio.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -610,6 +612,81 @@ TEST_F(Cli, ResumeRendersOnlyMissingOrStaleFrames) {
     int count = 0;
     for (std::string line; std::getline(again, line);) ++count;
     EXPECT_EQ(count, 6);
+}
+
+TEST_F(Cli, ResumeReadsFramesInFullAndClearsAKilledRunsTemporaries) {
+    for (const char* extension : {"exr", "png"}) {
+        fs::remove_all(dir_ / "out");
+        fs::create_directories(dir_ / "out");
+        const auto file = write("orbit.json", orbit_scene(std::string("out/f_%d.") + extension, 5));
+        ASSERT_EQ(run("render -q " + file.string()).code, 0);
+        auto frame = [&](int f) { return dir_ / "out" / ("f_" + std::to_string(f) + "." + extension); };
+        // Frame 1 cut to half its size; frame 2 with its last 64 bytes overwritten (the header, and so
+        // the scene hash, intact): both read back wrong and are rendered again.
+        const auto size = fs::file_size(frame(1));
+        fs::resize_file(frame(1), size / 2);
+        {
+            std::fstream f(frame(2), std::ios::in | std::ios::out | std::ios::binary);
+            f.seekp(-64, std::ios::end);
+            const std::string zeros(64, '\0');
+            f.write(zeros.data(), 64);
+        }
+        // What a killed run on this machine leaves: a temporary of frame 3 by a process that is gone (pid
+        // 999999999 is above any Linux pid_max), and one of a live process (this test), kept.
+        char host[256] = {};
+        ::gethostname(host, sizeof host - 1);
+        std::string tag;
+        for (const char* c = host; *c && tag.size() < 32; ++c)
+            tag += (std::isalnum(static_cast<unsigned char>(*c)) || *c == '.' || *c == '_') ? *c : '_';
+        const fs::path stale = dir_ / "out" / (".f_3.tmp-" + tag + "-999999999-0." + extension);
+        const fs::path live = dir_ / "out" / (".f_3.tmp-" + tag + "-" + std::to_string(::getpid()) + "-0." + extension);
+        std::ofstream(stale) << "half a frame";
+        std::ofstream(live) << "a frame being written";
+        const fs::path stats = dir_ / "stats.jsonl";
+        const CliResult resumed = run("render --resume " + file.string() + " --stats " + stats.string());
+        ASSERT_EQ(resumed.code, 0) << resumed.output;
+        EXPECT_NE(resumed.output.find("removed 1 temporary file(s)"), std::string::npos) << resumed.output;
+        EXPECT_FALSE(fs::exists(stale));
+        EXPECT_TRUE(fs::exists(live));
+        fs::remove(live);
+        std::ifstream lines(stats);
+        std::vector<std::string> rendered;
+        for (std::string line; std::getline(lines, line);) rendered.push_back(line);
+        ASSERT_EQ(rendered.size(), 2u) << extension << ": only the cut and the overwritten frame";
+        EXPECT_NE(rendered[0].find("\"frame\":1"), std::string::npos);
+        EXPECT_NE(rendered[1].find("\"frame\":2"), std::string::npos);
+        // Now every frame reads back whole: nothing is left to do.
+        const CliResult done = run("render --resume " + file.string());
+        EXPECT_NE(done.output.find("nothing to render: the 5 selected frame(s) are done"), std::string::npos)
+            << done.output;
+    }
+}
+
+TEST_F(Cli, SmallFailuresSayWhatTheSystemSaid) {
+    const auto file = write("orbit.json", orbit_scene("out/f_%d.exr", 1));
+    // A failed write of the image names to stdout fails the command.
+    const fs::path errors = dir_ / "errors.txt";
+    const CliResult full = run("render -q " + file.string() + " > /dev/full 2> " + errors.string() + "; code=$?; cat " +
+                               errors.string() + "; exit $code");
+    EXPECT_EQ(full.code, 1) << full.output;
+    EXPECT_NE(full.output.find("standard output: cannot write: No space left on device"), std::string::npos)
+        << full.output;
+    fs::remove_all(dir_ / "out");  // the frame itself was written
+    fs::create_directories(dir_ / "out");
+    // A symlink loop is not "not found".
+    fs::create_symlink(dir_ / "loop_a.json", dir_ / "loop_b.json");
+    fs::create_symlink(dir_ / "loop_b.json", dir_ / "loop_a.json");
+    expect_input_error(run("render " + (dir_ / "loop_a.json").string()), {"Too many levels of symbolic links"});
+    // --stats names the reason.
+    const CliResult stats = run("render -q " + file.string() + " --stats " + dir_.string());
+    EXPECT_EQ(stats.code, 1);
+    EXPECT_NE(stats.output.find("cannot write the statistics file: Is a directory"), std::string::npos) << stats.output;
+    // A key an override invents is the override's fault, not the scene file's.
+    expect_input_error(run("render " + file.string() + " --set render..width=3"), {"--set render..width=3: /render/"});
+    // A newline in an output name would split the line scripts read: refused, and shown escaped.
+    expect_input_error(run("render " + file.string() + " -o \"$(printf 'out/a\\nb.exr')\""),
+                       {"out/a\\nb.exr", "control character (U+000A)"});
+    EXPECT_TRUE(out_is_empty());
 }
 
 TEST_F(Cli, SigintStopsAfterTheFrameInProgressWithNoPartialFile) {

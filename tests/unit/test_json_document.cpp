@@ -299,7 +299,10 @@ TEST(JsonDocument, SetPatchesValuesAndLabelsThem) {
 
     doc.set("/output/path", "x.png", "--set output.path=x.png");  // enclosing object created
     EXPECT_EQ(doc.root()["output"]["path"], "x.png");
-    EXPECT_EQ(doc.where("/output"), "in.json:1:1");  // no label above the patch: the enclosing value's place
+    // The object the patch created is the patch's too: a message about it (an unknown key the patch
+    // invented) names the patch, not the scene file.
+    EXPECT_EQ(doc.where("/output"), "--set output.path=x.png");
+    EXPECT_EQ(doc.where(""), "in.json:1:1");
 
     doc.set("/list/-", 2, "--set list.-=2");
     doc.set("/list/0", 0, "--set list.0=0");

@@ -332,6 +332,14 @@ TEST_F(RawLoader, RejectsValuesTheFloat32RendererCannotHold) {
     // Each end within 1e30, but not their range.
     const fs::path wide = write("wide.raw", encode(std::vector<double>{6e29, 0, -6e29, 2}, Endian::little));
     EXPECT_CONTAINS(input_error([&] { load_raw(wide, layout); }), "values span -6e+29 .. 6e+29");
+    // float32(1e30) is 1.0000000150e30: the limit as float32 data states it, so it passes; a double just
+    // past it is refused, printed with the digits that show it is past.
+    layout.type = VoxelType::float32;
+    const fs::path at_limit = write("limit32.raw", encode(std::vector<float>{1e30f, 0, 0, 2}, Endian::little));
+    EXPECT_NO_THROW(load_raw(at_limit, RawLayout{{4, 1, 1}, VoxelType::float32, Endian::little, 0, {1, 1, 1}}));
+    layout.type = VoxelType::float64;
+    const fs::path past = write("past.raw", encode(std::vector<double>{1.0000002e30, 0, 0, 0}, Endian::little));
+    EXPECT_CONTAINS(input_error([&] { load_raw(past, layout); }), "values span 0 .. 1.0000002e+30");
     const fs::path fits = write("fits.raw", encode(std::vector<double>{5e29, 0, -5e29, 2}, Endian::little));
     const Volume vol = load_raw(fits, layout);
     EXPECT_EQ(vol.min_value, -5e29);
