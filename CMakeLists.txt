@@ -8,11 +8,12 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)   # for clang-tidy (scripts/style.sh tidy)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
-# -Wno-restrict: GCC 12 false positive inside std::string (GCC bug 105329).
-add_compile_options(-Wall -Wextra -Wno-missing-field-initializers -Wno-restrict)
+# -Wno-restrict: GCC 12 false positive inside std::string (GCC bug 105329); clang (the fuzz build) has none.
+add_compile_options(-Wall -Wextra -Wno-missing-field-initializers $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 
 option(VOLCAST_BUILD_TESTS "Build the tests" ON)
 option(VOLCAST_BUILD_BENCH "Build the benchmarks" ON)
+option(VOLCAST_FUZZ "Build the libFuzzer targets alone (scripts/fuzz.sh; clang with -fsanitize=fuzzer-no-link)" OFF)
 
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 find_package(glm REQUIRED)
@@ -44,6 +45,9 @@ add_subdirectory(src/output)
 add_subdirectory(src/batch)
 add_subdirectory(cli)
 
+if(VOLCAST_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 if(VOLCAST_BUILD_TESTS OR VOLCAST_BUILD_BENCH)
   add_subdirectory(bench/support)
 endif()

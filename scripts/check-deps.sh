@@ -26,10 +26,12 @@ done
 # Commands the demo, the test command and the end-to-end tests run (scripts/, tests/e2e/), and the data
 # they read. The build's own tools come from system-files.txt.
 commands=(bash realpath ctest timeout seq awk dd chown chmod su hostname pgrep pkill
-          munged slurmctld slurmd sinfo sbatch parallel vulkaninfo clang-format clang-tidy find xargs)
+          munged slurmctld slurmd sinfo sbatch parallel vulkaninfo clang-format clang-tidy find xargs
+          clang-14 clang++-14 wc sed)
 data=(/usr/share/mricron/templates/ch2.nii.gz                       # the demo's volume
       /usr/share/vulkan/icd.d/lvp_icd.x86_64.json                   # lavapipe, the device on every machine
-      /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json)   # the GPU tests run under it
+      /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json    # the GPU tests run under it
+      /usr/lib/llvm-14/lib/clang/14.0.6/lib/linux/libclang_rt.fuzzer-x86_64.a)   # scripts/fuzz.sh links it
 
 mapfile -t listed < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' -e '/^$/d' "$list")
 [ ${#listed[@]} -gt 0 ] || { echo "check-deps: $list names no package" >&2; exit 2; }

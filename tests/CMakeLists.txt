@@ -28,14 +28,22 @@ gtest_discover_tests(volcast_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gp
 add_executable(volcast_hard_tests hard/test_hard_cases.cpp)
 target_include_directories(volcast_hard_tests PRIVATE gpu)
 target_link_libraries(volcast_hard_tests PRIVATE volcast_render volcast_reference volcast_scene GTest::gtest_main)
-gtest_discover_tests(volcast_hard_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS hard)
+gtest_discover_tests(volcast_hard_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "gpu;hard")
+
+# Fuzz targets, replayed over their seed corpora and past findings (scripts/fuzz.sh fuzzes them).
+add_subdirectory(fuzz)
+
+# Failure injection for the end-to-end tests: fsync failing with ENOSPC after N calls (LD_PRELOAD).
+add_library(volcast_fail_fsync MODULE failure/fail_fsync.cpp)
+target_link_libraries(volcast_fail_fsync PRIVATE ${CMAKE_DL_LIBS})
 
 # End-to-end: the real CLI on real scene files.
 add_executable(volcast_e2e_tests e2e/test_cli.cpp)
 target_link_libraries(volcast_e2e_tests PRIVATE OpenImageIO::OpenImageIO GTest::gtest_main)
 target_compile_definitions(volcast_e2e_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
-  VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes" VOLCAST_SOURCE="${PROJECT_SOURCE_DIR}")
-add_dependencies(volcast_e2e_tests volcast)
+  VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes" VOLCAST_SOURCE="${PROJECT_SOURCE_DIR}"
+  VOLCAST_FAIL_FSYNC="$<TARGET_FILE:volcast_fail_fsync>")
+add_dependencies(volcast_e2e_tests volcast volcast_fail_fsync)
 gtest_discover_tests(volcast_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e)
 
 # The code follows .clang-format and is clean under .clang-tidy.

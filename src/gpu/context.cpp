@@ -1,5 +1,7 @@
 #include "gpu/context.h"
 
+#include <algorithm>
+
 #include <cstring>
 #include <string>
 
@@ -223,9 +225,18 @@ Context::Context(const ContextOptions& options) {
                               no_device_message(choice, options.device_selector));
         info_ = choice.verdicts[std::size_t(choice.chosen)].candidate;
         physical_ = devices[info_.index];
-        VkPhysicalDeviceProperties props;
-        vkGetPhysicalDeviceProperties(physical_, &props);
+        VkPhysicalDeviceMaintenance3Properties maintenance3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+        VkPhysicalDeviceProperties2 props2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+        props2.pNext = &maintenance3;
+        vkGetPhysicalDeviceProperties2(physical_, &props2);
+        const VkPhysicalDeviceProperties& props = props2.properties;
         limits_ = props.limits;
+        memory_.max_allocation = maintenance3.maxMemoryAllocationSize;
+        VkPhysicalDeviceMemoryProperties memory;
+        vkGetPhysicalDeviceMemoryProperties(physical_, &memory);
+        for (std::uint32_t h = 0; h < memory.memoryHeapCount; ++h)
+            if (memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+                memory_.device_local_heap = std::max(memory_.device_local_heap, memory.memoryHeaps[h].size);
         queue_family_ = std::uint32_t(compute_queue_family(physical_));
         std::uint32_t family_count = 0;
         vkGetPhysicalDeviceQueueFamilyProperties(physical_, &family_count, nullptr);

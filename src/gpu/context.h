@@ -32,6 +32,13 @@ public:
     VkPhysicalDevice physical_device() const { return physical_; }
     const DeviceCandidate& device_info() const { return info_; }
     const VkPhysicalDeviceLimits& limits() const { return limits_; }
+    // What one allocation may take, and the largest device-local heap: work that needs more is refused
+    // before anything is allocated, with the sizes, instead of failing part way.
+    struct MemoryLimits {
+        VkDeviceSize max_allocation = 0;
+        VkDeviceSize device_local_heap = 0;
+    };
+    const MemoryLimits& memory_limits() const { return memory_; }
     double timestamp_period_ns() const { return limits_.timestampPeriod; }
     bool timestamps_supported() const { return timestamps_; }
 
@@ -62,6 +69,7 @@ private:
     VkCommandPool command_pool_ = VK_NULL_HANDLE;
     DeviceCandidate info_;
     VkPhysicalDeviceLimits limits_{};
+    MemoryLimits memory_;
     bool timestamps_ = false;
     mutable std::mutex messages_mutex_;
     std::vector<std::string> messages_;

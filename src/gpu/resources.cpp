@@ -1,5 +1,6 @@
 #include "gpu/resources.h"
 
+#include <cstdio>
 #include <cstring>
 #include <utility>
 
@@ -236,6 +237,23 @@ void Image::upload(Context& context, std::span<const std::byte> texels, VkImageL
         vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
                              0, nullptr, 1, &to_final);
     });
+}
+
+void require_memory(const Context& context, const std::string& what, VkDeviceSize largest, VkDeviceSize total) {
+    const Context::MemoryLimits& limits = context.memory_limits();
+    auto gib = [](VkDeviceSize bytes) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%.2f GiB", double(bytes) / double(1ull << 30));
+        return std::string(text);
+    };
+    if (limits.max_allocation && largest > limits.max_allocation)
+        throw DeviceError(
+            DeviceError::Kind::out_of_memory,
+            what + " needs " + gib(largest) + " in one allocation; this device allows " + gib(limits.max_allocation));
+    if (limits.device_local_heap && total > limits.device_local_heap)
+        throw DeviceError(DeviceError::Kind::out_of_memory, what + " needs " + gib(total) + "; this device has " +
+                                                                gib(limits.device_local_heap) +
+                                                                " of device-local memory");
 }
 
 }  // namespace volcast::gpu

@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <vulkan/vulkan.h>
@@ -100,6 +101,11 @@ private:
 
 // Bytes per texel of the formats volcast uses.
 std::size_t texel_size(VkFormat format);
+
+// Refuses, before anything is allocated, work this device cannot hold: `largest` bytes in one allocation
+// (past VkPhysicalDeviceMaintenance3Properties::maxMemoryAllocationSize) or `total` bytes in all (past the
+// largest device-local heap). Throws DeviceError (out of memory) saying what needs how much.
+void require_memory(const Context& context, const std::string& what, VkDeviceSize largest, VkDeviceSize total);
 
 // Whether `format` supports `features` in optimal tiling on this device.
 bool format_supports(const Context& context, VkFormat format, VkFormatFeatureFlags features);

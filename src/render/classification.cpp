@@ -79,6 +79,10 @@ TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t res
 namespace {
 
 constexpr double kFloatMin = 0x1p-126;  // the smallest normal float
+// Beyond every texel a volume holds (8/16-bit stored numbers reach 65535, wider types are scaled into
+// [0, 2)): a TF point past it in texel units lies on the same side of all of them, wherever it is, and
+// is held there so that float can carry it.
+constexpr double kTexelHorizon = 0x1p100;
 
 // A texel threshold as a float a GPU compares exactly: a subnormal moves to the nearest normal float away
 // from zero, or to zero, whichever keeps `texel passes` (texel >= it, or <= it when `descending`) true
@@ -97,7 +101,7 @@ TexelLookup texel_lookup(const TransferTable& table, double texel_scale, double 
     if (table.single_step) {
         // The first float texel whose value is at or past the step (the last when the map descends),
         // then a scale that sends every float on the other side at least one entry away.
-        const double at = (table.last_value - texel_offset) / texel_scale;
+        const double at = std::clamp((table.last_value - texel_offset) / texel_scale, -kTexelHorizon, kTexelHorizon);
         float threshold = float(at);
         if (!descending && double(threshold) < at) threshold = std::nextafter(threshold, INFINITY);
         if (descending && double(threshold) > at) threshold = std::nextafter(threshold, -INFINITY);
@@ -111,10 +115,12 @@ TexelLookup texel_lookup(const TransferTable& table, double texel_scale, double 
         return lookup;
     }
     // texel -> data value -> table index, folded in double precision; + 0.5 so truncation rounds.
+    // The origin is entry 0's texel where texels can be near it (held to +-2^20 otherwise, as texels
+    // are), and the offset the rest, held to +-2^60: far past the table's ends, which the clamp reads.
     const double first_texel = (table.first_value - texel_offset) / texel_scale;
-    lookup.origin = float(first_texel);
+    lookup.origin = float(std::clamp(first_texel, -0x1p20, 0x1p20));
     lookup.scale = texel_scale * table.coordinate_scale;
-    lookup.offset = -(first_texel - double(lookup.origin)) * lookup.scale + 0.5;
+    lookup.offset = std::clamp(-(first_texel - double(lookup.origin)) * lookup.scale + 0.5, -0x1p60, 0x1p60);
     return lookup;
 }
 
@@ -125,7 +131,8 @@ TransferPoints make_point_table(const scene::TransferFunction& tf, double texel_
     points.sign = descending ? -1.0f : 1.0f;
     points.count = std::uint32_t(tf.points.size());
     std::vector<double> x(tf.points.size());
-    for (std::size_t k = 0; k < x.size(); ++k) x[k] = (tf.points[k].value - texel_offset) / std::abs(texel_scale);
+    for (std::size_t k = 0; k < x.size(); ++k)
+        x[k] = std::clamp((tf.points[k].value - texel_offset) / std::abs(texel_scale), -kTexelHorizon, kTexelHorizon);
     for (std::size_t k = 0; k < x.size(); ++k) {
         float hi = comparable(float(x[k]), false);
         // Past a subnormal's move the point is the float itself (lo 0), so the comparison stays exact.

@@ -34,6 +34,10 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
                                                                  " exceeds this device's 3-D image limit of " +
                                                                  std::to_string(context.limits().maxImageDimension3D));
 
+    // Refused before the conversion to float32 allocates it on the host, let alone on the device.
+    const VkDeviceSize texture = VkDeviceSize(v.voxel_count()) * sizeof(float);
+    gpu::require_memory(context, v.origin + ": the volume, as a float32 texture,", texture, texture);
+
     std::vector<float> floats;
     GpuVolume out;
     double stored_offset = 0.0;  // stored = texel * stored_scale + stored_offset

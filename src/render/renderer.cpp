@@ -95,6 +95,20 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     early_termination_ = kernel.terminates_early ? early_termination_threshold(max_emission_, settings) : 0.0;
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
 
+    // What the frames need beside the volume, judged before anything is allocated: per slot in flight,
+    // the colour image, its readback and the AOV planes, each a full frame of RGBA32F.
+    {
+        const auto& aovs = settings.aovs;
+        const VkDeviceSize plane = VkDeviceSize(settings.width) * settings.height * sizeof(glm::vec4);
+        const VkDeviceSize planes =
+            1 + (aovs.depth || aovs.transmittance || aovs.value ? 1 : 0) + (aovs.normal ? 1 : 0);
+        const VkDeviceSize texture = VkDeviceSize(volume.voxel_count()) * sizeof(float);
+        gpu::require_memory(context, volume.origin + ": the volume, as a float32 texture,", texture, texture);
+        gpu::require_memory(context,
+                            "a " + std::to_string(settings.width) + "x" + std::to_string(settings.height) + " frame (" +
+                                std::to_string(planes) + " image plane(s) and their readbacks) with the volume",
+                            plane, texture + 2 * planes * plane + kTableResolution * sizeof(glm::vec4) * 2);
+    }
     volume_ = upload_volume(context, volume);
 
     // The frame's and the probe's tables come first: whether skipping is worth compiling in depends on

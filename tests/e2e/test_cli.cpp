@@ -775,6 +775,117 @@ TEST_F(Cli, AFailedWriteNamesTheFileAndTheFramesWrittenStayValid) {
     EXPECT_TRUE(fs::exists(dir_ / "out" / "w_0.exr"));
 }
 
+// Failure injection, each with a clear message, the documented exit code, no partial file and the frames
+// before it intact.
+
+// Every file in `folder` is a complete frame or a temporary (dot) file; returns the complete frames.
+std::size_t complete_frames(const fs::path& folder, bool temporaries_allowed) {
+    std::size_t complete = 0;
+    for (const auto& entry : fs::directory_iterator(folder)) {
+        const bool temporary = entry.path().filename().string()[0] == '.';
+        if (temporary) {
+            EXPECT_TRUE(temporaries_allowed) << "a temporary file was left: " << entry.path();
+            continue;
+        }
+        EXPECT_FALSE(read_pixels(entry.path()).empty()) << "every frame on disk is complete: " << entry.path();
+        ++complete;
+    }
+    return complete;
+}
+
+TEST_F(Cli, AFullDiskFailsTheFrameItHitsAndKeepsTheOnesBefore) {
+    // fsync fails with ENOSPC from its third call on: frames 0 and 1 are written, frame 2 is not.
+    const auto file = write("orbit.json", orbit_scene("out/f_%d.exr", 6));
+    const std::string env = std::string("LD_PRELOAD=") + VOLCAST_FAIL_FSYNC +
+                            " VOLCAST_FAIL_FSYNC_AFTER=2 ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0";
+    const CliResult r = run("render -q " + file.string(), env);
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("cannot write image: No space left on device"), std::string::npos) << r.output;
+    EXPECT_EQ(complete_frames(dir_ / "out", false), 2u) << r.output;
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "f_0.exr") && fs::exists(dir_ / "out" / "f_1.exr"));
+}
+
+TEST_F(Cli, SigkillLeavesNoFrameHalfWrittenAndResumeFinishesTheSequence) {
+    std::string text = orbit_scene("out/f_%04d.exr", 400);
+    const std::string small = R"("width": 24, "height": 16)";
+    text.replace(text.find(small), small.size(), R"("width": 96, "height": 96, "step": 0.2)");
+    const auto file = write("long.json", text);
+    const std::string script = std::string(VOLCAST_CLI) + " render -q " + file.string() +
+                               " > /dev/null 2>&1 & pid=$!; for i in $(seq 400); do [ -e " +
+                               (dir_ / "out" / "f_0003.exr").string() +
+                               " ] && break; sleep 0.02; done; kill -KILL $pid; wait $pid; echo $?";
+    FILE* pipe = popen(("bash -c '" + script + "'").c_str(), "r");
+    ASSERT_TRUE(pipe);
+    char buffer[64] = {0};
+    ASSERT_TRUE(std::fgets(buffer, sizeof buffer, pipe));
+    pclose(pipe);
+    ASSERT_EQ(std::atoi(buffer), 137);
+    // What a killed process leaves: complete frames, and perhaps a temporary file no frame is mistaken for.
+    const std::size_t before = complete_frames(dir_ / "out", true);
+    EXPECT_GE(before, 3u);
+    EXPECT_LT(before, 400u) << "it was killed early";
+    // --resume removes the dead run's temporaries and renders exactly what is missing.
+    const fs::path stats = dir_ / "stats.jsonl";
+    const CliResult resumed = run("render -q --resume " + file.string() + " --stats " + stats.string());
+    ASSERT_EQ(resumed.code, 0) << resumed.output;
+    EXPECT_EQ(complete_frames(dir_ / "out", false), 400u);
+    std::ifstream lines(stats);
+    std::size_t rendered = 0;
+    for (std::string line; std::getline(lines, line);) ++rendered;
+    EXPECT_EQ(rendered, 400u - before);
+}
+
+TEST_F(Cli, AVolumeRemovedOrTruncatedMidSequenceDoesNotMatter) {
+    // The volume is read once, before the first frame: what happens to its file afterwards changes nothing.
+    std::vector<std::uint8_t> voxels(32 * 32 * 32);
+    for (std::size_t i = 0; i < voxels.size(); ++i) voxels[i] = std::uint8_t((i * 37) % 251);
+    std::ofstream(dir_ / "v.raw", std::ios::binary)
+        .write(reinterpret_cast<const char*>(voxels.data()), std::streamsize(voxels.size()));
+    std::string text =
+        orbit_scene("out/f_%03d.exr", 200, R"({"file": "v.raw", "dims": [32, 32, 32], "type": "uint8"})");
+    const auto file = write("raw.json", text);
+    for (const char* damage : {"truncate -s 10", "rm -f"}) {
+        fs::remove_all(dir_ / "out");
+        fs::create_directories(dir_ / "out");
+        std::ofstream(dir_ / "v.raw", std::ios::binary | std::ios::trunc)
+            .write(reinterpret_cast<const char*>(voxels.data()), std::streamsize(voxels.size()));
+        const std::string script = std::string(VOLCAST_CLI) + " render -q " + file.string() +
+                                   " > /dev/null 2>&1 & pid=$!; for i in $(seq 400); do [ -e " +
+                                   (dir_ / "out" / "f_001.exr").string() + " ] && break; sleep 0.02; done; " + damage +
+                                   " " + (dir_ / "v.raw").string() + "; wait $pid; echo $?";
+        FILE* pipe = popen(("bash -c '" + script + "'").c_str(), "r");
+        ASSERT_TRUE(pipe);
+        char buffer[64] = {0};
+        ASSERT_TRUE(std::fgets(buffer, sizeof buffer, pipe));
+        pclose(pipe);
+        EXPECT_EQ(std::atoi(buffer), 0) << damage;
+        EXPECT_EQ(complete_frames(dir_ / "out", false), 200u) << damage;
+    }
+}
+
+TEST_F(Cli, WorkBeyondTheDevicesMemoryIsRefusedBeforeAnyAllocation) {
+    // lavapipe allows 2 GiB per allocation: a 2048 x 2048 x 130 volume needs 2.03 GiB as a float32
+    // texture (a sparse file: no disk), and a 16384^2 frame 4 GiB per image. Both refused with the sizes,
+    // exit 1, nothing written.
+    const fs::path big = dir_ / "big.raw";
+    { std::ofstream(big, std::ios::binary); }
+    fs::resize_file(big, 2048ull * 2048ull * 130ull);
+    const auto file =
+        write("big.json",
+              orbit_scene("out/big.exr", 1, R"({"file": "big.raw", "dims": [2048, 2048, 130], "type": "uint8"})"));
+    CliResult r = run("render -q " + file.string());
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("big.raw: the volume, as a float32 texture, needs 2.03 GiB in one allocation"),
+              std::string::npos)
+        << r.output;
+    const auto small = write("small.json", orbit_scene("out/huge.exr", 1));
+    r = run("render -q " + small.string() + " --set render.width=16384 --set render.height=16384");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("a 16384x16384 frame"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("needs 4.00 GiB in one allocation"), std::string::npos) << r.output;
+    EXPECT_TRUE(out_is_empty());
+}
+
 TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
     const std::string keyframed = R"({"volume": {"procedural": "sphere", "dims": [20, 20, 20]},
   "transfer_function": {"points": [[0, 0,0,0,0], [8, 1,0.8,0.6,0.6]]},

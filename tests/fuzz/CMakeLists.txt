@@ -1,0 +1,33 @@
+# Fuzz targets. With VOLCAST_FUZZ (scripts/fuzz.sh: clang, -fsanitize=fuzzer-no-link,address,undefined
+# on everything) each links libFuzzer; otherwise each links replay_main.cpp, and ctest runs its seed
+# corpus and its past findings through it.
+set(_fuzz_targets scene override frame_pattern nifti volume_file transfer_function)
+set(_fuzz_libs_scene volcast_scene)
+set(_fuzz_libs_override volcast_scene)
+set(_fuzz_libs_frame_pattern volcast_core)
+set(_fuzz_libs_nifti volcast_volume ZLIB::ZLIB)
+set(_fuzz_libs_volume_file volcast_volume ZLIB::ZLIB)
+# The classification code alone: the render library would bring Vulkan along.
+set(_fuzz_libs_transfer_function volcast_scene glm::glm)
+set(_fuzz_sources_transfer_function ${PROJECT_SOURCE_DIR}/src/render/classification.cpp)
+
+foreach(_t IN LISTS _fuzz_targets)
+  set(_exe volcast_fuzz_${_t})
+  if(VOLCAST_FUZZ)
+    add_executable(${_exe} ${_t}.cpp ${_fuzz_sources_${_t}})
+    target_link_options(${_exe} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_executable(${_exe} ${_t}.cpp replay_main.cpp ${_fuzz_sources_${_t}})
+    set(_inputs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${_t})
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${_t})
+      list(APPEND _inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${_t})
+    endif()
+    if(_t STREQUAL "scene")
+      list(APPEND _inputs ${PROJECT_SOURCE_DIR}/scenes)
+    endif()
+    add_test(NAME fuzz.replay.${_t} COMMAND ${_exe} ${_inputs})
+    set_tests_properties(fuzz.replay.${_t} PROPERTIES LABELS fuzz)
+  endif()
+  target_include_directories(${_exe} PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${_exe} PRIVATE ${_fuzz_libs_${_t}})
+endforeach()
