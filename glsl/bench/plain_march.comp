@@ -1,6 +1,6 @@
 #version 450
 // The yardstick for bench/: a plain march that only takes trilinear samples and sums them, with the
-// same rays, chords and steps as dvr.comp. DVR's cost over this is the price of classification and
+// same rays, chords and steps as dvr.comp, and the same output (a storage buffer). DVR's cost over this is the price of classification and
 // compositing.
 #extension GL_GOOGLE_include_directive : require
 
@@ -13,7 +13,7 @@ layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
-layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
+layout(std430, binding = VC_BINDING_OUTPUT) writeonly buffer Output { vec4 output_pixels[]; };
 
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy;
@@ -28,5 +28,5 @@ void main() {
         for (uint i = 0u; i < steps; ++i)
             sum += textureLod(volume_texture, tc_origin + min(t0 + (float(i) + 0.5) * p.march.x, t1) * tc_dir, 0.0).r;
     }
-    imageStore(output_image, ivec2(pixel), vec4(sum));
+    output_pixels[pixel.y * p.image.x + pixel.x] = vec4(sum);
 }

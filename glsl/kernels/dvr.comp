@@ -23,11 +23,10 @@ layout(constant_id = VC_SPEC_AOV_TRANSMITTANCE) const bool AOV_TRANSMITTANCE = f
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
+#include "lib/output.glsl"
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
 layout(std430, binding = VC_BINDING_OCCUPANCY) readonly buffer Occupancy { uint occupied[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
-layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
-layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 
 #include "lib/classify.glsl"
 #include "lib/counters.glsl"
@@ -137,11 +136,10 @@ void main() {
         }
     }
     count_samples(taken);
-    imageStore(output_image, ivec2(gl_GlobalInvocationID.xy),
-               vec4(radiance + transmittance * p.background.rgb, alpha + transmittance * p.background.a));
+    output_pixels[grid_index()] =
+        vec4(radiance + transmittance * p.background.rgb, alpha + transmittance * p.background.a);
     // T: the product where it is small (its relative precision), 1 - alpha where it is near 1 (there the
     // product has rounded each (1 - a) to float, 1 - alpha keeps what float can hold).
     if (AOV_DEPTH || AOV_TRANSMITTANCE)
-        imageStore(aov_image, ivec2(gl_GlobalInvocationID.xy),
-                   vec4(depth, transmittance < 0.5 ? transmittance : 1.0 - alpha, 0.0, 0.0));
+        aov_pixels[grid_index()] = vec4(depth, transmittance < 0.5 ? transmittance : 1.0 - alpha, 0.0, 0.0);
 }

@@ -24,11 +24,9 @@ layout(constant_id = VC_SPEC_AOV_NORMAL) const bool AOV_NORMAL = false;
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
+#include "lib/output.glsl"
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
-layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
-layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
-layout(binding = VC_BINDING_AOV_NORMAL, rgba32f) uniform writeonly image2D normal_image;
 layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { vec2 brick_range[]; };
 
 #include "lib/cells.glsl"
@@ -220,9 +218,9 @@ void main() {
         }
     }
     count_samples(taken);
-    imageStore(output_image, ivec2(gl_GlobalInvocationID.xy),
-               vec4(radiance + transmittance * p.background.rgb, 1.0 - transmittance + transmittance * p.background.a));
+    output_pixels[grid_index()] =
+        vec4(radiance + transmittance * p.background.rgb, 1.0 - transmittance + transmittance * p.background.a);
     if (AOV_DEPTH || AOV_VALUE)
-        imageStore(aov_image, ivec2(gl_GlobalInvocationID.xy), vec4(depth, 0.0, first_value, 0.0));
-    if (AOV_NORMAL) imageStore(normal_image, ivec2(gl_GlobalInvocationID.xy), vec4(first_normal, 0.0));
+        aov_pixels[grid_index()] = vec4(depth, 0.0, first_value, 0.0);
+    if (AOV_NORMAL) normal_pixels[grid_index()] = vec4(first_normal, 0.0);
 }

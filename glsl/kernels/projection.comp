@@ -25,12 +25,11 @@ layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
+#include "lib/output.glsl"
 // The TF's control points in texel order (src/render/classification.h, make_point_table): per point,
 // (position hi, position lo, 1 / distance to the next point, 0) in sign-adjusted texel units, then rgba.
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
-layout(binding = VC_BINDING_OUTPUT, rgba32f) uniform writeonly image2D output_image;
-layout(binding = VC_BINDING_AOV, rgba32f) uniform writeonly image2D aov_image;
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };   // grid and dims for the cell walk
 layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { vec2 brick_range[]; };
 
@@ -155,13 +154,13 @@ void main() {
         color = vec4(tf.rgb * tf.a, tf.a);
     }
     count_samples(taken);
-    imageStore(output_image, ivec2(gl_GlobalInvocationID.xy), color + (1.0 - color.a) * p.background);
+    output_pixels[grid_index()] = color + (1.0 - color.a) * p.background;
     if (AOV_VALUE) {
         // Where no value is seen: -inf for MIP, +inf for MinIP, NaN for the average.
         float none = PROJECTION_MODE == VC_PROJECTION_MAXIMUM   ? uintBitsToFloat(0xff800000u)
                      : PROJECTION_MODE == VC_PROJECTION_MINIMUM ? uintBitsToFloat(0x7f800000u)
                                                                 : uintBitsToFloat(0x7fc00000u);
         float value = seen ? fma(texel, p.classify.z, p.classify.w) : none;
-        imageStore(aov_image, ivec2(gl_GlobalInvocationID.xy), vec4(0.0, 0.0, value, 0.0));
+        aov_pixels[grid_index()] = vec4(0.0, 0.0, value, 0.0);
     }
 }

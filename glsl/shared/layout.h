@@ -10,10 +10,10 @@
 #define VC_BINDING_VOLUME 1     // sampler3D: the volume, one channel
 #define VC_BINDING_TF_TABLE 2   // storage buffer vec4[]: dvr: per data value, one step's (emitted rgb,
                                 //   opacity); mip/minip/average: the TF's points, (position, rgba) pairs
-#define VC_BINDING_OUTPUT 3     // image2D rgba32f: premultiplied RGBA
-#define VC_BINDING_AOV 4        // image2D rgba32f: x = Z, y = T, z = value (only the AOVs asked for)
+#define VC_BINDING_OUTPUT 3     // storage buffer vec4[]: premultiplied RGBA, row-major over the pass's grid
+#define VC_BINDING_AOV 4        // storage buffer vec4[]: x = Z, y = T, z = value (only the AOVs asked for)
 #define VC_BINDING_ISO 5        // uniform IsoParams (iso kernel)
-#define VC_BINDING_AOV_NORMAL 6 // image2D rgba32f: xyz = world normal (iso with N)
+#define VC_BINDING_AOV_NORMAL 6 // storage buffer vec4[]: xyz = world normal (iso with N)
 #define VC_BINDING_OCCUPANCY 7  // storage buffer uint[]: per 8^3 brick, x fastest, 0 when no sample in it
                                 //   can change a ray (dvr with empty-space skipping)
 #define VC_BINDING_BRICK_RANGE 8 // storage buffer vec2[]: per 8^3 brick, x fastest, the (min, max) texel a
@@ -27,10 +27,10 @@
     X(VC_BINDING_PARAMS, UNIFORM_BUFFER)         \
     X(VC_BINDING_VOLUME, COMBINED_IMAGE_SAMPLER) \
     X(VC_BINDING_TF_TABLE, STORAGE_BUFFER)       \
-    X(VC_BINDING_OUTPUT, STORAGE_IMAGE)          \
-    X(VC_BINDING_AOV, STORAGE_IMAGE)             \
+    X(VC_BINDING_OUTPUT, STORAGE_BUFFER)         \
+    X(VC_BINDING_AOV, STORAGE_BUFFER)            \
     X(VC_BINDING_ISO, UNIFORM_BUFFER)            \
-    X(VC_BINDING_AOV_NORMAL, STORAGE_IMAGE)      \
+    X(VC_BINDING_AOV_NORMAL, STORAGE_BUFFER)     \
     X(VC_BINDING_OCCUPANCY, STORAGE_BUFFER)      \
     X(VC_BINDING_BRICK_RANGE, STORAGE_BUFFER)    \
     X(VC_BINDING_COUNTERS, STORAGE_BUFFER)

@@ -134,7 +134,6 @@ std::string unsuitable_reason(VkPhysicalDevice device, const VkPhysicalDevicePro
         {VK_FORMAT_R32_SFLOAT, VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT, "linear filtering of R32_SFLOAT"},
         {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,
          "linear filtering of R32G32B32A32_SFLOAT"},
-        {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT, "R32G32B32A32_SFLOAT storage images"},
     };
     for (const Need& need : needs) {
         VkFormatProperties fp;

@@ -96,7 +96,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
 
     // What the frames need beside the volume, judged before anything is allocated: per slot in flight,
-    // the colour image, its readback and the AOV planes, each a full frame of RGBA32F.
+    // the colour plane and the AOV planes, each a full frame of RGBA32F.
     {
         const auto& aovs = settings.aovs;
         const VkDeviceSize plane = VkDeviceSize(settings.width) * settings.height * sizeof(glm::vec4);
@@ -166,10 +166,10 @@ void Renderer::init_slots(const TransferTable& frame_table, const TransferTable&
     const std::uint32_t stride = std::min({kProbeStride, settings.width, settings.height});
     const PixelGrid probe_grid = {stride, stride / 2, (settings.width - stride / 2 + stride - 1) / stride,
                                   (settings.height - stride / 2 + stride - 1) / stride};
-    // A frame's images and their readbacks: colour, and the AOV and normal planes when asked for.
+    // A frame's planes: colour, and the AOV and normal planes when asked for.
     const std::size_t planes = 1 + (settings.aovs.depth || settings.aovs.transmittance || settings.aovs.value ? 1 : 0) +
                                (settings.aovs.normal ? 1 : 0);
-    const std::size_t frame_bytes = std::size_t(settings.width) * settings.height * sizeof(glm::vec4) * 2 * planes;
+    const std::size_t frame_bytes = std::size_t(settings.width) * settings.height * sizeof(glm::vec4) * planes;
     frames_in_flight_ = frame_bytes <= second_frame_budget ? kMaxFramesInFlight : 1;
     for (std::size_t s = 0; s < frames_in_flight_; ++s) {
         Slot& slot = slots_[s];
@@ -191,27 +191,9 @@ void Renderer::init_slots(const TransferTable& frame_table, const TransferTable&
     }
 }
 
-// A 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one; the images start
-// in the layout the kernels write.
+// A 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one.
 void Renderer::warm_up() {
-    context_.submit_and_wait([&](VkCommandBuffer cmd) {
-        for (std::size_t s = 0; s < frames_in_flight_; ++s) {
-            const Slot& slot = slots_[s];
-            for (const gpu::Image* image : {&slot.frame.output, &slot.probe.output, &slot.frame.aov, &slot.probe.aov,
-                                            &slot.frame.normal, &slot.probe.normal}) {
-                VkImageMemoryBarrier to_general{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-                to_general.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-                to_general.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-                to_general.newLayout = VK_IMAGE_LAYOUT_GENERAL;
-                to_general.srcQueueFamilyIndex = to_general.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-                to_general.image = image->handle();
-                to_general.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-                vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
-                                     nullptr, 0, nullptr, 1, &to_general);
-            }
-        }
-        pipeline_->record_dispatch(cmd, 1, 1, slots_[0].frame.set);
-    });
+    context_.submit_and_wait([&](VkCommandBuffer cmd) { pipeline_->record_dispatch(cmd, 1, 1, slots_[0].frame.set); });
 }
 
 void Renderer::write_iso_params(Slot& slot) {
@@ -279,29 +261,17 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.occupancy =
         gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
 
-    gpu::ImageDesc out_desc;
-    out_desc.type = VK_IMAGE_TYPE_2D;
-    out_desc.format = VK_FORMAT_R32G32B32A32_SFLOAT;
-    out_desc.width = pass.grid.width;
-    out_desc.height = pass.grid.height;
-    out_desc.usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
-    pass.output = gpu::Image(context_, out_desc, false);
     pass.params = gpu::Buffer(context_, sizeof(gpu_layout::MarchParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-    pass.readback = gpu::Buffer(context_, VkDeviceSize(pass.grid.width) * pass.grid.height * sizeof(glm::vec4),
-                                VK_BUFFER_USAGE_TRANSFER_DST_BIT);
-    // AOV images are full size only when asked for; otherwise 1x1 placeholders the kernel never writes.
-    auto aov_image = [&](bool wanted, gpu::Image& image, gpu::Buffer& readback) {
-        gpu::ImageDesc desc = out_desc;
-        desc.width = wanted ? pass.grid.width : 1;
-        desc.height = wanted ? pass.grid.height : 1;
-        image = gpu::Image(context_, desc, false);
-        if (wanted)
-            readback = gpu::Buffer(context_, VkDeviceSize(desc.width) * desc.height * sizeof(glm::vec4),
-                                   VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    // The AOV planes are full size only when asked for; otherwise one-pixel placeholders the kernel never
+    // writes.
+    const VkDeviceSize plane = VkDeviceSize(pass.grid.width) * pass.grid.height * sizeof(glm::vec4);
+    auto pixels = [&](bool wanted) {
+        return gpu::Buffer(context_, wanted ? plane : sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     };
     const auto& aovs = settings_.aovs;
-    aov_image(aovs.depth || aovs.transmittance || aovs.value, pass.aov, pass.aov_readback);
-    aov_image(aovs.normal, pass.normal, pass.normal_readback);
+    pass.readback = pixels(true);
+    pass.aov_readback = pixels(aovs.depth || aovs.transmittance || aovs.value);
+    pass.normal_readback = pixels(aovs.normal);
 
     pipeline_->bind_buffer(VC_BINDING_PARAMS, pass.params, set);
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
@@ -311,9 +281,9 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.counters = gpu::Buffer(context_, 2 * sizeof(std::uint32_t),
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     pipeline_->bind_buffer(VC_BINDING_COUNTERS, pass.counters, set);
-    pipeline_->bind_storage_image(VC_BINDING_OUTPUT, pass.output, set);
-    pipeline_->bind_storage_image(VC_BINDING_AOV, pass.aov, set);
-    pipeline_->bind_storage_image(VC_BINDING_AOV_NORMAL, pass.normal, set);
+    pipeline_->bind_buffer(VC_BINDING_OUTPUT, pass.readback, set);
+    pipeline_->bind_buffer(VC_BINDING_AOV, pass.aov_readback, set);
+    pipeline_->bind_buffer(VC_BINDING_AOV_NORMAL, pass.normal_readback, set);
 }
 
 Renderer::~Renderer() {
@@ -333,24 +303,6 @@ std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table) c
 }
 
 void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const {
-    // The images this pass writes and reads back: the colour, and the AOVs when the scene asks for any.
-    std::vector<std::pair<const gpu::Image*, const gpu::Buffer*>> targets = {{&pass.output, &pass.readback}};
-    const auto& aovs = settings_.aovs;
-    if (aovs.depth || aovs.transmittance || aovs.value) targets.emplace_back(&pass.aov, &pass.aov_readback);
-    if (aovs.normal) targets.emplace_back(&pass.normal, &pass.normal_readback);
-
-    std::vector<VkImageMemoryBarrier> barriers;
-    for (const auto& [image, readback] : targets) {
-        VkImageMemoryBarrier barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-        barrier.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-        barrier.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        barrier.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;  // every texel is overwritten
-        barrier.newLayout = VK_IMAGE_LAYOUT_GENERAL;
-        barrier.srcQueueFamilyIndex = barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        barrier.image = image->handle();
-        barrier.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        barriers.push_back(barrier);
-    }
     vkCmdFillBuffer(cmd, pass.counters.handle(), 0, VK_WHOLE_SIZE, 0u);
     VkBufferMemoryBarrier cleared{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
     cleared.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -359,7 +311,7 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
     cleared.buffer = pass.counters.handle();
     cleared.size = VK_WHOLE_SIZE;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 1,
-                         &cleared, std::uint32_t(barriers.size()), barriers.data());
+                         &cleared, 0, nullptr);
     if (timed) {
         vkCmdResetQueryPool(cmd, timestamps_, slot.first_query, 2);
         // ALL_COMMANDS: taken once the work queued before (the other frame in flight) is done, so the
@@ -370,33 +322,18 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
                                (pass.grid.height + kLocalSize - 1) / kLocalSize, pass.set);
     if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timestamps_, slot.first_query + 1);
 
-    VkBufferMemoryBarrier counted = cleared;
-    counted.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    counted.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1,
-                         &counted, 0, nullptr);
-    for (auto& barrier : barriers) {
-        barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        barrier.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-        barrier.oldLayout = VK_IMAGE_LAYOUT_GENERAL;
-    }
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
-                         nullptr, std::uint32_t(barriers.size()), barriers.data());
+    // What the kernel wrote (the sample count and the pixel planes) becomes visible to the host.
     std::vector<VkBufferMemoryBarrier> to_host;
-    for (const auto& [image, readback] : targets) {
-        VkBufferImageCopy region{};
-        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        region.imageExtent = {pass.grid.width, pass.grid.height, 1};
-        vkCmdCopyImageToBuffer(cmd, image->handle(), VK_IMAGE_LAYOUT_GENERAL, readback->handle(), 1, &region);
+    for (const gpu::Buffer* written : {&pass.counters, &pass.readback, &pass.aov_readback, &pass.normal_readback}) {
         VkBufferMemoryBarrier b{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
-        b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        b.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
         b.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
         b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        b.buffer = readback->handle();
+        b.buffer = written->handle();
         b.size = VK_WHOLE_SIZE;
         to_host.push_back(b);
     }
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr,
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr,
                          std::uint32_t(to_host.size()), to_host.data(), 0, nullptr);
 }
 

@@ -139,14 +139,12 @@ private:
         gpu::StagedBuffer table_buffer;
         gpu::StagedBuffer occupancy;  // per brick of the volume, from this pass's table (dvr)
         gpu::Buffer params;
-        gpu::Image output;
+        // The pixels, written by the kernel and read by the host where they are (glsl/lib/output.glsl).
         gpu::Buffer readback;
-        gpu::Image aov;  // x = Z, y = T, z = value; 1x1 and never written without AOVs
-        gpu::Buffer aov_readback;
-        gpu::Image normal;  // xyz = N (iso); 1x1 and never written without it
-        gpu::Buffer normal_readback;
-        gpu::Buffer counters;   // samples taken, two words (glsl/lib/counters.glsl)
-        std::uint32_t set = 0;  // descriptor set of the pipeline
+        gpu::Buffer aov_readback;     // x = Z, y = T, z = value; one pixel, never written, without AOVs
+        gpu::Buffer normal_readback;  // xyz = N (iso); one pixel, never written, without it
+        gpu::Buffer counters;         // samples taken, two words (glsl/lib/counters.glsl)
+        std::uint32_t set = 0;        // descriptor set of the pipeline
     };
     // Everything one frame in flight owns, so the next frame never touches it before it is collected.
     struct Slot {
