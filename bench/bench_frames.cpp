@@ -17,7 +17,9 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <vector>
 
+#include "core/hash.h"
 #include "gpu/context.h"
 #include "gpu/pipeline.h"
 #include "render/march_params.h"
@@ -181,8 +183,22 @@ void floor_dispatch(benchmark::State& state) {
     state.counters["ms/frame"] = total / double(state.iterations());
 }
 
+// The content hash every render takes of the whole volume (its scene hash) and every image of its
+// pixels: GB/s over 256 MiB.
+void content_hash(benchmark::State& state) {
+    std::vector<std::uint8_t> bytes(std::size_t(256) << 20);
+    for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = std::uint8_t(i * 2654435761u >> 13);
+    for (auto _ : state) {
+        ContentHash hash;
+        hash.add(bytes.data(), bytes.size());
+        benchmark::DoNotOptimize(hash.value());
+    }
+    state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(bytes.size()));
+}
+
 }  // namespace
 
+BENCHMARK(content_hash)->Name("Hash/256MiB")->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_CAPTURE(frame, head_away, "head.json", true, true)
     ->Name("Dvr/head-away")
     ->UseManualTime()

@@ -2,21 +2,26 @@
 
 #include <cstdio>
 
+#define XXH_INLINE_ALL
+#include <xxhash.h>
+
 namespace volcast {
 
-void ContentHash::add(const void* data, std::size_t size) {
-    const auto* bytes = static_cast<const unsigned char*>(data);
-    std::uint64_t h = state_;
-    for (std::size_t i = 0; i < size; ++i) {
-        h ^= bytes[i];
-        h *= 0x100000001b3ull;
-    }
-    state_ = h;
-}
+struct ContentHash::State {
+    XXH3_state_t xxh3;
+};
+
+ContentHash::ContentHash() : state_(std::make_unique<State>()) { XXH3_64bits_reset(&state_->xxh3); }
+
+ContentHash::~ContentHash() = default;
+
+void ContentHash::add(const void* data, std::size_t size) { XXH3_64bits_update(&state_->xxh3, data, size); }
+
+std::uint64_t ContentHash::value() const { return XXH3_64bits_digest(&state_->xxh3); }
 
 std::string ContentHash::hex() const {
     char text[17];
-    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(state_));
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value()));
     return text;
 }
 
