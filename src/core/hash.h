@@ -1,7 +1,7 @@
 #pragma once
 // A stable 64-bit content hash, used for the scene hash recorded in every image (so that batch tools can
 // tell whether a frame on disk came from the same scene and data) and for the pixel checksum --resume
-// verifies. XXH3 (Debian's libxxhash, header-only here): ~20x the byte-wise FNV-1a it replaced, which
+// verifies. XXH3 (Debian's libxxhash, header-only here): 8x the byte-wise FNV-1a it replaced, which
 // spent 1.3 s of every render of a 1 GiB volume hashing it (bench Hash/256MiB: 0.8 GB/s).
 #include <cstddef>
 #include <cstdint>
