@@ -139,7 +139,8 @@ void floor_dispatch(benchmark::State& state) {
     out_desc.format = VK_FORMAT_R32G32B32A32_SFLOAT;
     out_desc.width = s.render.width;
     out_desc.height = s.render.height;
-    out_desc.usage = VK_IMAGE_USAGE_STORAGE_BIT | (state.range(3) == 2 ? VK_IMAGE_USAGE_TRANSFER_SRC_BIT : 0u);
+    out_desc.usage =
+        VK_IMAGE_USAGE_STORAGE_BIT | (state.range(3) == 2 ? VkImageUsageFlags(VK_IMAGE_USAGE_TRANSFER_SRC_BIT) : 0u);
     gpu::Image out(ctx, out_desc, false);
     gpu::Buffer pixels(ctx, VkDeviceSize(s.render.width) * s.render.height * sizeof(glm::vec4),
                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);

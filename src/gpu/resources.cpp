@@ -1,5 +1,6 @@
 #include "gpu/resources.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <utility>
@@ -209,34 +210,54 @@ void Image::release() {
 }
 
 void Image::upload(Context& context, std::span<const std::byte> texels, VkImageLayout final_layout) {
-    const VkDeviceSize expected = VkDeviceSize(desc_.width) * desc_.height * desc_.depth * texel_size(desc_.format);
-    if (texels.size() != expected) throw RuntimeError("internal: image upload size mismatch");
-    Buffer staging(context, expected, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
-    std::memcpy(staging.mapped(), texels.data(), texels.size());
+    const VkDeviceSize slice = VkDeviceSize(desc_.width) * desc_.height * texel_size(desc_.format);
+    if (texels.size() != slice * desc_.depth) throw RuntimeError("internal: image upload size mismatch");
+    upload_slabs(
+        context,
+        [&](std::uint32_t z0, std::uint32_t z1, std::byte* staging) {
+            std::memcpy(staging, texels.data() + z0 * slice, (z1 - z0) * slice);
+        },
+        final_layout);
+}
 
-    context.submit_and_wait([&](VkCommandBuffer cmd) {
-        VkImageMemoryBarrier to_dst{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-        to_dst.srcAccessMask = 0;
-        to_dst.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-        to_dst.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-        to_dst.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-        to_dst.srcQueueFamilyIndex = to_dst.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        to_dst.image = image_;
-        to_dst.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
-                             nullptr, 1, &to_dst);
-        VkBufferImageCopy region{};
-        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        region.imageExtent = {desc_.width, desc_.height, desc_.depth};
-        vkCmdCopyBufferToImage(cmd, staging.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
-        VkImageMemoryBarrier to_final = to_dst;
-        to_final.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-        to_final.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
-        to_final.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-        to_final.newLayout = final_layout;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
-                             0, nullptr, 1, &to_final);
-    });
+void Image::upload_slabs(Context& context, const std::function<void(std::uint32_t, std::uint32_t, std::byte*)>& fill,
+                         VkImageLayout final_layout) {
+    const VkDeviceSize slice = VkDeviceSize(desc_.width) * desc_.height * texel_size(desc_.format);
+    const std::uint32_t depth = std::max<std::uint32_t>(desc_.depth, 1);
+    const std::uint32_t per_slab =
+        std::uint32_t(std::clamp<VkDeviceSize>(kStagingBytes / std::max<VkDeviceSize>(slice, 1), 1, depth));
+    Buffer staging(context, slice * per_slab, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+
+    VkImageMemoryBarrier barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+    barrier.srcQueueFamilyIndex = barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    barrier.image = image_;
+    barrier.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    for (std::uint32_t z0 = 0; z0 < depth; z0 += per_slab) {
+        const std::uint32_t z1 = std::min(depth, z0 + per_slab);
+        fill(z0, z1, staging.mapped());
+        context.submit_and_wait([&](VkCommandBuffer cmd) {
+            // The first slab finds the image undefined; each later one finds it as the last copy left it.
+            barrier.srcAccessMask = z0 == 0 ? 0 : VK_ACCESS_TRANSFER_WRITE_BIT;
+            barrier.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+            barrier.oldLayout = z0 == 0 ? VK_IMAGE_LAYOUT_UNDEFINED : VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+            barrier.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+            vkCmdPipelineBarrier(cmd, z0 == 0 ? VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT : VK_PIPELINE_STAGE_TRANSFER_BIT,
+                                 VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1, &barrier);
+            VkBufferImageCopy region{};
+            region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+            region.imageOffset = {0, 0, std::int32_t(z0)};
+            region.imageExtent = {desc_.width, desc_.height, z1 - z0};
+            vkCmdCopyBufferToImage(cmd, staging.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+            if (z1 == depth) {
+                barrier.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+                barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+                barrier.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+                barrier.newLayout = final_layout;
+                vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0,
+                                     nullptr, 0, nullptr, 1, &barrier);
+            }
+        });
+    }
 }
 
 void require_memory(const Context& context, const std::string& what, VkDeviceSize largest, VkDeviceSize total) {

@@ -2,6 +2,7 @@
 // Move-only owners of Vulkan memory objects. Each is destroyed before the Context that made it.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -65,6 +66,13 @@ public:
 
     // Copies tightly packed texels into the image and leaves it in `final_layout`.
     void upload(Context& context, std::span<const std::byte> texels, VkImageLayout final_layout);
+
+    // The same, slab by slab of depth slices through a staging buffer of at most kStagingBytes (one slice
+    // at least): `fill(z0, z1, staging)` writes slices [z0, z1), tightly packed. A 3-D image then never
+    // needs a second copy of itself on the host.
+    static constexpr VkDeviceSize kStagingBytes = VkDeviceSize(64) << 20;
+    void upload_slabs(Context& context, const std::function<void(std::uint32_t, std::uint32_t, std::byte*)>& fill,
+                      VkImageLayout final_layout);
 
 private:
     void release();

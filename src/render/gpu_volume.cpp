@@ -9,23 +9,6 @@
 #include "core/error.h"
 
 namespace volcast::render {
-namespace {
-
-template <typename T>
-const T* typed(const volume::Volume& v) {
-    return reinterpret_cast<const T*>(v.voxels.data());
-}
-
-template <typename T>
-std::vector<float> to_float(const volume::Volume& v, double subtract, double multiply) {
-    const std::size_t n = v.voxel_count();
-    std::vector<float> out(n);
-    const T* in = typed<T>(v);
-    for (std::size_t i = 0; i < n; ++i) out[i] = float((double(in[i]) - subtract) * multiply);
-    return out;
-}
-
-}  // namespace
 
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
     for (int axis = 0; axis < 3; ++axis)
@@ -34,11 +17,10 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
                                                                  " exceeds this device's 3-D image limit of " +
                                                                  std::to_string(context.limits().maxImageDimension3D));
 
-    // Refused before the conversion to float32 allocates it on the host, let alone on the device.
+    // Refused before anything is allocated.
     const VkDeviceSize texture = VkDeviceSize(v.voxel_count()) * sizeof(float);
     gpu::require_memory(context, v.origin + ": the volume, as a float32 texture,", texture, texture);
 
-    std::vector<float> floats;
     GpuVolume out;
     double stored_offset = 0.0;  // stored = texel * stored_scale + stored_offset
     double stored_scale = 1.0;
@@ -56,32 +38,6 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
         if (std::isfinite(range) && range > 0.0) stored_scale = std::ldexp(1.0, std::ilogb(range));
     }
     const double multiply = 1.0 / stored_scale;  // a power of two: exact
-    switch (v.type) {
-        case VoxelType::uint8:
-            floats = to_float<std::uint8_t>(v, stored_offset, multiply);
-            break;
-        case VoxelType::int8:
-            floats = to_float<std::int8_t>(v, stored_offset, multiply);
-            break;
-        case VoxelType::uint16:
-            floats = to_float<std::uint16_t>(v, stored_offset, multiply);
-            break;
-        case VoxelType::int16:
-            floats = to_float<std::int16_t>(v, stored_offset, multiply);
-            break;
-        case VoxelType::uint32:
-            floats = to_float<std::uint32_t>(v, stored_offset, multiply);
-            break;
-        case VoxelType::int32:
-            floats = to_float<std::int32_t>(v, stored_offset, multiply);
-            break;
-        case VoxelType::float32:
-            floats = to_float<float>(v, stored_offset, multiply);
-            break;
-        case VoxelType::float64:
-            floats = to_float<double>(v, stored_offset, multiply);
-            break;
-    }
     out.value_scale = v.scale * stored_scale;
     out.value_offset = v.scale * stored_offset + v.offset;
 
@@ -92,9 +48,20 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
     desc.height = std::uint32_t(v.dims[1]);
     desc.depth = std::uint32_t(v.dims[2]);
     out.image = gpu::Image(context, desc, true);
-    out.bricks = brick_ranges(std::span<const float>(floats), v.dims);
-    const auto bytes = std::as_bytes(std::span(floats));
-    out.image.upload(context, bytes, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    out.bricks = brick_ranges(v, stored_offset, multiply);
+    // Converted slab by slab into the staging buffer: the host never holds a float copy of the volume.
+    const std::size_t slice = std::size_t(v.dims[0]) * std::size_t(v.dims[1]);
+    volume::with_stored_type(v, [&](const auto* stored) {
+        out.image.upload_slabs(
+            context,
+            [&](std::uint32_t z0, std::uint32_t z1, std::byte* staging) {
+                auto* texels = reinterpret_cast<float*>(staging);
+                const auto* from = stored + std::size_t(z0) * slice;
+                const std::size_t n = std::size_t(z1 - z0) * slice;
+                for (std::size_t i = 0; i < n; ++i) texels[i] = float((double(from[i]) - stored_offset) * multiply);
+            },
+            VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    });
     return out;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 namespace volcast::render {
 namespace {
@@ -46,8 +47,10 @@ void reduce_middle_axis(const std::vector<float>& lo, const std::vector<float>& 
 
 // Min and max over each brick's window, one axis at a time (x, then y, then z), so each voxel is read
 // about 1.5 times instead of (12/8)^3.
-template <typename Texel>
-BrickRanges ranges(std::span<const Texel> texels, const std::array<std::int64_t, 3>& dims) {
+// `to_texel` maps a stored number to its texel; it must not decrease, so that it takes a window's min and
+// max to the min and max of the window's texels.
+template <typename Stored, typename ToTexel>
+BrickRanges ranges(std::span<const Stored> texels, const std::array<std::int64_t, 3>& dims, ToTexel to_texel) {
     const std::int64_t nx = dims[0], ny = dims[1], nz = dims[2];
     BrickRanges out;
     out.grid = {bricks_along(nx), bricks_along(ny), bricks_along(nz)};
@@ -56,12 +59,12 @@ BrickRanges ranges(std::span<const Texel> texels, const std::array<std::int64_t,
     // Along x, straight from the texels: (nz, ny, gx).
     std::vector<float> lo_x(std::size_t(gx * ny * nz)), hi_x(lo_x.size());
     for (std::int64_t row = 0; row < ny * nz; ++row) {
-        const Texel* voxels = texels.data() + row * nx;
+        const Stored* voxels = texels.data() + row * nx;
         for (std::int64_t bx = 0; bx < gx; ++bx) {
             const auto [a, b] = window(std::uint32_t(bx), nx);
             const auto [mn, mx] = std::minmax_element(voxels + a, voxels + b);
-            lo_x[std::size_t(row * gx + bx)] = float(*mn);
-            hi_x[std::size_t(row * gx + bx)] = float(*mx);
+            lo_x[std::size_t(row * gx + bx)] = to_texel(*mn);
+            hi_x[std::size_t(row * gx + bx)] = to_texel(*mx);
         }
     }
     std::vector<float> lo_y, hi_y;
@@ -73,7 +76,17 @@ BrickRanges ranges(std::span<const Texel> texels, const std::array<std::int64_t,
 }  // namespace
 
 BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::int64_t, 3>& dims) {
-    return ranges(texels, dims);
+    return ranges(texels, dims, [](float t) { return t; });
+}
+
+BrickRanges brick_ranges(const volume::Volume& volume, double subtract, double multiply) {
+    BrickRanges out;
+    volume::with_stored_type(volume, [&](const auto* stored) {
+        using Stored = std::remove_cv_t<std::remove_pointer_t<decltype(stored)>>;
+        out = ranges(std::span<const Stored>(stored, volume.voxel_count()), volume.dims,
+                     [&](Stored v) { return float((double(v) - subtract) * multiply); });
+    });
+    return out;
 }
 
 std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,

@@ -13,6 +13,7 @@
 
 #include "render/classification.h"
 #include "shared/layout.h"
+#include "volume/volume.h"
 
 namespace volcast::render {
 
@@ -26,6 +27,9 @@ struct BrickRanges {
 
 // From the texels as uploaded (R32_SFLOAT).
 BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::int64_t, 3>& dims);
+// The same from a volume's stored numbers, the texels being float((stored - subtract) * multiply)
+// (multiply > 0): no float copy of the volume is needed.
+BrickRanges brick_ranges(const volume::Volume& volume, double subtract, double multiply);
 
 // Per brick, 1 where a sample may classify as anything but exactly transparent (an entry (0, 0, 0, 0):
 // no emission, no opacity), else 0. A texel t reads the entry `lookup` gives it; the range a brick can

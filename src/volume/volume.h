@@ -32,6 +32,39 @@ struct Volume {
     glm::dvec3 extent() const { return glm::dvec3(dims[0], dims[1], dims[2]) * spacing; }
 };
 
+// Calls fn with the voxels as a pointer to their stored type (const std::uint8_t* .. const double*), so
+// that a loop over them is compiled once per type instead of switching per voxel.
+template <typename Fn>
+void with_stored_type(const Volume& volume, Fn&& fn) {
+    const std::byte* bytes = volume.voxels.data();
+    switch (volume.type) {
+        case VoxelType::uint8:
+            fn(reinterpret_cast<const std::uint8_t*>(bytes));
+            return;
+        case VoxelType::int8:
+            fn(reinterpret_cast<const std::int8_t*>(bytes));
+            return;
+        case VoxelType::uint16:
+            fn(reinterpret_cast<const std::uint16_t*>(bytes));
+            return;
+        case VoxelType::int16:
+            fn(reinterpret_cast<const std::int16_t*>(bytes));
+            return;
+        case VoxelType::uint32:
+            fn(reinterpret_cast<const std::uint32_t*>(bytes));
+            return;
+        case VoxelType::int32:
+            fn(reinterpret_cast<const std::int32_t*>(bytes));
+            return;
+        case VoxelType::float32:
+            fn(reinterpret_cast<const float*>(bytes));
+            return;
+        case VoxelType::float64:
+            fn(reinterpret_cast<const double*>(bytes));
+            return;
+    }
+}
+
 struct RawLayout {
     std::array<std::int64_t, 3> dims{};
     VoxelType type = VoxelType::uint8;
