@@ -43,6 +43,7 @@ add_subdirectory(glsl)
 add_subdirectory(src/render)
 add_subdirectory(src/output)
 add_subdirectory(src/batch)
+add_subdirectory(src/compare)
 add_subdirectory(cli)
 
 if(VOLCAST_FUZZ)

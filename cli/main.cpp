@@ -3,6 +3,7 @@
 // usage, 128 + signal for a sequence stopped by SIGINT or SIGTERM.
 #include <CLI/CLI.hpp>
 
+#include "compare_command.h"
 #include "errors.h"
 
 #include <nlohmann/json.hpp>
@@ -220,6 +221,27 @@ int main(int argc, char** argv) {
     info->add_option("volume", info_file, "Volume file (NIfTI, or anything the loaders recognise)")->required();
     info->add_flag("--json", info_json, "One JSON object instead of text");
 
+    volcast::cli::CompareRequest compare_request;
+    std::string compare_channels;
+    auto* compare = app.add_subcommand(
+        "compare",
+        "Compare two images, or two sequences frame by frame (folders, or frame patterns): exit 3 on failure");
+    compare->add_option("a", compare_request.a, "First image, folder or frame pattern (e.g. ref/f_%04d.exr)")
+        ->required();
+    compare->add_option("b", compare_request.b, "Second image, folder or frame pattern")->required();
+    compare->add_option("--fail", compare_request.thresholds.fail, "A pixel fails past this difference (default 1e-6)");
+    compare->add_option("--failpercent", compare_request.thresholds.fail_percent,
+                        "Fail when more than this % of pixels fail (default 0)");
+    compare->add_option("--hardfail", compare_request.thresholds.hard_fail, "Fail if any pixel differs by more");
+    compare->add_option("--warn", compare_request.thresholds.warn, "A pixel warns past this difference (default 1e-6)");
+    compare->add_option("--warnpercent", compare_request.thresholds.warn_percent,
+                        "Warn when more than this % of pixels warn (default 0)");
+    compare->add_option("--channels", compare_channels, "Channels to compare, e.g. R,G,B,A,Z (default: all of A's)");
+    std::string compare_diff;
+    compare->add_option("--diff", compare_diff,
+                        "Write a false-colour difference PNG (a folder of them for sequences), with a colour bar");
+    compare->add_flag("--json", compare_request.json, "One JSON object instead of text");
+
     auto* devices = app.add_subcommand("devices", "List Vulkan devices and which one a render would use");
     devices->add_option("--device", device_selector, "Device selector to judge against");
     devices->add_flag("--json", devices_json, "One JSON object instead of text");
@@ -231,8 +253,9 @@ int main(int argc, char** argv) {
         for (const auto* sub : app.get_subcommands([](const CLI::App*) { return true; }))
             known = known || sub->get_name() == command;
         if (!known) {
-            std::fprintf(stderr, "volcast: error: unknown command \"%s\" (commands: render, validate, info, devices)\n",
-                         command.c_str());
+            std::fprintf(
+                stderr, "volcast: error: unknown command \"%s\" (commands: render, validate, info, compare, devices)\n",
+                command.c_str());
             return kExitInput;
         }
     }
@@ -272,6 +295,24 @@ int main(int argc, char** argv) {
         }
         if (*validate) return run_validate(validate_file, parse_overrides(validate_set_texts), validate_json);
         if (*info) return run_info(info_file, info_json);
+        if (*compare) {
+            for (const double t : {compare_request.thresholds.fail, compare_request.thresholds.fail_percent,
+                                   compare_request.thresholds.hard_fail, compare_request.thresholds.warn,
+                                   compare_request.thresholds.warn_percent})
+                if (!(t >= 0)) throw volcast::InputError("compare: thresholds must be >= 0");
+            std::string_view rest = compare_channels;
+            while (!rest.empty()) {
+                const std::size_t comma = std::min(rest.find(','), rest.size());
+                if (comma == 0) throw volcast::InputError("--channels " + compare_channels + ": an empty channel name");
+                compare_request.channels.emplace_back(rest.substr(0, comma));
+                rest.remove_prefix(std::min(comma + 1, rest.size()));
+            }
+            if (compare->count("--diff")) {
+                if (compare_diff.empty()) throw volcast::InputError("--diff: empty path");
+                compare_request.diff = compare_diff;
+            }
+            return volcast::cli::run_compare(compare_request);
+        }
         if (*devices) return run_devices(device_selector, devices_json);
         return 0;
     };

@@ -3,9 +3,9 @@ include(GoogleTest)
 # Unit tests: no GPU needed.
 add_executable(volcast_unit_tests
   unit/test_json_document.cpp unit/test_scene_parse.cpp unit/test_volume.cpp unit/test_device_choice.cpp
-  unit/test_classification.cpp unit/test_layout.cpp unit/test_image_writer.cpp unit/test_frame_pattern.cpp unit/test_camera_path.cpp
+  unit/test_classification.cpp unit/test_layout.cpp unit/test_image_writer.cpp unit/test_frame_pattern.cpp unit/test_camera_path.cpp unit/test_compare.cpp
   unit/test_occupancy.cpp unit/test_errors.cpp)
-target_link_libraries(volcast_unit_tests PRIVATE volcast_scene volcast_volume volcast_render volcast_output
+target_link_libraries(volcast_unit_tests PRIVATE volcast_scene volcast_volume volcast_render volcast_output volcast_compare
   volcast_kernels volcast_layout OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB GTest::gtest_main)
 target_include_directories(volcast_unit_tests PRIVATE ${PROJECT_SOURCE_DIR})   # cli/errors.h
 gtest_discover_tests(volcast_unit_tests DISCOVERY_TIMEOUT 60)
@@ -39,7 +39,7 @@ target_link_libraries(volcast_fail_fsync PRIVATE ${CMAKE_DL_LIBS})
 
 # End-to-end: the real CLI on real scene files.
 add_executable(volcast_e2e_tests e2e/test_cli.cpp)
-target_link_libraries(volcast_e2e_tests PRIVATE OpenImageIO::OpenImageIO GTest::gtest_main)
+target_link_libraries(volcast_e2e_tests PRIVATE OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(volcast_e2e_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
   VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes" VOLCAST_SOURCE="${PROJECT_SOURCE_DIR}"
   VOLCAST_FAIL_FSYNC="$<TARGET_FILE:volcast_fail_fsync>")

@@ -198,6 +198,24 @@ std::string FramePattern::name(std::int64_t frame) const {
     return out;
 }
 
+std::optional<std::int64_t> FramePattern::frame_of(std::string_view file) const {
+    if (!has_field_ || file.size() <= prefix_.size() + suffix_.size() || !file.starts_with(prefix_) ||
+        !file.ends_with(suffix_))
+        return std::nullopt;
+    std::string_view field = file.substr(prefix_.size(), file.size() - prefix_.size() - suffix_.size());
+    while (!field.empty() && field.front() == ' ') field.remove_prefix(1);
+    const bool negative = !field.empty() && field.front() == '-';
+    if (negative) field.remove_prefix(1);
+    if (field.empty() || field.size() > 18 || field.find_first_not_of("0123456789") != std::string_view::npos)
+        return std::nullopt;
+    std::int64_t magnitude = 0;
+    for (const char c : field) magnitude = magnitude * 10 + (c - '0');
+    const std::int64_t frame = negative ? -magnitude : magnitude;
+    // Only the name this pattern gives that frame (its padding exactly), not any spelling of the number.
+    if (name(frame) != file) return std::nullopt;
+    return frame;
+}
+
 FrameRange parse_frame_range(std::string_view text) {
     constexpr auto option = UsageError::Subject::frame_range;
     const auto expected = [&]() {

@@ -27,6 +27,10 @@ public:
     // names. Without a field every frame gets the same name: see check_unique_frame_names.
     std::string name(std::int64_t frame) const;
 
+    // The frame whose name this is, if the pattern gives it to one (its padding exactly): how a sequence on
+    // disk is found again (volcast compare).
+    std::optional<std::int64_t> frame_of(std::string_view file) const;
+
     // The pattern exactly as given ("%%" still escaped).
     std::string text() const { return text_; }
 

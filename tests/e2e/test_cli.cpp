@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <array>
 #include <cctype>
@@ -884,6 +885,46 @@ TEST_F(Cli, WorkBeyondTheDevicesMemoryIsRefusedBeforeAnyAllocation) {
     EXPECT_NE(r.output.find("a 16384x16384 frame"), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("needs 4.00 GiB in one allocation"), std::string::npos) << r.output;
     EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Cli, CompareJudgesImagesAndSequencesWithExitCodes) {
+    // Two renders of the same sequence are bit-identical: compare passes with zero error.
+    const auto file = write("orbit.json", orbit_scene("a/f_%02d.exr", 3));
+    ASSERT_EQ(run("render -q " + file.string()).code, 0);
+    ASSERT_EQ(run("render -q " + file.string() + " -o " + (dir_ / "b" / "f_%02d.exr").string()).code, 0);
+    const std::string a = (dir_ / "a" / "f_%02d.exr").string(), b = (dir_ / "b" / "f_%02d.exr").string();
+    CliResult r = run("compare " + a + " " + b);
+    EXPECT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find("3 frame(s) compared"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("RMSE 0, PSNR inf dB, max 0"), std::string::npos) << r.output;
+    // Another step changes the pictures: compare fails (exit 3), names the worst frame and writes the
+    // difference pictures; loose enough thresholds pass.
+    ASSERT_EQ(
+        run("render -q " + file.string() + " --set render.step=2 -o " + (dir_ / "b" / "f_%02d.exr").string()).code, 0);
+    r = run("compare " + a + " " + b + " --diff " + (dir_ / "diffs").string());
+    EXPECT_EQ(r.code, 3) << r.output;
+    EXPECT_NE(r.output.find("FAILURE"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("the worst is frame"), std::string::npos) << r.output;
+    EXPECT_TRUE(fs::exists(dir_ / "diffs" / "f_01.png"));
+    EXPECT_EQ(run("compare " + a + " " + b + " --fail 0.5 --warn 0.5").code, 0);
+    // JSON, one frame, channels chosen.
+    r = run("compare " + (dir_ / "a" / "f_00.exr").string() + " " + (dir_ / "b" / "f_00.exr").string() +
+            " --channels R,A --json");
+    EXPECT_EQ(r.code, 3) << r.output;
+    const auto json = nlohmann::json::parse(r.output);
+    EXPECT_EQ(json["verdict"], "FAILURE");
+    EXPECT_TRUE(json["channels"].contains("R") && json["channels"].contains("A") && !json["channels"].contains("G"));
+    EXPECT_GT(json["channels"]["R"]["rmse"].get<double>(), 0.0);
+    // Bad input is exit 2, saying which: a missing channel, different sizes, a frame without its match.
+    expect_input_error(run("compare " + a + " " + b + " --channels R,Z"), {"no channel \"Z\""});
+    ASSERT_EQ(run("render -q " + file.string() + " --frames 0 --set render.width=12 -o " +
+                  (dir_ / "c" / "f_%02d.exr").string())
+                  .code,
+              0);
+    expect_input_error(run("compare " + (dir_ / "a" / "f_00.exr").string() + " " + (dir_ / "c" / "f_00.exr").string()),
+                       {"differ in size", "24x16", "12x16"});
+    expect_input_error(run("compare " + a + " " + (dir_ / "c" / "f_%02d.exr").string()),
+                       {"frame 1", "has no counterpart"});
 }
 
 TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
