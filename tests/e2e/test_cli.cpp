@@ -927,6 +927,27 @@ TEST_F(Cli, CompareJudgesImagesAndSequencesWithExitCodes) {
                        {"frame 1", "has no counterpart"});
 }
 
+TEST_F(Cli, RendersAreBitIdenticalWhateverTheDevicesThreadCount) {
+    // lavapipe's worker threads (LP_NUM_THREADS) split a dispatch differently; each pixel's arithmetic is
+    // its own, so the bits do not change. Checked with compare at zero tolerance, in dvr, mip and iso.
+    const auto file = write("orbit.json", orbit_scene("t/f_%d.exr", 2));
+    for (const char* mode : {"dvr", "mip", "iso"}) {
+        std::string set = std::string(" --set render.mode=") + mode;
+        if (std::string(mode) == "iso")
+            set += " --set 'render.isosurfaces=[{\"value\": 0.4}, {\"value\": 0.7, \"opacity\": 0.5}]'";
+        for (const char* threads : {"1", "2"})
+            ASSERT_EQ(run("render -q " + file.string() + set + " -o " +
+                              (dir_ / ("t" + std::string(threads)) / "f_%d.exr").string(),
+                          std::string("LP_NUM_THREADS=") + threads)
+                          .code,
+                      0)
+                << mode;
+        const CliResult r = run("compare " + (dir_ / "t1" / "f_%d.exr").string() + " " +
+                                (dir_ / "t2" / "f_%d.exr").string() + " --fail 0 --warn 0");
+        EXPECT_EQ(r.code, 0) << mode << ": " << r.output;
+    }
+}
+
 TEST_F(Cli, KeyframedPathsRenderAndAreChecked) {
     const std::string keyframed = R"({"volume": {"procedural": "sphere", "dims": [20, 20, 20]},
   "transfer_function": {"points": [[0, 0,0,0,0], [8, 1,0.8,0.6,0.6]]},

@@ -126,3 +126,34 @@ TEST_F(FramesInFlight, AFrameOverTheBudgetKeepsOneInFlight) {
 }
 
 }  // namespace
+
+TEST_F(FramesInFlight, RepeatRendersAreBitIdenticalInEveryModeWithTheirAovs) {
+    // Same scene, same device, same build: the same bits, whether the frame comes from the renderer that
+    // rendered it before, a fresh one, or between other frames in flight.
+    for (const scene::Mode mode :
+         {scene::Mode::dvr, scene::Mode::mip, scene::Mode::minip, scene::Mode::average, scene::Mode::iso}) {
+        scene::RenderSettings s = settings_;
+        s.mode = mode;
+        if (mode == scene::Mode::iso) {
+            s.isosurfaces = {{0.5, glm::dvec3(0.9, 0.6, 0.3), 0.6}, {0.8, glm::dvec3(0.2, 0.5, 1.0), 1.0}};
+            s.aovs.normal = true;
+        }
+        if (mode != scene::Mode::mip && mode != scene::Mode::minip && mode != scene::Mode::average) s.aovs.depth = true;
+        if (mode == scene::Mode::dvr) s.aovs.transmittance = true;
+        if (mode != scene::Mode::dvr) s.aovs.value = true;
+        render::Renderer first(context(), volume_, blob_tf(), s, scene::Projection::perspective);
+        const Frame once = first.render(orbit_camera(30));
+        (void)first.render(orbit_camera(200));  // something else in between
+        const Frame again = first.render(orbit_camera(30));
+        render::Renderer fresh(context(), volume_, blob_tf(), s, scene::Projection::perspective);
+        const Frame anew = fresh.render(orbit_camera(30));
+        for (const Frame* other : {&again, &anew}) {
+            EXPECT_TRUE(bit_equal(once, *other)) << scene::to_string(mode);
+            ASSERT_EQ(once.aovs.size(), other->aovs.size());
+            for (const auto& [name, plane] : once.aovs)
+                EXPECT_EQ(std::memcmp(plane.data(), other->aovs.at(name).data(), plane.size() * sizeof(float)), 0)
+                    << scene::to_string(mode) << " AOV " << name;
+        }
+        EXPECT_FALSE(once.aovs.empty());
+    }
+}
