@@ -5,6 +5,7 @@
 
 #include "compare_command.h"
 #include "errors.h"
+#include "histogram_plot.h"
 
 #include <nlohmann/json.hpp>
 
@@ -16,12 +17,15 @@
 #include <cstring>
 #include <filesystem>
 #include <new>
+#include <optional>
 #include <string>
 
 #include "batch/render_job.h"
 #include "core/error.h"
+#include "core/image_format.h"
 #include "core/log.h"
 #include "gpu/context.h"
+#include "output/image_writer.h"
 #include "render/renderer.h"
 #include "scene/parse.h"
 #include "volume/registry.h"
@@ -67,11 +71,37 @@ int run_devices(const std::string& selector, bool as_json) {
 
 // volcast info: what a transfer-function designer needs to know about a volume file, from the same
 // loaders render uses.
-int run_info(const std::string& file, bool as_json) {
+// --histogram OUT.png [--tf SCENE]: the plot of the histogram, with the scene's TF over it.
+struct HistogramRequest {
+    std::optional<std::string> plot;
+    std::optional<std::string> tf_scene;
+};
+
+int run_info(const std::string& file, bool as_json, const HistogramRequest& histogram) {
     if (file.empty()) throw volcast::InputError("info: empty volume file name");
+    if (histogram.tf_scene && !histogram.plot)
+        throw volcast::InputError("--tf: draws over --histogram OUT.png; give both");
+    // The scene first: its mistakes are cheaper to find than the volume's loading.
+    std::optional<volcast::scene::TransferFunction> tf;
+    if (histogram.tf_scene) tf = volcast::scene::load_scene(*histogram.tf_scene).transfer_function;
     const auto& format = volcast::volume::choose_format(file, {});
     const volcast::volume::Volume volume = format.load(file, {});  // no options: nothing to refuse
     const auto stats = volcast::volume::value_statistics(volume, kInfoBins);
+    if (histogram.plot) {
+        const auto target = volcast::image_format_of(*histogram.plot);
+        if (target != volcast::ImageFormat::png)
+            throw volcast::InputError("--histogram " + *histogram.plot + ": the plot is a PNG; name it *.png");
+        volcast::output::WriteOptions options;
+        options.format = volcast::ImageFormat::png;
+        options.metadata = {{"histogram_of", file}};
+        volcast::output::write_image(
+            volcast::cli::plot_histogram(volcast::volume::value_statistics(volume, volcast::cli::kPlotBins), tf),
+            *histogram.plot, options);
+        if (!as_json)
+            std::printf("histogram plot %s: %zu bins over %g .. %g, log counts%s\n", histogram.plot->c_str(),
+                        volcast::cli::kPlotBins, stats.min, stats.max,
+                        tf ? "; the scene's TF over it (opacity curve, colour band)" : "");
+    }
     const std::string type(volcast::to_string(volume.type));
     if (as_json) {
         nlohmann::json j = {{"file", file},
@@ -220,6 +250,9 @@ int main(int argc, char** argv) {
         app.add_subcommand("info", "Describe a volume file: format, grid, value range, percentiles, histogram");
     info->add_option("volume", info_file, "Volume file (NIfTI, or anything the loaders recognise)")->required();
     info->add_flag("--json", info_json, "One JSON object instead of text");
+    std::string histogram_plot, histogram_tf;
+    info->add_option("--histogram", histogram_plot, "Also draw the histogram (log counts) into this PNG");
+    info->add_option("--tf", histogram_tf, "Draw this scene's transfer function over the --histogram plot");
 
     volcast::cli::CompareRequest compare_request;
     std::string compare_channels;
@@ -294,7 +327,18 @@ int main(int argc, char** argv) {
             return run_render(scene_file, parse_overrides(set_texts), options);
         }
         if (*validate) return run_validate(validate_file, parse_overrides(validate_set_texts), validate_json);
-        if (*info) return run_info(info_file, info_json);
+        if (*info) {
+            HistogramRequest histogram;
+            if (info->count("--histogram")) {
+                if (histogram_plot.empty()) throw volcast::InputError("--histogram: empty path");
+                histogram.plot = histogram_plot;
+            }
+            if (info->count("--tf")) {
+                if (histogram_tf.empty()) throw volcast::InputError("--tf: empty path");
+                histogram.tf_scene = histogram_tf;
+            }
+            return run_info(info_file, info_json, histogram);
+        }
         if (*compare) {
             for (const double t : {compare_request.thresholds.fail, compare_request.thresholds.fail_percent,
                                    compare_request.thresholds.hard_fail, compare_request.thresholds.warn,

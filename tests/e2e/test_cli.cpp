@@ -1186,6 +1186,31 @@ TEST_F(Cli, AnUnknownVolumeFormatSaysWhatIsSupported) {
 }
 
 // volcast info: the Colin27 head through the same loaders as render, as text and as JSON.
+TEST_F(Cli, InfoDrawsTheHistogramWithTheScenesTransferFunction) {
+    const std::string head = "/usr/share/mricron/templates/ch2.nii.gz";
+    const fs::path plot = dir_ / "hist.png";
+    const CliResult r =
+        run("info " + head + " --histogram " + plot.string() + " --tf " + VOLCAST_SCENES + "/head.json");
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find("256 bins over 0 .. 254"), std::string::npos) << r.output;
+    auto in = OIIO::ImageInput::open(plot.string());
+    ASSERT_TRUE(in);
+    const int w = in->spec().width, h = in->spec().height;
+    EXPECT_EQ(w, 512);
+    EXPECT_EQ(h, 228);  // the plot, a gap, the TF's colour band
+    std::vector<unsigned char> px(std::size_t(w) * std::size_t(h) * 4);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px.data()));
+    auto at = [&](int x, int y) { return &px[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4]; };
+    // Bars rise from the bottom of the plot where the head's values are; the band ends in the TF's white.
+    EXPECT_GT(at(100, 190)[0], at(100, 5)[0]) << "a bar at value ~50";
+    EXPECT_GT(at(510, 220)[0], 200);
+    // Without a plot there is nothing to draw a TF on; the plot is a PNG.
+    expect_input_error(run("info " + head + " --tf " + std::string(VOLCAST_SCENES) + "/head.json"), {"--tf"});
+    expect_input_error(run("info " + head + " --histogram " + (dir_ / "h.exr").string()), {"is a PNG"});
+    expect_input_error(run("info " + head + " --histogram " + plot.string() + " --tf " + (dir_ / "none.json").string()),
+                       {"none.json", "not found"});
+}
+
 TEST_F(Cli, InfoDescribesAVolumeFile) {
     const std::string head = "/usr/share/mricron/templates/ch2.nii.gz";
     const CliResult text = run("info " + head);
