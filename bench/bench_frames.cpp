@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <vector>
 
 #include "core/hash.h"
@@ -71,6 +72,21 @@ void frame(benchmark::State& state, const char* scene_name, bool skip_empty = tr
     state.counters["frame_ms"] = wall / double(state.iterations());  // the whole frame: passes, readback, probe
 }
 
+// Wall-clock ms of each `dispatch` (submitted and waited for) after one to warm up: the iteration time of
+// the kernels that have no renderer's timestamps. Returns the sum.
+double time_dispatches(benchmark::State& state, const std::function<void()>& dispatch) {
+    dispatch();
+    double total = 0.0;
+    for (auto _ : state) {
+        const auto start = std::chrono::steady_clock::now();
+        dispatch();
+        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+        state.SetIterationTime(ms * 1e-3);
+        total += ms;
+    }
+    return total;
+}
+
 void plain_march(benchmark::State& state) {
     const scene::Scene s = bundled("blobs.json");
     const volume::Volume v = render::load_scene_volume(s);
@@ -103,15 +119,7 @@ void plain_march(benchmark::State& state) {
             pipeline.record_dispatch(cmd, (s.render.width + 7) / 8, (s.render.height + 7) / 8);
         });
     };
-    dispatch();  // warm-up
-    double total = 0.0;
-    for (auto _ : state) {
-        const auto start = std::chrono::steady_clock::now();
-        dispatch();
-        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-        state.SetIterationTime(ms * 1e-3);
-        total += ms;
-    }
+    const double total = time_dispatches(state, dispatch);
     report(state, total, samples);
 }
 
@@ -172,15 +180,7 @@ void floor_dispatch(benchmark::State& state) {
             pipeline.record_dispatch(cmd, (s.render.width + lx - 1) / lx, (s.render.height + ly - 1) / ly);
         });
     };
-    dispatch();  // warm-up
-    double total = 0.0;
-    for (auto _ : state) {
-        const auto start = std::chrono::steady_clock::now();
-        dispatch();
-        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-        state.SetIterationTime(ms * 1e-3);
-        total += ms;
-    }
+    const double total = time_dispatches(state, dispatch);
     state.counters["ms/frame"] = total / double(state.iterations());
 }
 

@@ -137,16 +137,20 @@ int run_compare(const CompareRequest& request) {
     if (request.diff && sequence) fs::create_directories(*request.diff);
     nlohmann::json frames = nlohmann::json::array();
     bool failed = false;
-    double worst_rmse = -1.0;
+    // The worst frame: the most NaN/Inf mismatches, then the largest RMSE of any channel.
+    std::pair<std::size_t, double> worst_score{0, -1.0};
     std::string worst;
     for (const Pair& pair : pairs) {
         const compare::Image a = compare::read_image(pair.a), b = compare::read_image(pair.b);
         const compare::Comparison c = compare::compare_images(a, b, request.channels, request.thresholds);
         failed = failed || c.verdict == compare::Verdict::fail;
-        double rmse = 0.0;
-        for (const auto& s : c.channels) rmse = std::max(rmse, s.rmse + (s.nonfinite_mismatches ? 1e300 : 0.0));
-        if (rmse > worst_rmse) {
-            worst_rmse = rmse;
+        std::pair<std::size_t, double> score{0, 0.0};
+        for (const auto& s : c.channels) {
+            score.first += s.nonfinite_mismatches;
+            score.second = std::max(score.second, s.rmse);
+        }
+        if (score > worst_score) {
+            worst_score = score;
             worst = pair.label;
         }
         if (request.json)

@@ -1,5 +1,6 @@
 #include "output/image_writer.h"
 
+#include <Imath/half.h>
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <signal.h>
@@ -224,16 +225,14 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
     Pixels px = exr ? exr_pixels(frame, options) : png_pixels(frame);
     for (const auto& [key, value] : options.metadata) px.spec.attribute("volcast:" + key, value);
     if (exr) {
-        // What a reader gets back: the half channels rounded as OpenImageIO stores them.
+        // What a reader gets back: the half channels rounded as OpenEXR stores them (Imath's half, which
+        // OpenImageIO converts with). Inline, not one convert_pixel_values call per value: 4 ms instead of
+        // 15 ms for a 512x512 RGBA frame on the encoding thread.
         std::vector<float> stored = px.floats;
         const std::size_t channels = px.spec.channelformats.size();
         for (std::size_t c = 0; c < channels; ++c) {
             if (px.spec.channelformats[c] != OIIO::TypeDesc::HALF) continue;
-            for (std::size_t i = c; i < stored.size(); i += channels) {
-                std::uint16_t half = 0;
-                OIIO::convert_pixel_values(OIIO::TypeDesc::FLOAT, &stored[i], OIIO::TypeDesc::HALF, &half, 1);
-                OIIO::convert_pixel_values(OIIO::TypeDesc::HALF, &half, OIIO::TypeDesc::FLOAT, &stored[i], 1);
-            }
+            for (std::size_t i = c; i < stored.size(); i += channels) stored[i] = float(Imath::half(stored[i]));
         }
         px.spec.attribute("volcast:pixels", pixel_checksum(stored.data(), stored.size() * sizeof(float)));
     } else {

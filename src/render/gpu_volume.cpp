@@ -51,7 +51,8 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
     out.bricks = brick_ranges(v, stored_offset, multiply);
     // Converted slab by slab into the staging buffer: the host never holds a float copy of the volume.
     const std::size_t slice = std::size_t(v.dims[0]) * std::size_t(v.dims[1]);
-    volume::with_stored_type(v, [&](const auto* stored) {
+    volume::with_stored_type(v.type, [&](auto tag) {
+        const auto* stored = reinterpret_cast<const decltype(tag)*>(v.voxels.data());
         out.image.upload_slabs(
             context,
             [&](std::uint32_t z0, std::uint32_t z1, std::byte* staging) {

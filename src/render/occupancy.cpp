@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <type_traits>
 
 namespace volcast::render {
 namespace {
@@ -81,8 +80,9 @@ BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::in
 
 BrickRanges brick_ranges(const volume::Volume& volume, double subtract, double multiply) {
     BrickRanges out;
-    volume::with_stored_type(volume, [&](const auto* stored) {
-        using Stored = std::remove_cv_t<std::remove_pointer_t<decltype(stored)>>;
+    volume::with_stored_type(volume.type, [&](auto tag) {
+        using Stored = decltype(tag);
+        const auto* stored = reinterpret_cast<const Stored*>(volume.voxels.data());
         out = ranges(std::span<const Stored>(stored, volume.voxel_count()), volume.dims,
                      [&](Stored v) { return float((double(v) - subtract) * multiply); });
     });
@@ -106,28 +106,26 @@ std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const Tran
     };
     std::vector<std::uint32_t> occupancy(bricks.min.size());
     for (std::size_t b = 0; b < occupancy.size(); ++b) {
+        std::int64_t lo = 0, hi = 0;
         if (table.single_step) {
             // The switch is a comparison with an exact float: only the filtered texel's own few ulps count.
-            const double lo = bricks.min[b], hi = bricks.max[b];
-            const double margin = std::max(std::abs(lo), std::abs(hi)) * 0x1p-20 + 0x1p-126;
-            const std::int64_t first = entry_of(lo - margin), last = entry_of(hi + margin);
-            occupancy[b] = visible_before[std::size_t(std::max(first, last)) + 1] -
-                                       visible_before[std::size_t(std::min(first, last))] >
-                                   0
-                               ? 1u
-                               : 0u;
-            continue;
+            const double min = bricks.min[b], max = bricks.max[b];
+            const double margin = std::max(std::abs(min), std::abs(max)) * 0x1p-20 + 0x1p-126;
+            const std::int64_t first = entry_of(min - margin), last = entry_of(max + margin);
+            lo = std::min(first, last);
+            hi = std::max(first, last);
+        } else {
+            const std::int64_t a = entry_of(bricks.min[b]), c = entry_of(bricks.max[b]);
+            // The kernel evaluates the map in float, with the scale and offset rounded to float, on a
+            // filtered texel a few ulps from the exact blend: a few ulps of the terms it adds (large when
+            // they cancel), plus two entries.
+            const double largest = std::max(std::abs(double(bricks.min[b])), std::abs(double(bricks.max[b])));
+            const double terms = (largest + std::abs(origin)) * std::abs(lookup.scale) + std::abs(lookup.offset);
+            const std::int64_t pad = 2 + std::int64_t(std::min(std::ceil(terms * 0x1p-20), double(n)));
+            // The map may decrease (a negative NIfTI slope): take both ends.
+            lo = std::max<std::int64_t>(0, std::min(a, c) - pad);
+            hi = std::min<std::int64_t>(std::int64_t(n) - 1, std::max(a, c) + pad);
         }
-        const std::int64_t a = entry_of(bricks.min[b]), c = entry_of(bricks.max[b]);
-        // The kernel evaluates the map in float, with the scale and offset rounded to float, on a
-        // filtered texel a few ulps from the exact blend: a few ulps of the terms it adds (large when
-        // they cancel), plus two entries.
-        const double largest = std::max(std::abs(double(bricks.min[b])), std::abs(double(bricks.max[b])));
-        const double terms = (largest + std::abs(origin)) * std::abs(lookup.scale) + std::abs(lookup.offset);
-        const std::int64_t pad = 2 + std::int64_t(std::min(std::ceil(terms * 0x1p-20), double(n)));
-        // The map may decrease (a negative NIfTI slope): take both ends.
-        const std::int64_t lo = std::max<std::int64_t>(0, std::min(a, c) - pad);
-        const std::int64_t hi = std::min<std::int64_t>(std::int64_t(n) - 1, std::max(a, c) + pad);
         occupancy[b] = visible_before[std::size_t(hi) + 1] - visible_before[std::size_t(lo)] > 0 ? 1u : 0u;
     }
     return occupancy;

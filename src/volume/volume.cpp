@@ -19,30 +19,6 @@
 namespace volcast::volume {
 namespace {
 
-// Calls `f` with a value of the C++ type that stores `type`, so loops over voxels are typed once.
-template <class F>
-decltype(auto) with_stored_type(VoxelType type, F&& f) {
-    switch (type) {
-        case VoxelType::uint8:
-            return f(std::uint8_t{});
-        case VoxelType::int8:
-            return f(std::int8_t{});
-        case VoxelType::uint16:
-            return f(std::uint16_t{});
-        case VoxelType::int16:
-            return f(std::int16_t{});
-        case VoxelType::uint32:
-            return f(std::uint32_t{});
-        case VoxelType::int32:
-            return f(std::int32_t{});
-        case VoxelType::float32:
-            return f(float{});
-        case VoxelType::float64:
-            return f(double{});
-    }
-    return f(std::uint8_t{});  // unreachable for a valid enum
-}
-
 template <class T>
 T load_at(const std::byte* voxels, std::size_t index) {
     T value;

@@ -32,37 +32,29 @@ struct Volume {
     glm::dvec3 extent() const { return glm::dvec3(dims[0], dims[1], dims[2]) * spacing; }
 };
 
-// Calls fn with the voxels as a pointer to their stored type (const std::uint8_t* .. const double*), so
-// that a loop over them is compiled once per type instead of switching per voxel.
-template <typename Fn>
-void with_stored_type(const Volume& volume, Fn&& fn) {
-    const std::byte* bytes = volume.voxels.data();
-    switch (volume.type) {
+// Calls `f` with a value of the C++ type that stores `type` (std::uint8_t{} .. double{}), so that a loop
+// over voxels is compiled once per type instead of switching per voxel.
+template <class F>
+decltype(auto) with_stored_type(VoxelType type, F&& f) {
+    switch (type) {
         case VoxelType::uint8:
-            fn(reinterpret_cast<const std::uint8_t*>(bytes));
-            return;
+            return f(std::uint8_t{});
         case VoxelType::int8:
-            fn(reinterpret_cast<const std::int8_t*>(bytes));
-            return;
+            return f(std::int8_t{});
         case VoxelType::uint16:
-            fn(reinterpret_cast<const std::uint16_t*>(bytes));
-            return;
+            return f(std::uint16_t{});
         case VoxelType::int16:
-            fn(reinterpret_cast<const std::int16_t*>(bytes));
-            return;
+            return f(std::int16_t{});
         case VoxelType::uint32:
-            fn(reinterpret_cast<const std::uint32_t*>(bytes));
-            return;
+            return f(std::uint32_t{});
         case VoxelType::int32:
-            fn(reinterpret_cast<const std::int32_t*>(bytes));
-            return;
+            return f(std::int32_t{});
         case VoxelType::float32:
-            fn(reinterpret_cast<const float*>(bytes));
-            return;
+            return f(float{});
         case VoxelType::float64:
-            fn(reinterpret_cast<const double*>(bytes));
-            return;
+            return f(double{});
     }
+    return f(std::uint8_t{});  // unreachable for a valid enum
 }
 
 struct RawLayout {
