@@ -9,6 +9,10 @@
 // With SKIP_EMPTY, the steps centred in bricks the occupancy grid marks empty are not taken at the ends
 // of the chord: every one of them would have read an exactly transparent table entry (0, 0, 0, 0), so
 // the image is bit for bit the one without skipping (src/render/occupancy.h).
+//
+// With PHONG, each step's emission is lit at its sample point (docs/scene-format.md, "Lighting"), the
+// normal from central differences of the field; a step that absorbs nothing is not lit, so air costs
+// nothing more.
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/layout.h"
@@ -21,16 +25,53 @@ layout(constant_id = VC_SPEC_EARLY_TERMINATION) const bool EARLY_TERMINATION = t
 layout(constant_id = VC_SPEC_AOV_DEPTH) const bool AOV_DEPTH = false;
 layout(constant_id = VC_SPEC_AOV_TRANSMITTANCE) const bool AOV_TRANSMITTANCE = false;
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
+layout(constant_id = VC_SPEC_PHONG) const bool PHONG = false;
+layout(constant_id = VC_SPEC_DIRECTIONAL_LIGHT) const bool DIRECTIONAL_LIGHT = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
 layout(std430, binding = VC_BINDING_OCCUPANCY) readonly buffer Occupancy { uint occupied[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
+layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 
 #include "lib/classify.glsl"
 #include "lib/counters.glsl"
 #include "lib/brick_grid.glsl"
+#include "lib/shading.glsl"
+
+// The contract's gradient (per world length): central differences of the reconstructed field one voxel
+// apart along each axis, the texture's clamp-to-edge holding outside the box. Along an axis the trilinear
+// field is linear between voxel centres, so this is the trilinear blend of the voxels' own central
+// differences: continuous, where the field's exact gradient jumps at every cell face (which shows as
+// facets, stripes along the voxel planes, on lit skin).
+vec3 central_gradient(vec3 tc) {
+    vec3 d = 1.0 / p.texels.xyz;
+    float dx = textureLod(volume_texture, tc + vec3(d.x, 0.0, 0.0), 0.0).r -
+               textureLod(volume_texture, tc - vec3(d.x, 0.0, 0.0), 0.0).r;
+    float dy = textureLod(volume_texture, tc + vec3(0.0, d.y, 0.0), 0.0).r -
+               textureLod(volume_texture, tc - vec3(0.0, d.y, 0.0), 0.0).r;
+    float dz = textureLod(volume_texture, tc + vec3(0.0, 0.0, d.z), 0.0).r -
+               textureLod(volume_texture, tc - vec3(0.0, 0.0, d.z), 0.0).r;
+    return vec3(dx, dy, dz) * (0.5 * iso.grid.xyz);
+}
+
+// A step's emission lit at texture coordinate tc: rgb (1 - s + s (ka + kd |n.l|)) + s ks |n.h|^shininess
+// times the step's opacity, where s = smoothstep(0, threshold, |gradient|) fades the lighting in over the
+// gradients too small to have a meaningful direction (0 where the field is flat: no NaN).
+vec4 lit_step(vec4 step, vec3 tc, vec3 dir) {
+    float opacity = step_opacity(step.w);
+    if (!(opacity > 0.0)) return step;
+    vec3 grad = central_gradient(tc);
+    float largest = max(max(abs(grad.x), abs(grad.y)), abs(grad.z));
+    if (!(largest > 0.0)) return step;
+    vec3 scaled = grad / largest;   // no square under- or overflows
+    float scaled_length = length(scaled);
+    float x = clamp(largest * scaled_length * iso.shading.x, 0.0, 1.0);
+    float fade = x * x * (3.0 - 2.0 * x);
+    Reflection r = blinn_phong(scaled / scaled_length, dir);
+    return vec4(step.rgb * (1.0 + fade * (r.diffuse - 1.0)) + (fade * r.specular * opacity), step.w);
+}
 
 // Z: where the accumulated opacity first reaches p.aov.x, as a distance along the ray from its start.
 // Within the step that crosses it the medium is homogeneous: the opacity after s of the step is
@@ -121,7 +162,9 @@ void main() {
         if (SKIP_EMPTY) skip_empty_ends(tc_origin, tc_dir, t0, first, end);
         for (uint i = first; i < end; ++i) {
             ++taken;
-            vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir, 0.0).r);
+            vec3 tc = tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir;
+            vec4 step = classify_step(textureLod(volume_texture, tc, 0.0).r);
+            if (PHONG) step = lit_step(step, tc, ray.dir);
             note_depth(t0 + float(i) * h - ray.t_min, h, alpha, transmittance, step.w);
             composite_step(step);
             if (EARLY_TERMINATION && transmittance < p.march.y) break;
@@ -129,8 +172,9 @@ void main() {
         float rest = chord - float(full_steps) * h;
         if (rest > 0.0 && !(EARLY_TERMINATION && transmittance < p.march.y)) {
             ++taken;
-            vec4 step = classify_step(textureLod(volume_texture, tc_origin + (t1 - 0.5 * rest) * tc_dir, 0.0).r);
-            step = shorten_step(step, rest);
+            vec3 tc = tc_origin + (t1 - 0.5 * rest) * tc_dir;
+            vec4 step = shorten_step(classify_step(textureLod(volume_texture, tc, 0.0).r), rest);
+            if (PHONG) step = lit_step(step, tc, ray.dir);
             note_depth(t1 - rest - ray.t_min, rest, alpha, transmittance, step.w);
             composite_step(step);
         }

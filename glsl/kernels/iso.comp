@@ -18,6 +18,7 @@ layout(constant_id = VC_SPEC_ORTHOGRAPHIC) const bool ORTHOGRAPHIC = false;
 layout(constant_id = VC_SPEC_EARLY_TERMINATION) const bool EARLY_TERMINATION = true;
 layout(constant_id = VC_SPEC_ISO_COUNT) const int ISO_COUNT = 1;
 layout(constant_id = VC_SPEC_PHONG) const bool PHONG = true;
+layout(constant_id = VC_SPEC_DIRECTIONAL_LIGHT) const bool DIRECTIONAL_LIGHT = false;
 layout(constant_id = VC_SPEC_AOV_DEPTH) const bool AOV_DEPTH = false;
 layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 layout(constant_id = VC_SPEC_AOV_NORMAL) const bool AOV_NORMAL = false;
@@ -32,6 +33,7 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 #include "lib/cells.glsl"
 #include "lib/bricks.glsl"
 #include "lib/counters.glsl"
+#include "lib/shading.glsl"
 
 const int kBisections = 24;   // a cell piece / 2^24: ~6e-8 voxel
 
@@ -42,16 +44,11 @@ vec3 first_normal = vec3(0.0);
 float first_value = uintBitsToFloat(0x7fc00000u);
 bool done = false;
 
-// The gradient of the trilinear field at x (cell coordinates, clamped to the cell), scaled by its largest
-// component, so that no magnitude of data underflows or overflows its squares; (0, 0, 0) where it is at the
-// rounding level of the corners and has no direction (a flat saddle or a plateau).
+// The gradient of the trilinear field at x (cell coordinates), scaled by its largest component, so that no
+// magnitude of data underflows or overflows its squares; (0, 0, 0) where it is at the rounding level of the
+// corners and has no direction (a flat saddle or a plateau).
 vec3 gradient_direction(Corners k, vec3 x) {
-    x = clamp(x, 0.0, 1.0);
-    vec3 grad = vec3(
-        mix(mix(k.v100 - k.v000, k.v110 - k.v010, x.y), mix(k.v101 - k.v001, k.v111 - k.v011, x.y), x.z),
-        mix(mix(k.v010 - k.v000, k.v110 - k.v100, x.x), mix(k.v011 - k.v001, k.v111 - k.v101, x.x), x.z),
-        mix(mix(k.v001 - k.v000, k.v101 - k.v100, x.x), mix(k.v011 - k.v010, k.v111 - k.v110, x.x), x.y)) *
-        iso.grid.xyz;
+    vec3 grad = cell_gradient(k, x);
     float largest = max(max(abs(grad.x), abs(grad.y)), abs(grad.z));
     float magnitude = max(abs(corner_min(k)), abs(corner_max(k))) * max(max(iso.grid.x, iso.grid.y), iso.grid.z);
     return largest > 1e-12 * magnitude && !isinf(largest) ? grad / largest : vec3(0.0);
@@ -84,8 +81,8 @@ float exit_value(Corners k, vec3 x, int axis, bool upward) {
 void composite_hit(int s, float t, vec3 n, vec3 dir) {
     vec3 color = iso.color[s].rgb;
     if (PHONG) {
-        float ndl = abs(dot(n, -dir));   // headlight: l = v = h = -dir
-        color = color * (iso.phong.x + iso.phong.y * ndl) + iso.phong.z * pow(ndl, iso.phong.w);
+        Reflection r = blinn_phong(n, dir);
+        color = color * r.diffuse + r.specular;
     }
     float opacity = iso.surface[s].y;
     if (isinf(depth)) {

@@ -67,6 +67,17 @@ float corner_max(Corners k) {
     return max(max(max(k.v000, k.v100), max(k.v010, k.v110)), max(max(k.v001, k.v101), max(k.v011, k.v111)));
 }
 
+// The gradient of the trilinear field at x (cell coordinates, clamped to the cell), per world length: the
+// derivative along each cell axis times 1 / spacing. The clamp margin's corners are equal across it, so the
+// derivative there is 0, as the contract's clamp-to-edge makes it.
+vec3 cell_gradient(Corners k, vec3 x) {
+    x = clamp(x, 0.0, 1.0);
+    return vec3(mix(mix(k.v100 - k.v000, k.v110 - k.v010, x.y), mix(k.v101 - k.v001, k.v111 - k.v011, x.y), x.z),
+                mix(mix(k.v010 - k.v000, k.v110 - k.v100, x.x), mix(k.v011 - k.v001, k.v111 - k.v101, x.x), x.z),
+                mix(mix(k.v001 - k.v000, k.v101 - k.v100, x.x), mix(k.v011 - k.v010, k.v111 - k.v110, x.x), x.y)) *
+           iso.grid.xyz;
+}
+
 // The trilinear field along x(s) = a + s d inside the cell, as c.x + c.y s + c.z s^2 + c.w s^3:
 // interpolate along x (linear in s), then y (quadratic), then z (cubic).
 vec4 cell_cubic(Corners k, vec3 a, vec3 d) {

@@ -12,7 +12,7 @@
                                 //   opacity); mip/minip/average: the TF's points, (position, rgba) pairs
 #define VC_BINDING_OUTPUT 3     // storage buffer vec4[]: premultiplied RGBA, row-major over the pass's grid
 #define VC_BINDING_AOV 4        // storage buffer vec4[]: x = Z, y = T, z = value (only the AOVs asked for)
-#define VC_BINDING_ISO 5        // uniform IsoParams (iso kernel)
+#define VC_BINDING_ISO 5        // uniform IsoParams (iso kernel; lit dvr: the lighting and the grid)
 #define VC_BINDING_AOV_NORMAL 6 // storage buffer vec4[]: xyz = world normal (iso with N)
 #define VC_BINDING_OCCUPANCY 7  // storage buffer uint[]: per 8^3 brick, x fastest, 0 when no sample in it
                                 //   can change a ray (dvr with empty-space skipping)
@@ -50,10 +50,11 @@
 #define VC_SPEC_AOV_TRANSMITTANCE 7   // bool: write T
 #define VC_SPEC_AOV_VALUE 8           // bool: write value
 #define VC_SPEC_ISO_COUNT 9           // int, iso: number of isosurfaces (1 .. VC_MAX_ISOSURFACES)
-#define VC_SPEC_PHONG 10              // bool, iso: Blinn-Phong headlight shading instead of flat colour
+#define VC_SPEC_PHONG 10              // bool, iso and dvr: Blinn-Phong shading instead of flat colour
 #define VC_SPEC_AOV_NORMAL 11         // bool: write N
 #define VC_SPEC_SKIP_EMPTY 12         // bool: dvr: step over bricks the occupancy grid marks empty; iso,
                                       //   mip, minip: walk through bricks whose range cannot change the ray
+#define VC_SPEC_DIRECTIONAL_LIGHT 13  // bool, with PHONG: the light is MarchParams.light, not the headlight
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -88,6 +89,7 @@ struct MarchParams {
     vec4 texels;       // xyz: volume dims: texel coordinates (brick = floor(texel / 8)) = texture coordinates * dims
     vec4 lookup;       // dvr: x = the texel at step-table entry 0, rounded to float; mip/minip/average: y = +1
                        // or -1, the sign that puts texels in the TF's order, z = the number of TF points
+    vec4 light;        // xyz: unit direction toward the directional light, volume frame (DIRECTIONAL_LIGHT)
 };
 
 // The isosurfaces, in the volume's texel units, and what the iso kernel needs of the voxel grid.
@@ -95,12 +97,14 @@ struct IsoParams {
     vec4 surface[VC_MAX_ISOSURFACES];   // x: isovalue (texel units), y: opacity, z: isovalue (data units)
     vec4 color[VC_MAX_ISOSURFACES];     // rgb
     vec4 phong;                         // ka, kd, ks, shininess
+    vec4 shading;                       // x: lit dvr: 1 / the gradient magnitude of full shading, texel units
+                                        //   per world length (+inf: any gradient)
     vec4 grid;                          // xyz: 1 / spacing (world -> voxel-centre grid)
     ivec4 dims;                         // xyz: volume dims
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(MarchParams) == 16 * 16, "MarchParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == 17 * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

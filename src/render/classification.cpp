@@ -150,6 +150,12 @@ TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t re
     return tabulate(tf, resolution, texel_scale, [](const glm::dvec4& c) { return glm::vec4(c); });
 }
 
+double shading_gradient_threshold(const scene::TransferFunction& tf, const scene::Phong& phong, double min_spacing) {
+    if (phong.gradient_threshold) return *phong.gradient_threshold;
+    if (tf.points.empty()) return 0.0;
+    return (tf.points.back().value - tf.points.front().value) / (100.0 * min_spacing);
+}
+
 double max_emission(const scene::TransferFunction& tf) {
     double m = 0.0;
     for (const auto& p : tf.points) m = std::max({m, p.rgb.r, p.rgb.g, p.rgb.b});

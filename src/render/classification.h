@@ -74,6 +74,11 @@ struct TransferPoints {
 };
 TransferPoints make_point_table(const scene::TransferFunction& tf, double texel_scale, double texel_offset);
 
+// Lit dvr: the gradient magnitude (data units per world length) from which a sample is fully shaded: the
+// scene's phong.gradient_threshold, else 1/100 of the TF's value span (last point minus first) per
+// smallest voxel spacing; 0 for a TF of one value (any gradient shades fully).
+double shading_gradient_threshold(const scene::TransferFunction& tf, const scene::Phong& phong, double min_spacing);
+
 // The largest emitted colour component of the TF (bounds what one unit of opacity can contribute).
 double max_emission(const scene::TransferFunction& tf);
 

@@ -36,6 +36,13 @@ static_assert([] {
 
 double tf_emission(const scene::TransferFunction& tf, const scene::RenderSettings&) { return max_emission(tf); }
 
+// Lit dvr: a step's colour times at most max(1, ka + kd) (the fade mixes the lit and the unlit colour),
+// plus at most ks of white per unit of opacity.
+double lit_emission(const scene::TransferFunction& tf, const scene::RenderSettings& settings) {
+    if (settings.shading != scene::Shading::phong) return max_emission(tf);
+    return max_emission(tf) * std::max(1.0, settings.phong.ka + settings.phong.kd) + settings.phong.ks;
+}
+
 // What one surface can send back: its colour under the brightest possible Phong term.
 double surface_emission(const scene::TransferFunction& tf, const scene::RenderSettings& settings) {
     double bound = 0.0;
@@ -54,12 +61,15 @@ void dvr_constants(const scene::RenderSettings& settings, const KernelVariant& v
     constants.push_back({VC_SPEC_AOV_DEPTH, on(settings.aovs.depth)});
     constants.push_back({VC_SPEC_AOV_TRANSMITTANCE, on(settings.aovs.transmittance)});
     constants.push_back({VC_SPEC_SKIP_EMPTY, on(variant.skip_empty)});
+    constants.push_back({VC_SPEC_PHONG, on(settings.shading == scene::Shading::phong)});
+    constants.push_back({VC_SPEC_DIRECTIONAL_LIGHT, on(settings.light.has_value())});
 }
 
 void iso_constants(const scene::RenderSettings& settings, const KernelVariant& variant, Constants& constants) {
     constants.push_back({VC_SPEC_EARLY_TERMINATION, on(variant.early_termination)});
     constants.push_back({VC_SPEC_ISO_COUNT, std::uint32_t(settings.isosurfaces.size())});
     constants.push_back({VC_SPEC_PHONG, on(settings.shading == scene::Shading::phong)});
+    constants.push_back({VC_SPEC_DIRECTIONAL_LIGHT, on(settings.light.has_value())});
     constants.push_back({VC_SPEC_AOV_DEPTH, on(settings.aovs.depth)});
     constants.push_back({VC_SPEC_AOV_VALUE, on(settings.aovs.value)});
     constants.push_back({VC_SPEC_AOV_NORMAL, on(settings.aovs.normal)});
@@ -79,7 +89,7 @@ void projection_constants(const scene::RenderSettings& settings, const KernelVar
 const KernelEntry& kernel_entry(scene::Mode mode) {
     using scene::Mode;
     static const std::array<KernelEntry, 5> catalogue = {{
-        {Mode::dvr, shaders::dvr, Classification::per_step, Skipping::occupancy, true, 4.0 / 3.0, tf_emission,
+        {Mode::dvr, shaders::dvr, Classification::per_step, Skipping::occupancy, true, 4.0 / 3.0, lit_emission,
          dvr_constants},
         {Mode::mip, shaders::projection, Classification::per_value, Skipping::brick_ranges, false, 1.0, tf_emission,
          projection_constants<VC_PROJECTION_MAXIMUM>},

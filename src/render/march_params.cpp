@@ -56,6 +56,13 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
     p.bricks = glm::uvec4(volume.bricks.grid[0], volume.bricks.grid[1], volume.bricks.grid[2], 0u);
     const gpu::ImageDesc& dims = volume.image.desc();
     p.texels = glm::vec4(float(dims.width), float(dims.height), float(dims.depth), 0.0f);
+    if (settings.light) {
+        // Camera space: x right, y up, z toward the viewer (against forward).
+        const glm::dvec3 d = settings.light->direction;
+        const glm::dvec3 toward =
+            settings.light->space == scene::LightSpace::world ? d : d.x * b.right + d.y * b.true_up - d.z * b.forward;
+        p.light = glm::vec4(glm::vec3(glm::normalize(toward)), 0.0f);
+    }
     return p;
 }
 

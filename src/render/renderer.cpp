@@ -208,6 +208,12 @@ void Renderer::write_iso_params(Slot& slot) {
     }
     iso_params.phong = glm::vec4(float(settings_.phong.ka), float(settings_.phong.kd), float(settings_.phong.ks),
                                  float(settings_.phong.shininess));
+    {
+        // Texel units: |value_scale| data units per texel. 1 / 0 is +inf: any gradient shades fully.
+        const double min_spacing = std::min({geometry_.spacing.x, geometry_.spacing.y, geometry_.spacing.z});
+        const double threshold = shading_gradient_threshold(tf_, settings_.phong, min_spacing);
+        iso_params.shading = glm::vec4(float(std::abs(volume_.value_scale) / threshold), 0.0f, 0.0f, 0.0f);
+    }
     iso_params.grid = glm::vec4(glm::vec3(1.0 / geometry_.spacing), 0.0f);
     iso_params.dims = glm::ivec4(int(geometry_.dims[0]), int(geometry_.dims[1]), int(geometry_.dims[2]), 0);
     std::memcpy(slot.iso_params.mapped(), &iso_params, sizeof iso_params);

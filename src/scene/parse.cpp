@@ -46,6 +46,7 @@ constexpr std::array<Named<Aov>, 4> kAovs{
 constexpr std::array<Named<Mode>, 5> kModes{
     {{"dvr", Mode::dvr}, {"mip", Mode::mip}, {"minip", Mode::minip}, {"average", Mode::average}, {"iso", Mode::iso}}};
 constexpr std::array<Named<Shading>, 2> kShadings{{{"none", Shading::none}, {"phong", Shading::phong}}};
+constexpr std::array<Named<LightSpace>, 2> kLightSpaces{{{"camera", LightSpace::camera}, {"world", LightSpace::world}}};
 constexpr std::size_t kMaxIsosurfaces = 8;  // VC_MAX_ISOSURFACES in glsl/shared/layout.h
 
 constexpr std::array<Named<VoxelType>, 8> kVoxelTypes{{{to_string(VoxelType::uint8), VoxelType::uint8},
@@ -116,6 +117,15 @@ glm::dvec3 read_spacing(const Node& node) {
     glm::dvec3 spacing;
     for (int i = 0; i < 3; ++i) spacing[i] = node.element(i).number_in(kMinSpacing, kMaxSpacing, "spacing");
     return spacing;
+}
+
+// A direction given as 3 numbers, made unit length. Scaled by its largest component first: [1e200, 1e200,
+// 1e200] must not square to infinity, nor [1e-200, 0, 0] to zero, on the way to unit length.
+glm::dvec3 unit_vector(const Node& node, const char* what) {
+    const glm::dvec3 v = node.vec3();
+    const double largest = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    if (!(largest > 0.0)) node.fail(std::string(what) + " must not be zero");
+    return glm::normalize(v / largest);
 }
 
 void check_version(const Node& root) {
@@ -235,6 +245,46 @@ Camera read_camera(ObjectReader camera) {
     return out;
 }
 
+// render.shading, render.phong and render.light: lighting of iso surfaces and of dvr samples.
+void read_shading(ObjectReader& render, RenderSettings& out) {
+    const bool lightable = out.mode == Mode::iso || out.mode == Mode::dvr;
+    out.shading = out.mode == Mode::iso ? Shading::phong : Shading::none;
+    if (!lightable) {
+        for (const char* key : {"shading", "phong", "light"})
+            render.reject(key, std::string(key) + " applies to modes \"dvr\" and \"iso\" only");
+        return;
+    }
+    if (auto shading = render.optional("shading")) out.shading = choice(*shading, kShadings, "shading");
+    if (out.shading != Shading::phong) {
+        for (const char* key : {"phong", "light"})
+            render.reject(key, std::string(key) + " applies to \"shading\": \"phong\" only");
+        return;
+    }
+    if (auto phong = render.optional("phong")) {
+        ObjectReader terms(*phong, {"ka", "kd", "ks", "shininess", "gradient_threshold"});
+        if (auto v = terms.optional("ka")) out.phong.ka = v->number_in(0, kMaxRadiance, "ka");
+        if (auto v = terms.optional("kd")) out.phong.kd = v->number_in(0, kMaxRadiance, "kd");
+        if (auto v = terms.optional("ks")) out.phong.ks = v->number_in(0, kMaxRadiance, "ks");
+        if (auto v = terms.optional("shininess")) out.phong.shininess = v->number_in(0, 1e4, "shininess");
+        if (out.mode == Mode::dvr) {
+            if (auto v = terms.optional("gradient_threshold"))
+                out.phong.gradient_threshold = v->number_in(0, kMaxDataValue, "gradient_threshold");
+        } else {
+            terms.reject("gradient_threshold",
+                         "gradient_threshold applies to mode \"dvr\" only (a surface always has a normal)");
+        }
+        terms.finish();
+    }
+    if (auto light = render.optional("light")) {
+        ObjectReader reader(*light, {"direction", "space"});
+        Light value;
+        value.direction = unit_vector(reader.required("direction", "the direction toward the light"), "direction");
+        if (auto space = reader.optional("space")) value.space = choice(*space, kLightSpaces, "light space");
+        reader.finish();
+        out.light = value;
+    }
+}
+
 RenderSettings read_render(ObjectReader render) {
     RenderSettings out;
     if (auto mode = render.optional("mode")) out.mode = choice(*mode, kModes, "render mode");
@@ -335,20 +385,10 @@ RenderSettings read_render(ObjectReader render) {
             surface.finish();
             out.isosurfaces.push_back(iso);
         }
-        if (auto shading = render.optional("shading")) out.shading = choice(*shading, kShadings, "shading");
-        if (auto phong = render.optional("phong")) {
-            if (out.shading != Shading::phong) phong->fail("phong applies to \"shading\": \"phong\" only");
-            ObjectReader terms(*phong, {"ka", "kd", "ks", "shininess"});
-            if (auto v = terms.optional("ka")) out.phong.ka = v->number_in(0, kMaxRadiance, "ka");
-            if (auto v = terms.optional("kd")) out.phong.kd = v->number_in(0, kMaxRadiance, "kd");
-            if (auto v = terms.optional("ks")) out.phong.ks = v->number_in(0, kMaxRadiance, "ks");
-            if (auto v = terms.optional("shininess")) out.phong.shininess = v->number_in(0, 1e4, "shininess");
-            terms.finish();
-        }
     } else {
-        for (const char* key : {"isosurfaces", "shading", "phong"})
-            render.reject(key, std::string(key) + " applies to mode \"iso\" only");
+        render.reject("isosurfaces", "isosurfaces applies to mode \"iso\" only");
     }
+    read_shading(render, out);
     render.finish();
     return out;
 }
@@ -407,7 +447,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     if (auto render = root.optional("render")) {
         scene.render = read_render(
             ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range",
-                                   "aovs", "depth_opacity", "isosurfaces", "shading", "phong"}));
+                                   "aovs", "depth_opacity", "isosurfaces", "shading", "phong", "light"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     if (auto animation = root.optional("animation")) {
@@ -448,13 +488,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
             ObjectReader o(*orbit, {"axis", "degrees"});
             Orbit value;
             if (auto axis = o.optional("axis")) {
-                value.axis = axis->vec3();
-                // Scaled by its largest component first: [1e200, 1e200, 1e200] must not square to
-                // infinity, nor [1e-200, 0, 0] to zero, on the way to unit length.
-                const double largest =
-                    std::max({std::abs(value.axis.x), std::abs(value.axis.y), std::abs(value.axis.z)});
-                if (!(largest > 0.0)) axis->fail("axis must not be zero");
-                value.axis = glm::normalize(value.axis / largest);
+                value.axis = unit_vector(*axis, "axis");
             }
             if (auto degrees = o.optional("degrees")) value.degrees = degrees->number_in(-1e6, 1e6, "degrees");
             o.finish();

@@ -85,8 +85,20 @@ struct IsoSurface {
 
 enum class Shading : std::uint8_t { none, phong };
 
-struct Phong {  // two-sided Blinn-Phong with a headlight: c = color (ka + kd |n.l|) + ks |n.h|^shininess
+struct Phong {  // two-sided Blinn-Phong: c = color (ka + kd |n.l|) + ks |n.h|^shininess
     double ka = 0.2, kd = 0.7, ks = 0.3, shininess = 32.0;
+    // dvr: the gradient magnitude (data units per world length) from which a sample is fully shaded; below
+    // it shading fades out smoothly to the unlit colour. Absent: 1/100 of the TF's value span per smallest
+    // voxel spacing (docs/scene-format.md).
+    std::optional<double> gradient_threshold;
+};
+
+// A directional light (render.light): the direction toward it, in world space or in the camera's frame
+// (x right, y up, z toward the viewer). Without one, the light is a headlight at the eye.
+enum class LightSpace : std::uint8_t { camera, world };
+struct Light {
+    glm::dvec3 direction{0.0, 0.0, 1.0};  // unit length
+    LightSpace space = LightSpace::camera;
 };
 
 // Extra float channels of the EXR (render.aovs); each is computed only when asked for.
@@ -110,9 +122,12 @@ struct RenderSettings {
     std::optional<glm::dvec2> value_range;    // average only: values outside [lo, hi] do not count
     AovSet aovs;
     std::vector<IsoSurface> isosurfaces;  // iso: 1 to 8, in any order
-    Shading shading = Shading::phong;     // iso
-    Phong phong;                          // iso with phong shading
-    double depth_opacity = 0.5;           // dvr with Z: the accumulated opacity that defines depth
+    // dvr and iso; the parser's default is phong for iso and none for dvr, so a scene written before lit
+    // DVR renders as it did.
+    Shading shading = Shading::none;
+    Phong phong;                 // with phong shading
+    std::optional<Light> light;  // with phong shading; absent: the headlight
+    double depth_opacity = 0.5;  // dvr with Z: the accumulated opacity that defines depth
 };
 
 // output.path resolved against the scene file's folder (its own % signs escaped as %%) and parsed once;

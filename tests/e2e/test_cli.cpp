@@ -443,8 +443,9 @@ TEST_F(Cli, IsoScenesRenderWithTheirAovsAndCheckTheirSettings) {
                         R"("mode": "iso", "isosurfaces": [{"value": 1}], "shading": "none", "phong": {"ka": 1})"))
                 .string()),
         {"/render/phong"});
-    expect_input_error(run("render " + write("dvr.json", scene(kBlobs, "out/d.exr", R"("shading": "phong")")).string()),
-                       {"/render/shading", "iso"});
+    expect_input_error(
+        run("render " + write("mip.json", scene(kBlobs, "out/d.exr", R"("mode": "mip", "shading": "phong")")).string()),
+        {"/render/shading", "dvr", "iso"});
     EXPECT_FALSE(fs::exists(dir_ / "out" / "n.exr"));
 }
 

@@ -90,6 +90,24 @@ TEST_F(GpuTest, IsoDepthOnASphereDistanceFieldMatchesReference) {
     EXPECT_LT(f.rgba_max, 1e-2);
 }
 
+TEST_F(GpuTest, IsoUnderADirectionalLightMatchesReference) {
+    const auto v = volume::make_procedural(volume::ProceduralKind::sphere, {40, 40, 40}, {1, 1, 1});
+    scene::Camera camera;
+    camera.eye = {70, -80, 50};
+    camera.fov_y_degrees = 35;
+    for (const bool camera_space : {true, false}) {
+        IsoCase c = iso_case(64, {{2.0, glm::dvec3(0.9, 0.7, 0.5), 1.0}}, true);
+        const glm::dvec3 toward(-0.5, 0.8, 0.6);
+        c.settings.light = scene::Light{toward / 1.118033988749895,
+                                        camera_space ? scene::LightSpace::camera : scene::LightSpace::world};
+        c.shading.light = reference::Light{toward, camera_space};
+        const auto f =
+            iso_against_reference(v, camera, c, camera_space ? "sphere iso, camera light" : "sphere iso, world light");
+        EXPECT_GE(f.within, 0.995);
+        EXPECT_LT(f.rgba_max, 1e-2);
+    }
+}
+
 TEST_F(GpuTest, IsoDepthOnTheHeadMatchesReference) {
     const auto v = volcast::testing::colin27_head();
     scene::Camera camera;

@@ -378,9 +378,16 @@ double crossing(const Cubic& p, double ua, double ub, double b, bool rising) {
 // Integrates one ray. Holds the running optical depth and radiance between intervals.
 class RayIntegrator {
 public:
-    RayIntegrator(const Field& field, const PreparedTf& tf, const Options& options)
-        : field_(field), tf_(tf), options_(options), rule_(gauss()) {
-        stop_below_ = options.negligible / std::max(1.0, tf.max_rgb);
+    RayIntegrator(const Field& field, const PreparedTf& tf, const Options& options,
+                  const DvrLighting* lighting = nullptr)
+        : field_(field), tf_(tf), options_(options), rule_(gauss()), lighting_(lighting) {
+        // A lit sample emits at most max(1, ka + kd) of its colour plus ks of white.
+        double brightest = tf.max_rgb;
+        if (lighting) {
+            const Shading& s = lighting->shading;
+            brightest = brightest * std::max(1.0, s.ka + s.kd) + s.ks;
+        }
+        stop_below_ = options.negligible / std::max(1.0, brightest);
     }
 
     glm::dvec4 run(const Ray& ray, double* transmittance);
@@ -393,8 +400,12 @@ private:
     const PreparedTf& tf_;
     const Options& options_;
     const GaussRule& rule_;
+    const DvrLighting* lighting_;
     double stop_below_ = 0;
 
+    // The current ray and piece [piece_t0_, piece_t0_ + length]: where a node lies, for lighting.
+    Ray ray_;
+    double piece_t0_ = 0;
     double tau_ = 0;
     glm::dvec3 radiance_{0.0};
     bool done_ = false;
@@ -404,6 +415,7 @@ private:
 };
 
 glm::dvec4 RayIntegrator::run(const Ray& ray, double* transmittance) {
+    ray_ = ray;
     tau_ = 0;
     radiance_ = glm::dvec3(0.0);
     done_ = false;
@@ -449,6 +461,7 @@ void RayIntegrator::piece(const Ray& ray, double ta, double tb) {
     cut_at_values(p, tf_.breaks, u_cuts_);
 
     const double length = tb - ta;
+    piece_t0_ = ta;
     evaluations_ = 0;
     const int parts = std::max(1, options_.min_subdivisions);
     for (std::size_t c = 0; c + 1 < u_cuts_.size() && !done_; ++c) {
@@ -465,9 +478,14 @@ void RayIntegrator::smooth_interval(const Cubic& p, double u0, double u1, double
     glm::dvec3 rgb[kNodes];
     double kappa_max = 0;
     for (int i = 0; i < kNodes; ++i) {
-        const Classified c = tf_.at(eval(p, u0 + (u1 - u0) * rule_.x[i]));
+        const double u = u0 + (u1 - u0) * rule_.x[i];
+        const Classified c = tf_.at(eval(p, u));
         kappa[i] = c.alpha > 0 ? tf_.kappa(c.alpha) : 0.0;
         rgb[i] = c.rgb;
+        if (lighting_ && kappa[i] > 0) {
+            const glm::dvec3 x = ray_.origin + (piece_t0_ + u * length) * ray_.direction;
+            rgb[i] = lit_sample(c.rgb, central_gradient(field_, x), ray_.direction, *lighting_);
+        }
         kappa_max = std::max(kappa_max, kappa[i]);
     }
     // On a smooth interval a(v(u)) is a cubic in u; zero at 8 nodes means zero throughout.
@@ -795,6 +813,17 @@ void check_shading(const Shading& shading) {
     for (double k : {shading.ka, shading.kd, shading.ks, shading.shininess})
         if (!(k >= 0) || !std::isfinite(k))
             throw InputError("reference: shading ka, kd, ks and shininess must be finite and >= 0");
+    if (shading.light) {
+        const glm::dvec3 d = shading.light->direction;
+        if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z) || !(glm::length(d) > 0))
+            throw InputError("reference: a light direction must be finite and not zero");
+    }
+}
+
+void check_lighting(const DvrLighting& lighting) {
+    check_shading(lighting.shading);
+    if (!(lighting.gradient_threshold >= 0) || !std::isfinite(lighting.gradient_threshold))
+        throw InputError("reference: gradient_threshold must be finite and >= 0");
 }
 
 glm::dvec4 composite_hits(const std::vector<IsoHit>& hits, std::span<const IsoSurface> surfaces, const Shading& shading,
@@ -845,7 +874,52 @@ double decode(VoxelType type, const std::byte* at) {
     return 0;
 }
 
+// Two-sided Blinn-Phong of `color` (reference.h, Shading); the light, if any, in world space.
+glm::dvec3 blinn_phong(glm::dvec3 color, glm::dvec3 normal, glm::dvec3 direction, const Shading& shading) {
+    const glm::dvec3 v = -direction;
+    double nl = 0, nh = 0;
+    if (shading.light) {
+        const glm::dvec3 l = glm::normalize(shading.light->direction);
+        nl = std::abs(glm::dot(normal, l));
+        const glm::dvec3 half_way = l + v;
+        const double len = glm::length(half_way);
+        nh = len > 1e-12 ? std::abs(glm::dot(normal, half_way)) / len : 0.0;
+    } else {
+        nl = nh = std::abs(glm::dot(normal, v));  // the light at the eye: l = v = h
+    }
+    return color * (shading.ka + shading.kd * nl) + glm::dvec3(shading.ks * std::pow(nh, shading.shininess));
+}
+
+// A camera-space light turned into world space by the camera's basis (x right, y up, z = -forward).
+Shading in_world(Shading shading, const CameraBasis& basis) {
+    if (shading.light && shading.light->camera_space) {
+        const glm::dvec3 d = shading.light->direction;
+        shading.light->direction = d.x * basis.right + d.y * basis.true_up - d.z * basis.forward;
+        shading.light->camera_space = false;
+    }
+    return shading;
+}
+
 }  // namespace
+
+glm::dvec3 central_gradient(const Field& field, glm::dvec3 world) {
+    const glm::dvec3 s = field.spacing();
+    glm::dvec3 g;
+    for (int a = 0; a < 3; ++a) {
+        glm::dvec3 step(0.0);
+        step[a] = s[a];
+        g[a] = (field.sample(world + step) - field.sample(world - step)) / (2 * s[a]);
+    }
+    return g;
+}
+
+glm::dvec3 lit_sample(glm::dvec3 rgb, glm::dvec3 gradient, glm::dvec3 direction, const DvrLighting& lighting) {
+    const double magnitude = glm::length(gradient);
+    if (!(magnitude > 0) || lighting.shading.model == ShadingModel::none) return rgb;
+    const double q = lighting.gradient_threshold > 0 ? std::min(1.0, magnitude / lighting.gradient_threshold) : 1.0;
+    const double w = q * q * (3 - 2 * q);
+    return (1 - w) * rgb + w * blinn_phong(rgb, gradient / magnitude, direction, lighting.shading);
+}
 
 Ray pixel_ray(const scene::Camera& camera, std::uint32_t width, std::uint32_t height, std::uint32_t px,
               std::uint32_t py) {
@@ -923,9 +997,12 @@ double Field::sample(glm::dvec3 world) const {
 }
 
 glm::dvec4 integrate_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf, const Options& options,
-                         double* transmittance) {
+                         double* transmittance, const DvrLighting* lighting) {
     const PreparedTf prepared(tf);
-    RayIntegrator integrator(field, prepared, options);
+    if (lighting) check_lighting(*lighting);
+    if (lighting && lighting->shading.light && lighting->shading.light->camera_space)
+        throw InputError("reference: integrate_ray needs its light in world space");
+    RayIntegrator integrator(field, prepared, options, lighting);
     return integrator.run(ray, transmittance);
 }
 
@@ -937,17 +1014,22 @@ glm::dvec4 shade_ray(const Ray& ray, const Field& field, const scene::TransferFu
 }
 
 Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf, const scene::RenderSettings& settings,
-                 const Field& field, const Options& options) {
+                 const Field& field, const Options& options, const std::optional<DvrLighting>& lighting) {
     if (settings.width == 0 || settings.height == 0) throw InputError("reference: image width and height must be >= 1");
     const CameraBasis basis = make_basis(camera);
     const PreparedTf prepared(tf);
+    std::optional<DvrLighting> lit = lighting;
+    if (lit) {
+        check_lighting(*lit);
+        lit->shading = in_world(lit->shading, basis);
+    }
     Frame frame;
     frame.width = settings.width;
     frame.height = settings.height;
     frame.rgba.assign(std::size_t(settings.width) * settings.height, glm::vec4(0.0f));
 
     auto rows = [&](std::uint32_t first, std::uint32_t stride) {
-        RayIntegrator integrator(field, prepared, options);
+        RayIntegrator integrator(field, prepared, options, lit ? &*lit : nullptr);
         for (std::uint32_t py = first; py < settings.height; py += stride)
             for (std::uint32_t px = 0; px < settings.width; ++px) {
                 double t_end = 1;
@@ -964,8 +1046,8 @@ Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
 }
 
 Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf, const scene::RenderSettings& settings,
-                 const volume::Volume& volume, const Options& options) {
-    return render_dvr(camera, tf, settings, Field(volume), options);
+                 const volume::Volume& volume, const Options& options, const std::optional<DvrLighting>& lighting) {
+    return render_dvr(camera, tf, settings, Field(volume), options, lighting);
 }
 
 std::optional<double> ray_value(const Ray& ray, const Field& field, ProjectionMode mode,
@@ -1020,14 +1102,14 @@ std::vector<IsoHit> iso_hits(const Ray& ray, const Field& field, std::span<const
 
 glm::dvec3 shade_hit(const IsoSurface& surface, glm::dvec3 normal, glm::dvec3 direction, const Shading& shading) {
     if (shading.model == ShadingModel::none) return surface.color;
-    // The light at the eye: l = -direction, and the viewer there too, so h = normalize(l + v) = l.
-    const double nl = std::abs(glm::dot(normal, direction));
-    return surface.color * (shading.ka + shading.kd * nl) + glm::dvec3(shading.ks * std::pow(nl, shading.shininess));
+    return blinn_phong(surface.color, normal, direction, shading);
 }
 
 glm::dvec4 shade_iso_ray(const Ray& ray, const Field& field, std::span<const IsoSurface> surfaces,
                          const Shading& shading, glm::dvec4 background, std::optional<IsoHit>* first) {
     check_shading(shading);
+    if (shading.light && shading.light->camera_space)
+        throw InputError("reference: shade_iso_ray needs its light in world space");
     const std::vector<IsoHit> hits = iso_hits(ray, field, surfaces);
     if (first) *first = hits.empty() ? std::nullopt : std::optional<IsoHit>(hits.front());
     return composite_hits(hits, surfaces, shading, ray.direction, background);
@@ -1039,6 +1121,7 @@ IsoImage render_iso(const scene::Camera& camera, const scene::RenderSettings& se
     check_surfaces(surfaces);
     check_shading(shading);
     const CameraBasis basis = make_basis(camera);
+    const Shading world_shading = in_world(shading, basis);
     const std::size_t count = std::size_t(settings.width) * settings.height;
     IsoImage image;
     image.frame.width = settings.width;
@@ -1057,7 +1140,7 @@ IsoImage render_iso(const scene::Camera& camera, const scene::RenderSettings& se
                 const Ray ray = basis_ray(basis, settings.width, settings.height, px, py);
                 tracer.run(ray, hits);
                 image.frame.rgba[n] =
-                    glm::vec4(composite_hits(hits, surfaces, shading, ray.direction, settings.background));
+                    glm::vec4(composite_hits(hits, surfaces, world_shading, ray.direction, settings.background));
                 if (!hits.empty()) {
                     image.depth[n] = hits.front().t;
                     image.normal[n] = hits.front().normal;

@@ -95,20 +95,67 @@ private:
     std::vector<double> values_;
 };
 
+// ------------------------------------------------------------------------------------------- lighting
+enum class ShadingModel : std::uint8_t {
+    none,   // c = color
+    phong,  // two-sided Blinn-Phong under a headlight at the ray origin (below)
+};
+
+// A directional light: the direction toward it, in world space or in the camera's frame (x right, y up,
+// z toward the viewer, i.e. against the view direction). Need not be unit length; not zero.
+struct Light {
+    glm::dvec3 direction{0.0, 0.0, 1.0};
+    bool camera_space = false;
+};
+
+// Two-sided Blinn-Phong: c = color * (ka + kd |n.l|) + ks |n.h|^shininess (0^0 = 1), v = -direction,
+// h = normalize(l + v) (no highlight where l = -v). Without a light, the headlight: l = v = h = -direction.
+// ka, kd, ks, shininess finite and >= 0.
+struct Shading {
+    ShadingModel model = ShadingModel::phong;
+    double ka = 0.2;  // ambient
+    double kd = 0.7;  // diffuse
+    double ks = 0.3;  // specular (white)
+    double shininess = 32;
+    std::optional<Light> light;  // absent: the headlight
+};
+
+// Lit DVR: the colour emitted at a point is the TF's rgb lit by `shading` with the normal n = g / |g| of
+// the gradient g of the reconstructed field f taken as central differences one voxel apart,
+// g_a(x) = (f(x + s_a e_a) - f(x - s_a e_a)) / (2 s_a) (s the spacing, f clamp-to-edge everywhere), faded
+// in by w = smoothstep(0, gradient_threshold, |g|) = q^2 (3 - 2q), q = min(1, |g| / threshold):
+// c = (1 - w) rgb + w (rgb (ka + kd |n.l|) + ks |n.h|^shininess). Threshold 0: w = 1 wherever g != 0.
+// The extinction is the unlit one.
+struct DvrLighting {
+    Shading shading;                // model phong; light in world space (render_dvr converts camera space)
+    double gradient_threshold = 0;  // data units per world length, >= 0
+};
+
+// The lit colour of one sample: `rgb` under `lighting` with gradient `gradient` seen along unit `direction`.
+glm::dvec3 lit_sample(glm::dvec3 rgb, glm::dvec3 gradient, glm::dvec3 direction, const DvrLighting& lighting);
+
+// The central-difference gradient above, at a world point.
+glm::dvec3 central_gradient(const Field& field, glm::dvec3 world);
+
 // One ray's premultiplied RGBA over its chord, without background: rgb = I, alpha = 1 - T_end.
 // `transmittance`, if given, receives T_end (more precise than 1 - alpha when T_end is near 1).
+// With `lighting` (its light in world space), lit DVR.
 glm::dvec4 integrate_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf,
-                         const Options& options = {}, double* transmittance = nullptr);
+                         const Options& options = {}, double* transmittance = nullptr,
+                         const DvrLighting* lighting = nullptr);
 
 // integrate_ray with the background composited under it: out = I + T_end * bg, all four channels.
 glm::dvec4 shade_ray(const Ray& ray, const Field& field, const scene::TransferFunction& tf, glm::dvec4 background,
                      const Options& options = {});
 
 // The whole image: width, height and background from `settings`; step and early termination are ignored.
+// With `lighting`, lit DVR (its light may be in camera space).
 Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf, const scene::RenderSettings& settings,
-                 const volume::Volume& volume, const Options& options = {});
+                 const volume::Volume& volume, const Options& options = {},
+                 const std::optional<DvrLighting>& lighting = std::nullopt);
 Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf, const scene::RenderSettings& settings,
-                 const Field& field, const Options& options = {});
+                 const Field& field, const Options& options = {},
+                 const std::optional<DvrLighting>& lighting = std::nullopt);
 
 // ------------------------------------------------------------------------------------------- projections
 // What a ray reports of the reconstructed value along its chord, instead of integrating emission: the
@@ -154,21 +201,6 @@ struct IsoSurface {
     double opacity = 1;     // in [0, 1]; 1 is opaque: nothing behind it is seen
 };
 
-enum class ShadingModel : std::uint8_t {
-    none,   // c = color
-    phong,  // two-sided Blinn-Phong under a headlight at the ray origin (below)
-};
-
-// Blinn-Phong with the light at the eye: l = v = h = -direction, so
-// c = color * (ka + kd |n.l|) + ks |n.h|^shininess. All four finite and >= 0.
-struct Shading {
-    ShadingModel model = ShadingModel::phong;
-    double ka = 0.2;  // ambient
-    double kd = 0.7;  // diffuse
-    double ks = 0.3;  // specular (white)
-    double shininess = 32;
-};
-
 struct IsoHit {
     double t = 0;             // distance from the ray origin
     std::size_t surface = 0;  // index into the surface list
@@ -191,8 +223,8 @@ struct IsoHit {
 // or non-finite color.
 std::vector<IsoHit> iso_hits(const Ray& ray, const Field& field, std::span<const IsoSurface> surfaces);
 
-// The colour a hit reflects: `surface.color` (ShadingModel::none) or the Blinn-Phong headlight of
-// `shading` with unit `normal` and unit ray `direction`.
+// The colour a hit reflects: `surface.color` (ShadingModel::none) or the Blinn-Phong of `shading` (its
+// light in world space) with unit `normal` and unit ray `direction`.
 glm::dvec3 shade_hit(const IsoSurface& surface, glm::dvec3 normal, glm::dvec3 direction, const Shading& shading);
 
 // One iso ray's pixel: the hits composited front to back, out += T * opacity * c, T *= 1 - opacity,

@@ -87,9 +87,10 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         {"bricks", offsetof(MarchParams, bricks)},
         {"texels", offsetof(MarchParams, texels)},
         {"lookup", offsetof(MarchParams, lookup)},
+        {"light", offsetof(MarchParams, light)},
     };
     expect_offsets_match(s, host, "MarchParams");
-    EXPECT_EQ(sizeof(MarchParams), 16u * 16u);
+    EXPECT_EQ(sizeof(MarchParams), 17u * 16u);
 }
 
 TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
@@ -97,9 +98,9 @@ TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
     const SpirvStruct s = find_struct(volcast::shaders::iso, "IsoParams");
     const std::map<std::string, std::size_t> host = {
         {"surface", offsetof(IsoParams, surface)}, {"color", offsetof(IsoParams, color)},
-        {"phong", offsetof(IsoParams, phong)},     {"grid", offsetof(IsoParams, grid)},
-        {"dims", offsetof(IsoParams, dims)},
+        {"phong", offsetof(IsoParams, phong)},     {"shading", offsetof(IsoParams, shading)},
+        {"grid", offsetof(IsoParams, grid)},       {"dims", offsetof(IsoParams, dims)},
     };
     expect_offsets_match(s, host, "IsoParams");
-    EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 3u) * 16u);
+    EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 4u) * 16u);
 }

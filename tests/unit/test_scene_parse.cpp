@@ -133,6 +133,59 @@ TEST(SceneParse, EveryKeyReachesTheScene) {
     EXPECT_EQ(scene.output.pixel_type, PixelType::float32);
 }
 
+TEST(SceneParse, LightingOfDvrAndIso) {
+    EXPECT_EQ(parse_scene(kMinimal, kOrigin).render.shading, Shading::none) << "dvr stays unlit unless asked";
+    Scene lit = parse_scene(scene_with([](json& s) {
+                                s["render"] = {{"shading", "phong"},
+                                               {"phong", {{"ks", 0.5}, {"gradient_threshold", 0.25}}},
+                                               {"light", {{"direction", {0, 0, -2}}, {"space", "world"}}}};
+                            }),
+                            kOrigin);
+    EXPECT_EQ(lit.render.shading, Shading::phong);
+    EXPECT_EQ(lit.render.phong.ks, 0.5);
+    EXPECT_EQ(lit.render.phong.kd, 0.7);
+    EXPECT_EQ(lit.render.phong.gradient_threshold, 0.25);
+    ASSERT_TRUE(lit.render.light.has_value());
+    EXPECT_EQ(lit.render.light->direction, glm::dvec3(0, 0, -1)) << "made unit length";
+    EXPECT_EQ(lit.render.light->space, LightSpace::world);
+    Scene iso = parse_scene(scene_with([](json& s) {
+                                s["render"] = {{"mode", "iso"}, {"isosurfaces", {{{"value", 1}}}}};
+                            }),
+                            kOrigin);
+    EXPECT_EQ(iso.render.shading, Shading::phong) << "iso surfaces are lit unless asked not to be";
+    EXPECT_FALSE(iso.render.light.has_value());
+
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"mode", "mip"}, {"shading", "phong"}};
+                 }),
+                 "/render/shading", "modes \"dvr\" and \"iso\" only");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"light", {{"direction", {1, 0, 0}}}}};
+                 }),
+                 "/render/light", "\"shading\": \"phong\" only");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"shading", "phong"}, {"light", {{"direction", {0, 0, 0}}}}};
+                 }),
+                 "/render/light/direction", "must not be zero");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"shading", "phong"}, {"light", json::object()}};
+                 }),
+                 "/render/light", "direction");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"shading", "phong"}, {"light", {{"direction", {1, 0, 0}}, {"space", "eye"}}}};
+                 }),
+                 "/render/light/space", "camera");
+    expect_error(
+        scene_with([](json& s) {
+            s["render"] = {{"mode", "iso"}, {"isosurfaces", {{{"value", 1}}}}, {"phong", {{"gradient_threshold", 1}}}};
+        }),
+        "/render/phong/gradient_threshold", "dvr");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"shading", "phong"}, {"phong", {{"gradient_threshold", -1}}}};
+                 }),
+                 "/render/phong/gradient_threshold", "");
+}
+
 TEST(SceneParse, UnknownKeyIsReportedAtTheKeyWithAHint) {
     const std::string text =
         "{\n"
