@@ -27,6 +27,7 @@ layout(constant_id = VC_SPEC_AOV_TRANSMITTANCE) const bool AOV_TRANSMITTANCE = f
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 layout(constant_id = VC_SPEC_PHONG) const bool PHONG = false;
 layout(constant_id = VC_SPEC_DIRECTIONAL_LIGHT) const bool DIRECTIONAL_LIGHT = false;
+layout(constant_id = VC_SPEC_PREINTEGRATED) const bool PREINTEGRATED = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
@@ -160,21 +161,43 @@ void main() {
         // (measured 10-15% of the frame).
         uint first = 0u, end = full_steps;
         if (SKIP_EMPTY) skip_empty_ends(tc_origin, tc_dir, t0, first, end);
+        // Pre-integrated steps read the value at both ends (the back one carried to the next step),
+        // post-classified ones at the centre.
+        float front = PREINTEGRATED ? textureLod(volume_texture, tc_origin + (t0 + float(first) * h) * tc_dir, 0.0).r
+                                    : 0.0;
         for (uint i = first; i < end; ++i) {
             ++taken;
-            vec3 tc = tc_origin + (t0 + (float(i) + 0.5) * h) * tc_dir;
-            vec4 step = classify_step(textureLod(volume_texture, tc, 0.0).r);
-            if (PHONG) step = lit_step(step, tc, ray.dir);
-            note_depth(t0 + float(i) * h - ray.t_min, h, alpha, transmittance, step.w);
+            float t_a = t0 + float(i) * h;
+            vec3 centre = tc_origin + (t_a + 0.5 * h) * tc_dir;
+            vec4 step;
+            if (PREINTEGRATED) {
+                float back = textureLod(volume_texture, tc_origin + (t0 + float(i + 1u) * h) * tc_dir, 0.0).r;
+                step = preintegrated_step(front, back);
+                front = back;
+            } else {
+                step = classify_step(textureLod(volume_texture, centre, 0.0).r);
+            }
+            if (PHONG) step = lit_step(step, centre, ray.dir);
+            note_depth(t_a - ray.t_min, h, alpha, transmittance, step.w);
             composite_step(step);
             if (EARLY_TERMINATION && transmittance < p.march.y) break;
         }
+        // The last, shorter step ends at the box exit. Its optical depth scales exactly with its length;
+        // its emission by its opacity over the full step's (exact for a homogeneous step, and for a thin
+        // one; for a pre-integrated line of values, the full step's colour weighting).
         float rest = chord - float(full_steps) * h;
         if (rest > 0.0 && !(EARLY_TERMINATION && transmittance < p.march.y)) {
             ++taken;
-            vec3 tc = tc_origin + (t1 - 0.5 * rest) * tc_dir;
-            vec4 step = shorten_step(classify_step(textureLod(volume_texture, tc, 0.0).r), rest);
-            if (PHONG) step = lit_step(step, tc, ray.dir);
+            vec3 centre = tc_origin + (t1 - 0.5 * rest) * tc_dir;
+            vec4 step;
+            if (PREINTEGRATED) {
+                float last_front = textureLod(volume_texture, tc_origin + (t0 + float(full_steps) * h) * tc_dir, 0.0).r;
+                step = preintegrated_step(last_front, textureLod(volume_texture, tc_origin + t1 * tc_dir, 0.0).r);
+            } else {
+                step = classify_step(textureLod(volume_texture, centre, 0.0).r);
+            }
+            step = shorten_step(step, rest);
+            if (PHONG) step = lit_step(step, centre, ray.dir);
             note_depth(t1 - rest - ray.t_min, rest, alpha, transmittance, step.w);
             composite_step(step);
         }

@@ -37,4 +37,22 @@ vec4 shorten_step(vec4 step, float rest) {
     return vec4(emitted, rest_opacity <= 0.5 ? rest_opacity : -exp(log_f));
 }
 
+// Pre-integrated classification (src/render/preintegration.h): the step whose value runs from `front` to
+// `back`, read bilinearly from the (front, back) table of (rgb, optical depth) and put in the form
+// classify_step returns. The host sets the lookup without the 1-D tables' + 0.5, march.z to the last
+// index and lookup.w to the resolution. Optical depth interpolates without losing thin or thick media,
+// which a blend of opacities and transmittances would.
+vec4 preintegrated_step(float front, float back) {
+    vec2 x = clamp(vec2(fma(front - p.lookup.x, p.classify.x, p.classify.y),
+                        fma(back - p.lookup.x, p.classify.x, p.classify.y)), 0.0, p.march.z);
+    uvec2 i0 = uvec2(x);
+    uvec2 i1 = min(i0 + 1u, uvec2(uint(p.march.z)));
+    vec2 f = x - vec2(i0);
+    uint n = uint(p.lookup.w);
+    vec4 e = mix(mix(tf_table[i0.y * n + i0.x], tf_table[i0.y * n + i1.x], f.x),
+                 mix(tf_table[i1.y * n + i0.x], tf_table[i1.y * n + i1.x], f.x), f.y);
+    float opacity = one_minus_exp(-e.w);
+    return vec4(e.rgb, opacity <= 0.5 ? opacity : -exp(-e.w));
+}
+
 #endif

@@ -55,6 +55,7 @@
 #define VC_SPEC_SKIP_EMPTY 12         // bool: dvr: step over bricks the occupancy grid marks empty; iso,
                                       //   mip, minip: walk through bricks whose range cannot change the ray
 #define VC_SPEC_DIRECTIONAL_LIGHT 13  // bool, with PHONG: the light is MarchParams.light, not the headlight
+#define VC_SPEC_PREINTEGRATED 14      // bool, dvr: the table is pre-integrated over (front, back) values
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -81,14 +82,15 @@ struct MarchParams {
                        // value (z * texel + w)
     vec4 background;   // premultiplied RGBA composited under the volume
     vec4 march;        // x: step h (world units); y: early-termination transmittance;
-                       // z: last table index + 0.5; w: 1 / h
+                       // z: last table index + 0.5 (pre-integrated: the last index); w: 1 / h
     uvec4 image;       // xy: image width, height; z, w: pixel = invocation * z + w (probe grids)
     vec4 value_range;  // xy: [lo, hi] in data units (average with a value range)
     vec4 aov;          // x: depth opacity (Z of dvr)
     uvec4 bricks;      // xyz: bricks per axis of the brick grid (every kernel that skips empty space)
     vec4 texels;       // xyz: volume dims: texel coordinates (brick = floor(texel / 8)) = texture coordinates * dims
-    vec4 lookup;       // dvr: x = the texel at step-table entry 0, rounded to float; mip/minip/average: y = +1
-                       // or -1, the sign that puts texels in the TF's order, z = the number of TF points
+    vec4 lookup;       // dvr: x = the texel at step-table entry 0, rounded to float, w = a pre-integrated
+                       // table's resolution; mip/minip/average: y = +1 or -1, the sign that puts texels in
+                       // the TF's order, z = the number of TF points
     vec4 light;        // xyz: unit direction toward the directional light, volume frame (DIRECTIONAL_LIGHT)
 };
 

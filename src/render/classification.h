@@ -34,6 +34,9 @@ struct TransferTable {
     // magnitude), or less than float texels can index: two entries, the TF below last_value and at or
     // above it, the step exact at float resolution of the texels.
     bool single_step = false;
+    // Non-zero for a pre-integrated table (render/preintegration.h): entries is resolution^2 (front, back)
+    // pairs, interpolated bilinearly.
+    std::size_t preintegrated_resolution = 0;
 };
 
 // How a kernel finds a texel's entry: x = (texel - origin) * scale + offset, entry trunc(clamp(x, 0,

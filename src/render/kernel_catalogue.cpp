@@ -63,6 +63,7 @@ void dvr_constants(const scene::RenderSettings& settings, const KernelVariant& v
     constants.push_back({VC_SPEC_SKIP_EMPTY, on(variant.skip_empty)});
     constants.push_back({VC_SPEC_PHONG, on(settings.shading == scene::Shading::phong)});
     constants.push_back({VC_SPEC_DIRECTIONAL_LIGHT, on(settings.light.has_value())});
+    constants.push_back({VC_SPEC_PREINTEGRATED, on(settings.classification == scene::Classification::preintegrated)});
 }
 
 void iso_constants(const scene::RenderSettings& settings, const KernelVariant& variant, Constants& constants) {

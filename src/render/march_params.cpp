@@ -49,6 +49,13 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
     p.background = glm::vec4(settings.background);
     p.march = glm::vec4(float(step_world), float(early_termination), float(double(table.entries.size()) - 0.5),
                         float(1.0 / step_world));
+    if (table.preintegrated_resolution > 0) {
+        // Bilinear: the fractional index itself (no + 0.5 for rounding), clamped to the last entry.
+        const double n = double(table.preintegrated_resolution);
+        p.classify.y = float(lookup.offset - 0.5);
+        p.march.z = float(n - 1.0);
+        p.lookup.w = float(n);
+    }
     p.image = glm::uvec4(settings.width, settings.height, grid.stride, grid.offset);
     if (settings.value_range)
         p.value_range = glm::vec4(float(settings.value_range->x), float(settings.value_range->y), 0, 0);

@@ -131,6 +131,61 @@ std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const Tran
     return occupancy;
 }
 
+std::vector<std::uint32_t> preintegrated_occupancy(const BrickRanges& bricks, const TransferTable& table,
+                                                   const TexelLookup& lookup, double step_voxels) {
+    const std::size_t n = table.preintegrated_resolution;
+    std::vector<std::uint32_t> occupancy(bricks.min.size(), 1u);
+    if (n == 0 || !(step_voxels <= 16.0)) return occupancy;
+    // visible[(j + 1) * (n + 1) + i + 1]: entries (i' <= i, j' <= j) that are not exactly transparent.
+    std::vector<std::uint32_t> visible((n + 1) * (n + 1), 0u);
+    for (std::size_t j = 0; j < n; ++j)
+        for (std::size_t i = 0; i < n; ++i) {
+            const glm::vec4& e = table.entries[j * n + i];
+            const bool transparent = e.r == 0.0f && e.g == 0.0f && e.b == 0.0f && e.a == 0.0f;
+            visible[(j + 1) * (n + 1) + i + 1] = visible[j * (n + 1) + i + 1] + visible[(j + 1) * (n + 1) + i] -
+                                                 visible[j * (n + 1) + i] + (transparent ? 0u : 1u);
+        }
+    auto visible_in = [&](std::int64_t lo, std::int64_t hi) {  // the square [lo, hi]^2
+        const std::size_t a = std::size_t(lo), b = std::size_t(hi) + 1;
+        return visible[b * (n + 1) + b] - visible[a * (n + 1) + b] - visible[b * (n + 1) + a] +
+               visible[a * (n + 1) + a];
+    };
+    // Per brick, the entries a blend can read: the kernel's fractional index (the lookup's offset less
+    // the 1-D tables' 0.5), padded for float rounding as brick_occupancy does, and the next entry.
+    const double origin = double(lookup.origin);
+    const double last = double(n - 1);
+    auto index_of = [&](double texel) {
+        return std::clamp((texel - origin) * lookup.scale + lookup.offset - 0.5, 0.0, last);
+    };
+    const std::size_t count = bricks.min.size();
+    std::vector<std::int64_t> lo(count), hi(count);
+    for (std::size_t b = 0; b < count; ++b) {
+        const double a = index_of(bricks.min[b]), c = index_of(bricks.max[b]);
+        const double largest = std::max(std::abs(double(bricks.min[b])), std::abs(double(bricks.max[b])));
+        const double terms = (largest + std::abs(origin)) * std::abs(lookup.scale) + std::abs(lookup.offset);
+        const double pad = 2.0 + std::min(std::ceil(terms * 0x1p-20), last);
+        lo[b] = std::int64_t(std::max(0.0, std::floor(std::min(a, c) - pad)));
+        hi[b] = std::int64_t(std::min(last, std::floor(std::max(a, c) + pad) + 1.0));
+    }
+    const auto [gx, gy, gz] = bricks.grid;
+    for (std::int64_t z = 0; z < gz; ++z)
+        for (std::int64_t y = 0; y < gy; ++y)
+            for (std::int64_t x = 0; x < gx; ++x) {
+                std::int64_t l = std::int64_t(n), h = -1;
+                for (std::int64_t dz = -1; dz <= 1; ++dz)
+                    for (std::int64_t dy = -1; dy <= 1; ++dy)
+                        for (std::int64_t dx = -1; dx <= 1; ++dx) {
+                            const std::int64_t nx = x + dx, ny = y + dy, nz = z + dz;
+                            if (nx < 0 || ny < 0 || nz < 0 || nx >= gx || ny >= gy || nz >= gz) continue;
+                            const std::size_t b = std::size_t((nz * gy + ny) * gx + nx);
+                            l = std::min(l, lo[b]);
+                            h = std::max(h, hi[b]);
+                        }
+                occupancy[std::size_t((z * gy + y) * gx + x)] = visible_in(l, h) > 0 ? 1u : 0u;
+            }
+    return occupancy;
+}
+
 std::vector<glm::vec2> widened_brick_ranges(const BrickRanges& bricks) {
     std::vector<glm::vec2> ranges(bricks.min.size());
     for (std::size_t b = 0; b < ranges.size(); ++b) {

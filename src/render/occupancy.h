@@ -37,6 +37,14 @@ BrickRanges brick_ranges(const volume::Volume& volume, double subtract, double m
 std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
                                            const TexelLookup& lookup);
 
+// The same for a pre-integrated table (render/preintegration.h), whose steps read the values at their two
+// ends: a step centred in a brick reads points in it or in a neighbour (up to `step_voxels` / 2 voxels from
+// its centre, with step_voxels <= 16), so a brick is empty only if the square of (front, back) pairs that
+// its and its 26 neighbours' ranges reach, with the bilinear blend's next entry, is exactly transparent.
+// All bricks occupied for longer steps.
+std::vector<std::uint32_t> preintegrated_occupancy(const BrickRanges& bricks, const TransferTable& table,
+                                                   const TexelLookup& lookup, double step_voxels);
+
 // The ranges as the cell walks read them, (min, max) per brick, widened by 2^-16 of the larger end (and
 // the smallest normal float): a texel fetch that rounds unlike the host's division, and a cell's cubic
 // evaluated a few ulps of its largest corner past its range, stay inside.

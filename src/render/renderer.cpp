@@ -1,6 +1,7 @@
 #include "render/renderer.h"
 
 #include "render/march_params.h"
+#include "render/preintegration.h"
 
 #include <array>
 #include <chrono>
@@ -71,6 +72,7 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
 
 std::string describe(const KernelVariant& v, double occupied) {
     std::string text = std::string(scene::to_string(v.mode)) + ", " + scene::to_string(v.projection) +
+                       (v.preintegrated ? ", pre-integrated" : "") + (v.lit ? ", phong shading" : "") +
                        ", early termination " + (v.early_termination ? "on" : "off") + ", empty-space skipping ";
     if (!v.skip_empty) return text + "off";
     if (v.mode != scene::Mode::dvr) return text + "on (bricks that cannot change a ray)";
@@ -85,6 +87,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     : context_(context), settings_(settings), tf_(tf), extent_(volume.extent()) {
     geometry_.dims = volume.dims;
     geometry_.spacing = volume.spacing;
+    geometry_.min_value = volume.min_value;
+    geometry_.max_value = volume.max_value;
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
     step_world_ = settings.step * min_spacing;
     check_feasible(volume, settings);
@@ -94,6 +98,9 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     max_emission_ = kernel.max_emission(tf, settings);
     early_termination_ = kernel.terminates_early ? early_termination_threshold(max_emission_, settings) : 0.0;
     variant_ = {settings.mode, projection, early_termination_ > 0.0};
+    variant_.lit = (settings.mode == scene::Mode::dvr || settings.mode == scene::Mode::iso) &&
+                   settings.shading == scene::Shading::phong;
+    variant_.preintegrated = preintegrated();
 
     // What the frames need beside the volume, judged before anything is allocated: per slot in flight,
     // the colour plane and the AOV planes, each a full frame of RGBA32F.
@@ -103,11 +110,15 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         const VkDeviceSize planes =
             1 + (aovs.depth || aovs.transmittance || aovs.value ? 1 : 0) + (aovs.normal ? 1 : 0);
         const VkDeviceSize texture = VkDeviceSize(volume.voxel_count()) * sizeof(float);
+        const VkDeviceSize table_entries =
+            preintegrated() ? VkDeviceSize(settings.preintegration_resolution) * settings.preintegration_resolution
+                            : kTableResolution;
+        const VkDeviceSize table_bytes = table_entries * sizeof(glm::vec4);
         gpu::require_memory(context, volume.origin + ": the volume, as a float32 texture,", texture, texture);
         gpu::require_memory(context,
                             "a " + std::to_string(settings.width) + "x" + std::to_string(settings.height) + " frame (" +
                                 std::to_string(planes) + " image plane(s) and their readbacks) with the volume",
-                            plane, texture + 2 * planes * plane + kTableResolution * sizeof(glm::vec4) * 2);
+                            plane, texture + 2 * planes * plane + 2 * table_bytes);
     }
     volume_ = upload_volume(context, volume);
 
@@ -116,15 +127,14 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     // The per-value kernels evaluate the TF itself at one value per ray: their table holds its points.
     TransferTable frame_table;
     if (per_step) {
-        frame_table = make_step_table(tf, kTableResolution, step_world_, volume_.value_scale);
+        frame_table = step_table(step_world_);
     } else {
         points_ = make_point_table(tf, volume_.value_scale, volume_.value_offset);
         frame_table.entries = points_.entries;
     }
-    TransferTable probe_table =
-        per_step ? make_step_table(tf, kTableResolution, 0.5 * step_world_, volume_.value_scale) : frame_table;
+    TransferTable probe_table = per_step ? step_table(0.5 * step_world_) : frame_table;
     if (kernel.skipping == Skipping::occupancy && options.empty_space_skipping)
-        occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table));
+        occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table, step_world_));
     variant_.skip_empty = kernel.skipping == Skipping::occupancy
                               ? occupied_fraction_ < 1.0
                               : kernel.skipping == Skipping::brick_ranges && options.empty_space_skipping;
@@ -240,10 +250,10 @@ void Renderer::prepare(Slot& slot) {
         if (kernel_->classification == Classification::per_step) {
             // Staged here, copied by the slot's own submission: the host never waits on the queue for it.
             for (Pass* pass : {&slot.frame, &slot.probe}) {
-                pass->table = make_step_table(tf_, kTableResolution, pass->step_world, volume_.value_scale);
+                pass->table = step_table(pass->step_world);
                 pass->table_buffer.stage(context_, std::as_bytes(std::span(pass->table.entries)));
                 if (variant_.skip_empty) {
-                    const std::vector<std::uint32_t> occupancy = occupancy_for(pass->table);
+                    const std::vector<std::uint32_t> occupancy = occupancy_for(pass->table, pass->step_world);
                     pass->occupancy.stage(context_, std::as_bytes(std::span(occupancy)));
                 }
             }
@@ -263,7 +273,7 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     // Without skipping the kernel never reads the grid: one placeholder brick.
     const bool dvr_skipping = variant_.skip_empty && kernel_->skipping == Skipping::occupancy;
     const std::vector<std::uint32_t> occupancy =
-        dvr_skipping ? occupancy_for(pass.table) : std::vector<std::uint32_t>{1u};
+        dvr_skipping ? occupancy_for(pass.table, pass.step_world) : std::vector<std::uint32_t>{1u};
     pass.occupancy =
         gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
 
@@ -304,8 +314,20 @@ Renderer::~Renderer() {
     if (timestamps_) vkDestroyQueryPool(context_.device(), timestamps_, nullptr);
 }
 
-std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table) const {
-    return brick_occupancy(volume_.bricks, table, texel_lookup(table, volume_.value_scale, volume_.value_offset));
+TransferTable Renderer::step_table(double step_world) const {
+    if (preintegrated())
+        return make_preintegrated_table(tf_, settings_.preintegration_resolution, step_world, geometry_.min_value,
+                                        geometry_.max_value);
+    return make_step_table(tf_, kTableResolution, step_world, volume_.value_scale);
+}
+
+std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table, double step_world) const {
+    const TexelLookup lookup = texel_lookup(table, volume_.value_scale, volume_.value_offset);
+    if (table.preintegrated_resolution > 0) {
+        const double min_spacing = std::min({geometry_.spacing.x, geometry_.spacing.y, geometry_.spacing.z});
+        return preintegrated_occupancy(volume_.bricks, table, lookup, step_world / min_spacing);
+    }
+    return brick_occupancy(volume_.bricks, table, lookup);
 }
 
 void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const {

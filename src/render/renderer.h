@@ -164,7 +164,13 @@ private:
     void init_slots(const TransferTable& frame_table, const TransferTable& probe_table,
                     std::size_t second_frame_budget);
     void warm_up();
-    std::vector<std::uint32_t> occupancy_for(const TransferTable& table) const;
+    // The occupancy grid of a step table for steps of `step_world`.
+    std::vector<std::uint32_t> occupancy_for(const TransferTable& table, double step_world) const;
+    // dvr: the table of one step of `step_world`: post-classified or pre-integrated, as the settings say.
+    TransferTable step_table(double step_world) const;
+    bool preintegrated() const {
+        return settings_.mode == scene::Mode::dvr && settings_.classification == scene::Classification::preintegrated;
+    }
     void prepare(Slot& slot);
     void write_iso_params(Slot& slot);
     void record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const;

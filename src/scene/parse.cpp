@@ -47,6 +47,8 @@ constexpr std::array<Named<Mode>, 5> kModes{
     {{"dvr", Mode::dvr}, {"mip", Mode::mip}, {"minip", Mode::minip}, {"average", Mode::average}, {"iso", Mode::iso}}};
 constexpr std::array<Named<Shading>, 2> kShadings{{{"none", Shading::none}, {"phong", Shading::phong}}};
 constexpr std::array<Named<LightSpace>, 2> kLightSpaces{{{"camera", LightSpace::camera}, {"world", LightSpace::world}}};
+constexpr std::array<Named<Classification>, 2> kClassifications{
+    {{"post", Classification::post}, {"preintegrated", Classification::preintegrated}}};
 constexpr std::size_t kMaxIsosurfaces = 8;  // VC_MAX_ISOSURFACES in glsl/shared/layout.h
 
 constexpr std::array<Named<VoxelType>, 8> kVoxelTypes{{{to_string(VoxelType::uint8), VoxelType::uint8},
@@ -389,6 +391,22 @@ RenderSettings read_render(ObjectReader render) {
         render.reject("isosurfaces", "isosurfaces applies to mode \"iso\" only");
     }
     read_shading(render, out);
+    if (out.mode == Mode::dvr) {
+        if (auto classification = render.optional("classification"))
+            out.classification = choice(*classification, kClassifications, "classification");
+        if (out.classification == Classification::preintegrated) {
+            // 2^12: a 256 MiB table; below 8 the bilinear blend is coarser than any TF.
+            if (auto resolution = render.optional("preintegration_resolution"))
+                out.preintegration_resolution = std::uint32_t(resolution->integer_in(8, 4096));
+        } else {
+            render.reject("preintegration_resolution",
+                          "preintegration_resolution applies to \"classification\": "
+                          "\"preintegrated\" only");
+        }
+    } else {
+        for (const char* key : {"classification", "preintegration_resolution"})
+            render.reject(key, std::string(key) + " applies to mode \"dvr\" only");
+    }
     render.finish();
     return out;
 }
@@ -445,9 +463,10 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     scene.camera = read_camera(
         ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
     if (auto render = root.optional("render")) {
-        scene.render = read_render(
-            ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range",
-                                   "aovs", "depth_opacity", "isosurfaces", "shading", "phong", "light"}));
+        scene.render =
+            read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination",
+                                               "value_range", "aovs", "depth_opacity", "isosurfaces", "shading",
+                                               "phong", "light", "classification", "preintegration_resolution"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     if (auto animation = root.optional("animation")) {

@@ -101,6 +101,10 @@ struct Light {
     LightSpace space = LightSpace::camera;
 };
 
+// dvr: how a march step is classified. post: the TF at the step's centre; preintegrated: the integral
+// over the line of values from the step's front sample to its back one (render/preintegration.h).
+enum class Classification : std::uint8_t { post, preintegrated };
+
 // Extra float channels of the EXR (render.aovs); each is computed only when asked for.
 enum class Aov : std::uint8_t { depth, normal, value, transmittance };  // "Z", "N", "value", "T"
 
@@ -125,9 +129,11 @@ struct RenderSettings {
     // dvr and iso; the parser's default is phong for iso and none for dvr, so a scene written before lit
     // DVR renders as it did.
     Shading shading = Shading::none;
-    Phong phong;                 // with phong shading
-    std::optional<Light> light;  // with phong shading; absent: the headlight
-    double depth_opacity = 0.5;  // dvr with Z: the accumulated opacity that defines depth
+    Phong phong;                                           // with phong shading
+    std::optional<Light> light;                            // with phong shading; absent: the headlight
+    double depth_opacity = 0.5;                            // dvr with Z: the accumulated opacity that defines depth
+    Classification classification = Classification::post;  // dvr
+    std::uint32_t preintegration_resolution = 256;         // dvr, preintegrated: table entries per axis
 };
 
 // output.path resolved against the scene file's folder (its own % signs escaped as %%) and parsed once;

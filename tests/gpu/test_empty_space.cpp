@@ -105,12 +105,18 @@ TEST_F(EmptySpace, TheHeadIsBitIdenticalWithAndWithoutSkipping) {
     camera.eye = {230, 470, 150};
     camera.up = {0, 0, 1};
     camera.fov_y_degrees = 36;
-    const Pair r = render_both(head, tf, settings(96, 96, 0.5), camera);
-    ASSERT_TRUE(r.skipping);
-    EXPECT_LT(r.occupied, 0.8) << "the air around the head should leave bricks empty";
-    EXPECT_TRUE(bit_equal(r.skipped, r.dense));
-    EXPECT_EQ(r.skipped_error.rms, r.dense_error.rms);
-    EXPECT_GT(max_alpha(r.skipped), 0.5f);
+    for (const auto classification : {scene::Classification::post, scene::Classification::preintegrated}) {
+        auto s = settings(96, 96, classification == scene::Classification::post ? 0.5 : 2.0);
+        s.classification = classification;
+        const Pair r = render_both(head, tf, s, camera);
+        ASSERT_TRUE(r.skipping);
+        // Pre-integrated occupancy takes each brick's neighbours in (their ends may lie there).
+        EXPECT_LT(r.occupied, classification == scene::Classification::post ? 0.8 : 0.9)
+            << "the air around the head should leave bricks empty";
+        EXPECT_TRUE(bit_equal(r.skipped, r.dense));
+        EXPECT_EQ(r.skipped_error.rms, r.dense_error.rms);
+        EXPECT_GT(max_alpha(r.skipped), 0.5f);
+    }
 }
 
 TEST_F(EmptySpace, LoneVoxelsOnBrickFacesAreNeverSkipped) {
@@ -132,12 +138,21 @@ TEST_F(EmptySpace, LoneVoxelsOnBrickFacesAreNeverSkipped) {
     inside.target = {10, 8, -4};
     inside.fov_y_degrees = 100;
     cameras.push_back(inside);
-    for (double step : {0.5, 0.25, 2.0}) {
+    // Pre-integrated steps read both their ends: up to 8 voxels from the centre at step 16, the longest
+    // that still skips.
+    for (const auto& [classification, step] :
+         {std::pair{scene::Classification::post, 0.5}, std::pair{scene::Classification::post, 0.25},
+          std::pair{scene::Classification::post, 2.0}, std::pair{scene::Classification::preintegrated, 1.0},
+          std::pair{scene::Classification::preintegrated, 16.0}}) {
         for (std::size_t c = 0; c < cameras.size(); ++c) {
-            const Pair r = render_both(v, lone_voxel_tf(), settings(64, 64, step), cameras[c]);
+            auto s = settings(64, 64, step);
+            s.classification = classification;
+            const Pair r = render_both(v, lone_voxel_tf(), s, cameras[c]);
             ASSERT_TRUE(r.skipping);
-            EXPECT_LT(r.occupied, 0.5);
-            EXPECT_TRUE(bit_equal(r.skipped, r.dense)) << "camera " << c << ", step " << step;
+            EXPECT_LT(r.occupied, classification == scene::Classification::post ? 0.5 : 0.95);
+            EXPECT_TRUE(bit_equal(r.skipped, r.dense))
+                << "camera " << c << ", step " << step
+                << (s.classification == scene::Classification::post ? "" : ", pre-integrated");
             if (c < 4) {
                 EXPECT_GT(max_alpha(r.dense), 0.05f) << "camera " << c << " sees the voxels";
             }

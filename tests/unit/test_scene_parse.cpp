@@ -186,6 +186,32 @@ TEST(SceneParse, LightingOfDvrAndIso) {
                  "/render/phong/gradient_threshold", "");
 }
 
+TEST(SceneParse, ClassificationOfDvr) {
+    EXPECT_EQ(parse_scene(kMinimal, kOrigin).render.classification, Classification::post);
+    Scene pre = parse_scene(scene_with([](json& s) {
+                                s["render"] = {{"classification", "preintegrated"}, {"preintegration_resolution", 64}};
+                            }),
+                            kOrigin);
+    EXPECT_EQ(pre.render.classification, Classification::preintegrated);
+    EXPECT_EQ(pre.render.preintegration_resolution, 64u);
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"classification", "pre"}};
+                 }),
+                 "/render/classification", "preintegrated");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"preintegration_resolution", 64}};
+                 }),
+                 "/render/preintegration_resolution", "\"preintegrated\" only");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"classification", "preintegrated"}, {"preintegration_resolution", 4}};
+                 }),
+                 "/render/preintegration_resolution", "");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"mode", "mip"}, {"classification", "post"}};
+                 }),
+                 "/render/classification", "mode \"dvr\" only");
+}
+
 TEST(SceneParse, UnknownKeyIsReportedAtTheKeyWithAHint) {
     const std::string text =
         "{\n"
