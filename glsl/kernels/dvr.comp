@@ -28,6 +28,8 @@ layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 layout(constant_id = VC_SPEC_PHONG) const bool PHONG = false;
 layout(constant_id = VC_SPEC_DIRECTIONAL_LIGHT) const bool DIRECTIONAL_LIGHT = false;
 layout(constant_id = VC_SPEC_PREINTEGRATED) const bool PREINTEGRATED = false;
+layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
+layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
@@ -40,6 +42,7 @@ layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 #include "lib/counters.glsl"
 #include "lib/brick_grid.glsl"
 #include "lib/shading.glsl"
+#include "lib/clip.glsl"
 
 // The contract's gradient (per world length): central differences of the reconstructed field one voxel
 // apart along each axis, the texture's clamp-to-edge holding outside the box. Along an axis the trilinear
@@ -150,7 +153,8 @@ void main() {
     uint taken = 0u;
 
     float t0, t1;
-    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1)) {
+    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1) &&
+        clip_chord(ray.origin, ray.dir, t0, t1)) {
         // March in texture space: tc(t) = tc_origin + t * tc_dir.
         vec3 tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
         vec3 tc_dir = ray.dir * p.inv_extent.xyz;

@@ -23,6 +23,8 @@ layout(constant_id = VC_SPEC_AOV_DEPTH) const bool AOV_DEPTH = false;
 layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 layout(constant_id = VC_SPEC_AOV_NORMAL) const bool AOV_NORMAL = false;
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
+layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
+layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
@@ -34,6 +36,7 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 #include "lib/bricks.glsl"
 #include "lib/counters.glsl"
 #include "lib/shading.glsl"
+#include "lib/clip.glsl"
 
 const int kBisections = 24;   // a cell piece / 2^24: ~6e-8 voxel
 
@@ -102,7 +105,8 @@ void main() {
     uint taken = 0u;
 
     float t0, t1;
-    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1)) {
+    if (box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1) &&
+        clip_chord(ray.origin, ray.dir, t0, t1)) {
         CellWalk walk = cell_walk_start(ray.origin, ray.dir, p.box_min.xyz, t0, t1);
         bool inside[VC_MAX_ISOSURFACES];
         // Entered the inside at a point whose length the next piece decides: where, and its normal.

@@ -23,6 +23,8 @@ layout(constant_id = VC_SPEC_PROJECTION_MODE) const int PROJECTION_MODE = VC_PRO
 layout(constant_id = VC_SPEC_VALUE_RANGE) const bool VALUE_RANGE = false;
 layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
+layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
+layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
@@ -36,6 +38,7 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 #include "lib/cells.glsl"
 #include "lib/bricks.glsl"
 #include "lib/counters.glsl"
+#include "lib/clip.glsl"
 
 // x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the
 // difference dwarfs lo.
@@ -66,7 +69,8 @@ void main() {
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
     vec4 color = vec4(0.0);
     float t0, t1;
-    bool seen = box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1);
+    bool seen = box_chord(ray.origin, ray.dir, p.box_min.xyz, p.box_max.xyz, ray.t_min, t0, t1) &&
+                clip_chord(ray.origin, ray.dir, t0, t1);
     float texel = 0.0;
     uint taken = 0u;
     if (seen) {

@@ -36,6 +36,7 @@
     X(VC_BINDING_COUNTERS, STORAGE_BUFFER)
 
 #define VC_MAX_ISOSURFACES 8
+#define VC_MAX_CLIP_PLANES 6
 #define VC_BRICK_SIZE 8u        // voxels per brick edge of the occupancy grid
 #define VC_BRICK_SHIFT 3        // log2(VC_BRICK_SIZE)
 
@@ -56,6 +57,8 @@
                                       //   mip, minip: walk through bricks whose range cannot change the ray
 #define VC_SPEC_DIRECTIONAL_LIGHT 13  // bool, with PHONG: the light is MarchParams.light, not the headlight
 #define VC_SPEC_PREINTEGRATED 14      // bool, dvr: the table is pre-integrated over (front, back) values
+#define VC_SPEC_CROP 15               // bool: cut chords to MarchParams.crop_min/max
+#define VC_SPEC_CLIP_PLANES 16        // int: cut chords to the first N of MarchParams.clip (0 .. VC_MAX_CLIP_PLANES)
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -92,6 +95,9 @@ struct MarchParams {
                        // table's resolution; mip/minip/average: y = +1 or -1, the sign that puts texels in
                        // the TF's order, z = the number of TF points
     vec4 light;        // xyz: unit direction toward the directional light, volume frame (DIRECTIONAL_LIGHT)
+    vec4 crop_min;     // xyz: the crop box, volume frame (CROP)
+    vec4 crop_max;
+    vec4 clip[VC_MAX_CLIP_PLANES];  // xyz: unit normal toward what is kept; w: -dot(point, normal) (CLIP_PLANES)
 };
 
 // The isosurfaces, in the volume's texel units, and what the iso kernel needs of the voxel grid.
@@ -106,7 +112,7 @@ struct IsoParams {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(MarchParams) == 17 * 16, "MarchParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == (19 + VC_MAX_CLIP_PLANES) * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

@@ -63,6 +63,14 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
     p.bricks = glm::uvec4(volume.bricks.grid[0], volume.bricks.grid[1], volume.bricks.grid[2], 0u);
     const gpu::ImageDesc& dims = volume.image.desc();
     p.texels = glm::vec4(float(dims.width), float(dims.height), float(dims.depth), 0.0f);
+    if (settings.crop) {
+        p.crop_min = glm::vec4(glm::vec3(settings.crop->min), 0.0f);
+        p.crop_max = glm::vec4(glm::vec3(settings.crop->max), 0.0f);
+    }
+    for (std::size_t k = 0; k < settings.clip_planes.size() && k < VC_MAX_CLIP_PLANES; ++k) {
+        const scene::ClipPlane& plane = settings.clip_planes[k];
+        p.clip[k] = glm::vec4(glm::vec3(plane.normal), float(-glm::dot(plane.point, plane.normal)));
+    }
     if (settings.light) {
         // Camera space: x right, y up, z toward the viewer (against forward).
         const glm::dvec3 d = settings.light->direction;

@@ -154,6 +154,9 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         {VC_SPEC_ORTHOGRAPHIC, variant_.projection == scene::Projection::orthographic ? 1u : 0u},
     };
     kernel.add_constants(settings, variant_, constants);
+    // Every kernel cuts its chords the same way.
+    constants.push_back({VC_SPEC_CROP, settings.crop ? 1u : 0u});
+    constants.push_back({VC_SPEC_CLIP_PLANES, std::uint32_t(settings.clip_planes.size())});
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
                                                        std::uint32_t(2 * kMaxFramesInFlight));
 

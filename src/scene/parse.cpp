@@ -49,7 +49,9 @@ constexpr std::array<Named<Shading>, 2> kShadings{{{"none", Shading::none}, {"ph
 constexpr std::array<Named<LightSpace>, 2> kLightSpaces{{{"camera", LightSpace::camera}, {"world", LightSpace::world}}};
 constexpr std::array<Named<Classification>, 2> kClassifications{
     {{"post", Classification::post}, {"preintegrated", Classification::preintegrated}}};
-constexpr std::size_t kMaxIsosurfaces = 8;  // VC_MAX_ISOSURFACES in glsl/shared/layout.h
+constexpr std::size_t kMaxIsosurfaces = 8;
+constexpr std::size_t kMaxClipPlanes =
+    6;  // VC_MAX_CLIP_PLANES in glsl/shared/layout.h  // VC_MAX_ISOSURFACES in glsl/shared/layout.h
 
 constexpr std::array<Named<VoxelType>, 8> kVoxelTypes{{{to_string(VoxelType::uint8), VoxelType::uint8},
                                                        {to_string(VoxelType::int8), VoxelType::int8},
@@ -247,6 +249,43 @@ Camera read_camera(ObjectReader camera) {
     return out;
 }
 
+// render.crop and render.clip_planes: what of the volume rays see, in every mode.
+void read_clipping(ObjectReader& render, RenderSettings& out) {
+    auto point = [](const Node& node) {
+        const glm::dvec3 v = node.vec3();
+        for (int i = 0; i < 3; ++i)
+            if (!(std::abs(v[i]) <= kMaxCoordinate))
+                node.element(std::size_t(i)).fail("coordinates must be within +-" + format_number(kMaxCoordinate));
+        return v;
+    };
+    if (auto crop = render.optional("crop")) {
+        ObjectReader box(*crop, {"min", "max"});
+        Crop value;
+        value.min = point(box.required("min", "the crop box's lower corner, world units"));
+        Node max = box.required("max", "the crop box's upper corner, world units");
+        value.max = point(max);
+        for (int i = 0; i < 3; ++i)
+            if (!(value.min[i] < value.max[i]))
+                max.element(std::size_t(i))
+                    .fail("crop max must exceed min on every axis (axis " + std::string(1, "xyz"[i]) + ": min " +
+                          format_number(value.min[i]) + ", max " + format_number(value.max[i]) + ")");
+        box.finish();
+        out.crop = value;
+    }
+    if (auto planes = render.optional("clip_planes")) {
+        if (!planes->value().is_array() || planes->value().size() > kMaxClipPlanes)
+            planes->fail("expected an array of at most " + std::to_string(kMaxClipPlanes) + " clip planes");
+        for (std::size_t i = 0; i < planes->value().size(); ++i) {
+            ObjectReader plane(planes->element(i), {"point", "normal"});
+            ClipPlane value;
+            value.point = point(plane.required("point", "a point on the plane, world units"));
+            value.normal = unit_vector(plane.required("normal", "pointing into the half-space kept"), "normal");
+            plane.finish();
+            out.clip_planes.push_back(value);
+        }
+    }
+}
+
 // render.shading, render.phong and render.light: lighting of iso surfaces and of dvr samples.
 void read_shading(ObjectReader& render, RenderSettings& out) {
     const bool lightable = out.mode == Mode::iso || out.mode == Mode::dvr;
@@ -391,6 +430,7 @@ RenderSettings read_render(ObjectReader render) {
         render.reject("isosurfaces", "isosurfaces applies to mode \"iso\" only");
     }
     read_shading(render, out);
+    read_clipping(render, out);
     if (out.mode == Mode::dvr) {
         if (auto classification = render.optional("classification"))
             out.classification = choice(*classification, kClassifications, "classification");
@@ -463,10 +503,10 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     scene.camera = read_camera(
         ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
     if (auto render = root.optional("render")) {
-        scene.render =
-            read_render(ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination",
-                                               "value_range", "aovs", "depth_opacity", "isosurfaces", "shading",
-                                               "phong", "light", "classification", "preintegration_resolution"}));
+        scene.render = read_render(
+            ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range",
+                                   "aovs", "depth_opacity", "isosurfaces", "shading", "phong", "light",
+                                   "classification", "preintegration_resolution", "crop", "clip_planes"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     if (auto animation = root.optional("animation")) {

@@ -101,6 +101,18 @@ struct Light {
     LightSpace space = LightSpace::camera;
 };
 
+// render.crop: the box [min, max] (world units) that rays see of the volume, in every mode.
+struct Crop {
+    glm::dvec3 min{0.0}, max{0.0};  // min < max on every axis
+};
+
+// render.clip_planes: each keeps the half-space dot(x - point, normal) >= 0 (the normal points into
+// what is kept), in every mode.
+struct ClipPlane {
+    glm::dvec3 point{0.0};
+    glm::dvec3 normal{0.0, 0.0, 1.0};  // unit length
+};
+
 // dvr: how a march step is classified. post: the TF at the step's centre; preintegrated: the integral
 // over the line of values from the step's front sample to its back one (render/preintegration.h).
 enum class Classification : std::uint8_t { post, preintegrated };
@@ -134,6 +146,8 @@ struct RenderSettings {
     double depth_opacity = 0.5;                            // dvr with Z: the accumulated opacity that defines depth
     Classification classification = Classification::post;  // dvr
     std::uint32_t preintegration_resolution = 256;         // dvr, preintegrated: table entries per axis
+    std::optional<Crop> crop;
+    std::vector<ClipPlane> clip_planes;  // at most 6
 };
 
 // output.path resolved against the scene file's folder (its own % signs escaped as %%) and parsed once;

@@ -93,7 +93,7 @@ class EmptySpace : public GpuTest {};
 
 TEST_F(EmptySpace, TheHeadIsBitIdenticalWithAndWithoutSkipping) {
     const volume::Volume head = volcast::testing::colin27_head();
-    scene::TransferFunction tf;  // scenes/head.json
+    scene::TransferFunction tf;  // the first demo scene's
     tf.points = {{0, {0, 0, 0}, 0},
                  {30, {0, 0, 0}, 0},
                  {50, {0.9, 0.6, 0.5}, 0.1},

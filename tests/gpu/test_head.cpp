@@ -10,7 +10,7 @@ using volcast::testing::GpuTest;
 
 TEST_F(GpuTest, Colin27HeadMatchesReference) {
     const auto volume = volcast::testing::colin27_head();
-    scene::TransferFunction tf;  // the demo scene's transfer function (scenes/head.json)
+    scene::TransferFunction tf;  // the first demo scene's transfer function (unlit, unclipped)
     tf.points = {{0, {0, 0, 0}, 0},
                  {30, {0, 0, 0}, 0},
                  {50, {0.9, 0.6, 0.5}, 0.1},

@@ -419,7 +419,7 @@ glm::dvec4 RayIntegrator::run(const Ray& ray, double* transmittance) {
     tau_ = 0;
     radiance_ = glm::dvec3(0.0);
     done_ = false;
-    const Chord chord = box_chord(ray, field_.extent());
+    const Chord chord = field_.chord(ray);
     if (chord.length() > 0 && !tf_.values.empty()) {
         cut_chord(field_, ray, chord, cuts_);
         for (std::size_t c = 0; c + 1 < cuts_.size() && !done_; ++c)
@@ -586,7 +586,7 @@ private:
 std::optional<double> ProjectionTracer::run(const Ray& ray) {
     found_ = false;
     best_ = integral_ = measure_ = 0;
-    const Chord chord = box_chord(ray, field_.extent());
+    const Chord chord = field_.chord(ray);
     // Only an edge or corner touched (or an eye on a face, looking away): a chord of length 0
     // contributes nothing, in every mode.
     if (!(chord.length() > 0)) return std::nullopt;
@@ -720,7 +720,7 @@ void IsoTracer::run(const Ray& ray, std::vector<IsoHit>& hits) {
     for (State& s : states_) s = State{};
     entered_ = false;
     has_previous_ = false;
-    const Chord chord = box_chord(ray, field_.extent());
+    const Chord chord = field_.chord(ray);
     // A zero-length chord (an edge or corner touched) is one point: no side can change.
     if (!(chord.length() > 0) || surfaces_.empty()) return;
     cut_chord(field_, ray, chord, cuts_);
@@ -942,6 +942,34 @@ Chord box_chord(const Ray& ray, glm::dvec3 extent) {
         chord.t1 = std::min(chord.t1, tb);
     }
     if (!(chord.t1 >= chord.t0) || !std::isfinite(chord.t1)) return Chord{};
+    return chord;
+}
+
+Chord clip_chord(const Ray& ray, Chord chord, const Clipping& clipping) {
+    if (chord.empty()) return chord;
+    if (clipping.crop) {
+        const auto& [lo, hi] = *clipping.crop;
+        for (int a = 0; a < 3; ++a) {
+            const double o = ray.origin[a], d = ray.direction[a];
+            if (d == 0) {
+                if (o < lo[a] || o > hi[a]) return Chord{0, -1};
+                continue;
+            }
+            const double ta = (lo[a] - o) / d, tb = (hi[a] - o) / d;
+            chord.t0 = std::max(chord.t0, std::min(ta, tb));
+            chord.t1 = std::min(chord.t1, std::max(ta, tb));
+        }
+    }
+    for (const auto& [point, normal] : clipping.planes) {
+        // Kept where s(t) = dot(origin + t dir - point, normal) >= 0.
+        const double s = glm::dot(ray.origin - point, normal), d = glm::dot(ray.direction, normal);
+        if (d > 0)
+            chord.t0 = std::max(chord.t0, -s / d);
+        else if (d < 0)
+            chord.t1 = std::min(chord.t1, -s / d);
+        else if (s < 0)
+            return Chord{0, -1};
+    }
     return chord;
 }
 

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -67,6 +68,18 @@ struct Classified {
     double alpha = 0.0;  // clamped to [0, 1 - 1e-6]
 };
 
+// Cropping and clip planes (render.crop, render.clip_planes): the closed crop box [min, max] and, per
+// plane, the closed half-space dot(x - point, normal) >= 0 (the normal, of any non-zero length, points
+// into what is kept).
+struct Clipping {
+    std::optional<std::pair<glm::dvec3, glm::dvec3>> crop;  // min, max (world)
+    std::vector<std::pair<glm::dvec3, glm::dvec3>> planes;  // point, normal
+    bool empty() const { return !crop && planes.empty(); }
+};
+
+// `chord` cut to what `clipping` keeps: an interval, cut analytically (empty when nothing is left).
+Chord clip_chord(const Ray& ray, Chord chord, const Clipping& clipping);
+
 // The transfer function at a data value: piecewise linear, clamped outside the first and last point.
 // At a step (two equal values) the function is right-continuous: the value takes the later point.
 Classified classify(const scene::TransferFunction& tf, double value);
@@ -85,6 +98,11 @@ public:
     // Trilinear reconstruction at a world point (meaningful inside the box; clamps outside it).
     double sample(glm::dvec3 world) const;
 
+    // What every mode integrates or searches along a ray: its chord through the box, cut by the clipping
+    // (none by default).
+    void set_clipping(Clipping clipping) { clipping_ = std::move(clipping); }
+    Chord chord(const Ray& ray) const { return clip_chord(ray, box_chord(ray, extent()), clipping_); }
+
     const std::array<std::int64_t, 3>& dims() const { return dims_; }
     glm::dvec3 spacing() const { return spacing_; }
     glm::dvec3 extent() const { return glm::dvec3(dims_[0], dims_[1], dims_[2]) * spacing_; }
@@ -93,6 +111,7 @@ private:
     std::array<std::int64_t, 3> dims_{};
     glm::dvec3 spacing_{1.0};
     std::vector<double> values_;
+    Clipping clipping_;
 };
 
 // ------------------------------------------------------------------------------------------- lighting

@@ -88,9 +88,12 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         {"texels", offsetof(MarchParams, texels)},
         {"lookup", offsetof(MarchParams, lookup)},
         {"light", offsetof(MarchParams, light)},
+        {"crop_min", offsetof(MarchParams, crop_min)},
+        {"crop_max", offsetof(MarchParams, crop_max)},
+        {"clip", offsetof(MarchParams, clip)},
     };
     expect_offsets_match(s, host, "MarchParams");
-    EXPECT_EQ(sizeof(MarchParams), 17u * 16u);
+    EXPECT_EQ(sizeof(MarchParams), (19u + VC_MAX_CLIP_PLANES) * 16u);
 }
 
 TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {

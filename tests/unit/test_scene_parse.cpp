@@ -212,6 +212,40 @@ TEST(SceneParse, ClassificationOfDvr) {
                  "/render/classification", "mode \"dvr\" only");
 }
 
+TEST(SceneParse, CropAndClipPlanesInEveryMode) {
+    Scene cut = parse_scene(scene_with([](json& s) {
+                                s["render"] = {{"mode", "minip"},
+                                               {"crop", {{"min", {-1, -2, -3}}, {"max", {1, 2, 3}}}},
+                                               {"clip_planes", {{{"point", {0, 0, 1}}, {"normal", {0, 0, -5}}}}}};
+                            }),
+                            kOrigin);
+    ASSERT_TRUE(cut.render.crop.has_value());
+    EXPECT_EQ(cut.render.crop->min, glm::dvec3(-1, -2, -3));
+    EXPECT_EQ(cut.render.crop->max, glm::dvec3(1, 2, 3));
+    ASSERT_EQ(cut.render.clip_planes.size(), 1u);
+    EXPECT_EQ(cut.render.clip_planes[0].point, glm::dvec3(0, 0, 1));
+    EXPECT_EQ(cut.render.clip_planes[0].normal, glm::dvec3(0, 0, -1)) << "made unit length";
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"crop", {{"min", {0, 0, 0}}, {"max", {1, 0, 1}}}}};
+                 }),
+                 "/render/crop/max/1", "axis y");
+    expect_error(scene_with([](json& s) { s["render"] = {{"crop", {{"min", {0, 0, 0}}}}}; }), "/render/crop", "max");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"clip_planes", {{{"point", {0, 0, 0}}, {"normal", {0, 0, 0}}}}}};
+                 }),
+                 "/render/clip_planes/0/normal", "must not be zero");
+    json seven = json::array();
+    for (int i = 0; i < 7; ++i) seven.push_back({{"point", {0, 0, 0}}, {"normal", {1, 0, 0}}});
+    expect_error(scene_with([&](json& s) {
+                     s["render"] = {{"clip_planes", seven}};
+                 }),
+                 "/render/clip_planes", "at most 6");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"crop", {{"min", {-1e16, 0, 0}}, {"max", {1, 1, 1}}}}};
+                 }),
+                 "/render/crop/min/0", "within");
+}
+
 TEST(SceneParse, UnknownKeyIsReportedAtTheKeyWithAHint) {
     const std::string text =
         "{\n"
