@@ -28,6 +28,7 @@ layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
 layout(constant_id = VC_SPEC_PHONG) const bool PHONG = false;
 layout(constant_id = VC_SPEC_DIRECTIONAL_LIGHT) const bool DIRECTIONAL_LIGHT = false;
 layout(constant_id = VC_SPEC_PREINTEGRATED) const bool PREINTEGRATED = false;
+layout(constant_id = VC_SPEC_JITTER) const bool JITTER = false;
 layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
 layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
 
@@ -141,6 +142,41 @@ void skip_empty_ends(vec3 tc_origin, vec3 tc_dir, float t0, inout uint first, in
     }
 }
 
+// A step of length len < h from t_a (the lead step of a jittered ray, the last one of every ray): the
+// full step's classification, its optical depth scaled exactly to the length, its emission by its opacity
+// over the full step's (exact for a homogeneous step and for a thin one; for a pre-integrated line of
+// values, the full step's colour weighting).
+void partial_step(vec3 tc_origin, vec3 tc_dir, float t_a, float len, vec3 dir, float t_min) {
+    vec3 centre = tc_origin + (t_a + 0.5 * len) * tc_dir;
+    vec4 step;
+    if (PREINTEGRATED) {
+        step = preintegrated_step(textureLod(volume_texture, tc_origin + t_a * tc_dir, 0.0).r,
+                                  textureLod(volume_texture, tc_origin + (t_a + len) * tc_dir, 0.0).r);
+    } else {
+        step = classify_step(textureLod(volume_texture, centre, 0.0).r);
+    }
+    step = shorten_step(step, len);
+    if (PHONG) step = lit_step(step, centre, dir);
+    note_depth(t_a - t_min, len, alpha, transmittance, step.w);
+    composite_step(step);
+}
+
+// The jittered fraction of a step, in [0, 1): a hash of the image pixel, the frame and the seed (the
+// probe, which renders a subset of the pixels, gives each the frame's fraction). lowbias32 by Chris
+// Wellons: full avalanche, so neighbouring pixels and seeds are uncorrelated.
+uint lowbias32(uint x) {
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    x ^= x >> 16;
+    return x;
+}
+float jitter_fraction(uvec2 pixel) {
+    uint h = lowbias32(pixel.x + lowbias32(pixel.y + lowbias32(p.jitter.y + lowbias32(p.jitter.x))));
+    return float(h >> 8) * (1.0 / 16777216.0);
+}
+
 void main() {
     // The image pixel this invocation renders: all of them, or every image.z-th for the error probe.
     uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
@@ -159,23 +195,31 @@ void main() {
         vec3 tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
         vec3 tc_dir = ray.dir * p.inv_extent.xyz;
         float h = p.march.x;
-        float chord = t1 - t0;
+        // Jittered, the full steps start a fraction of a step in, after a lead step of that length.
+        float lead = JITTER ? min(jitter_fraction(pixel) * h, t1 - t0) : 0.0;
+        if (JITTER && lead > 0.0) {
+            ++taken;
+            partial_step(tc_origin, tc_dir, t0, lead, ray.dir, ray.t_min);
+        }
+        float start = t0 + lead;   // where the full steps begin
+        float chord = t1 - start;
         uint full_steps = uint(chord * p.march.w);
         // textureLod, not texture: with an explicit level lavapipe skips its level-of-detail work
         // (measured 10-15% of the frame).
         uint first = 0u, end = full_steps;
-        if (SKIP_EMPTY) skip_empty_ends(tc_origin, tc_dir, t0, first, end);
+        if (SKIP_EMPTY) skip_empty_ends(tc_origin, tc_dir, start, first, end);
+        if (EARLY_TERMINATION && transmittance < p.march.y) end = first;
         // Pre-integrated steps read the value at both ends (the back one carried to the next step),
         // post-classified ones at the centre.
-        float front = PREINTEGRATED ? textureLod(volume_texture, tc_origin + (t0 + float(first) * h) * tc_dir, 0.0).r
+        float front = PREINTEGRATED ? textureLod(volume_texture, tc_origin + (start + float(first) * h) * tc_dir, 0.0).r
                                     : 0.0;
         for (uint i = first; i < end; ++i) {
             ++taken;
-            float t_a = t0 + float(i) * h;
+            float t_a = start + float(i) * h;
             vec3 centre = tc_origin + (t_a + 0.5 * h) * tc_dir;
             vec4 step;
             if (PREINTEGRATED) {
-                float back = textureLod(volume_texture, tc_origin + (t0 + float(i + 1u) * h) * tc_dir, 0.0).r;
+                float back = textureLod(volume_texture, tc_origin + (start + float(i + 1u) * h) * tc_dir, 0.0).r;
                 step = preintegrated_step(front, back);
                 front = back;
             } else {
@@ -186,24 +230,11 @@ void main() {
             composite_step(step);
             if (EARLY_TERMINATION && transmittance < p.march.y) break;
         }
-        // The last, shorter step ends at the box exit. Its optical depth scales exactly with its length;
-        // its emission by its opacity over the full step's (exact for a homogeneous step, and for a thin
-        // one; for a pre-integrated line of values, the full step's colour weighting).
+        // The last, shorter step ends at the box exit.
         float rest = chord - float(full_steps) * h;
         if (rest > 0.0 && !(EARLY_TERMINATION && transmittance < p.march.y)) {
             ++taken;
-            vec3 centre = tc_origin + (t1 - 0.5 * rest) * tc_dir;
-            vec4 step;
-            if (PREINTEGRATED) {
-                float last_front = textureLod(volume_texture, tc_origin + (t0 + float(full_steps) * h) * tc_dir, 0.0).r;
-                step = preintegrated_step(last_front, textureLod(volume_texture, tc_origin + t1 * tc_dir, 0.0).r);
-            } else {
-                step = classify_step(textureLod(volume_texture, centre, 0.0).r);
-            }
-            step = shorten_step(step, rest);
-            if (PHONG) step = lit_step(step, centre, ray.dir);
-            note_depth(t1 - rest - ray.t_min, rest, alpha, transmittance, step.w);
-            composite_step(step);
+            partial_step(tc_origin, tc_dir, start + float(full_steps) * h, rest, ray.dir, ray.t_min);
         }
     }
     count_samples(taken);

@@ -59,6 +59,7 @@
 #define VC_SPEC_PREINTEGRATED 14      // bool, dvr: the table is pre-integrated over (front, back) values
 #define VC_SPEC_CROP 15               // bool: cut chords to MarchParams.crop_min/max
 #define VC_SPEC_CLIP_PLANES 16        // int: cut chords to the first N of MarchParams.clip (0 .. VC_MAX_CLIP_PLANES)
+#define VC_SPEC_JITTER 17             // bool, dvr: start each ray's steps a hashed fraction of a step in
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -98,6 +99,7 @@ struct MarchParams {
     vec4 crop_min;     // xyz: the crop box, volume frame (CROP)
     vec4 crop_max;
     vec4 clip[VC_MAX_CLIP_PLANES];  // xyz: unit normal toward what is kept; w: -dot(point, normal) (CLIP_PLANES)
+    uvec4 jitter;      // x: seed, y: frame number (JITTER)
 };
 
 // The isosurfaces, in the volume's texel units, and what the iso kernel needs of the voxel grid.
@@ -112,7 +114,7 @@ struct IsoParams {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(MarchParams) == (19 + VC_MAX_CLIP_PLANES) * 16, "MarchParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == (20 + VC_MAX_CLIP_PLANES) * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

@@ -64,6 +64,7 @@ void dvr_constants(const scene::RenderSettings& settings, const KernelVariant& v
     constants.push_back({VC_SPEC_PHONG, on(settings.shading == scene::Shading::phong)});
     constants.push_back({VC_SPEC_DIRECTIONAL_LIGHT, on(settings.light.has_value())});
     constants.push_back({VC_SPEC_PREINTEGRATED, on(settings.classification == scene::Classification::preintegrated)});
+    constants.push_back({VC_SPEC_JITTER, on(settings.jitter.has_value())});
 }
 
 void iso_constants(const scene::RenderSettings& settings, const KernelVariant& variant, Constants& constants) {

@@ -377,9 +377,11 @@ void Renderer::submit(const FrameRequest& request) {
     Slot& slot = slots_[next_slot_];
     prepare(slot);
     for (Pass* pass : {&slot.frame, &slot.probe}) {
-        const gpu_layout::MarchParams p =
+        gpu_layout::MarchParams p =
             make_params(camera, settings_, extent_, pass->step_world, early_termination_, volume_, pass->table,
                         pass->grid, points_.count > 0 ? &points_ : nullptr);
+        // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
+        p.jitter.y = std::uint32_t(std::uint64_t(request.frame));
         std::memcpy(pass->params.mapped(), &p, sizeof p);
     }
     slot.probed = probe_error;

@@ -443,8 +443,15 @@ RenderSettings read_render(ObjectReader render) {
                           "preintegration_resolution applies to \"classification\": "
                           "\"preintegrated\" only");
         }
+        if (auto jitter = render.optional("jitter")) {
+            ObjectReader reader(*jitter, {"seed"});
+            Jitter value;
+            if (auto seed = reader.optional("seed")) value.seed = std::uint32_t(seed->integer_in(0, 0xffffffffLL));
+            reader.finish();
+            out.jitter = value;
+        }
     } else {
-        for (const char* key : {"classification", "preintegration_resolution"})
+        for (const char* key : {"classification", "preintegration_resolution", "jitter"})
             render.reject(key, std::string(key) + " applies to mode \"dvr\" only");
     }
     render.finish();
@@ -506,7 +513,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
         scene.render = read_render(
             ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range",
                                    "aovs", "depth_opacity", "isosurfaces", "shading", "phong", "light",
-                                   "classification", "preintegration_resolution", "crop", "clip_planes"}));
+                                   "classification", "preintegration_resolution", "crop", "clip_planes", "jitter"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     if (auto animation = root.optional("animation")) {

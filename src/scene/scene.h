@@ -113,6 +113,12 @@ struct ClipPlane {
     glm::dvec3 normal{0.0, 0.0, 1.0};  // unit length
 };
 
+// render.jitter (dvr): each ray's steps start a fraction of a step into its chord, from a hash of the
+// pixel, the frame number and the seed: deterministic, and the rings of a uniform step turn into noise.
+struct Jitter {
+    std::uint32_t seed = 0;
+};
+
 // dvr: how a march step is classified. post: the TF at the step's centre; preintegrated: the integral
 // over the line of values from the step's front sample to its back one (render/preintegration.h).
 enum class Classification : std::uint8_t { post, preintegrated };
@@ -148,6 +154,7 @@ struct RenderSettings {
     std::uint32_t preintegration_resolution = 256;         // dvr, preintegrated: table entries per axis
     std::optional<Crop> crop;
     std::vector<ClipPlane> clip_planes;  // at most 6
+    std::optional<Jitter> jitter;        // dvr
 };
 
 // output.path resolved against the scene file's folder (its own % signs escaped as %%) and parsed once;

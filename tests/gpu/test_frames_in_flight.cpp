@@ -139,7 +139,13 @@ TEST_F(FramesInFlight, RepeatRendersAreBitIdenticalInEveryModeWithTheirAovs) {
             s.aovs.normal = true;
         }
         if (mode != scene::Mode::mip && mode != scene::Mode::minip && mode != scene::Mode::average) s.aovs.depth = true;
-        if (mode == scene::Mode::dvr) s.aovs.transmittance = true;
+        if (mode == scene::Mode::dvr) {
+            // With every dvr feature that draws on more than the sample: jitter, lighting, pre-integration.
+            s.aovs.transmittance = true;
+            s.jitter = scene::Jitter{11};
+            s.shading = scene::Shading::phong;
+            s.classification = scene::Classification::preintegrated;
+        }
         if (mode != scene::Mode::dvr) s.aovs.value = true;
         render::Renderer first(context(), volume_, blob_tf(), s, scene::Projection::perspective);
         const Frame once = first.render(orbit_camera(30));

@@ -91,9 +91,10 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         {"crop_min", offsetof(MarchParams, crop_min)},
         {"crop_max", offsetof(MarchParams, crop_max)},
         {"clip", offsetof(MarchParams, clip)},
+        {"jitter", offsetof(MarchParams, jitter)},
     };
     expect_offsets_match(s, host, "MarchParams");
-    EXPECT_EQ(sizeof(MarchParams), (19u + VC_MAX_CLIP_PLANES) * 16u);
+    EXPECT_EQ(sizeof(MarchParams), (20u + VC_MAX_CLIP_PLANES) * 16u);
 }
 
 TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
