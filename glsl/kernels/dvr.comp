@@ -29,6 +29,7 @@ layout(constant_id = VC_SPEC_PHONG) const bool PHONG = false;
 layout(constant_id = VC_SPEC_DIRECTIONAL_LIGHT) const bool DIRECTIONAL_LIGHT = false;
 layout(constant_id = VC_SPEC_PREINTEGRATED) const bool PREINTEGRATED = false;
 layout(constant_id = VC_SPEC_JITTER) const bool JITTER = false;
+layout(constant_id = VC_SPEC_EXACT_RECONSTRUCTION) const bool EXACT_RECONSTRUCTION = false;
 layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
 layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
 
@@ -44,6 +45,7 @@ layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 #include "lib/brick_grid.glsl"
 #include "lib/shading.glsl"
 #include "lib/clip.glsl"
+#include "lib/field.glsl"
 
 // The contract's gradient (per world length): central differences of the reconstructed field one voxel
 // apart along each axis, the texture's clamp-to-edge holding outside the box. Along an axis the trilinear
@@ -52,12 +54,12 @@ layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 // facets, stripes along the voxel planes, on lit skin).
 vec3 central_gradient(vec3 tc) {
     vec3 d = 1.0 / p.texels.xyz;
-    float dx = textureLod(volume_texture, tc + vec3(d.x, 0.0, 0.0), 0.0).r -
-               textureLod(volume_texture, tc - vec3(d.x, 0.0, 0.0), 0.0).r;
-    float dy = textureLod(volume_texture, tc + vec3(0.0, d.y, 0.0), 0.0).r -
-               textureLod(volume_texture, tc - vec3(0.0, d.y, 0.0), 0.0).r;
-    float dz = textureLod(volume_texture, tc + vec3(0.0, 0.0, d.z), 0.0).r -
-               textureLod(volume_texture, tc - vec3(0.0, 0.0, d.z), 0.0).r;
+    float dx = field_sample(tc + vec3(d.x, 0.0, 0.0)) -
+               field_sample(tc - vec3(d.x, 0.0, 0.0));
+    float dy = field_sample(tc + vec3(0.0, d.y, 0.0)) -
+               field_sample(tc - vec3(0.0, d.y, 0.0));
+    float dz = field_sample(tc + vec3(0.0, 0.0, d.z)) -
+               field_sample(tc - vec3(0.0, 0.0, d.z));
     return vec3(dx, dy, dz) * (0.5 * iso.grid.xyz);
 }
 
@@ -150,10 +152,10 @@ void partial_step(vec3 tc_origin, vec3 tc_dir, float t_a, float len, vec3 dir, f
     vec3 centre = tc_origin + (t_a + 0.5 * len) * tc_dir;
     vec4 step;
     if (PREINTEGRATED) {
-        step = preintegrated_step(textureLod(volume_texture, tc_origin + t_a * tc_dir, 0.0).r,
-                                  textureLod(volume_texture, tc_origin + (t_a + len) * tc_dir, 0.0).r);
+        step = preintegrated_step(field_sample(tc_origin + t_a * tc_dir),
+                                  field_sample(tc_origin + (t_a + len) * tc_dir));
     } else {
-        step = classify_step(textureLod(volume_texture, centre, 0.0).r);
+        step = classify_step(field_sample(centre));
     }
     step = shorten_step(step, len);
     if (PHONG) step = lit_step(step, centre, dir);
@@ -204,14 +206,12 @@ void main() {
         float start = t0 + lead;   // where the full steps begin
         float chord = t1 - start;
         uint full_steps = uint(chord * p.march.w);
-        // textureLod, not texture: with an explicit level lavapipe skips its level-of-detail work
-        // (measured 10-15% of the frame).
         uint first = 0u, end = full_steps;
         if (SKIP_EMPTY) skip_empty_ends(tc_origin, tc_dir, start, first, end);
         if (EARLY_TERMINATION && transmittance < p.march.y) end = first;
         // Pre-integrated steps read the value at both ends (the back one carried to the next step),
         // post-classified ones at the centre.
-        float front = PREINTEGRATED ? textureLod(volume_texture, tc_origin + (start + float(first) * h) * tc_dir, 0.0).r
+        float front = PREINTEGRATED ? field_sample(tc_origin + (start + float(first) * h) * tc_dir)
                                     : 0.0;
         for (uint i = first; i < end; ++i) {
             ++taken;
@@ -219,11 +219,11 @@ void main() {
             vec3 centre = tc_origin + (t_a + 0.5 * h) * tc_dir;
             vec4 step;
             if (PREINTEGRATED) {
-                float back = textureLod(volume_texture, tc_origin + (start + float(i + 1u) * h) * tc_dir, 0.0).r;
+                float back = field_sample(tc_origin + (start + float(i + 1u) * h) * tc_dir);
                 step = preintegrated_step(front, back);
                 front = back;
             } else {
-                step = classify_step(textureLod(volume_texture, centre, 0.0).r);
+                step = classify_step(field_sample(centre));
             }
             if (PHONG) step = lit_step(step, centre, ray.dir);
             note_depth(t_a - ray.t_min, h, alpha, transmittance, step.w);

@@ -23,6 +23,7 @@ layout(constant_id = VC_SPEC_PROJECTION_MODE) const int PROJECTION_MODE = VC_PRO
 layout(constant_id = VC_SPEC_VALUE_RANGE) const bool VALUE_RANGE = false;
 layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
+layout(constant_id = VC_SPEC_EXACT_RECONSTRUCTION) const bool EXACT_RECONSTRUCTION = false;
 layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
 layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
 
@@ -39,6 +40,7 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 #include "lib/bricks.glsl"
 #include "lib/counters.glsl"
 #include "lib/clip.glsl"
+#include "lib/field.glsl"
 
 // x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the
 // difference dwarfs lo.
@@ -86,10 +88,10 @@ void main() {
             float sum = 0.0, length = 0.0, lowest = uintBitsToFloat(0x7f800000u), highest = -lowest;
             taken = steps + 1u;
             float t_a = t0;
-            float a = fma(textureLod(volume_texture, tc_origin + t0 * tc_dir, 0.0).r, p.classify.z, p.classify.w);
+            float a = fma(field_sample(tc_origin + t0 * tc_dir), p.classify.z, p.classify.w);
             for (uint i = 1u; i <= steps; ++i) {
                 float t_b = min(t0 + float(i) * h, t1);
-                float b = fma(textureLod(volume_texture, tc_origin + t_b * tc_dir, 0.0).r, p.classify.z, p.classify.w);
+                float b = fma(field_sample(tc_origin + t_b * tc_dir), p.classify.z, p.classify.w);
                 float w = t_b - t_a;
                 float mean = 0.5 * (a + b);
                 if (VALUE_RANGE) {

@@ -60,6 +60,7 @@
 #define VC_SPEC_CROP 15               // bool: cut chords to MarchParams.crop_min/max
 #define VC_SPEC_CLIP_PLANES 16        // int: cut chords to the first N of MarchParams.clip (0 .. VC_MAX_CLIP_PLANES)
 #define VC_SPEC_JITTER 17             // bool, dvr: start each ray's steps a hashed fraction of a step in
+#define VC_SPEC_EXACT_RECONSTRUCTION 18  // bool, dvr and average: trilinear from 8 texel fetches, float weights
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

@@ -49,6 +49,8 @@ constexpr std::array<Named<Shading>, 2> kShadings{{{"none", Shading::none}, {"ph
 constexpr std::array<Named<LightSpace>, 2> kLightSpaces{{{"camera", LightSpace::camera}, {"world", LightSpace::world}}};
 constexpr std::array<Named<Classification>, 2> kClassifications{
     {{"post", Classification::post}, {"preintegrated", Classification::preintegrated}}};
+constexpr std::array<Named<Reconstruction>, 2> kReconstructions{
+    {{"fast", Reconstruction::fast}, {"exact", Reconstruction::exact}}};
 constexpr std::size_t kMaxIsosurfaces = 8;
 constexpr std::size_t kMaxClipPlanes =
     6;  // VC_MAX_CLIP_PLANES in glsl/shared/layout.h  // VC_MAX_ISOSURFACES in glsl/shared/layout.h
@@ -431,6 +433,14 @@ RenderSettings read_render(ObjectReader render) {
     }
     read_shading(render, out);
     read_clipping(render, out);
+    if (out.mode == Mode::dvr || out.mode == Mode::average) {
+        if (auto reconstruction = render.optional("reconstruction"))
+            out.reconstruction = choice(*reconstruction, kReconstructions, "reconstruction");
+    } else {
+        render.reject("reconstruction",
+                      "reconstruction applies to modes \"dvr\" and \"average\" only (mip, minip and "
+                      "iso read cell corners: always exact)");
+    }
     if (out.mode == Mode::dvr) {
         if (auto classification = render.optional("classification"))
             out.classification = choice(*classification, kClassifications, "classification");
@@ -510,10 +520,10 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     scene.camera = read_camera(
         ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
     if (auto render = root.optional("render")) {
-        scene.render = read_render(
-            ObjectReader(*render, {"mode", "width", "height", "step", "background", "early_termination", "value_range",
-                                   "aovs", "depth_opacity", "isosurfaces", "shading", "phong", "light",
-                                   "classification", "preintegration_resolution", "crop", "clip_planes", "jitter"}));
+        scene.render = read_render(ObjectReader(
+            *render, {"mode", "width", "height", "step", "background", "early_termination", "value_range", "aovs",
+                      "depth_opacity", "isosurfaces", "shading", "phong", "light", "classification",
+                      "preintegration_resolution", "crop", "clip_planes", "jitter", "reconstruction"}));
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     if (auto animation = root.optional("animation")) {

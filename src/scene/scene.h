@@ -119,6 +119,10 @@ struct Jitter {
     std::uint32_t seed = 0;
 };
 
+// dvr and average: how a sample of the trilinear field is taken. fast: the texture unit's filter; exact:
+// the 8 texels blended with float weights (mip, minip and iso read cell corners: always exact).
+enum class Reconstruction : std::uint8_t { fast, exact };
+
 // dvr: how a march step is classified. post: the TF at the step's centre; preintegrated: the integral
 // over the line of values from the step's front sample to its back one (render/preintegration.h).
 enum class Classification : std::uint8_t { post, preintegrated };
@@ -153,8 +157,9 @@ struct RenderSettings {
     Classification classification = Classification::post;  // dvr
     std::uint32_t preintegration_resolution = 256;         // dvr, preintegrated: table entries per axis
     std::optional<Crop> crop;
-    std::vector<ClipPlane> clip_planes;  // at most 6
-    std::optional<Jitter> jitter;        // dvr
+    std::vector<ClipPlane> clip_planes;                    // at most 6
+    std::optional<Jitter> jitter;                          // dvr
+    Reconstruction reconstruction = Reconstruction::fast;  // dvr, average
 };
 
 // output.path resolved against the scene file's folder (its own % signs escaped as %%) and parsed once;

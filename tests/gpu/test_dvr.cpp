@@ -243,3 +243,37 @@ TEST_F(GpuTest, DepthAndTransmittanceAovsMatchClosedForm) {
             }
     }
 }
+
+TEST_F(GpuTest, ExactReconstructionMatchesReferenceInDvrAndAverage) {
+    // "exact" blends the 8 texels with float weights itself; lavapipe's filter blends in float too, so
+    // here the two agree closely (a GPU with 8-bit sub-texel weights differs by up to ~1e-3).
+    const auto volume = volume::make_procedural(volume::ProceduralKind::blobs, {40, 40, 40}, {1, 1, 1.5});
+    scene::Camera camera;
+    camera.eye = {60, -70, 45};
+    camera.fov_y_degrees = 38;
+    auto s = settings(48, 48, 0.25);
+    s.early_termination = 0.0;
+    const auto tf = blobs_tf();
+    const Frame ref = reference::render_dvr(camera, tf, s, volume);
+    s.reconstruction = scene::Reconstruction::exact;
+    const Frame exact = render(volume, tf, s, camera);
+    s.reconstruction = scene::Reconstruction::fast;
+    const Frame fast = render(volume, tf, s, camera);
+    const auto e = volcast::testing::compare(exact, ref);
+    const auto between = volcast::testing::compare(exact, fast);
+    std::printf("[ figures ] dvr exact reconstruction: RMSE %.3g, max %.3g; against fast: max %.3g\n", e.rmse,
+                e.max_abs, between.max_abs);
+    EXPECT_LE(e.rmse, 1e-4);
+    EXPECT_LE(between.max_abs, 1e-3);
+
+    scene::TransferFunction gray;
+    gray.points = {{0.0, {0, 0, 0}, 0.0}, {1.0, {1, 1, 1}, 1.0}};
+    s.mode = scene::Mode::average;
+    s.early_termination.reset();
+    s.reconstruction = scene::Reconstruction::exact;
+    const auto average = volcast::testing::compare(
+        render(volume, gray, s, camera),
+        reference::render_projection(camera, gray, s, reference::Field(volume), reference::ProjectionMode::average));
+    std::printf("[ figures ] average exact reconstruction: RMSE %.3g, max %.3g\n", average.rmse, average.max_abs);
+    EXPECT_LE(average.max_abs, 2e-3);
+}

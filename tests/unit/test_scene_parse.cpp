@@ -246,6 +246,24 @@ TEST(SceneParse, CropAndClipPlanesInEveryMode) {
                  "/render/crop/min/0", "within");
 }
 
+TEST(SceneParse, ReconstructionOfDvrAndAverage) {
+    EXPECT_EQ(parse_scene(kMinimal, kOrigin).render.reconstruction, Reconstruction::fast);
+    EXPECT_EQ(parse_scene(scene_with([](json& s) {
+                              s["render"] = {{"mode", "average"}, {"reconstruction", "exact"}};
+                          }),
+                          kOrigin)
+                  .render.reconstruction,
+              Reconstruction::exact);
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"mode", "mip"}, {"reconstruction", "exact"}};
+                 }),
+                 "/render/reconstruction", "always exact");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"reconstruction", "cubic"}};
+                 }),
+                 "/render/reconstruction", "exact");
+}
+
 TEST(SceneParse, UnknownKeyIsReportedAtTheKeyWithAHint) {
     const std::string text =
         "{\n"
