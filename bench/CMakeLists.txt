@@ -4,3 +4,12 @@ add_executable(volcast_bench bench_frames.cpp)
 target_compile_definitions(volcast_bench PRIVATE VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes")
 target_link_libraries(volcast_bench PRIVATE volcast_render volcast_scene volcast_bench_kernels volcast_bench_support
   benchmark::benchmark)
+
+# Speed against error (bench/speed-error.sh): volcast's ways of marching against the CPU reference, which
+# the tests build. Its quick mode runs with the tests so that it never rots.
+if(TARGET volcast_reference)
+  add_executable(volcast_speed_error speed_error.cpp)
+  target_link_libraries(volcast_speed_error PRIVATE volcast_render volcast_reference)
+  add_test(NAME bench.speed_error.quick COMMAND volcast_speed_error --quick)
+  set_tests_properties(bench.speed_error.quick PROPERTIES LABELS gpu)
+endif()

@@ -140,6 +140,19 @@ glm::dvec4 integrate_linear_step(const scene::TransferFunction& tf, double front
     return integrate(tf, break_values(tf), front, back, step);
 }
 
+std::uint32_t preintegration_resolution(const scene::TransferFunction& tf, std::optional<std::uint32_t> given,
+                                        double lo, double hi) {
+    if (given) return *given;
+    double narrowest = INFINITY;
+    for (std::size_t k = 0; k + 1 < tf.points.size(); ++k) {
+        const double a = tf.points[k].value, b = tf.points[k + 1].value;
+        if (b > a && b >= lo && a <= hi) narrowest = std::min(narrowest, b - a);
+    }
+    std::uint32_t n = 256;
+    while (n < 1024 && double(n - 1) * narrowest < 8.0 * (hi - lo)) n *= 2;
+    return n;
+}
+
 TransferTable make_preintegrated_table(const scene::TransferFunction& tf, std::size_t resolution, double step,
                                        double lo, double hi) {
     if (tf.points.empty()) throw RuntimeError("internal: a transfer function without points reached the renderer");

@@ -27,6 +27,14 @@ glm::dvec4 integrate_linear_step(const scene::TransferFunction& tf, double front
 // between entries; coordinate_scale/offset map a data value to its fractional index (without the 1-D
 // tables' + 0.5). A volume of one value (lo == hi) gets one pair, exact: 2 x 2 entries at (lo, lo),
 // coordinate_scale 0.
+// The table resolution for a TF over the volume's values [lo, hi]: the scene's if it gives one, else 8
+// entries across the narrowest piece of the TF (two neighbouring distinct point values) that meets
+// [lo, hi], as a power of two from 256 to 1024. Bilinear reads smear a TF feature narrower than a few
+// entries: on a spike 1/200 of the data range wide, 256 entries left an error floor of RMSE 0.0046 at
+// steps 0.25-1 that 1024 lowers to 0.0008 (step 0.5); a 1024^2 table pair builds in about 0.9 s.
+std::uint32_t preintegration_resolution(const scene::TransferFunction& tf, std::optional<std::uint32_t> given,
+                                        double lo, double hi);
+
 TransferTable make_preintegrated_table(const scene::TransferFunction& tf, std::size_t resolution, double step,
                                        double lo, double hi);
 

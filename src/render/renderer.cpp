@@ -89,6 +89,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     geometry_.spacing = volume.spacing;
     geometry_.min_value = volume.min_value;
     geometry_.max_value = volume.max_value;
+    preintegration_resolution_ =
+        render::preintegration_resolution(tf, settings.preintegration_resolution, volume.min_value, volume.max_value);
     const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
     step_world_ = settings.step * min_spacing;
     check_feasible(volume, settings);
@@ -111,8 +113,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
             1 + (aovs.depth || aovs.transmittance || aovs.value ? 1 : 0) + (aovs.normal ? 1 : 0);
         const VkDeviceSize texture = VkDeviceSize(volume.voxel_count()) * sizeof(float);
         const VkDeviceSize table_entries =
-            preintegrated() ? VkDeviceSize(settings.preintegration_resolution) * settings.preintegration_resolution
-                            : kTableResolution;
+            preintegrated() ? VkDeviceSize(preintegration_resolution_) * preintegration_resolution_ : kTableResolution;
         const VkDeviceSize table_bytes = table_entries * sizeof(glm::vec4);
         gpu::require_memory(context, volume.origin + ": the volume, as a float32 texture,", texture, texture);
         gpu::require_memory(context,
@@ -319,7 +320,7 @@ Renderer::~Renderer() {
 
 TransferTable Renderer::step_table(double step_world) const {
     if (preintegrated())
-        return make_preintegrated_table(tf_, settings_.preintegration_resolution, step_world, geometry_.min_value,
+        return make_preintegrated_table(tf_, preintegration_resolution_, step_world, geometry_.min_value,
                                         geometry_.max_value);
     return make_step_table(tf_, kTableResolution, step_world, volume_.value_scale);
 }

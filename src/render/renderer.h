@@ -188,6 +188,7 @@ private:
     double early_termination_ = 0.0;
     double max_emission_ = 0.0;
     double occupied_fraction_ = 1.0;
+    std::uint32_t preintegration_resolution_ = 0;  // dvr, preintegrated: table entries per axis
     GpuVolume volume_;
     gpu::Buffer brick_range_;  // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
     std::unique_ptr<gpu::ComputePipeline> pipeline_;

@@ -155,7 +155,9 @@ struct RenderSettings {
     std::optional<Light> light;                            // with phong shading; absent: the headlight
     double depth_opacity = 0.5;                            // dvr with Z: the accumulated opacity that defines depth
     Classification classification = Classification::post;  // dvr
-    std::uint32_t preintegration_resolution = 256;         // dvr, preintegrated: table entries per axis
+    // dvr, preintegrated: table entries per axis; absent: from the TF's narrowest piece
+    // (render::preintegration_resolution).
+    std::optional<std::uint32_t> preintegration_resolution;
     std::optional<Crop> crop;
     std::vector<ClipPlane> clip_planes;                    // at most 6
     std::optional<Jitter> jitter;                          // dvr

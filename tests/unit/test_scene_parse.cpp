@@ -194,6 +194,7 @@ TEST(SceneParse, ClassificationOfDvr) {
                             kOrigin);
     EXPECT_EQ(pre.render.classification, Classification::preintegrated);
     EXPECT_EQ(pre.render.preintegration_resolution, 64u);
+    EXPECT_FALSE(parse_scene(kMinimal, kOrigin).render.preintegration_resolution.has_value());
     expect_error(scene_with([](json& s) {
                      s["render"] = {{"classification", "pre"}};
                  }),
