@@ -83,7 +83,12 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
         throw volcast::InputError("--tf: draws over --histogram OUT.png; give both");
     // The scene first: its mistakes are cheaper to find than the volume's loading.
     std::optional<volcast::scene::TransferFunction> tf;
-    if (histogram.tf_scene) tf = volcast::scene::load_scene(*histogram.tf_scene).transfer_function;
+    if (histogram.tf_scene) {
+        tf = volcast::scene::load_scene(*histogram.tf_scene).transfer_function;
+        if (!tf->shapes.empty())
+            throw volcast::InputError("--tf " + *histogram.tf_scene +
+                                      ": a 2-D transfer function (shapes) has no curve over a histogram of values");
+    }
     const auto& format = volcast::volume::choose_format(file, {});
     const volcast::volume::Volume volume = format.load(file, {});  // no options: nothing to refuse
     const auto stats = volcast::volume::value_statistics(volume, kInfoBins);

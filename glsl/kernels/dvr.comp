@@ -30,6 +30,7 @@ layout(constant_id = VC_SPEC_DIRECTIONAL_LIGHT) const bool DIRECTIONAL_LIGHT = f
 layout(constant_id = VC_SPEC_PREINTEGRATED) const bool PREINTEGRATED = false;
 layout(constant_id = VC_SPEC_JITTER) const bool JITTER = false;
 layout(constant_id = VC_SPEC_EXACT_RECONSTRUCTION) const bool EXACT_RECONSTRUCTION = false;
+layout(constant_id = VC_SPEC_SHAPES) const int SHAPES = 0;
 layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
 layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
 
@@ -63,13 +64,12 @@ vec3 central_gradient(vec3 tc) {
     return vec3(dx, dy, dz) * (0.5 * iso.grid.xyz);
 }
 
-// A step's emission lit at texture coordinate tc: rgb (1 - s + s (ka + kd |n.l|)) + s ks |n.h|^shininess
-// times the step's opacity, where s = smoothstep(0, threshold, |gradient|) fades the lighting in over the
+// A step's emission lit with gradient grad: rgb (1 - s + s (ka + kd |n.l|)) + s ks |n.h|^shininess times
+// the step's opacity, where s = smoothstep(0, threshold, |gradient|) fades the lighting in over the
 // gradients too small to have a meaningful direction (0 where the field is flat: no NaN).
-vec4 lit_step(vec4 step, vec3 tc, vec3 dir) {
+vec4 lit_with(vec4 step, vec3 grad, vec3 dir) {
     float opacity = step_opacity(step.w);
     if (!(opacity > 0.0)) return step;
-    vec3 grad = central_gradient(tc);
     float largest = max(max(abs(grad.x), abs(grad.y)), abs(grad.z));
     if (!(largest > 0.0)) return step;
     vec3 scaled = grad / largest;   // no square under- or overflows
@@ -78,6 +78,56 @@ vec4 lit_step(vec4 step, vec3 tc, vec3 dir) {
     float fade = x * x * (3.0 - 2.0 * x);
     Reflection r = blinn_phong(scaled / scaled_length, dir);
     return vec4(step.rgb * (1.0 + fade * (r.diffuse - 1.0)) + (fade * r.specular * opacity), step.w);
+}
+
+// The same at texture coordinate tc; a step that absorbs nothing is not lit (and fetches nothing more).
+vec4 lit_step(vec4 step, vec3 tc, vec3 dir) {
+    return step_opacity(step.w) > 0.0 ? lit_with(step, central_gradient(tc), dir) : step;
+}
+
+// The 2-D TF (docs/scene-format.md): shape k's alpha at a texel value and a gradient magnitude (texel
+// units per world length).
+float shape_alpha(int k, float texel, float g) {
+    vec4 v = iso.shape_value[k], gr = iso.shape_gradient[k];
+    if (v.w == 0.0) return texel >= v.x && texel <= v.y && g >= gr.x && g <= gr.y ? iso.shape_color[k].w : 0.0;
+    float dv = (texel - v.x) * v.y, dg = (g - gr.x) * gr.y;
+    return abs(dv) <= 6.0 && abs(dg) <= 6.0 ? iso.shape_color[k].w * exp(-0.5 * (dv * dv + dg * dg)) : 0.0;
+}
+
+// One step of the 2-D TF, in classify_step's form: alpha 1 - prod(1 - a_k) (held to 1 - 1e-6, as the
+// 1-D TF), summed as log transmittance so a thin medium keeps its opacity; colour the alpha-weighted mean.
+vec4 classify_shapes(float texel, vec3 grad) {
+    float largest = max(max(abs(grad.x), abs(grad.y)), abs(grad.z));
+    float g = largest > 0.0 ? largest * length(grad / largest) : 0.0;
+    float log_keep = 0.0, total = 0.0;
+    vec3 weighted = vec3(0.0);
+    for (int k = 0; k < SHAPES; ++k) {
+        float a = shape_alpha(k, texel, g);
+        log_keep += log_one_minus(a);
+        weighted += a * iso.shape_color[k].rgb;
+        total += a;
+    }
+    float tau = -max(log_keep, -13.815510557964274) * iso.shading.y * p.march.x;   // ln(1e-6)
+    float opacity = one_minus_exp(-tau);
+    vec3 rgb = total > 0.0 ? weighted / total : vec3(0.0);
+    return vec4(rgb * opacity, opacity <= 0.5 ? opacity : -exp(-tau));
+}
+
+// A post-classified step at its centre, lit when the scene asks: the 1-D table, or the 2-D TF (which
+// needs the gradient whether lit or not).
+vec4 centre_step(vec3 centre, vec3 dir, float len) {
+    vec4 step;
+    if (SHAPES > 0) {
+        vec3 grad = central_gradient(centre);
+        step = classify_shapes(field_sample(centre), grad);
+        if (len != p.march.x) step = shorten_step(step, len);
+        if (PHONG) step = lit_with(step, grad, dir);
+    } else {
+        step = classify_step(field_sample(centre));
+        if (len != p.march.x) step = shorten_step(step, len);
+        if (PHONG) step = lit_step(step, centre, dir);
+    }
+    return step;
 }
 
 // Z: where the accumulated opacity first reaches p.aov.x, as a distance along the ray from its start.
@@ -152,13 +202,13 @@ void partial_step(vec3 tc_origin, vec3 tc_dir, float t_a, float len, vec3 dir, f
     vec3 centre = tc_origin + (t_a + 0.5 * len) * tc_dir;
     vec4 step;
     if (PREINTEGRATED) {
-        step = preintegrated_step(field_sample(tc_origin + t_a * tc_dir),
-                                  field_sample(tc_origin + (t_a + len) * tc_dir));
+        step = shorten_step(preintegrated_step(field_sample(tc_origin + t_a * tc_dir),
+                                               field_sample(tc_origin + (t_a + len) * tc_dir)),
+                            len);
+        if (PHONG) step = lit_step(step, centre, dir);
     } else {
-        step = classify_step(field_sample(centre));
+        step = centre_step(centre, dir, len);
     }
-    step = shorten_step(step, len);
-    if (PHONG) step = lit_step(step, centre, dir);
     note_depth(t_a - t_min, len, alpha, transmittance, step.w);
     composite_step(step);
 }
@@ -222,10 +272,10 @@ void main() {
                 float back = field_sample(tc_origin + (start + float(i + 1u) * h) * tc_dir);
                 step = preintegrated_step(front, back);
                 front = back;
+                if (PHONG) step = lit_step(step, centre, ray.dir);
             } else {
-                step = classify_step(field_sample(centre));
+                step = centre_step(centre, ray.dir, h);
             }
-            if (PHONG) step = lit_step(step, centre, ray.dir);
             note_depth(t_a - ray.t_min, h, alpha, transmittance, step.w);
             composite_step(step);
             if (EARLY_TERMINATION && transmittance < p.march.y) break;

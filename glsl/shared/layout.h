@@ -37,6 +37,7 @@
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6
+#define VC_MAX_SHAPES 8
 #define VC_BRICK_SIZE 8u        // voxels per brick edge of the occupancy grid
 #define VC_BRICK_SHIFT 3        // log2(VC_BRICK_SIZE)
 
@@ -61,6 +62,7 @@
 #define VC_SPEC_CLIP_PLANES 16        // int: cut chords to the first N of MarchParams.clip (0 .. VC_MAX_CLIP_PLANES)
 #define VC_SPEC_JITTER 17             // bool, dvr: start each ray's steps a hashed fraction of a step in
 #define VC_SPEC_EXACT_RECONSTRUCTION 18  // bool, dvr and average: trilinear from 8 texel fetches, float weights
+#define VC_SPEC_SHAPES 19             // int, dvr: a 2-D TF of this many IsoParams shapes (0: the 1-D table)
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -109,7 +111,12 @@ struct IsoParams {
     vec4 color[VC_MAX_ISOSURFACES];     // rgb
     vec4 phong;                         // ka, kd, ks, shininess
     vec4 shading;                       // x: lit dvr: 1 / the gradient magnitude of full shading, texel units
-                                        //   per world length (+inf: any gradient)
+                                        //   per world length (+inf: any gradient); y: 2-D TF: 1 / opacity_unit
+    // The 2-D TF's shapes (dvr with SHAPES), in texel units: value x, y = box [lo, hi] or Gaussian
+    // (centre, 1 / sigma), w = 0 box, 1 Gaussian; gradient likewise, per world length; color rgb, alpha.
+    vec4 shape_value[VC_MAX_SHAPES];
+    vec4 shape_gradient[VC_MAX_SHAPES];
+    vec4 shape_color[VC_MAX_SHAPES];
     vec4 grid;                          // xyz: 1 / spacing (world -> voxel-centre grid)
     ivec4 dims;                         // xyz: volume dims
 };

@@ -12,6 +12,7 @@ namespace volcast::render {
 
 glm::dvec4 evaluate_transfer_function(const scene::TransferFunction& tf, double value) {
     const auto& pts = tf.points;
+    if (pts.empty()) return glm::dvec4(0.0);  // a 2-D TF has no 1-D curve
     auto as_vec = [](const scene::ControlPoint& p) { return glm::dvec4(p.rgb, p.alpha); };
     if (value <= pts.front().value) return as_vec(pts.front());
     if (value >= pts.back().value) return as_vec(pts.back());
@@ -150,15 +151,65 @@ TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t re
     return tabulate(tf, resolution, texel_scale, [](const glm::dvec4& c) { return glm::vec4(c); });
 }
 
+namespace {
+
+// The values a 2-D TF's shape can be non-zero at.
+std::pair<double, double> shape_support(const scene::TransferShape& shape) {
+    if (shape.kind == scene::ShapeKind::box) return {shape.value[0], shape.value[1]};
+    return {shape.value[0] - 6.0 * shape.value[1], shape.value[0] + 6.0 * shape.value[1]};
+}
+
+// The TF's value span: its points', or its shapes' supports'.
+std::pair<double, double> value_span(const scene::TransferFunction& tf) {
+    if (!tf.shapes.empty()) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (const auto& shape : tf.shapes) {
+            const auto [a, b] = shape_support(shape);
+            lo = std::min(lo, a);
+            hi = std::max(hi, b);
+        }
+        return {lo, hi};
+    }
+    if (tf.points.empty()) return {0.0, 0.0};
+    return {tf.points.front().value, tf.points.back().value};
+}
+
+}  // namespace
+
 double shading_gradient_threshold(const scene::TransferFunction& tf, const scene::Phong& phong, double min_spacing) {
     if (phong.gradient_threshold) return *phong.gradient_threshold;
-    if (tf.points.empty()) return 0.0;
-    return (tf.points.back().value - tf.points.front().value) / (100.0 * min_spacing);
+    const auto [lo, hi] = value_span(tf);
+    return (hi - lo) / (100.0 * min_spacing);
+}
+
+TransferTable make_shape_support_table(const scene::TransferFunction& tf, std::size_t resolution) {
+    const auto [lo, hi] = value_span(tf);
+    TransferTable table;
+    const std::size_t n = std::max<std::size_t>(resolution, 8);
+    // A sixth of the table's span of margin on each side: transparent entries past the support, so that
+    // the few entries brick_occupancy pads a brick's range by do not reach into it from outside.
+    const double width = std::max(hi - lo, 1e-12 * std::max({std::abs(lo), std::abs(hi), 1e-300}));
+    const double entry = 1.5 * width / double(n - 1);
+    table.first_value = lo - 0.25 * width;
+    table.last_value = table.first_value + double(n - 1) * entry;
+    table.coordinate_scale = 1.0 / entry;
+    table.coordinate_offset = -table.first_value * table.coordinate_scale;
+    table.entries.assign(n, glm::vec4(0.0f));
+    for (const auto& shape : tf.shapes) {
+        if (!(shape.alpha > 0.0)) continue;
+        const auto [a, b] = shape_support(shape);
+        const auto first =
+            std::size_t(std::clamp(std::floor((a - table.first_value) / entry) - 1.0, 1.0, double(n - 2)));
+        const auto last = std::size_t(std::clamp(std::ceil((b - table.first_value) / entry) + 1.0, 1.0, double(n - 2)));
+        for (std::size_t i = first; i <= last; ++i) table.entries[i] = glm::vec4(1.0f);
+    }
+    return table;
 }
 
 double max_emission(const scene::TransferFunction& tf) {
     double m = 0.0;
     for (const auto& p : tf.points) m = std::max({m, p.rgb.r, p.rgb.g, p.rgb.b});
+    for (const auto& s : tf.shapes) m = std::max({m, s.rgb.r, s.rgb.g, s.rgb.b});
     return m;
 }
 

@@ -61,6 +61,13 @@ TexelLookup texel_lookup(const TransferTable& table, double texel_scale, double 
 TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step,
                               double texel_scale = 1.0);
 
+// A 2-D TF's support over values: entry i is (1, 1, 1, 1) where some shape is non-zero at value_i for some
+// gradient (a box's [lo, hi], a Gaussian's centre +- 6 sigma, each widened by an entry), else (0, 0, 0, 0);
+// the table spans the shapes' supports and a quarter of their span beyond each end.
+// Read only to build the occupancy grid: a brick whose range meets no shape is empty whatever its
+// gradients. The table's ends lie past every shape, so values beyond it are transparent too.
+TransferTable make_shape_support_table(const scene::TransferFunction& tf, std::size_t resolution);
+
 // The TF itself, (rgb, a) per entry.
 TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t resolution, double texel_scale = 1.0);
 

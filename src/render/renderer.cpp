@@ -158,6 +158,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     // Every kernel cuts its chords the same way.
     constants.push_back({VC_SPEC_CROP, settings.crop ? 1u : 0u});
     constants.push_back({VC_SPEC_CLIP_PLANES, std::uint32_t(settings.clip_planes.size())});
+    if (settings.mode == scene::Mode::dvr) constants.push_back({VC_SPEC_SHAPES, std::uint32_t(tf.shapes.size())});
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
                                                        std::uint32_t(2 * kMaxFramesInFlight));
 
@@ -227,6 +228,26 @@ void Renderer::write_iso_params(Slot& slot) {
         const double min_spacing = std::min({geometry_.spacing.x, geometry_.spacing.y, geometry_.spacing.z});
         const double threshold = shading_gradient_threshold(tf_, settings_.phong, min_spacing);
         iso_params.shading = glm::vec4(float(std::abs(volume_.value_scale) / threshold), 0.0f, 0.0f, 0.0f);
+    }
+    iso_params.shading.y = float(1.0 / tf_.opacity_unit);
+    // The 2-D TF's shapes in texel units: values through the volume's texel map (which may descend),
+    // gradient magnitudes scaled by |value_scale|.
+    const double scale = volume_.value_scale, magnitude = std::abs(scale);
+    auto texel = [&](double v) { return (v - volume_.value_offset) / scale; };
+    for (std::size_t k = 0; k < tf_.shapes.size() && k < VC_MAX_SHAPES; ++k) {
+        const scene::TransferShape& shape = tf_.shapes[k];
+        if (shape.kind == scene::ShapeKind::box) {
+            const double a = texel(shape.value[0]), b = texel(shape.value[1]);
+            iso_params.shape_value[k] = glm::vec4(float(std::min(a, b)), float(std::max(a, b)), 0.0f, 0.0f);
+            iso_params.shape_gradient[k] =
+                glm::vec4(float(shape.gradient[0] / magnitude), float(shape.gradient[1] / magnitude), 0.0f, 0.0f);
+        } else {
+            iso_params.shape_value[k] =
+                glm::vec4(float(texel(shape.value[0])), float(magnitude / shape.value[1]), 0.0f, 1.0f);
+            iso_params.shape_gradient[k] =
+                glm::vec4(float(shape.gradient[0] / magnitude), float(magnitude / shape.gradient[1]), 0.0f, 1.0f);
+        }
+        iso_params.shape_color[k] = glm::vec4(glm::vec3(shape.rgb), float(shape.alpha));
     }
     iso_params.grid = glm::vec4(glm::vec3(1.0 / geometry_.spacing), 0.0f);
     iso_params.dims = glm::ivec4(int(geometry_.dims[0]), int(geometry_.dims[1]), int(geometry_.dims[2]), 0);
@@ -319,6 +340,9 @@ Renderer::~Renderer() {
 }
 
 TransferTable Renderer::step_table(double step_world) const {
+    // The 2-D TF is evaluated in the kernel; its table only says which values some shape covers, for the
+    // occupancy grid.
+    if (!tf_.shapes.empty()) return make_shape_support_table(tf_, kTableResolution);
     if (preintegrated())
         return make_preintegrated_table(tf_, preintegration_resolution_, step_world, geometry_.min_value,
                                         geometry_.max_value);

@@ -51,6 +51,8 @@ constexpr std::array<Named<Classification>, 2> kClassifications{
     {{"post", Classification::post}, {"preintegrated", Classification::preintegrated}}};
 constexpr std::array<Named<Reconstruction>, 2> kReconstructions{
     {{"fast", Reconstruction::fast}, {"exact", Reconstruction::exact}}};
+constexpr std::array<Named<ShapeKind>, 2> kShapeKinds{{{"box", ShapeKind::box}, {"gaussian", ShapeKind::gaussian}}};
+constexpr std::size_t kMaxShapes = 8;  // VC_MAX_SHAPES in glsl/shared/layout.h
 constexpr std::size_t kMaxIsosurfaces = 8;
 constexpr std::size_t kMaxClipPlanes =
     6;  // VC_MAX_CLIP_PLANES in glsl/shared/layout.h  // VC_MAX_ISOSURFACES in glsl/shared/layout.h
@@ -186,9 +188,43 @@ ControlPoint read_control_point(const Node& node) {
     return point;
 }
 
+TransferShape read_shape(const Node& node) {
+    ObjectReader reader(node, {"kind", "value", "gradient", "color", "alpha"});
+    TransferShape shape;
+    if (auto kind = reader.optional("kind")) shape.kind = choice(*kind, kShapeKinds, "shape kind");
+    const bool box = shape.kind == ShapeKind::box;
+    auto axis = [&](const char* key, double hi_limit) {
+        Node n = reader.required(key, box ? "[lo, hi]" : "[centre, sigma]");
+        n.array(2, box ? "numbers [lo, hi]" : "numbers [centre, sigma]");
+        glm::dvec2 v;
+        for (std::size_t i = 0; i < 2; ++i) v[int(i)] = n.element(i).number_in(-hi_limit, hi_limit, key);
+        if (box && !(v[0] <= v[1])) n.fail(std::string(key) + " must be [lo, hi] with lo <= hi");
+        if (!box && !(v[1] > 0)) n.element(1).fail("sigma must be > 0");
+        return v;
+    };
+    shape.value = axis("value", kMaxDataValue);
+    shape.gradient = axis("gradient", kMaxDataValue);
+    if (auto color = reader.optional("color")) {
+        color->array(3, "numbers [r, g, b]");
+        for (std::size_t c = 0; c < 3; ++c) shape.rgb[int(c)] = color->element(c).number_in(0, kMaxRadiance, "channel");
+    }
+    if (auto alpha = reader.optional("alpha")) shape.alpha = alpha->number_in(0, 1, "alpha");
+    reader.finish();
+    return shape;
+}
+
 TransferFunction read_transfer_function(ObjectReader tf) {
     TransferFunction out;
-    Node points = tf.required("points");
+    if (auto shapes = tf.optional("shapes")) {
+        tf.reject("points", "a transfer function takes \"points\" (1-D) or \"shapes\" (2-D), not both");
+        if (!shapes->value().is_array() || shapes->value().empty() || shapes->value().size() > kMaxShapes)
+            shapes->fail("expected an array of 1 to " + std::to_string(kMaxShapes) + " shapes");
+        for (std::size_t i = 0; i < shapes->value().size(); ++i) out.shapes.push_back(read_shape(shapes->element(i)));
+        if (auto unit = tf.optional("opacity_unit")) out.opacity_unit = unit->positive();
+        tf.finish();
+        return out;
+    }
+    Node points = tf.required("points", "the TF's control points (or \"shapes\" for a 2-D TF)");
     if (!points.value().is_array()) points.fail("expected an array of control points, got " + describe(points.value()));
     if (points.value().empty()) points.fail("needs at least one control point [value, r, g, b, a]");
     for (std::size_t i = 0; i < points.value().size(); ++i) {
@@ -516,7 +552,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
         ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian", "offset"}),
         base);
     scene.transfer_function =
-        read_transfer_function(ObjectReader(root.required("transfer_function"), {"points", "opacity_unit"}));
+        read_transfer_function(ObjectReader(root.required("transfer_function"), {"points", "opacity_unit", "shapes"}));
     scene.camera = read_camera(
         ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
     if (auto render = root.optional("render")) {
@@ -524,6 +560,17 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
             *render, {"mode", "width", "height", "step", "background", "early_termination", "value_range", "aovs",
                       "depth_opacity", "isosurfaces", "shading", "phong", "light", "classification",
                       "preintegration_resolution", "crop", "clip_planes", "jitter", "reconstruction"}));
+    }
+    if (!scene.transfer_function.shapes.empty()) {
+        // Only the dvr march classifies by gradient; a pre-integrated table is over values alone.
+        const Node shapes(document, "/transfer_function/shapes", document.root().at("transfer_function").at("shapes"));
+        if (scene.render.mode != Mode::dvr)
+            shapes.fail("a 2-D transfer function (shapes) applies to mode \"dvr\" only; mode " +
+                        std::string(to_string(scene.render.mode)) + " needs \"points\"");
+        if (scene.render.classification == Classification::preintegrated)
+            shapes.fail(
+                "a 2-D transfer function (shapes) is post-classified only: pre-integration tabulates "
+                "values alone");
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     if (auto animation = root.optional("animation")) {

@@ -35,9 +35,24 @@ struct ControlPoint {
     double alpha = 0;     // [0, 1]
 };
 
+// One shape of a 2-D transfer function over (data value, gradient magnitude): a closed box, or a Gaussian
+// cut to zero beyond 6 sigma on either axis (so that what lies outside is exactly transparent).
+enum class ShapeKind : std::uint8_t { box, gaussian };
+struct TransferShape {
+    ShapeKind kind = ShapeKind::box;
+    glm::dvec2 value{0.0};     // box: [lo, hi]; gaussian: [centre, sigma], data units
+    glm::dvec2 gradient{0.0};  // the same over the gradient magnitude, data units per world length
+    glm::dvec3 rgb{1.0};       // >= 0
+    double alpha = 1.0;        // peak alpha, [0, 1]
+};
+
 struct TransferFunction {
     std::vector<ControlPoint> points;  // non-decreasing values; two equal values make a step
     double opacity_unit = 1.0;         // world length over which alpha is reached: kappa = -ln(1-a)/unit
+    // A 2-D transfer function (dvr only), instead of points: at value v and gradient magnitude g, shape i
+    // has alpha a_i (its alpha inside a box, alpha * exp(-(dv^2 + dg^2) / 2) for a Gaussian in units of
+    // its sigmas); the TF's alpha is 1 - prod(1 - a_i) and its colour sum(a_i rgb_i) / sum(a_i).
+    std::vector<TransferShape> shapes;
 };
 
 enum class Projection : std::uint8_t { perspective, orthographic };

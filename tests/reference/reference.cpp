@@ -125,12 +125,26 @@ struct PreparedTf {
     std::vector<double> breaks;  // sorted: control-point values and where a(v) crosses kAlphaMax
     double inv_unit = 1;
     double max_rgb = 0;
+    // A 2-D TF over (value, gradient magnitude), instead of the points: its shapes, and per shape the
+    // closed value interval where it can be non-zero.
+    std::vector<scene::TransferShape> shapes;
+    std::vector<std::pair<double, double>> support;
 
     explicit PreparedTf(const scene::TransferFunction& tf) {
         if (!(tf.opacity_unit > 0) || !std::isfinite(tf.opacity_unit))
             throw InputError("reference: transfer_function.opacity_unit must be a positive length, got " +
                              std::to_string(tf.opacity_unit));
         inv_unit = 1.0 / tf.opacity_unit;
+        shapes = tf.shapes;
+        for (const auto& s : shapes) {
+            // A Gaussian is cut to zero beyond 6 sigma (the contract), so its support is finite.
+            const double lo = s.kind == scene::ShapeKind::box ? s.value[0] : s.value[0] - 6 * s.value[1];
+            const double hi = s.kind == scene::ShapeKind::box ? s.value[1] : s.value[0] + 6 * s.value[1];
+            support.emplace_back(lo, hi);
+            breaks.push_back(lo);  // where the TF jumps along the value axis
+            breaks.push_back(hi);
+            max_rgb = std::max({max_rgb, s.rgb.r, s.rgb.g, s.rgb.b});
+        }
         for (std::size_t k = 0; k < tf.points.size(); ++k) {
             const scene::ControlPoint& p = tf.points[k];
             if (k > 0 && p.value < tf.points[k - 1].value)
@@ -184,9 +198,37 @@ struct PreparedTf {
 
     double kappa(double clamped_alpha) const { return -std::log1p(-clamped_alpha) * inv_unit; }
 
+    // The 2-D TF at value v and gradient magnitude g: alpha 1 - prod(1 - a_i) (clamped like the 1-D TF's)
+    // and the alpha-weighted colour.
+    Classified at_2d(double v, double g) const {
+        double keep = 1, total = 0;
+        glm::dvec3 weighted(0.0);
+        for (const auto& s : shapes) {
+            double a = 0;
+            if (s.kind == scene::ShapeKind::box) {
+                if (v >= s.value[0] && v <= s.value[1] && g >= s.gradient[0] && g <= s.gradient[1]) a = s.alpha;
+            } else {
+                const double dv = (v - s.value[0]) / s.value[1], dg = (g - s.gradient[0]) / s.gradient[1];
+                if (std::abs(dv) <= 6 && std::abs(dg) <= 6) a = s.alpha * std::exp(-0.5 * (dv * dv + dg * dg));
+            }
+            keep *= 1 - a;
+            total += a;
+            weighted += a * s.rgb;
+        }
+        Classified c;
+        c.alpha = std::min(1 - keep, kAlphaMax);
+        c.rgb = total > 0 ? weighted / total : glm::dvec3(0.0);
+        return c;
+    }
+
     // True when a(v) == 0 for every v in [lo, hi]: a is linear between points, so checking both ends and
-    // every point inside (both sides of a step are points) is exact.
+    // every point inside (both sides of a step are points) is exact. A 2-D TF: no shape's support meets it.
     bool transparent_on(double lo, double hi) const {
+        if (!shapes.empty()) {
+            for (const auto& [a, b] : support)
+                if (a <= hi && b >= lo) return false;
+            return true;
+        }
         if (at(lo).alpha != 0 || at(hi).alpha != 0) return false;
         auto first = std::lower_bound(values.begin(), values.end(), lo);
         for (auto it = first; it != values.end() && *it <= hi; ++it)
@@ -420,7 +462,7 @@ glm::dvec4 RayIntegrator::run(const Ray& ray, double* transmittance) {
     radiance_ = glm::dvec3(0.0);
     done_ = false;
     const Chord chord = field_.chord(ray);
-    if (chord.length() > 0 && !tf_.values.empty()) {
+    if (chord.length() > 0 && (!tf_.values.empty() || !tf_.shapes.empty())) {
         cut_chord(field_, ray, chord, cuts_);
         for (std::size_t c = 0; c + 1 < cuts_.size() && !done_; ++c)
             if (cuts_[c + 1] > cuts_[c]) piece(ray, cuts_[c], cuts_[c + 1]);
@@ -479,12 +521,16 @@ void RayIntegrator::smooth_interval(const Cubic& p, double u0, double u1, double
     double kappa_max = 0;
     for (int i = 0; i < kNodes; ++i) {
         const double u = u0 + (u1 - u0) * rule_.x[i];
-        const Classified c = tf_.at(eval(p, u));
+        const glm::dvec3 x = ray_.origin + (piece_t0_ + u * length) * ray_.direction;
+        // The gradient, where the 2-D TF or the lighting needs it.
+        std::optional<glm::dvec3> gradient;
+        if (!tf_.shapes.empty()) gradient = central_gradient(field_, x);
+        const Classified c = tf_.shapes.empty() ? tf_.at(eval(p, u)) : tf_.at_2d(eval(p, u), glm::length(*gradient));
         kappa[i] = c.alpha > 0 ? tf_.kappa(c.alpha) : 0.0;
         rgb[i] = c.rgb;
         if (lighting_ && kappa[i] > 0) {
-            const glm::dvec3 x = ray_.origin + (piece_t0_ + u * length) * ray_.direction;
-            rgb[i] = lit_sample(c.rgb, central_gradient(field_, x), ray_.direction, *lighting_);
+            if (!gradient) gradient = central_gradient(field_, x);
+            rgb[i] = lit_sample(c.rgb, *gradient, ray_.direction, *lighting_);
         }
         kappa_max = std::max(kappa_max, kappa[i]);
     }

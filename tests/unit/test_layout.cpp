@@ -101,10 +101,16 @@ TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
     using volcast::gpu_layout::IsoParams;
     const SpirvStruct s = find_struct(volcast::shaders::iso, "IsoParams");
     const std::map<std::string, std::size_t> host = {
-        {"surface", offsetof(IsoParams, surface)}, {"color", offsetof(IsoParams, color)},
-        {"phong", offsetof(IsoParams, phong)},     {"shading", offsetof(IsoParams, shading)},
-        {"grid", offsetof(IsoParams, grid)},       {"dims", offsetof(IsoParams, dims)},
+        {"surface", offsetof(IsoParams, surface)},
+        {"color", offsetof(IsoParams, color)},
+        {"phong", offsetof(IsoParams, phong)},
+        {"shading", offsetof(IsoParams, shading)},
+        {"grid", offsetof(IsoParams, grid)},
+        {"dims", offsetof(IsoParams, dims)},
+        {"shape_value", offsetof(IsoParams, shape_value)},
+        {"shape_gradient", offsetof(IsoParams, shape_gradient)},
+        {"shape_color", offsetof(IsoParams, shape_color)},
     };
     expect_offsets_match(s, host, "IsoParams");
-    EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 4u) * 16u);
+    EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 4u + 3u * VC_MAX_SHAPES) * 16u);
 }

@@ -265,6 +265,43 @@ TEST(SceneParse, ReconstructionOfDvrAndAverage) {
                  "/render/reconstruction", "exact");
 }
 
+TEST(SceneParse, TwoDimensionalTransferFunctions) {
+    auto with_shapes = [](json shapes, json render = json::object()) {
+        return scene_with([&](json& s) {
+            s["transfer_function"] = {{"shapes", shapes}, {"opacity_unit", 2}};
+            if (!render.empty()) s["render"] = render;
+        });
+    };
+    const json box = {{"value", {0.2, 0.8}}, {"gradient", {0.1, 5}}, {"color", {1, 0.5, 0}}, {"alpha", 0.4}};
+    const json gaussian = {{"kind", "gaussian"}, {"value", {0.5, 0.1}}, {"gradient", {0, 0.2}}};
+    Scene scene = parse_scene(with_shapes({box, gaussian}), kOrigin);
+    const auto& shapes = scene.transfer_function.shapes;
+    ASSERT_EQ(shapes.size(), 2u);
+    EXPECT_TRUE(scene.transfer_function.points.empty());
+    EXPECT_EQ(shapes[0].kind, ShapeKind::box);
+    EXPECT_EQ(shapes[0].value, glm::dvec2(0.2, 0.8));
+    EXPECT_EQ(shapes[0].gradient, glm::dvec2(0.1, 5));
+    EXPECT_EQ(shapes[0].rgb, glm::dvec3(1, 0.5, 0));
+    EXPECT_EQ(shapes[0].alpha, 0.4);
+    EXPECT_EQ(shapes[1].kind, ShapeKind::gaussian);
+    EXPECT_EQ(shapes[1].alpha, 1.0);
+    EXPECT_EQ(scene.transfer_function.opacity_unit, 2.0);
+
+    expect_error(scene_with([&](json& s) { s["transfer_function"]["shapes"] = {box}; }), "/transfer_function/points",
+                 "not both");
+    expect_error(scene_with([](json& s) { s["transfer_function"] = json::object(); }), "/transfer_function", "shapes");
+    expect_error(with_shapes(json::array()), "/transfer_function/shapes", "1 to 8");
+    expect_error(with_shapes({{{"value", {0.8, 0.2}}, {"gradient", {0, 1}}}}), "/transfer_function/shapes/0/value",
+                 "lo <= hi");
+    expect_error(with_shapes({{{"kind", "gaussian"}, {"value", {0.5, 0}}, {"gradient", {0, 1}}}}),
+                 "/transfer_function/shapes/0/value/1", "sigma");
+    expect_error(with_shapes({{{"kind", "cone"}, {"value", {0, 1}}, {"gradient", {0, 1}}}}),
+                 "/transfer_function/shapes/0/kind", "gaussian");
+    expect_error(with_shapes({box}, {{"mode", "mip"}}), "/transfer_function/shapes", "mode \"dvr\" only");
+    expect_error(with_shapes({box}, {{"classification", "preintegrated"}}), "/transfer_function/shapes",
+                 "post-classified");
+}
+
 TEST(SceneParse, UnknownKeyIsReportedAtTheKeyWithAHint) {
     const std::string text =
         "{\n"
