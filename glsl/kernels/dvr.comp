@@ -31,6 +31,7 @@ layout(constant_id = VC_SPEC_PREINTEGRATED) const bool PREINTEGRATED = false;
 layout(constant_id = VC_SPEC_JITTER) const bool JITTER = false;
 layout(constant_id = VC_SPEC_EXACT_RECONSTRUCTION) const bool EXACT_RECONSTRUCTION = false;
 layout(constant_id = VC_SPEC_SHAPES) const int SHAPES = 0;
+layout(constant_id = VC_SPEC_TF_IMAGE) const bool TF_IMAGE = false;
 layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
 layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
 
@@ -94,11 +95,38 @@ float shape_alpha(int k, float texel, float g) {
     return abs(dv) <= 6.0 && abs(dg) <= 6.0 ? iso.shape_color[k].w * exp(-0.5 * (dv * dv + dg * dg)) : 0.0;
 }
 
+// The step of a medium whose log(1 - alpha) is log_keep and colour rgb, in classify_step's form: alpha
+// held to 1 - 1e-6 like the 1-D TF's.
+vec4 step_of(float log_keep, vec3 rgb) {
+    float tau = -max(log_keep, -13.815510557964274) * iso.shading.y * p.march.x;   // ln(1e-6)
+    float opacity = one_minus_exp(-tau);
+    return vec4(rgb * opacity, opacity <= 0.5 ? opacity : -exp(-tau));
+}
+
+float gradient_magnitude(vec3 grad) {
+    float largest = max(max(abs(grad.x), abs(grad.y)), abs(grad.z));
+    return largest > 0.0 ? largest * length(grad / largest) : 0.0;
+}
+
+// A 2-D TF picture at a texel value and gradient magnitude: bilinear between pixel centres, clamped at
+// the edges; colour and alpha interpolated apart (straight alpha).
+vec4 classify_image(float texel, vec3 grad) {
+    vec2 x = clamp(vec2(fma(texel, iso.image_value.x, iso.image_value.y),
+                        fma(gradient_magnitude(grad), iso.image_gradient.x, iso.image_gradient.y)),
+                   vec2(0.0), vec2(iso.image_value.z, iso.image_gradient.z));
+    uvec2 i0 = uvec2(x);
+    uvec2 i1 = min(i0 + 1u, uvec2(uint(iso.image_value.z), uint(iso.image_gradient.z)));
+    vec2 f = x - vec2(i0);
+    uint w = uint(iso.image_value.w);
+    vec4 c = mix(mix(tf_table[i0.y * w + i0.x], tf_table[i0.y * w + i1.x], f.x),
+                 mix(tf_table[i1.y * w + i0.x], tf_table[i1.y * w + i1.x], f.x), f.y);
+    return step_of(log_one_minus(c.a), c.rgb);
+}
+
 // One step of the 2-D TF, in classify_step's form: alpha 1 - prod(1 - a_k) (held to 1 - 1e-6, as the
 // 1-D TF), summed as log transmittance so a thin medium keeps its opacity; colour the alpha-weighted mean.
 vec4 classify_shapes(float texel, vec3 grad) {
-    float largest = max(max(abs(grad.x), abs(grad.y)), abs(grad.z));
-    float g = largest > 0.0 ? largest * length(grad / largest) : 0.0;
+    float g = gradient_magnitude(grad);
     float log_keep = 0.0, total = 0.0;
     vec3 weighted = vec3(0.0);
     for (int k = 0; k < SHAPES; ++k) {
@@ -107,19 +135,16 @@ vec4 classify_shapes(float texel, vec3 grad) {
         weighted += a * iso.shape_color[k].rgb;
         total += a;
     }
-    float tau = -max(log_keep, -13.815510557964274) * iso.shading.y * p.march.x;   // ln(1e-6)
-    float opacity = one_minus_exp(-tau);
-    vec3 rgb = total > 0.0 ? weighted / total : vec3(0.0);
-    return vec4(rgb * opacity, opacity <= 0.5 ? opacity : -exp(-tau));
+    return step_of(log_keep, total > 0.0 ? weighted / total : vec3(0.0));
 }
 
 // A post-classified step at its centre, lit when the scene asks: the 1-D table, or the 2-D TF (which
 // needs the gradient whether lit or not).
 vec4 centre_step(vec3 centre, vec3 dir, float len) {
     vec4 step;
-    if (SHAPES > 0) {
+    if (SHAPES > 0 || TF_IMAGE) {
         vec3 grad = central_gradient(centre);
-        step = classify_shapes(field_sample(centre), grad);
+        step = TF_IMAGE ? classify_image(field_sample(centre), grad) : classify_shapes(field_sample(centre), grad);
         if (len != p.march.x) step = shorten_step(step, len);
         if (PHONG) step = lit_with(step, grad, dir);
     } else {

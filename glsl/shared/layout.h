@@ -63,6 +63,7 @@
 #define VC_SPEC_JITTER 17             // bool, dvr: start each ray's steps a hashed fraction of a step in
 #define VC_SPEC_EXACT_RECONSTRUCTION 18  // bool, dvr and average: trilinear from 8 texel fetches, float weights
 #define VC_SPEC_SHAPES 19             // int, dvr: a 2-D TF of this many IsoParams shapes (0: the 1-D table)
+#define VC_SPEC_TF_IMAGE 20           // bool, dvr: a 2-D TF picture, its pixels in the TF table buffer
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -117,6 +118,11 @@ struct IsoParams {
     vec4 shape_value[VC_MAX_SHAPES];
     vec4 shape_gradient[VC_MAX_SHAPES];
     vec4 shape_color[VC_MAX_SHAPES];
+    // A 2-D TF picture (TF_IMAGE): its pixel coordinates x = texel * image_value.x + image_value.y, clamped
+    // to [0, image_value.z]; y = gradient * image_gradient.x + image_gradient.y, clamped to
+    // [0, image_gradient.z]; image_value.w its width.
+    vec4 image_value;
+    vec4 image_gradient;
     vec4 grid;                          // xyz: 1 / spacing (world -> voxel-centre grid)
     ivec4 dims;                         // xyz: volume dims
 };

@@ -41,6 +41,8 @@ std::vector<NamedFile> scene_inputs(const scene::Scene& scene) {
     std::vector<NamedFile> inputs;
     if (!scene.source.empty()) inputs.push_back({"the scene file", scene.source});
     if (!scene.volume.file.empty()) inputs.push_back({"the volume file", scene.volume.file});
+    if (scene.transfer_function.image)
+        inputs.push_back({"the transfer function's image", scene.transfer_function.image->file});
     return inputs;
 }
 

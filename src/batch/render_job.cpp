@@ -18,6 +18,7 @@
 #include "core/hash.h"
 #include "core/log.h"
 #include "gpu/context.h"
+#include "output/image_reader.h"
 #include "output/image_writer.h"
 #include "render/scene_volume.h"
 #include "scene/camera_path.h"
@@ -231,6 +232,8 @@ void stop_between_frames_on_signals() {
 std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume) {
     ContentHash hash;
     hash.add(scene.canonical_json);
+    if (const auto& image = scene.transfer_function.image)  // the picture is an input like the voxels
+        hash.add(image->pixels.data(), image->pixels.size() * sizeof(image->pixels[0]));
     hash.add(volume.origin);
     hash.add(volume.dims.data(), sizeof volume.dims);
     hash.add(&volume.spacing, sizeof volume.spacing);
@@ -254,6 +257,33 @@ void check_feasible(const volume::Volume& volume, const scene::Scene& scene) {
         if (const auto why = render::find_infeasible(volume, scene::settings_at(scene, f)))
             throw SceneError(scene.source.string() + ": frame " + std::to_string(f), pointer(*why), why->reason);
     }
+}
+
+}  // namespace
+
+namespace {
+
+// A picture transfer function's pixels, bottom row first (row 0 holds the lowest gradients).
+void load_transfer_image(scene::Scene& scene) {
+    auto& image = scene.transfer_function.image;
+    if (!image) return;
+    output::RgbaImage picture;
+    try {
+        picture = output::read_rgba_image(image->file);
+    } catch (const InputError& e) {
+        throw SceneError(scene.source.string(), "/transfer_function/image", e.what());
+    }
+    // 2^24 pixels (256 MiB on the device): far past any resolution a transfer function has use for.
+    if (std::uint64_t(picture.width) * picture.height > (1u << 24))
+        throw SceneError(scene.source.string(), "/transfer_function/image",
+                         image->file.string() + ": " + std::to_string(picture.width) + "x" +
+                             std::to_string(picture.height) + " pixels; a transfer function image may have 2^24");
+    image->width = picture.width;
+    image->height = picture.height;
+    image->pixels.resize(picture.pixels.size());
+    for (std::uint32_t row = 0; row < picture.height; ++row)
+        std::copy_n(picture.pixels.begin() + std::ptrdiff_t(std::size_t(picture.height - 1 - row) * picture.width),
+                    picture.width, image->pixels.begin() + std::ptrdiff_t(std::size_t(row) * picture.width));
 }
 
 }  // namespace
@@ -285,6 +315,7 @@ PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const
     if (job.frames.empty()) return job;  // a shard with no frame: nothing to load
 
     job.volume = render::load_scene_volume(job.scene);
+    load_transfer_image(job.scene);
     const volume::Volume& volume = job.volume;
     log::detail("volume " + volume.origin + ": " + std::to_string(volume.dims[0]) + "x" +
                 std::to_string(volume.dims[1]) + "x" + std::to_string(volume.dims[2]) + " " +

@@ -161,6 +161,7 @@ std::pair<double, double> shape_support(const scene::TransferShape& shape) {
 
 // The TF's value span: its points', or its shapes' supports'.
 std::pair<double, double> value_span(const scene::TransferFunction& tf) {
+    if (tf.image) return {tf.image->value_range[0], tf.image->value_range[1]};
     if (!tf.shapes.empty()) {
         double lo = INFINITY, hi = -INFINITY;
         for (const auto& shape : tf.shapes) {
@@ -180,6 +181,36 @@ double shading_gradient_threshold(const scene::TransferFunction& tf, const scene
     if (phong.gradient_threshold) return *phong.gradient_threshold;
     const auto [lo, hi] = value_span(tf);
     return (hi - lo) / (100.0 * min_spacing);
+}
+
+TransferTable make_image_support_table(const scene::TransferFunction& tf) {
+    const scene::TransferImage& image = *tf.image;
+    const std::size_t w = image.width;
+    const double lo = image.value_range[0], hi = image.value_range[1];
+    // Which columns have any alpha; between two column centres the blend is non-zero where either does.
+    std::vector<bool> column(w, false);
+    for (std::size_t row = 0; row < image.height; ++row)
+        for (std::size_t i = 0; i < w; ++i) column[i] = column[i] || image.pixels[row * w + i].a > 0.0f;
+    TransferTable table;
+    table.first_value = lo + 0.5 * (hi - lo) / double(w);
+    if (w == 1) {
+        table.last_value = table.first_value;
+        table.entries.assign(2, column[0] ? glm::vec4(1.0f) : glm::vec4(0.0f));
+        return table;  // coordinate_scale 0: every value reads entry 0
+    }
+    // 64 entries per column gap, so brick_occupancy's padding of a few entries stays within one gap.
+    const std::size_t per_gap = std::min<std::size_t>(64, 65535 / (w - 1));
+    const std::size_t n = per_gap * (w - 1) + 1;
+    table.last_value = hi - 0.5 * (hi - lo) / double(w);
+    table.coordinate_scale = double(n - 1) / (table.last_value - table.first_value);
+    table.coordinate_offset = -table.first_value * table.coordinate_scale;
+    table.entries.assign(n, glm::vec4(0.0f));
+    for (std::size_t e = 0; e < n; ++e) {
+        const std::size_t left = std::min(e / per_gap, w - 1), right = std::min(left + 1, w - 1);
+        const bool at_centre = e % per_gap == 0;
+        if (column[left] || (!at_centre && column[right])) table.entries[e] = glm::vec4(1.0f);
+    }
+    return table;
 }
 
 TransferTable make_shape_support_table(const scene::TransferFunction& tf, std::size_t resolution) {
@@ -210,6 +241,8 @@ double max_emission(const scene::TransferFunction& tf) {
     double m = 0.0;
     for (const auto& p : tf.points) m = std::max({m, p.rgb.r, p.rgb.g, p.rgb.b});
     for (const auto& s : tf.shapes) m = std::max({m, s.rgb.r, s.rgb.g, s.rgb.b});
+    if (tf.image)
+        for (const auto& px : tf.image->pixels) m = std::max({m, double(px.r), double(px.g), double(px.b)});
     return m;
 }
 

@@ -68,6 +68,11 @@ TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t res
 // gradients. The table's ends lie past every shape, so values beyond it are transparent too.
 TransferTable make_shape_support_table(const scene::TransferFunction& tf, std::size_t resolution);
 
+// A 2-D TF picture's support over values, from the first column centre to the last: an entry is (1, 1, 1,
+// 1) where the bilinear blend of the two columns around it can be non-zero (some pixel of either has
+// alpha > 0), else 0; values past the picture clamp to its edge columns, as the picture does.
+TransferTable make_image_support_table(const scene::TransferFunction& tf);
+
 // The TF itself, (rgb, a) per entry.
 TransferTable make_color_table(const scene::TransferFunction& tf, std::size_t resolution, double texel_scale = 1.0);
 

@@ -113,7 +113,9 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
             1 + (aovs.depth || aovs.transmittance || aovs.value ? 1 : 0) + (aovs.normal ? 1 : 0);
         const VkDeviceSize texture = VkDeviceSize(volume.voxel_count()) * sizeof(float);
         const VkDeviceSize table_entries =
-            preintegrated() ? VkDeviceSize(preintegration_resolution_) * preintegration_resolution_ : kTableResolution;
+            preintegrated() ? VkDeviceSize(preintegration_resolution_) * preintegration_resolution_
+            : tf.image      ? std::max<VkDeviceSize>(kTableResolution, tf.image->pixels.size())
+                            : kTableResolution;
         const VkDeviceSize table_bytes = table_entries * sizeof(glm::vec4);
         gpu::require_memory(context, volume.origin + ": the volume, as a float32 texture,", texture, texture);
         gpu::require_memory(context,
@@ -158,7 +160,10 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     // Every kernel cuts its chords the same way.
     constants.push_back({VC_SPEC_CROP, settings.crop ? 1u : 0u});
     constants.push_back({VC_SPEC_CLIP_PLANES, std::uint32_t(settings.clip_planes.size())});
-    if (settings.mode == scene::Mode::dvr) constants.push_back({VC_SPEC_SHAPES, std::uint32_t(tf.shapes.size())});
+    if (settings.mode == scene::Mode::dvr) {
+        constants.push_back({VC_SPEC_SHAPES, std::uint32_t(tf.shapes.size())});
+        constants.push_back({VC_SPEC_TF_IMAGE, tf.image ? 1u : 0u});
+    }
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
                                                        std::uint32_t(2 * kMaxFramesInFlight));
 
@@ -248,6 +253,18 @@ void Renderer::write_iso_params(Slot& slot) {
                 glm::vec4(float(shape.gradient[0] / magnitude), float(magnitude / shape.gradient[1]), 0.0f, 1.0f);
         }
         iso_params.shape_color[k] = glm::vec4(glm::vec3(shape.rgb), float(shape.alpha));
+    }
+    if (const auto& image = tf_.image) {
+        // Pixel coordinates, pixel centres at integers: column i's centre is the value
+        // lo + (i + 0.5) (hi - lo) / width, and likewise up the rows for gradients.
+        const double w = image->width, h = image->height;
+        const double per_value = w / (image->value_range[1] - image->value_range[0]);
+        const double per_gradient = h / (image->gradient_range[1] - image->gradient_range[0]);
+        iso_params.image_value =
+            glm::vec4(float(scale * per_value), float((volume_.value_offset - image->value_range[0]) * per_value - 0.5),
+                      float(w - 1), float(w));
+        iso_params.image_gradient = glm::vec4(
+            float(magnitude * per_gradient), float(-image->gradient_range[0] * per_gradient - 0.5), float(h - 1), 0.0f);
     }
     iso_params.grid = glm::vec4(glm::vec3(1.0 / geometry_.spacing), 0.0f);
     iso_params.dims = glm::ivec4(int(geometry_.dims[0]), int(geometry_.dims[1]), int(geometry_.dims[2]), 0);
@@ -343,6 +360,12 @@ TransferTable Renderer::step_table(double step_world) const {
     // The 2-D TF is evaluated in the kernel; its table only says which values some shape covers, for the
     // occupancy grid.
     if (!tf_.shapes.empty()) return make_shape_support_table(tf_, kTableResolution);
+    if (tf_.image) {
+        // The picture itself, which the kernel reads; occupancy_for takes its support apart.
+        TransferTable table;
+        table.entries = tf_.image->pixels;
+        return table;
+    }
     if (preintegrated())
         return make_preintegrated_table(tf_, preintegration_resolution_, step_world, geometry_.min_value,
                                         geometry_.max_value);
@@ -350,6 +373,11 @@ TransferTable Renderer::step_table(double step_world) const {
 }
 
 std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table, double step_world) const {
+    if (tf_.image) {
+        const TransferTable support = make_image_support_table(tf_);
+        return brick_occupancy(volume_.bricks, support,
+                               texel_lookup(support, volume_.value_scale, volume_.value_offset));
+    }
     const TexelLookup lookup = texel_lookup(table, volume_.value_scale, volume_.value_offset);
     if (table.preintegrated_resolution > 0) {
         const double min_spacing = std::min({geometry_.spacing.x, geometry_.spacing.y, geometry_.spacing.z});

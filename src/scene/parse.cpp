@@ -213,8 +213,31 @@ TransferShape read_shape(const Node& node) {
     return shape;
 }
 
-TransferFunction read_transfer_function(ObjectReader tf) {
+TransferFunction read_transfer_function(ObjectReader tf, const fs::path& base) {
     TransferFunction out;
+    if (auto image = tf.optional("image")) {
+        for (const char* other : {"points", "shapes"})
+            tf.reject(other, "a transfer function takes \"points\" (1-D), \"shapes\" or \"image\" (2-D): one of them");
+        TransferImage value;
+        value.file = resolve(base, image->nonempty_string());
+        auto range = [&](const char* key, const char* what, double lo_limit) {
+            Node n = tf.required(key, what);
+            n.array(2, "numbers [lo, hi]");
+            glm::dvec2 v;
+            for (std::size_t i = 0; i < 2; ++i) v[int(i)] = n.element(i).number_in(lo_limit, kMaxDataValue, key);
+            if (!(v[0] < v[1])) n.fail(std::string(key) + " must be [lo, hi] with lo < hi");
+            return v;
+        };
+        value.value_range = range("value_range", "the data values of the image's left and right edges", -kMaxDataValue);
+        value.gradient_range =
+            range("gradient_range", "the gradient magnitudes of the image's bottom and top edges", 0.0);
+        out.image = value;
+        if (auto unit = tf.optional("opacity_unit")) out.opacity_unit = unit->positive();
+        tf.finish();
+        return out;
+    }
+    for (const char* key : {"value_range", "gradient_range"})
+        tf.reject(key, std::string(key) + " applies to an \"image\" transfer function only");
     if (auto shapes = tf.optional("shapes")) {
         tf.reject("points", "a transfer function takes \"points\" (1-D) or \"shapes\" (2-D), not both");
         if (!shapes->value().is_array() || shapes->value().empty() || shapes->value().size() > kMaxShapes)
@@ -551,8 +574,10 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     scene.volume = read_volume(
         ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian", "offset"}),
         base);
-    scene.transfer_function =
-        read_transfer_function(ObjectReader(root.required("transfer_function"), {"points", "opacity_unit", "shapes"}));
+    scene.transfer_function = read_transfer_function(
+        ObjectReader(root.required("transfer_function"),
+                     {"points", "opacity_unit", "shapes", "image", "value_range", "gradient_range"}),
+        base);
     scene.camera = read_camera(
         ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
     if (auto render = root.optional("render")) {
@@ -561,16 +586,17 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
                       "depth_opacity", "isosurfaces", "shading", "phong", "light", "classification",
                       "preintegration_resolution", "crop", "clip_planes", "jitter", "reconstruction"}));
     }
-    if (!scene.transfer_function.shapes.empty()) {
+    if (scene.transfer_function.two_dimensional()) {
         // Only the dvr march classifies by gradient; a pre-integrated table is over values alone.
-        const Node shapes(document, "/transfer_function/shapes", document.root().at("transfer_function").at("shapes"));
+        const char* key = scene.transfer_function.image ? "image" : "shapes";
+        const Node node(document, std::string("/transfer_function/") + key,
+                        document.root().at("transfer_function").at(key));
         if (scene.render.mode != Mode::dvr)
-            shapes.fail("a 2-D transfer function (shapes) applies to mode \"dvr\" only; mode " +
-                        std::string(to_string(scene.render.mode)) + " needs \"points\"");
+            node.fail(std::string("a 2-D transfer function (") + key + ") applies to mode \"dvr\" only; mode " +
+                      to_string(scene.render.mode) + " needs \"points\"");
         if (scene.render.classification == Classification::preintegrated)
-            shapes.fail(
-                "a 2-D transfer function (shapes) is post-classified only: pre-integration tabulates "
-                "values alone");
+            node.fail(std::string("a 2-D transfer function (") + key +
+                      ") is post-classified only: pre-integration tabulates values alone");
     }
     scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
     if (auto animation = root.optional("animation")) {

@@ -46,6 +46,18 @@ struct TransferShape {
     double alpha = 1.0;        // peak alpha, [0, 1]
 };
 
+// A 2-D transfer function given as a picture (transfer_function.image): x runs over data values, y over
+// gradient magnitudes (up), each pixel's centre at its place, read bilinearly, clamped at the edges.
+struct TransferImage {
+    std::filesystem::path file;      // resolved against the scene file's folder
+    glm::dvec2 value_range{0.0};     // the values of the left and right edges of the picture (lo < hi)
+    glm::dvec2 gradient_range{0.0};  // the gradient magnitudes of its bottom and top edges (lo < hi)
+    // Filled by the prepare stage (the scene parser reads no images): linear rgb, straight alpha, row 0
+    // the picture's bottom row (the lowest gradients).
+    std::uint32_t width = 0, height = 0;
+    std::vector<glm::vec4> pixels;
+};
+
 struct TransferFunction {
     std::vector<ControlPoint> points;  // non-decreasing values; two equal values make a step
     double opacity_unit = 1.0;         // world length over which alpha is reached: kappa = -ln(1-a)/unit
@@ -53,6 +65,8 @@ struct TransferFunction {
     // has alpha a_i (its alpha inside a box, alpha * exp(-(dv^2 + dg^2) / 2) for a Gaussian in units of
     // its sigmas); the TF's alpha is 1 - prod(1 - a_i) and its colour sum(a_i rgb_i) / sum(a_i).
     std::vector<TransferShape> shapes;
+    std::optional<TransferImage> image;  // the same as a picture (dvr only), instead of points and shapes
+    bool two_dimensional() const { return !shapes.empty() || image.has_value(); }
 };
 
 enum class Projection : std::uint8_t { perspective, orthographic };

@@ -1271,3 +1271,45 @@ TEST_F(Cli, DevicesAndValidateSpeakJson) {
         EXPECT_NE(valid.output.find(part), std::string::npos) << part << " in " << valid.output;
     EXPECT_TRUE(out_is_empty());
 }
+
+TEST_F(Cli, APictureTransferFunctionRendersAndIsGuardedAsAnInput) {
+    // A 16x8 RGBA PNG: transparent on its left quarter, opaque and warmer further right and up.
+    const fs::path picture = dir_ / "tf2d.png";
+    {
+        std::vector<unsigned char> px;
+        for (int row = 0; row < 8; ++row)
+            for (int i = 0; i < 16; ++i) {
+                px.push_back(static_cast<unsigned char>(120 + 16 * (7 - row)));
+                px.push_back(128);
+                px.push_back(static_cast<unsigned char>(255 - 16 * (7 - row)));
+                px.push_back(static_cast<unsigned char>(i < 4 ? 0 : 12 * i));
+            }
+        auto out = OIIO::ImageOutput::create(picture.string());
+        ASSERT_TRUE(out);
+        OIIO::ImageSpec spec(16, 8, 4, OIIO::TypeDesc::UINT8);
+        ASSERT_TRUE(out->open(picture.string(), spec));
+        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+        out->close();
+    }
+    auto with_output = [&](const std::string& output) {
+        return R"({"volume": {"procedural": "blobs", "dims": [32, 32, 32]},
+          "transfer_function": {"image": "tf2d.png", "value_range": [0, 1.2], "gradient_range": [0, 0.2],
+                                "opacity_unit": 2},
+          "camera": {"eye": [50, -60, 35], "target": [0, 0, 0]},
+          "render": {"width": 32, "height": 32, "shading": "phong"},
+          "output": {"path": ")" +
+               output + R"("}})";
+    };
+    const CliResult ok = run("render " + write("picture.json", with_output("out/p.exr")).string());
+    ASSERT_EQ(ok.code, 0) << ok.output;
+    const auto px = read_pixels(dir_ / "out" / "p.exr");
+    float max_alpha = 0;
+    for (std::size_t i = 3; i < px.size(); i += 4) max_alpha = std::max(max_alpha, px[i]);
+    EXPECT_GT(max_alpha, 0.3f) << "the blobs show through the picture's opaque columns";
+    // The picture is one of the scene's inputs: no output may replace it.
+    expect_input_error(run("render " + write("over.json", with_output("tf2d.png")).string()),
+                       {"tf2d.png", "transfer function's image"});
+    // A missing picture names the scene's key and the file.
+    fs::remove(picture);
+    expect_input_error(run("render " + (dir_ / "picture.json").string()), {"/transfer_function/image", "tf2d.png"});
+}

@@ -127,3 +127,51 @@ TEST_F(GpuTest, ShapesKeepEmptySpaceSkippingExact) {
     const Frame a = with.render(camera), b = without.render(camera);
     EXPECT_EQ(std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])), 0);
 }
+
+namespace {
+
+// A picture TF: `width` x `height` pixels, alpha rising to the right, colour changing upward (boundaries
+// warmer), over values [0, 1.2] and gradient magnitudes [0, 0.2].
+scene::TransferFunction picture_tf(std::uint32_t width, std::uint32_t height) {
+    scene::TransferImage image;
+    image.value_range = {0.0, 1.2};
+    image.gradient_range = {0.0, 0.2};
+    image.width = width;
+    image.height = height;
+    for (std::uint32_t row = 0; row < height; ++row)
+        for (std::uint32_t i = 0; i < width; ++i) {
+            const float x = (i + 0.5f) / float(width), y = (row + 0.5f) / float(height);
+            const float alpha = x < 0.2f ? 0.0f : 0.6f * (x - 0.2f) / 0.8f;
+            image.pixels.emplace_back(0.3f + 0.7f * y, 0.5f, 1.0f - 0.7f * y, alpha);
+        }
+    scene::TransferFunction tf;
+    tf.image = image;
+    tf.opacity_unit = 2.0;
+    return tf;
+}
+
+}  // namespace
+
+TEST_F(GpuTest, APictureTransferFunctionMatchesReference) {
+    const auto volume = volume::make_procedural(volume::ProceduralKind::blobs, {40, 40, 40}, {1, 1, 1});
+    scene::Camera camera;
+    camera.eye = {60, -70, 45};
+    const auto tf = picture_tf(16, 8);
+    const auto s = settings(48, 0.25);
+    const Frame gpu = render(volume, tf, s, camera);
+    const auto e = volcast::testing::compare(gpu, reference::render_dvr(camera, tf, s, volume));
+    std::printf("[ figures ] 16x8 picture TF on blobs, step 0.25: RMSE %.3g, max %.3g\n", e.rmse, e.max_abs);
+    EXPECT_EQ(e.nonfinite, 0u);
+    EXPECT_LE(e.rmse, 3e-4);
+    EXPECT_LE(e.max_abs, 1e-2);
+    // Empty-space skipping stays exact with a picture too: the air is left of the picture's first opaque
+    // column.
+    render::Renderer with(context(), volume, tf, s, camera.projection);
+    render::RendererOptions off;
+    off.empty_space_skipping = false;
+    render::Renderer without(context(), volume, tf, s, camera.projection, off);
+    ASSERT_TRUE(with.variant().skip_empty) << "occupied " << with.occupied_fraction();
+    const Frame a = with.render(camera), b = without.render(camera);
+    EXPECT_EQ(std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])), 0);
+    EXPECT_EQ(std::memcmp(a.rgba.data(), gpu.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])), 0);
+}

@@ -129,6 +129,7 @@ struct PreparedTf {
     // closed value interval where it can be non-zero.
     std::vector<scene::TransferShape> shapes;
     std::vector<std::pair<double, double>> support;
+    std::optional<scene::TransferImage> image;  // or a picture of one
 
     explicit PreparedTf(const scene::TransferFunction& tf) {
         if (!(tf.opacity_unit > 0) || !std::isfinite(tf.opacity_unit))
@@ -136,6 +137,16 @@ struct PreparedTf {
                              std::to_string(tf.opacity_unit));
         inv_unit = 1.0 / tf.opacity_unit;
         shapes = tf.shapes;
+        image = tf.image;
+        if (image) {
+            if (image->pixels.size() != std::size_t(image->width) * image->height || image->pixels.empty())
+                throw InputError("reference: a transfer function image needs width * height pixels");
+            // The bilinear blend kinks at every column centre.
+            const double lo = image->value_range[0], step = (image->value_range[1] - lo) / image->width;
+            for (std::uint32_t i = 0; i < image->width; ++i) breaks.push_back(lo + (i + 0.5) * step);
+            for (const auto& px : image->pixels)
+                max_rgb = std::max({max_rgb, double(px.r), double(px.g), double(px.b)});
+        }
         for (const auto& s : shapes) {
             // A Gaussian is cut to zero beyond 6 sigma (the contract), so its support is finite.
             const double lo = s.kind == scene::ShapeKind::box ? s.value[0] : s.value[0] - 6 * s.value[1];
@@ -201,6 +212,7 @@ struct PreparedTf {
     // The 2-D TF at value v and gradient magnitude g: alpha 1 - prod(1 - a_i) (clamped like the 1-D TF's)
     // and the alpha-weighted colour.
     Classified at_2d(double v, double g) const {
+        if (image) return at_image(v, g);
         double keep = 1, total = 0;
         glm::dvec3 weighted(0.0);
         for (const auto& s : shapes) {
@@ -221,9 +233,33 @@ struct PreparedTf {
         return c;
     }
 
+    // The picture at (v, g): pixel centres at (i + 0.5) / width of the value range (and up the rows for the
+    // gradient range), bilinear between them, the edge pixels beyond; colour and alpha blended apart.
+    Classified at_image(double v, double g) const {
+        const auto& im = *image;
+        auto coordinate = [](double x, double lo, double hi, std::uint32_t n) {
+            return std::clamp((x - lo) / (hi - lo) * n - 0.5, 0.0, double(n - 1));
+        };
+        const double x = coordinate(v, im.value_range[0], im.value_range[1], im.width);
+        const double y = coordinate(g, im.gradient_range[0], im.gradient_range[1], im.height);
+        const auto x0 = std::uint32_t(x), y0 = std::uint32_t(y);
+        const std::uint32_t x1 = std::min(x0 + 1, im.width - 1), y1 = std::min(y0 + 1, im.height - 1);
+        const double fx = x - x0, fy = y - y0;
+        auto px = [&](std::uint32_t i, std::uint32_t j) {
+            return glm::dvec4(im.pixels[std::size_t(j) * im.width + i]);
+        };
+        const glm::dvec4 c =
+            (1 - fy) * ((1 - fx) * px(x0, y0) + fx * px(x1, y0)) + fy * ((1 - fx) * px(x0, y1) + fx * px(x1, y1));
+        Classified out;
+        out.rgb = glm::dvec3(c);
+        out.alpha = std::min(std::clamp(c.a, 0.0, 1.0), kAlphaMax);
+        return out;
+    }
+
     // True when a(v) == 0 for every v in [lo, hi]: a is linear between points, so checking both ends and
     // every point inside (both sides of a step are points) is exact. A 2-D TF: no shape's support meets it.
     bool transparent_on(double lo, double hi) const {
+        if (image) return false;  // every piece is integrated: simple, and the reference need not be fast
         if (!shapes.empty()) {
             for (const auto& [a, b] : support)
                 if (a <= hi && b >= lo) return false;
@@ -462,7 +498,7 @@ glm::dvec4 RayIntegrator::run(const Ray& ray, double* transmittance) {
     radiance_ = glm::dvec3(0.0);
     done_ = false;
     const Chord chord = field_.chord(ray);
-    if (chord.length() > 0 && (!tf_.values.empty() || !tf_.shapes.empty())) {
+    if (chord.length() > 0 && (!tf_.values.empty() || !tf_.shapes.empty() || tf_.image)) {
         cut_chord(field_, ray, chord, cuts_);
         for (std::size_t c = 0; c + 1 < cuts_.size() && !done_; ++c)
             if (cuts_[c + 1] > cuts_[c]) piece(ray, cuts_[c], cuts_[c + 1]);
@@ -524,8 +560,9 @@ void RayIntegrator::smooth_interval(const Cubic& p, double u0, double u1, double
         const glm::dvec3 x = ray_.origin + (piece_t0_ + u * length) * ray_.direction;
         // The gradient, where the 2-D TF or the lighting needs it.
         std::optional<glm::dvec3> gradient;
-        if (!tf_.shapes.empty()) gradient = central_gradient(field_, x);
-        const Classified c = tf_.shapes.empty() ? tf_.at(eval(p, u)) : tf_.at_2d(eval(p, u), glm::length(*gradient));
+        const bool two_d = !tf_.shapes.empty() || tf_.image;
+        if (two_d) gradient = central_gradient(field_, x);
+        const Classified c = two_d ? tf_.at_2d(eval(p, u), glm::length(*gradient)) : tf_.at(eval(p, u));
         kappa[i] = c.alpha > 0 ? tf_.kappa(c.alpha) : 0.0;
         rgb[i] = c.rgb;
         if (lighting_ && kappa[i] > 0) {

@@ -110,7 +110,9 @@ TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
         {"shape_value", offsetof(IsoParams, shape_value)},
         {"shape_gradient", offsetof(IsoParams, shape_gradient)},
         {"shape_color", offsetof(IsoParams, shape_color)},
+        {"image_value", offsetof(IsoParams, image_value)},
+        {"image_gradient", offsetof(IsoParams, image_gradient)},
     };
     expect_offsets_match(s, host, "IsoParams");
-    EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 4u + 3u * VC_MAX_SHAPES) * 16u);
+    EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 6u + 3u * VC_MAX_SHAPES) * 16u);
 }

@@ -300,6 +300,39 @@ TEST(SceneParse, TwoDimensionalTransferFunctions) {
     expect_error(with_shapes({box}, {{"mode", "mip"}}), "/transfer_function/shapes", "mode \"dvr\" only");
     expect_error(with_shapes({box}, {{"classification", "preintegrated"}}), "/transfer_function/shapes",
                  "post-classified");
+
+    Scene picture = parse_scene(
+        scene_with([](json& s) {
+            s["transfer_function"] = {{"image", "tf/2d.png"}, {"value_range", {0, 255}}, {"gradient_range", {0, 40}}};
+        }),
+        kOrigin);
+    ASSERT_TRUE(picture.transfer_function.image.has_value());
+    EXPECT_EQ(picture.transfer_function.image->file, fs::path("scenes/tf/2d.png")) << "beside the scene";
+    EXPECT_EQ(picture.transfer_function.image->value_range, glm::dvec2(0, 255));
+    EXPECT_EQ(picture.transfer_function.image->gradient_range, glm::dvec2(0, 40));
+    EXPECT_TRUE(picture.transfer_function.image->pixels.empty()) << "the parser reads no images";
+    expect_error(scene_with([](json& s) {
+                     s["transfer_function"] = {{"image", "a.png"}, {"value_range", {0, 1}}};
+                 }),
+                 "/transfer_function", "gradient_range");
+    expect_error(scene_with([](json& s) {
+                     s["transfer_function"] = {{"image", "a.png"}, {"value_range", {1, 1}}, {"gradient_range", {0, 1}}};
+                 }),
+                 "/transfer_function/value_range", "lo < hi");
+    expect_error(
+        scene_with([](json& s) {
+            s["transfer_function"] = {{"image", "a.png"}, {"value_range", {0, 1}}, {"gradient_range", {-1, 1}}};
+        }),
+        "/transfer_function/gradient_range/0", "");
+    expect_error(scene_with([](json& s) {
+                     s["transfer_function"]["value_range"] = {0, 1};
+                 }),
+                 "/transfer_function/value_range", "\"image\" transfer function only");
+    expect_error(scene_with([](json& s) {
+                     s["transfer_function"] = {{"image", "a.png"}, {"value_range", {0, 1}}, {"gradient_range", {0, 1}}};
+                     s["render"] = {{"mode", "average"}};
+                 }),
+                 "/transfer_function/image", "mode \"dvr\" only");
 }
 
 TEST(SceneParse, UnknownKeyIsReportedAtTheKeyWithAHint) {
