@@ -109,7 +109,7 @@ std::vector<Scene> suite(bool quick, std::uint32_t size) {
         head.camera.eye = {230, 470, 150};
         head.camera.fov_y_degrees = 36;
         scenes.push_back(head);
-        Scene lit{"head lit, cut (the demo)", std::move(head.volume), demo_tf(), {}, base(size)};
+        Scene lit{"head lit and cut (the demo)", std::move(head.volume), demo_tf(), {}, base(size)};
         lit.camera.eye = {400, 340, 120};
         lit.camera.target = {0, 0, -8};
         lit.camera.fov_y_degrees = 32;
