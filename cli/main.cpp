@@ -6,6 +6,7 @@
 #include "compare_command.h"
 #include "errors.h"
 #include "histogram_plot.h"
+#include "test_command.h"
 
 #include <nlohmann/json.hpp>
 
@@ -280,6 +281,17 @@ int main(int argc, char** argv) {
                         "Write a false-colour difference PNG (a folder of them for sequences), with a colour bar");
     compare->add_flag("--json", compare_request.json, "One JSON object instead of text");
 
+    volcast::cli::TestRequest test_request;
+    std::string test_junit;
+    auto* test = app.add_subcommand("test",
+                                    "Golden-image tests: render each case folder (scene.json, ref/, tolerance.json) "
+                                    "and compare: exit 3 on failure");
+    test->add_option("cases", test_request.paths, "Case folders, or folders of them")->required();
+    test->add_flag("--update", test_request.update, "Bless what is rendered now as each case's ref/");
+    test->add_option("--junit", test_junit, "Write a JUnit XML report here");
+    test->add_option("-j,--jobs", test_request.jobs, "Cases rendered at once (default 1)");
+    test->add_option("--device", test_request.device_selector, "Device: index, name substring, cpu or gpu");
+
     auto* devices = app.add_subcommand("devices", "List Vulkan devices and which one a render would use");
     devices->add_option("--device", device_selector, "Device selector to judge against");
     devices->add_flag("--json", devices_json, "One JSON object instead of text");
@@ -292,7 +304,8 @@ int main(int argc, char** argv) {
             known = known || sub->get_name() == command;
         if (!known) {
             std::fprintf(
-                stderr, "volcast: error: unknown command \"%s\" (commands: render, validate, info, compare, devices)\n",
+                stderr,
+                "volcast: error: unknown command \"%s\" (commands: render, validate, info, compare, test, devices)\n",
                 command.c_str());
             return kExitInput;
         }
@@ -343,6 +356,14 @@ int main(int argc, char** argv) {
                 histogram.tf_scene = histogram_tf;
             }
             return run_info(info_file, info_json, histogram);
+        }
+        if (*test) {
+            if (test->count("--junit")) {
+                if (test_junit.empty()) throw volcast::InputError("--junit: empty path");
+                test_request.junit = test_junit;
+            }
+            if (test_request.jobs < 1) throw volcast::InputError("--jobs: at least 1");
+            return volcast::cli::run_test(test_request);
         }
         if (*compare) {
             for (const double t : {compare_request.thresholds.fail, compare_request.thresholds.fail_percent,

@@ -55,3 +55,14 @@ add_test(NAME style.ClangTidy COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/style.s
 # The install list (scripts/debian-packages.txt) holds every package the build and the tests need.
 add_test(NAME deps.InstallListIsComplete
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deps/test_check_deps.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+
+# Our goldens (tests/golden): each blessed image checked against the CPU reference, then the renderer
+# held to the goldens by `volcast test`, as users' CI would run it.
+add_executable(volcast_golden_tests golden/test_goldens.cpp)
+target_compile_definitions(volcast_golden_tests PRIVATE VOLCAST_GOLDEN="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+target_link_libraries(volcast_golden_tests PRIVATE volcast_render volcast_reference volcast_compare volcast_scene
+  GTest::gtest_main)
+gtest_discover_tests(volcast_golden_tests DISCOVERY_TIMEOUT 60)
+add_test(NAME golden.volcast_test
+  COMMAND volcast test ${CMAKE_CURRENT_SOURCE_DIR}/golden --junit ${CMAKE_CURRENT_BINARY_DIR}/golden-report.xml -j 2)
+set_tests_properties(golden.volcast_test PROPERTIES LABELS gpu)

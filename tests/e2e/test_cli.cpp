@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <OpenImageIO/detail/pugixml/pugixml.hpp>
 #include <nlohmann/json.hpp>
 
 #include <array>
@@ -1312,4 +1313,100 @@ TEST_F(Cli, APictureTransferFunctionRendersAndIsGuardedAsAnInput) {
     // A missing picture names the scene's key and the file.
     fs::remove(picture);
     expect_input_error(run("render " + (dir_ / "picture.json").string()), {"/transfer_function/image", "tf2d.png"});
+}
+
+// ---- volcast test: golden-image cases ----
+
+TEST_F(Cli, TestBlessesPassesAndFailsWithDiffAndJunit) {
+    const fs::path cases = dir_ / "cases";
+    fs::create_directories(cases / "blobs");
+    fs::create_directories(cases / "sphere");
+    std::ofstream(cases / "blobs" / "scene.json") << scene(kBlobs, "image.exr", R"("width": 24, "height": 16)");
+    // Two frames (the render text closes "render" and adds an "animation" beside it).
+    std::ofstream(cases / "sphere" / "scene.json")
+        << scene(R"({"procedural": "sphere", "dims": [16, 16, 16]})", "f_%02d.png",
+                 R"("width": 16, "height": 16}, "animation": {"frames": 2, "orbit": {"degrees": 90})");
+    // Nothing blessed yet: both fail, naming --update.
+    const CliResult fresh = run("test " + cases.string());
+    EXPECT_EQ(fresh.code, 3) << fresh.output;
+    EXPECT_NE(fresh.output.find("--update"), std::string::npos) << fresh.output;
+    // --update blesses every frame of every case; then both pass and leave nothing but ref/.
+    const CliResult bless = run("test --update " + cases.string());
+    ASSERT_EQ(bless.code, 0) << bless.output;
+    EXPECT_TRUE(fs::exists(cases / "blobs" / "ref" / "image.exr"));
+    EXPECT_TRUE(fs::exists(cases / "sphere" / "ref" / "f_00.png"));
+    EXPECT_TRUE(fs::exists(cases / "sphere" / "ref" / "f_01.png"));
+    const fs::path junit = dir_ / "report.xml";
+    const CliResult pass = run("test " + cases.string() + " -j 2 --junit " + junit.string());
+    ASSERT_EQ(pass.code, 0) << pass.output;
+    EXPECT_NE(pass.output.find("2 of 2 case(s) passed"), std::string::npos) << pass.output;
+    EXPECT_FALSE(fs::exists(cases / "blobs" / "actual")) << "a passing case leaves nothing behind";
+    // A deliberately broken reference: the other case's picture in its place, and one pixel changed.
+    {
+        auto in = OIIO::ImageInput::open((cases / "blobs" / "ref" / "image.exr").string());
+        ASSERT_TRUE(in);
+        OIIO::ImageSpec spec = in->spec();
+        std::vector<float> px(std::size_t(spec.width) * spec.height * spec.nchannels);
+        ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
+        in->close();
+        px[0] += 0.25f;  // R of pixel (0, 0)
+        spec.set_format(OIIO::TypeDesc::FLOAT);
+        auto out = OIIO::ImageOutput::create((cases / "blobs" / "ref" / "image.exr").string());
+        ASSERT_TRUE(out && out->open((cases / "blobs" / "ref" / "image.exr").string(), spec));
+        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, px.data()));
+        out->close();
+    }
+    const CliResult broken = run("test " + cases.string() + " --junit " + junit.string());
+    EXPECT_EQ(broken.code, 3) << broken.output;
+    EXPECT_NE(broken.output.find("FAIL " + (cases / "blobs").string()), std::string::npos) << broken.output;
+    EXPECT_NE(broken.output.find("PASS " + (cases / "sphere").string()), std::string::npos) << broken.output;
+    EXPECT_NE(broken.output.find("max 0.25"), std::string::npos) << broken.output;
+    EXPECT_TRUE(fs::exists(cases / "blobs" / "diff" / "image.png")) << "the difference picture is kept";
+    EXPECT_TRUE(fs::exists(cases / "blobs" / "actual" / "image.exr")) << "and what was rendered";
+    // The JUnit XML parses and names the failing case.
+    pugi::xml_document report;
+    ASSERT_TRUE(report.load_file(junit.c_str())) << "JUnit XML that parses";
+    const pugi::xml_node suite = report.child("testsuites").child("testsuite");
+    EXPECT_STREQ(suite.attribute("tests").value(), "2");
+    EXPECT_STREQ(suite.attribute("failures").value(), "1");
+    std::vector<std::string> failed;
+    for (const pugi::xml_node c : suite.children("testcase"))
+        if (c.child("failure")) failed.push_back(c.attribute("name").value());
+    EXPECT_EQ(failed, std::vector<std::string>{(cases / "blobs").string()});
+    // --update blesses the current output, and the case passes again.
+    ASSERT_EQ(run("test --update " + (cases / "blobs").string()).code, 0);
+    EXPECT_EQ(run("test " + cases.string()).code, 0);
+    EXPECT_FALSE(fs::exists(cases / "blobs" / "diff"));
+}
+
+TEST_F(Cli, TestHonoursToleranceAndRefusesBadInput) {
+    const fs::path c = dir_ / "case";
+    fs::create_directories(c);
+    std::ofstream(c / "scene.json") << scene(kBlobs, "image.exr", R"("width": 16, "height": 16)");
+    ASSERT_EQ(run("test --update " + c.string()).code, 0);
+    // A reference off by 1e-3 everywhere fails at the default threshold and passes at fail 2e-3.
+    {
+        auto in = OIIO::ImageInput::open((c / "ref" / "image.exr").string());
+        OIIO::ImageSpec spec = in->spec();
+        std::vector<float> px(std::size_t(spec.width) * spec.height * spec.nchannels);
+        in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data());
+        in->close();
+        for (float& v : px) v += 1e-3f;
+        spec.set_format(OIIO::TypeDesc::FLOAT);
+        auto out = OIIO::ImageOutput::create((c / "ref" / "image.exr").string());
+        out->open((c / "ref" / "image.exr").string(), spec);
+        out->write_image(OIIO::TypeDesc::FLOAT, px.data());
+        out->close();
+    }
+    EXPECT_EQ(run("test " + c.string()).code, 3);
+    std::ofstream(c / "tolerance.json") << R"({"fail": 2e-3, "channels": ["R", "G", "B", "A"]})";
+    const CliResult loose = run("test " + c.string());
+    EXPECT_EQ(loose.code, 0) << loose.output;
+    std::ofstream(c / "tolerance.json") << R"({"fial": 1})";
+    const CliResult typo = run("test " + c.string());
+    EXPECT_EQ(typo.code, 3) << typo.output;
+    EXPECT_NE(typo.output.find("tolerance.json: /fial: unknown key"), std::string::npos) << typo.output;
+    expect_input_error(run("test " + (dir_ / "nowhere").string()), {"nowhere", "not a folder"});
+    fs::create_directories(dir_ / "empty");
+    expect_input_error(run("test " + (dir_ / "empty").string()), {"no scene.json"});
 }

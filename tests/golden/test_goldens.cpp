@@ -1,0 +1,128 @@
+// Our own golden images (tests/golden) are checked against the CPU reference, so that a golden can never
+// encode a bug: each case's ref/ image, blessed with `volcast test --update`, must agree with the exact
+// answer of the scene contract within the bound the mode's quadrature allows. `volcast test tests/golden`
+// (run by ctest too) then holds the GPU to the goldens themselves, on every commit.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "compare/image_compare.h"
+#include "reference.h"
+#include "render/classification.h"
+#include "render/scene_volume.h"
+#include "scene/parse.h"
+
+using namespace volcast;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<fs::path> golden_cases() {
+    std::vector<fs::path> cases;
+    for (const auto& entry : fs::directory_iterator(VOLCAST_GOLDEN))
+        if (entry.is_directory() && fs::exists(entry.path() / "scene.json")) cases.push_back(entry.path());
+    std::sort(cases.begin(), cases.end());
+    return cases;
+}
+
+// The reference's picture of a scene's frame 0, with everything the scene asks for that changes the
+// exact answer: lighting, clipping, the TF (points, shapes or picture). Step, jitter, classification and
+// reconstruction only change how a march approximates it.
+Frame reference_frame(const scene::Scene& scene, const volume::Volume& volume) {
+    const auto& s = scene.render;
+    reference::Field field(volume);
+    reference::Clipping clipping;
+    if (s.crop) clipping.crop = std::pair{s.crop->min, s.crop->max};
+    for (const auto& plane : s.clip_planes) clipping.planes.emplace_back(plane.point, plane.normal);
+    field.set_clipping(clipping);
+    reference::Shading shading;
+    shading.model = s.shading == scene::Shading::phong ? reference::ShadingModel::phong : reference::ShadingModel::none;
+    shading.ka = s.phong.ka;
+    shading.kd = s.phong.kd;
+    shading.ks = s.phong.ks;
+    shading.shininess = s.phong.shininess;
+    if (s.light) shading.light = reference::Light{s.light->direction, s.light->space == scene::LightSpace::camera};
+    switch (s.mode) {
+        case scene::Mode::dvr: {
+            std::optional<reference::DvrLighting> lighting;
+            if (s.shading == scene::Shading::phong) {
+                const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
+                lighting = reference::DvrLighting{
+                    shading, render::shading_gradient_threshold(scene.transfer_function, s.phong, min_spacing)};
+            }
+            return reference::render_dvr(scene.camera, scene.transfer_function, s, field, {}, lighting);
+        }
+        case scene::Mode::mip:
+        case scene::Mode::minip:
+        case scene::Mode::average: {
+            const auto mode = s.mode == scene::Mode::mip     ? reference::ProjectionMode::maximum
+                              : s.mode == scene::Mode::minip ? reference::ProjectionMode::minimum
+                                                             : reference::ProjectionMode::average;
+            std::optional<reference::ValueRange> range;
+            if (s.value_range) range = reference::ValueRange{s.value_range->x, s.value_range->y};
+            return reference::render_projection(scene.camera, scene.transfer_function, s, field, mode, range);
+        }
+        case scene::Mode::iso: {
+            std::vector<reference::IsoSurface> surfaces;
+            for (const auto& iso : s.isosurfaces)
+                surfaces.push_back(
+                    {iso.value,
+                     iso.color ? *iso.color
+                               : glm::dvec3(render::evaluate_transfer_function(scene.transfer_function, iso.value)),
+                     iso.opacity});
+            return reference::render_iso(scene.camera, s, field, surfaces, shading).frame;
+        }
+    }
+    return {};
+}
+
+}  // namespace
+
+TEST(Goldens, EveryReferenceImageAgreesWithTheCpuReference) {
+    const std::vector<fs::path> cases = golden_cases();
+    ASSERT_GE(cases.size(), 5u) << "tests/golden should hold a case per mode";
+    for (const fs::path& folder : cases) {
+        const scene::Scene scene = scene::load_scene(folder / "scene.json");
+        const volume::Volume volume = render::load_scene_volume(scene);
+        const fs::path ref = folder / "ref" / fs::path(scene.output.pattern.name(0)).filename();
+        ASSERT_TRUE(fs::exists(ref)) << ref << ": bless it with volcast test --update";
+        const compare::Image golden = compare::read_image(ref);
+        const Frame exact = reference_frame(scene, volume);
+        ASSERT_EQ(golden.width, int(exact.width));
+        ASSERT_EQ(golden.height, int(exact.height));
+        const auto channel = [&](const char* name) {
+            const auto it = std::find(golden.channels.begin(), golden.channels.end(), name);
+            return int(it - golden.channels.begin());
+        };
+        const int rgba[4] = {channel("R"), channel("G"), channel("B"), channel("A")};
+        double sum = 0, max = 0;
+        std::size_t nonfinite = 0;
+        for (std::size_t i = 0; i < exact.rgba.size(); ++i)
+            for (int c = 0; c < 4; ++c) {
+                const double d =
+                    double(golden.pixels[i * golden.channels.size() + std::size_t(rgba[c])]) - double(exact.rgba[i][c]);
+                if (!std::isfinite(d)) {
+                    ++nonfinite;
+                    continue;
+                }
+                sum += d * d;
+                max = std::max(max, std::abs(d));
+            }
+        const double rmse = std::sqrt(sum / double(4 * exact.rgba.size()));
+        // A march at the goldens' steps stays below 1e-3 RMSE on these scenes; the exact modes (mip,
+        // minip) are float rounding; iso may flip a silhouette pixel or two.
+        const bool exact_mode = scene.render.mode == scene::Mode::mip || scene.render.mode == scene::Mode::minip;
+        std::printf("[ figures ] golden %s against the reference: RMSE %.3g, max %.3g\n", folder.filename().c_str(),
+                    rmse, max);
+        EXPECT_EQ(nonfinite, 0u) << folder;
+        EXPECT_LE(rmse, exact_mode ? 1e-5 : 2e-3) << folder;
+        if (exact_mode) {
+            EXPECT_LE(max, 1e-4) << folder;
+        }
+    }
+}
