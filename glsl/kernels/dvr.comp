@@ -83,7 +83,9 @@ vec4 lit_with(vec4 step, vec3 grad, vec3 dir) {
 
 // The same at texture coordinate tc; a step that absorbs nothing is not lit (and fetches nothing more).
 vec4 lit_step(vec4 step, vec3 tc, vec3 dir) {
-    return step_opacity(step.w) > 0.0 ? lit_with(step, central_gradient(tc), dir) : step;
+    // An if, not a ?: select: the select would fetch the gradient of every sample, air included.
+    if (!(step_opacity(step.w) > 0.0)) return step;
+    return lit_with(step, central_gradient(tc), dir);
 }
 
 // The 2-D TF (docs/scene-format.md): shape k's alpha at a texel value and a gradient magnitude (texel
