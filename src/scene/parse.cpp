@@ -27,6 +27,7 @@
 #include "core/suggest.h"
 #include "scene/json_document.h"
 #include "scene/json_reader.h"
+#include "scene/transfer_curves.h"
 
 namespace volcast::scene {
 
@@ -188,6 +189,73 @@ ControlPoint read_control_point(const Node& node) {
     return point;
 }
 
+// A list of [value, ...] rows of `width` numbers, values non-decreasing.
+template <typename Row>
+std::vector<Row> read_rows(const Node& list, std::size_t width, const char* shape, Row (*row)(const Node&)) {
+    if (!list.value().is_array() || list.value().empty())
+        list.fail(std::string("expected a non-empty array of ") + shape);
+    std::vector<Row> rows;
+    for (std::size_t i = 0; i < list.value().size(); ++i) {
+        Node node = list.element(i);
+        node.array(width, shape);
+        Row r = row(node);
+        if (!rows.empty() && r.value < rows.back().value)
+            node.fail("values must be non-decreasing (" + format_number(r.value) + " after " +
+                      format_number(rows.back().value) + ")");
+        rows.push_back(r);
+    }
+    return rows;
+}
+
+ColorPoint read_color_point(const Node& node) {
+    ColorPoint p;
+    p.value = node.element(0).number_in(-kMaxDataValue, kMaxDataValue, "value");
+    for (std::size_t c = 0; c < 3; ++c) p.rgb[int(c)] = node.element(1 + c).number_in(0, kMaxRadiance, "channel");
+    return p;
+}
+
+OpacityPoint read_opacity_point(const Node& node) {
+    OpacityPoint p;
+    p.value = node.element(0).number_in(-kMaxDataValue, kMaxDataValue, "value");
+    p.alpha = node.element(1).number_in(0, 1, "alpha");
+    return p;
+}
+
+// transfer_function.color or .colormap with .window, and .opacity (default: opaque throughout), merged.
+std::vector<ControlPoint> read_curves(ObjectReader& tf) {
+    std::vector<ColorPoint> color;
+    if (auto list = tf.optional("color")) {
+        tf.reject("colormap", "give \"color\" points or a \"colormap\", not both");
+        tf.reject("window", "window applies to a \"colormap\" only");
+        color = read_rows<ColorPoint>(*list, 4, "[value, r, g, b] rows", read_color_point);
+    } else {
+        Node name = tf.required("colormap", "the colour: \"color\" points or a named \"colormap\"");
+        Node window = tf.required("window", "the values the colormap spans: [lo, hi] or {\"level\": l, \"width\": w}");
+        double lo = 0, hi = 0;
+        if (window.value().is_object()) {
+            ObjectReader lw(window, {"level", "width"});
+            const double level = lw.required("level").number_in(-kMaxDataValue, kMaxDataValue, "level");
+            const double width = lw.required("width").number_in(0, kMaxDataValue, "width");
+            lw.finish();
+            lo = level - 0.5 * width;
+            hi = level + 0.5 * width;
+        } else {
+            window.array(2, "numbers [lo, hi], or {\"level\": l, \"width\": w}");
+            lo = window.element(0).number_in(-kMaxDataValue, kMaxDataValue, "lo");
+            hi = window.element(1).number_in(-kMaxDataValue, kMaxDataValue, "hi");
+        }
+        if (!(lo < hi)) window.fail("the window must be wider than 0 (lo < hi)");
+        const std::string map = name.nonempty_string();
+        auto samples = colormap(map, lo, hi);
+        if (!samples) name.fail("unknown colormap " + in_quotes(map) + "; known: " + kColormapNames);
+        color = *samples;
+    }
+    std::vector<OpacityPoint> opacity = {{color.front().value, 1.0}};  // opaque: adds no point of its own
+    if (auto list = tf.optional("opacity"))
+        opacity = read_rows<OpacityPoint>(*list, 2, "[value, alpha] rows", read_opacity_point);
+    return merge_curves(color, opacity);
+}
+
 TransferShape read_shape(const Node& node) {
     ObjectReader reader(node, {"kind", "value", "gradient", "color", "alpha"});
     TransferShape shape;
@@ -238,6 +306,17 @@ TransferFunction read_transfer_function(ObjectReader tf, const fs::path& base) {
     }
     for (const char* key : {"value_range", "gradient_range"})
         tf.reject(key, std::string(key) + " applies to an \"image\" transfer function only");
+    if (tf.has("color") || tf.has("colormap") || tf.has("opacity")) {
+        for (const char* other : {"points", "shapes"})
+            tf.reject(other,
+                      "colour and opacity are given as \"points\", or apart as \"color\" (or \"colormap\") "
+                      "and \"opacity\": one of the two");
+        out.points = read_curves(tf);
+        if (auto unit = tf.optional("opacity_unit")) out.opacity_unit = unit->positive();
+        tf.finish();
+        return out;
+    }
+    tf.reject("window", "window applies to a \"colormap\" only");
     if (auto shapes = tf.optional("shapes")) {
         tf.reject("points", "a transfer function takes \"points\" (1-D) or \"shapes\" (2-D), not both");
         if (!shapes->value().is_array() || shapes->value().empty() || shapes->value().size() > kMaxShapes)
@@ -247,7 +326,9 @@ TransferFunction read_transfer_function(ObjectReader tf, const fs::path& base) {
         tf.finish();
         return out;
     }
-    Node points = tf.required("points", "the TF's control points (or \"shapes\" for a 2-D TF)");
+    Node points = tf.required("points",
+                              "the TF's control points; or \"color\" (or \"colormap\") and \"opacity\" apart; or a 2-D "
+                              "TF's \"shapes\" or \"image\"");
     if (!points.value().is_array()) points.fail("expected an array of control points, got " + describe(points.value()));
     if (points.value().empty()) points.fail("needs at least one control point [value, r, g, b, a]");
     for (std::size_t i = 0; i < points.value().size(); ++i) {
@@ -575,8 +656,8 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
         ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian", "offset"}),
         base);
     scene.transfer_function = read_transfer_function(
-        ObjectReader(root.required("transfer_function"),
-                     {"points", "opacity_unit", "shapes", "image", "value_range", "gradient_range"}),
+        ObjectReader(root.required("transfer_function"), {"points", "opacity_unit", "shapes", "image", "value_range",
+                                                          "gradient_range", "color", "colormap", "window", "opacity"}),
         base);
     scene.camera = read_camera(
         ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));

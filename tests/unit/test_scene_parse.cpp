@@ -335,6 +335,73 @@ TEST(SceneParse, TwoDimensionalTransferFunctions) {
                  "/transfer_function/image", "mode \"dvr\" only");
 }
 
+TEST(SceneParse, ColourAndOpacityApartMergeExactly) {
+    // Colour steps at 100; opacity ramps 50 -> 150: merged, a point at 50, two at 100 (the step), one
+    // at 150, each channel linear between them as both curves are.
+    Scene s = parse_scene(scene_with([](json& j) {
+                              j["transfer_function"] = {
+                                  {"color", {{0, 1, 0, 0}, {100, 1, 0, 0}, {100, 0, 0, 1}, {200, 0, 1, 1}}},
+                                  {"opacity", {{50, 0}, {150, 1}}}};
+                          }),
+                          kOrigin);
+    const auto& p = s.transfer_function.points;
+    ASSERT_EQ(p.size(), 6u);
+    EXPECT_EQ(p[0].value, 0);
+    EXPECT_EQ(p[0].alpha, 0);
+    EXPECT_EQ(p[1].value, 50);
+    EXPECT_EQ(p[1].rgb, glm::dvec3(1, 0, 0));
+    EXPECT_EQ(p[2].value, 100);
+    EXPECT_EQ(p[2].rgb, glm::dvec3(1, 0, 0));
+    EXPECT_EQ(p[3].value, 100);
+    EXPECT_EQ(p[3].rgb, glm::dvec3(0, 0, 1));
+    EXPECT_DOUBLE_EQ(p[3].alpha, 0.5);
+    EXPECT_EQ(p[4].value, 150);
+    EXPECT_DOUBLE_EQ(p[4].rgb.g, 0.5);
+    EXPECT_EQ(p[4].alpha, 1);
+    EXPECT_EQ(p[5].value, 200);
+    // A colormap over a window, opaque by default; level/width is the same window.
+    Scene map = parse_scene(scene_with([](json& j) {
+                                j["transfer_function"] = {{"colormap", "viridis"}, {"window", {-100, 300}}};
+                            }),
+                            kOrigin);
+    ASSERT_EQ(map.transfer_function.points.size(), 9u);
+    EXPECT_EQ(map.transfer_function.points.front().value, -100);
+    EXPECT_EQ(map.transfer_function.points.back().value, 300);
+    EXPECT_NEAR(map.transfer_function.points.back().rgb.r, 0.9848, 1e-3) << "viridis' yellow, decoded to linear";
+    EXPECT_EQ(map.transfer_function.points.front().alpha, 1);
+    Scene level = parse_scene(
+        scene_with([](json& j) {
+            j["transfer_function"] = {{"colormap", "viridis"}, {"window", {{"level", 100}, {"width", 400}}}};
+        }),
+        kOrigin);
+    EXPECT_EQ(level.transfer_function.points.front().value, -100);
+    EXPECT_EQ(level.transfer_function.points.back().value, 300);
+    expect_error(scene_with([](json& j) {
+                     j["transfer_function"] = {{"colormap", "jet"}, {"window", {0, 1}}};
+                 }),
+                 "/transfer_function/colormap", "viridis");
+    expect_error(scene_with([](json& j) {
+                     j["transfer_function"] = {{"colormap", "gray"}};
+                 }),
+                 "/transfer_function", "window");
+    expect_error(scene_with([](json& j) {
+                     j["transfer_function"] = {{"colormap", "gray"}, {"window", {1, 1}}};
+                 }),
+                 "/transfer_function/window", "lo < hi");
+    expect_error(scene_with([](json& j) {
+                     j["transfer_function"]["opacity"] = {{0, 1}};
+                 }),
+                 "/transfer_function/points", "apart");
+    expect_error(scene_with([](json& j) {
+                     j["transfer_function"] = {{"color", {{1, 0, 0, 0}, {0, 1, 1, 1}}}};
+                 }),
+                 "/transfer_function/color/1", "non-decreasing");
+    expect_error(scene_with([](json& j) {
+                     j["transfer_function"] = {{"color", {{0, 0, 0, 0}}}, {"opacity", {{0, 1.5}}}};
+                 }),
+                 "/transfer_function/opacity/0/1", "");
+}
+
 TEST(SceneParse, UnknownKeyIsReportedAtTheKeyWithAHint) {
     const std::string text =
         "{\n"
