@@ -132,16 +132,6 @@ std::vector<Scene> suite(bool quick, std::uint32_t size) {
     return scenes;
 }
 
-reference::DvrLighting lighting_of(const Scene& scene) {
-    const auto& s = scene.settings;
-    reference::DvrLighting l;
-    l.shading = {reference::ShadingModel::phong, s.phong.ka, s.phong.kd, s.phong.ks, s.phong.shininess, std::nullopt};
-    if (s.light) l.shading.light = reference::Light{s.light->direction, s.light->space == scene::LightSpace::camera};
-    const double min_spacing = std::min({scene.volume.spacing.x, scene.volume.spacing.y, scene.volume.spacing.z});
-    l.gradient_threshold = (scene.tf.points.back().value - scene.tf.points.front().value) / (100 * min_spacing);
-    return l;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -179,13 +169,12 @@ int main(int argc, char** argv) {
         if (scene.name.rfind(only, 0) != 0) continue;
         if (resolution) scene.settings.preintegration_resolution = resolution;
         reference::Field field(scene.volume);
-        reference::Clipping clipping;
-        for (const auto& plane : scene.settings.clip_planes) clipping.planes.emplace_back(plane.point, plane.normal);
-        field.set_clipping(clipping);
+        field.set_clipping(reference::clipping_of(scene.settings));
         const bool lit = scene.settings.shading == scene::Shading::phong;
         const auto t0 = std::chrono::steady_clock::now();
-        const Frame ref = reference::render_dvr(scene.camera, scene.tf, scene.settings, field, {},
-                                                lit ? std::optional(lighting_of(scene)) : std::nullopt);
+        const Frame ref = reference::render_dvr(
+            scene.camera, scene.tf, scene.settings, field, {},
+            lit ? std::optional(reference::lighting_of(scene.settings, scene.tf, scene.volume.spacing)) : std::nullopt);
         std::fprintf(stderr, "%s: reference %.1f s\n", scene.name.c_str(),
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         for (const auto classification : {scene::Classification::post, scene::Classification::preintegrated})

@@ -141,17 +141,17 @@ vec4 classify_shapes(float texel, vec3 grad) {
 }
 
 // A post-classified step at its centre, lit when the scene asks: the 1-D table, or the 2-D TF (which
-// needs the gradient whether lit or not).
-vec4 centre_step(vec3 centre, vec3 dir, float len) {
+// needs the gradient whether lit or not). `partial`, a constant at each call, shortens it to len.
+vec4 centre_step(vec3 centre, vec3 dir, bool partial, float len) {
     vec4 step;
     if (SHAPES > 0 || TF_IMAGE) {
         vec3 grad = central_gradient(centre);
         step = TF_IMAGE ? classify_image(field_sample(centre), grad) : classify_shapes(field_sample(centre), grad);
-        if (len != p.march.x) step = shorten_step(step, len);
+        if (partial) step = shorten_step(step, len);
         if (PHONG) step = lit_with(step, grad, dir);
     } else {
         step = classify_step(field_sample(centre));
-        if (len != p.march.x) step = shorten_step(step, len);
+        if (partial) step = shorten_step(step, len);
         if (PHONG) step = lit_step(step, centre, dir);
     }
     return step;
@@ -234,7 +234,7 @@ void partial_step(vec3 tc_origin, vec3 tc_dir, float t_a, float len, vec3 dir, f
                             len);
         if (PHONG) step = lit_step(step, centre, dir);
     } else {
-        step = centre_step(centre, dir, len);
+        step = centre_step(centre, dir, true, len);
     }
     note_depth(t_a - t_min, len, alpha, transmittance, step.w);
     composite_step(step);
@@ -301,7 +301,7 @@ void main() {
                 front = back;
                 if (PHONG) step = lit_step(step, centre, ray.dir);
             } else {
-                step = centre_step(centre, ray.dir, h);
+                step = centre_step(centre, ray.dir, false, h);
             }
             note_depth(t_a - ray.t_min, h, alpha, transmittance, step.w);
             composite_step(step);

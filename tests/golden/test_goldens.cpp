@@ -36,25 +36,13 @@ std::vector<fs::path> golden_cases() {
 Frame reference_frame(const scene::Scene& scene, const volume::Volume& volume) {
     const auto& s = scene.render;
     reference::Field field(volume);
-    reference::Clipping clipping;
-    if (s.crop) clipping.crop = std::pair{s.crop->min, s.crop->max};
-    for (const auto& plane : s.clip_planes) clipping.planes.emplace_back(plane.point, plane.normal);
-    field.set_clipping(clipping);
-    reference::Shading shading;
-    shading.model = s.shading == scene::Shading::phong ? reference::ShadingModel::phong : reference::ShadingModel::none;
-    shading.ka = s.phong.ka;
-    shading.kd = s.phong.kd;
-    shading.ks = s.phong.ks;
-    shading.shininess = s.phong.shininess;
-    if (s.light) shading.light = reference::Light{s.light->direction, s.light->space == scene::LightSpace::camera};
+    field.set_clipping(reference::clipping_of(s));
+    const reference::Shading shading = reference::shading_of(s);
     switch (s.mode) {
         case scene::Mode::dvr: {
             std::optional<reference::DvrLighting> lighting;
-            if (s.shading == scene::Shading::phong) {
-                const double min_spacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
-                lighting = reference::DvrLighting{
-                    shading, render::shading_gradient_threshold(scene.transfer_function, s.phong, min_spacing)};
-            }
+            if (s.shading == scene::Shading::phong)
+                lighting = reference::lighting_of(s, scene.transfer_function, volume.spacing);
             return reference::render_dvr(scene.camera, scene.transfer_function, s, field, {}, lighting);
         }
         case scene::Mode::mip:

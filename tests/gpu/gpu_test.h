@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -11,6 +12,7 @@
 
 #include "core/frame.h"
 #include "gpu/context.h"
+#include "reference.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
 #include "volume/volume.h"
@@ -72,6 +74,48 @@ inline volume::Volume colin27_head() {
     if (!std::filesystem::exists(path))
         throw std::runtime_error(std::string(path) + " is missing: install the Debian package mricron-data");
     return volume::load_nifti(path);
+}
+
+// The same pixels, bit for bit.
+inline bool bit_equal(const Frame& a, const Frame& b) {
+    return a.width == b.width && a.height == b.height &&
+           std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])) == 0;
+}
+
+// The DVR tests' TF for the blobs volume: faint blue flanks, orange and white cores.
+inline scene::TransferFunction blobs_tf() {
+    scene::TransferFunction tf;
+    tf.points = {
+        {0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4}, {1.2, {1, 1, 1}, 0.9}};
+    tf.opacity_unit = 4.0;
+    return tf;
+}
+
+// A spike 1/200 of the blobs' range wide: a march whose samples step over it misses it.
+inline scene::TransferFunction spike_tf() {
+    scene::TransferFunction tf;
+    tf.points = {{0.0, {0, 0, 0}, 0},
+                 {0.495, {0, 0, 0}, 0},
+                 {0.5, {1.0, 0.8, 0.3}, 0.9},
+                 {0.505, {0, 0, 0}, 0},
+                 {2.0, {0, 0, 0}, 0}};
+    tf.opacity_unit = 0.5;
+    return tf;
+}
+
+// The largest RGBA difference of a frame (no background) from the closed form of a homogeneous box of
+// colour rgb and extinction kappa: rgb (1 - T), alpha 1 - T, T = exp(-kappa * chord).
+inline double homogeneous_box_error(const Frame& frame, const scene::Camera& camera, glm::dvec3 extent, glm::dvec3 rgb,
+                                    double kappa) {
+    double worst = 0.0;
+    for (std::uint32_t py = 0; py < frame.height; ++py)
+        for (std::uint32_t px = 0; px < frame.width; ++px) {
+            const auto ray = reference::pixel_ray(camera, frame.width, frame.height, px, py);
+            const double T = std::exp(-kappa * reference::box_chord(ray, extent).length());
+            const glm::dvec4 expected(rgb * (1.0 - T), 1.0 - T);
+            for (int c = 0; c < 4; ++c) worst = std::max(worst, std::abs(double(frame.at(px, py)[c]) - expected[c]));
+        }
+    return worst;
 }
 
 inline volume::Volume constant_volume(std::array<std::int64_t, 3> dims, glm::dvec3 spacing, float value) {

@@ -9,30 +9,16 @@
 #include "reference.h"
 
 using namespace volcast;
+using volcast::testing::blobs_tf;
 using volcast::testing::GpuTest;
 
 namespace {
-
-scene::TransferFunction blobs_tf() {
-    scene::TransferFunction tf;
-    tf.points = {
-        {0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4}, {1.2, {1, 1, 1}, 0.9}};
-    tf.opacity_unit = 4.0;
-    return tf;
-}
 
 struct Cut {
     const char* name;
     std::optional<scene::Crop> crop;
     std::vector<scene::ClipPlane> planes;
 };
-
-reference::Clipping reference_clipping(const Cut& cut) {
-    reference::Clipping c;
-    if (cut.crop) c.crop = std::pair{cut.crop->min, cut.crop->max};
-    for (const auto& plane : cut.planes) c.planes.emplace_back(plane.point, plane.normal);
-    return c;
-}
 
 // The camera the cuts are seen from, and a plane through its eye (rays on both sides of it).
 const glm::dvec3 kEye(60, -70, 35);
@@ -65,7 +51,7 @@ TEST_F(GpuTest, ClippedDvrMatchesReference) {
         s.clip_planes = cut.planes;
         const Frame gpu = render(volume, tf, s, camera);
         reference::Field field(volume);
-        field.set_clipping(reference_clipping(cut));
+        field.set_clipping(reference::clipping_of(s));
         const Frame ref = reference::render_dvr(camera, tf, s, field);
         // Without the cut the picture differs: the test can see a cut that does nothing.
         s.crop.reset();
@@ -87,11 +73,14 @@ TEST_F(GpuTest, ClippedProjectionsAndIsoMatchReference) {
     scene::Camera camera;
     camera.eye = kEye;
     for (const Cut& cut : cuts()) {
+        scene::RenderSettings cut_settings;
+        cut_settings.crop = cut.crop;
+        cut_settings.clip_planes = cut.planes;
         reference::Field field(volume);
-        field.set_clipping(reference_clipping(cut));
-        for (const auto [mode, ref_mode] : {std::pair{scene::Mode::mip, reference::ProjectionMode::maximum},
-                                            std::pair{scene::Mode::minip, reference::ProjectionMode::minimum},
-                                            std::pair{scene::Mode::average, reference::ProjectionMode::average}}) {
+        field.set_clipping(reference::clipping_of(cut_settings));
+        for (const auto& [mode, ref_mode] : {std::pair{scene::Mode::mip, reference::ProjectionMode::maximum},
+                                             std::pair{scene::Mode::minip, reference::ProjectionMode::minimum},
+                                             std::pair{scene::Mode::average, reference::ProjectionMode::average}}) {
             scene::RenderSettings s;
             s.mode = mode;
             s.width = s.height = 48;
@@ -145,7 +134,7 @@ TEST_F(GpuTest, ACropShowsTheInsideOfTheHeadInMinip) {
     s.crop = scene::Crop{{-40, -40, -20}, {40, 40, 40}};  // inside the skull
     const Frame inside = render(head, gray, s, camera);
     reference::Field field(head);
-    field.set_clipping({std::pair{s.crop->min, s.crop->max}, {}});
+    field.set_clipping(reference::clipping_of(s));
     const Frame ref = reference::render_projection(camera, gray, s, field, reference::ProjectionMode::minimum);
     std::printf("[ figures ] head minip: %.1f%% of pixels show tissue, %.1f%% with the crop\n", 100 * blank,
                 100 * tissue(inside));

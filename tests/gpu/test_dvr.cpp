@@ -5,6 +5,7 @@
 #include "reference.h"
 
 using namespace volcast;
+using volcast::testing::blobs_tf;
 using volcast::testing::GpuTest;
 
 namespace {
@@ -91,14 +92,6 @@ TEST_F(GpuTest, HomogeneousBoxMatchesClosedForm) {
 }
 
 namespace {
-
-scene::TransferFunction blobs_tf() {
-    scene::TransferFunction tf;
-    tf.points = {
-        {0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4}, {1.2, {1, 1, 1}, 0.9}};
-    tf.opacity_unit = 4.0;
-    return tf;
-}
 
 struct ReferenceCase {
     const char* name;

@@ -12,14 +12,10 @@
 #include "support/dense_samples.h"
 
 using namespace volcast;
+using volcast::testing::bit_equal;
 using volcast::testing::GpuTest;
 
 namespace {
-
-bool bit_equal(const Frame& a, const Frame& b) {
-    return a.width == b.width && a.height == b.height &&
-           std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])) == 0;
-}
 
 float max_alpha(const Frame& f) {
     float m = 0.0f;

@@ -7,6 +7,7 @@
 #include "gpu_test.h"
 
 using namespace volcast;
+using volcast::testing::bit_equal;
 using volcast::testing::GpuTest;
 
 namespace {
@@ -26,11 +27,6 @@ scene::Camera orbit_camera(double degrees) {
     c.up = {0, 0, 1};
     c.fov_y_degrees = 35;
     return c;
-}
-
-bool bit_equal(const Frame& a, const Frame& b) {
-    return a.width == b.width && a.height == b.height &&
-           std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])) == 0;
 }
 
 class FramesInFlight : public GpuTest {

@@ -8,17 +8,11 @@
 #include "reference.h"
 
 using namespace volcast;
+using volcast::testing::bit_equal;
+using volcast::testing::blobs_tf;
 using volcast::testing::GpuTest;
 
 namespace {
-
-scene::TransferFunction blobs_tf() {
-    scene::TransferFunction tf;
-    tf.points = {
-        {0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4}, {1.2, {1, 1, 1}, 0.9}};
-    tf.opacity_unit = 4.0;
-    return tf;
-}
 
 scene::RenderSettings jittered(std::uint32_t size, double step, std::uint32_t seed) {
     scene::RenderSettings s;
@@ -27,11 +21,6 @@ scene::RenderSettings jittered(std::uint32_t size, double step, std::uint32_t se
     s.early_termination = 0.0;
     s.jitter = scene::Jitter{seed};
     return s;
-}
-
-bool bit_equal(const Frame& a, const Frame& b) {
-    return a.rgba.size() == b.rgba.size() &&
-           std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])) == 0;
 }
 
 }  // namespace
@@ -71,14 +60,8 @@ TEST_F(GpuTest, JitteredHomogeneousBoxIsExact) {
     camera.fov_y_degrees = 40;
     for (const double step : {0.7, 3.0}) {
         const auto s = jittered(40, step, 3);
-        const Frame frame = render(volume, tf, s, camera);
-        double worst = 0;
-        for (std::uint32_t py = 0; py < s.height; ++py)
-            for (std::uint32_t px = 0; px < s.width; ++px) {
-                const auto ray = reference::pixel_ray(camera, s.width, s.height, px, py);
-                const double T = std::exp(-kappa * reference::box_chord(ray, volume.extent()).length());
-                worst = std::max(worst, std::abs(double(frame.at(px, py).a) - (1 - T)));
-            }
+        const double worst = volcast::testing::homogeneous_box_error(render(volume, tf, s, camera), camera,
+                                                                     volume.extent(), {0.9, 0.6, 0.3}, kappa);
         EXPECT_LE(worst, 1e-4) << "step " << step;
     }
 }

@@ -10,17 +10,10 @@
 #include "reference.h"
 
 using namespace volcast;
+using volcast::testing::blobs_tf;
 using volcast::testing::GpuTest;
 
 namespace {
-
-scene::TransferFunction blobs_tf() {
-    scene::TransferFunction tf;
-    tf.points = {
-        {0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4}, {1.2, {1, 1, 1}, 0.9}};
-    tf.opacity_unit = 4.0;
-    return tf;
-}
 
 scene::RenderSettings lit_settings(std::uint32_t w, std::uint32_t h, double step = 0.5) {
     scene::RenderSettings s;
@@ -30,23 +23,6 @@ scene::RenderSettings lit_settings(std::uint32_t w, std::uint32_t h, double step
     s.shading = scene::Shading::phong;
     s.early_termination = 0.0;  // compare the quadrature alone
     return s;
-}
-
-// The reference's lighting for the renderer's settings: the same model, and the threshold the renderer
-// derives from the TF unless the scene gives one (1/100 of the TF's span per smallest spacing).
-reference::DvrLighting reference_lighting(const scene::RenderSettings& s, const scene::TransferFunction& tf,
-                                          double min_spacing) {
-    reference::DvrLighting lighting;
-    lighting.shading.ka = s.phong.ka;
-    lighting.shading.kd = s.phong.kd;
-    lighting.shading.ks = s.phong.ks;
-    lighting.shading.shininess = s.phong.shininess;
-    if (s.light)
-        lighting.shading.light = reference::Light{s.light->direction, s.light->space == scene::LightSpace::camera};
-    lighting.gradient_threshold = s.phong.gradient_threshold
-                                      ? *s.phong.gradient_threshold
-                                      : (tf.points.back().value - tf.points.front().value) / (100 * min_spacing);
-    return lighting;
 }
 
 struct LitCase {
@@ -73,7 +49,8 @@ TEST_F(GpuTest, LitBlobsMatchReference) {
         auto s = lit_settings(64, 64, 0.25);
         s.light = c.light;
         const Frame gpu = render(volume, tf, s, camera);
-        const Frame ref = reference::render_dvr(camera, tf, s, volume, {}, reference_lighting(s, tf, 1.0));
+        const Frame ref =
+            reference::render_dvr(camera, tf, s, volume, {}, reference::lighting_of(s, tf, volume.spacing));
         const auto e = volcast::testing::compare(gpu, ref);
         std::printf("[ figures ] lit blobs, %s, step 0.25: RMSE %.3g, max %.3g\n", c.name, e.rmse, e.max_abs);
         EXPECT_EQ(e.nonfinite, 0u) << c.name;
@@ -88,7 +65,7 @@ TEST_F(GpuTest, LitErrorFallsAsStepShrinks) {
     scene::Camera camera;
     camera.eye = {60, -70, 40};
     auto s = lit_settings(48, 48);
-    const Frame ref = reference::render_dvr(camera, tf, s, volume, {}, reference_lighting(s, tf, 1.0));
+    const Frame ref = reference::render_dvr(camera, tf, s, volume, {}, reference::lighting_of(s, tf, volume.spacing));
     std::vector<double> errors;
     for (double step : {1.0, 0.5, 0.25}) {
         s.step = step;

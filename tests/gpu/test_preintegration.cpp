@@ -8,7 +8,9 @@
 #include "render/preintegration.h"
 
 using namespace volcast;
+using volcast::testing::blobs_tf;
 using volcast::testing::GpuTest;
+using volcast::testing::spike_tf;
 
 namespace {
 
@@ -19,26 +21,6 @@ scene::RenderSettings dvr_settings(std::uint32_t size, double step, bool preinte
     s.early_termination = 0.0;  // the quadrature alone
     s.classification = preintegrated ? scene::Classification::preintegrated : scene::Classification::post;
     return s;
-}
-
-scene::TransferFunction blobs_tf() {
-    scene::TransferFunction tf;
-    tf.points = {
-        {0.0, {0, 0, 0}, 0}, {0.25, {0.2, 0.4, 1.0}, 0.05}, {0.6, {1.0, 0.7, 0.3}, 0.4}, {1.2, {1, 1, 1}, 0.9}};
-    tf.opacity_unit = 4.0;
-    return tf;
-}
-
-// A spike 1/200 of the data's range wide: a march whose samples step over it misses it.
-scene::TransferFunction spike_tf() {
-    scene::TransferFunction tf;
-    tf.points = {{0.0, {0, 0, 0}, 0},
-                 {0.495, {0, 0, 0}, 0},
-                 {0.5, {1.0, 0.8, 0.3}, 0.9},
-                 {0.505, {0, 0, 0}, 0},
-                 {2.0, {0, 0, 0}, 0}};
-    tf.opacity_unit = 0.5;
-    return tf;
 }
 
 }  // namespace
@@ -92,16 +74,8 @@ TEST_F(GpuTest, PreintegratedHomogeneousBoxIsExactAtAnyStep) {
     camera.fov_y_degrees = 40;
     for (double step : {0.5, 1.7, 4.0, 9.0}) {
         const auto s = dvr_settings(48, step, true);
-        const Frame frame = render(volume, tf, s, camera);
-        double worst = 0.0;
-        for (std::uint32_t py = 0; py < s.height; ++py)
-            for (std::uint32_t px = 0; px < s.width; ++px) {
-                const auto ray = reference::pixel_ray(camera, s.width, s.height, px, py);
-                const double T = std::exp(-kappa * reference::box_chord(ray, volume.extent()).length());
-                const glm::dvec4 expected(glm::dvec3(0.9, 0.6, 0.3) * (1.0 - T), 1.0 - T);
-                for (int c = 0; c < 4; ++c)
-                    worst = std::max(worst, std::abs(double(frame.at(px, py)[c]) - expected[c]));
-            }
+        const double worst = volcast::testing::homogeneous_box_error(render(volume, tf, s, camera), camera,
+                                                                     volume.extent(), {0.9, 0.6, 0.3}, kappa);
         EXPECT_LE(worst, 1e-4) << "step " << step;
     }
 }

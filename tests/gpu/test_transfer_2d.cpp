@@ -125,7 +125,7 @@ TEST_F(GpuTest, ShapesKeepEmptySpaceSkippingExact) {
     ASSERT_TRUE(with.variant().skip_empty) << "occupied " << with.occupied_fraction();
     EXPECT_LT(with.occupied_fraction(), 0.6);
     const Frame a = with.render(camera), b = without.render(camera);
-    EXPECT_EQ(std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])), 0);
+    EXPECT_TRUE(volcast::testing::bit_equal(a, b));
 }
 
 namespace {
@@ -172,6 +172,6 @@ TEST_F(GpuTest, APictureTransferFunctionMatchesReference) {
     render::Renderer without(context(), volume, tf, s, camera.projection, off);
     ASSERT_TRUE(with.variant().skip_empty) << "occupied " << with.occupied_fraction();
     const Frame a = with.render(camera), b = without.render(camera);
-    EXPECT_EQ(std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])), 0);
-    EXPECT_EQ(std::memcmp(a.rgba.data(), gpu.rgba.data(), a.rgba.size() * sizeof(a.rgba[0])), 0);
+    EXPECT_TRUE(volcast::testing::bit_equal(a, b));
+    EXPECT_TRUE(volcast::testing::bit_equal(a, gpu));
 }

@@ -985,6 +985,42 @@ Shading in_world(Shading shading, const CameraBasis& basis) {
 
 }  // namespace
 
+Shading shading_of(const scene::RenderSettings& s) {
+    Shading shading;
+    shading.model = s.shading == scene::Shading::phong ? ShadingModel::phong : ShadingModel::none;
+    shading.ka = s.phong.ka;
+    shading.kd = s.phong.kd;
+    shading.ks = s.phong.ks;
+    shading.shininess = s.phong.shininess;
+    if (s.light) shading.light = Light{s.light->direction, s.light->space == scene::LightSpace::camera};
+    return shading;
+}
+
+DvrLighting lighting_of(const scene::RenderSettings& s, const scene::TransferFunction& tf, glm::dvec3 spacing) {
+    DvrLighting lighting{shading_of(s), 0.0};
+    if (s.phong.gradient_threshold) {
+        lighting.gradient_threshold = *s.phong.gradient_threshold;
+        return lighting;
+    }
+    double lo = INFINITY, hi = -INFINITY;
+    for (const auto& p : tf.points) lo = std::min(lo, p.value), hi = std::max(hi, p.value);
+    for (const auto& shape : tf.shapes) {
+        const bool box = shape.kind == scene::ShapeKind::box;
+        lo = std::min(lo, box ? shape.value[0] : shape.value[0] - 6 * shape.value[1]);
+        hi = std::max(hi, box ? shape.value[1] : shape.value[0] + 6 * shape.value[1]);
+    }
+    if (tf.image) lo = tf.image->value_range[0], hi = tf.image->value_range[1];
+    if (hi > lo) lighting.gradient_threshold = (hi - lo) / (100 * std::min({spacing.x, spacing.y, spacing.z}));
+    return lighting;
+}
+
+Clipping clipping_of(const scene::RenderSettings& s) {
+    Clipping clipping;
+    if (s.crop) clipping.crop = std::pair{s.crop->min, s.crop->max};
+    for (const auto& plane : s.clip_planes) clipping.planes.emplace_back(plane.point, plane.normal);
+    return clipping;
+}
+
 glm::dvec3 central_gradient(const Field& field, glm::dvec3 world) {
     const glm::dvec3 s = field.spacing();
     glm::dvec3 g;

@@ -176,6 +176,14 @@ Frame render_dvr(const scene::Camera& camera, const scene::TransferFunction& tf,
                  const Field& field, const Options& options = {},
                  const std::optional<DvrLighting>& lighting = std::nullopt);
 
+// What a scene's render settings ask of the reference, read from the contract (docs/scene-format.md):
+// the shading terms and light; the lit-DVR lighting with the contract's default gradient threshold (1/100
+// of the TF's value span, that of its points, its shapes' supports (Gaussians to 6 sigma) or its picture's
+// value range, per smallest spacing) unless the scene gives one; the crop box and clip planes.
+Shading shading_of(const scene::RenderSettings& settings);
+DvrLighting lighting_of(const scene::RenderSettings& settings, const scene::TransferFunction& tf, glm::dvec3 spacing);
+Clipping clipping_of(const scene::RenderSettings& settings);
+
 // ------------------------------------------------------------------------------------------- projections
 // What a ray reports of the reconstructed value along its chord, instead of integrating emission: the
 // maximum (MIP), the minimum (MinIP) or the mean. Exact to rounding: on every piece of the chord between
