@@ -21,6 +21,7 @@
 #include <optional>
 #include <string>
 
+#include "batch/quick_scene.h"
 #include "batch/render_job.h"
 #include "core/error.h"
 #include "core/image_format.h"
@@ -28,7 +29,9 @@
 #include "gpu/context.h"
 #include "output/image_writer.h"
 #include "render/renderer.h"
+#include "scene/framing.h"
 #include "scene/parse.h"
+#include "scene/presets.h"
 #include "volume/registry.h"
 #include "volume/statistics.h"
 
@@ -145,16 +148,36 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
     return 0;
 }
 
-std::vector<volcast::scene::Override> parse_overrides(const std::vector<std::string>& texts) {
+// --unset before --set, so that `--unset camera.eye --set camera.frame=auto` reads as it is meant.
+std::vector<volcast::scene::Override> parse_overrides(const std::vector<std::string>& texts,
+                                                      const std::vector<std::string>& unset = {}) {
     std::vector<volcast::scene::Override> overrides;
-    overrides.reserve(texts.size());
+    overrides.reserve(texts.size() + unset.size());
+    for (const auto& path : unset) overrides.push_back(volcast::scene::parse_unset(path));
     for (const auto& text : texts) overrides.push_back(volcast::scene::parse_override(text));
     return overrides;
 }
 
+// A scene named "-" is read from standard input and anchored at the current folder (its relative paths,
+// and messages, say "<stdin>").
+volcast::scene::Scene load_scene_argument(const std::string& file,
+                                          const std::vector<volcast::scene::Override>& overrides) {
+    if (file != "-") return volcast::scene::load_scene(file, overrides);
+    std::string text;
+    char buffer[65536];
+    std::size_t n = 0;
+    while ((n = std::fread(buffer, 1, sizeof buffer, stdin)) > 0) {
+        text.append(buffer, n);
+        if (text.size() > (std::size_t{16} << 20))
+            throw volcast::InputError("<stdin>: scene is more than the limit of 16 MiB");
+    }
+    if (std::ferror(stdin)) throw volcast::InputError("<stdin>: cannot read the scene from standard input");
+    return volcast::scene::parse_scene(text, std::filesystem::current_path() / "<stdin>", overrides);
+}
+
 // Everything short of rendering: the scene, its volume, and what the kernels can do with them.
 int run_validate(const std::string& file, const std::vector<volcast::scene::Override>& overrides, bool as_json) {
-    const auto job = volcast::batch::prepare_job(file, overrides, {});
+    const auto job = volcast::batch::prepare_job(load_scene_argument(file, overrides), {});
     const auto& scene = job.scene;
     const auto& volume = job.volume;
     if (as_json) {
@@ -178,9 +201,99 @@ int run_validate(const std::string& file, const std::vector<volcast::scene::Over
     return 0;
 }
 
+// A scene is "-", a *.json name, or a file whose first non-blank byte opens a JSON object; anything else
+// given to render is a volume file for the one-line render.
+bool names_scene(const std::string& file) {
+    if (file == "-") return true;
+    std::string lower = file;
+    std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (lower.size() >= 5 && lower.compare(lower.size() - 5, 5, ".json") == 0) return true;
+    std::FILE* f = std::fopen(file.c_str(), "rb");
+    if (!f) return true;  // not there: the scene loader says so, with the name
+    int c = 0;
+    while ((c = std::fgetc(f)) == ' ' || c == '\t' || c == '\n' || c == '\r') {}
+    std::fclose(f);
+    return c == '{';
+}
+
+// The one-line render's wishes (--mode, --preset, --view), checked before the volume is read.
+struct QuickFlags {
+    std::string mode, preset, view;
+    bool given = false;
+};
+
+volcast::batch::QuickRequest quick_request(const std::string& file, const QuickFlags& flags,
+                                           const std::string& output) {
+    volcast::batch::QuickRequest request;
+    request.volume_file = file;
+    request.output = output;
+    if (!flags.mode.empty()) {
+        constexpr volcast::scene::Mode modes[] = {volcast::scene::Mode::dvr, volcast::scene::Mode::mip,
+                                                  volcast::scene::Mode::minip, volcast::scene::Mode::average,
+                                                  volcast::scene::Mode::iso};
+        bool known = false;
+        for (const auto m : modes)
+            if (flags.mode == volcast::scene::to_string(m)) request.mode = m, known = true;
+        if (!known)
+            throw volcast::InputError("--mode " + flags.mode + ": unknown mode (dvr, mip, minip, average, iso)");
+    }
+    if (!flags.preset.empty()) {
+        if (!volcast::scene::preset_named(flags.preset))
+            throw volcast::InputError("--preset " + flags.preset + ": unknown preset (" +
+                                      volcast::scene::preset_names() + ")");
+        if (request.mode != volcast::scene::Mode::dvr && request.mode != volcast::scene::Mode::iso)
+            throw volcast::InputError(
+                "--preset: applies to modes dvr and iso (mip, minip and average map values "
+                "through a gray colormap over the value range)");
+        request.preset = flags.preset;
+    }
+    if (!flags.view.empty()) {
+        const auto view = volcast::scene::view_named(flags.view);
+        if (!view)
+            throw volcast::InputError("--view " + flags.view + ": unknown view (" + volcast::scene::kViewNames + ")");
+        request.view = *view;
+    }
+    return request;
+}
+
+// The one-line render's scene for a volume file, and the volume, loaded once for both.
+struct QuickScene {
+    std::string text;
+    volcast::volume::Volume volume;
+};
+QuickScene compose_quick_scene(const volcast::batch::QuickRequest& request) {
+    if (request.volume_file.empty()) throw volcast::InputError("empty volume file name");
+    const auto& format = volcast::volume::choose_format(request.volume_file, {});
+    QuickScene out{{}, format.load(request.volume_file, {})};
+    out.volume.origin = request.volume_file.string();
+    out.text = volcast::batch::compose_scene(request, out.volume);
+    return out;
+}
+
+// Where a one-line scene is anchored: the current folder, so that -o and output.path are relative to it.
+std::filesystem::path quick_origin(const std::filesystem::path& volume_file) {
+    return std::filesystem::current_path() / ("(the one-line scene of " + volume_file.filename().string() + ")");
+}
+
 int run_render(const std::string& scene_file, const std::vector<volcast::scene::Override>& overrides,
-               const volcast::batch::JobOptions& options) {
-    const auto job = volcast::batch::prepare_job(scene_file, overrides, options);
+               const volcast::batch::JobOptions& options, const QuickFlags& flags) {
+    std::optional<volcast::batch::PreparedJob> prepared;
+    if (names_scene(scene_file)) {
+        if (flags.given)
+            throw volcast::InputError(
+                "--mode, --preset and --view apply to a volume file; for a scene use --set "
+                "(e.g. --set render.mode=mip)");
+        prepared = volcast::batch::prepare_job(load_scene_argument(scene_file, overrides), options);
+    } else {
+        // The one-line render: -o is the scene's output.path, relative to the current folder.
+        const std::string output = options.output_override ? options.output_override->string() : std::string();
+        auto quick = compose_quick_scene(quick_request(scene_file, flags, output));
+        // -o stays the override too, so that it wins over --set output.path as it does for a scene file.
+        prepared =
+            volcast::batch::prepare_job(volcast::scene::parse_scene(quick.text, quick_origin(scene_file), overrides),
+                                        options, std::move(quick.volume));
+    }
+    const auto& job = *prepared;
     const auto& scene = job.scene;
     volcast::batch::stop_between_frames_on_signals();
     const auto result = volcast::batch::render_job(job, options);
@@ -225,7 +338,17 @@ int main(int argc, char** argv) {
     volcast::batch::JobOptions options;
     std::string output_path;
     auto* render = app.add_subcommand("render", "Render a scene to EXR or PNG");
-    render->add_option("scene", scene_file, "Scene file (JSON)")->required();
+    render
+        ->add_option("scene", scene_file,
+                     "Scene file (JSON, - for standard input), or a volume file to render as it is")
+        ->required();
+    QuickFlags quick_flags;
+    render->add_option("--mode", quick_flags.mode, "Volume file: dvr (default), mip, minip, average or iso");
+    render->add_option("--preset", quick_flags.preset,
+                       "Volume file: transfer-function preset (ct-bone, ct-soft-tissue, ct-lung, mr-default, mr-angio, "
+                       "generic)");
+    render->add_option("--view", quick_flags.view,
+                       "Volume file: front, back, left, right, top, bottom or iso (default)");
     render->add_option("-o,--output", output_path, "Write here instead of the scene's output.path");
     render->add_option("--device", options.device_selector, "Device: index, name substring, cpu or gpu");
     std::string frames_text, shard_text;
@@ -235,17 +358,31 @@ int main(int argc, char** argv) {
     render->add_option("--stats", stats_path,
                        "Write one JSON line per frame: frame, file, dispatch_ms, total_ms, samples (taken), device");
     render->add_option("--set", set_texts, "Override a scene value: PATH=VALUE, e.g. render.width=256")->take_all();
+    std::vector<std::string> unset_texts;
+    render->add_option("--unset", unset_texts, "Remove a scene key: PATH, e.g. render.light")->take_all();
     render->add_option("--frames", frames_text, "Frames A-B (inclusive) or A of the scene's animation");
     render->add_option("--shard", shard_text, "Render only frames f with f mod N == K (K/N)");
     render->add_flag("--vk-validation", options.validation,
                      "Run under the Khronos validation layer; any message fails the render");
 
+    std::string scene_volume_file, scene_output;
+    QuickFlags scene_flags;
+    auto* scene_command =
+        app.add_subcommand("scene", "Print the scene the one-line render (volcast render VOLUME) would use, to edit");
+    scene_command->add_option("volume", scene_volume_file, "Volume file")->required();
+    scene_command->add_option("-o,--output", scene_output, "The scene's output.path (default: the volume's name .png)");
+    scene_command->add_option("--mode", scene_flags.mode, "dvr (default), mip, minip, average or iso");
+    scene_command->add_option("--preset", scene_flags.preset, "Transfer-function preset (dvr, iso)");
+    scene_command->add_option("--view", scene_flags.view, "front, back, left, right, top, bottom or iso (default)");
+
     std::string validate_file;
     auto* validate = app.add_subcommand("validate", "Check a scene without rendering");
-    validate->add_option("scene", validate_file, "Scene file (JSON)")->required();
+    validate->add_option("scene", validate_file, "Scene file (JSON, - for standard input)")->required();
     std::vector<std::string> validate_set_texts;
     validate->add_option("--set", validate_set_texts, "Override a scene value first, as render does: PATH=VALUE")
         ->take_all();
+    std::vector<std::string> validate_unset_texts;
+    validate->add_option("--unset", validate_unset_texts, "Remove a scene key first, as render does: PATH")->take_all();
 
     std::string device_selector;
     bool devices_json = false, validate_json = false;
@@ -303,10 +440,10 @@ int main(int argc, char** argv) {
         for (const auto* sub : app.get_subcommands([](const CLI::App*) { return true; }))
             known = known || sub->get_name() == command;
         if (!known) {
-            std::fprintf(
-                stderr,
-                "volcast: error: unknown command \"%s\" (commands: render, validate, info, compare, test, devices)\n",
-                command.c_str());
+            std::fprintf(stderr,
+                         "volcast: error: unknown command \"%s\" (commands: render, scene, validate, info, compare, "
+                         "test, devices)\n",
+                         command.c_str());
             return kExitInput;
         }
     }
@@ -342,9 +479,19 @@ int main(int argc, char** argv) {
             if (render->count("--shard")) options.frames.shard = volcast::parse_frame_shard(shard_text);
             if (render->count("--device") && options.device_selector.empty())
                 throw volcast::InputError("--device: empty selector (use an index, a name substring, cpu or gpu)");
-            return run_render(scene_file, parse_overrides(set_texts), options);
+            quick_flags.given = render->count("--mode") + render->count("--preset") + render->count("--view") > 0;
+            return run_render(scene_file, parse_overrides(set_texts, unset_texts), options, quick_flags);
         }
-        if (*validate) return run_validate(validate_file, parse_overrides(validate_set_texts), validate_json);
+        if (*scene_command) {
+            if (scene_command->count("--output") && scene_output.empty())
+                throw volcast::InputError("--output: empty path");
+            std::fputs(compose_quick_scene(quick_request(scene_volume_file, scene_flags, scene_output)).text.c_str(),
+                       stdout);
+            return 0;
+        }
+        if (*validate)
+            return run_validate(validate_file, parse_overrides(validate_set_texts, validate_unset_texts),
+                                validate_json);
         if (*info) {
             HistogramRequest histogram;
             if (info->count("--histogram")) {

@@ -4,7 +4,7 @@ include(GoogleTest)
 add_executable(volcast_unit_tests
   unit/test_json_document.cpp unit/test_scene_parse.cpp unit/test_volume.cpp unit/test_device_choice.cpp
   unit/test_classification.cpp unit/test_layout.cpp unit/test_image_writer.cpp unit/test_frame_pattern.cpp unit/test_camera_path.cpp unit/test_compare.cpp
-  unit/test_occupancy.cpp unit/test_errors.cpp)
+  unit/test_occupancy.cpp unit/test_errors.cpp unit/test_framing.cpp)
 target_link_libraries(volcast_unit_tests PRIVATE volcast_scene volcast_volume volcast_render volcast_output volcast_compare
   volcast_kernels volcast_layout OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB GTest::gtest_main)
 target_include_directories(volcast_unit_tests PRIVATE ${PROJECT_SOURCE_DIR})   # cli/errors.h
@@ -40,7 +40,8 @@ add_library(volcast_fail_fsync MODULE failure/fail_fsync.cpp)
 target_link_libraries(volcast_fail_fsync PRIVATE ${CMAKE_DL_LIBS})
 
 # End-to-end: the real CLI on real scene files.
-add_executable(volcast_e2e_tests e2e/test_cli.cpp)
+add_executable(volcast_e2e_tests e2e/test_cli.cpp e2e/test_one_line.cpp)
+target_include_directories(volcast_e2e_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(volcast_e2e_tests PRIVATE OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(volcast_e2e_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
   VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes" VOLCAST_SOURCE="${PROJECT_SOURCE_DIR}"

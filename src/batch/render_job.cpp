@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <unistd.h>
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -14,6 +15,7 @@
 #include <memory>
 
 #include "batch/output_guard.h"
+#include "batch/scene_checks.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/log.h"
@@ -290,9 +292,13 @@ void load_transfer_image(scene::Scene& scene) {
 
 PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const scene::Override> overrides,
                         const JobOptions& options) {
-    // What can be judged from the scene alone is judged before any loading.
-    scene::Scene scene = scene::load_scene(scene_file, overrides);
-    scene::check_camera_path(scene);
+    return prepare_job(scene::load_scene(scene_file, overrides), options);
+}
+
+PreparedJob prepare_job(scene::Scene scene, const JobOptions& options, std::optional<volume::Volume> loaded) {
+    // What can be judged from the scene alone is judged before any loading; a framed camera's path waits
+    // for the volume's box.
+    if (!scene.camera.frame) scene::check_camera_path(scene);
     OutputTarget output = scene.output;
     if (options.output_override) {
         const std::string name = options.output_override->string();
@@ -314,7 +320,8 @@ PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const
     PreparedJob job{std::move(scene), {}, std::move(output), std::move(frames), {}, {}};
     if (job.frames.empty()) return job;  // a shard with no frame: nothing to load
 
-    job.volume = render::load_scene_volume(job.scene);
+    job.volume = loaded ? std::move(*loaded) : render::load_scene_volume(job.scene);
+    resolve_for_volume(job.scene, job.volume);
     load_transfer_image(job.scene);
     const volume::Volume& volume = job.volume;
     log::detail("volume " + volume.origin + ": " + std::to_string(volume.dims[0]) + "x" +
@@ -325,6 +332,7 @@ PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const
     // What the volume tells (a keyframed step no ray could finish) is judged for every frame before any
     // device work, not after the frames before it are rendered.
     check_feasible(volume, job.scene);
+    warn_if_nothing_shows(job.scene, volume, job.frames);
 
     // --resume: the frames already on disk from this very scene are found before the device is woken, so
     // a resubmitted farm job whose frames are all done costs a volume load and nothing more.

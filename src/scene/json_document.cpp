@@ -602,6 +602,50 @@ void JsonDocument::set(std::string_view pointer, nlohmann::json value, std::stri
     labels_[labelled] = std::move(label);
 }
 
+void JsonDocument::remove(std::string_view pointer, std::string label) {
+    auto tokens = split_pointer(pointer);
+    if (!tokens) throw InputError(label + ": \"" + std::string(pointer) + "\" is not a valid JSON pointer");
+    if (tokens->empty()) throw InputError(label + ": the whole scene cannot be removed");
+    json* node = &root_;
+    std::string resolved;
+    for (std::size_t i = 0; i < tokens->size(); ++i) {
+        const std::string& token = (*tokens)[i];
+        const bool last = i + 1 == tokens->size();
+        const std::string here = resolved.empty() ? "/" : resolved;
+        if (node->is_object()) {
+            if (!node->contains(token)) throw InputError(label + ": " + here + " has no key \"" + token + "\"");
+            resolved = pointer_append(resolved, token);
+            if (last) {
+                node->erase(token);
+                break;
+            }
+            node = &(*node)[token];
+        } else if (node->is_array()) {
+            const std::optional<std::size_t> index = parse_index(token);
+            if (!index || *index >= node->size())
+                throw InputError(label + ": " + here + " has no element \"" + token + "\" (array of " +
+                                 std::to_string(node->size()) + ")");
+            resolved = pointer_append(resolved, *index);
+            if (last) {
+                node->erase(*index);
+                break;
+            }
+            node = &(*node)[*index];
+        } else {
+            throw InputError(label + ": " + here + " is a " + node->type_name() + ", not an object or array");
+        }
+    }
+    // A message about the key now missing names the --unset (ObjectReader::required).
+    std::erase_if(labels_, [&](const auto& entry) { return is_within(entry.first, resolved); });
+    removed_[resolved] = std::move(label);
+}
+
+std::optional<std::string> JsonDocument::removed_by(std::string_view pointer) const {
+    const auto it = removed_.find(std::string(pointer));
+    if (it == removed_.end()) return std::nullopt;
+    return it->second;
+}
+
 std::string pointer_append(std::string_view parent, std::string_view key) {
     std::string out(parent);
     out.reserve(parent.size() + key.size() + 1);

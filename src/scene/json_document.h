@@ -63,6 +63,11 @@ public:
     // are forgotten; messages about it and its children say `label` (e.g. "--set render.width=256").
     // Throws InputError naming `label` when the pointer is malformed or passes through a non-container.
     void set(std::string_view pointer, nlohmann::json value, std::string label);
+    // Removes the member or element at `pointer` (--unset); messages about what encloses it say `label`.
+    // Throws InputError naming `label` when there is nothing there to remove.
+    void remove(std::string_view pointer, std::string label);
+    // The label of the remove() that took the member at `pointer` away, if one did.
+    std::optional<std::string> removed_by(std::string_view pointer) const;
 
 private:
     // One parsed value. Locations are kept per value of the text rather than per JSON pointer string:
@@ -100,7 +105,8 @@ private:
     std::vector<Place> places_;                // places_[0] is the root
     std::vector<std::size_t> element_places_;  // indices into places_, per array in order
     std::unordered_map<MemberName, Member, MemberNameHash> members_;
-    std::unordered_map<std::string, std::string> labels_;  // pointer -> set() label
+    std::unordered_map<std::string, std::string> labels_;   // pointer -> set() label
+    std::unordered_map<std::string, std::string> removed_;  // pointer -> remove() label
 
     friend class JsonParser;
 };

@@ -94,6 +94,11 @@ public:
     // "FILE:LINE:COL: /pointer: what"; the root reads as "/".
     [[noreturn]] void fail(const std::string& what) const { fail_at(document_->where(pointer_), what); }
     [[noreturn]] void fail_at_key(const std::string& what) const { fail_at(document_->where_key(pointer_), what); }
+    // A missing member's message: at this node, or at the --unset that removed it.
+    [[noreturn]] void fail_missing(std::string_view key, const std::string& what) const {
+        const auto unset = document_->removed_by(pointer_append(pointer_, key));
+        fail_at(unset ? *unset : document_->where(pointer_), what);
+    }
 
     Node element(std::size_t index) const {
         return Node(*document_, pointer_append(pointer_, index), (*value_)[index]);
@@ -236,7 +241,8 @@ public:
 
     // A missing key is reported at the enclosing object; `why` explains when the need is conditional.
     Node required(std::string_view key, const std::string& why = "") {
-        if (!has(key)) fail("missing required key " + in_quotes(key) + (why.empty() ? "" : " (" + why + ")"));
+        if (!has(key))
+            node_.fail_missing(key, "missing required key " + in_quotes(key) + (why.empty() ? "" : " (" + why + ")"));
         return *optional(key);
     }
 

@@ -25,8 +25,10 @@
 #include "core/error.h"
 #include "core/frame_pattern.h"
 #include "core/suggest.h"
+#include "scene/framing.h"
 #include "scene/json_document.h"
 #include "scene/json_reader.h"
+#include "scene/presets.h"
 #include "scene/transfer_curves.h"
 
 namespace volcast::scene {
@@ -79,6 +81,14 @@ constexpr std::int64_t kMaxImageSize = 16384;
 // A step of more than a thousand voxels skips whole volumes; it is a typo, not a setting.
 constexpr double kMaxStep = 1e3;
 constexpr std::int64_t kMaxFrames = 1000000;
+constexpr std::array<Named<View>, 7> kViews{{{"front", View::front},
+                                             {"back", View::back},
+                                             {"left", View::left},
+                                             {"right", View::right},
+                                             {"top", View::top},
+                                             {"bottom", View::bottom},
+                                             {"iso", View::iso}}};
+
 constexpr std::array<Named<Interpolation>, 2> kInterpolations{
     {{"smooth", Interpolation::smooth}, {"linear", Interpolation::linear}}};
 
@@ -283,6 +293,24 @@ TransferShape read_shape(const Node& node) {
 
 TransferFunction read_transfer_function(ObjectReader tf, const fs::path& base) {
     TransferFunction out;
+    if (auto preset = tf.optional("preset")) {
+        for (const char* other :
+             {"points", "shapes", "image", "value_range", "gradient_range", "color", "colormap", "window", "opacity"})
+            tf.reject(other, "a preset is the whole transfer function; only \"opacity_unit\" may go with it");
+        const std::string name = preset->nonempty_string();
+        if (!preset_named(name)) {
+            std::vector<std::string_view> names;
+            for (const Preset& p : presets()) names.push_back(p.name);
+            const auto hint = closest(name, names);
+            preset->fail("unknown preset " + in_quotes(name) +
+                         (hint ? " (did you mean " + in_quotes(*hint) + "?)" : "") + "; expected one of " +
+                         preset_names());
+        }
+        out.preset = name;
+        if (auto unit = tf.optional("opacity_unit")) out.opacity_unit_override = unit->positive();
+        tf.finish();
+        return out;
+    }
     if (auto image = tf.optional("image")) {
         for (const char* other : {"points", "shapes"})
             tf.reject(other, "a transfer function takes \"points\" (1-D), \"shapes\" or \"image\" (2-D): one of them");
@@ -345,9 +373,69 @@ TransferFunction read_transfer_function(ObjectReader tf, const fs::path& base) {
     return out;
 }
 
-Camera read_camera(ObjectReader camera) {
+// camera.frame = "auto": what the request says of the direction, the margin and up; the eye, target and
+// height come from the volume's box later (scene/framing.h).
+Camera read_auto_camera(ObjectReader& camera, const Node& frame) {
+    if (frame.string() != "auto") frame.fail("frame must be \"auto\" (the camera fitted to the volume's box)");
     Camera out;
-    Node eye = camera.required("eye");
+    AutoFrame request;
+    if (auto view = camera.optional("view")) {
+        for (const char* key : {"eye", "target"})
+            camera.reject(key,
+                          "\"view\" sets the direction and the framing the eye: give \"view\", or \"eye\" and "
+                          "\"target\" for a direction of your own");
+        request.view = choice(*view, kViews, "view");
+    } else if (camera.has("eye") || camera.has("target")) {
+        Node eye = camera.required("eye", "with \"target\" it gives the direction the framing looks from");
+        Node target = camera.required("target", "with \"eye\" it gives the direction the framing looks from");
+        out.eye = eye.vec3_within(kMaxCoordinate, "eye component");
+        out.target = target.vec3_within(kMaxCoordinate, "target component");
+        if (!(glm::length(out.target - out.eye) > 0))
+            target.fail("target equals eye; the camera needs a view direction");
+    } else {
+        request.view = View::iso;
+    }
+    std::optional<Node> up = camera.optional("up");
+    if (up) {
+        out.up = up->vec3_within(kMaxCoordinate, "up component");
+        if (!(glm::length(out.up) > 0)) up->fail("up must not be the zero vector");
+        request.up_given = true;
+    }
+    if (auto margin = camera.optional("margin")) request.margin = margin->number_in(0, 0.45, "margin");
+    if (auto projection = camera.optional("projection"))
+        out.projection = choice(*projection, kProjections, "projection");
+    if (out.projection == Projection::perspective) {
+        if (auto fov = camera.optional("fov_y")) {
+            out.fov_y_degrees = fov->number();
+            if (!(out.fov_y_degrees > 0 && out.fov_y_degrees < 180))
+                fov->fail("fov_y must be in (0, 180) degrees (got " + format_number(out.fov_y_degrees) + ")");
+        }
+    } else {
+        camera.reject("fov_y", "it applies to perspective cameras; orthographic cameras take \"ortho_height\"");
+    }
+    camera.reject("ortho_height", "\"frame\": \"auto\" fits the height to the volume; leave it out");
+    camera.finish();
+    const glm::dvec3 toward_eye = request.view ? view_direction(*request.view).toward_eye : out.eye - out.target;
+    if (request.up_given || !request.view) {
+        if (glm::length(glm::cross(glm::normalize(toward_eye), glm::normalize(out.up))) < 1e-6)
+            (up ? *up : camera.node()).fail("up is parallel to the view direction");
+    } else {
+        out.up = view_direction(*request.view).up;
+    }
+    out.frame = request;
+    return out;
+}
+
+Camera read_camera(ObjectReader camera, bool may_frame) {
+    if (auto frame = camera.optional("frame")) {
+        if (!may_frame)
+            frame->fail("a keyframe's camera is explicit: \"frame\": \"auto\" applies to the scene's camera only");
+        return read_auto_camera(camera, *frame);
+    }
+    for (const char* key : {"view", "margin"})
+        camera.reject(key, std::string(key) + " applies to \"frame\": \"auto\" only");
+    Camera out;
+    Node eye = camera.required("eye", "or \"frame\": \"auto\" to fit the camera to the volume");
     Node target = camera.required("target");
     out.eye = eye.vec3_within(kMaxCoordinate, "eye component");
     out.target = target.vec3_within(kMaxCoordinate, "target component");
@@ -655,12 +743,14 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     scene.volume = read_volume(
         ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian", "offset"}),
         base);
-    scene.transfer_function = read_transfer_function(
-        ObjectReader(root.required("transfer_function"), {"points", "opacity_unit", "shapes", "image", "value_range",
-                                                          "gradient_range", "color", "colormap", "window", "opacity"}),
-        base);
-    scene.camera = read_camera(
-        ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
+    scene.transfer_function =
+        read_transfer_function(ObjectReader(root.required("transfer_function"),
+                                            {"points", "opacity_unit", "shapes", "image", "value_range",
+                                             "gradient_range", "color", "colormap", "window", "opacity", "preset"}),
+                               base);
+    scene.camera = read_camera(ObjectReader(root.required("camera"), {"eye", "target", "up", "projection", "fov_y",
+                                                                      "ortho_height", "frame", "view", "margin"}),
+                               true);
     if (auto render = root.optional("render")) {
         scene.render = read_render(ObjectReader(
             *render, {"mode", "width", "height", "step", "background", "early_termination", "value_range", "aovs",
@@ -696,8 +786,10 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
                 if (!out.keyframes.empty() && key.frame <= out.keyframes.back().frame)
                     frame.fail("keyframe frames must increase (" + std::to_string(key.frame) + " after " +
                                std::to_string(out.keyframes.back().frame) + ")");
-                key.camera = read_camera(
-                    ObjectReader(k.required("camera"), {"eye", "target", "up", "projection", "fov_y", "ortho_height"}));
+                key.camera =
+                    read_camera(ObjectReader(k.required("camera"), {"eye", "target", "up", "projection", "fov_y",
+                                                                    "ortho_height", "frame", "view", "margin"}),
+                                false);
                 if (key.camera.projection != scene.camera.projection)
                     k.required("camera").fail("a keyframe's camera must keep the scene camera's projection");
                 if (auto iso = k.optional("isovalue")) {
@@ -783,6 +875,12 @@ Override parse_override(std::string_view text) {
     return {std::string(text.substr(0, eq)), std::string(text.substr(eq + 1))};
 }
 
+Override parse_unset(std::string_view path) {
+    if (path.empty() || path.find('=') != std::string_view::npos)
+        throw InputError("--unset " + shorten(path) + ": expected a PATH alone, e.g. --unset render.light");
+    return {std::string(path), {}, true};
+}
+
 Scene load_scene(const fs::path& file, std::span<const Override> overrides) {
     const std::string name = file.string();
     if (name.empty()) throw InputError("the scene file name is empty");
@@ -824,14 +922,17 @@ SceneError scene_error(const Scene& scene, std::string_view pointer, std::string
 Scene parse_scene(std::string_view text, const fs::path& origin, std::span<const Override> overrides) {
     JsonDocument document = JsonDocument::parse(text, origin.string());
     for (const Override& o : overrides) {
-        const std::string label = "--set " + shorten(o.path + "=" + o.value);
+        const std::string label = o.remove ? "--unset " + shorten(o.path) : "--set " + shorten(o.path + "=" + o.value);
         // Dotted paths become JSON pointers; a leading '/' is a pointer already.
         std::string pointer = o.path;
         if (pointer.empty() || pointer[0] != '/') {
             pointer = "/" + pointer;
             std::replace(pointer.begin(), pointer.end(), '.', '/');
         }
-        document.set(pointer, override_value(o.value, label), label);
+        if (o.remove)
+            document.remove(pointer, label);
+        else
+            document.set(pointer, override_value(o.value, label), label);
     }
     Scene scene = build_scene(document, origin);
     scene.document = std::make_shared<const JsonDocument>(std::move(document));

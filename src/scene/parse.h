@@ -11,9 +11,13 @@ namespace volcast::scene {
 
 // A value replacing one in the scene before validation: `--set render.width=256`.
 struct Override {
-    std::string path;   // dotted (render.width, transfer_function.points.2) or a JSON pointer (/render/width)
-    std::string value;  // JSON text; anything that is not JSON is taken as a string
+    std::string path;     // dotted (render.width, transfer_function.points.2) or a JSON pointer (/render/width)
+    std::string value;    // JSON text; anything that is not JSON is taken as a string
+    bool remove = false;  // --unset PATH: the key goes, and with it what the scene said there
 };
+
+// The override --unset PATH makes.
+Override parse_unset(std::string_view path);
 
 // Parses "PATH=VALUE" as given to --set; throws InputError naming the text when there is no '='.
 Override parse_override(std::string_view text);

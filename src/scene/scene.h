@@ -66,6 +66,10 @@ struct TransferFunction {
     // its sigmas); the TF's alpha is 1 - prod(1 - a_i) and its colour sum(a_i rgb_i) / sum(a_i).
     std::vector<TransferShape> shapes;
     std::optional<TransferImage> image;  // the same as a picture (dvr only), instead of points and shapes
+    // transfer_function.preset (scene/presets.h): its points are filled from the volume's value range once
+    // the volume is loaded (resolve_preset); opacity_unit_override is the scene's own opacity_unit.
+    std::optional<std::string> preset;
+    std::optional<double> opacity_unit_override;
     bool two_dimensional() const { return !shapes.empty() || image.has_value(); }
 };
 
@@ -76,7 +80,24 @@ constexpr const char* to_string(Projection projection) {
     return projection == Projection::perspective ? "perspective" : "orthographic";
 }
 
+// The named views of automatic framing (scene/framing.h).
+enum class View : std::uint8_t { front, back, left, right, top, bottom, iso };
+
+constexpr const char* to_string(View view) {
+    constexpr const char* names[] = {"front", "back", "left", "right", "top", "bottom", "iso"};
+    return names[int(view)];
+}
+
+// camera.frame = "auto": the eye, the target and (orthographic) the height are fitted to the volume's box
+// once the volume is loaded (scene/framing.h); until then they hold the request's direction.
+struct AutoFrame {
+    std::optional<View> view;  // absent: the direction from the request's target to its eye
+    double margin = 0.05;      // of the half-image, on every side
+    bool up_given = false;     // camera.up was written; else the view's up
+};
+
 struct Camera {
+    std::optional<AutoFrame> frame;
     glm::dvec3 eye{0.0};
     glm::dvec3 target{0.0};
     glm::dvec3 up{0.0, 0.0, 1.0};

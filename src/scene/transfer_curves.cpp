@@ -29,8 +29,6 @@ auto left_value(const std::vector<Point>& c, double v, Get get) {
     return get(*lo) + (get(*hi) - get(*lo)) * w;
 }
 
-double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
-
 struct Map {
     std::string_view name;
     std::array<glm::dvec3, 9> srgb;  // at 0, 1/8, .. 1 of the window
@@ -82,6 +80,8 @@ constexpr std::array<Map, 4> kMaps{{
 }};
 
 }  // namespace
+
+double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
 
 std::vector<ControlPoint> merge_curves(const std::vector<ColorPoint>& color, const std::vector<OpacityPoint>& opacity) {
     auto rgb = [](const ColorPoint& p) { return p.rgb; };

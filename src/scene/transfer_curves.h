@@ -31,6 +31,9 @@ std::vector<ControlPoint> merge_curves(const std::vector<ColorPoint>& color, con
 // std::nullopt for an unknown name. Names: gray, viridis, magma, cool-warm.
 std::optional<std::vector<ColorPoint>> colormap(std::string_view name, double lo, double hi);
 
+// The sRGB transfer function undone: a display's colour component in [0, 1] as linear radiance.
+double srgb_to_linear(double c);
+
 inline constexpr const char* kColormapNames = "\"gray\", \"viridis\", \"magma\", \"cool-warm\"";
 
 }  // namespace volcast::scene

@@ -1,0 +1,143 @@
+#include "batch/scene_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <glm/vector_relational.hpp>
+
+#include "core/log.h"
+#include "scene/camera_path.h"
+#include "scene/framing.h"
+#include "scene/presets.h"
+
+namespace volcast::batch {
+
+namespace {
+
+// The box rays can see: the volume's, within the crop when there is one that overlaps it.
+scene::Box visible_box(const scene::Scene& scene, const volume::Volume& volume) {
+    scene::Box box{-0.5 * volume.extent(), 0.5 * volume.extent()};
+    if (const auto& crop = scene.render.crop) {
+        const scene::Box cropped{glm::max(box.min, crop->min), glm::min(box.max, crop->max)};
+        if (glm::all(glm::lessThan(cropped.min, cropped.max))) return cropped;
+    }
+    return box;
+}
+
+// The largest alpha of piecewise-linear points over [lo, hi]: at the ends and at the points between.
+double peak_alpha(const std::vector<scene::ControlPoint>& points, double lo, double hi) {
+    auto alpha_at = [&](double v) {
+        if (v <= points.front().value) return points.front().alpha;
+        for (std::size_t i = 1; i < points.size(); ++i) {
+            const auto &a = points[i - 1], &b = points[i];
+            if (v < b.value) return a.alpha + (b.alpha - a.alpha) * (v - a.value) / (b.value - a.value);
+        }
+        return points.back().alpha;
+    };
+    double peak = std::max(alpha_at(lo), alpha_at(hi));
+    for (const auto& p : points)
+        if (p.value >= lo && p.value <= hi) peak = std::max(peak, p.alpha);
+    return peak;
+}
+
+// False only when no ray of the camera can meet the box: every corner behind the eye, or the corners'
+// projections all beyond one edge of the image. Corners on both sides of the eye's plane count as seen.
+bool box_may_show(const scene::Camera& camera, const scene::Box& box, double aspect) {
+    const glm::dvec3 forward = glm::normalize(camera.target - camera.eye);
+    const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.up));
+    const glm::dvec3 up = glm::cross(right, forward);
+    const bool perspective = camera.projection == scene::Projection::perspective;
+    const double half_h =
+        perspective ? std::tan(camera.fov_y_degrees * std::numbers::pi / 360.0) : 0.5 * camera.ortho_height;
+    const double half_w = half_h * aspect;
+    int behind = 0;
+    glm::dvec2 lo{INFINITY}, hi{-INFINITY};
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::dvec3 p{(corner & 1) ? box.max.x : box.min.x, (corner & 2) ? box.max.y : box.min.y,
+                           (corner & 4) ? box.max.z : box.min.z};
+        const glm::dvec3 d = p - camera.eye;
+        const double depth = glm::dot(d, forward);
+        if (depth <= 0) ++behind;
+        glm::dvec2 at{glm::dot(d, right), glm::dot(d, up)};
+        if (perspective) at /= std::max(depth, 1e-300);
+        lo = glm::min(lo, at);
+        hi = glm::max(hi, at);
+    }
+    if (behind == 8) return false;
+    if (perspective && behind > 0) return true;
+    return !(hi.x < -half_w || lo.x > half_w || hi.y < -half_h || lo.y > half_h);
+}
+
+}  // namespace
+
+void resolve_for_volume(scene::Scene& scene, const volume::Volume& volume) {
+    const glm::dvec3 spacing = volume.spacing;
+    if (scene.transfer_function.preset)
+        scene::resolve_preset(scene.transfer_function, volume.min_value, volume.max_value,
+                              std::min({spacing.x, spacing.y, spacing.z}));
+    if (scene.camera.frame) {
+        scene.camera = scene::frame_camera(scene.camera, visible_box(scene, volume),
+                                           double(scene.render.width) / double(scene.render.height));
+        scene::check_camera_path(scene);
+        const auto& c = scene.camera;
+        char line[320];
+        std::snprintf(line, sizeof line,
+                      "camera framed: eye [%.17g, %.17g, %.17g], target [%.17g, %.17g, %.17g], "
+                      "up [%.17g, %.17g, %.17g]",
+                      c.eye.x, c.eye.y, c.eye.z, c.target.x, c.target.y, c.target.z, c.up.x, c.up.y, c.up.z);
+        std::string text = line;
+        if (c.projection == scene::Projection::orthographic) {
+            std::snprintf(line, sizeof line, ", ortho_height %.17g", c.ortho_height);
+            text += line;
+        }
+        log::detail(text);
+    }
+}
+
+void warn_if_nothing_shows(const scene::Scene& scene, const volume::Volume& volume,
+                           std::span<const std::int64_t> frames) {
+    const double lo = volume.min_value, hi = volume.max_value;
+    const auto& tf = scene.transfer_function;
+    const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    if (scene.render.mode == scene::Mode::dvr) {
+        if (!tf.points.empty() && !(peak_alpha(tf.points, lo, hi) > 0))
+            log::warn("the transfer function is transparent over all of the volume's values " + range +
+                      ": the image will be background only");
+        if (!tf.shapes.empty() && std::none_of(tf.shapes.begin(), tf.shapes.end(), [&](const scene::TransferShape& s) {
+                const double a = s.kind == scene::ShapeKind::box ? s.value[0] : s.value[0] - 6 * s.value[1];
+                const double b = s.kind == scene::ShapeKind::box ? s.value[1] : s.value[0] + 6 * s.value[1];
+                return s.alpha > 0 && b >= lo && a <= hi;
+            }))
+            log::warn("no shape of the 2-D transfer function meets the volume's values " + range +
+                      ": the image will be background only");
+    }
+    if (scene.render.mode == scene::Mode::iso &&
+        std::none_of(scene.render.isosurfaces.begin(), scene.render.isosurfaces.end(),
+                     [&](const scene::IsoSurface& s) { return s.value >= lo && s.value <= hi; }))
+        log::warn("no isovalue lies within the volume's values " + range + ": the image will be background only");
+
+    const scene::Box box = visible_box(scene, volume);
+    const double aspect = double(scene.render.width) / double(scene.render.height);
+    std::vector<std::int64_t> unseen;
+    for (const std::int64_t f : frames)
+        if (!box_may_show(scene::camera_at(scene, f), box, aspect)) unseen.push_back(f);
+    if (unseen.empty()) return;
+    if (unseen.size() == frames.size()) {
+        log::warn(std::string("the volume lies outside the view") + (frames.size() > 1 ? " of every frame" : "") +
+                  ": no ray meets its box (check camera.eye and camera.target, or use \"frame\": \"auto\")");
+        return;
+    }
+    std::string list;
+    for (std::size_t i = 0; i < std::min<std::size_t>(unseen.size(), 8); ++i)
+        list += (i ? ", " : "") + std::to_string(unseen[i]);
+    if (unseen.size() > 8) list += ", ...";
+    log::warn("the volume lies outside the view in " + std::to_string(unseen.size()) + " of " +
+              std::to_string(frames.size()) + " frames (" + list + ")");
+}
+
+}  // namespace volcast::batch
