@@ -360,7 +360,8 @@ int main(int argc, char** argv) {
     render->add_option("--set", set_texts, "Override a scene value: PATH=VALUE, e.g. render.width=256")->take_all();
     std::vector<std::string> unset_texts;
     render->add_option("--unset", unset_texts, "Remove a scene key: PATH, e.g. render.light")->take_all();
-    render->add_option("--frames", frames_text, "Frames A-B (inclusive) or A of the scene's animation");
+    render->add_option("--frames", frames_text,
+                       "Frames of the scene's animation: A, A-B (inclusive), A-B:STEP, or a list (0,5,10-20:2)");
     render->add_option("--shard", shard_text, "Render only frames f with f mod N == K (K/N)");
     render->add_flag("--vk-validation", options.validation,
                      "Run under the Khronos validation layer; any message fails the render");
@@ -475,7 +476,7 @@ int main(int argc, char** argv) {
                 if (stats_path.empty()) throw volcast::InputError("--stats: empty path");
                 options.stats = stats_path;
             }
-            if (render->count("--frames")) options.frames.range = volcast::parse_frame_range(frames_text);
+            if (render->count("--frames")) options.frames.ranges = volcast::parse_frame_list(frames_text);
             if (render->count("--shard")) options.frames.shard = volcast::parse_frame_shard(shard_text);
             if (render->count("--device") && options.device_selector.empty())
                 throw volcast::InputError("--device: empty selector (use an index, a name substring, cpu or gpu)");

@@ -1,5 +1,7 @@
 #include "core/frame_pattern.h"
 
+#include <algorithm>
+
 #include <cstdio>
 
 #include <charconv>
@@ -85,6 +87,7 @@ std::string magnitude_digits(std::int64_t value) {
 std::string describe(const FrameRange& range) {
     std::string text = std::to_string(range.first);
     if (range.last != range.first) text += "-" + std::to_string(range.last);
+    if (range.step != 1) text += ":" + std::to_string(range.step);
     return text;
 }
 
@@ -219,14 +222,23 @@ std::optional<std::int64_t> FramePattern::frame_of(std::string_view file) const 
 FrameRange parse_frame_range(std::string_view text) {
     constexpr auto option = UsageError::Subject::frame_range;
     const auto expected = [&]() {
-        option_error(option, text, "expected a frame A or a range A-B (frame numbers are whole numbers from 0)");
+        option_error(option, text,
+                     "expected a frame A, a range A-B or A-B:STEP, or a list of them (0,5,10-20:2; frame numbers are "
+                     "whole numbers from 0)");
     };
+    FrameRange range;
+    bool too_large = false;
+    if (const std::size_t colon = text.find(':'); colon != std::string_view::npos) {
+        const std::optional<std::int64_t> step = parse_number(text.substr(colon + 1), too_large);
+        if (too_large) option_error(option, text, "the step is too large");
+        if (!step || *step < 1 || text.find('-') > colon) expected();
+        range.step = *step;
+        text = text.substr(0, colon);
+    }
     const std::size_t dash = text.find('-');
     const std::string_view first_text = text.substr(0, dash);
     const std::string_view last_text = dash == std::string_view::npos ? first_text : text.substr(dash + 1);
 
-    FrameRange range;
-    bool too_large = false;
     for (auto [part, value] : {std::pair{first_text, &range.first}, std::pair{last_text, &range.last}}) {
         const std::optional<std::int64_t> number = parse_number(part, too_large);
         if (too_large) option_error(option, text, std::string(part) + " is too large a frame number");
@@ -235,6 +247,17 @@ FrameRange parse_frame_range(std::string_view text) {
     }
     if (range.first > range.last) option_error(option, text, "the first frame is after the last");
     return range;
+}
+
+std::vector<FrameRange> parse_frame_list(std::string_view text) {
+    std::vector<FrameRange> ranges;
+    for (;;) {
+        const std::size_t comma = text.find(',');
+        ranges.push_back(parse_frame_range(text.substr(0, comma)));
+        if (comma == std::string_view::npos) break;
+        text.remove_prefix(comma + 1);
+    }
+    return ranges;
 }
 
 FrameShard parse_frame_shard(std::string_view text) {
@@ -266,10 +289,9 @@ std::vector<std::int64_t> select_frames(std::int64_t frame_count, const FrameSel
     if (frame_count < 0) {
         throw InputError("the sequence has a negative frame count (" + std::to_string(frame_count) + ")");
     }
-    FrameRange range{0, frame_count - 1};
-    if (selection.range) {
-        range = *selection.range;
-        if (range.first < 0 || range.first > range.last || range.last >= frame_count) {
+    std::vector<FrameRange> ranges = selection.ranges;
+    for (const FrameRange& range : ranges) {
+        if (range.first < 0 || range.first > range.last || range.last >= frame_count || range.step < 1) {
             const std::string sequence = frame_count == 0 ? "which has no frames"
                                                           : "which has " + std::to_string(frame_count) + " frame" +
                                                                 (frame_count == 1 ? "" : "s") + " (" +
@@ -278,9 +300,7 @@ std::vector<std::int64_t> select_frames(std::int64_t frame_count, const FrameSel
         }
     }
     if (frame_count == 0) return {};
-
-    std::int64_t step = 1;
-    std::int64_t first = range.first;
+    if (ranges.empty()) ranges.push_back({0, frame_count - 1});
     if (selection.shard) {
         const FrameShard& shard = *selection.shard;
         if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count) {
@@ -288,21 +308,18 @@ std::vector<std::int64_t> select_frames(std::int64_t frame_count, const FrameSel
                              std::to_string(shard.index) + "/" + std::to_string(shard.count),
                              "not a shard (needs N >= 1 and 0 <= K < N)");
         }
-        step = shard.count;
-        // The first frame >= range.first with frame mod count == index. Both terms lie in [0, step), and
-        // the distance is compared before it is added, so nothing overflows near the top of int64.
-        std::int64_t distance = shard.index - range.first % step;
-        if (distance < 0) distance += step;
-        if (distance > range.last - range.first) return {};
-        first += distance;
     }
-
     std::vector<std::int64_t> frames;
-    frames.reserve(static_cast<std::size_t>((range.last - first) / step + 1));
-    for (std::int64_t frame = first;; frame += step) {
-        frames.push_back(frame);
-        if (range.last - frame < step) break;  // checked before adding, so frame never overflows
+    for (const FrameRange& range : ranges) {
+        const std::int64_t step = range.step;
+        // A shard keeps the frames f with f mod count == index; without one, every step is kept.
+        for (std::int64_t frame = range.first;; frame += step) {
+            if (!selection.shard || frame % selection.shard->count == selection.shard->index) frames.push_back(frame);
+            if (range.last - frame < step) break;  // checked before adding, so frame never overflows
+        }
     }
+    // In increasing order; a frame two parts name stays twice, for check_unique_frame_names to report.
+    std::sort(frames.begin(), frames.end());
     return frames;
 }
 

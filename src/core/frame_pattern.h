@@ -43,10 +43,11 @@ private:
     bool has_field_ = false;
 };
 
-// Frames first..last of the sequence, both included (--frames A-B, or --frames A for one frame).
+// Frames first, first + step, .. up to last, both ends included (--frames A-B, A-B:S, or A for one).
 struct FrameRange {
     std::int64_t first = 0;
     std::int64_t last = 0;
+    std::int64_t step = 1;
 };
 
 // Shard `index` of `count`: the frames f with f mod count == index (--shard K/N). The frame number is
@@ -57,12 +58,15 @@ struct FrameShard {
 };
 
 struct FrameSelection {
-    std::optional<FrameRange> range;  // none: the whole sequence
+    std::vector<FrameRange> ranges;   // empty: the whole sequence
     std::optional<FrameShard> shard;  // none: every selected frame
 };
 
-// The value of --frames: "A-B" (0 <= A <= B) or "A". Plain decimal digits only, no signs or spaces.
+// One part of --frames: "A-B" (0 <= A <= B), "A-B:S" (S >= 1) or "A". Plain decimal digits only, no
+// signs or spaces.
 FrameRange parse_frame_range(std::string_view text);
+// The value of --frames: parts separated by commas, e.g. "0,5,10-20:2".
+std::vector<FrameRange> parse_frame_list(std::string_view text);
 
 // The value of --shard: "K/N" with N >= 1 and 0 <= K < N.
 FrameShard parse_frame_shard(std::string_view text);

@@ -207,8 +207,26 @@ TEST(FrameRange, RejectsMalformedText) {
         SCOPED_TRACE(text);
         const std::string message = error_of([&] { parse_frame_range(text); });
         EXPECT_EQ(message.rfind(std::string("--frames ") + text + ": ", 0), 0u) << message;
-        EXPECT_TRUE(contains(message, "expected a frame A or a range A-B")) << message;
+        EXPECT_TRUE(contains(message, "expected a frame A, a range A-B or A-B:STEP")) << message;
     }
+    for (const char* text : {"1-5:0", "1-5:", "1:2-5", "1-5:x", "1-5:-1"})
+        EXPECT_TRUE(contains(error_of([&] { parse_frame_range(text); }), "expected a frame A")) << text;
+}
+
+TEST(FrameRange, ListsAndStepsSelectWhatTheySay) {
+    EXPECT_EQ(select_frames(30, {parse_frame_list("0,5,10-20:2"), {}}), (Frames{0, 5, 10, 12, 14, 16, 18, 20}));
+    EXPECT_EQ(select_frames(30, {parse_frame_list("21-29:4,3"), {}}), (Frames{3, 21, 25, 29}));
+    EXPECT_EQ(select_frames(30, {parse_frame_list("0-29:5"), FrameShard{0, 2}}), (Frames{0, 10, 20}));
+    EXPECT_EQ(error_of([] {
+                  select_frames(10, {parse_frame_list("0,4-12:2"), {}});
+              }),
+              "--frames 4-12:2: outside the sequence, which has 10 frames (0-9)");
+    EXPECT_TRUE(contains(error_of([] { parse_frame_list("1,,2"); }), "--frames : expected")) << "an empty part";
+    // A frame named twice is reported by the name check, not rendered twice.
+    const Frames twice = select_frames(10, {parse_frame_list("2,1-3"), {}});
+    EXPECT_EQ(twice, (Frames{1, 2, 2, 3}));
+    EXPECT_TRUE(contains(error_of([&] { check_unique_frame_names(FramePattern::parse("f_%04d.exr"), twice); }),
+                         "selected twice"));
 }
 
 TEST(FrameRange, RejectsNumbersTooLarge) {
@@ -248,26 +266,26 @@ TEST(SelectFrames, TheWholeSequenceByDefault) {
 }
 
 TEST(SelectFrames, ARangeIsInclusive) {
-    EXPECT_EQ(select_frames(10, {FrameRange{3, 6}, {}}), (Frames{3, 4, 5, 6}));
-    EXPECT_EQ(select_frames(10, {FrameRange{9, 9}, {}}), (Frames{9}));
-    EXPECT_EQ(select_frames(10, {FrameRange{0, 9}, {}}), select_frames(10, {}));
+    EXPECT_EQ(select_frames(10, {{FrameRange{3, 6}}, {}}), (Frames{3, 4, 5, 6}));
+    EXPECT_EQ(select_frames(10, {{FrameRange{9, 9}}, {}}), (Frames{9}));
+    EXPECT_EQ(select_frames(10, {{FrameRange{0, 9}}, {}}), select_frames(10, {}));
 }
 
 TEST(SelectFrames, ARangeOutsideTheSequenceNamesBoth) {
     EXPECT_EQ(error_of([] {
-                  select_frames(50, {FrameRange{40, 60}, {}});
+                  select_frames(50, {{FrameRange{40, 60}}, {}});
               }),
               "--frames 40-60: outside the sequence, which has 50 frames (0-49)");
     EXPECT_EQ(error_of([] {
-                  select_frames(50, {FrameRange{50, 50}, {}});
+                  select_frames(50, {{FrameRange{50, 50}}, {}});
               }),
               "--frames 50: outside the sequence, which has 50 frames (0-49)");
     EXPECT_EQ(error_of([] {
-                  select_frames(1, {FrameRange{1, 2}, {}});
+                  select_frames(1, {{FrameRange{1, 2}}, {}});
               }),
               "--frames 1-2: outside the sequence, which has 1 frame (0)");
     EXPECT_EQ(error_of([] {
-                  select_frames(0, {FrameRange{0, 3}, {}});
+                  select_frames(0, {{FrameRange{0, 3}}, {}});
               }),
               "--frames 0-3: outside the sequence, which has no frames");
     EXPECT_FALSE(error_of([] { select_frames(-1, {}); }).empty());
@@ -304,14 +322,14 @@ TEST(SelectFrames, ShardsPartitionTheSequence) {
 
 TEST(SelectFrames, ARangeAndAShardCombine) {
     // The shard keeps the sequence's numbering: frames f of 10..20 with f mod 3 == 0.
-    EXPECT_EQ(select_frames(30, {FrameRange{10, 20}, FrameShard{0, 3}}), (Frames{12, 15, 18}));
-    EXPECT_EQ(select_frames(30, {FrameRange{10, 20}, FrameShard{1, 3}}), (Frames{10, 13, 16, 19}));
-    EXPECT_EQ(select_frames(30, {FrameRange{10, 20}, FrameShard{2, 3}}), (Frames{11, 14, 17, 20}));
+    EXPECT_EQ(select_frames(30, {{FrameRange{10, 20}}, FrameShard{0, 3}}), (Frames{12, 15, 18}));
+    EXPECT_EQ(select_frames(30, {{FrameRange{10, 20}}, FrameShard{1, 3}}), (Frames{10, 13, 16, 19}));
+    EXPECT_EQ(select_frames(30, {{FrameRange{10, 20}}, FrameShard{2, 3}}), (Frames{11, 14, 17, 20}));
     // A shard may select nothing from a short range.
-    EXPECT_EQ(select_frames(30, {FrameRange{4, 4}, FrameShard{1, 2}}), Frames{});
-    EXPECT_EQ(select_frames(30, {FrameRange{4, 4}, FrameShard{0, 2}}), (Frames{4}));
+    EXPECT_EQ(select_frames(30, {{FrameRange{4, 4}}, FrameShard{1, 2}}), Frames{});
+    EXPECT_EQ(select_frames(30, {{FrameRange{4, 4}}, FrameShard{0, 2}}), (Frames{4}));
     // The range is still checked when a shard is given.
-    EXPECT_FALSE(error_of([] { select_frames(30, {FrameRange{25, 35}, FrameShard{0, 2}}); }).empty());
+    EXPECT_FALSE(error_of([] { select_frames(30, {{FrameRange{25, 35}}, FrameShard{0, 2}}); }).empty());
 
     // Every range of a short sequence, split every way: the shards partition the range, in order.
     for (std::int64_t first = 0; first < 12; ++first) {
@@ -319,12 +337,12 @@ TEST(SelectFrames, ARangeAndAShardCombine) {
             for (std::int64_t count = 1; count <= 5; ++count) {
                 Frames merged;
                 for (std::int64_t index = 0; index < count; ++index) {
-                    const Frames part = select_frames(12, {FrameRange{first, last}, FrameShard{index, count}});
+                    const Frames part = select_frames(12, {{FrameRange{first, last}}, FrameShard{index, count}});
                     EXPECT_TRUE(std::is_sorted(part.begin(), part.end()));
                     merged.insert(merged.end(), part.begin(), part.end());
                 }
                 std::sort(merged.begin(), merged.end());
-                EXPECT_EQ(merged, select_frames(12, {FrameRange{first, last}, {}}))
+                EXPECT_EQ(merged, select_frames(12, {{FrameRange{first, last}}, {}}))
                     << first << "-" << last << " in " << count << " shards";
             }
         }
@@ -334,13 +352,13 @@ TEST(SelectFrames, ARangeAndAShardCombine) {
 TEST(SelectFrames, ARangeAtTheTopOfInt64DoesNotOverflow) {
     constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
     const FrameRange top{kMax - 3, kMax - 1};  // frames ...804, ...805, ...806
-    EXPECT_EQ(select_frames(kMax, {top, {}}), (Frames{kMax - 3, kMax - 2, kMax - 1}));
-    EXPECT_EQ(select_frames(kMax, {top, FrameShard{804, 1000}}), (Frames{kMax - 3}));
-    EXPECT_EQ(select_frames(kMax, {top, FrameShard{806, 1000}}), (Frames{kMax - 1}));
-    EXPECT_EQ(select_frames(kMax, {top, FrameShard{0, 1000}}), Frames{});
-    EXPECT_EQ(select_frames(kMax, {top, FrameShard{kMax - 1, kMax}}), (Frames{kMax - 1}));
-    EXPECT_EQ(select_frames(kMax, {top, FrameShard{1, kMax}}), Frames{});
-    EXPECT_EQ(select_frames(kMax, {top, FrameShard{kMax - 2, kMax - 1}}), (Frames{kMax - 2}));
+    EXPECT_EQ(select_frames(kMax, {{top}, {}}), (Frames{kMax - 3, kMax - 2, kMax - 1}));
+    EXPECT_EQ(select_frames(kMax, {{top}, FrameShard{804, 1000}}), (Frames{kMax - 3}));
+    EXPECT_EQ(select_frames(kMax, {{top}, FrameShard{806, 1000}}), (Frames{kMax - 1}));
+    EXPECT_EQ(select_frames(kMax, {{top}, FrameShard{0, 1000}}), Frames{});
+    EXPECT_EQ(select_frames(kMax, {{top}, FrameShard{kMax - 1, kMax}}), (Frames{kMax - 1}));
+    EXPECT_EQ(select_frames(kMax, {{top}, FrameShard{1, kMax}}), Frames{});
+    EXPECT_EQ(select_frames(kMax, {{top}, FrameShard{kMax - 2, kMax - 1}}), (Frames{kMax - 2}));
 }
 
 // ---- collisions ------------------------------------------------------------------------------------
@@ -371,7 +389,7 @@ TEST(FrameNames, AFrameListedTwiceIsReported) {
 
 TEST(FrameNames, SelectedFramesOfAFieldPatternAreUnique) {
     const FramePattern pattern = FramePattern::parse("f_%02d.exr");
-    const Frames frames = select_frames(300, {FrameRange{0, 299}, FrameShard{1, 2}});
+    const Frames frames = select_frames(300, {{FrameRange{0, 299}}, FrameShard{1, 2}});
     EXPECT_EQ(error_of([&] { check_unique_frame_names(pattern, frames); }), "");
     std::set<std::string> names;
     for (std::int64_t frame : frames) names.insert(pattern.name(frame));
