@@ -356,7 +356,9 @@ int main(int argc, char** argv) {
     render->add_flag("--resume", options.resume, "Skip frames whose file exists from this same scene (by scene hash)");
     std::string stats_path;
     render->add_option("--stats", stats_path,
-                       "Write one JSON line per frame: frame, file, dispatch_ms, total_ms, samples (taken), device");
+                       "Write one JSON line per frame: frame, file, dispatch_ms, total_ms, samples (taken), device, "
+                       "error (the frame's estimate)");
+    render->add_flag("--stats-append", options.stats_append, "Append to the --stats file instead of replacing it");
     render->add_option("--set", set_texts, "Override a scene value: PATH=VALUE, e.g. render.width=256")->take_all();
     std::vector<std::string> unset_texts;
     render->add_option("--unset", unset_texts, "Remove a scene key: PATH, e.g. render.light")->take_all();
@@ -476,6 +478,8 @@ int main(int argc, char** argv) {
                 if (stats_path.empty()) throw volcast::InputError("--stats: empty path");
                 options.stats = stats_path;
             }
+            if (options.stats_append && !options.stats)
+                throw volcast::InputError("--stats-append: appends to --stats FILE; give both");
             if (render->count("--frames")) options.frames.ranges = volcast::parse_frame_list(frames_text);
             if (render->count("--shard")) options.frames.shard = volcast::parse_frame_shard(shard_text);
             if (render->count("--device") && options.device_selector.empty())

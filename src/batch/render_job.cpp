@@ -1,5 +1,6 @@
 #include "batch/render_job.h"
 
+#include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
 #include <unistd.h>
@@ -61,6 +62,54 @@ std::string error_json(const render::ErrorEstimate& e) {
 
 // Progress on stderr: a bar with frames done, frames/s and ETA on a terminal; plain lines otherwise
 // (logs, CI); nothing with --quiet.
+// The camera as OpenEXR's standard attributes state it (ImfStandardAttributes.h, as RenderMan's): row
+// vectors times the matrix; camera space left-handed, x right, y up, z along the view; NDC (0, 0) the
+// image's top-left corner, (1, 1) its bottom-right, after the homogeneous divide.
+struct CameraMatrices {
+    std::array<float, 16> world_to_camera{}, world_to_ndc{};
+};
+CameraMatrices camera_matrices(const scene::Camera& camera, double aspect) {
+    const glm::dvec3 forward = glm::normalize(camera.target - camera.eye);
+    const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.up));
+    const glm::dvec3 up = glm::cross(right, forward);
+    double view[4][4] = {};  // [row][column]
+    for (int i = 0; i < 3; ++i) {
+        view[i][0] = right[i];
+        view[i][1] = up[i];
+        view[i][2] = forward[i];
+    }
+    view[3][0] = -glm::dot(camera.eye, right);
+    view[3][1] = -glm::dot(camera.eye, up);
+    view[3][2] = -glm::dot(camera.eye, forward);
+    view[3][3] = 1.0;
+    double projection[4][4] = {};
+    if (camera.projection == scene::Projection::perspective) {
+        const double ty = std::tan(camera.fov_y_degrees * std::numbers::pi / 360.0), tx = ty * aspect;
+        projection[0][0] = 0.5 / tx;  // x' = (x / (z tx) + 1) / 2, with w' = z
+        projection[2][0] = 0.5;
+        projection[1][1] = -0.5 / ty;  // y' = (1 - y / (z ty)) / 2
+        projection[2][1] = 0.5;
+        projection[2][2] = 1.0;
+        projection[2][3] = 1.0;
+    } else {
+        projection[0][0] = 1.0 / (aspect * camera.ortho_height);
+        projection[3][0] = 0.5;
+        projection[1][1] = -1.0 / camera.ortho_height;
+        projection[3][1] = 0.5;
+        projection[2][2] = 1.0;
+        projection[3][3] = 1.0;
+    }
+    CameraMatrices out;
+    for (std::size_t r = 0; r < 4; ++r)
+        for (std::size_t c = 0; c < 4; ++c) {
+            double ndc = 0.0;
+            for (std::size_t k = 0; k < 4; ++k) ndc += view[r][k] * projection[k][c];
+            out.world_to_camera[4 * r + c] = float(view[r][c]);
+            out.world_to_ndc[4 * r + c] = float(ndc);
+        }
+    return out;
+}
+
 class Progress {
 public:
     explicit Progress(std::size_t total) : total_(total), start_(std::chrono::steady_clock::now()) {}
@@ -71,14 +120,17 @@ public:
         ++done_;
         // A single frame needs no progress: the command's own report names it.
         if (total_ <= 1 || log::level() == log::Level::quiet) return;
-        if (!::isatty(::fileno(stderr))) {
-            log::info("frame " + std::to_string(frame) + " (" + std::to_string(done_) + "/" + std::to_string(total_) +
-                      "): " + image.string());
-            return;
-        }
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
         const double rate = seconds > 0 ? double(done_) / seconds : 0.0;
         const double eta = rate > 0 ? double(total_ - done_) / rate : 0.0;
+        if (!::isatty(::fileno(stderr))) {
+            // A log file gets one line per frame, with what a bar would show: how long, how long still.
+            char timing[96];
+            std::snprintf(timing, sizeof timing, ", %.1f s elapsed, ETA %.0f s", seconds, eta);
+            log::info("frame " + std::to_string(frame) + " (" + std::to_string(done_) + "/" + std::to_string(total_) +
+                      "): " + image.string() + timing);
+            return;
+        }
         constexpr int kWidth = 30;
         const int filled = int(kWidth * double(done_) / double(total_));
         std::fprintf(stderr, "\rvolcast: [%.*s%*s] %zu/%zu frames, %.2f frames/s, ETA %.0f s ", filled,
@@ -160,7 +212,7 @@ public:
         write_.pixel_type = output.pixel_type;
         if (options.stats) {
             errno = 0;
-            stats_.open(*options.stats, std::ios::trunc);
+            stats_.open(*options.stats, options.stats_append ? std::ios::app : std::ios::trunc);
             if (!stats_) throw OutputError(options.stats->string(), "cannot write the statistics file" + os_reason());
         }
     }
@@ -183,6 +235,10 @@ public:
             {"frame", std::to_string(frame)},
             {"settings", settings_json(scene_, rendered.settings, rendered.step_world, rendered.early_termination)},
             {"error_estimate", error_json(error)}};
+        const CameraMatrices matrices =
+            camera_matrices(scene::camera_at(scene_, frame), double(scene_.render.width) / scene_.render.height);
+        write_.world_to_camera = matrices.world_to_camera;
+        write_.world_to_ndc = matrices.world_to_ndc;
         writes_.push(frame, image, std::move(rendered.frame), write_);
         result_.images.push_back(image);
         result_.image = image;
@@ -203,7 +259,8 @@ private:
                                {"dispatch_ms", rendered.timing.dispatch_ms},
                                {"total_ms", rendered.timing.total_ms},
                                {"samples", rendered.samples_taken},
-                               {"device", result_.device}};
+                               {"device", result_.device},
+                               {"error", nlohmann::json::parse(error_json(*rendered.error))}};
         // File names need not be UTF-8 (-o takes any bytes); JSON must be: replace what is not.
         errno = 0;
         stats_ << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n' << std::flush;

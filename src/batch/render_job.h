@@ -24,6 +24,7 @@ struct JobOptions {
     bool validation = false;                               // Khronos validation; any message fails the job
     std::optional<std::filesystem::path> output_override;  // --output
     std::optional<std::filesystem::path> stats;            // --stats: one JSON line per frame
+    bool stats_append = false;                             // --stats-append: after what the file holds
     bool resume = false;                                   // skip frames already on disk from this scene
 };
 

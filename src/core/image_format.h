@@ -11,7 +11,8 @@
 namespace volcast {
 
 enum class ImageFormat : std::uint8_t { exr, png };
-enum class PixelType : std::uint8_t { half, float32 };
+// EXR colour channels: half or float32; PNG: uint8 or uint16 (sRGB-encoded either way).
+enum class PixelType : std::uint8_t { half, float32, uint8, uint16 };
 
 // What the path's extension (any case) asks for; nothing for an extension we do not write.
 inline std::optional<ImageFormat> image_format_of(const std::filesystem::path& path) {
@@ -26,7 +27,7 @@ inline constexpr const char* kImageExtensions = ".exr or .png";
 struct OutputTarget {
     FramePattern pattern;                    // each frame's file name
     ImageFormat format = ImageFormat::exr;   // from the pattern's extension
-    PixelType pixel_type = PixelType::half;  // EXR colour channels (AOVs are always float)
+    PixelType pixel_type = PixelType::half;  // EXR colour channels (AOVs are always float); PNG: uint16 or 8-bit
 };
 
 }  // namespace volcast

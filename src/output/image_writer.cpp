@@ -69,7 +69,19 @@ std::string pixel_checksum(const void* pixels, std::size_t bytes) {
 struct Pixels {
     OIIO::ImageSpec spec;
     std::vector<float> floats;         // EXR
-    std::vector<unsigned char> bytes;  // PNG
+    std::vector<unsigned char> bytes;  // PNG, 8-bit
+    std::vector<std::uint16_t> words;  // PNG, 16-bit
+    // What a checksum and the encoder read: the one vector in use.
+    const void* data() const {
+        return !floats.empty()  ? static_cast<const void*>(floats.data())
+               : !words.empty() ? static_cast<const void*>(words.data())
+                                : static_cast<const void*>(bytes.data());
+    }
+    OIIO::TypeDesc type() const {
+        return !floats.empty()  ? OIIO::TypeDesc::FLOAT
+               : !words.empty() ? OIIO::TypeDesc::UINT16
+                                : OIIO::TypeDesc::UINT8;
+    }
 };
 
 Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
@@ -86,6 +98,9 @@ Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
     for (std::size_t c = 4; c < channels; ++c) formats[c] = OIIO::TypeDesc::FLOAT;
     px.spec.channelformats = formats;
     px.spec.attribute("compression", "zip");
+    if (options.world_to_camera)
+        px.spec.attribute("worldToCamera", OIIO::TypeMatrix44, options.world_to_camera->data());
+    if (options.world_to_ndc) px.spec.attribute("worldToNDC", OIIO::TypeMatrix44, options.world_to_ndc->data());
     const std::size_t n = std::size_t(frame.width) * frame.height;
     px.floats.resize(n * channels);
     // Half floats end at 65504: a brighter finite value is stored as the largest half, not as infinity.
@@ -99,22 +114,29 @@ Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
     return px;
 }
 
-Pixels png_pixels(const Frame& frame) {
+Pixels png_pixels(const Frame& frame, PixelType pixel_type) {
+    const bool wide = pixel_type == PixelType::uint16;
     Pixels px;
-    px.spec = OIIO::ImageSpec(int(frame.width), int(frame.height), 4, OIIO::TypeDesc::UINT8);
+    px.spec =
+        OIIO::ImageSpec(int(frame.width), int(frame.height), 4, wide ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8);
     px.spec.alpha_channel = 3;
     px.spec.attribute("oiio:ColorSpace", "sRGB");
-    // Our bytes are already straight alpha; without this OpenImageIO would un-premultiply them again.
+    // Our values are already straight alpha; without this OpenImageIO would un-premultiply them again.
     px.spec.attribute("oiio:UnassociatedAlpha", 1);
     const std::size_t n = std::size_t(frame.width) * frame.height;
-    px.bytes.resize(n * 4);
+    (wide ? px.words.resize(n * 4) : px.bytes.resize(n * 4));
     for (std::size_t i = 0; i < n; ++i) {
         const glm::vec4 c = frame.rgba[i];
         const float a = std::clamp(c.a, 0.0f, 1.0f);
         // PNG wants straight alpha: undo the premultiplication where there is coverage.
         const float inv = a > 0.0f ? 1.0f / a : 0.0f;
-        for (int k = 0; k < 3; ++k) px.bytes[i * 4 + std::size_t(k)] = encode_srgb8(c[k] * inv);
-        px.bytes[i * 4 + 3] = static_cast<unsigned char>(std::lround(a * 255.0f));
+        if (wide) {
+            for (int k = 0; k < 3; ++k) px.words[i * 4 + std::size_t(k)] = encode_srgb16(c[k] * inv);
+            px.words[i * 4 + 3] = static_cast<std::uint16_t>(std::lround(a * 65535.0f));
+        } else {
+            for (int k = 0; k < 3; ++k) px.bytes[i * 4 + std::size_t(k)] = encode_srgb8(c[k] * inv);
+            px.bytes[i * 4 + 3] = static_cast<unsigned char>(std::lround(a * 255.0f));
+        }
     }
     return px;
 }
@@ -143,6 +165,10 @@ bool is_finished_frame(const std::filesystem::path& path, const std::string& sce
         std::vector<float> pixels(values);
         read = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data());
         if (read) actual = pixel_checksum(pixels.data(), pixels.size() * sizeof(float));
+    } else if (spec.format == OIIO::TypeDesc::UINT16) {
+        std::vector<std::uint16_t> pixels(values);
+        read = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT16, pixels.data());
+        if (read) actual = pixel_checksum(pixels.data(), pixels.size() * sizeof(std::uint16_t));
     } else {
         std::vector<unsigned char> pixels(values);
         read = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, pixels.data());
@@ -185,6 +211,13 @@ std::size_t remove_stale_temporaries(const std::vector<std::filesystem::path>& t
     return removed;
 }
 
+std::uint16_t encode_srgb16(float linear) {
+    if (!(linear > 0.0f)) return 0;  // also NaN
+    if (linear >= 1.0f) return 65535;
+    const double v = linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(double(linear), 1.0 / 2.4) - 0.055;
+    return static_cast<std::uint16_t>(std::lround(v * 65535.0));
+}
+
 unsigned char encode_srgb8(float linear) {
     if (!(linear > 0.0f)) return 0;  // also NaN
     if (linear >= 1.0f) return 255;
@@ -222,7 +255,7 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
                               "cannot create folder " + path.parent_path().string() + ": " + ec.message());
     }
 
-    Pixels px = exr ? exr_pixels(frame, options) : png_pixels(frame);
+    Pixels px = exr ? exr_pixels(frame, options) : png_pixels(frame, options.pixel_type);
     for (const auto& [key, value] : options.metadata) px.spec.attribute("volcast:" + key, value);
     if (exr) {
         // What a reader gets back: the half channels rounded as OpenEXR stores them (Imath's half, which
@@ -235,6 +268,8 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
             for (std::size_t i = c; i < stored.size(); i += channels) stored[i] = float(Imath::half(stored[i]));
         }
         px.spec.attribute("volcast:pixels", pixel_checksum(stored.data(), stored.size() * sizeof(float)));
+    } else if (!px.words.empty()) {
+        px.spec.attribute("volcast:pixels", pixel_checksum(px.words.data(), px.words.size() * sizeof(std::uint16_t)));
     } else {
         px.spec.attribute("volcast:pixels", pixel_checksum(px.bytes.data(), px.bytes.size()));
     }
@@ -249,8 +284,7 @@ void write_image(const Frame& frame, const std::filesystem::path& path, const Wr
     if (!out) fail(OIIO::geterror());
     if (!out->supports("ioproxy") || !out->set_ioproxy(&memory)) fail("this OpenImageIO cannot encode to memory");
     if (!out->open(path.string(), px.spec)) fail(out->geterror());
-    const bool encoded_ok = exr ? out->write_image(OIIO::TypeDesc::FLOAT, px.floats.data())
-                                : out->write_image(OIIO::TypeDesc::UINT8, px.bytes.data());
+    const bool encoded_ok = out->write_image(px.type(), px.data());
     if (!encoded_ok) fail(out->geterror());
     if (!out->close()) fail(out->geterror());
     out.reset();

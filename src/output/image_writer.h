@@ -2,9 +2,12 @@
 // Frames to image files through OpenImageIO, written to a temporary name in the target folder and renamed,
 // so no half-written image is ever left behind. The format is the job's (core/image_format.h):
 //   EXR  linear premultiplied RGBA (half, or float on request) plus AOV planes as float channels;
-//   PNG  8-bit sRGB, straight (un-premultiplied) alpha.
+//   PNG  8-bit (or 16-bit: pixel_type uint16) sRGB, straight (un-premultiplied) alpha.
+#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +20,9 @@ struct WriteOptions {
     ImageFormat format = ImageFormat::exr;
     PixelType pixel_type = PixelType::half;       // EXR colour channels
     std::map<std::string, std::string> metadata;  // recorded in the header as "volcast:<key>"
+    // EXR: OpenEXR's standard worldToCamera and worldToNDC attributes (row-major, row vectors), so that
+    // a compositor can place Z and N without the scene.
+    std::optional<std::array<float, 16>> world_to_camera, world_to_ndc;
 };
 
 // Throws RuntimeError naming the file when it cannot be written; the target is untouched then.
@@ -32,7 +38,8 @@ bool is_finished_frame(const std::filesystem::path& path, const std::string& sce
 // progress and are left. Returns how many were removed.
 std::size_t remove_stale_temporaries(const std::vector<std::filesystem::path>& targets);
 
-// The 8-bit sRGB code of a linear value in [0, 1] (clamped).
+// The 8-bit and 16-bit sRGB codes of a linear value in [0, 1] (clamped).
 unsigned char encode_srgb8(float linear);
+std::uint16_t encode_srgb16(float linear);
 
 }  // namespace volcast::output

@@ -60,6 +60,38 @@ Segment segment_of(const std::vector<Keyframe>& keys, std::int64_t frame) {
     return {k, double(frame - keys[k].frame) / double(keys[k + 1].frame - keys[k].frame)};
 }
 
+// interpolation "orbit": the eye moves about the (linearly) interpolated target in spherical coordinates
+// about `pole` (the first keyframe's up): the azimuth the shorter way round, elevation and distance linearly,
+// so that a path from the front to the side keeps its distance instead of cutting the corner.
+glm::dvec3 orbit_eye(const Camera& c1, const Camera& c2, glm::dvec3 target, double u) {
+    const glm::dvec3 pole = glm::normalize(c1.up);
+    // Two axes across the pole, from whichever world axis is least parallel to it.
+    const glm::dvec3 seed = std::abs(pole.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    const glm::dvec3 a = glm::normalize(glm::cross(pole, seed)), b = glm::cross(pole, a);
+    struct Spherical {
+        double radius, azimuth, elevation;
+        bool on_pole;
+    };
+    auto spherical = [&](glm::dvec3 offset) {
+        const double radius = glm::length(offset);
+        const glm::dvec3 d = offset / radius;
+        const double x = glm::dot(d, a), y = glm::dot(d, b);
+        return Spherical{radius, std::atan2(y, x), std::asin(std::clamp(glm::dot(d, pole), -1.0, 1.0)),
+                         std::hypot(x, y) < 1e-9};
+    };
+    Spherical s1 = spherical(c1.eye - c1.target), s2 = spherical(c2.eye - c2.target);
+    if (s1.on_pole) s1.azimuth = s2.azimuth;  // straight above: any azimuth; take the other end's
+    if (s2.on_pole) s2.azimuth = s1.azimuth;
+    double turn = s2.azimuth - s1.azimuth;
+    if (turn > std::numbers::pi) turn -= 2 * std::numbers::pi;
+    if (turn < -std::numbers::pi) turn += 2 * std::numbers::pi;
+    const double azimuth = s1.azimuth + u * turn, elevation = glm::mix(s1.elevation, s2.elevation, u);
+    const double radius = glm::mix(s1.radius, s2.radius, u);
+    const glm::dvec3 d =
+        std::cos(elevation) * (std::cos(azimuth) * a + std::sin(azimuth) * b) + std::sin(elevation) * pole;
+    return target + radius * d;
+}
+
 Camera interpolate(const Animation& a, std::int64_t frame) {
     const auto& keys = a.keyframes;
     if (keys.size() == 1) return keys.front().camera;
@@ -70,6 +102,9 @@ Camera interpolate(const Animation& a, std::int64_t frame) {
     if (a.interpolation == Interpolation::linear) {
         out.eye = glm::mix(c1.eye, c2.eye, s.u);
         out.target = glm::mix(c1.target, c2.target, s.u);
+    } else if (a.interpolation == Interpolation::orbit) {
+        out.target = glm::mix(c1.target, c2.target, s.u);
+        out.eye = orbit_eye(c1, c2, out.target, s.u);
     } else {
         // Phantom end points mirror the neighbour, so the first and last segments have a tangent.
         auto point = [&](std::ptrdiff_t i, auto member) {

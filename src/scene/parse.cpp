@@ -75,6 +75,7 @@ constexpr std::array<Named<Projection>, 2> kProjections{
     {{"perspective", Projection::perspective}, {"orthographic", Projection::orthographic}}};
 
 constexpr std::array<Named<PixelType>, 2> kPixelTypes{{{"half", PixelType::half}, {"float", PixelType::float32}}};
+constexpr std::array<Named<PixelType>, 2> kPngPixelTypes{{{"uint8", PixelType::uint8}, {"uint16", PixelType::uint16}}};
 
 // The image sizes we accept; bounds the framebuffer a typo can ask for (16384^2 RGBA float is 4 GiB).
 constexpr std::int64_t kMaxImageSize = 16384;
@@ -89,8 +90,8 @@ constexpr std::array<Named<View>, 7> kViews{{{"front", View::front},
                                              {"bottom", View::bottom},
                                              {"iso", View::iso}}};
 
-constexpr std::array<Named<Interpolation>, 2> kInterpolations{
-    {{"smooth", Interpolation::smooth}, {"linear", Interpolation::linear}}};
+constexpr std::array<Named<Interpolation>, 3> kInterpolations{
+    {{"smooth", Interpolation::smooth}, {"linear", Interpolation::linear}, {"orbit", Interpolation::orbit}}};
 
 // Bounds that keep what the float32 renderer computes finite (float32 reaches 3.4e38). Every value the
 // parser accepts must survive the conversion; beyond these a scene is a typo, not a setting.
@@ -719,7 +720,9 @@ OutputSpec read_output(ObjectReader output, const fs::path& base) {
     }
     out.format = *format;
     if (out.format == ImageFormat::png) {
-        output.reject("pixel_type", "pixel_type applies to EXR output only");
+        out.pixel_type = PixelType::uint8;
+        if (auto pixel_type = output.optional("pixel_type"))
+            out.pixel_type = choice(*pixel_type, kPngPixelTypes, "PNG pixel type");
     } else if (auto pixel_type = output.optional("pixel_type")) {
         out.pixel_type = choice(*pixel_type, kPixelTypes, "pixel type");
     }
@@ -858,12 +861,29 @@ json override_value(const std::string& text, const std::string& label) {
     const std::size_t first = text.find_first_not_of(" \t\r\n");
     const bool json_syntax =
         first != std::string::npos && (text[first] == '{' || text[first] == '[' || text[first] == '"');
+    // The parser places its messages at "ORIGIN:LINE:COL"; for a one-line value the column is what tells,
+    // and it goes after the override, not glued onto its value.
+    auto parse = [&](const std::string& value) {
+        try {
+            return JsonDocument::parse(value, "").root();
+        } catch (const InputError& e) {
+            const std::string message = e.what();
+            const std::size_t colon = message.find(':', 1), what = message.find(": ", colon + 1);
+            const std::string column = colon == std::string::npos || what == std::string::npos
+                                           ? ""
+                                           : message.substr(colon + 1, what - colon - 1);
+            std::string reason = what == std::string::npos ? message : message.substr(what + 2);
+            if (reason.rfind("malformed JSON: ", 0) == 0) reason.erase(0, 16);
+            throw InputError(label + ": the value is not valid JSON" +
+                             (column.empty() ? "" : " (at column " + column + ")") + ": " + reason);
+        }
+    };
     try {
-        return JsonDocument::parse(text, label).root();
+        return parse(text);
     } catch (const InputError&) {
         if (json_syntax) throw;
     }
-    return JsonDocument::parse(json_string_literal(text), label).root();
+    return parse(json_string_literal(text));
 }
 
 }  // namespace

@@ -235,7 +235,9 @@ struct Keyframe {
     std::optional<double> step;      // render.step
 };
 
-enum class Interpolation : std::uint8_t { smooth, linear };
+// smooth: centripetal Catmull-Rom through the keyframes' eyes and targets; linear: straight lines;
+// orbit: the eye about the target in spherical coordinates (scene/camera_path.cpp).
+enum class Interpolation : std::uint8_t { smooth, linear, orbit };
 
 struct Animation {
     std::int64_t frames = 1;

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -254,6 +255,86 @@ TEST_F(Cli, OutputFlagWinsOverSetAndUnsetRemovesKeys) {
     EXPECT_EQ(missing.code, 2);
     EXPECT_NE(missing.output.find("--unset render.step: /render has no key \"step\""), std::string::npos)
         << missing.output;
+}
+
+// Row vector p times the 4x4 row-major matrix m, divided by w: what OpenEXR's worldToNDC means.
+std::array<double, 3> transform(const float* m, std::array<double, 3> p) {
+    double out[4];
+    for (int c = 0; c < 4; ++c) out[c] = p[0] * m[c] + p[1] * m[4 + c] + p[2] * m[8 + c] + m[12 + c];
+    return {out[0] / out[3], out[1] / out[3], out[2] / out[3]};
+}
+
+TEST_F(Cli, ExrCarriesTheCameraAsOpenExrStandardAttributes) {
+    const std::string camera = R"({"eye": [60, -70, 40], "target": [0, 0, 0], "up": [0, 0, 1], "fov_y": 30})";
+    for (const std::string projection : {"perspective", "orthographic"}) {
+        SCOPED_TRACE(projection);
+        const std::string cam = projection == "perspective"
+                                    ? camera
+                                    : R"({"eye": [60, -70, 40], "target": [0, 0, 0], "projection": "orthographic",
+                                         "ortho_height": 20})";
+        const fs::path file = write("s.json", R"({"volume": {"procedural": "blobs", "dims": [8, 8, 8]},
+          "transfer_function": {"points": [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]}, "camera": )" +
+                                                  cam + R"(, "render": {"width": 40, "height": 20},
+          "output": {"path": "out/c.exr"}})");
+        ASSERT_EQ(run("render -q " + file.string()).code, 0);
+        auto in = OIIO::ImageInput::open((dir_ / "out/c.exr").string());
+        ASSERT_TRUE(in);
+        const OIIO::ParamValue* to_camera = in->spec().find_attribute("worldToCamera", OIIO::TypeMatrix44);
+        const OIIO::ParamValue* to_ndc = in->spec().find_attribute("worldToNDC", OIIO::TypeMatrix44);
+        ASSERT_TRUE(to_camera && to_ndc);
+        const auto* v = static_cast<const float*>(to_camera->data());
+        const auto* n = static_cast<const float*>(to_ndc->data());
+        // The target lies straight ahead at the eye's distance, at the image's centre.
+        const auto target = transform(v, {0, 0, 0});
+        EXPECT_NEAR(target[0], 0, 1e-4);
+        EXPECT_NEAR(target[1], 0, 1e-4);
+        EXPECT_NEAR(target[2], std::sqrt(60.0 * 60 + 70 * 70 + 40 * 40), 1e-3);
+        const auto centre = transform(n, {0, 0, 0});
+        EXPECT_NEAR(centre[0], 0.5, 1e-6);
+        EXPECT_NEAR(centre[1], 0.5, 1e-6);
+        // The top-left corner of the image, by the contract's basis: NDC (0, 0). Above the target is up.
+        const double fx = -60, fy = 70, fz = -40, len = std::sqrt(fx * fx + fy * fy + fz * fz);
+        const std::array<double, 3> f{fx / len, fy / len, fz / len};
+        std::array<double, 3> r{f[1] * 1 - f[2] * 0, f[2] * 0 - f[0] * 1, 0};  // cross(f, up)
+        const double rl = std::sqrt(r[0] * r[0] + r[1] * r[1]);
+        r = {r[0] / rl, r[1] / rl, 0};
+        const std::array<double, 3> u{r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0]};
+        std::array<double, 3> corner{};
+        if (projection == "perspective") {
+            const double t = std::tan(15 * std::acos(-1.0) / 180);
+            for (int i = 0; i < 3; ++i)
+                corner[i] = (i == 0 ? 60 : i == 1 ? -70 : 40) + 10 * (f[i] - 2 * t * r[i] + t * u[i]);
+        } else {
+            for (int i = 0; i < 3; ++i) corner[i] = -20 * r[i] + 10 * u[i];  // half width 20, half height 10
+        }
+        const auto ndc = transform(n, corner);
+        EXPECT_NEAR(ndc[0], 0, 1e-5);
+        EXPECT_NEAR(ndc[1], 0, 1e-5);
+    }
+}
+
+TEST_F(Cli, SixteenBitPngResumesAndStatsAppendWithTheErrorEstimate) {
+    const fs::path file = write("s.json", R"({"volume": {"procedural": "blobs", "dims": [8, 8, 8]},
+      "transfer_function": {"points": [[0, 0, 0, 0, 0], [1, 1, 0.5, 0.2, 1]]}, "camera": {"frame": "auto"},
+      "render": {"width": 32, "height": 16}, "animation": {"frames": 3, "orbit": {}},
+      "output": {"path": "out/f_%d.png", "pixel_type": "uint16"}})");
+    const fs::path stats = dir_ / "stats.jsonl";
+    const CliResult first = run("render " + file.string() + " --frames 0,2 --stats " + stats.string());
+    ASSERT_EQ(first.code, 0) << first.output;
+    EXPECT_NE(first.output.find("s elapsed, ETA "), std::string::npos) << "progress lines without a terminal";
+    auto in = OIIO::ImageInput::open((dir_ / "out/f_2.png").string());
+    ASSERT_TRUE(in);
+    EXPECT_EQ(in->spec().format, OIIO::TypeDesc::UINT16);
+    EXPECT_FALSE(fs::exists(dir_ / "out/f_1.png"));
+    const CliResult second = run("render -q " + file.string() + " --resume --stats-append --stats " + stats.string());
+    ASSERT_EQ(second.code, 0) << second.output;
+    std::ifstream lines(stats);
+    std::vector<nlohmann::json> entries;
+    for (std::string line; std::getline(lines, line);) entries.push_back(nlohmann::json::parse(line));
+    ASSERT_EQ(entries.size(), 3u) << "frames 0 and 2, then 1 alone: the 16-bit frames were found done";
+    EXPECT_EQ(entries[2]["frame"], 1);
+    for (const auto& e : entries) EXPECT_GE(e["error"]["rms"].get<double>(), 0.0);
+    EXPECT_EQ(run("render -q " + file.string() + " --stats-append").code, 2) << "needs --stats";
 }
 
 }  // namespace

@@ -84,8 +84,32 @@ bool finite(const scene::Camera& c) {
 }
 }  // namespace
 
+TEST(CameraPath, OrbitInterpolationKeepsTheDistanceAndTurnsTheShorterWay) {
+    // The path: from the front to the side and up a little, about the origin.
+    scene::Scene s;
+    s.camera = cam({0, 450, 0}, {0, 0, 0});
+    s.animation = scene::Animation{};
+    s.animation->frames = 11;
+    s.animation->interpolation = scene::Interpolation::orbit;
+    s.animation->keyframes = {{0, cam({0, 450, 0}, {0, 0, 0}), {}, {}}, {10, cam({450, 0, 100}, {0, 0, 0}), {}, {}}};
+    const double r0 = 450, r1 = std::sqrt(450.0 * 450 + 100 * 100);
+    double previous_azimuth = std::atan2(450.0, 0.0);
+    for (std::int64_t f = 0; f <= 10; ++f) {
+        const auto c = scene::camera_at(s, f);
+        EXPECT_NEAR(glm::length(c.eye), r0 + (r1 - r0) * double(f) / 10, 1e-9) << "frame " << f << ": no zoom in";
+        const double azimuth = std::atan2(c.eye.y, c.eye.x);
+        EXPECT_LE(azimuth, previous_azimuth + 1e-12) << "the shorter way: from +y toward +x";
+        previous_azimuth = azimuth;
+        EXPECT_NEAR(std::asin(c.eye.z / glm::length(c.eye)), std::asin(100 / r1) * double(f) / 10, 1e-9);
+    }
+    // The middle frame of the linear path, for contrast, comes in to 0.71 of the distance.
+    s.animation->interpolation = scene::Interpolation::linear;
+    EXPECT_LT(glm::length(scene::camera_at(s, 5).eye), 0.75 * r0);
+}
+
 TEST(CameraPath, KeyframesArePassedThroughExactly) {
-    for (auto interpolation : {scene::Interpolation::smooth, scene::Interpolation::linear}) {
+    for (auto interpolation :
+         {scene::Interpolation::smooth, scene::Interpolation::linear, scene::Interpolation::orbit}) {
         scene::Scene s;
         s.camera = cam({100, 0, 0}, {0, 0, 0});
         s.animation = scene::Animation{};

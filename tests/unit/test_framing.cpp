@@ -190,6 +190,19 @@ TEST(Overrides, UnsetRemovesAKeyAndAMissingKeyNamesTheUnset) {
     const Override unset_missing[] = {parse_unset("render.height")};
     EXPECT_THROW((void)parse_scene(text, "s.json", unset_missing), InputError);
     EXPECT_THROW((void)parse_unset("render.width=3"), InputError);
+    // A malformed value's place is its column, after the override, not glued onto the value.
+    const Override malformed[] = {parse_override(R"(render.background=[1, 2)")};
+    try {
+        (void)parse_scene(text, "s.json", malformed);
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_EQ(
+            std::string(e.what()).rfind("--set render.background=[1, 2: the value is not valid JSON (at column 6): "
+                                        "unexpected end of input",
+                                        0),
+            0u)
+            << e.what();
+    }
 }
 
 }  // namespace

@@ -679,7 +679,13 @@ TEST(SceneParse, OutputChecks) {
                      s["output"]["path"] = "f.png";
                      s["output"]["pixel_type"] = "half";
                  }),
-                 "/output/pixel_type", "pixel_type applies to EXR output only");
+                 "/output/pixel_type", "unknown PNG pixel type \"half\"; expected one of");
+    Scene wide = parse_scene(scene_with([](json& s) {
+                                 s["output"]["path"] = "f.png";
+                                 s["output"]["pixel_type"] = "uint16";
+                             }),
+                             kOrigin);
+    EXPECT_EQ(wide.output.pixel_type, PixelType::uint16);
     expect_error(scene_with([](json& s) { s["output"]["pixel_type"] = "float32"; }), "/output/pixel_type",
                  "unknown pixel type \"float32\" (did you mean \"float\"?)");
     expect_error(scene_with([](json& s) { s["output"].erase("path"); }), "/output", "missing required key \"path\"");
