@@ -6,6 +6,7 @@
 #include "compare_command.h"
 #include "errors.h"
 #include "histogram_plot.h"
+#include "reference_docs.h"
 #include "test_command.h"
 
 #include <nlohmann/json.hpp>
@@ -32,6 +33,7 @@
 #include "scene/framing.h"
 #include "scene/parse.h"
 #include "scene/presets.h"
+#include "scene/schema.h"
 #include "volume/registry.h"
 #include "volume/statistics.h"
 
@@ -337,7 +339,7 @@ int main(int argc, char** argv) {
     std::string scene_file;
     volcast::batch::JobOptions options;
     std::string output_path;
-    auto* render = app.add_subcommand("render", "Render a scene to EXR or PNG");
+    auto* render = app.add_subcommand("render", "Render a scene, or a volume file as it is, to EXR or PNG");
     render
         ->add_option("scene", scene_file,
                      "Scene file (JSON, - for standard input), or a volume file to render as it is")
@@ -377,6 +379,14 @@ int main(int argc, char** argv) {
     scene_command->add_option("--mode", scene_flags.mode, "dvr (default), mip, minip, average or iso");
     scene_command->add_option("--preset", scene_flags.preset, "Transfer-function preset (dvr, iso)");
     scene_command->add_option("--view", scene_flags.view, "front, back, left, right, top, bottom or iso (default)");
+
+    auto* schema_command = app.add_subcommand(
+        "schema", "Print the scene format as a JSON Schema, for editors (\"$schema\": \"scene.schema.json\")");
+
+    auto* man_command = app.add_subcommand("man", "Print the man page (roff), generated from these options");
+    std::string completion_shell;
+    auto* completion_command = app.add_subcommand("completion", "Print a shell completion script: bash");
+    completion_command->add_option("shell", completion_shell, "bash")->required();
 
     std::string validate_file;
     auto* validate = app.add_subcommand("validate", "Check a scene without rendering");
@@ -492,6 +502,20 @@ int main(int argc, char** argv) {
                 throw volcast::InputError("--output: empty path");
             std::fputs(compose_quick_scene(quick_request(scene_volume_file, scene_flags, scene_output)).text.c_str(),
                        stdout);
+            return 0;
+        }
+        if (*man_command) {
+            std::fputs(volcast::cli::man_page(app, VOLCAST_VERSION).c_str(), stdout);
+            return 0;
+        }
+        if (*completion_command) {
+            if (completion_shell != "bash")
+                throw volcast::InputError("completion " + completion_shell + ": bash is the shell known");
+            std::fputs(volcast::cli::bash_completion(app).c_str(), stdout);
+            return 0;
+        }
+        if (*schema_command) {
+            std::fputs(std::string(volcast::scene::scene_schema()).c_str(), stdout);
             return 0;
         }
         if (*validate)

@@ -4,10 +4,11 @@ include(GoogleTest)
 add_executable(volcast_unit_tests
   unit/test_json_document.cpp unit/test_scene_parse.cpp unit/test_volume.cpp unit/test_device_choice.cpp
   unit/test_classification.cpp unit/test_layout.cpp unit/test_image_writer.cpp unit/test_frame_pattern.cpp unit/test_camera_path.cpp unit/test_compare.cpp
-  unit/test_occupancy.cpp unit/test_errors.cpp unit/test_framing.cpp)
+  unit/test_occupancy.cpp unit/test_errors.cpp unit/test_framing.cpp unit/test_schema.cpp)
 target_link_libraries(volcast_unit_tests PRIVATE volcast_scene volcast_volume volcast_render volcast_output volcast_compare
   volcast_kernels volcast_layout OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB GTest::gtest_main)
 target_include_directories(volcast_unit_tests PRIVATE ${PROJECT_SOURCE_DIR})   # cli/errors.h
+target_compile_definitions(volcast_unit_tests PRIVATE VOLCAST_SOURCE="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(volcast_unit_tests DISCOVERY_TIMEOUT 60)
 
 # The independent CPU reference renderer: written from the contract, shares no math with glsl/.
@@ -67,3 +68,13 @@ gtest_discover_tests(volcast_golden_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME golden.volcast_test
   COMMAND volcast test ${CMAKE_CURRENT_SOURCE_DIR}/golden --junit ${CMAKE_CURRENT_BINARY_DIR}/golden-report.xml -j 2)
 set_tests_properties(golden.volcast_test PROPERTIES LABELS gpu)
+
+# cmake --install puts the binary, the man page and the bash completion where a system looks for them.
+add_test(NAME install.BinaryManPageAndCompletion
+  COMMAND bash -c "set -e; p=$(mktemp -d); trap 'rm -rf $p' EXIT; \
+    cmake --install '${PROJECT_BINARY_DIR}' --prefix $p >/dev/null; \
+    $p/bin/volcast --version; grep -q '^.TH VOLCAST 1' $p/share/man/man1/volcast.1; \
+    grep -q 'preset' $p/share/man/man1/volcast.1; \
+    source $p/share/bash-completion/completions/volcast; \
+    COMP_WORDS=(volcast sce); COMP_CWORD=1; _volcast; [[ \"\${COMPREPLY[*]}\" == scene ]]; \
+    COMP_WORDS=(volcast render --vi); COMP_CWORD=2; _volcast; [[ \"\${COMPREPLY[*]}\" == --view ]]")

@@ -737,7 +737,10 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     if (!root_node.value().is_object())
         root_node.fail("a scene must be a JSON object, got " + describe(root_node.value()));
     check_version(root_node);
-    ObjectReader root(root_node, {"version", "volume", "transfer_function", "camera", "render", "output", "animation"});
+    ObjectReader root(root_node,
+                      {"$schema", "version", "volume", "transfer_function", "camera", "render", "output", "animation"});
+    // For editors (volcast schema): where the schema is, nothing volcast reads.
+    if (auto schema = root.optional("$schema")) (void)schema->nonempty_string();
     fs::path base = origin.parent_path();
 
     Scene scene;
