@@ -585,8 +585,10 @@ void JsonDocument::set(std::string_view pointer, nlohmann::json value, std::stri
             }
             const bool appends = *index == node->size();
             if (appends) node->push_back(nullptr);
-            resolved = pointer_append(resolved, *index);
+            // An appended element changes its array (its length, which a message may be about): the label
+            // covers the array.
             if (appends && !created) created = resolved;
+            resolved = pointer_append(resolved, *index);
             node = &(*node)[*index];
         } else {
             throw InputError(label + ": " + (resolved.empty() ? "/" : resolved) + " is a " + node->type_name() +

@@ -1201,8 +1201,10 @@ TEST_F(Cli, InfoDescribesAVolumeFile) {
     }
     EXPECT_EQ(total, 181u * 217u * 181u);
 
-    write("v.nrrd", "NRRD0004\n");
-    expect_input_error(run("info " + (dir_ / "v.nrrd").string()), {"v.nrrd: unsupported volume format"});
+    write("v.nrrd", "NRRD0004\n");  // the magic alone: a NRRD, whose header says too little
+    expect_input_error(run("info " + (dir_ / "v.nrrd").string()), {"v.nrrd: the NRRD header has no \"type\" field"});
+    write("v.vdb", "not a volume\n");
+    expect_input_error(run("info " + (dir_ / "v.vdb").string()), {"v.vdb: unsupported volume format"});
     expect_input_error(run("info " + (dir_ / "missing.nii").string()), {"missing.nii"});
 }
 

@@ -44,22 +44,30 @@ Image read_rgba(const fs::path& file) {
 
 bool is_background(const float* px) { return px[0] == 0 && px[1] == 0 && px[2] == 0 && px[3] == 1; }
 
-// A 48^3 CT-like phantom in Hounsfield units, 4 mm voxels: air, a soft-tissue ellipsoid (40 HU), a bone
-// shell inside it (700 HU) and two lungs (-750 HU), as a NIfTI-1 int16 file.
-void write_ct_phantom(const fs::path& file) {
-    constexpr int n = 48;
-    std::vector<char> bytes(352 + std::size_t(n) * n * n * 2, 0);
+// A NIfTI-1 single file of int16 voxels, x fastest, written by hand from the format's header layout.
+void write_nifti_int16(const fs::path& file, int nx, int ny, int nz, float spacing,
+                       const std::vector<std::int16_t>& voxels) {
+    std::vector<char> bytes(352 + voxels.size() * 2, 0);
     auto put = [&](std::size_t at, auto value) { std::memcpy(bytes.data() + at, &value, sizeof value); };
     put(0, std::int32_t{348});
-    const std::int16_t dims[8] = {3, n, n, n, 1, 1, 1, 1};
+    const std::int16_t dims[8] = {3, std::int16_t(nx), std::int16_t(ny), std::int16_t(nz), 1, 1, 1, 1};
     for (int i = 0; i < 8; ++i) put(40 + 2 * std::size_t(i), dims[i]);
     put(70, std::int16_t{4});   // int16
     put(72, std::int16_t{16});  // bits per voxel
-    const float pixdim[8] = {1, 4, 4, 4, 1, 1, 1, 1};
+    const float pixdim[8] = {1, spacing, spacing, spacing, 1, 1, 1, 1};
     for (int i = 0; i < 8; ++i) put(76 + 4 * std::size_t(i), pixdim[i]);
     put(108, 352.0f);  // vox_offset
     put(112, 1.0f);    // scl_slope
     std::memcpy(bytes.data() + 344, "n+1", 4);
+    std::memcpy(bytes.data() + 352, voxels.data(), voxels.size() * 2);
+    std::ofstream(file, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+}
+
+// A 48^3 CT-like phantom in Hounsfield units, 4 mm voxels: air, a soft-tissue ellipsoid (40 HU), a bone
+// shell inside it (700 HU) and two lungs (-750 HU), as a NIfTI-1 int16 file.
+void write_ct_phantom(const fs::path& file) {
+    constexpr int n = 48;
+    std::vector<std::int16_t> voxels(std::size_t(n) * n * n);
     for (int k = 0; k < n; ++k)
         for (int j = 0; j < n; ++j)
             for (int i = 0; i < n; ++i) {
@@ -70,10 +78,9 @@ void write_ct_phantom(const fs::path& file) {
                 if (r > 0.75 && r < 0.85) hu = 700;
                 for (const double cx : {-0.3, 0.3})
                     if ((x - cx) * (x - cx) + y * y + z * z < 0.2 * 0.2) hu = -750;
-                put(352 + 2 * (std::size_t(i) + std::size_t(n) * (std::size_t(j) + std::size_t(n) * std::size_t(k))),
-                    hu);
+                voxels[std::size_t(i) + std::size_t(n) * (std::size_t(j) + std::size_t(n) * std::size_t(k))] = hu;
             }
-    std::ofstream(file, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+    write_nifti_int16(file, n, n, n, 4.0f, voxels);
 }
 
 // The number of pixels that are not the black background, and the span of their bounding box.
@@ -99,6 +106,30 @@ Coverage coverage(const Image& image) {
 bool bit_equal(const Image& a, const Image& b) {
     return a.width == b.width && a.height == b.height && !a.rgba.empty() &&
            std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
+}
+
+TEST_F(Cli, InfoFiguresMatchClosedFormsOnARamp) {
+    // 10 x 10 x 10 voxels: value v = i + 10 j (0 .. 99, each 10 times, along z): a uniform distribution.
+    std::vector<std::int16_t> voxels(1000);
+    for (std::size_t n = 0; n < voxels.size(); ++n) voxels[n] = std::int16_t(n % 100);
+    const fs::path file = dir_ / "ramp.nii";
+    write_nifti_int16(file, 10, 10, 10, 2.5f, voxels);
+    const CliResult r = run("info --json " + file.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto j = nlohmann::json::parse(r.output);
+    EXPECT_EQ(j["dims"], nlohmann::json::array({10, 10, 10}));
+    EXPECT_EQ(j["type"], "int16");
+    EXPECT_EQ(j["spacing"], nlohmann::json::array({2.5, 2.5, 2.5}));
+    EXPECT_EQ(j["min"], 0.0);
+    EXPECT_EQ(j["max"], 99.0);
+    EXPECT_EQ(j["fraction_at_min"], 0.01);
+    // Nearest rank: the smallest value with at least p% of the voxels at or below it, p% of 1000 = 10p voxels.
+    EXPECT_EQ(j["percentiles"]["1"], 0.0);
+    EXPECT_EQ(j["percentiles"]["50"], 49.0);
+    EXPECT_EQ(j["percentiles"]["99"], 98.0);
+    std::uint64_t total = 0;
+    for (const auto& count : j["histogram"]["counts"]) total += count.get<std::uint64_t>();
+    EXPECT_EQ(total, 1000u);
 }
 
 TEST_F(Cli, OneLineRenderFramesTheWholeHeadInEveryMode) {

@@ -190,6 +190,15 @@ TEST(Overrides, UnsetRemovesAKeyAndAMissingKeyNamesTheUnset) {
     const Override unset_missing[] = {parse_unset("render.height")};
     EXPECT_THROW((void)parse_scene(text, "s.json", unset_missing), InputError);
     EXPECT_THROW((void)parse_unset("render.width=3"), InputError);
+    // An element appended past an array's end makes the array's length wrong: the message names the --set.
+    const Override appended[] = {parse_override("camera.eye.3=1")};
+    try {
+        (void)parse_scene(text, "s.json", appended);
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_EQ(std::string(e.what()).rfind("--set camera.eye.3=1: /camera/eye: expected an array of 3", 0), 0u)
+            << e.what();
+    }
     // A malformed value's place is its column, after the override, not glued onto the value.
     const Override malformed[] = {parse_override(R"(render.background=[1, 2)")};
     try {

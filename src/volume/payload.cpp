@@ -1,0 +1,165 @@
+#include "volume/payload.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <memory>
+#include <system_error>
+
+#include "core/error.h"
+#include "volume/volume.h"
+
+namespace volcast::volume {
+namespace {
+
+struct FileCloser {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+constexpr std::size_t kMaxHeaderBytes = std::size_t{1} << 20;
+
+File open_for_reading(const std::filesystem::path& file, const char* format) {
+    check_regular_file(file, format);
+    File f(std::fopen(file.c_str(), "rb"));
+    if (!f) throw VolumeError(file.string(), std::nullopt, "cannot open: " + std::generic_category().message(errno));
+    return f;
+}
+
+}  // namespace
+
+TextHeader read_text_header(const std::filesystem::path& file, bool (*is_last)(const std::string& line),
+                            const char* format) {
+    File f = open_for_reading(file, format);
+    TextHeader header;
+    std::string line;
+    std::uint64_t position = 0;
+    for (int c = 0;;) {
+        c = std::fgetc(f.get());
+        if (c == EOF) break;
+        ++position;
+        if (position > kMaxHeaderBytes)
+            throw VolumeError(file.string(), std::nullopt,
+                              std::string("no end of the ") + format + " header within its first 1 MiB");
+        if (c != '\n') {
+            line += char(c);
+            continue;
+        }
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        header.lines.push_back(line);
+        const bool last = is_last(line);
+        line.clear();
+        if (last) {
+            header.data_offset = position;
+            return header;
+        }
+    }
+    // The end of the file ends the header too (a detached header needs no blank line after its last field).
+    if (!line.empty()) header.lines.push_back(line);
+    header.data_offset = position;
+    return header;
+}
+
+std::vector<std::byte> read_payload(const std::filesystem::path& file, std::uint64_t offset, std::uint64_t bytes,
+                                    Encoding encoding, const char* format) {
+    const std::string name = file.string();
+    File f = open_for_reading(file, format);
+    std::error_code ec;
+    const std::uintmax_t size = std::filesystem::file_size(file, ec);
+    if (ec) throw VolumeError(name, std::nullopt, "cannot read its size: " + ec.message());
+    if (offset > size)
+        throw VolumeError(name, std::nullopt,
+                          "the data should start at byte " + std::to_string(offset) + ", past the end of the " +
+                              std::to_string(size) + "-byte file");
+    if (fseeko(f.get(), static_cast<off_t>(offset), SEEK_SET) != 0)
+        throw VolumeError(name, offset, "cannot seek: " + std::generic_category().message(errno));
+
+    std::vector<std::byte> out;
+    if (encoding == Encoding::raw) {
+        if (size - offset != bytes)
+            throw VolumeError(name, offset,
+                              "the header's voxels need " + std::to_string(bytes) +
+                                  " bytes of data here, the file has " + std::to_string(size - offset));
+        out.resize(static_cast<std::size_t>(bytes));
+        if (std::fread(out.data(), 1, out.size(), f.get()) != out.size())
+            throw VolumeError(name, offset, "the file ended early (read error)");
+        return out;
+    }
+
+    z_stream z{};
+    if (inflateInit2(&z, 15 + 32) != Z_OK) throw VolumeError(name, offset, "cannot start inflating: out of memory");
+    struct End {
+        z_stream* z;
+        ~End() { inflateEnd(z); }
+    } end{&z};
+    std::vector<unsigned char> in(std::size_t{1} << 16);
+    constexpr std::uint64_t kGrowth = std::uint64_t{64} << 20;
+    int status = Z_OK;
+    while (status != Z_STREAM_END) {
+        if (z.avail_in == 0) {
+            const std::size_t got = std::fread(in.data(), 1, in.size(), f.get());
+            if (got == 0)
+                throw VolumeError(name, offset,
+                                  "the compressed data ends after inflating to " + std::to_string(out.size()) + " of " +
+                                      std::to_string(bytes) + " bytes (cut off?)");
+            z.next_in = in.data();
+            z.avail_in = static_cast<uInt>(got);
+        }
+        // Room for more, in steps of at most 64 MiB, and one byte past the expected size so that a stream
+        // that would inflate beyond it shows itself.
+        if (z.avail_out == 0) {
+            const std::size_t at = out.size();
+            if (at > bytes)
+                throw VolumeError(name, offset,
+                                  "the compressed data inflates beyond the " + std::to_string(bytes) +
+                                      " bytes the header's voxels need");
+            // Doubling from 1 MiB: a lying header costs about what the stream really holds.
+            const std::uint64_t more =
+                std::min<std::uint64_t>({kGrowth, std::max<std::uint64_t>(std::uint64_t{1} << 20, at), bytes + 1 - at});
+            out.resize(at + static_cast<std::size_t>(more));
+            z.next_out = reinterpret_cast<Bytef*>(out.data() + at);
+            z.avail_out = static_cast<uInt>(more);
+        }
+        status = inflate(&z, Z_NO_FLUSH);
+        if (status != Z_OK && status != Z_STREAM_END && status != Z_BUF_ERROR)
+            throw VolumeError(name, offset + z.total_in,
+                              std::string("corrupt compressed data: ") + (z.msg ? z.msg : "inflate failed"));
+    }
+    const std::uint64_t produced = z.total_out;
+    if (produced != bytes)
+        throw VolumeError(name, offset,
+                          produced > bytes ? "the compressed data inflates beyond the " + std::to_string(bytes) +
+                                                 " bytes the header's voxels need"
+                                           : "the compressed data inflates to " + std::to_string(produced) +
+                                                 " bytes, but the header's voxels need " + std::to_string(bytes));
+    out.resize(static_cast<std::size_t>(bytes));
+    return out;
+}
+
+std::filesystem::path detached_data_file(const std::filesystem::path& header, const std::string& name,
+                                         const std::string& key) {
+    const std::filesystem::path relative(name);
+    auto refuse = [&](const std::string& why) {
+        throw VolumeError(header.string(), std::nullopt, key + " \"" + name + "\": " + why);
+    };
+    if (name.empty()) refuse("an empty file name");
+    if (relative.is_absolute()) refuse("an absolute path; a detached data file must lie beside its header");
+    for (const auto& part : relative)
+        if (part == "..") refuse("\"..\" would leave the header's folder");
+    std::filesystem::path file = header.parent_path() / relative;
+    std::error_code ec;
+    const auto status = std::filesystem::status(file, ec);
+    if (status.type() == std::filesystem::file_type::not_found) refuse("no such file beside the header");
+    if (status.type() != std::filesystem::file_type::regular) refuse("not a regular file (a folder, FIFO or device)");
+    // A symbolic link beside the header may point anywhere: what it reaches must lie in the folder too.
+    const auto folder =
+        std::filesystem::weakly_canonical(header.parent_path().empty() ? "." : header.parent_path(), ec);
+    const auto target = std::filesystem::weakly_canonical(file, ec);
+    const auto [mismatch, rest] = std::mismatch(folder.begin(), folder.end(), target.begin(), target.end());
+    if (ec || mismatch != folder.end()) refuse("it leads out of the header's folder (a symbolic link)");
+    return file;
+}
+
+}  // namespace volcast::volume

@@ -1,0 +1,178 @@
+// End-to-end: NRRD files written by Teem's unu (an independent tool) and MetaImage files written here from
+// the format's text, each rendered against the same voxels as raw: bit-identical images; and malformed
+// files of both formats refused with exit 2, naming the file and the problem.
+#include <OpenImageIO/imageio.h>
+#include <zlib.h>
+
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "e2e/cli_support.h"
+
+namespace {
+
+using volcast::e2e::Cli;
+using volcast::e2e::CliResult;
+using volcast::e2e::run;
+namespace fs = std::filesystem;
+
+constexpr int kX = 20, kY = 16, kZ = 12;
+
+std::vector<std::int16_t> ramp() {
+    std::vector<std::int16_t> v;
+    v.reserve(std::size_t(kX) * kY * kZ);
+    for (int k = 0; k < kZ; ++k)
+        for (int j = 0; j < kY; ++j)
+            for (int i = 0; i < kX; ++i) v.push_back(std::int16_t((i * 7 + j * 3 + k * 11) % 300 - 50));
+    return v;
+}
+
+std::vector<char> as_bytes(const std::vector<std::int16_t>& v, bool big_endian = false) {
+    std::vector<char> out(v.size() * 2);
+    std::memcpy(out.data(), v.data(), out.size());
+    if (big_endian)
+        for (std::size_t i = 0; i < out.size(); i += 2) std::swap(out[i], out[i + 1]);
+    return out;
+}
+
+std::vector<char> deflated(const std::vector<char>& bytes) {
+    uLongf size = compressBound(uLong(bytes.size()));
+    std::vector<char> out(size);
+    compress2(reinterpret_cast<Bytef*>(out.data()), &size, reinterpret_cast<const Bytef*>(bytes.data()),
+              uLong(bytes.size()), 6);
+    out.resize(size);
+    return out;
+}
+
+class Formats : public Cli {
+protected:
+    fs::path put(const std::string& name, const std::string& text, const std::vector<char>& data = {}) {
+        std::ofstream out(dir_ / name, std::ios::binary);
+        out << text;
+        out.write(data.data(), std::streamsize(data.size()));
+        return dir_ / name;
+    }
+    // The image of `volume` (a scene's "volume" object) under one camera and TF, as float RGBA.
+    std::vector<float> render(const std::string& volume) {
+        const fs::path scene = write("s.json", R"({"volume": )" + volume + R"(,
+          "transfer_function": {"points": [[-50, 0, 0, 0, 0], [100, 1, 0.5, 0.2, 0.3], [249, 1, 1, 1, 0.9]], "opacity_unit": 4},
+          "camera": {"frame": "auto", "view": "iso"}, "render": {"width": 32, "height": 24},
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})");
+        const CliResult r = run("render -q " + scene.string());
+        EXPECT_EQ(r.code, 0) << volume << ": " << r.output;
+        std::vector<float> px(32 * 24 * 4);
+        auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
+        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
+        fs::remove(dir_ / "out/f.exr");
+        return px;
+    }
+    std::vector<float> raw_reference() {
+        write_raw("v.raw", ramp());
+        return render(R"({"file": "v.raw", "dims": [20, 16, 12], "type": "int16", "spacing": [1.5, 2, 2.5]})");
+    }
+    void unu(const std::string& args) {
+        const int code = std::system(("cd " + dir_.string() + " && teem-unu " + args + " 2>&1").c_str());
+        ASSERT_EQ(code, 0) << "teem-unu " << args;
+    }
+};
+
+std::string file_volume(const std::string& name) { return R"({"file": ")" + name + R"("})"; }
+
+TEST_F(Formats, NrrdFromTeemRendersAsItsRawVoxels) {
+    const std::vector<float> reference = raw_reference();
+    ASSERT_FALSE(reference.empty());
+    unu("make -i v.raw -t short -s 20 16 12 -sp 1.5 2 2.5 -e raw -en little -o a.nrrd");
+    unu("save -i a.nrrd -e gzip -f nrrd -o gz.nrrd");
+    unu("save -i a.nrrd -e raw -en big -f nrrd -o big.nrrd");
+    unu("save -i a.nrrd -e gzip -f nrrd -o detached.nhdr");
+    unu("axinsert -i a.nrrd -a 0 -o four.nrrd");
+    for (const std::string name : {"a.nrrd", "gz.nrrd", "big.nrrd", "detached.nhdr", "four.nrrd"}) {
+        SCOPED_TRACE(name);
+        EXPECT_EQ(render(file_volume(name)), reference);
+    }
+    const CliResult info = run("info " + (dir_ / "gz.nrrd").string());
+    EXPECT_NE(info.output.find("NRRD, 20x16x12 int16, spacing 1.5 x 2 x 2.5"), std::string::npos) << info.output;
+}
+
+TEST_F(Formats, MetaImageRendersAsItsRawVoxels) {
+    const std::vector<float> reference = raw_reference();
+    const std::string head =
+        "ObjectType = Image\nNDims = 3\nDimSize = 20 16 12\nElementType = MET_SHORT\n"
+        "ElementSpacing = 1.5 2 2.5\nOffset = 0 0 0\nTransformMatrix = 1 0 0 0 1 0 0 0 1\n";
+    put("local.mha", head + "BinaryData = True\nBinaryDataByteOrderMSB = False\nElementDataFile = LOCAL\n",
+        as_bytes(ramp()));
+    put("big.mha", head + "BinaryDataByteOrderMSB = True\nElementDataFile = LOCAL\n", as_bytes(ramp(), true));
+    const std::vector<char> packed = deflated(as_bytes(ramp()));
+    put("zlib.mha",
+        head + "CompressedData = True\nCompressedDataSize = " + std::to_string(packed.size()) +
+            "\nElementDataFile = LOCAL\n",
+        packed);
+    put("detached.raw", "", as_bytes(ramp()));
+    put("detached.mhd", head + "ElementDataFile = detached.raw\n");
+    for (const std::string name : {"local.mha", "big.mha", "zlib.mha", "detached.mhd"}) {
+        SCOPED_TRACE(name);
+        EXPECT_EQ(render(file_volume(name)), reference);
+    }
+}
+
+void expect_refused(const CliResult& r, const std::string& file, const std::string& problem) {
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find(file), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(problem), std::string::npos) << "want '" << problem << "' in: " << r.output;
+}
+
+TEST_F(Formats, MalformedFilesAreRefusedWithoutAllocatingWhatTheyClaim) {
+    const std::string nrrd = "NRRD0004\ntype: short\ndimension: 3\nendian: little\n";
+    const std::vector<char> voxels = as_bytes(ramp());
+    auto info = [&](const fs::path& file) { return run("info " + file.string()); };
+    // Truncated data; a header claiming far more than the file; sizes that are not sizes.
+    expect_refused(info(put("cut.nrrd", nrrd + "sizes: 20 16 12\nencoding: raw\n\n",
+                            std::vector<char>(voxels.begin(), voxels.begin() + 1000))),
+                   "cut.nrrd", "need 7680 bytes of data here, the file has 1000");
+    expect_refused(info(put("huge.nrrd", nrrd + "sizes: 1000 1000 1000\nencoding: gzip\n\n", deflated(voxels))),
+                   "huge.nrrd", "the compressed data inflates to 7680 bytes, but the header's voxels need 2000000000");
+    expect_refused(info(put("huge-raw.nrrd", nrrd + "sizes: 1000 1000 1000\nencoding: raw\n\n", voxels)),
+                   "huge-raw.nrrd", "need 2000000000 bytes of data here, the file has 7680");
+    expect_refused(info(put("negative.nrrd", nrrd + "sizes: 20 -16 12\nencoding: raw\n\n", voxels)), "negative.nrrd",
+                   "each size must be a whole number >= 1");
+    expect_refused(
+        info(put("overflow.nrrd", nrrd + "sizes: 4000000000 4000000000 4000000000\nencoding: raw\n\n", voxels)),
+        "overflow.nrrd", "overflow.nrrd");
+    // A stream that inflates beyond what the header's voxels need.
+    expect_refused(info(put("bomb.nrrd", nrrd + "sizes: 2 2 2\nencoding: gzip\n\n", deflated(voxels))), "bomb.nrrd",
+                   "inflates beyond the 16 bytes");
+    // Detached names that escape the header's folder, or are no file.
+    put("../outside.raw", "", voxels);
+    expect_refused(info(put("up.nhdr", nrrd + "sizes: 20 16 12\nencoding: raw\ndata file: ../outside.raw\n")),
+                   "up.nhdr", "\"..\" would leave the header's folder");
+    expect_refused(info(put("abs.nhdr", nrrd + "sizes: 20 16 12\nencoding: raw\ndata file: /dev/zero\n")), "abs.nhdr",
+                   "an absolute path");
+    fs::create_symlink("/dev/zero", dir_ / "zero.raw");
+    expect_refused(info(put("link.nhdr", nrrd + "sizes: 20 16 12\nencoding: raw\ndata file: zero.raw\n")), "link.nhdr",
+                   "not a regular file");
+    expect_refused(info(put("nofield.nrrd", "NRRD0004\ntype: short\n\n")), "nofield.nrrd", "no \"dimension\" field");
+    const std::string mha = "ObjectType = Image\nNDims = 3\nElementType = MET_SHORT\n";
+    expect_refused(info(put("cut.mha", mha + "DimSize = 20 16 12\nElementDataFile = LOCAL\n",
+                            std::vector<char>(voxels.begin(), voxels.begin() + 100))),
+                   "cut.mha", "the file has 100");
+    expect_refused(info(put("bomb.mha", mha + "DimSize = 2 2 2\nCompressedData = True\nElementDataFile = LOCAL\n",
+                            deflated(voxels))),
+                   "bomb.mha", "inflates beyond");
+    expect_refused(info(put("up.mhd", mha + "DimSize = 20 16 12\nElementDataFile = ../outside.raw\n")), "up.mhd",
+                   "would leave the header's folder");
+    expect_refused(info(put("list.mhd", mha + "DimSize = 20 16 12\nElementDataFile = LIST\n")), "list.mhd",
+                   "a list or pattern");
+    fs::remove(dir_ / "../outside.raw");
+}
+
+TEST_F(Formats, AnUnknownFormatListsTheKnownOnes) {
+    const CliResult r = run("info " + put("x.vdb", "not a volume\n").string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    for (const char* known : {"unsupported volume format", "NIfTI-1 (.nii, .nii.gz)", "NRRD (.nrrd, .nhdr)",
+                              "MetaImage (.mha, .mhd)", "raw (.raw)"})
+        EXPECT_NE(r.output.find(known), std::string::npos) << known << " in: " << r.output;
+}
+
+}  // namespace
