@@ -114,13 +114,23 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
                         tf ? "; the scene's TF over it (opacity curve, colour band)" : "");
     }
     const std::string type(volcast::to_string(volume.type));
+    // The frame the file states ("LAS": voxel axes toward left, anterior, superior), which render applies
+    // by default (volume.placement); "voxel axes" when the file states none.
+    std::string orientation = "voxel axes";
+    if (volume.frame) {
+        const auto how = volcast::volume::describe_frame(*volume.frame);
+        orientation =
+            how.codes + (how.oblique_degrees > 0.01
+                             ? " (oblique by " + volcast::volume::number_string(how.oblique_degrees) + " degrees)"
+                             : std::string());
+    }
     if (as_json) {
         nlohmann::json j = {{"file", file},
                             {"format", std::string(format.name)},
                             {"dims", volume.dims},
                             {"type", type},
                             {"spacing", {volume.spacing.x, volume.spacing.y, volume.spacing.z}},
-                            {"orientation", "voxel axes"},
+                            {"orientation", orientation},
                             {"min", stats.min},
                             {"max", stats.max},
                             {"fraction_at_min", stats.fraction_at_min},
@@ -130,9 +140,9 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
         print_json(j);
         return 0;
     }
-    std::printf("%s: %s, %s %s, spacing %g x %g x %g (world units per voxel), placed in voxel axes\n", file.c_str(),
+    std::printf("%s: %s, %s %s, spacing %g x %g x %g (world units per voxel), orientation %s\n", file.c_str(),
                 std::string(format.name).c_str(), volcast::volume::dims_string(volume.dims).c_str(), type.c_str(),
-                volume.spacing.x, volume.spacing.y, volume.spacing.z);
+                volume.spacing.x, volume.spacing.y, volume.spacing.z, orientation.c_str());
     std::printf("values %g .. %g; percentiles 1 / 50 / 99: %g / %g / %g; %.1f%% of the voxels at the minimum\n",
                 stats.min, stats.max, stats.percentiles[0], stats.percentiles[1], stats.percentiles[2],
                 100.0 * stats.fraction_at_min);

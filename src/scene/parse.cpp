@@ -82,6 +82,7 @@ constexpr std::int64_t kMaxImageSize = 16384;
 // A step of more than a thousand voxels skips whole volumes; it is a typo, not a setting.
 constexpr double kMaxStep = 1e3;
 constexpr std::int64_t kMaxFrames = 1000000;
+constexpr std::array<Named<Placement>, 2> kPlacements{{{"file", Placement::file}, {"centred", Placement::centred}}};
 constexpr std::array<Named<View>, 7> kViews{{{"front", View::front},
                                              {"back", View::back},
                                              {"left", View::left},
@@ -181,6 +182,7 @@ VolumeSpec read_volume(ObjectReader volume, const fs::path& base) {
     if (auto offset = volume.optional("offset")) {
         options.offset = static_cast<std::uint64_t>(offset->integer_in(0, std::numeric_limits<std::int64_t>::max()));
     }
+    if (auto placement = volume.optional("placement")) spec.placement = choice(*placement, kPlacements, "placement");
     volume.finish();
     return spec;
 }
@@ -746,9 +748,9 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     Scene scene;
     scene.source = origin;
     if (root.optional("version")) scene.version = 1;  // check_version accepted it
-    scene.volume = read_volume(
-        ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian", "offset"}),
-        base);
+    scene.volume = read_volume(ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing",
+                                                                      "endian", "offset", "placement"}),
+                               base);
     scene.transfer_function =
         read_transfer_function(ObjectReader(root.required("transfer_function"),
                                             {"points", "opacity_unit", "shapes", "image", "value_range",

@@ -23,10 +23,16 @@ class JsonDocument;
 
 // Where the voxels come from: a file (its format is the volume room's to recognise) or a generator, with
 // the options the scene gave. Exactly one of `file` and `procedural` is set.
+// volume.placement: file (the voxels brought into the world's axes by the frame the file states, so that
+// anatomy shows as the file says; the default) or centred (voxel axes as world axes, the file's frame
+// ignored). The box is centred on the origin either way.
+enum class Placement : std::uint8_t { file, centred };
+
 struct VolumeSpec {
     std::filesystem::path file;  // resolved against the scene file's folder
     std::string procedural;      // a generator's name ("blobs")
     VolumeOptions options;       // as written; the format or generator judges them
+    Placement placement = Placement::file;
 };
 
 struct ControlPoint {

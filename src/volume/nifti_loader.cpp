@@ -21,6 +21,9 @@
 #include "volume/registry.h"
 #include "volume/volume.h"
 
+#include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
+
 namespace volcast::volume {
 namespace {
 
@@ -37,6 +40,10 @@ constexpr std::size_t at_vox_offset = 108;  // float
 constexpr std::size_t at_scl_slope = 112;   // float
 constexpr std::size_t at_scl_inter = 116;   // float
 constexpr std::size_t at_magic = 344;       // char magic[4]
+constexpr std::size_t at_qform_code = 252;  // short
+constexpr std::size_t at_sform_code = 254;  // short
+constexpr std::size_t at_quatern_b = 256;   // float quatern_b, c, d
+constexpr std::size_t at_srow_x = 280;      // float srow_x[4], srow_y[4], srow_z[4]
 
 constexpr Endian host_endian = std::endian::native == std::endian::little ? Endian::little : Endian::big;
 
@@ -298,6 +305,36 @@ Header read_header(Reader& reader) {
         std::string("magic is \"") + printable(magic, 4) + "\", not \"n+1\\x00\": not a single-file NIfTI-1 image");
 }
 
+// The voxel axes' world directions the header states (NIfTI-1's method 3, the sform, when sform_code > 0;
+// else method 2, the qform's quaternion with qfac = pixdim[0]; else none: nifti1.h, "ORIENTATION AND
+// LOCATION IN SPACE"). Columns normalized; a degenerate matrix counts as none.
+std::optional<glm::dmat3> nifti_frame(const Header& header) {
+    glm::dmat3 frame(0.0);
+    if (header.get<std::int16_t>(at_sform_code) > 0) {
+        for (int row = 0; row < 3; ++row)
+            for (int a = 0; a < 3; ++a)
+                frame[a][row] = header.get<float>(at_srow_x + 16 * std::size_t(row) + 4 * std::size_t(a));
+    } else if (header.get<std::int16_t>(at_qform_code) > 0) {
+        const double b = header.get<float>(at_quatern_b), c = header.get<float>(at_quatern_b + 4),
+                     d = header.get<float>(at_quatern_b + 8);
+        const double a = std::sqrt(std::max(0.0, 1.0 - (b * b + c * c + d * d)));
+        const double qfac = header.get<float>(at_pixdim) < 0 ? -1.0 : 1.0;
+        // The rotation matrix of nifti1.h, its third column times qfac.
+        frame[0] = {a * a + b * b - c * c - d * d, 2 * (b * c + a * d), 2 * (b * d - a * c)};
+        frame[1] = {2 * (b * c - a * d), a * a + c * c - b * b - d * d, 2 * (c * d + a * b)};
+        frame[2] = qfac * glm::dvec3(2 * (b * d + a * c), 2 * (c * d - a * b), a * a + d * d - c * c - b * b);
+    } else {
+        return std::nullopt;
+    }
+    for (int a = 0; a < 3; ++a) {
+        const double length = glm::length(frame[a]);
+        if (!(length > 0) || !std::isfinite(length)) return std::nullopt;
+        frame[a] /= length;
+    }
+    if (!(std::abs(glm::determinant(frame)) > 1e-6)) return std::nullopt;
+    return frame;
+}
+
 }  // namespace
 
 Volume load_nifti(const std::filesystem::path& file) {
@@ -410,6 +447,7 @@ Volume load_nifti(const std::filesystem::path& file) {
     volume.scale = scale;
     volume.offset = offset;
     volume.origin = name;
+    volume.frame = nifti_frame(header);
     append_from(reader, volume.voxels, data_bytes, plain_size.has_value());
     if (volume.voxels.size() < data_bytes) throw wrong_size(reader.position());
     if (reader.read_to_end() > 0) throw wrong_size(reader.position());

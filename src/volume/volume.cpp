@@ -2,6 +2,8 @@
 // value range after loading.
 #include "volume/volume.h"
 
+#include <algorithm>
+#include <array>
 #include <bit>
 #include <cassert>
 #include <charconv>
@@ -13,6 +15,8 @@
 #include <string>
 #include <type_traits>
 #include <utility>
+
+#include <glm/geometric.hpp>
 
 #include "core/error.h"
 
@@ -234,6 +238,93 @@ void to_host_byte_order(std::span<std::byte> bytes, std::size_t width, Endian st
                 }
             }
     }
+}
+
+std::string axis_codes(const glm::dmat3& frame) {
+    static constexpr char kPositive[] = "RAS", kNegative[] = "LPI";
+    std::string codes;
+    for (int a = 0; a < 3; ++a) {
+        const glm::dvec3 d = frame[a];
+        int w = 0;
+        for (int c = 1; c < 3; ++c)
+            if (std::abs(d[c]) > std::abs(d[w])) w = c;
+        codes += d[w] >= 0 ? kPositive[w] : kNegative[w];
+    }
+    return codes;
+}
+
+namespace {
+
+// For each world axis w: the voxel axis that runs along it, whether it runs backwards, and how oblique the
+// frame is. Axes are matched in order of how clearly they point somewhere, so two never claim one.
+struct AxisMatch {
+    std::array<int, 3> source{-1, -1, -1};
+    std::array<bool, 3> flip{};
+    double oblique_degrees = 0.0;
+};
+AxisMatch match_axes(const glm::dmat3& frame) {
+    AxisMatch m;
+    std::array<bool, 3> taken{};
+    double worst = 1.0;  // the smallest |cosine| between a voxel axis and its world axis
+    for (int round = 0; round < 3; ++round) {
+        int best_a = 0, best_w = 0;
+        double best = -1.0;
+        for (int a = 0; a < 3; ++a) {
+            if (taken[std::size_t(a)]) continue;
+            for (int w = 0; w < 3; ++w)
+                if (m.source[std::size_t(w)] < 0 && std::abs(frame[a][w]) > best)
+                    best = std::abs(frame[a][w]), best_a = a, best_w = w;
+        }
+        taken[std::size_t(best_a)] = true;
+        m.source[std::size_t(best_w)] = best_a;
+        m.flip[std::size_t(best_w)] = frame[best_a][best_w] < 0;
+        worst = std::min(worst, best / glm::length(frame[best_a]));
+    }
+    m.oblique_degrees = std::acos(std::clamp(worst, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+    return m;
+}
+
+}  // namespace
+
+Reorientation describe_frame(const glm::dmat3& frame) { return {axis_codes(frame), match_axes(frame).oblique_degrees}; }
+
+Reorientation reorient_to_frame(Volume& volume) {
+    if (!volume.frame) return {};
+    Reorientation out = describe_frame(*volume.frame);
+    const AxisMatch m = match_axes(*volume.frame);
+    const std::array<int, 3>& source = m.source;
+    const std::array<bool, 3>& flip = m.flip;
+    const bool identity = source == std::array<int, 3>{0, 1, 2} && !flip[0] && !flip[1] && !flip[2];
+    volume.frame.reset();  // the voxels are in world axes now (or were already)
+    if (identity) return out;
+
+    const std::array<std::int64_t, 3> old_dims = volume.dims;
+    std::array<std::int64_t, 3> dims{};
+    glm::dvec3 spacing{};
+    for (std::size_t w = 0; w < 3; ++w) {
+        dims[w] = old_dims[std::size_t(source[w])];
+        spacing[int(w)] = volume.spacing[source[w]];
+    }
+    const std::size_t width = voxel_size(volume.type);
+    std::vector<std::byte> voxels(volume.voxels.size());
+    // The old stride of each new axis, and where along it a flipped axis starts.
+    std::array<std::int64_t, 3> old_stride{1, old_dims[0], old_dims[0] * old_dims[1]};
+    std::array<std::int64_t, 3> stride{}, start{};
+    for (std::size_t w = 0; w < 3; ++w) {
+        stride[w] = old_stride[std::size_t(source[w])] * (flip[w] ? -1 : 1);
+        start[w] = flip[w] ? (dims[w] - 1) * old_stride[std::size_t(source[w])] : 0;
+    }
+    std::size_t to = 0;
+    for (std::int64_t k = 0; k < dims[2]; ++k)
+        for (std::int64_t j = 0; j < dims[1]; ++j) {
+            std::int64_t from = start[0] + start[1] + start[2] + j * stride[1] + k * stride[2];
+            for (std::int64_t i = 0; i < dims[0]; ++i, from += stride[0], to += width)
+                std::memcpy(voxels.data() + to, volume.voxels.data() + std::size_t(from) * width, width);
+        }
+    volume.voxels = std::move(voxels);
+    volume.dims = dims;
+    volume.spacing = spacing;
+    return out;
 }
 
 }  // namespace volcast::volume

@@ -5,10 +5,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
 #include "core/voxel_type.h"
@@ -25,6 +27,9 @@ struct Volume {
     double min_value = 0.0;  // data units, over all voxels
     double max_value = 0.0;
     std::string origin;  // where it came from, for messages and metadata
+    // The file's anatomical frame, when it states one (NIfTI sform or qform): column a is the world (RAS:
+    // x right, y anterior, z superior) direction of voxel axis a, unit length.
+    std::optional<glm::dmat3> frame;
 
     std::size_t voxel_count() const;
     double stored(std::size_t index) const;                              // the stored number, as double
@@ -76,6 +81,26 @@ Volume load_nifti(const std::filesystem::path& file);      // .nii or .nii.gz
 Volume load_nrrd(const std::filesystem::path& file);       // .nrrd or .nhdr with its data file
 Volume load_metaimage(const std::filesystem::path& file);  // .mha or .mhd with its data file
 Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, glm::dvec3 spacing);
+
+// What reorient_to_frame did: the frame's axis codes before ("LAS"), and how far the frame is from the
+// nearest axis-aligned one (0 for an axis-aligned frame), in degrees.
+struct Reorientation {
+    std::string codes;
+    double oblique_degrees = 0.0;
+};
+
+// The file's frame as three letters, one per voxel axis, naming the direction each increases toward (R or
+// L, A or P, S or I) of its nearest world axis: "RAS" for the world's own.
+std::string axis_codes(const glm::dmat3& frame);
+
+// The frame's codes and obliqueness, as reorient_to_frame would report them.
+Reorientation describe_frame(const glm::dmat3& frame);
+
+// Brings the voxels into the world's axes: voxel axis a becomes the one nearest world axis a, increasing
+// toward R, A, S, so that the contract's box (voxel axes = world axes) shows the anatomy as the file says.
+// Axis-aligned frames are exact (a permutation and flips of the voxels); an oblique one is brought to its
+// nearest axis-aligned frame and says by how much it is oblique. A volume without a frame is left alone.
+Reorientation reorient_to_frame(Volume& volume);
 
 // The largest voxel array a loader will allocate: 16 GiB, well past any GPU's 3D-image limit, so a
 // corrupt header fails with a message instead of an allocation the machine cannot make.

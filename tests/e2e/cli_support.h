@@ -5,9 +5,12 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -58,5 +61,32 @@ protected:
 
     fs::path dir_;
 };
+
+// A NIfTI-1 single file of int16 voxels, x fastest, written by hand from the format's header layout.
+// With `sform_x` set, the header states an sform (sform_code 1): diag(sform_x, spacing, spacing), so a
+// negative sform_x says that voxel x runs toward the subject's left.
+inline void write_nifti_int16(const fs::path& file, int nx, int ny, int nz, float spacing,
+                              const std::vector<std::int16_t>& voxels, std::optional<float> sform_x = std::nullopt) {
+    std::vector<char> bytes(352 + voxels.size() * 2, 0);
+    auto put = [&](std::size_t at, auto value) { std::memcpy(bytes.data() + at, &value, sizeof value); };
+    put(0, std::int32_t{348});
+    const std::int16_t dims[8] = {3, std::int16_t(nx), std::int16_t(ny), std::int16_t(nz), 1, 1, 1, 1};
+    for (int i = 0; i < 8; ++i) put(40 + 2 * std::size_t(i), dims[i]);
+    put(70, std::int16_t{4});   // int16
+    put(72, std::int16_t{16});  // bits per voxel
+    const float pixdim[8] = {1, spacing, spacing, spacing, 1, 1, 1, 1};
+    for (int i = 0; i < 8; ++i) put(76 + 4 * std::size_t(i), pixdim[i]);
+    put(108, 352.0f);  // vox_offset
+    put(112, 1.0f);    // scl_slope
+    std::memcpy(bytes.data() + 344, "n+1", 4);
+    if (sform_x) {
+        put(254, std::int16_t{1});  // sform_code: scanner-anatomical
+        const float rows[3][4] = {{*sform_x, 0, 0, 0}, {0, spacing, 0, 0}, {0, 0, spacing, 0}};
+        for (std::size_t r = 0; r < 3; ++r)
+            for (std::size_t c = 0; c < 4; ++c) put(280 + 16 * r + 4 * c, rows[r][c]);
+    }
+    std::memcpy(bytes.data() + 352, voxels.data(), voxels.size() * 2);
+    std::ofstream(file, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+}
 
 }  // namespace volcast::e2e

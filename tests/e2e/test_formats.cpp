@@ -175,4 +175,45 @@ TEST_F(Formats, AnUnknownFormatListsTheKnownOnes) {
         EXPECT_NE(r.output.find(known), std::string::npos) << known << " in: " << r.output;
 }
 
+TEST_F(Formats, NiftiOrientationMirrorsAsTheFrameSays) {
+    // An asymmetric volume: a bright block on the +i side only.
+    std::vector<std::int16_t> voxels(std::size_t(kX) * kY * kZ, 0);
+    for (int k = 3; k < 9; ++k)
+        for (int j = 4; j < 12; ++j)
+            for (int i = 13; i < 18; ++i) voxels[std::size_t(i + kX * (j + kY * k))] = 200;
+    volcast::e2e::write_nifti_int16(dir_ / "ras.nii", kX, kY, kZ, 4, voxels, 4.0f);
+    volcast::e2e::write_nifti_int16(dir_ / "las.nii", kX, kY, kZ, 4, voxels, -4.0f);
+    EXPECT_NE(run("info " + (dir_ / "las.nii").string()).output.find("orientation LAS"), std::string::npos);
+    auto image = [&](const std::string& file, const std::string& placement) {
+        const std::string scene = R"({"volume": {"file": ")" + file + R"(", "placement": ")" + placement + R"("},
+          "transfer_function": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.6, 0.3, 0.8]], "opacity_unit": 8},
+          "camera": {"frame": "auto", "view": "front"}, "render": {"width": 40, "height": 30},
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})";
+        const CliResult r = run("render -q " + write("o.json", scene).string());
+        EXPECT_EQ(r.code, 0) << r.output;
+        std::vector<float> px(40 * 30 * 4);
+        auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
+        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
+        return px;
+    };
+    const auto ras = image("ras.nii", "file"), las = image("las.nii", "file");
+    ASSERT_EQ(ras.size(), las.size());
+    // Seen from the front, the subject's left is the image's right: LAS data mirrors left to right.
+    double most = 0.0, covered = 0.0;
+    for (int y = 0; y < 30; ++y)
+        for (int x = 0; x < 40; ++x)
+            for (int c = 0; c < 4; ++c) {
+                const float a = ras[std::size_t(((y * 40) + x) * 4 + c)],
+                            b = las[std::size_t(((y * 40) + 39 - x) * 4 + c)];
+                most = std::max(most, double(std::abs(a - b)));
+                if (c == 3) covered += a;
+            }
+    EXPECT_LT(most, 1e-4) << "mirrored exactly, but for the last bits of the pixel grid";
+    EXPECT_GT(covered, 20.0) << "the block shows";
+    // And not symmetric by itself: the two are different pictures.
+    EXPECT_NE(ras, las);
+    // placement "centred" takes voxel axes as world axes: both files look alike, as before.
+    EXPECT_EQ(image("ras.nii", "centred"), image("las.nii", "centred"));
+}
+
 }  // namespace

@@ -20,6 +20,7 @@ namespace {
 using volcast::e2e::Cli;
 using volcast::e2e::CliResult;
 using volcast::e2e::run;
+using volcast::e2e::write_nifti_int16;
 namespace fs = std::filesystem;
 
 const std::string kHead = "/usr/share/mricron/templates/ch2.nii.gz";
@@ -43,25 +44,6 @@ Image read_rgba(const fs::path& file) {
 }
 
 bool is_background(const float* px) { return px[0] == 0 && px[1] == 0 && px[2] == 0 && px[3] == 1; }
-
-// A NIfTI-1 single file of int16 voxels, x fastest, written by hand from the format's header layout.
-void write_nifti_int16(const fs::path& file, int nx, int ny, int nz, float spacing,
-                       const std::vector<std::int16_t>& voxels) {
-    std::vector<char> bytes(352 + voxels.size() * 2, 0);
-    auto put = [&](std::size_t at, auto value) { std::memcpy(bytes.data() + at, &value, sizeof value); };
-    put(0, std::int32_t{348});
-    const std::int16_t dims[8] = {3, std::int16_t(nx), std::int16_t(ny), std::int16_t(nz), 1, 1, 1, 1};
-    for (int i = 0; i < 8; ++i) put(40 + 2 * std::size_t(i), dims[i]);
-    put(70, std::int16_t{4});   // int16
-    put(72, std::int16_t{16});  // bits per voxel
-    const float pixdim[8] = {1, spacing, spacing, spacing, 1, 1, 1, 1};
-    for (int i = 0; i < 8; ++i) put(76 + 4 * std::size_t(i), pixdim[i]);
-    put(108, 352.0f);  // vox_offset
-    put(112, 1.0f);    // scl_slope
-    std::memcpy(bytes.data() + 344, "n+1", 4);
-    std::memcpy(bytes.data() + 352, voxels.data(), voxels.size() * 2);
-    std::ofstream(file, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
-}
 
 // A 48^3 CT-like phantom in Hounsfield units, 4 mm voxels: air, a soft-tissue ellipsoid (40 HU), a bone
 // shell inside it (700 HU) and two lungs (-750 HU), as a NIfTI-1 int16 file.

@@ -919,3 +919,55 @@ TEST(ValueStatistics, AConstantVolumeIsOneBin) {
     EXPECT_EQ(s.fraction_at_min, 1.0);
     EXPECT_EQ(s.percentiles[1], 7.0);
 }
+
+namespace volcast::volume {
+namespace {
+
+// A 2x3x4 uint8 volume whose voxel (i, j, k) holds i + 10 j + 100 k... as far as a byte goes: i + 3 j + 9 k.
+Volume numbered() {
+    Volume v;
+    v.dims = {2, 3, 4};
+    v.spacing = {1.0, 2.0, 3.0};
+    v.type = VoxelType::uint8;
+    for (int k = 0; k < 4; ++k)
+        for (int j = 0; j < 3; ++j)
+            for (int i = 0; i < 2; ++i) v.voxels.push_back(std::byte(i + 3 * j + 9 * k));
+    return v;
+}
+
+TEST(Reorientation, AFlippedAndPermutedFrameIsBroughtToRasExactly) {
+    Volume v = numbered();
+    // Voxel i runs toward superior, j toward the left, k toward anterior: "SLA".
+    v.frame = glm::dmat3(glm::dvec3(0, 0, 1), glm::dvec3(-1, 0, 0), glm::dvec3(0, 1, 0));
+    EXPECT_EQ(axis_codes(*v.frame), "SLA");
+    const Reorientation done = reorient_to_frame(v);
+    EXPECT_EQ(done.codes, "SLA");
+    EXPECT_EQ(done.oblique_degrees, 0.0);
+    EXPECT_FALSE(v.frame) << "in world axes now";
+    // World x (R) is old j reversed, y (A) old k, z (S) old i.
+    EXPECT_EQ(v.dims, (std::array<std::int64_t, 3>{3, 4, 2}));
+    EXPECT_EQ(v.spacing, glm::dvec3(2.0, 3.0, 1.0));
+    for (int z = 0; z < 2; ++z)
+        for (int y = 0; y < 4; ++y)
+            for (int x = 0; x < 3; ++x) {
+                const int i = z, j = 2 - x, k = y;
+                EXPECT_EQ(int(v.voxels[std::size_t(x + 3 * (y + 4 * z))]), i + 3 * j + 9 * k) << x << y << z;
+            }
+}
+
+TEST(Reorientation, RasIsLeftAloneAndAnObliqueFrameSaysHowOblique) {
+    Volume v = numbered();
+    const auto before = v.voxels;
+    v.frame = glm::dmat3(1.0);
+    EXPECT_EQ(reorient_to_frame(v).codes, "RAS");
+    EXPECT_EQ(v.voxels, before);
+    const double t = 20.0 * std::numbers::pi / 180.0;  // 20 degrees about z
+    v.frame = glm::dmat3(glm::dvec3(std::cos(t), std::sin(t), 0), glm::dvec3(-std::sin(t), std::cos(t), 0),
+                         glm::dvec3(0, 0, 1));
+    EXPECT_NEAR(describe_frame(*v.frame).oblique_degrees, 20.0, 1e-9);
+    EXPECT_EQ(reorient_to_frame(v).codes, "RAS");
+    EXPECT_EQ(v.voxels, before) << "the nearest axis-aligned frame is RAS itself";
+}
+
+}  // namespace
+}  // namespace volcast::volume
