@@ -642,6 +642,11 @@ void JsonDocument::remove(std::string_view pointer, std::string label) {
     removed_[resolved] = std::move(label);
 }
 
+bool JsonDocument::is_patched(std::string_view pointer) const {
+    return std::any_of(labels_.begin(), labels_.end(),
+                       [&](const auto& entry) { return is_within(pointer, entry.first); });
+}
+
 std::optional<std::string> JsonDocument::removed_by(std::string_view pointer) const {
     const auto it = removed_.find(std::string(pointer));
     if (it == removed_.end()) return std::nullopt;

@@ -66,6 +66,9 @@ public:
     // Removes the member or element at `pointer` (--unset); messages about what encloses it say `label`.
     // Throws InputError naming `label` when there is nothing there to remove.
     void remove(std::string_view pointer, std::string label);
+    // Whether the value at `pointer` (or one enclosing it) was placed by set(): a value from the command
+    // line rather than the text.
+    bool is_patched(std::string_view pointer) const;
     // The label of the remove() that took the member at `pointer` away, if one did.
     std::optional<std::string> removed_by(std::string_view pointer) const;
 

@@ -777,7 +777,9 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
             node.fail(std::string("a 2-D transfer function (") + key +
                       ") is post-classified only: pre-integration tabulates values alone");
     }
-    scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), base);
+    // A path given on the command line (--set output.path=...) is the user's, relative to where they are.
+    const fs::path output_base = document.is_patched("/output/path") ? fs::current_path() : base;
+    scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), output_base);
     if (auto animation = root.optional("animation")) {
         ObjectReader reader(*animation, {"frames", "orbit", "keyframes", "interpolation"});
         Animation out;

@@ -145,7 +145,8 @@ TEST_F(Cli, NamedViewsEqualScenesWithTheEquivalentExplicitCamera) {
         int axis;  // the eye lies on this axis of the centre
         double sign;
     };
-    for (const Expect& e : {Expect{"left", 0, -1}, Expect{"top", 2, 1}, Expect{"back", 1, -1}}) {
+    for (const Expect& e : {Expect{"front", 1, 1}, Expect{"back", 1, -1}, Expect{"left", 0, -1}, Expect{"right", 0, 1},
+                            Expect{"top", 2, 1}, Expect{"bottom", 2, -1}, Expect{"iso", -1, 1}}) {
         SCOPED_TRACE(e.view);
         const fs::path a = dir_ / "out" / (e.view + "-named.exr");
         const CliResult r = run("render -v " + kHead + " --view " + e.view + " -o " + a.string() + kSmall);
@@ -154,7 +155,9 @@ TEST_F(Cli, NamedViewsEqualScenesWithTheEquivalentExplicitCamera) {
         ASSERT_TRUE(std::regex_search(r.output, m, framed)) << r.output;
         const auto eye = nlohmann::json::parse("[" + m[1].str() + "]");
         for (int i = 0; i < 3; ++i) {
-            if (i == e.axis)
+            if (e.axis < 0)  // iso: on the diagonal toward +x, +y, +z
+                EXPECT_NEAR(eye[i].get<double>(), eye[0].get<double>(), 1e-9 * std::abs(eye[0].get<double>()));
+            else if (i == e.axis)
                 EXPECT_GT(e.sign * eye[i].get<double>(), 100.0);
             else
                 EXPECT_EQ(eye[i].get<double>(), 0.0);
@@ -259,8 +262,19 @@ TEST_F(Cli, OutputFlagWinsOverSetAndUnsetRemovesKeys) {
     EXPECT_TRUE(fs::exists(dir_ / "out/b.exr"));
     EXPECT_FALSE(fs::exists(dir_ / "out/a.png"));
     EXPECT_FALSE(fs::exists(dir_ / "out/c.png"));
-    ASSERT_EQ(run("render -q " + file.string() + " --unset render.height --set output.path=out/d.exr").code, 0);
+    ASSERT_EQ(
+        run("render -q " + file.string() + " --unset render.height --set output.path=" + (dir_ / "out/d.exr").string())
+            .code,
+        0);
     EXPECT_EQ(read_rgba(dir_ / "out/d.exr").height, 512) << "an unset key takes its default";
+    // A path typed on the command line is relative to the current folder, not the scene's.
+    fs::create_directories(dir_ / "elsewhere");
+    ASSERT_EQ(std::system(("cd " + (dir_ / "elsewhere").string() + " && " + VOLCAST_CLI + " render -q " +
+                           file.string() + " --set output.path=here.png > /dev/null 2>&1")
+                              .c_str()),
+              0);
+    EXPECT_TRUE(fs::exists(dir_ / "elsewhere/here.png"));
+    EXPECT_FALSE(fs::exists(dir_ / "here.png"));
     const CliResult bad = run("render -q " + file.string() + " --unset camera.frame");
     EXPECT_EQ(bad.code, 2);
     EXPECT_NE(bad.output.find("missing required key \"eye\""), std::string::npos) << bad.output;

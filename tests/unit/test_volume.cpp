@@ -845,13 +845,22 @@ TEST_F(VolumeRegistry, ARawLayoutMakesAnyNameRaw) {
 }
 
 TEST_F(VolumeRegistry, UnknownContentIsUnsupportedWithEveryReason) {
-    const std::string message = input_error([&] { load_file(write("head.nrrd", Bytes(400, std::byte{'N'})), {}); });
-    EXPECT_NE(message.find("head.nrrd: unsupported volume format"), std::string::npos) << message;
+    const std::string message = input_error([&] { load_file(write("head.vdb", Bytes(400, std::byte{'N'})), {}); });
+    EXPECT_NE(message.find("head.vdb: unsupported volume format"), std::string::npos) << message;
     EXPECT_NE(message.find("not NIfTI-1: no NIfTI magic"), std::string::npos) << message;
+    EXPECT_NE(message.find("not NRRD: no NRRD magic"), std::string::npos) << message;
     EXPECT_NE(message.find("not raw: the scene gives no \"dims\""), std::string::npos) << message;
-    EXPECT_NE(message.find("Supported: NIfTI-1 (.nii, .nii.gz), raw (.raw)"), std::string::npos) << message;
+    EXPECT_NE(
+        message.find("Supported: NIfTI-1 (.nii, .nii.gz), NRRD (.nrrd, .nhdr), MetaImage (.mha, .mhd), raw (.raw)"),
+        std::string::npos)
+        << message;
+    // A name that promises a format is that format's to judge: it says what is wrong inside.
+    EXPECT_NE(input_error([&] {
+                  load_file(write("head.nrrd", Bytes(400, std::byte{'N'})), {});
+              }).find("head.nrrd: byte 0: not a NRRD file"),
+              std::string::npos);
     EXPECT_EQ(message.find("a raw file needs its dims"), std::string::npos) << "not the raw loader's complaint";
-    EXPECT_NE(input_error([&] { load_file(dir_ / "missing.nrrd", {}); }).find("missing.nrrd: volume file not found"),
+    EXPECT_NE(input_error([&] { load_file(dir_ / "missing.vdb", {}); }).find("missing.vdb: volume file not found"),
               std::string::npos);
 }
 
