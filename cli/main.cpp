@@ -81,6 +81,7 @@ int run_devices(const std::string& selector, bool as_json) {
 struct HistogramRequest {
     std::optional<std::string> plot;
     std::optional<std::string> tf_scene;
+    std::int64_t index = 0;  // --index: the volume of a 4-D file described
 };
 
 int run_info(const std::string& file, bool as_json, const HistogramRequest& histogram) {
@@ -96,7 +97,13 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
                                       ": a 2-D transfer function (shapes) has no curve over a histogram of values");
     }
     const auto& format = volcast::volume::choose_format(file, {});
-    const volcast::volume::Volume volume = format.load(file, {});  // no options: nothing to refuse
+    // The one option info takes: which volume of a 4-D file (the first unless --index says).
+    volcast::VolumeOptions options;
+    options.index = histogram.index;
+    const volcast::volume::Volume volume =
+        format.load(file, std::find(format.options.begin(), format.options.end(), "index") != format.options.end()
+                              ? options
+                              : volcast::VolumeOptions{});
     const auto stats = volcast::volume::value_statistics(volume, kInfoBins);
     if (histogram.plot) {
         const auto target = volcast::image_format_of(*histogram.plot);
@@ -419,6 +426,8 @@ int main(int argc, char** argv) {
     std::string histogram_plot, histogram_tf;
     info->add_option("--histogram", histogram_plot, "Also draw the histogram (log counts) into this PNG");
     info->add_option("--tf", histogram_tf, "Draw this scene's transfer function over the --histogram plot");
+    std::int64_t info_index = 0;
+    info->add_option("--index", info_index, "Which volume of a 4-D file to describe (default 0)");
 
     volcast::cli::CompareRequest compare_request;
     std::string compare_channels;
@@ -541,6 +550,8 @@ int main(int argc, char** argv) {
                 if (histogram_tf.empty()) throw volcast::InputError("--tf: empty path");
                 histogram.tf_scene = histogram_tf;
             }
+            if (info_index < 0) throw volcast::InputError("--index: from 0");
+            histogram.index = info_index;
             return run_info(info_file, info_json, histogram);
         }
         if (*test) {

@@ -20,6 +20,7 @@ struct VolumeOptions {
     std::optional<Endian> endian;
     std::optional<std::uint64_t> offset;  // bytes to skip before the voxels
     std::optional<glm::dvec3> spacing;
+    std::optional<std::int64_t> index;  // which 3-D volume of a 4-D file (NIfTI dim[4]), from 0
 
     // The scene keys of the options given, in the scene format's order.
     std::vector<std::string_view> given() const {
@@ -29,6 +30,7 @@ struct VolumeOptions {
         if (endian) keys.emplace_back("endian");
         if (offset) keys.emplace_back("offset");
         if (spacing) keys.emplace_back("spacing");
+        if (index) keys.emplace_back("index");
         return keys;
     }
 };

@@ -182,6 +182,7 @@ VolumeSpec read_volume(ObjectReader volume, const fs::path& base) {
     if (auto offset = volume.optional("offset")) {
         options.offset = static_cast<std::uint64_t>(offset->integer_in(0, std::numeric_limits<std::int64_t>::max()));
     }
+    if (auto index = volume.optional("index")) options.index = index->integer_in(0, 32766);
     if (auto placement = volume.optional("placement")) spec.placement = choice(*placement, kPlacements, "placement");
     volume.finish();
     return spec;
@@ -749,7 +750,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     scene.source = origin;
     if (root.optional("version")) scene.version = 1;  // check_version accepted it
     scene.volume = read_volume(ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing",
-                                                                      "endian", "offset", "placement"}),
+                                                                      "endian", "offset", "placement", "index"}),
                                base);
     scene.transfer_function =
         read_transfer_function(ObjectReader(root.required("transfer_function"),

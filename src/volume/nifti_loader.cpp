@@ -337,7 +337,7 @@ std::optional<glm::dmat3> nifti_frame(const Header& header) {
 
 }  // namespace
 
-Volume load_nifti(const std::filesystem::path& file) {
+Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index) {
     Reader reader(file);
     const std::string& name = reader.name();
     const Header header = read_header(reader);
@@ -351,15 +351,31 @@ Volume load_nifti(const std::filesystem::path& file) {
     }
     std::array<std::int64_t, 3> dims{};
     for (int axis = 0; axis < 3; ++axis) dims[axis] = header.get<std::int16_t>(at_dim + 2 * std::size_t(axis + 1));
-    // dim[n] past dim[0] are unused by definition, so only the declared ones must be 1.
-    for (int n = 4; n <= rank; ++n) {
+    // dim[n] past dim[0] are unused by definition, so only the declared ones count. dim[4] is time (or
+    // the volumes of a series): one of them is rendered, chosen by volume.index.
+    const std::int64_t volumes = rank >= 4 ? header.get<std::int16_t>(at_dim + 8) : 1;
+    if (volumes < 1)
+        throw VolumeError(name, at_dim + 8, "dim[4] is " + std::to_string(volumes) + "; it must be at least 1");
+    for (int n = 5; n <= rank; ++n) {
         const auto extra = header.get<std::int16_t>(at_dim + 2 * std::size_t(n));
         if (extra != 1) {
-            throw VolumeError(name, at_dim + 2 * std::size_t(n),
-                              std::string("dim[") + std::to_string(n) + "] is " + std::to_string(extra) +
-                                  "; volcast reads single 3-D volumes (every dim past dim[3] must be 1)");
+            throw VolumeError(
+                name, at_dim + 2 * std::size_t(n),
+                std::string("dim[") + std::to_string(n) + "] is " + std::to_string(extra) +
+                    "; volcast reads 3-D volumes and 4-D series of them (every dim past dim[4] must be 1)");
         }
     }
+    if (volumes > 1 && !index)
+        throw OptionError(OptionError::Kind::missing, "index",
+                          name + ": a 4-D NIfTI of " + std::to_string(volumes) +
+                              " volumes (dim[4]); \"index\" picks the one to render, from 0 to " +
+                              std::to_string(volumes - 1));
+    if (index && *index >= volumes)
+        throw OptionError(
+            OptionError::Kind::invalid, "index",
+            name + ": index " + std::to_string(*index) + " is past the file's " + std::to_string(volumes) + " volume" +
+                (volumes > 1 ? "s (dim[4]): from 0 to " + std::to_string(volumes - 1) : " (a 3-D file: 0 only)"));
+    const std::int64_t chosen = index.value_or(0);
 
     const auto code = header.get<std::int16_t>(at_datatype);
     const std::optional<VoxelType> type = voxel_type_from_nifti(code);
@@ -420,7 +436,10 @@ Volume load_nifti(const std::filesystem::path& file) {
     // Only now, with every size known and checked, does the file's length matter. A plain file must
     // hold exactly the header, its extensions and the voxels: NIfTI-1 puts extensions between the
     // header and vox_offset, and nothing after the voxels (nifti1.h, "HEADER EXTENSIONS").
-    const std::uint64_t needed = data_start + data_bytes;  // both are at most 2^34
+    // At most 2^34 + 2^15 * 2^34: no overflow.
+    const std::uint64_t needed = data_start + data_bytes * static_cast<std::uint64_t>(volumes);
+    const std::uint64_t before = data_start + data_bytes * static_cast<std::uint64_t>(chosen);
+    const std::uint64_t trailing = data_bytes * static_cast<std::uint64_t>(volumes - 1 - chosen);
     const auto wrong_size = [&](std::uint64_t have) {
         const std::string after =
             have > needed ? "; NIfTI-1 allows nothing after the voxels (extensions go before them)" : "";
@@ -433,10 +452,10 @@ Volume load_nifti(const std::filesystem::path& file) {
     const std::optional<std::uint64_t> plain_size = reader.plain_size();
     if (plain_size && *plain_size != needed) throw wrong_size(*plain_size);
 
-    // Skip the extensions between the header and the voxels.
-    std::array<std::byte, 4096> skip;
-    while (reader.position() < data_start) {
-        const std::uint64_t want = std::min<std::uint64_t>(skip.size(), data_start - reader.position());
+    // Skip the extensions between the header and the voxels, and the volumes before the chosen one.
+    std::array<std::byte, 1 << 16> skip;
+    while (reader.position() < before) {
+        const std::uint64_t want = std::min<std::uint64_t>(skip.size(), before - reader.position());
         if (reader.read(skip.data(), want) < want) throw wrong_size(reader.position());
     }
 
@@ -450,7 +469,7 @@ Volume load_nifti(const std::filesystem::path& file) {
     volume.frame = nifti_frame(header);
     append_from(reader, volume.voxels, data_bytes, plain_size.has_value());
     if (volume.voxels.size() < data_bytes) throw wrong_size(reader.position());
-    if (reader.read_to_end() > 0) throw wrong_size(reader.position());
+    if (reader.read_to_end() != trailing) throw wrong_size(reader.position());
     to_host_byte_order(volume.voxels, width, header.endian);
     finish_volume(volume);
     return volume;
@@ -480,9 +499,10 @@ extern const FileFormat nifti_format{
     .extensions = {".nii", ".nii.gz"},
     .recognised_by = "NIfTI magic (\"n+1\" at byte 344)",
     .sniff = is_nifti,
-    .options = {},
+    .options = {"index"},
     .why_no_options = "dims, type and spacing come from the NIfTI header",
-    .load = [](const std::filesystem::path& file, const VolumeOptions&) { return load_nifti(file); },
+    .load = [](const std::filesystem::path& file,
+               const VolumeOptions& options) { return load_nifti(file, options.index); },
 };
 
 }  // namespace volcast::volume

@@ -77,7 +77,8 @@ enum class ProceduralKind : std::uint8_t { sphere, blobs, marschner_lobb };
 // the float32 renderer cannot hold, and fills min_value / max_value.
 // Errors are InputError naming the file and, where it helps, the byte offset.
 Volume load_raw(const std::filesystem::path& file, const RawLayout& layout);
-Volume load_nifti(const std::filesystem::path& file);      // .nii or .nii.gz
+// .nii or .nii.gz; `index` picks one 3-D volume of a 4-D file (dim[4] > 1), which then needs it.
+Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index = std::nullopt);
 Volume load_nrrd(const std::filesystem::path& file);       // .nrrd or .nhdr with its data file
 Volume load_metaimage(const std::filesystem::path& file);  // .mha or .mhd with its data file
 Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, glm::dvec3 spacing);

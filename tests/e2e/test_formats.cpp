@@ -216,4 +216,38 @@ TEST_F(Formats, NiftiOrientationMirrorsAsTheFrameSays) {
     EXPECT_EQ(image("ras.nii", "centred"), image("las.nii", "centred"));
 }
 
+TEST_F(Formats, AFourDimensionalNiftiRendersTheVolumeItsIndexPicks) {
+    // Three volumes of the ramp, each shifted by 100 * t.
+    std::vector<std::int16_t> series, third;
+    for (int t = 0; t < 3; ++t)
+        for (const std::int16_t v : ramp()) {
+            series.push_back(std::int16_t(v + 100 * t));
+            if (t == 2) third.push_back(std::int16_t(v + 100 * t));
+        }
+    volcast::e2e::write_nifti_int16(dir_ / "series.nii", kX, kY, kZ, 2, series);
+    {  // dim[0] = 4, dim[4] = 3
+        std::fstream f(dir_ / "series.nii", std::ios::in | std::ios::out | std::ios::binary);
+        const std::int16_t rank = 4, volumes = 3;
+        f.seekp(40);
+        f.write(reinterpret_cast<const char*>(&rank), 2);
+        f.seekp(48);
+        f.write(reinterpret_cast<const char*>(&volumes), 2);
+    }
+    volcast::e2e::write_nifti_int16(dir_ / "third.nii", kX, kY, kZ, 2, third);
+    EXPECT_EQ(render(R"({"file": "series.nii", "index": 2})"), render(file_volume("third.nii")));
+    const fs::path scene = write("series.json", R"({"volume": {"file": "series.nii"},
+      "transfer_function": {"points": [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]}, "camera": {"frame": "auto"},
+      "output": {"path": "out/x.png"}})");
+    expect_refused(run("validate " + scene.string()), "series.nii", "\"index\" picks the one to render, from 0 to 2");
+    expect_refused(run("validate " + scene.string() + " --set volume.index=3"), "series.nii",
+                   "index 3 is past the file's 3 volumes");
+    expect_refused(run("validate " + write("third.json", R"({"volume": {"file": "third.nii", "index": 1},
+      "transfer_function": {"points": [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]}, "camera": {"frame": "auto"},
+      "output": {"path": "out/x.png"}})")
+                                         .string()),
+                   "third.nii", "a 3-D file: 0 only");
+    const CliResult info = run("info --json --index 2 " + (dir_ / "series.nii").string());
+    EXPECT_NE(info.output.find("\"min\":150.0"), std::string::npos) << info.output;
+}
+
 }  // namespace

@@ -694,7 +694,11 @@ TEST_F(NiftiLoader, RejectsHeaderFieldsNamingTheirByteOffset) {
     EXPECT_CONTAINS(message(spec), "byte 40: dim[0] is 2");
     spec = {};
     spec.dim = {4, 2, 3, 4, 2, 1, 1, 1};
-    EXPECT_CONTAINS(message(spec), "byte 48: dim[4] is 2");
+    EXPECT_CONTAINS(message(spec), "a 4-D NIfTI of 2 volumes (dim[4]); \"index\" picks the one to render");
+    spec.dim = {5, 2, 3, 4, 1, 2, 1, 1};
+    EXPECT_CONTAINS(message(spec), "byte 50: dim[5] is 2");
+    spec.dim = {4, 2, 3, 4, 0, 1, 1, 1};
+    EXPECT_CONTAINS(message(spec), "byte 48: dim[4] is 0");
     spec = {};
     spec.dim = {3, 2, 0, 4, 1, 1, 1, 1};
     const std::string zero = message(spec);
