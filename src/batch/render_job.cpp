@@ -23,6 +23,7 @@
 #include "gpu/context.h"
 #include "output/image_reader.h"
 #include "output/image_writer.h"
+#include "render/march_params.h"
 #include "render/scene_volume.h"
 #include "scene/camera_path.h"
 
@@ -68,10 +69,9 @@ std::string error_json(const render::ErrorEstimate& e) {
 struct CameraMatrices {
     std::array<float, 16> world_to_camera{}, world_to_ndc{};
 };
-CameraMatrices camera_matrices(const scene::Camera& camera, double aspect) {
-    const glm::dvec3 forward = glm::normalize(camera.target - camera.eye);
-    const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.up));
-    const glm::dvec3 up = glm::cross(right, forward);
+CameraMatrices camera_matrices(const scene::Camera& camera, std::uint32_t width, std::uint32_t height) {
+    const render::CameraBasis basis = render::camera_basis(camera, width, height);
+    const glm::dvec3 forward = basis.forward, right = basis.right, up = basis.true_up;
     double view[4][4] = {};  // [row][column]
     for (int i = 0; i < 3; ++i) {
         view[i][0] = right[i];
@@ -83,8 +83,9 @@ CameraMatrices camera_matrices(const scene::Camera& camera, double aspect) {
     view[3][2] = -glm::dot(camera.eye, forward);
     view[3][3] = 1.0;
     double projection[4][4] = {};
+    // The image plane's half extents: tangents of the half angles (perspective) or half the size.
+    const double tx = basis.u_scale, ty = basis.v_scale;
     if (camera.projection == scene::Projection::perspective) {
-        const double ty = std::tan(camera.fov_y_degrees * std::numbers::pi / 360.0), tx = ty * aspect;
         projection[0][0] = 0.5 / tx;  // x' = (x / (z tx) + 1) / 2, with w' = z
         projection[2][0] = 0.5;
         projection[1][1] = -0.5 / ty;  // y' = (1 - y / (z ty)) / 2
@@ -92,9 +93,9 @@ CameraMatrices camera_matrices(const scene::Camera& camera, double aspect) {
         projection[2][2] = 1.0;
         projection[2][3] = 1.0;
     } else {
-        projection[0][0] = 1.0 / (aspect * camera.ortho_height);
+        projection[0][0] = 0.5 / tx;  // x' = (x / tx + 1) / 2
         projection[3][0] = 0.5;
-        projection[1][1] = -1.0 / camera.ortho_height;
+        projection[1][1] = -0.5 / ty;
         projection[3][1] = 0.5;
         projection[2][2] = 1.0;
         projection[3][3] = 1.0;
@@ -236,7 +237,7 @@ public:
             {"settings", settings_json(scene_, rendered.settings, rendered.step_world, rendered.early_termination)},
             {"error_estimate", error_json(error)}};
         const CameraMatrices matrices =
-            camera_matrices(scene::camera_at(scene_, frame), double(scene_.render.width) / scene_.render.height);
+            camera_matrices(scene::camera_at(scene_, frame), scene_.render.width, scene_.render.height);
         write_.world_to_camera = matrices.world_to_camera;
         write_.world_to_ndc = matrices.world_to_ndc;
         writes_.push(frame, image, std::move(rendered.frame), write_);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <string>
 #include <vector>
 
@@ -11,6 +10,8 @@
 #include <glm/vector_relational.hpp>
 
 #include "core/log.h"
+#include "render/classification.h"
+#include "render/march_params.h"
 #include "scene/camera_path.h"
 #include "scene/framing.h"
 #include "scene/presets.h"
@@ -29,32 +30,22 @@ scene::Box visible_box(const scene::Scene& scene, const volume::Volume& volume) 
     return box;
 }
 
-// The largest alpha of piecewise-linear points over [lo, hi]: at the ends and at the points between.
-double peak_alpha(const std::vector<scene::ControlPoint>& points, double lo, double hi) {
-    auto alpha_at = [&](double v) {
-        if (v <= points.front().value) return points.front().alpha;
-        for (std::size_t i = 1; i < points.size(); ++i) {
-            const auto &a = points[i - 1], &b = points[i];
-            if (v < b.value) return a.alpha + (b.alpha - a.alpha) * (v - a.value) / (b.value - a.value);
-        }
-        return points.back().alpha;
-    };
-    double peak = std::max(alpha_at(lo), alpha_at(hi));
-    for (const auto& p : points)
+// The largest alpha of the TF over [lo, hi]: piecewise linear, so at the ends or at a point between (both
+// sides of a step: the lower one as the limit from below).
+double peak_alpha(const scene::TransferFunction& tf, double lo, double hi) {
+    double peak = std::max(render::evaluate_transfer_function(tf, lo).a, render::evaluate_transfer_function(tf, hi).a);
+    for (const auto& p : tf.points)
         if (p.value >= lo && p.value <= hi) peak = std::max(peak, p.alpha);
     return peak;
 }
 
 // False only when no ray of the camera can meet the box: every corner behind the eye, or the corners'
 // projections all beyond one edge of the image. Corners on both sides of the eye's plane count as seen.
-bool box_may_show(const scene::Camera& camera, const scene::Box& box, double aspect) {
-    const glm::dvec3 forward = glm::normalize(camera.target - camera.eye);
-    const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.up));
-    const glm::dvec3 up = glm::cross(right, forward);
+bool box_may_show(const scene::Camera& camera, const scene::Box& box, std::uint32_t width, std::uint32_t height) {
+    const render::CameraBasis basis = render::camera_basis(camera, width, height);
+    const glm::dvec3 forward = basis.forward, right = basis.right, up = basis.true_up;
     const bool perspective = camera.projection == scene::Projection::perspective;
-    const double half_h =
-        perspective ? std::tan(camera.fov_y_degrees * std::numbers::pi / 360.0) : 0.5 * camera.ortho_height;
-    const double half_w = half_h * aspect;
+    const double half_h = basis.v_scale, half_w = basis.u_scale;
     int behind = 0;
     glm::dvec2 lo{INFINITY}, hi{-INFINITY};
     for (int corner = 0; corner < 8; ++corner) {
@@ -105,7 +96,7 @@ void warn_if_nothing_shows(const scene::Scene& scene, const volume::Volume& volu
     const auto& tf = scene.transfer_function;
     const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
     if (scene.render.mode == scene::Mode::dvr) {
-        if (!tf.points.empty() && !(peak_alpha(tf.points, lo, hi) > 0))
+        if (!tf.points.empty() && !(peak_alpha(tf, lo, hi) > 0))
             log::warn("the transfer function is transparent over all of the volume's values " + range +
                       ": the image will be background only");
         if (!tf.shapes.empty() && std::none_of(tf.shapes.begin(), tf.shapes.end(), [&](const scene::TransferShape& s) {
@@ -122,10 +113,10 @@ void warn_if_nothing_shows(const scene::Scene& scene, const volume::Volume& volu
         log::warn("no isovalue lies within the volume's values " + range + ": the image will be background only");
 
     const scene::Box box = visible_box(scene, volume);
-    const double aspect = double(scene.render.width) / double(scene.render.height);
     std::vector<std::int64_t> unseen;
     for (const std::int64_t f : frames)
-        if (!box_may_show(scene::camera_at(scene, f), box, aspect)) unseen.push_back(f);
+        if (!box_may_show(scene::camera_at(scene, f), box, scene.render.width, scene.render.height))
+            unseen.push_back(f);
     if (unseen.empty()) return;
     if (unseen.size() == frames.size()) {
         log::warn(std::string("the volume lies outside the view") + (frames.size() > 1 ? " of every frame" : "") +

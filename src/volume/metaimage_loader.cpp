@@ -2,12 +2,10 @@
 // ElementDataFile, which is LOCAL (the voxels follow in the same file) or the data file's name. Raw or
 // zlib-compressed (CompressedData), either byte order, every scalar type volcast stores.
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -20,25 +18,9 @@
 namespace volcast::volume {
 namespace {
 
-std::string trimmed(const std::string& s) {
-    const auto first = s.find_first_not_of(" \t");
-    if (first == std::string::npos) return "";
-    return s.substr(first, s.find_last_not_of(" \t") - first + 1);
-}
+bool ends_header(const std::string& line) { return trim_blanks(line).rfind("ElementDataFile", 0) == 0; }
 
-bool ends_header(const std::string& line) { return trimmed(line).rfind("ElementDataFile", 0) == 0; }
-
-std::optional<std::vector<double>> numbers(const std::string& text) {
-    std::istringstream in(text);
-    std::vector<double> out;
-    for (std::string word; in >> word;) {
-        double v = 0;
-        const auto [end, ec] = std::from_chars(word.data(), word.data() + word.size(), v);
-        if (ec != std::errc() || end != word.data() + word.size()) return std::nullopt;
-        out.push_back(v);
-    }
-    return out;
-}
+std::optional<std::vector<double>> numbers(const std::string& text) { return parse_numbers(text); }
 
 std::optional<VoxelType> meta_type(const std::string& name) {
     static const std::map<std::string, VoxelType> kTypes{
@@ -59,13 +41,13 @@ Volume load_metaimage(const std::filesystem::path& file) {
     std::map<std::string, std::string> fields;
     for (std::size_t i = 0; i < header.lines.size(); ++i) {
         const std::string& line = header.lines[i];
-        if (trimmed(line).empty()) continue;
+        if (trim_blanks(line).empty()) continue;
         const std::size_t eq = line.find('=');
         if (eq == std::string::npos)
             throw VolumeError(name, std::nullopt,
                               "header line " + std::to_string(i + 1) + " \"" + line.substr(0, utf8_floor(line, 60)) +
                                   "\" is not \"Key = Value\"");
-        fields[trimmed(line.substr(0, eq))] = trimmed(line.substr(eq + 1));
+        fields[trim_blanks(line.substr(0, eq))] = trim_blanks(line.substr(eq + 1));
     }
     auto field = [&](const std::string& key) -> std::optional<std::string> {
         const auto it = fields.find(key);
@@ -108,7 +90,6 @@ Volume load_metaimage(const std::filesystem::path& file) {
         if (!v || v->size() != 3) fail("ElementSpacing", "needs 3 numbers");
         spacing = {std::abs((*v)[0]), std::abs((*v)[1]), std::abs((*v)[2])};
     }
-    check_spacing(spacing, name);
     if (auto binary = field("BinaryData"); binary && ascii_lowercase(*binary) != "true")
         fail("BinaryData", "text voxels are not read by volcast");
     const bool big = is_true("BinaryDataByteOrderMSB") || is_true("ElementByteOrderMSB");
@@ -125,23 +106,13 @@ Volume load_metaimage(const std::filesystem::path& file) {
         offset = 0;
     }
     if (auto skip = field("HeaderSize")) {
-        const auto v = numbers(*skip);
-        if (!v || v->size() != 1 || (*v)[0] < 0 || (*v)[0] != std::floor((*v)[0]))
+        const auto bytes = parse_count(*skip);
+        if (!bytes)
             fail("HeaderSize", "must be a whole number >= 0 (-1, counting from the end, is not read by volcast)");
-        offset += std::uint64_t((*v)[0]);
+        offset += *bytes;
     }
-
-    const std::size_t width = voxel_size(*type);
-    const std::size_t count = checked_voxel_count(dims, width, name);
-    Volume volume;
-    volume.dims = dims;
-    volume.spacing = spacing;
-    volume.type = *type;
-    volume.origin = name;
-    volume.voxels = read_payload(data, offset, std::uint64_t(count) * width, encoding, "MetaImage");
-    to_host_byte_order(volume.voxels, width, big ? Endian::big : Endian::little);
-    finish_volume(volume);
-    return volume;
+    return read_laid_out_volume(
+        file, {dims, spacing, *type, big ? Endian::big : Endian::little, data, offset, encoding}, "MetaImage");
 }
 
 namespace {
@@ -152,7 +123,7 @@ bool is_metaimage(const FileHead& head) {
     start = start.substr(0, start.find('\n'));
     const std::size_t eq = start.find('=');
     if (eq == std::string::npos) return false;
-    const std::string key = trimmed(start.substr(0, eq));
+    const std::string key = trim_blanks(start.substr(0, eq));
     return key == "ObjectType" || key == "NDims" || key == "Comment";
 }
 }  // namespace

@@ -4,12 +4,10 @@
 // of "space directions", and a leading axis of size 1 (a one-component vector axis) dropped.
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -23,12 +21,6 @@
 
 namespace volcast::volume {
 namespace {
-
-std::string trimmed(const std::string& s) {
-    const auto first = s.find_first_not_of(" \t");
-    if (first == std::string::npos) return "";
-    return s.substr(first, s.find_last_not_of(" \t") - first + 1);
-}
 
 std::optional<VoxelType> nrrd_type(std::string name) {
     name = ascii_lowercase(name);
@@ -67,23 +59,8 @@ std::optional<VoxelType> nrrd_type(std::string name) {
 
 bool ends_header(const std::string& line) { return line.empty(); }
 
-// Whitespace-separated numbers; nullopt when one is not a number ("nan" is one: NRRD writes it for the
-// spacing of a non-spatial axis).
-std::optional<std::vector<double>> numbers(const std::string& text) {
-    std::istringstream in(text);
-    std::vector<double> out;
-    for (std::string word; in >> word;) {
-        if (ascii_lowercase(word) == "nan") {
-            out.push_back(NAN);
-            continue;
-        }
-        double v = 0;
-        const auto [end, ec] = std::from_chars(word.data(), word.data() + word.size(), v);
-        if (ec != std::errc() || end != word.data() + word.size()) return std::nullopt;
-        out.push_back(v);
-    }
-    return out;
-}
+// NRRD's numbers: "nan" is one (the spacing of a non-spatial axis).
+std::optional<std::vector<double>> numbers(const std::string& text) { return parse_numbers(text, true); }
 
 // "(1,0,0) (0,1.5,0) none": one vector per axis, or none for a non-spatial one.
 std::optional<std::vector<std::optional<glm::dvec3>>> directions(const std::string& text) {
@@ -125,7 +102,7 @@ Volume load_nrrd(const std::filesystem::path& file) {
             throw VolumeError(name, std::nullopt,
                               "header line " + std::to_string(i + 1) + " \"" + line.substr(0, utf8_floor(line, 60)) +
                                   "\" is not \"field: value\"");
-        fields[ascii_lowercase(trimmed(line.substr(0, colon)))] = trimmed(line.substr(colon + 2));
+        fields[ascii_lowercase(trim_blanks(line.substr(0, colon)))] = trim_blanks(line.substr(colon + 2));
     }
     auto field = [&](const std::string& key) -> std::optional<std::string> {
         const auto it = fields.find(key);
@@ -177,7 +154,6 @@ Volume load_nrrd(const std::filesystem::path& file) {
             spacing[a] = std::isnan(s) ? 1.0 : std::abs(s);
         }
     }
-    check_spacing(spacing, name);
 
     const std::string encoding_name = ascii_lowercase(required("encoding"));
     Encoding encoding = Encoding::raw;
@@ -209,23 +185,14 @@ Volume load_nrrd(const std::filesystem::path& file) {
         offset = 0;
     }
     if (auto skip = field("byte skip")) {
-        const auto v = numbers(*skip);
-        if (!v || v->size() != 1 || (*v)[0] < 0 || (*v)[0] != std::floor((*v)[0]))
+        const auto bytes = parse_count(*skip);
+        if (!bytes)
             fail("byte skip", "must be a whole number >= 0 (-1, counting from the end, is not read by volcast)");
-        offset += std::uint64_t((*v)[0]);
+        offset += *bytes;
     }
     if (field("line skip")) fail("line skip", "is not read by volcast; use \"byte skip\"");
 
-    const std::size_t count = checked_voxel_count(dims, width, name);
-    Volume volume;
-    volume.dims = dims;
-    volume.spacing = spacing;
-    volume.type = *type;
-    volume.origin = name;
-    volume.voxels = read_payload(data, offset, std::uint64_t(count) * width, encoding, "NRRD");
-    to_host_byte_order(volume.voxels, width, endian);
-    finish_volume(volume);
-    return volume;
+    return read_laid_out_volume(file, {dims, spacing, *type, endian, data, offset, encoding}, "NRRD");
 }
 
 namespace {

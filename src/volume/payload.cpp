@@ -4,12 +4,15 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <memory>
+#include <sstream>
 #include <system_error>
 
 #include "core/error.h"
-#include "volume/volume.h"
+#include "core/text.h"
 
 namespace volcast::volume {
 namespace {
@@ -160,6 +163,51 @@ std::filesystem::path detached_data_file(const std::filesystem::path& header, co
     const auto [mismatch, rest] = std::mismatch(folder.begin(), folder.end(), target.begin(), target.end());
     if (ec || mismatch != folder.end()) refuse("it leads out of the header's folder (a symbolic link)");
     return file;
+}
+
+std::string trim_blanks(const std::string& text) {
+    const auto first = text.find_first_not_of(" \t");
+    if (first == std::string::npos) return "";
+    return text.substr(first, text.find_last_not_of(" \t") - first + 1);
+}
+
+std::optional<std::vector<double>> parse_numbers(const std::string& text, bool nan_allowed) {
+    std::istringstream in(text);
+    std::vector<double> out;
+    for (std::string word; in >> word;) {
+        if (nan_allowed && ascii_lowercase(word) == "nan") {
+            out.push_back(NAN);
+            continue;
+        }
+        double v = 0;
+        const auto [end, ec] = std::from_chars(word.data(), word.data() + word.size(), v);
+        if (ec != std::errc() || end != word.data() + word.size()) return std::nullopt;
+        out.push_back(v);
+    }
+    return out;
+}
+
+std::optional<std::uint64_t> parse_count(const std::string& text) {
+    const auto v = parse_numbers(text);
+    if (!v || v->size() != 1 || !((*v)[0] >= 0) || (*v)[0] != std::floor((*v)[0]) || (*v)[0] >= 1.8e19)
+        return std::nullopt;
+    return std::uint64_t((*v)[0]);
+}
+
+Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayout& layout, const char* format) {
+    const std::string name = file.string();
+    check_spacing(layout.spacing, name);
+    const std::size_t width = voxel_size(layout.type);
+    const std::size_t count = checked_voxel_count(layout.dims, width, name);
+    Volume volume;
+    volume.dims = layout.dims;
+    volume.spacing = layout.spacing;
+    volume.type = layout.type;
+    volume.origin = name;
+    volume.voxels = read_payload(layout.data, layout.offset, std::uint64_t(count) * width, layout.encoding, format);
+    to_host_byte_order(volume.voxels, width, layout.endian);
+    finish_volume(volume);
+    return volume;
 }
 
 }  // namespace volcast::volume

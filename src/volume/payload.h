@@ -2,10 +2,17 @@
 // What the text-header formats (NRRD, MetaImage) share: a header of lines read with a bound, voxels that
 // follow it in the same file or lie in a detached one beside it, raw or deflated (gzip or zlib), and the
 // rules that keep a detached name from escaping the header's folder.
+#include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "core/voxel_type.h"
+#include "volume/volume.h"
 
 namespace volcast::volume {
 
@@ -32,5 +39,30 @@ std::vector<std::byte> read_payload(const std::filesystem::path& file, std::uint
 // device). Throws VolumeError naming the header otherwise.
 std::filesystem::path detached_data_file(const std::filesystem::path& header, const std::string& name,
                                          const std::string& key);
+
+// A header value without its surrounding blanks and tabs.
+std::string trim_blanks(const std::string& text);
+
+// Whitespace-separated numbers, or nullopt when a word is not one. NRRD writes "nan" for the spacing of a
+// non-spatial axis: with `nan_allowed` that word is NaN.
+std::optional<std::vector<double>> parse_numbers(const std::string& text, bool nan_allowed = false);
+
+// A whole number >= 0 from one word (a byte skip, a header size); nullopt otherwise.
+std::optional<std::uint64_t> parse_count(const std::string& text);
+
+// What a text header says of its voxels, once read and judged by its format.
+struct HeaderLayout {
+    std::array<std::int64_t, 3> dims{};
+    glm::dvec3 spacing{1.0};
+    VoxelType type = VoxelType::uint8;
+    Endian endian = Endian::little;
+    std::filesystem::path data;  // the header itself, or its detached data file
+    std::uint64_t offset = 0;    // where the voxels start in `data`
+    Encoding encoding = Encoding::raw;
+};
+
+// The volume `layout` describes, for header `file` of `format`: sizes checked before anything is
+// allocated, the payload read (read_payload), brought into host byte order and finished.
+Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayout& layout, const char* format);
 
 }  // namespace volcast::volume

@@ -360,7 +360,11 @@ TEST_F(Cli, SixteenBitPngResumesAndStatsAppendWithTheErrorEstimate) {
     for (std::string line; std::getline(lines, line);) entries.push_back(nlohmann::json::parse(line));
     ASSERT_EQ(entries.size(), 3u) << "frames 0 and 2, then 1 alone: the 16-bit frames were found done";
     EXPECT_EQ(entries[2]["frame"], 1);
-    for (const auto& e : entries) EXPECT_GE(e["error"]["rms"].get<double>(), 0.0);
+    for (const auto& e : entries) {
+        EXPECT_GE(e["error"]["rms"].get<double>(), 0.0);
+        EXPECT_LE(e["error"]["rms"].get<double>(), e["error"]["max"].get<double>()) << "a root mean square, not a max";
+        EXPECT_GT(e["error"]["probe_pixels"].get<int>(), 0) << "the estimate of this frame, probed";
+    }
     EXPECT_EQ(run("render -q " + file.string() + " --stats-append").code, 2) << "needs --stats";
 }
 
