@@ -759,15 +759,20 @@ std::size_t complete_frames(const fs::path& folder, bool temporaries_allowed) {
 }
 
 TEST_F(Cli, AFullDiskFailsTheFrameItHitsAndKeepsTheOnesBefore) {
-    // fsync fails with ENOSPC from its third call on: frames 0 and 1 are written, frame 2 is not.
+    // fsync of frame 2 fails with ENOSPC: frames 0 and 1 are written, frame 2 is not. Frames are written on
+    // worker threads, so one already in flight after frame 2 may land too, but only whole.
     const auto file = write("orbit.json", orbit_scene("out/f_%d.exr", 6));
     const std::string env = std::string("LD_PRELOAD=") + VOLCAST_FAIL_FSYNC +
-                            " VOLCAST_FAIL_FSYNC_AFTER=2 ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0";
+                            " VOLCAST_FAIL_FSYNC_MATCHING=f_2. ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0";
     const CliResult r = run("render -q " + file.string(), env);
     EXPECT_EQ(r.code, 1) << r.output;
     EXPECT_NE(r.output.find("cannot write image: No space left on device"), std::string::npos) << r.output;
-    EXPECT_EQ(complete_frames(dir_ / "out", false), 2u) << r.output;
+    EXPECT_NE(r.output.find("f_2.exr"), std::string::npos) << "the error names the frame it hit: " << r.output;
+    const std::size_t complete = complete_frames(dir_ / "out", false);
+    EXPECT_GE(complete, 2u) << r.output;
+    EXPECT_LT(complete, 6u) << "the job stops at the failed frame: " << r.output;
     EXPECT_TRUE(fs::exists(dir_ / "out" / "f_0.exr") && fs::exists(dir_ / "out" / "f_1.exr"));
+    EXPECT_FALSE(fs::exists(dir_ / "out" / "f_2.exr"));
 }
 
 TEST_F(Cli, SigkillLeavesNoFrameHalfWrittenAndResumeFinishesTheSequence) {
