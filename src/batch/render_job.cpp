@@ -25,6 +25,7 @@
 #include "output/image_writer.h"
 #include "render/march_params.h"
 #include "render/scene_volume.h"
+#include "render/step_search.h"
 #include "scene/camera_path.h"
 
 namespace volcast::batch {
@@ -260,6 +261,7 @@ private:
                                {"dispatch_ms", rendered.timing.dispatch_ms},
                                {"total_ms", rendered.timing.total_ms},
                                {"samples", rendered.samples_taken},
+                               {"step", rendered.settings.step},
                                {"device", result_.device},
                                {"error", nlohmann::json::parse(error_json(*rendered.error))}};
         // File names need not be UTF-8 (-o takes any bytes); JSON must be: replace what is not.
@@ -410,6 +412,27 @@ PreparedJob prepare_job(scene::Scene scene, const JobOptions& options, std::opti
     return job;
 }
 
+namespace {
+
+// render.tolerance: the frame's step, found by the error estimates of trial passes (render/step_search.h).
+double step_for_tolerance(render::Renderer& renderer, const volume::Volume& volume,
+                          const scene::RenderSettings& settings, const scene::Camera& camera, std::int64_t frame) {
+    const render::StepChoice choice = render::choose_step(renderer, volume, settings, camera, frame);
+    const bool max = settings.tolerance->measure == scene::Tolerance::Measure::max;
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "frame %lld: step %.4g voxels, estimated error %s %.3g for a tolerance of %.3g (%d trials)",
+                  static_cast<long long>(frame), choice.step, max ? "max" : "rms",
+                  max ? choice.error.max : choice.error.rms, settings.tolerance->value, choice.trials);
+    if (!choice.met)
+        log::warn(std::string(text) + ": the finest step allowed misses the tolerance");
+    else
+        log::detail(text);
+    return choice.step;
+}
+
+}  // namespace
+
 JobResult render_job(const PreparedJob& job, const JobOptions& options) {
     JobResult result;
     result.scene_hash = job.scene_hash;
@@ -439,8 +462,11 @@ JobResult render_job(const PreparedJob& job, const JobOptions& options) {
     // one to the encoders.
     for (const std::int64_t f : todo) {
         if (g_stop_signal) break;  // the frames already on the device are finished and written below
-        renderer.update(scene::settings_at(scene, f));
-        renderer.submit({f, scene::camera_at(scene, f)});
+        scene::RenderSettings settings = scene::settings_at(scene, f);
+        const scene::Camera camera = scene::camera_at(scene, f);
+        if (settings.tolerance) settings.step = step_for_tolerance(renderer, volume, settings, camera, f);
+        renderer.update(settings);
+        renderer.submit({f, camera});
         check_validation(context, options, f);  // recording and submission are validated here, before it runs
         if (renderer.in_flight() == renderer.frames_in_flight()) finish_oldest();
     }

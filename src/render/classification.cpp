@@ -250,7 +250,9 @@ double early_termination_threshold(double emission_bound, const scene::RenderSet
     if (settings.early_termination) return *settings.early_termination;
     const glm::dvec4& bg = settings.background;
     const double bound = std::max({1.0, emission_bound, bg.r, bg.g, bg.b, bg.a});
-    return 5e-4 / bound;
+    // Under a tolerance, what stopping drops takes at most a quarter of it.
+    const double budget = settings.tolerance ? std::min(5e-4, 0.25 * settings.tolerance->value) : 5e-4;
+    return budget / bound;
 }
 
 }  // namespace volcast::render

@@ -97,8 +97,9 @@ double shading_gradient_threshold(const scene::TransferFunction& tf, const scene
 // The largest emitted colour component of the TF (bounds what one unit of opacity can contribute).
 double max_emission(const scene::TransferFunction& tf);
 
-// The early-termination threshold to use: the scene's if given, else one whose error stays below 5e-4
-// (the remainder after stopping is at most T * max(emission_bound, background)).
+// The early-termination threshold to use: the scene's if given, else one whose error stays below 5e-4,
+// or a quarter of render.tolerance when that is less (the remainder after stopping is at most
+// T * max(emission_bound, background)).
 double early_termination_threshold(double emission_bound, const scene::RenderSettings& settings);
 
 }  // namespace volcast::render

@@ -165,7 +165,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_TF_IMAGE, tf.image ? 1u : 0u});
     }
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
-                                                       std::uint32_t(2 * kMaxFramesInFlight));
+                                                       std::uint32_t(2 * kMaxFramesInFlight + 2));
 
     init_slots(frame_table, probe_table, options.second_frame_budget);
     warm_up();
@@ -179,36 +179,42 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     }
 }
 
+PixelGrid Renderer::probe_grid() const {
+    // The centre pixel of every 8x8 block (or the whole frame when it is smaller).
+    const std::uint32_t stride = std::min({kProbeStride, settings_.width, settings_.height});
+    return {stride, stride / 2, (settings_.width - stride / 2 + stride - 1) / stride,
+            (settings_.height - stride / 2 + stride - 1) / stride};
+}
+
+void Renderer::init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_grid, const TransferTable& frame_table,
+                         const TransferTable& probe_table) {
+    slot.frame.step_world = step_world_;
+    slot.frame.grid = frame_grid;
+    slot.probe.step_world = 0.5 * step_world_;
+    slot.probe.grid = probe_grid();
+    slot.frame.table = frame_table;
+    slot.probe.table = probe_table;
+    slot.iso_params = gpu::Buffer(context_, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    write_iso_params(slot);
+    init_pass(slot.frame, std::uint32_t(2 * index));
+    init_pass(slot.probe, std::uint32_t(2 * index + 1));
+    for (const Pass* pass : {&slot.frame, &slot.probe})
+        pipeline_->bind_buffer(VC_BINDING_ISO, slot.iso_params, pass->set);
+    slot.step = settings_.step;
+    slot.first_query = std::uint32_t(2 * index);
+    slot.commands = std::make_unique<gpu::CommandStream>(context_);
+}
+
 void Renderer::init_slots(const TransferTable& frame_table, const TransferTable& probe_table,
                           std::size_t second_frame_budget) {
     const scene::RenderSettings& settings = settings_;
-    // The probe: the centre pixel of every 8x8 block (or the whole frame when it is smaller), half step.
-    const std::uint32_t stride = std::min({kProbeStride, settings.width, settings.height});
-    const PixelGrid probe_grid = {stride, stride / 2, (settings.width - stride / 2 + stride - 1) / stride,
-                                  (settings.height - stride / 2 + stride - 1) / stride};
     // A frame's planes: colour, and the AOV and normal planes when asked for.
     const std::size_t planes = 1 + (settings.aovs.depth || settings.aovs.transmittance || settings.aovs.value ? 1 : 0) +
                                (settings.aovs.normal ? 1 : 0);
     const std::size_t frame_bytes = std::size_t(settings.width) * settings.height * sizeof(glm::vec4) * planes;
     frames_in_flight_ = frame_bytes <= second_frame_budget ? kMaxFramesInFlight : 1;
-    for (std::size_t s = 0; s < frames_in_flight_; ++s) {
-        Slot& slot = slots_[s];
-        slot.frame.step_world = step_world_;
-        slot.frame.grid = {1, 0, settings.width, settings.height};
-        slot.probe.step_world = 0.5 * step_world_;
-        slot.probe.grid = probe_grid;
-        slot.frame.table = frame_table;
-        slot.probe.table = probe_table;
-        slot.iso_params = gpu::Buffer(context_, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-        write_iso_params(slot);
-        init_pass(slot.frame, std::uint32_t(2 * s));
-        init_pass(slot.probe, std::uint32_t(2 * s + 1));
-        for (const Pass* pass : {&slot.frame, &slot.probe})
-            pipeline_->bind_buffer(VC_BINDING_ISO, slot.iso_params, pass->set);
-        slot.step = settings.step;
-        slot.first_query = std::uint32_t(2 * s);
-        slot.commands = std::make_unique<gpu::CommandStream>(context_);
-    }
+    for (std::size_t s = 0; s < frames_in_flight_; ++s)
+        init_slot(slots_[s], s, {1, 0, settings.width, settings.height}, frame_table, probe_table);
 }
 
 // A 1x1 dispatch makes the driver finish compiling the pipeline now, not in frame one.
@@ -429,14 +435,7 @@ void Renderer::submit(const FrameRequest& request) {
                            " already in flight; collect one first");
     Slot& slot = slots_[next_slot_];
     prepare(slot);
-    for (Pass* pass : {&slot.frame, &slot.probe}) {
-        gpu_layout::MarchParams p =
-            make_params(camera, settings_, extent_, pass->step_world, early_termination_, volume_, pass->table,
-                        pass->grid, points_.count > 0 ? &points_ : nullptr);
-        // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
-        p.jitter.y = std::uint32_t(std::uint64_t(request.frame));
-        std::memcpy(pass->params.mapped(), &p, sizeof p);
-    }
+    write_params(slot, camera, request.frame);
     slot.probed = probe_error;
     slot.number = request.frame;
     slot.settings = settings_;
@@ -451,6 +450,42 @@ void Renderer::submit(const FrameRequest& request) {
     });
     next_slot_ = (next_slot_ + 1) % frames_in_flight_;
     ++in_flight_;
+}
+
+void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const {
+    for (Pass* pass : {&slot.frame, &slot.probe}) {
+        gpu_layout::MarchParams p =
+            make_params(camera, settings_, extent_, pass->step_world, early_termination_, volume_, pass->table,
+                        pass->grid, points_.count > 0 ? &points_ : nullptr);
+        // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
+        p.jitter.y = std::uint32_t(std::uint64_t(frame));
+        std::memcpy(pass->params.mapped(), &p, sizeof p);
+    }
+}
+
+ErrorEstimate Renderer::estimate(const scene::Camera& camera, std::int64_t frame) {
+    if (!trial_) {
+        trial_ = std::make_unique<Slot>();
+        const TransferTable frame_table = slots_[0].frame.table;
+        const TransferTable probe_table = slots_[0].probe.table;
+        init_slot(*trial_, kMaxFramesInFlight, probe_grid(), frame_table, probe_table);
+        trial_->step = slots_[0].step;  // the tables copied are that slot's
+    }
+    Slot& slot = *trial_;
+    prepare(slot);
+    write_params(slot, camera, frame);
+    slot.commands->submit([&](VkCommandBuffer cmd) {
+        for (Pass* pass : {&slot.frame, &slot.probe}) {
+            pass->table_buffer.record(cmd);
+            pass->occupancy.record(cmd);
+        }
+        record_pass(cmd, slot.frame, slot, false);
+        record_pass(cmd, slot.probe, slot, false);
+    });
+    slot.commands->wait();
+    const auto* coarse = reinterpret_cast<const glm::vec4*>(slot.frame.readback.mapped());
+    const std::uint32_t width = slot.frame.grid.width;
+    return estimate_error(slot, [&](std::uint32_t x, std::uint32_t y) { return coarse[std::size_t(y) * width + x]; });
 }
 
 RenderedFrame Renderer::collect() {
@@ -490,7 +525,12 @@ RenderedFrame Renderer::collect() {
             for (std::size_t i = 0; i < plane_out.size(); ++i) plane_out[i] = normal[i][c];
         }
     }
-    if (slot.probed) out.error = estimate_error(slot, frame);
+    if (slot.probed) {
+        const PixelGrid& g = slot.probe.grid;
+        out.error = estimate_error(slot, [&](std::uint32_t x, std::uint32_t y) {
+            return frame.at(x * g.stride + g.offset, y * g.stride + g.offset);
+        });
+    }
 
     const auto since = last_collected_ ? std::max(*last_collected_, slot.submitted) : slot.submitted;
     out.timing.total_ms = ms_since(since);
@@ -515,7 +555,8 @@ Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEs
     return std::move(out.frame);
 }
 
-ErrorEstimate Renderer::estimate_error(const Slot& slot, const Frame& frame) const {
+ErrorEstimate Renderer::estimate_error(const Slot& slot,
+                                       const std::function<glm::vec4(std::uint32_t, std::uint32_t)>& coarse_at) const {
     // Richardson for the second-order marches: I_h - I_exact ~ (4/3) (I_h - I_{h/2}) (KernelEntry).
     const double richardson = kernel_->probe_error_factor;
     const auto* probe = reinterpret_cast<const glm::vec4*>(slot.probe.readback.mapped());
@@ -525,7 +566,7 @@ ErrorEstimate Renderer::estimate_error(const Slot& slot, const Frame& frame) con
     for (std::uint32_t y = 0; y < g.height; ++y)
         for (std::uint32_t x = 0; x < g.width; ++x) {
             const glm::vec4 fine = probe[std::size_t(y) * g.width + x];
-            const glm::vec4 coarse = frame.at(x * g.stride + g.offset, y * g.stride + g.offset);
+            const glm::vec4 coarse = coarse_at(x, y);
             for (int c = 0; c < 4; ++c) {
                 const double d = richardson * (double(coarse[c]) - double(fine[c]));
                 sum += d * d;

@@ -9,6 +9,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -119,6 +120,12 @@ public:
     // One frame start to finish (submit + collect), with nothing else in flight.
     Frame render(const scene::Camera& camera, FrameTiming* timing = nullptr, ErrorEstimate* error = nullptr);
 
+    // The error estimate a frame of `camera` (numbered `frame`, for its jitter) would carry at the current
+    // settings, from the probe's pixels alone: the frame's pass runs on the probe's grid only, then the
+    // probe, on a slot of their own, so frames in flight are not disturbed. Equal, bit for bit, to what
+    // the whole frame's estimate will be (about 1/20 of its work). Waits for the device.
+    ErrorEstimate estimate(const scene::Camera& camera, std::int64_t frame = 0);
+
     // Takes up the numeric settings an animation may change between frames: the step (DVR step tables
     // are rebuilt) and the isovalues, for the frames submitted from now on. Everything else must stay as
     // the renderer was built.
@@ -163,6 +170,11 @@ private:
     void init_pass(Pass& pass, std::uint32_t set);
     void init_slots(const TransferTable& frame_table, const TransferTable& probe_table,
                     std::size_t second_frame_budget);
+    // Slot `index` (its descriptor sets 2 index and 2 index + 1), the frame's pass over `frame_grid`.
+    void init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_grid, const TransferTable& frame_table,
+                   const TransferTable& probe_table);
+    PixelGrid probe_grid() const;
+    void write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const;
     void warm_up();
     // The occupancy grid of a step table for steps of `step_world`.
     std::vector<std::uint32_t> occupancy_for(const TransferTable& table, double step_world) const;
@@ -174,7 +186,9 @@ private:
     void prepare(Slot& slot);
     void write_iso_params(Slot& slot);
     void record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const;
-    ErrorEstimate estimate_error(const Slot& slot, const Frame& frame) const;
+    // From the probe's pixels and the frame's at the same places (grid coordinates).
+    ErrorEstimate estimate_error(const Slot& slot,
+                                 const std::function<glm::vec4(std::uint32_t, std::uint32_t)>& coarse_at) const;
 
     gpu::Context& context_;
     scene::RenderSettings settings_;
@@ -194,6 +208,7 @@ private:
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
     std::array<Slot, kMaxFramesInFlight> slots_;         // after what their frames use: destroyed first
+    std::unique_ptr<Slot> trial_;                        // estimate()'s, made on its first call
     std::size_t frames_in_flight_ = kMaxFramesInFlight;  // slots in use
     std::size_t next_slot_ = 0;                          // where the next submit() goes
     std::size_t in_flight_ = 0;  // submitted, not collected; the oldest is next_slot_ - in_flight_

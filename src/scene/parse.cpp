@@ -560,6 +560,24 @@ void read_shading(ObjectReader& render, RenderSettings& out) {
     }
 }
 
+// A number is an RGBA RMSE; {"rmse": x} says so, {"max": x} bounds every pixel's channels instead.
+// Below 1e-6 no float32 march can promise anything; above 0.5 nothing is left to promise.
+Tolerance read_tolerance(const Node& node) {
+    Tolerance out;
+    if (node.value().is_object()) {
+        ObjectReader reader(node, {"rmse", "max"});
+        auto rmse = reader.optional("rmse");
+        auto max = reader.optional("max");
+        if (rmse.has_value() == max.has_value()) node.fail("expected one of \"rmse\" or \"max\"");
+        out.measure = max ? Tolerance::Measure::max : Tolerance::Measure::rmse;
+        out.value = (max ? *max : *rmse).number_in(1e-6, 0.5, "tolerance");
+        reader.finish();
+    } else {
+        out.value = node.number_in(1e-6, 0.5, "tolerance");
+    }
+    return out;
+}
+
 RenderSettings read_render(ObjectReader render) {
     RenderSettings out;
     if (auto mode = render.optional("mode")) out.mode = choice(*mode, kModes, "render mode");
@@ -567,10 +585,15 @@ RenderSettings read_render(ObjectReader render) {
         out.width = static_cast<std::uint32_t>(width->integer_in(1, kMaxImageSize));
     if (auto height = render.optional("height"))
         out.height = static_cast<std::uint32_t>(height->integer_in(1, kMaxImageSize));
+    const bool step_given = render.optional("step").has_value();
     if (auto step = render.optional("step")) {
         out.step = step->positive();
         if (out.step > kMaxStep)
             step->fail("step must be <= " + format_number(kMaxStep) + " (got " + format_number(out.step) + ")");
+    }
+    if (auto tolerance = render.optional("tolerance")) {
+        if (step_given) tolerance->fail("give render.step or render.tolerance, not both: the tolerance picks the step");
+        out.tolerance = read_tolerance(*tolerance);
     }
     if (auto background = render.optional("background")) {
         background->array(4, "numbers [r, g, b, a]");
@@ -761,10 +784,14 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
                                                                       "ortho_height", "frame", "view", "margin"}),
                                true);
     if (auto render = root.optional("render")) {
-        scene.render = read_render(ObjectReader(
-            *render, {"mode", "width", "height", "step", "background", "early_termination", "value_range", "aovs",
-                      "depth_opacity", "isosurfaces", "shading", "phong", "light", "classification",
-                      "preintegration_resolution", "crop", "clip_planes", "jitter", "reconstruction"}));
+        scene.render =
+            read_render(ObjectReader(*render, {"mode",           "width",          "height",
+                                               "step",           "background",     "early_termination",
+                                               "value_range",    "aovs",           "depth_opacity",
+                                               "isosurfaces",    "shading",        "phong",
+                                               "light",          "classification", "preintegration_resolution",
+                                               "crop",           "clip_planes",    "jitter",
+                                               "reconstruction", "tolerance"}));
     }
     if (scene.transfer_function.two_dimensional()) {
         // Only the dvr march classifies by gradient; a pre-integrated table is over values alone.
@@ -808,6 +835,8 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
                     key.isovalue = iso->number_in(-kMaxDataValue, kMaxDataValue, "isovalue");
                 }
                 if (auto step = k.optional("step")) {
+                    if (scene.render.tolerance)
+                        step->fail("a keyframe's step conflicts with render.tolerance, which picks every frame's step");
                     key.step = step->positive();
                     if (*key.step > kMaxStep) step->fail("step must be <= " + format_number(kMaxStep));
                 }

@@ -175,6 +175,14 @@ struct Jitter {
     std::uint32_t seed = 0;
 };
 
+// render.tolerance (dvr, average): the error a frame may have against the exact integral, over RGBA, as
+// the frame's own error estimate measures it; each frame's step is the largest that meets it
+// (render/step_search.h). Instead of render.step.
+struct Tolerance {
+    enum class Measure : std::uint8_t { rmse, max } measure = Measure::rmse;
+    double value = 0.0;  // > 0
+};
+
 // dvr and average: how a sample of the trilinear field is taken. fast: the texture unit's filter; exact:
 // the 8 texels blended with float weights (mip, minip and iso read cell corners: always exact).
 enum class Reconstruction : std::uint8_t { fast, exact };
@@ -199,6 +207,7 @@ struct RenderSettings {
     std::uint32_t width = 512;
     std::uint32_t height = 512;
     double step = 0.5;                        // in units of the smallest voxel spacing
+    std::optional<Tolerance> tolerance;       // instead of a step: each frame's step is chosen to meet it
     glm::dvec4 background{0.0};               // premultiplied RGBA, composited under the volume
     std::optional<double> early_termination;  // transmittance below which a ray stops; 0 = off
     std::optional<glm::dvec2> value_range;    // average only: values outside [lo, hi] do not count

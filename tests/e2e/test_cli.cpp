@@ -1380,3 +1380,39 @@ TEST_F(Cli, TestHonoursToleranceAndRefusesBadInput) {
     fs::create_directories(dir_ / "empty");
     expect_input_error(run("test " + (dir_ / "empty").string()), {"no scene.json"});
 }
+
+TEST_F(Cli, ToleranceChoosesEachFramesStepAndShardsStillMatchOneRun) {
+    std::string text = orbit_scene("out/all/f_%d.exr", 4);
+    const std::string small = R"("width": 24, "height": 16)";
+    text.replace(text.find(small), small.size(), R"("width": 48, "height": 40, "tolerance": 0.002)");
+    const auto file = write("tolerance.json", text);
+    const fs::path stats = dir_ / "stats.jsonl";
+    const CliResult all = run("render -v " + file.string() + " --stats " + stats.string());
+    ASSERT_EQ(all.code, 0) << all.output;
+    EXPECT_NE(all.output.find("frame 0: step "), std::string::npos)
+        << "-v says what step each frame took: " << all.output;
+    EXPECT_NE(all.output.find("for a tolerance of 0.002"), std::string::npos) << all.output;
+    std::ifstream lines(stats);
+    std::size_t frames = 0;
+    for (std::string line; std::getline(lines, line); ++frames) {
+        const auto j = nlohmann::json::parse(line);
+        EXPECT_LE(j["error"]["rms"].get<double>(), 0.002) << line;
+        EXPECT_GE(j["step"].get<double>(), 1.0 / 16.0) << line;
+        EXPECT_LE(j["step"].get<double>(), 4.0) << line;
+    }
+    EXPECT_EQ(frames, 4u);
+    // Each frame's step depends on that frame alone: a shard renders what the single run did, bit for bit.
+    const CliResult shard =
+        run("render -q " + file.string() + " --shard 1/2 -o " + (dir_ / "out" / "shard" / "f_%d.exr").string());
+    ASSERT_EQ(shard.code, 0) << shard.output;
+    for (const char* name : {"f_1.exr", "f_3.exr"})
+        EXPECT_TRUE(!read_pixels(dir_ / "out" / "shard" / name).empty() &&
+                    read_pixels(dir_ / "out" / "shard" / name) == read_pixels(dir_ / "out" / "all" / name))
+            << name;
+
+    // Given with a step, the tolerance is refused: one of them decides.
+    const CliResult both = run("render " + file.string() + " --set render.step=0.5");
+    EXPECT_EQ(both.code, 2) << both.output;
+    EXPECT_NE(both.output.find("/render/tolerance: give render.step or render.tolerance, not both"), std::string::npos)
+        << both.output;
+}

@@ -213,6 +213,46 @@ TEST(SceneParse, ClassificationOfDvr) {
                  "/render/classification", "mode \"dvr\" only");
 }
 
+TEST(SceneParse, ToleranceInsteadOfAStep) {
+    EXPECT_FALSE(parse_scene(kMinimal, kOrigin).render.tolerance.has_value());
+    const auto number = parse_scene(scene_with([](json& s) { s["render"] = {{"tolerance", 0.002}}; }), kOrigin);
+    ASSERT_TRUE(number.render.tolerance.has_value());
+    EXPECT_EQ(number.render.tolerance->measure, Tolerance::Measure::rmse);
+    EXPECT_EQ(number.render.tolerance->value, 0.002);
+    const auto max = parse_scene(scene_with([](json& s) { s["render"] = {{"tolerance", {{"max", 0.01}}}}; }), kOrigin);
+    EXPECT_EQ(max.render.tolerance->measure, Tolerance::Measure::max);
+    EXPECT_EQ(max.render.tolerance->value, 0.01);
+    const auto rmse = parse_scene(scene_with([](json& s) {
+                                      s["render"] = {{"tolerance", {{"rmse", 1e-3}}}};
+                                  }),
+                                  kOrigin);
+    EXPECT_EQ(rmse.render.tolerance->measure, Tolerance::Measure::rmse);
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"step", 0.5}, {"tolerance", 0.002}};
+                 }),
+                 "/render/tolerance", "not both");
+    expect_error(scene_with([](json& s) { s["render"] = {{"tolerance", 0}}; }), "/render/tolerance", "[1e-6, 0.5]");
+    expect_error(scene_with([](json& s) { s["render"] = {{"tolerance", 0.9}}; }), "/render/tolerance", "0.5");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"tolerance", "tight"}};
+                 }),
+                 "/render/tolerance", "expected a number");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"tolerance", {{"rmse", 1e-3}, {"max", 1e-2}}}};
+                 }),
+                 "/render/tolerance", "one of \"rmse\" or \"max\"");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"tolerance", {{"mean", 1e-3}}}};
+                 }),
+                 "/render/tolerance/mean", "mean");
+    expect_error(scene_with([](json& s) {
+                     s["render"] = {{"tolerance", 0.002}};
+                     const json key = {{"frame", 0}, {"camera", s["camera"]}, {"step", 1.0}};
+                     s["animation"] = {{"frames", 4}, {"keyframes", json::array({key})}};
+                 }),
+                 "/animation/keyframes/0/step", "render.tolerance");
+}
+
 TEST(SceneParse, CropAndClipPlanesInEveryMode) {
     Scene cut = parse_scene(scene_with([](json& s) {
                                 s["render"] = {{"mode", "minip"},

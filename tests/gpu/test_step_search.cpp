@@ -1,0 +1,158 @@
+// render.tolerance: the step search (render/step_search.h) held to the CPU reference, and its trial
+// estimates to the frames they stand for.
+#include <cstdio>
+
+#include "gpu_test.h"
+#include "reference.h"
+#include "render/step_search.h"
+#include "volume/volume.h"
+
+using namespace volcast;
+using volcast::testing::GpuTest;
+
+namespace {
+
+scene::RenderSettings with_tolerance(std::uint32_t width, std::uint32_t height, double rmse) {
+    scene::RenderSettings s;
+    s.width = width;
+    s.height = height;
+    s.background = {0.05, 0.05, 0.08, 1.0};
+    s.tolerance = scene::Tolerance{scene::Tolerance::Measure::rmse, rmse};
+    return s;
+}
+
+scene::TransferFunction head_tf() {
+    scene::TransferFunction tf;
+    tf.points = {{0, {0, 0, 0}, 0},
+                 {30, {0, 0, 0}, 0},
+                 {50, {0.9, 0.6, 0.5}, 0.1},
+                 {85, {0.9, 0.75, 0.65}, 0.15},
+                 {110, {1.0, 0.95, 0.9}, 0.6},
+                 {255, {1, 1, 1}, 0.95}};
+    tf.opacity_unit = 3.0;
+    return tf;
+}
+
+struct Case {
+    const char* name;
+    volume::Volume volume;
+    scene::TransferFunction tf;
+    scene::RenderSettings settings;
+    scene::Camera camera;
+};
+
+// Renders `c` under its tolerance as the job does (choose the step, then the frame) and returns the
+// frame's true RMSE against the reference, with what the search chose.
+struct Outcome {
+    render::StepChoice choice;
+    volcast::testing::ImageError actual;
+    render::ErrorEstimate frame_estimate;
+};
+Outcome render_to_tolerance(const Case& c, const reference::DvrLighting* lighting = nullptr) {
+    render::Renderer renderer(GpuTest::context(), c.volume, c.tf, c.settings, c.camera.projection);
+    Outcome out;
+    out.choice = render::choose_step(renderer, c.volume, c.settings, c.camera, 0);
+    const Frame frame = renderer.render(c.camera, nullptr, &out.frame_estimate);
+    const Frame ref = lighting ? reference::render_dvr(c.camera, c.tf, c.settings, c.volume, {}, *lighting)
+                               : reference::render_dvr(c.camera, c.tf, c.settings, c.volume);
+    out.actual = volcast::testing::compare(frame, ref);
+    std::printf(
+        "[ figures ] %s, tolerance %.3g: step %.4g after %d trials, estimated %.3g, actual RMSE %.3g (max %.3g)\n",
+        c.name, c.settings.tolerance->value, out.choice.step, out.choice.trials, out.choice.error.rms, out.actual.rmse,
+        out.actual.max_abs);
+    return out;
+}
+
+Case head_case(double rmse) {
+    Case c{"Colin27 head 128x128", volcast::testing::colin27_head(), head_tf(), with_tolerance(128, 128, rmse), {}};
+    c.camera.eye = {160, 330, 110};
+    c.camera.fov_y_degrees = 36;
+    return c;
+}
+
+Case blobs_case(double rmse) {
+    Case c{"blobs 64^3 96x96",
+           volume::make_procedural(volume::ProceduralKind::blobs, {64, 64, 64}, {1, 1, 1}),
+           volcast::testing::blobs_tf(),
+           with_tolerance(96, 96, rmse),
+           {}};
+    c.camera.eye = {80, -95, 60};
+    return c;
+}
+
+Case marschner_lobb_case(double rmse) {
+    Case c{"Marschner-Lobb 41^3 96x96",
+           volume::make_procedural(volume::ProceduralKind::marschner_lobb, {41, 41, 41}, {1, 1, 1}),
+           {},
+           with_tolerance(96, 96, rmse),
+           {}};
+    c.tf.points = {{0.0, {0.1, 0.2, 0.8}, 0.0}, {0.5, {0.9, 0.8, 0.2}, 0.3}, {1.0, {1, 0.3, 0.2}, 0.8}};
+    c.tf.opacity_unit = 3.0;
+    c.camera.eye = {50, -60, 40};
+    c.camera.fov_y_degrees = 40;
+    return c;
+}
+
+}  // namespace
+
+TEST_F(GpuTest, TheTrialEstimateIsTheFramesOwnBitForBit) {
+    Case c = head_case(2e-3);
+    c.settings.tolerance.reset();
+    c.settings.step = 0.7;
+    render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection);
+    const render::ErrorEstimate trial = renderer.estimate(c.camera);
+    render::ErrorEstimate frame;
+    (void)renderer.render(c.camera, nullptr, &frame);
+    EXPECT_GT(trial.rms, 0.0);
+    EXPECT_EQ(trial.rms, frame.rms);
+    EXPECT_EQ(trial.max, frame.max);
+    EXPECT_EQ(trial.pixels, frame.pixels);
+}
+
+TEST_F(GpuTest, ToleranceIsMetAgainstTheReferenceOnThreeScenes) {
+    for (const double tolerance : {4e-3, 1e-3}) {
+        for (const Case& c : {head_case(tolerance), blobs_case(tolerance), marschner_lobb_case(tolerance)}) {
+            const Outcome o = render_to_tolerance(c);
+            EXPECT_TRUE(o.choice.met) << c.name;
+            EXPECT_LE(o.choice.error.rms, tolerance) << c.name;
+            // The frame carries the estimate the search accepted.
+            EXPECT_EQ(o.frame_estimate.rms, o.choice.error.rms) << c.name;
+            EXPECT_LE(o.actual.rmse, tolerance) << c.name << ": step " << o.choice.step;
+            EXPECT_EQ(o.actual.nonfinite, 0u) << c.name;
+        }
+    }
+}
+
+TEST_F(GpuTest, ToleranceOfLitDvrIsMetAgainstTheReference) {
+    Case c = head_case(2e-3);
+    c.settings.shading = scene::Shading::phong;
+    const reference::DvrLighting lighting = reference::lighting_of(c.settings, c.tf, c.volume.spacing);
+    const Outcome o = render_to_tolerance(c, &lighting);
+    EXPECT_TRUE(o.choice.met);
+    EXPECT_LE(o.actual.rmse, 2e-3) << "step " << o.choice.step;
+}
+
+TEST_F(GpuTest, ALooserToleranceTakesACoarserStepAndATighterOneAFinerStep) {
+    double previous = 1e9;
+    for (const double tolerance : {1e-2, 2e-3, 4e-4}) {
+        const Case c = blobs_case(tolerance);
+        render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection);
+        const render::StepChoice choice = render::choose_step(renderer, c.volume, c.settings, c.camera, 0);
+        EXPECT_LT(choice.step, previous) << "tolerance " << tolerance;
+        // Not needlessly fine: the estimate lands within a factor 10 of what was allowed, or the step is
+        // the coarsest the search takes.
+        EXPECT_TRUE(choice.error.rms >= 0.1 * tolerance || choice.step == render::kCoarsestToleranceStep)
+            << "tolerance " << tolerance << ": step " << choice.step << ", estimate " << choice.error.rms;
+        previous = choice.step;
+    }
+}
+
+TEST_F(GpuTest, AViewOfNothingTakesTheCoarsestStep) {
+    Case c = blobs_case(1e-3);
+    c.camera.target = c.camera.eye + c.camera.eye;  // looking away
+    render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection);
+    const render::StepChoice choice = render::choose_step(renderer, c.volume, c.settings, c.camera, 0);
+    EXPECT_EQ(choice.step, render::kCoarsestToleranceStep);
+    EXPECT_EQ(choice.error.rms, 0.0);
+    EXPECT_LE(choice.trials, 2);
+}
