@@ -15,6 +15,10 @@ gtest_discover_tests(volcast_unit_tests DISCOVERY_TIMEOUT 60)
 add_library(volcast_reference STATIC reference/reference.cpp)
 target_include_directories(volcast_reference PUBLIC reference)
 target_link_libraries(volcast_reference PUBLIC volcast_scene volcast_volume)
+# A whole scene's frame 0 (the goldens' judge, bench/compare-vtk.sh's yardstick): the TF's colours at
+# isovalues come from the renderer's own TF evaluation, hence a library of its own.
+add_library(volcast_reference_scene STATIC reference/reference_scene.cpp)
+target_link_libraries(volcast_reference_scene PUBLIC volcast_reference PRIVATE volcast_render)
 add_executable(volcast_reference_tests reference/test_reference.cpp)
 target_link_libraries(volcast_reference_tests PRIVATE volcast_reference GTest::gtest_main)
 gtest_discover_tests(volcast_reference_tests DISCOVERY_TIMEOUT 60)
@@ -23,7 +27,7 @@ gtest_discover_tests(volcast_reference_tests DISCOVERY_TIMEOUT 60)
 add_executable(volcast_gpu_tests gpu/test_dvr.cpp gpu/test_head.cpp gpu/test_projection.cpp gpu/test_iso.cpp
   gpu/test_frames_in_flight.cpp gpu/test_empty_space.cpp gpu/test_exact_values.cpp gpu/test_lighting.cpp
   gpu/test_preintegration.cpp gpu/test_clipping.cpp gpu/test_jitter.cpp
-  gpu/test_transfer_2d.cpp)
+  gpu/test_transfer_2d.cpp gpu/test_step_search.cpp)
 target_link_libraries(volcast_gpu_tests PRIVATE volcast_render volcast_reference volcast_bench_support GTest::gtest_main)
 gtest_discover_tests(volcast_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
 
@@ -62,7 +66,7 @@ add_test(NAME deps.InstallListIsComplete
 # held to the goldens by `volcast test`, as users' CI would run it.
 add_executable(volcast_golden_tests golden/test_goldens.cpp)
 target_compile_definitions(volcast_golden_tests PRIVATE VOLCAST_GOLDEN="${CMAKE_CURRENT_SOURCE_DIR}/golden")
-target_link_libraries(volcast_golden_tests PRIVATE volcast_render volcast_reference volcast_compare volcast_scene
+target_link_libraries(volcast_golden_tests PRIVATE volcast_render volcast_reference volcast_reference_scene volcast_compare volcast_scene
   GTest::gtest_main)
 gtest_discover_tests(volcast_golden_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME golden.volcast_test

@@ -4,7 +4,8 @@
 // The search asks Renderer::estimate() (the frame's own error estimate, from the probe's pixels only,
 // about 1/20 of a frame each) and models the march's error as second order in the step, e(h) ~ C h^2:
 // from a trial at h the next is h sqrt(0.8 tolerance / e(h)), bracketed by the largest step known to meet
-// the tolerance and the smallest known to miss it. It starts from the same step for every frame, so a
+// the tolerance and the smallest known to miss it. It starts from the same step for every frame (the
+// coarsest, whose trial costs least and is often the answer), so a
 // frame's step depends on that frame alone: shards and resumed runs render the frames a single process
 // would, bit for bit. The frame then renders at the step chosen, and its estimate is the one the search
 // accepted (the same pixels, the same kernels).
@@ -31,7 +32,7 @@ struct StepChoice {
 // features the estimate cannot see.
 constexpr double kFinestToleranceStep = 1.0 / 16.0;
 constexpr double kCoarsestToleranceStep = 4.0;
-constexpr double kFirstToleranceStep = 1.0;
+constexpr double kFirstToleranceStep = kCoarsestToleranceStep;
 
 // Whether the mode marches in steps at all (dvr, average); the cell walks (mip, minip, iso) are exact and
 // meet any tolerance at their one setting.
