@@ -34,12 +34,14 @@ layout(constant_id = VC_SPEC_SHAPES) const int SHAPES = 0;
 layout(constant_id = VC_SPEC_TF_IMAGE) const bool TF_IMAGE = false;
 layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
 layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
+layout(constant_id = VC_SPEC_GRADIENT_TEXTURE) const bool GRADIENT_TEXTURE = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
 layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
 layout(std430, binding = VC_BINDING_OCCUPANCY) readonly buffer Occupancy { uint occupied[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
+layout(binding = VC_BINDING_GRADIENT) uniform sampler3D gradient_texture;
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 
 #include "lib/classify.glsl"
@@ -54,7 +56,15 @@ layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 // field is linear between voxel centres, so this is the trilinear blend of the voxels' own central
 // differences: continuous, where the field's exact gradient jumps at every cell face (which shows as
 // facets, stripes along the voxel planes, on lit skin).
+//
+// With GRADIENT_TEXTURE that blend is one fetch of a texture of the voxels' central differences, padded
+// by one texel on every side so that it holds in the outer half-voxel shell too (render/gpu_volume.h):
+// the same to float rounding everywhere, with no branch.
 vec3 central_gradient(vec3 tc) {
+    if (GRADIENT_TEXTURE) {
+        vec3 padded = (tc * p.texels.xyz + 1.0) / (p.texels.xyz + 2.0);
+        return textureLod(gradient_texture, padded, 0.0).xyz * (0.5 * iso.grid.xyz);
+    }
     vec3 d = 1.0 / p.texels.xyz;
     float dx = field_sample(tc + vec3(d.x, 0.0, 0.0)) -
                field_sample(tc - vec3(d.x, 0.0, 0.0));

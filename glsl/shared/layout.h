@@ -19,6 +19,8 @@
 #define VC_BINDING_BRICK_RANGE 8 // storage buffer vec2[]: per 8^3 brick, x fastest, the (min, max) texel a
                                  //   cell of it can reach, widened by a few ulps (iso, mip, minip skipping)
 #define VC_BINDING_COUNTERS 9   // storage buffer uint[2]: samples taken by the dispatch, low and high word
+#define VC_BINDING_GRADIENT 10  // sampler3D, dvr with GRADIENT_TEXTURE: xyz = each voxel's central differences
+                                // (texel units, one voxel either side, clamped); the volume itself otherwise
                                 //   (cleared before it; glsl/lib/counters.glsl)
 
 // Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
@@ -33,7 +35,8 @@
     X(VC_BINDING_AOV_NORMAL, STORAGE_BUFFER)     \
     X(VC_BINDING_OCCUPANCY, STORAGE_BUFFER)      \
     X(VC_BINDING_BRICK_RANGE, STORAGE_BUFFER)    \
-    X(VC_BINDING_COUNTERS, STORAGE_BUFFER)
+    X(VC_BINDING_COUNTERS, STORAGE_BUFFER)       \
+    X(VC_BINDING_GRADIENT, COMBINED_IMAGE_SAMPLER)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6
@@ -64,6 +67,7 @@
 #define VC_SPEC_EXACT_RECONSTRUCTION 18  // bool, dvr and average: trilinear from 8 texel fetches, float weights
 #define VC_SPEC_SHAPES 19             // int, dvr: a 2-D TF of this many IsoParams shapes (0: the 1-D table)
 #define VC_SPEC_TF_IMAGE 20           // bool, dvr: a 2-D TF picture, its pixels in the TF table buffer
+#define VC_SPEC_GRADIENT_TEXTURE 21   // bool, dvr: gradients from VC_BINDING_GRADIENT, not six fetches
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

@@ -66,6 +66,7 @@ void dvr_constants(const scene::RenderSettings& settings, const KernelVariant& v
     constants.push_back({VC_SPEC_PREINTEGRATED, on(settings.classification == scene::Classification::preintegrated)});
     constants.push_back({VC_SPEC_JITTER, on(settings.jitter.has_value())});
     constants.push_back({VC_SPEC_EXACT_RECONSTRUCTION, on(settings.reconstruction == scene::Reconstruction::exact)});
+    constants.push_back({VC_SPEC_GRADIENT_TEXTURE, on(variant.gradient_texture)});
 }
 
 void iso_constants(const scene::RenderSettings& settings, const KernelVariant& variant, Constants& constants) {

@@ -21,8 +21,9 @@ struct KernelVariant {
     // Skip bricks that cannot change a ray: dvr, those the occupancy grid marks empty; iso, those wholly on
     // one side of every surface; mip/minip, those that cannot beat the extremum so far.
     bool skip_empty = false;
-    bool lit = false;            // Blinn-Phong shading (dvr, iso)
-    bool preintegrated = false;  // dvr: pre-integrated classification
+    bool lit = false;               // Blinn-Phong shading (dvr, iso)
+    bool preintegrated = false;     // dvr: pre-integrated classification
+    bool gradient_texture = false;  // dvr: gradients from a texture of central differences (RendererOptions)
 };
 
 enum class Classification : std::uint8_t {

@@ -73,7 +73,8 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
 std::string describe(const KernelVariant& v, double occupied) {
     std::string text = std::string(scene::to_string(v.mode)) + ", " + scene::to_string(v.projection) +
                        (v.preintegrated ? ", pre-integrated" : "") + (v.lit ? ", phong shading" : "") +
-                       ", early termination " + (v.early_termination ? "on" : "off") + ", empty-space skipping ";
+                       (v.gradient_texture ? ", gradient texture" : "") + ", early termination " +
+                       (v.early_termination ? "on" : "off") + ", empty-space skipping ";
     if (!v.skip_empty) return text + "off";
     if (v.mode != scene::Mode::dvr) return text + "on (bricks that cannot change a ray)";
     char share[96];
@@ -124,6 +125,21 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                             plane, texture + 2 * planes * plane + 2 * table_bytes);
     }
     volume_ = upload_volume(context, volume);
+    {
+        const bool needs_gradient = settings.mode == scene::Mode::dvr &&
+                                    (variant_.lit || !tf.shapes.empty() || tf.image.has_value()) &&
+                                    settings.reconstruction == scene::Reconstruction::fast;
+        if (needs_gradient && options.gradient_texture) {
+            const VkDeviceSize bytes = gradient_texture_bytes(volume);
+            const auto& limits = context.memory_limits();
+            const VkDeviceSize texture = VkDeviceSize(volume.voxel_count()) * sizeof(float);
+            // Where it would take more than half the heap with the volume, six fetches per sample do the same.
+            if (bytes <= limits.max_allocation && 2 * (texture + bytes) <= limits.device_local_heap) {
+                gradient_ = upload_gradient(context, volume, volume_);
+                variant_.gradient_texture = true;
+            }
+        }
+    }
 
     // The frame's and the probe's tables come first: whether skipping is worth compiling in depends on
     // what the frame's table leaves transparent.
@@ -339,6 +355,8 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
 
     pipeline_->bind_buffer(VC_BINDING_PARAMS, pass.params, set);
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
+    // Without a gradient texture the kernel never reads the binding: the volume stands in.
+    pipeline_->bind_sampled_image(VC_BINDING_GRADIENT, variant_.gradient_texture ? gradient_ : volume_.image, set);
     pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer.buffer(), set);
     pipeline_->bind_buffer(VC_BINDING_OCCUPANCY, pass.occupancy.buffer(), set);
     pipeline_->bind_buffer(VC_BINDING_BRICK_RANGE, brick_range_, set);

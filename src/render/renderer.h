@@ -59,6 +59,10 @@ struct RendererOptions {
     // A second frame in flight only while one frame's images and readbacks take at most this much
     // (512x512 takes 8 MiB; 4096x4096 with AOVs 1 GiB or more, which a second copy may not afford).
     std::size_t second_frame_budget = std::size_t(256) << 20;
+    // dvr that needs gradients (lit, or a 2-D TF) with fast reconstruction: read them from a texture of the
+    // voxels' central differences (16 bytes per voxel, when the device has room) in one fetch instead of
+    // six; the same image to float rounding (glsl/kernels/dvr.comp, central_gradient).
+    bool gradient_texture = true;
 };
 
 // What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the
@@ -204,6 +208,7 @@ private:
     double occupied_fraction_ = 1.0;
     std::uint32_t preintegration_resolution_ = 0;  // dvr, preintegrated: table entries per axis
     GpuVolume volume_;
+    gpu::Image gradient_;      // VariantKernel::gradient_texture only
     gpu::Buffer brick_range_;  // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;

@@ -143,3 +143,62 @@ TEST_F(GpuTest, LitSphereIsBrightestFacingTheLight) {
             EXPECT_LT(at_x, s.width / 2 - 4) << "light from -x";
     }
 }
+
+namespace {
+
+// A volume whose faces are as lit as its inside: a tilted ramp, opaque from its lowest values, seen
+// close enough that the half-voxel shell outside the outer voxel centres fills many pixels.
+volume::Volume tilted_ramp(std::int64_t n) {
+    volume::Volume v;
+    v.dims = {n, n, n};
+    v.type = VoxelType::float32;
+    v.voxels.resize(std::size_t(n * n * n) * sizeof(float));
+    auto* f = reinterpret_cast<float*>(v.voxels.data());
+    for (std::int64_t z = 0; z < n; ++z)
+        for (std::int64_t y = 0; y < n; ++y)
+            for (std::int64_t x = 0; x < n; ++x)
+                f[(z * n + y) * n + x] = float(x + 2 * y + 3 * z) + 0.3f * float((x * 7 + y * 3 + z * 5) % 4);
+    v.min_value = 0.0;
+    v.max_value = 6.0 * double(n - 1) + 0.9;
+    v.origin = "tilted ramp";
+    return v;
+}
+
+}  // namespace
+
+TEST_F(GpuTest, TheGradientTextureChangesLitImagesOnlyByRounding) {
+    // The padded texture of central differences must give the six-fetch gradient everywhere, the outer
+    // half-voxel shell included (render/gpu_volume.h), lit and with a 2-D TF that reads |gradient|.
+    const auto ramp = tilted_ramp(12);
+    scene::TransferFunction lit_tf;
+    lit_tf.points = {{0, {0.9, 0.6, 0.3}, 0.3}, {70, {0.3, 0.6, 0.9}, 0.3}};
+    lit_tf.opacity_unit = 2.0;
+    scene::TransferFunction shapes_tf = lit_tf;
+    shapes_tf.points.clear();
+    // Its alpha follows |gradient| (about 3.7 inside, half that at the faces): the shell shows in it.
+    shapes_tf.shapes = {
+        scene::TransferShape{scene::ShapeKind::gaussian, {35.0, 25.0}, {3.7, 1.0}, {1.0, 0.8, 0.4}, 0.6}};
+    scene::Camera camera;
+    camera.eye = {14, -16, 11};
+    camera.fov_y_degrees = 50;
+    struct Case {
+        const char* name;
+        const scene::TransferFunction* tf;
+        bool lit;
+    };
+    for (const Case& c :
+         {Case{"phong", &lit_tf, true}, Case{"2-D TF", &shapes_tf, false}, Case{"2-D TF, phong", &shapes_tf, true}}) {
+        auto s = lit_settings(64, 64, 0.25);
+        if (!c.lit) s.shading = scene::Shading::none;
+        render::RendererOptions direct;
+        direct.gradient_texture = false;
+        render::Renderer with_texture(context(), ramp, *c.tf, s, camera.projection);
+        render::Renderer six_fetches(context(), ramp, *c.tf, s, camera.projection, direct);
+        ASSERT_TRUE(with_texture.variant().gradient_texture) << c.name;
+        ASSERT_FALSE(six_fetches.variant().gradient_texture) << c.name;
+        const auto e = volcast::testing::compare(with_texture.render(camera), six_fetches.render(camera));
+        std::printf("[ figures ] gradient texture against six fetches, %s: RMSE %.3g, max %.3g\n", c.name, e.rmse,
+                    e.max_abs);
+        EXPECT_LE(e.max_abs, 2e-5) << c.name;
+    }
+}
