@@ -12,4 +12,8 @@ if(TARGET volcast_reference)
   target_link_libraries(volcast_speed_error PRIVATE volcast_render volcast_reference)
   add_test(NAME bench.speed_error.quick COMMAND volcast_speed_error --quick)
   set_tests_properties(bench.speed_error.quick PROPERTIES LABELS gpu)
+  # bench/compare-vtk.sh's yardstick: the exact picture of a scene, and its volume for VTK to read.
+  add_executable(volcast_reference_image reference_image.cpp)
+  target_link_libraries(volcast_reference_image PRIVATE volcast_reference_scene volcast_render volcast_output
+                        volcast_scene)
 endif()

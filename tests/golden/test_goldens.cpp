@@ -13,6 +13,7 @@
 
 #include "compare/image_compare.h"
 #include "reference.h"
+#include "reference_scene.h"
 #include "render/classification.h"
 #include "render/scene_volume.h"
 #include "scene/parse.h"
@@ -30,45 +31,6 @@ std::vector<fs::path> golden_cases() {
     return cases;
 }
 
-// The reference's picture of a scene's frame 0, with everything the scene asks for that changes the
-// exact answer: lighting, clipping, the TF (points, shapes or picture). Step, jitter, classification and
-// reconstruction only change how a march approximates it.
-Frame reference_frame(const scene::Scene& scene, const volume::Volume& volume) {
-    const auto& s = scene.render;
-    reference::Field field(volume);
-    field.set_clipping(reference::clipping_of(s));
-    const reference::Shading shading = reference::shading_of(s);
-    switch (s.mode) {
-        case scene::Mode::dvr: {
-            std::optional<reference::DvrLighting> lighting;
-            if (s.shading == scene::Shading::phong)
-                lighting = reference::lighting_of(s, scene.transfer_function, volume.spacing);
-            return reference::render_dvr(scene.camera, scene.transfer_function, s, field, {}, lighting);
-        }
-        case scene::Mode::mip:
-        case scene::Mode::minip:
-        case scene::Mode::average: {
-            const auto mode = s.mode == scene::Mode::mip     ? reference::ProjectionMode::maximum
-                              : s.mode == scene::Mode::minip ? reference::ProjectionMode::minimum
-                                                             : reference::ProjectionMode::average;
-            std::optional<reference::ValueRange> range;
-            if (s.value_range) range = reference::ValueRange{s.value_range->x, s.value_range->y};
-            return reference::render_projection(scene.camera, scene.transfer_function, s, field, mode, range);
-        }
-        case scene::Mode::iso: {
-            std::vector<reference::IsoSurface> surfaces;
-            for (const auto& iso : s.isosurfaces)
-                surfaces.push_back(
-                    {iso.value,
-                     iso.color ? *iso.color
-                               : glm::dvec3(render::evaluate_transfer_function(scene.transfer_function, iso.value)),
-                     iso.opacity});
-            return reference::render_iso(scene.camera, s, field, surfaces, shading).frame;
-        }
-    }
-    return {};
-}
-
 }  // namespace
 
 TEST(Goldens, EveryReferenceImageAgreesWithTheCpuReference) {
@@ -80,7 +42,7 @@ TEST(Goldens, EveryReferenceImageAgreesWithTheCpuReference) {
         const fs::path ref = folder / "ref" / fs::path(scene.output.pattern.name(0)).filename();
         ASSERT_TRUE(fs::exists(ref)) << ref << ": bless it with volcast test --update";
         const compare::Image golden = compare::read_image(ref);
-        const Frame exact = reference_frame(scene, volume);
+        const Frame exact = reference::render_scene(scene, volume);
         ASSERT_EQ(golden.width, int(exact.width));
         ASSERT_EQ(golden.height, int(exact.height));
         const auto channel = [&](const char* name) {
