@@ -1,6 +1,7 @@
 // MetaImage (ITK's .mha, one file; .mhd, a header beside its data): "Key = Value" lines ending with
 // ElementDataFile, which is LOCAL (the voxels follow in the same file) or the data file's name. Raw or
-// zlib-compressed (CompressedData), either byte order, every scalar type volcast stores.
+// zlib-compressed (CompressedData), either byte order, every scalar type volcast stores. TransformMatrix
+// (the axes' directions in ITK's LPS space) is the volume's frame (Volume::frame).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -90,6 +91,16 @@ Volume load_metaimage(const std::filesystem::path& file) {
         if (!v || v->size() != 3) fail("ElementSpacing", "needs 3 numbers");
         spacing = {std::abs((*v)[0]), std::abs((*v)[1]), std::abs((*v)[2])};
     }
+    // ITK's physical space is LPS, and TransformMatrix lists each voxel axis's direction in it in turn.
+    std::optional<glm::dmat3> frame;
+    if (auto text = field("TransformMatrix") ? field("TransformMatrix") : field("Rotation")) {
+        const auto v = numbers(*text);
+        if (!v || v->size() != 9) fail("TransformMatrix", "needs 9 numbers");
+        glm::dmat3 axes;
+        for (std::size_t a = 0; a < 3; ++a) axes[int(a)] = {(*v)[3 * a], (*v)[3 * a + 1], (*v)[3 * a + 2]};
+        frame = ras_frame(axes, true, true);
+        if (!frame) fail("TransformMatrix", "its axes are degenerate");
+    }
     if (auto binary = field("BinaryData"); binary && ascii_lowercase(*binary) != "true")
         fail("BinaryData", "text voxels are not read by volcast");
     const bool big = is_true("BinaryDataByteOrderMSB") || is_true("ElementByteOrderMSB");
@@ -112,7 +123,7 @@ Volume load_metaimage(const std::filesystem::path& file) {
         offset += *bytes;
     }
     return read_laid_out_volume(
-        file, {dims, spacing, *type, big ? Endian::big : Endian::little, data, offset, encoding}, "MetaImage");
+        file, {dims, spacing, *type, big ? Endian::big : Endian::little, data, offset, encoding, frame}, "MetaImage");
 }
 
 namespace {

@@ -1,7 +1,8 @@
 // NRRD (Teem's nearly raw raster data): a text header of "field: value" lines, then the voxels, in the
 // same file after a blank line (.nrrd) or in the file its "data file" field names (.nhdr). Raw and gzip
 // encodings, both byte orders, every scalar type volcast stores, spacing from "spacings" or the lengths
-// of "space directions", and a leading axis of size 1 (a one-component vector axis) dropped.
+// of "space directions", and a leading axis of size 1 (a one-component vector axis) dropped. In an
+// anatomical "space" (RAS, LAS, LPS), the directions are the volume's frame (Volume::frame).
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -138,13 +139,30 @@ Volume load_nrrd(const std::filesystem::path& file) {
     for (std::size_t a = 0; a < 3; ++a) dims[a] = std::int64_t((*sizes)[std::size_t(first) + a]);
 
     glm::dvec3 spacing(1.0);
+    std::optional<glm::dmat3> frame;
     if (auto text = field("space directions")) {
         const auto vectors = directions(*text);
         if (!vectors || int(vectors->size()) != rank) fail("space directions", "needs one (x,y,z) or none per axis");
+        glm::dmat3 axes(0.0);
         for (int a = 0; a < 3; ++a) {
             const auto& v = (*vectors)[std::size_t(first) + std::size_t(a)];
             if (!v) fail("space directions", "a spatial axis has \"none\"");
             spacing[a] = glm::length(*v);
+            axes[a] = *v;
+        }
+        // Only an anatomical space says which way the subject lies; scanner-xyz and 3D-right-handed do not.
+        if (auto space = field("space")) {
+            const std::string name = ascii_lowercase(*space);
+            bool anatomical = true;
+            if (name == "right-anterior-superior" || name == "ras")
+                frame = ras_frame(axes, false, false);
+            else if (name == "left-anterior-superior" || name == "las")
+                frame = ras_frame(axes, true, false);
+            else if (name == "left-posterior-superior" || name == "lps")
+                frame = ras_frame(axes, true, true);
+            else
+                anatomical = false;
+            if (anatomical && !frame) fail("space directions", "the axes are degenerate");
         }
     } else if (auto text = field("spacings")) {
         const auto values = numbers(*text);
@@ -192,7 +210,7 @@ Volume load_nrrd(const std::filesystem::path& file) {
     }
     if (field("line skip")) fail("line skip", "is not read by volcast; use \"byte skip\"");
 
-    return read_laid_out_volume(file, {dims, spacing, *type, endian, data, offset, encoding}, "NRRD");
+    return read_laid_out_volume(file, {dims, spacing, *type, endian, data, offset, encoding, frame}, "NRRD");
 }
 
 namespace {

@@ -11,6 +11,9 @@
 #include <sstream>
 #include <system_error>
 
+#include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
+
 #include "core/error.h"
 #include "core/text.h"
 
@@ -206,8 +209,21 @@ Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayou
     volume.origin = name;
     volume.voxels = read_payload(layout.data, layout.offset, std::uint64_t(count) * width, layout.encoding, format);
     to_host_byte_order(volume.voxels, width, layout.endian);
+    volume.frame = layout.frame;
     finish_volume(volume);
     return volume;
+}
+
+std::optional<glm::dmat3> ras_frame(glm::dmat3 axes, bool flip_x, bool flip_y) {
+    for (int a = 0; a < 3; ++a) {
+        if (flip_x) axes[a].x = -axes[a].x;
+        if (flip_y) axes[a].y = -axes[a].y;
+        const double length = glm::length(axes[a]);
+        if (!(length > 0.0) || !std::isfinite(length)) return std::nullopt;
+        axes[a] /= length;
+    }
+    if (!(std::abs(glm::determinant(axes)) > 1e-6)) return std::nullopt;
+    return axes;
 }
 
 }  // namespace volcast::volume

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
 #include "core/voxel_type.h"
@@ -59,7 +60,13 @@ struct HeaderLayout {
     std::filesystem::path data;  // the header itself, or its detached data file
     std::uint64_t offset = 0;    // where the voxels start in `data`
     Encoding encoding = Encoding::raw;
+    std::optional<glm::dmat3> frame;  // Volume::frame, when the header states an anatomical one
 };
+
+// The RAS frame (Volume::frame) of the voxel axes' world directions `axes` (columns) given in a space
+// whose x and y run along -R and -A when `flip_x` / `flip_y` (LPS: both; LAS: x): unit columns, or none
+// when an axis is zero or the three are degenerate.
+std::optional<glm::dmat3> ras_frame(glm::dmat3 axes, bool flip_x, bool flip_y);
 
 // The volume `layout` describes, for header `file` of `format`: sizes checked before anything is
 // allocated, the payload read (read_payload), brought into host byte order and finished.

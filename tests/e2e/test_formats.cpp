@@ -100,7 +100,8 @@ TEST_F(Formats, MetaImageRendersAsItsRawVoxels) {
     const std::vector<float> reference = raw_reference();
     const std::string head =
         "ObjectType = Image\nNDims = 3\nDimSize = 20 16 12\nElementType = MET_SHORT\n"
-        "ElementSpacing = 1.5 2 2.5\nOffset = 0 0 0\nTransformMatrix = 1 0 0 0 1 0 0 0 1\n";
+        // ITK's LPS directions of voxel axes along +R, +A, +S: the raw file's world axes.
+        "ElementSpacing = 1.5 2 2.5\nOffset = 0 0 0\nTransformMatrix = -1 0 0 0 -1 0 0 0 1\n";
     put("local.mha", head + "BinaryData = True\nBinaryDataByteOrderMSB = False\nElementDataFile = LOCAL\n",
         as_bytes(ramp()));
     put("big.mha", head + "BinaryDataByteOrderMSB = True\nElementDataFile = LOCAL\n", as_bytes(ramp(), true));
@@ -251,3 +252,65 @@ TEST_F(Formats, AFourDimensionalNiftiRendersTheVolumeItsIndexPicks) {
 }
 
 }  // namespace
+
+TEST_F(Formats, NrrdAndMetaImageOrientationIsTheFramesAsNiftisIs) {
+    // The asymmetric block of the NIfTI test, as NRRD and MetaImage files that state their frames in LPS
+    // (ITK's and Slicer's space) or RAS: each renders exactly as the NIfTI with the same RAS frame.
+    std::vector<std::int16_t> voxels(std::size_t(kX) * kY * kZ, 0);
+    for (int k = 3; k < 9; ++k)
+        for (int j = 4; j < 12; ++j)
+            for (int i = 13; i < 18; ++i) voxels[std::size_t(i + kX * (j + kY * k))] = 200;
+    volcast::e2e::write_nifti_int16(dir_ / "ras.nii", kX, kY, kZ, 4, voxels, 4.0f);
+    volcast::e2e::write_nifti_int16(dir_ / "las.nii", kX, kY, kZ, 4, voxels, -4.0f);
+    const std::vector<char> bytes = as_bytes(voxels);
+    const std::string sizes = std::to_string(kX) + " " + std::to_string(kY) + " " + std::to_string(kZ);
+    auto nrrd = [&](const std::string& name, const std::string& space, const std::string& directions) {
+        std::string text = "NRRD0004\ntype: short\ndimension: 3\nsizes: " + sizes + "\nspace: " + space +
+                           "\nspace directions: " + directions + "\nencoding: raw\nendian: little\n\n";
+        text.append(bytes.begin(), bytes.end());
+        write(name, text);
+    };
+    auto mha = [&](const std::string& name, const std::string& matrix) {
+        std::string text = "ObjectType = Image\nNDims = 3\nTransformMatrix = " + matrix +
+                           "\nElementSpacing = 4 4 4\nDimSize = " + sizes +
+                           "\nElementType = MET_SHORT\nElementDataFile = LOCAL\n";
+        text.append(bytes.begin(), bytes.end());
+        write(name, text);
+    };
+    nrrd("ras-as-lps.nrrd", "left-posterior-superior", "(-4,0,0) (0,-4,0) (0,0,4)");
+    nrrd("las.nrrd", "right-anterior-superior", "(-4,0,0) (0,4,0) (0,0,4)");
+    nrrd("scanner.nrrd", "scanner-xyz", "(-4,0,0) (0,4,0) (0,0,4)");
+    mha("ras.mha", "-1 0 0 0 -1 0 0 0 1");
+    mha("las.mha", "1 0 0 0 -1 0 0 0 1");
+    EXPECT_NE(run("info " + (dir_ / "ras-as-lps.nrrd").string()).output.find("orientation RAS"), std::string::npos);
+    EXPECT_NE(run("info " + (dir_ / "las.mha").string()).output.find("orientation LAS"), std::string::npos);
+    EXPECT_NE(run("info " + (dir_ / "scanner.nrrd").string()).output.find("orientation voxel axes"), std::string::npos)
+        << "scanner-xyz says nothing of the subject";
+
+    auto image = [&](const std::string& file, const std::string& placement = "file") {
+        const std::string scene = R"({"volume": {"file": ")" + file + R"(", "placement": ")" + placement + R"("},
+          "transfer_function": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.6, 0.3, 0.8]], "opacity_unit": 8},
+          "camera": {"frame": "auto", "view": "front"}, "render": {"width": 40, "height": 30},
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})";
+        const CliResult r = run("render -q " + write("o.json", scene).string());
+        EXPECT_EQ(r.code, 0) << r.output;
+        std::vector<float> px(40 * 30 * 4);
+        auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
+        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
+        return px;
+    };
+    const auto ras = image("ras.nii"), las = image("las.nii");
+    ASSERT_FALSE(ras.empty());
+    ASSERT_NE(ras, las) << "the block is not symmetric";
+    EXPECT_EQ(image("ras-as-lps.nrrd"), ras);
+    EXPECT_EQ(image("ras.mha"), ras);
+    EXPECT_EQ(image("las.nrrd"), las);
+    EXPECT_EQ(image("las.mha"), las);
+    EXPECT_EQ(image("scanner.nrrd"), image("ras.nii", "centred")) << "no frame: voxel axes are world axes";
+
+    // Axes that span no volume are refused, naming the field.
+    nrrd("flat.nrrd", "left-posterior-superior", "(4,0,0) (0,4,0) (4,4,0)");
+    const CliResult flat = run("info " + (dir_ / "flat.nrrd").string());
+    EXPECT_EQ(flat.code, 2) << flat.output;
+    EXPECT_NE(flat.output.find("space directions"), std::string::npos) << flat.output;
+}
