@@ -29,6 +29,15 @@ std::vector<std::int16_t> ramp() {
     return v;
 }
 
+// An asymmetric volume for the orientation tests: a block of 200 on the +i side only.
+std::vector<std::int16_t> block() {
+    std::vector<std::int16_t> voxels(std::size_t(kX) * kY * kZ, 0);
+    for (int k = 3; k < 9; ++k)
+        for (int j = 4; j < 12; ++j)
+            for (int i = 13; i < 18; ++i) voxels[std::size_t(i + kX * (j + kY * k))] = 200;
+    return voxels;
+}
+
 std::vector<char> as_bytes(const std::vector<std::int16_t>& v, bool big_endian = false) {
     std::vector<char> out(v.size() * 2);
     std::memcpy(out.data(), v.data(), out.size());
@@ -66,6 +75,19 @@ protected:
         auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
         if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
         fs::remove(dir_ / "out/f.exr");
+        return px;
+    }
+    // The front view of the orientation tests' block (value 200) in `file`, 40x30 float RGBA.
+    std::vector<float> front_view(const std::string& file, const std::string& placement = "file") {
+        const std::string scene = R"({"volume": {"file": ")" + file + R"(", "placement": ")" + placement + R"("},
+          "transfer_function": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.6, 0.3, 0.8]], "opacity_unit": 8},
+          "camera": {"frame": "auto", "view": "front"}, "render": {"width": 40, "height": 30},
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})";
+        const CliResult r = run("render -q " + write("o.json", scene).string());
+        EXPECT_EQ(r.code, 0) << r.output;
+        std::vector<float> px(40 * 30 * 4);
+        auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
+        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
         return px;
     }
     std::vector<float> raw_reference() {
@@ -178,26 +200,11 @@ TEST_F(Formats, AnUnknownFormatListsTheKnownOnes) {
 
 TEST_F(Formats, NiftiOrientationMirrorsAsTheFrameSays) {
     // An asymmetric volume: a bright block on the +i side only.
-    std::vector<std::int16_t> voxels(std::size_t(kX) * kY * kZ, 0);
-    for (int k = 3; k < 9; ++k)
-        for (int j = 4; j < 12; ++j)
-            for (int i = 13; i < 18; ++i) voxels[std::size_t(i + kX * (j + kY * k))] = 200;
+    const std::vector<std::int16_t> voxels = block();
     volcast::e2e::write_nifti_int16(dir_ / "ras.nii", kX, kY, kZ, 4, voxels, 4.0f);
     volcast::e2e::write_nifti_int16(dir_ / "las.nii", kX, kY, kZ, 4, voxels, -4.0f);
     EXPECT_NE(run("info " + (dir_ / "las.nii").string()).output.find("orientation LAS"), std::string::npos);
-    auto image = [&](const std::string& file, const std::string& placement) {
-        const std::string scene = R"({"volume": {"file": ")" + file + R"(", "placement": ")" + placement + R"("},
-          "transfer_function": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.6, 0.3, 0.8]], "opacity_unit": 8},
-          "camera": {"frame": "auto", "view": "front"}, "render": {"width": 40, "height": 30},
-          "output": {"path": "out/f.exr", "pixel_type": "float"}})";
-        const CliResult r = run("render -q " + write("o.json", scene).string());
-        EXPECT_EQ(r.code, 0) << r.output;
-        std::vector<float> px(40 * 30 * 4);
-        auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
-        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
-        return px;
-    };
-    const auto ras = image("ras.nii", "file"), las = image("las.nii", "file");
+    const auto ras = front_view("ras.nii", "file"), las = front_view("las.nii", "file");
     ASSERT_EQ(ras.size(), las.size());
     // Seen from the front, the subject's left is the image's right: LAS data mirrors left to right.
     double most = 0.0, covered = 0.0;
@@ -214,7 +221,7 @@ TEST_F(Formats, NiftiOrientationMirrorsAsTheFrameSays) {
     // And not symmetric by itself: the two are different pictures.
     EXPECT_NE(ras, las);
     // placement "centred" takes voxel axes as world axes: both files look alike, as before.
-    EXPECT_EQ(image("ras.nii", "centred"), image("las.nii", "centred"));
+    EXPECT_EQ(front_view("ras.nii", "centred"), front_view("las.nii", "centred"));
 }
 
 TEST_F(Formats, AFourDimensionalNiftiRendersTheVolumeItsIndexPicks) {
@@ -256,10 +263,7 @@ TEST_F(Formats, AFourDimensionalNiftiRendersTheVolumeItsIndexPicks) {
 TEST_F(Formats, NrrdAndMetaImageOrientationIsTheFramesAsNiftisIs) {
     // The asymmetric block of the NIfTI test, as NRRD and MetaImage files that state their frames in LPS
     // (ITK's and Slicer's space) or RAS: each renders exactly as the NIfTI with the same RAS frame.
-    std::vector<std::int16_t> voxels(std::size_t(kX) * kY * kZ, 0);
-    for (int k = 3; k < 9; ++k)
-        for (int j = 4; j < 12; ++j)
-            for (int i = 13; i < 18; ++i) voxels[std::size_t(i + kX * (j + kY * k))] = 200;
+    const std::vector<std::int16_t> voxels = block();
     volcast::e2e::write_nifti_int16(dir_ / "ras.nii", kX, kY, kZ, 4, voxels, 4.0f);
     volcast::e2e::write_nifti_int16(dir_ / "las.nii", kX, kY, kZ, 4, voxels, -4.0f);
     const std::vector<char> bytes = as_bytes(voxels);
@@ -287,26 +291,14 @@ TEST_F(Formats, NrrdAndMetaImageOrientationIsTheFramesAsNiftisIs) {
     EXPECT_NE(run("info " + (dir_ / "scanner.nrrd").string()).output.find("orientation voxel axes"), std::string::npos)
         << "scanner-xyz says nothing of the subject";
 
-    auto image = [&](const std::string& file, const std::string& placement = "file") {
-        const std::string scene = R"({"volume": {"file": ")" + file + R"(", "placement": ")" + placement + R"("},
-          "transfer_function": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.6, 0.3, 0.8]], "opacity_unit": 8},
-          "camera": {"frame": "auto", "view": "front"}, "render": {"width": 40, "height": 30},
-          "output": {"path": "out/f.exr", "pixel_type": "float"}})";
-        const CliResult r = run("render -q " + write("o.json", scene).string());
-        EXPECT_EQ(r.code, 0) << r.output;
-        std::vector<float> px(40 * 30 * 4);
-        auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
-        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
-        return px;
-    };
-    const auto ras = image("ras.nii"), las = image("las.nii");
+    const auto ras = front_view("ras.nii"), las = front_view("las.nii");
     ASSERT_FALSE(ras.empty());
     ASSERT_NE(ras, las) << "the block is not symmetric";
-    EXPECT_EQ(image("ras-as-lps.nrrd"), ras);
-    EXPECT_EQ(image("ras.mha"), ras);
-    EXPECT_EQ(image("las.nrrd"), las);
-    EXPECT_EQ(image("las.mha"), las);
-    EXPECT_EQ(image("scanner.nrrd"), image("ras.nii", "centred")) << "no frame: voxel axes are world axes";
+    EXPECT_EQ(front_view("ras-as-lps.nrrd"), ras);
+    EXPECT_EQ(front_view("ras.mha"), ras);
+    EXPECT_EQ(front_view("las.nrrd"), las);
+    EXPECT_EQ(front_view("las.mha"), las);
+    EXPECT_EQ(front_view("scanner.nrrd"), front_view("ras.nii", "centred")) << "no frame: voxel axes are world axes";
 
     // Axes that span no volume are refused, naming the field.
     nrrd("flat.nrrd", "left-posterior-superior", "(4,0,0) (0,4,0) (4,4,0)");

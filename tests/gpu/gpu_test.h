@@ -76,6 +76,19 @@ inline volume::Volume colin27_head() {
     return volume::load_nifti(path);
 }
 
+// The first demo scene's transfer function for Colin27 (skin and tissue, smooth, unlit).
+inline scene::TransferFunction colin27_tf() {
+    scene::TransferFunction tf;
+    tf.points = {{0, {0, 0, 0}, 0},
+                 {30, {0, 0, 0}, 0},
+                 {50, {0.9, 0.6, 0.5}, 0.1},
+                 {85, {0.9, 0.75, 0.65}, 0.15},
+                 {110, {1.0, 0.95, 0.9}, 0.6},
+                 {255, {1, 1, 1}, 0.95}};
+    tf.opacity_unit = 3.0;
+    return tf;
+}
+
 // The same pixels, bit for bit.
 inline bool bit_equal(const Frame& a, const Frame& b) {
     return a.width == b.width && a.height == b.height &&

@@ -89,14 +89,7 @@ class EmptySpace : public GpuTest {};
 
 TEST_F(EmptySpace, TheHeadIsBitIdenticalWithAndWithoutSkipping) {
     const volume::Volume head = volcast::testing::colin27_head();
-    scene::TransferFunction tf;  // the first demo scene's
-    tf.points = {{0, {0, 0, 0}, 0},
-                 {30, {0, 0, 0}, 0},
-                 {50, {0.9, 0.6, 0.5}, 0.1},
-                 {85, {0.9, 0.75, 0.65}, 0.15},
-                 {110, {1.0, 0.95, 0.9}, 0.6},
-                 {255, {1, 1, 1}, 0.95}};
-    tf.opacity_unit = 3.0;
+    const scene::TransferFunction tf = volcast::testing::colin27_tf();
     scene::Camera camera;
     camera.eye = {230, 470, 150};
     camera.up = {0, 0, 1};

@@ -10,14 +10,7 @@ using volcast::testing::GpuTest;
 
 TEST_F(GpuTest, Colin27HeadMatchesReference) {
     const auto volume = volcast::testing::colin27_head();
-    scene::TransferFunction tf;  // the first demo scene's transfer function (unlit, unclipped)
-    tf.points = {{0, {0, 0, 0}, 0},
-                 {30, {0, 0, 0}, 0},
-                 {50, {0.9, 0.6, 0.5}, 0.1},
-                 {85, {0.9, 0.75, 0.65}, 0.15},
-                 {110, {1.0, 0.95, 0.9}, 0.6},
-                 {255, {1, 1, 1}, 0.95}};
-    tf.opacity_unit = 3.0;
+    const scene::TransferFunction tf = volcast::testing::colin27_tf();
     scene::Camera camera;
     camera.eye = {160, 330, 110};  // closer than the demo: more of the frame is head
     camera.fov_y_degrees = 36;

@@ -21,18 +21,6 @@ scene::RenderSettings with_tolerance(std::uint32_t width, std::uint32_t height, 
     return s;
 }
 
-scene::TransferFunction head_tf() {
-    scene::TransferFunction tf;
-    tf.points = {{0, {0, 0, 0}, 0},
-                 {30, {0, 0, 0}, 0},
-                 {50, {0.9, 0.6, 0.5}, 0.1},
-                 {85, {0.9, 0.75, 0.65}, 0.15},
-                 {110, {1.0, 0.95, 0.9}, 0.6},
-                 {255, {1, 1, 1}, 0.95}};
-    tf.opacity_unit = 3.0;
-    return tf;
-}
-
 struct Case {
     const char* name;
     volume::Volume volume;
@@ -64,7 +52,11 @@ Outcome render_to_tolerance(const Case& c, const reference::DvrLighting* lightin
 }
 
 Case head_case(double rmse) {
-    Case c{"Colin27 head 128x128", volcast::testing::colin27_head(), head_tf(), with_tolerance(128, 128, rmse), {}};
+    Case c{"Colin27 head 128x128",
+           volcast::testing::colin27_head(),
+           volcast::testing::colin27_tf(),
+           with_tolerance(128, 128, rmse),
+           {}};
     c.camera.eye = {160, 330, 110};
     c.camera.fov_y_degrees = 36;
     return c;
