@@ -142,7 +142,7 @@ bool is_metaimage(const FileHead& head) {
 extern const FileFormat metaimage_format{
     .name = "MetaImage",
     .extensions = {".mha", ".mhd"},
-    .recognised_by = "a MetaImage header (a first line \"ObjectType = ...\" or \"NDims = ...\")",
+    .recognised_by = "MetaImage header (a first line \"ObjectType = ...\" or \"NDims = ...\")",
     .sniff = is_metaimage,
     .options = {},
     .why_no_options = "dims, type, spacing and byte order come from the MetaImage header",

@@ -27,23 +27,22 @@
 namespace volcast::volume {
 namespace {
 
-constexpr std::size_t header_bytes = 348;          // sizeof(nifti_1_header)
-constexpr std::uint64_t min_vox_offset = 352;      // header + the 4-byte extension flag
-constexpr std::int32_t nifti2_header_bytes = 540;  // recognised only to say it is not NIfTI-1
+constexpr std::size_t header_bytes = 348;         // sizeof(nifti_1_header)
+constexpr std::size_t nifti2_header_bytes = 540;  // sizeof(nifti_2_header)
+constexpr std::size_t at_sizeof_hdr = 0;          // int32 in both versions: the byte-order mark
+constexpr std::size_t at_magic = 344;             // NIfTI-1: char magic[4]
+constexpr std::size_t at_magic2 = 4;              // NIfTI-2: char magic[8]
 
-// Byte offsets of the fields we read (nifti1.h).
-constexpr std::size_t at_sizeof_hdr = 0;
-constexpr std::size_t at_dim = 40;          // short dim[8]
-constexpr std::size_t at_datatype = 70;     // short
-constexpr std::size_t at_pixdim = 76;       // float pixdim[8]
-constexpr std::size_t at_vox_offset = 108;  // float
-constexpr std::size_t at_scl_slope = 112;   // float
-constexpr std::size_t at_scl_inter = 116;   // float
-constexpr std::size_t at_magic = 344;       // char magic[4]
-constexpr std::size_t at_qform_code = 252;  // short
-constexpr std::size_t at_sform_code = 254;  // short
-constexpr std::size_t at_quatern_b = 256;   // float quatern_b, c, d
-constexpr std::size_t at_srow_x = 280;      // float srow_x[4], srow_y[4], srow_z[4]
+// Where a version keeps the fields we read, and how wide they are: NIfTI-2 (nifti2.h) widened dim and
+// vox_offset to int64, the reals to double and the form codes to int32, and moved every field.
+struct Layout {
+    int version;
+    std::size_t header, dim, datatype, pixdim, vox_offset, scl_slope, scl_inter, qform_code, sform_code, quatern_b,
+        srow_x;
+    std::uint64_t min_vox_offset;  // the header and the 4-byte extension flag
+};
+constexpr Layout kNifti1{1, header_bytes, 40, 70, 76, 108, 112, 116, 252, 254, 256, 280, 352};
+constexpr Layout kNifti2{2, nifti2_header_bytes, 16, 12, 104, 168, 176, 184, 344, 348, 352, 400, 544};
 
 constexpr Endian host_endian = std::endian::native == std::endian::little ? Endian::little : Endian::big;
 
@@ -52,10 +51,11 @@ struct GzCloser {
 };
 using GzFile = std::unique_ptr<gzFile_s, GzCloser>;
 
-// The 348 header bytes and the byte order they were written in.
+// The header's bytes (348 or 540), the byte order they were written in and the version's layout.
 struct Header {
-    std::array<std::byte, header_bytes> bytes{};
+    std::array<std::byte, nifti2_header_bytes> bytes{};
     Endian endian = host_endian;
+    const Layout* layout = &kNifti1;
 
     template <class T>
     T get(std::size_t at) const {
@@ -66,6 +66,21 @@ struct Header {
         std::memcpy(&value, field.data(), sizeof(T));
         return value;
     }
+    bool wide() const { return layout->version == 2; }
+    // dim[n] and pixdim[n] with their byte offsets, and the other fields, whatever the version's widths.
+    std::size_t dim_at(int n) const { return layout->dim + (wide() ? 8 : 2) * std::size_t(n); }
+    std::int64_t dim(int n) const { return wide() ? get<std::int64_t>(dim_at(n)) : get<std::int16_t>(dim_at(n)); }
+    std::size_t pixdim_at(int n) const { return layout->pixdim + (wide() ? 8 : 4) * std::size_t(n); }
+    double real(std::size_t at) const { return wide() ? get<double>(at) : double(get<float>(at)); }
+    double pixdim(int n) const { return real(pixdim_at(n)); }
+    double vox_offset() const {
+        return wide() ? double(get<std::int64_t>(layout->vox_offset)) : double(get<float>(layout->vox_offset));
+    }
+    int form_code(std::size_t at) const { return wide() ? get<std::int32_t>(at) : get<std::int16_t>(at); }
+    std::size_t srow_at(int row, int column) const {
+        return layout->srow_x + (wide() ? 8 : 4) * std::size_t(4 * row + column);
+    }
+    std::size_t quatern_at(int i) const { return layout->quatern_b + (wide() ? 8 : 4) * std::size_t(i); }
 };
 
 std::optional<VoxelType> voxel_type_from_nifti(std::int16_t code) {
@@ -273,23 +288,43 @@ Header read_header(Reader& reader) {
                           std::string("file ") + reader.size_phrase(got) + ", too short for the " +
                               std::to_string(header_bytes) + "-byte NIfTI-1 header" + reader.fault());
     }
-    // sizeof_hdr is 348 in the writer's byte order: the one reliable byte-order mark in NIfTI-1.
+    // sizeof_hdr is 348 (NIfTI-1) or 540 (NIfTI-2) in the writer's byte order: the one reliable
+    // byte-order mark, and the version.
     const Endian other = host_endian == Endian::little ? Endian::big : Endian::little;
     header.endian = host_endian;
     const auto as_host = header.get<std::int32_t>(at_sizeof_hdr);
     header.endian = other;
     const auto as_other = header.get<std::int32_t>(at_sizeof_hdr);
-    if (as_host == static_cast<std::int32_t>(header_bytes)) {
+    const auto is = [](std::int32_t value, std::size_t bytes) { return value == static_cast<std::int32_t>(bytes); };
+    if (is(as_host, header_bytes) || is(as_host, nifti2_header_bytes)) {
         header.endian = host_endian;
-    } else if (as_other == static_cast<std::int32_t>(header_bytes)) {
+    } else if (is(as_other, header_bytes) || is(as_other, nifti2_header_bytes)) {
         header.endian = other;
-    } else if (as_host == nifti2_header_bytes || as_other == nifti2_header_bytes) {
-        throw VolumeError(name, at_sizeof_hdr, "sizeof_hdr is 540, a NIfTI-2 header; volcast reads NIfTI-1");
     } else {
         const std::string swapped = as_other == as_host ? "" : " (byte-swapped " + std::to_string(as_other) + ")";
-        throw VolumeError(
-            name, at_sizeof_hdr,
-            std::string("sizeof_hdr is ") + std::to_string(as_host) + swapped + ", not 348: not a NIfTI-1 file");
+        throw VolumeError(name, at_sizeof_hdr,
+                          std::string("sizeof_hdr is ") + std::to_string(as_host) + swapped +
+                              ", neither 348 (NIfTI-1) nor 540 (NIfTI-2): not a NIfTI file");
+    }
+    if (header.get<std::int32_t>(at_sizeof_hdr) == static_cast<std::int32_t>(nifti2_header_bytes)) {
+        header.layout = &kNifti2;
+        const std::uint64_t rest = nifti2_header_bytes - header_bytes;
+        const std::uint64_t more = reader.read(header.bytes.data() + header_bytes, rest);
+        if (more < rest) {
+            throw VolumeError(name, std::nullopt,
+                              std::string("file ") + reader.size_phrase(got + more) + ", too short for the " +
+                                  std::to_string(nifti2_header_bytes) + "-byte NIfTI-2 header" + reader.fault());
+        }
+        const std::byte* magic = header.bytes.data() + at_magic2;
+        if (std::memcmp(magic, "n+2\0\r\n\032\n", 8) == 0) return header;
+        if (std::memcmp(magic, "ni2\0", 4) == 0) {
+            throw VolumeError(name, at_magic2,
+                              "magic is \"ni2\", a header whose voxels live in a separate .img file; volcast reads "
+                              "single-file NIfTI (.nii or .nii.gz) only, so convert the pair to one .nii first");
+        }
+        throw VolumeError(name, at_magic2,
+                          std::string("magic is \"") + printable(magic, 8) +
+                              "\", not \"n+2\\x00\\r\\n\\x1a\\n\": not a single-file NIfTI-2 image");
     }
 
     const std::byte* magic = header.bytes.data() + at_magic;
@@ -310,15 +345,14 @@ Header read_header(Reader& reader) {
 // LOCATION IN SPACE"). Columns normalized; a degenerate matrix counts as none.
 std::optional<glm::dmat3> nifti_frame(const Header& header) {
     glm::dmat3 frame(0.0);
-    if (header.get<std::int16_t>(at_sform_code) > 0) {
+    if (header.form_code(header.layout->sform_code) > 0) {
         for (int row = 0; row < 3; ++row)
-            for (int a = 0; a < 3; ++a)
-                frame[a][row] = header.get<float>(at_srow_x + 16 * std::size_t(row) + 4 * std::size_t(a));
-    } else if (header.get<std::int16_t>(at_qform_code) > 0) {
-        const double b = header.get<float>(at_quatern_b), c = header.get<float>(at_quatern_b + 4),
-                     d = header.get<float>(at_quatern_b + 8);
+            for (int a = 0; a < 3; ++a) frame[a][row] = header.real(header.srow_at(row, a));
+    } else if (header.form_code(header.layout->qform_code) > 0) {
+        const double b = header.real(header.quatern_at(0)), c = header.real(header.quatern_at(1)),
+                     d = header.real(header.quatern_at(2));
         const double a = std::sqrt(std::max(0.0, 1.0 - (b * b + c * c + d * d)));
-        const double qfac = header.get<float>(at_pixdim) < 0 ? -1.0 : 1.0;
+        const double qfac = header.pixdim(0) < 0 ? -1.0 : 1.0;
         // The rotation matrix of nifti1.h, its third column times qfac.
         frame[0] = {a * a + b * b - c * c - d * d, 2 * (b * c + a * d), 2 * (b * d - a * c)};
         frame[1] = {2 * (b * c - a * d), a * a + c * c - b * b - d * d, 2 * (c * d + a * b)};
@@ -343,24 +377,34 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
     const Header header = read_header(reader);
     const auto field = [&](std::size_t at) { return name + ": byte " + std::to_string(at) + ": "; };
 
-    const auto rank = header.get<std::int16_t>(at_dim);
+    const Layout& at = *header.layout;
+    const std::string version = "NIfTI-" + std::to_string(at.version);
+    const auto rank = header.dim(0);
     if (rank < 3 || rank > 7) {
-        throw VolumeError(name, at_dim,
+        throw VolumeError(name, header.dim_at(0),
                           std::string("dim[0] is ") + std::to_string(rank) +
                               "; volcast reads single 3-D volumes (dim[0] from 3 to 7, with dim[4..] all 1)");
     }
     std::array<std::int64_t, 3> dims{};
-    for (int axis = 0; axis < 3; ++axis) dims[axis] = header.get<std::int16_t>(at_dim + 2 * std::size_t(axis + 1));
+    for (int axis = 0; axis < 3; ++axis) {
+        dims[axis] = header.dim(axis + 1);
+        // NIfTI-2's int64 could overflow the size arithmetic that follows (NIfTI-1's int16 cannot): its
+        // sizes are judged here, NIfTI-1's with the voxel count below.
+        if (header.wide() && (dims[axis] < 1 || dims[axis] > (std::int64_t(1) << 40)))
+            throw VolumeError(
+                name, header.dim_at(axis + 1),
+                "dim[" + std::to_string(axis + 1) + "] is " + std::to_string(dims[axis]) + "; it must be at least 1");
+    }
     // dim[n] past dim[0] are unused by definition, so only the declared ones count. dim[4] is time (or
     // the volumes of a series): one of them is rendered, chosen by volume.index.
-    const std::int64_t volumes = rank >= 4 ? header.get<std::int16_t>(at_dim + 8) : 1;
-    if (volumes < 1)
-        throw VolumeError(name, at_dim + 8, "dim[4] is " + std::to_string(volumes) + "; it must be at least 1");
+    const std::int64_t volumes = rank >= 4 ? header.dim(4) : 1;
+    if (volumes < 1 || volumes > (std::int64_t(1) << 40))
+        throw VolumeError(name, header.dim_at(4), "dim[4] is " + std::to_string(volumes) + "; it must be at least 1");
     for (int n = 5; n <= rank; ++n) {
-        const auto extra = header.get<std::int16_t>(at_dim + 2 * std::size_t(n));
+        const auto extra = header.dim(int(n));
         if (extra != 1) {
             throw VolumeError(
-                name, at_dim + 2 * std::size_t(n),
+                name, header.dim_at(int(n)),
                 std::string("dim[") + std::to_string(n) + "] is " + std::to_string(extra) +
                     "; volcast reads 3-D volumes and 4-D series of them (every dim past dim[4] must be 1)");
         }
@@ -377,30 +421,31 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
                 (volumes > 1 ? "s (dim[4]): from 0 to " + std::to_string(volumes - 1) : " (a 3-D file: 0 only)"));
     const std::int64_t chosen = index.value_or(0);
 
-    const auto code = header.get<std::int16_t>(at_datatype);
+    const auto code = header.get<std::int16_t>(at.datatype);
     const std::optional<VoxelType> type = voxel_type_from_nifti(code);
     if (!type) {
-        throw VolumeError(name, at_datatype,
+        throw VolumeError(name, at.datatype,
                           std::string("datatype ") + std::to_string(code) + " (" + nifti_type_name(code) +
                               ") is not supported; volcast reads uint8, int8, uint16, int16, uint32, int32, "
                               "float32 and float64");
     }
     // bitpix (byte 72) is redundant with datatype and known to be wrong in some writers; ignored.
     const std::size_t width = voxel_size(*type);
-    const std::size_t count = checked_voxel_count(dims, width, field(at_dim + 2) + "dim[1..3]");
+    const std::size_t count = checked_voxel_count(dims, width, field(header.dim_at(1)) + "dim[1..3]");
     const std::uint64_t data_bytes = static_cast<std::uint64_t>(count) * width;
 
     glm::dvec3 spacing{};
     for (int axis = 0; axis < 3; ++axis) {
-        const std::size_t at = at_pixdim + 4 * static_cast<std::size_t>(axis + 1);
-        const auto p = header.get<float>(at);
-        const float magnitude = std::fabs(p);  // a negative pixdim only flips the affine
-        // Compared as floats, so a writer's 1e-9f (just under 1e-9 as a double) is still in range;
-        // false for NaN, so the check rejects it too.
-        const bool in_range =
-            magnitude >= static_cast<float>(min_spacing) && magnitude <= static_cast<float>(max_spacing);
+        const std::size_t where = header.pixdim_at(axis + 1);
+        const double p = header.pixdim(axis + 1);
+        const double magnitude = std::fabs(p);  // a negative pixdim only flips the affine
+        // NIfTI-1's floats are compared as floats, so a writer's 1e-9f (just under 1e-9 as a double) is
+        // still in range; false for NaN, so the check rejects it too.
+        const bool in_range = header.wide() ? magnitude >= min_spacing && magnitude <= max_spacing
+                                            : float(magnitude) >= static_cast<float>(min_spacing) &&
+                                                  float(magnitude) <= static_cast<float>(max_spacing);
         if (!in_range) {
-            throw VolumeError(name, at,
+            throw VolumeError(name, where,
                               std::string("pixdim[") + std::to_string(axis + 1) + "] is " + number_string(p) +
                                   "; voxel spacing must be from " + number_string(min_spacing) + " to " +
                                   number_string(max_spacing) + " in magnitude (volcast renders in float32)");
@@ -408,24 +453,23 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
         spacing[axis] = magnitude;
     }
 
-    const auto vox_offset = header.get<float>(at_vox_offset);
-    if (!std::isfinite(vox_offset) || vox_offset < static_cast<float>(min_vox_offset) ||
-        vox_offset != std::floor(vox_offset) || vox_offset > static_cast<float>(max_volume_bytes)) {
-        throw VolumeError(name, at_vox_offset,
-                          std::string("vox_offset is ") + std::to_string(vox_offset) +
-                              "; a single-file NIfTI-1 needs a whole number of bytes, at least " +
-                              std::to_string(min_vox_offset));
+    const double vox_offset = header.vox_offset();
+    if (!std::isfinite(vox_offset) || vox_offset < double(at.min_vox_offset) || vox_offset != std::floor(vox_offset) ||
+        vox_offset > double(max_volume_bytes)) {
+        throw VolumeError(name, at.vox_offset,
+                          std::string("vox_offset is ") + number_string(vox_offset) + "; a single-file " + version +
+                              " needs a whole number of bytes, at least " + std::to_string(at.min_vox_offset));
     }
     const auto data_start = static_cast<std::uint64_t>(vox_offset);
 
-    // NIfTI-1: a slope of 0 (or not a number) means the stored values are the data.
-    const auto slope = header.get<float>(at_scl_slope);
-    const auto inter = header.get<float>(at_scl_inter);
+    // A slope of 0 (or not a number) means the stored values are the data.
+    const double slope = header.real(at.scl_slope);
+    const double inter = header.real(at.scl_inter);
     double scale = 1.0;
     double offset = 0.0;
-    if (std::isfinite(slope) && slope != 0.0f) {
+    if (std::isfinite(slope) && slope != 0.0) {
         if (!std::isfinite(inter)) {
-            throw VolumeError(name, at_scl_inter,
+            throw VolumeError(name, at.scl_inter,
                               std::string("scl_inter is ") + std::to_string(inter) + " while scl_slope is " +
                                   std::to_string(slope) + "; it must be finite");
         }
@@ -442,7 +486,7 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
     const std::uint64_t trailing = data_bytes * static_cast<std::uint64_t>(volumes - 1 - chosen);
     const auto wrong_size = [&](std::uint64_t have) {
         const std::string after =
-            have > needed ? "; NIfTI-1 allows nothing after the voxels (extensions go before them)" : "";
+            have > needed ? "; " + version + " allows nothing after the voxels (extensions go before them)" : "";
         return InputError(name + ": file " + reader.size_phrase(have) + ", but dims " + dims_string(dims) + " of " +
                           std::string(to_string(*type)) + " at vox_offset " + std::to_string(data_start) + " need " +
                           std::to_string(needed) + " bytes" + after + reader.fault());
@@ -480,25 +524,39 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
 namespace volcast::volume {
 namespace {
 
-// NIfTI-1's magic at byte 344 ("n+1" single file, "ni1" a .hdr of a pair) and NIfTI-2's at byte 4: both
-// versions and both layouts are recognised, so that the loader can say which one a file is.
-bool is_nifti(const FileHead& head) {
-    // Four bytes each, the last a NUL (nifti1.h, nifti2.h).
-    using Magic = std::array<char, 4>;
-    const auto has = [&](std::size_t at, const Magic& magic) {
-        return head.bytes.size() >= at + 4 && std::memcmp(head.bytes.data() + at, magic.data(), 4) == 0;
+// The first four bytes of a magic, the last a NUL (nifti1.h, nifti2.h): single files ("n+") and .hdr
+// halves of pairs ("ni") are both recognised, so that the loader can say which one a file is.
+bool has_magic(const FileHead& head, std::size_t at, char version) {
+    const auto is = [&](const char* magic) {
+        return head.bytes.size() >= at + 4 && std::memcmp(head.bytes.data() + at, magic, 3) == 0 &&
+               head.bytes[at + 3] == std::byte{0};
     };
-    return has(at_magic, {'n', '+', '1', '\0'}) || has(at_magic, {'n', 'i', '1', '\0'}) ||
-           has(4, {'n', '+', '2', '\0'}) || has(4, {'n', 'i', '2', '\0'});
+    const char single[] = {'n', '+', version, '\0'}, pair[] = {'n', 'i', version, '\0'};
+    return is(single) || is(pair);
 }
+bool is_nifti1(const FileHead& head) { return has_magic(head, at_magic, '1'); }   // at byte 344
+bool is_nifti2(const FileHead& head) { return has_magic(head, at_magic2, '2'); }  // at byte 4
 
 }  // namespace
+
+// One loader reads both versions (the header says which); two entries, so that `info` and the messages
+// name the version a file is.
+extern const FileFormat nifti2_format{
+    .name = "NIfTI-2",
+    .extensions = {".nii", ".nii.gz"},
+    .recognised_by = "NIfTI-2 magic (\"n+2\" at byte 4)",
+    .sniff = is_nifti2,
+    .options = {"index"},
+    .why_no_options = "dims, type and spacing come from the NIfTI header",
+    .load = [](const std::filesystem::path& file,
+               const VolumeOptions& options) { return load_nifti(file, options.index); },
+};
 
 extern const FileFormat nifti_format{
     .name = "NIfTI-1",
     .extensions = {".nii", ".nii.gz"},
     .recognised_by = "NIfTI magic (\"n+1\" at byte 344)",
-    .sniff = is_nifti,
+    .sniff = is_nifti1,
     .options = {"index"},
     .why_no_options = "dims, type and spacing come from the NIfTI header",
     .load = [](const std::filesystem::path& file,

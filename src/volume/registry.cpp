@@ -14,6 +14,7 @@ namespace volcast::volume {
 
 // Each loader file defines its entry.
 extern const FileFormat nifti_format;
+extern const FileFormat nifti2_format;
 extern const FileFormat nrrd_format;
 extern const FileFormat metaimage_format;
 extern const FileFormat raw_format;
@@ -22,7 +23,8 @@ extern const Generator sphere_generator, blobs_generator, marschner_lobb_generat
 namespace {
 
 // Sniffed in this order; raw, which has no magic, last.
-constexpr std::array<const FileFormat*, 4> kFormats{&nifti_format, &nrrd_format, &metaimage_format, &raw_format};
+constexpr std::array<const FileFormat*, 5> kFormats{&nifti_format, &nifti2_format, &nrrd_format, &metaimage_format,
+                                                    &raw_format};
 constexpr std::array<const Generator*, 3> kGenerators{&sphere_generator, &blobs_generator, &marschner_lobb_generator};
 
 // Enough for every header we sniff (NIfTI-1's magic ends at byte 348).

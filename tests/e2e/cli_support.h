@@ -89,4 +89,33 @@ inline void write_nifti_int16(const fs::path& file, int nx, int ny, int nz, floa
     std::ofstream(file, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
 }
 
+// The same as NIfTI-2 (nifti2.h: 540-byte header, int64 dims and vox_offset, double reals, int32 form
+// codes, magic at byte 4), `volumes` volumes of `voxels` each (dim[4]), each volume v holding voxels + 100 v.
+inline void write_nifti2_int16(const fs::path& file, int nx, int ny, int nz, double spacing,
+                               const std::vector<std::int16_t>& voxels, std::optional<double> sform_x = std::nullopt,
+                               int volumes = 1) {
+    std::vector<char> bytes(544 + voxels.size() * 2 * std::size_t(volumes), 0);
+    auto put = [&](std::size_t at, auto value) { std::memcpy(bytes.data() + at, &value, sizeof value); };
+    put(0, std::int32_t{540});
+    std::memcpy(bytes.data() + 4, "n+2\0\r\n\032\n", 8);
+    put(12, std::int16_t{4});   // datatype int16
+    put(14, std::int16_t{16});  // bitpix
+    const std::int64_t dims[8] = {volumes > 1 ? 4 : 3, nx, ny, nz, volumes, 1, 1, 1};
+    for (int i = 0; i < 8; ++i) put(16 + 8 * std::size_t(i), dims[i]);
+    const double pixdim[8] = {1, spacing, spacing, spacing, 1, 1, 1, 1};
+    for (int i = 0; i < 8; ++i) put(104 + 8 * std::size_t(i), pixdim[i]);
+    put(168, std::int64_t{544});  // vox_offset
+    put(176, 1.0);                // scl_slope
+    if (sform_x) {
+        put(348, std::int32_t{1});  // sform_code: scanner-anatomical
+        const double rows[3][4] = {{*sform_x, 0, 0, 0}, {0, spacing, 0, 0}, {0, 0, spacing, 0}};
+        for (std::size_t r = 0; r < 3; ++r)
+            for (std::size_t c = 0; c < 4; ++c) put(400 + 32 * r + 8 * c, rows[r][c]);
+    }
+    for (int v = 0; v < volumes; ++v)
+        for (std::size_t i = 0; i < voxels.size(); ++i)
+            put(544 + 2 * (std::size_t(v) * voxels.size() + i), std::int16_t(voxels[i] + 100 * v));
+    std::ofstream(file, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+}
+
 }  // namespace volcast::e2e

@@ -193,8 +193,8 @@ TEST_F(Formats, MalformedFilesAreRefusedWithoutAllocatingWhatTheyClaim) {
 TEST_F(Formats, AnUnknownFormatListsTheKnownOnes) {
     const CliResult r = run("info " + put("x.vdb", "not a volume\n").string());
     EXPECT_EQ(r.code, 2) << r.output;
-    for (const char* known : {"unsupported volume format", "NIfTI-1 (.nii, .nii.gz)", "NRRD (.nrrd, .nhdr)",
-                              "MetaImage (.mha, .mhd)", "raw (.raw)"})
+    for (const char* known : {"unsupported volume format", "NIfTI-1 (.nii, .nii.gz)", "NIfTI-2 (.nii, .nii.gz)",
+                              "NRRD (.nrrd, .nhdr)", "MetaImage (.mha, .mhd)", "raw (.raw)"})
         EXPECT_NE(r.output.find(known), std::string::npos) << known << " in: " << r.output;
 }
 
@@ -305,4 +305,46 @@ TEST_F(Formats, NrrdAndMetaImageOrientationIsTheFramesAsNiftisIs) {
     const CliResult flat = run("info " + (dir_ / "flat.nrrd").string());
     EXPECT_EQ(flat.code, 2) << flat.output;
     EXPECT_NE(flat.output.find("space directions"), std::string::npos) << flat.output;
+}
+
+TEST_F(Formats, NiftiTwoRendersAsTheSameNiftiOne) {
+    // NIfTI-2 (int64 dims, double reals, another layout) of the same voxels, spacing and frame as a
+    // NIfTI-1: the same pictures, bit for bit, its 4-D series included.
+    const std::vector<std::int16_t> voxels = block();
+    volcast::e2e::write_nifti_int16(dir_ / "las1.nii", kX, kY, kZ, 4, voxels, -4.0f);
+    volcast::e2e::write_nifti2_int16(dir_ / "las2.nii", kX, kY, kZ, 4, voxels, -4.0);
+    const CliResult info = run("info " + (dir_ / "las2.nii").string());
+    EXPECT_NE(info.output.find("NIfTI-2, 20x16x12 int16, spacing 4 x 4 x 4"), std::string::npos) << info.output;
+    EXPECT_NE(info.output.find("orientation LAS"), std::string::npos) << info.output;
+    const auto one = front_view("las1.nii");
+    ASSERT_FALSE(one.empty());
+    EXPECT_EQ(front_view("las2.nii"), one);
+
+    std::vector<std::int16_t> third;
+    for (const std::int16_t v : ramp()) third.push_back(std::int16_t(v + 200));
+    volcast::e2e::write_nifti2_int16(dir_ / "series2.nii", kX, kY, kZ, 2, ramp(), std::nullopt, 3);
+    volcast::e2e::write_nifti_int16(dir_ / "third.nii", kX, kY, kZ, 2, third);
+    EXPECT_EQ(render(R"({"file": "series2.nii", "index": 2})"), render(file_volume("third.nii")));
+
+    // Malformed headers are refused at their field, in NIfTI-2's offsets.
+    const auto patched = [&](const std::string& name, std::size_t at, const auto value) {
+        volcast::e2e::write_nifti2_int16(dir_ / name, kX, kY, kZ, 2, ramp());
+        std::fstream f(dir_ / name, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(std::streamoff(at));
+        f.write(reinterpret_cast<const char*>(&value), sizeof value);
+        return (dir_ / name).string();
+    };
+    struct Bad {
+        std::string file;
+        const char* says;
+    };
+    for (const Bad& bad : {Bad{patched("offset.nii", 168, std::int64_t{352}), "byte 168: vox_offset is 352"},
+                           Bad{patched("dim.nii", 24, std::int64_t{-5}), "byte 24: dim[1] is -5"},
+                           Bad{patched("huge.nii", 24, std::int64_t{1} << 62), "byte 24: dim[1] is"},
+                           Bad{patched("spacing.nii", 112, 0.0), "byte 112: pixdim[1] is 0"},
+                           Bad{patched("magic.nii", 8, std::int32_t{0}), "byte 4: magic is"}}) {
+        const CliResult r = run("info " + bad.file);
+        EXPECT_EQ(r.code, 2) << bad.file << ": " << r.output;
+        EXPECT_NE(r.output.find(bad.says), std::string::npos) << bad.file << ": " << r.output;
+    }
 }
