@@ -56,6 +56,7 @@ struct Header {
     std::array<std::byte, nifti2_header_bytes> bytes{};
     Endian endian = host_endian;
     const Layout* layout = &kNifti1;
+    bool pair = false;  // magic "ni1" / "ni2": a .hdr whose voxels are in the .img beside it
 
     template <class T>
     T get(std::size_t at) const {
@@ -318,9 +319,8 @@ Header read_header(Reader& reader) {
         const std::byte* magic = header.bytes.data() + at_magic2;
         if (std::memcmp(magic, "n+2\0\r\n\032\n", 8) == 0) return header;
         if (std::memcmp(magic, "ni2\0", 4) == 0) {
-            throw VolumeError(name, at_magic2,
-                              "magic is \"ni2\", a header whose voxels live in a separate .img file; volcast reads "
-                              "single-file NIfTI (.nii or .nii.gz) only, so convert the pair to one .nii first");
+            header.pair = true;
+            return header;
         }
         throw VolumeError(name, at_magic2,
                           std::string("magic is \"") + printable(magic, 8) +
@@ -330,10 +330,8 @@ Header read_header(Reader& reader) {
     const std::byte* magic = header.bytes.data() + at_magic;
     if (std::memcmp(magic, "n+1\0", 4) == 0) return header;
     if (std::memcmp(magic, "ni1\0", 4) == 0) {
-        throw VolumeError(name, at_magic,
-                          "magic is \"ni1\", a header whose voxels live in a separate "
-                          ".img file; volcast reads single-file NIfTI-1 (.nii or .nii.gz) only, so convert "
-                          "the .hdr/.img pair to one .nii first");
+        header.pair = true;
+        return header;
     }
     throw VolumeError(
         name, at_magic,
@@ -371,10 +369,38 @@ std::optional<glm::dmat3> nifti_frame(const Header& header) {
 
 }  // namespace
 
+// The .img beside a pair's .hdr (or .img.gz beside .hdr.gz, or either beside either): nifti1.h names
+// the two halves alike but for the extension.
+std::filesystem::path pair_image(const std::filesystem::path& header) {
+    std::string text = header.string();
+    const bool gz = text.size() > 3 && text.compare(text.size() - 3, 3, ".gz") == 0;
+    if (gz) text.resize(text.size() - 3);
+    if (!(text.size() > 4 &&
+          (text.compare(text.size() - 4, 4, ".hdr") == 0 || text.compare(text.size() - 4, 4, ".HDR") == 0)))
+        throw VolumeError(header.string(), std::nullopt,
+                          "a NIfTI pair's header (magic \"ni1\" or \"ni2\") must be named .hdr, so that its "
+                          "voxels are found in the .img beside it");
+    const std::string stem = text.substr(0, text.size() - 4);
+    const bool upper = text.compare(text.size() - 4, 4, ".HDR") == 0;
+    for (const std::string& candidate :
+         {stem + (upper ? ".IMG" : ".img") + (gz ? ".gz" : ""), stem + (upper ? ".IMG" : ".img") + (gz ? "" : ".gz")}) {
+        std::error_code ec;
+        if (std::filesystem::exists(candidate, ec)) return candidate;
+    }
+    throw VolumeError(
+        header.string(), std::nullopt,
+        "the voxels of this NIfTI pair belong in " + stem + (upper ? ".IMG" : ".img") + ", which does not exist");
+}
+
 Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index) {
-    Reader reader(file);
-    const std::string& name = reader.name();
-    const Header header = read_header(reader);
+    Reader header_reader(file);
+    const std::string& header_name = header_reader.name();
+    const Header header = read_header(header_reader);
+    // A pair's voxels are read from its .img, from vox_offset on; a single file's follow its header.
+    std::optional<Reader> image_reader;
+    if (header.pair) image_reader.emplace(pair_image(file));
+    Reader& reader = image_reader ? *image_reader : header_reader;
+    const std::string& name = header_name;
     const auto field = [&](std::size_t at) { return name + ": byte " + std::to_string(at) + ": "; };
 
     const Layout& at = *header.layout;
@@ -454,11 +480,13 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
     }
 
     const double vox_offset = header.vox_offset();
-    if (!std::isfinite(vox_offset) || vox_offset < double(at.min_vox_offset) || vox_offset != std::floor(vox_offset) ||
+    const std::uint64_t min_offset = header.pair ? 0 : at.min_vox_offset;  // into the .img, for a pair
+    if (!std::isfinite(vox_offset) || vox_offset < double(min_offset) || vox_offset != std::floor(vox_offset) ||
         vox_offset > double(max_volume_bytes)) {
         throw VolumeError(name, at.vox_offset,
-                          std::string("vox_offset is ") + number_string(vox_offset) + "; a single-file " + version +
-                              " needs a whole number of bytes, at least " + std::to_string(at.min_vox_offset));
+                          std::string("vox_offset is ") + number_string(vox_offset) + "; " +
+                              (header.pair ? "a " + version + " pair's .img" : "a single-file " + version) +
+                              " needs a whole number of bytes, at least " + std::to_string(min_offset));
     }
     const auto data_start = static_cast<std::uint64_t>(vox_offset);
 
@@ -487,9 +515,9 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
     const auto wrong_size = [&](std::uint64_t have) {
         const std::string after =
             have > needed ? "; " + version + " allows nothing after the voxels (extensions go before them)" : "";
-        return InputError(name + ": file " + reader.size_phrase(have) + ", but dims " + dims_string(dims) + " of " +
-                          std::string(to_string(*type)) + " at vox_offset " + std::to_string(data_start) + " need " +
-                          std::to_string(needed) + " bytes" + after + reader.fault());
+        return InputError(reader.name() + ": file " + reader.size_phrase(have) + ", but dims " + dims_string(dims) +
+                          " of " + std::string(to_string(*type)) + " at vox_offset " + std::to_string(data_start) +
+                          " need " + std::to_string(needed) + " bytes" + after + reader.fault());
     };
     // A plain file's length is checked before anything is allocated; a .gz says how long it is only
     // as it inflates, so its voxels arrive in chunks and a short stream costs what it held.

@@ -348,3 +348,32 @@ TEST_F(Formats, NiftiTwoRendersAsTheSameNiftiOne) {
         EXPECT_NE(r.output.find(bad.says), std::string::npos) << bad.file << ": " << r.output;
     }
 }
+
+TEST_F(Formats, ANiftiPairRendersAsTheSingleFile) {
+    // The .hdr/.img pair (magic "ni1", voxels from vox_offset 0 of the .img) of the LAS block renders as
+    // the single .nii does, bit for bit; a missing or short .img is named.
+    const std::vector<std::int16_t> voxels = block();
+    volcast::e2e::write_nifti_int16(dir_ / "las.nii", kX, kY, kZ, 4, voxels, -4.0f);
+    std::ifstream single(dir_ / "las.nii", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(single)), std::istreambuf_iterator<char>());
+    std::string header = bytes.substr(0, 352), image = bytes.substr(352);
+    std::memcpy(header.data() + 344, "ni1", 4);
+    const float zero = 0.0f;
+    std::memcpy(header.data() + 108, &zero, 4);  // vox_offset: the voxels start the .img
+    write("pair.hdr", header);
+    write("pair.img", image);
+    EXPECT_NE(run("info " + (dir_ / "pair.hdr").string()).output.find("NIfTI-1, 20x16x12 int16"), std::string::npos);
+    const auto one = front_view("las.nii");
+    ASSERT_FALSE(one.empty());
+    EXPECT_EQ(front_view("pair.hdr"), one);
+
+    write("short.hdr", header);
+    write("short.img", image.substr(0, 100));
+    const CliResult short_image = run("info " + (dir_ / "short.hdr").string());
+    EXPECT_EQ(short_image.code, 2) << short_image.output;
+    EXPECT_NE(short_image.output.find("short.img: file is 100 bytes"), std::string::npos) << short_image.output;
+    write("alone.hdr", header);
+    const CliResult alone = run("info " + (dir_ / "alone.hdr").string());
+    EXPECT_EQ(alone.code, 2) << alone.output;
+    EXPECT_NE(alone.output.find("alone.img, which does not exist"), std::string::npos) << alone.output;
+}

@@ -484,10 +484,10 @@ TEST_F(NiftiLoader, RejectsBadMagic) {
     std::string m = input_error([&] { load_nifti(path); });
     EXPECT_CONTAINS(m, path.string() + ": byte 344");
     EXPECT_CONTAINS(m, "abc\\x00");
+    // "ni1" is the header of a .hdr/.img pair: without its .img, the message names the file it needs.
     spec.magic = {'n', 'i', '1', '\0'};
     m = input_error([&] { load_nifti(write("pair.hdr", make_nifti(spec, {}))); });
-    EXPECT_CONTAINS(m, "byte 344");
-    EXPECT_CONTAINS(m, ".img");
+    EXPECT_CONTAINS(m, "pair.img, which does not exist");
 }
 
 TEST_F(NiftiLoader, RejectsUnsupportedDatatypeNamingTheCode) {
