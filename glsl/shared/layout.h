@@ -19,9 +19,9 @@
 #define VC_BINDING_BRICK_RANGE 8 // storage buffer vec2[]: per 8^3 brick, x fastest, the (min, max) texel a
                                  //   cell of it can reach, widened by a few ulps (iso, mip, minip skipping)
 #define VC_BINDING_COUNTERS 9   // storage buffer uint[2]: samples taken by the dispatch, low and high word
-#define VC_BINDING_GRADIENT 10  // sampler3D, dvr with GRADIENT_TEXTURE: xyz = each voxel's central differences
-                                // (texel units, one voxel either side, clamped); the volume itself otherwise
                                 //   (cleared before it; glsl/lib/counters.glsl)
+#define VC_BINDING_GRADIENT 10  // sampler3D, dvr with GRADIENT_TEXTURE: xyz = each voxel's central differences
+                                //   (texel units, one voxel either side, clamped); the volume itself otherwise
 
 // Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
 // this list (render/kernel_catalogue.cpp), so a binding is declared here once. GLSL never expands it.

@@ -452,6 +452,11 @@ JobResult render_job(const PreparedJob& job, const JobOptions& options) {
     log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()));
     result.device = device.name + " / " + device.driver;
 
+    // render.tolerance picks each frame's step where there is one to pick; the cell walks are exact.
+    const bool search_steps = scene.render.tolerance && render::marches_in_steps(scene.render.mode);
+    if (scene.render.tolerance && !search_steps)
+        log::detail(std::string("render.tolerance: mode ") + scene::to_string(scene.render.mode) +
+                    " walks cells exactly; there is no step to choose");
     FrameSink sink(scene, job.output, options, todo.size(), result);
     auto finish_oldest = [&] {
         render::RenderedFrame rendered = renderer.collect();
@@ -464,7 +469,7 @@ JobResult render_job(const PreparedJob& job, const JobOptions& options) {
         if (g_stop_signal) break;  // the frames already on the device are finished and written below
         scene::RenderSettings settings = scene::settings_at(scene, f);
         const scene::Camera camera = scene::camera_at(scene, f);
-        if (settings.tolerance) settings.step = step_for_tolerance(renderer, volume, settings, camera, f);
+        if (search_steps) settings.step = step_for_tolerance(renderer, volume, settings, camera, f);
         renderer.update(settings);
         renderer.submit({f, camera});
         check_validation(context, options, f);  // recording and submission are validated here, before it runs

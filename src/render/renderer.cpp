@@ -458,16 +458,21 @@ void Renderer::submit(const FrameRequest& request) {
     slot.number = request.frame;
     slot.settings = settings_;
     slot.submitted = std::chrono::steady_clock::now();
+    submit_slot(slot, timestamps_ != VK_NULL_HANDLE, probe_error);
+    next_slot_ = (next_slot_ + 1) % frames_in_flight_;
+    ++in_flight_;
+}
+
+void Renderer::submit_slot(Slot& slot, bool timed, bool probe) {
     slot.commands->submit([&](VkCommandBuffer cmd) {
+        // Tables staged by prepare() are copied by the slot's own submission.
         for (Pass* pass : {&slot.frame, &slot.probe}) {
             pass->table_buffer.record(cmd);
             pass->occupancy.record(cmd);
         }
-        record_pass(cmd, slot.frame, slot, timestamps_ != VK_NULL_HANDLE);
-        if (probe_error) record_pass(cmd, slot.probe, slot, false);
+        record_pass(cmd, slot.frame, slot, timed);
+        if (probe) record_pass(cmd, slot.probe, slot, false);
     });
-    next_slot_ = (next_slot_ + 1) % frames_in_flight_;
-    ++in_flight_;
 }
 
 void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const {
@@ -492,14 +497,7 @@ ErrorEstimate Renderer::estimate(const scene::Camera& camera, std::int64_t frame
     Slot& slot = *trial_;
     prepare(slot);
     write_params(slot, camera, frame);
-    slot.commands->submit([&](VkCommandBuffer cmd) {
-        for (Pass* pass : {&slot.frame, &slot.probe}) {
-            pass->table_buffer.record(cmd);
-            pass->occupancy.record(cmd);
-        }
-        record_pass(cmd, slot.frame, slot, false);
-        record_pass(cmd, slot.probe, slot, false);
-    });
+    submit_slot(slot, false, true);
     slot.commands->wait();
     const auto* coarse = reinterpret_cast<const glm::vec4*>(slot.frame.readback.mapped());
     const std::uint32_t width = slot.frame.grid.width;

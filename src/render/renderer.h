@@ -179,6 +179,9 @@ private:
                    const TransferTable& probe_table);
     PixelGrid probe_grid() const;
     void write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const;
+    // Records the slot's staged tables, its frame pass (timestamped when `timed`) and, with `probe`, the
+    // error probe, and submits them.
+    void submit_slot(Slot& slot, bool timed, bool probe);
     void warm_up();
     // The occupancy grid of a step table for steps of `step_world`.
     std::vector<std::uint32_t> occupancy_for(const TransferTable& table, double step_world) const;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <optional>
 
 #include "core/error.h"
@@ -36,17 +35,10 @@ double measured(const ErrorEstimate& e, scene::Tolerance::Measure measure) {
 
 StepChoice choose_step(Renderer& renderer, const volume::Volume& volume, scene::RenderSettings settings,
                        const scene::Camera& camera, std::int64_t frame) {
-    if (!settings.tolerance) throw RuntimeError("internal: choose_step without render.tolerance");
+    if (!settings.tolerance || !marches_in_steps(settings.mode))
+        throw RuntimeError("internal: choose_step needs render.tolerance and a mode that marches in steps");
     const scene::Tolerance tolerance = *settings.tolerance;
     StepChoice choice;
-    if (!marches_in_steps(settings.mode)) {
-        renderer.update(settings);
-        choice.step = settings.step;
-        choice.error = renderer.estimate(camera, frame);
-        choice.trials = 1;
-        choice.met = measured(choice.error, tolerance.measure) <= tolerance.value;
-        return choice;
-    }
     const double finest = finest_feasible_step(volume, settings);
     const double coarsest = kCoarsestToleranceStep;
     // The largest step known to meet the tolerance, and the smallest known to miss it.

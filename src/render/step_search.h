@@ -35,11 +35,11 @@ constexpr double kCoarsestToleranceStep = 4.0;
 constexpr double kFirstToleranceStep = kCoarsestToleranceStep;
 
 // Whether the mode marches in steps at all (dvr, average); the cell walks (mip, minip, iso) are exact and
-// meet any tolerance at their one setting.
+// have no step to choose: a tolerance asks nothing of them, and their frames report their estimate.
 bool marches_in_steps(scene::Mode mode);
 
-// Chooses the step for `camera` (frame number `frame`) under `settings` (whose tolerance is set) and leaves
-// `renderer` updated to it. `volume` gives the finest feasible step.
+// Chooses the step for `camera` (frame number `frame`) under `settings` (whose tolerance is set, for a mode
+// that marches in steps) and leaves `renderer` updated to it. `volume` gives the finest feasible step.
 StepChoice choose_step(Renderer& renderer, const volume::Volume& volume, scene::RenderSettings settings,
                        const scene::Camera& camera, std::int64_t frame);
 

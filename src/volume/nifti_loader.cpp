@@ -394,13 +394,12 @@ std::filesystem::path pair_image(const std::filesystem::path& header) {
 
 Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index) {
     Reader header_reader(file);
-    const std::string& header_name = header_reader.name();
     const Header header = read_header(header_reader);
     // A pair's voxels are read from its .img, from vox_offset on; a single file's follow its header.
     std::optional<Reader> image_reader;
     if (header.pair) image_reader.emplace(pair_image(file));
     Reader& reader = image_reader ? *image_reader : header_reader;
-    const std::string& name = header_name;
+    const std::string& name = header_reader.name();  // messages name the header; size errors, the file read
     const auto field = [&](std::size_t at) { return name + ": byte " + std::to_string(at) + ": "; };
 
     const Layout& at = *header.layout;
@@ -427,10 +426,10 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
     if (volumes < 1 || volumes > (std::int64_t(1) << 40))
         throw VolumeError(name, header.dim_at(4), "dim[4] is " + std::to_string(volumes) + "; it must be at least 1");
     for (int n = 5; n <= rank; ++n) {
-        const auto extra = header.dim(int(n));
+        const auto extra = header.dim(n);
         if (extra != 1) {
             throw VolumeError(
-                name, header.dim_at(int(n)),
+                name, header.dim_at(n),
                 std::string("dim[") + std::to_string(n) + "] is " + std::to_string(extra) +
                     "; volcast reads 3-D volumes and 4-D series of them (every dim past dim[4] must be 1)");
         }
@@ -565,6 +564,10 @@ bool has_magic(const FileHead& head, std::size_t at, char version) {
 bool is_nifti1(const FileHead& head) { return has_magic(head, at_magic, '1'); }   // at byte 344
 bool is_nifti2(const FileHead& head) { return has_magic(head, at_magic2, '2'); }  // at byte 4
 
+Volume load_nifti_file(const std::filesystem::path& file, const VolumeOptions& options) {
+    return load_nifti(file, options.index);
+}
+
 }  // namespace
 
 // One loader reads both versions (the header says which); two entries, so that `info` and the messages
@@ -576,8 +579,7 @@ extern const FileFormat nifti2_format{
     .sniff = is_nifti2,
     .options = {"index"},
     .why_no_options = "dims, type and spacing come from the NIfTI header",
-    .load = [](const std::filesystem::path& file,
-               const VolumeOptions& options) { return load_nifti(file, options.index); },
+    .load = load_nifti_file,
 };
 
 extern const FileFormat nifti_format{
@@ -587,8 +589,7 @@ extern const FileFormat nifti_format{
     .sniff = is_nifti1,
     .options = {"index"},
     .why_no_options = "dims, type and spacing come from the NIfTI header",
-    .load = [](const std::filesystem::path& file,
-               const VolumeOptions& options) { return load_nifti(file, options.index); },
+    .load = load_nifti_file,
 };
 
 }  // namespace volcast::volume
