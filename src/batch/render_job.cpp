@@ -380,7 +380,12 @@ PreparedJob prepare_job(scene::Scene scene, const JobOptions& options, std::opti
     PreparedJob job{std::move(scene), {}, std::move(output), std::move(frames), {}, {}};
     if (job.frames.empty()) return job;  // a shard with no frame: nothing to load
 
-    job.volume = loaded ? std::move(*loaded) : render::load_scene_volume(job.scene);
+    if (loaded) {
+        job.volume = std::move(*loaded);
+        render::place_volume(job.volume, job.scene);
+    } else {
+        job.volume = render::load_scene_volume(job.scene);
+    }
     resolve_for_volume(job.scene, job.volume);
     load_transfer_image(job.scene);
     const volume::Volume& volume = job.volume;

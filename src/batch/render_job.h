@@ -53,7 +53,8 @@ struct PreparedJob {
 // Throws the typed errors of core/error.h; touches no device and writes nothing.
 PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const scene::Override> overrides,
                         const JobOptions& options);
-// The same for a scene already parsed, with its volume when the caller has loaded it already.
+// The same for a scene already parsed, with its volume when the caller has loaded it already (as its file
+// gave it: the scene's placement is applied here).
 PreparedJob prepare_job(scene::Scene scene, const JobOptions& options, std::optional<volume::Volume> loaded = {});
 
 // Makes SIGINT and SIGTERM stop a sequence after the frame in progress (volcast::Interrupted).

@@ -7,24 +7,27 @@
 
 namespace volcast::render {
 
+void place_volume(volume::Volume& volume, const scene::Scene& scene) {
+    if (!volume.frame) return;
+    if (scene.volume.placement == scene::Placement::centred) {
+        log::detail("volume placement centred: the file's " + volume::axis_codes(*volume.frame) +
+                    " frame is not applied (voxel axes are world axes)");
+        volume.frame.reset();
+        return;
+    }
+    const volume::Reorientation done = volume::reorient_to_frame(volume);
+    log::detail("volume placement from the file: its " + done.codes + " voxel axes brought to RAS");
+    if (done.oblique_degrees > 0.01)
+        log::warn(volume.origin + ": the file's frame is oblique by " + volume::number_string(done.oblique_degrees) +
+                  " degrees; placed at the nearest axis-aligned frame (" + done.codes + ")");
+}
+
 volume::Volume load_scene_volume(const scene::Scene& scene) {
     const scene::VolumeSpec& spec = scene.volume;
     try {
         volume::Volume volume = spec.file.empty() ? volume::generate(spec.procedural, spec.options)
                                                   : volume::load_file(spec.file, spec.options);
-        if (!volume.frame) return volume;
-        if (spec.placement == scene::Placement::centred) {
-            log::detail("volume placement centred: the file's " + volume::axis_codes(*volume.frame) +
-                        " frame is not applied (voxel axes are world axes)");
-            volume.frame.reset();
-            return volume;
-        }
-        const volume::Reorientation done = volume::reorient_to_frame(volume);
-        log::detail("volume placement from the file: its " + done.codes + " voxel axes brought to RAS");
-        if (done.oblique_degrees > 0.01)
-            log::warn(volume.origin + ": the file's frame is oblique by " +
-                      volume::number_string(done.oblique_degrees) +
-                      " degrees; placed at the nearest axis-aligned frame (" + done.codes + ")");
+        place_volume(volume, scene);
         return volume;
     } catch (const volume::OptionError& e) {
         // The volume room names the scene key it judged; the scene knows where that key was written.

@@ -6,6 +6,12 @@
 namespace volcast::render {
 
 // Errors name the scene file and /volume before what the loader says (which names the volume file).
+// The volume comes placed as the scene says (place_volume).
 volume::Volume load_scene_volume(const scene::Scene& scene);
+
+// volume.placement applied to a volume as its file gave it: "file" turns a stated frame to RAS, "centred"
+// drops it. Whoever loads a scene's volume by other means (the one-line render reads it before the scene
+// exists) places it with this.
+void place_volume(volume::Volume& volume, const scene::Scene& scene);
 
 }  // namespace volcast::render

@@ -222,6 +222,31 @@ TEST_F(Formats, NiftiOrientationMirrorsAsTheFrameSays) {
     EXPECT_NE(ras, las);
     // placement "centred" takes voxel axes as world axes: both files look alike, as before.
     EXPECT_EQ(front_view("ras.nii", "centred"), front_view("las.nii", "centred"));
+
+    // The one-line render places the volume as the scene it prints does: the same pixels, bit for bit.
+    auto one_line = [&](const std::string& file, const std::string& output) {
+        const std::string sizes = " render.width=40 render.height=30 output.pixel_type=\"float\"";
+        const CliResult r = run("render -q " + (dir_ / file).string() + " --view front -o " + (dir_ / output).string() +
+                                " --set" + sizes);
+        EXPECT_EQ(r.code, 0) << r.output;
+        const CliResult printed = run("scene " + (dir_ / file).string() + " --view front");
+        EXPECT_EQ(printed.code, 0) << printed.output;
+        const fs::path scene = write("printed.json", printed.output);
+        const CliResult again = run("render -q " + scene.string() + " --set output.path=\"" +
+                                    (dir_ / ("s_" + output)).string() + "\"" + sizes);
+        EXPECT_EQ(again.code, 0) << again.output;
+        std::vector<float> px(40 * 30 * 4), from_scene(40 * 30 * 4);
+        auto in = OIIO::ImageInput::open((dir_ / output).string());
+        auto in_scene = OIIO::ImageInput::open((dir_ / ("s_" + output)).string());
+        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
+        if (!in_scene || !in_scene->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, from_scene.data()))
+            from_scene.clear();
+        EXPECT_EQ(px, from_scene) << file;
+        return px;
+    };
+    const auto quick_ras = one_line("ras.nii", "q_ras.exr"), quick_las = one_line("las.nii", "q_las.exr");
+    ASSERT_FALSE(quick_ras.empty());
+    EXPECT_NE(quick_ras, quick_las) << "the one-line render turns the LAS file too";
 }
 
 TEST_F(Formats, AFourDimensionalNiftiRendersTheVolumeItsIndexPicks) {
