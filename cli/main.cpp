@@ -101,9 +101,11 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
     volcast::VolumeOptions options;
     options.index = histogram.index;
     const volcast::volume::Volume volume =
-        format.load(file, std::find(format.options.begin(), format.options.end(), "index") != format.options.end()
-                              ? options
-                              : volcast::VolumeOptions{});
+        format.load(file,
+                    std::find(format.options.begin(), format.options.end(), "index") != format.options.end()
+                        ? options
+                        : volcast::VolumeOptions{},
+                    {});
     const auto stats = volcast::volume::value_statistics(volume, kInfoBins);
     if (histogram.plot) {
         const auto target = volcast::image_format_of(*histogram.plot);
@@ -283,7 +285,7 @@ struct QuickScene {
 QuickScene compose_quick_scene(const volcast::batch::QuickRequest& request) {
     if (request.volume_file.empty()) throw volcast::InputError("empty volume file name");
     const auto& format = volcast::volume::choose_format(request.volume_file, {});
-    QuickScene out{{}, format.load(request.volume_file, {})};
+    QuickScene out{{}, format.load(request.volume_file, {}, {})};
     out.volume.origin = request.volume_file.string();
     out.text = volcast::batch::compose_scene(request, out.volume);
     return out;

@@ -6,6 +6,8 @@
 #ifndef VOLCAST_CELLS_GLSL
 #define VOLCAST_CELLS_GLSL
 
+#include "lib/atlas.glsl"
+
 struct CellWalk {
     ivec3 cell;
     ivec3 step_dir;
@@ -41,7 +43,9 @@ void cell_advance(inout CellWalk w) {
     w.t_next[axis] = plane_crossing(w, axis);
 }
 
-float cell_corner(ivec3 c) { return texelFetch(volume_texture, clamp(c, ivec3(0), iso.dims.xyz - 1), 0).r; }
+float cell_corner(ivec3 c) {
+    return texelFetch(volume_texture, image_texel(clamp(c, ivec3(0), iso.dims.xyz - 1), iso.dims.xyz), 0).r;
+}
 
 struct Corners {
     float v000, v100, v010, v110, v001, v101, v011, v111;

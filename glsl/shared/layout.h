@@ -68,6 +68,11 @@
 #define VC_SPEC_SHAPES 19             // int, dvr: a 2-D TF of this many IsoParams shapes (0: the 1-D table)
 #define VC_SPEC_TF_IMAGE 20           // bool, dvr: a 2-D TF picture, its pixels in the TF table buffer
 #define VC_SPEC_GRADIENT_TEXTURE 21   // bool, dvr: gradients from VC_BINDING_GRADIENT, not six fetches
+#define VC_SPEC_SPLIT 22              // bool: the volume texture holds chunks of a volume too long for one image
+#define VC_SPEC_SPLIT_AXIS 23         // int, with SPLIT: the axis the volume is cut across (render/gpu_volume.h)
+#define VC_SPEC_STACK_AXIS 24         // int, with SPLIT: the axis the chunks lie side by side along
+#define VC_SPEC_CHUNK 25              // int, with SPLIT: voxels per chunk along the split axis
+#define VC_SPEC_CHUNKS 26             // int, with SPLIT: how many chunks
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

@@ -23,6 +23,7 @@
 #include "gpu/context.h"
 #include "output/image_reader.h"
 #include "output/image_writer.h"
+#include "render/gpu_volume.h"
 #include "render/march_params.h"
 #include "render/scene_volume.h"
 #include "render/step_search.h"
@@ -348,6 +349,25 @@ void load_transfer_image(scene::Scene& scene) {
                     picture.width, image->pixels.begin() + std::ptrdiff_t(std::size_t(row) * picture.width));
 }
 
+// The device the job will run on, surveyed (no logical device is made): a check that refuses volumes it
+// cannot hold. None when no device is found or fits the selector: render_job then says why.
+volume::ShapeCheck device_fit_check(const scene::Scene& scene, const std::string& selector) {
+    gpu::DeviceChoice choice;
+    try {
+        choice = gpu::survey_devices(selector);
+    } catch (const std::exception& e) {
+        log::detail(std::string("no device survey before loading: ") + e.what());
+        return {};
+    }
+    if (choice.chosen < 0) return {};
+    const gpu::DeviceCandidate device = choice.verdicts[std::size_t(choice.chosen)].candidate;
+    const std::string what =
+        scene.volume.file.empty() ? "procedural:" + scene.volume.procedural : scene.volume.file.string();
+    return [device, what](const volume::VolumeShape& shape) {
+        render::check_volume_fits(shape, device.capacity, device.name, what);
+    };
+}
+
 }  // namespace
 
 PreparedJob prepare_job(const std::filesystem::path& scene_file, std::span<const scene::Override> overrides,
@@ -380,11 +400,13 @@ PreparedJob prepare_job(scene::Scene scene, const JobOptions& options, std::opti
     PreparedJob job{std::move(scene), {}, std::move(output), std::move(frames), {}, {}};
     if (job.frames.empty()) return job;  // a shard with no frame: nothing to load
 
+    // A volume the device cannot hold is refused once its header is read, before its voxels are.
+    const volume::ShapeCheck fits = device_fit_check(job.scene, options.device_selector);
     if (loaded) {
-        job.volume = std::move(*loaded);
+        job.volume = render::reduce_scene_volume(std::move(*loaded), job.scene, fits);
         render::place_volume(job.volume, job.scene);
     } else {
-        job.volume = render::load_scene_volume(job.scene);
+        job.volume = render::load_scene_volume(job.scene, fits);
     }
     resolve_for_volume(job.scene, job.volume);
     load_transfer_image(job.scene);

@@ -14,6 +14,12 @@
 
 namespace volcast {
 
+// A box of voxels by index, begin inclusive, end exclusive, on each axis.
+struct VoxelRegion {
+    std::array<std::int64_t, 3> begin{};
+    std::array<std::int64_t, 3> end{};
+};
+
 struct VolumeOptions {
     std::optional<std::array<std::int64_t, 3>> dims;
     std::optional<VoxelType> type;
@@ -21,6 +27,10 @@ struct VolumeOptions {
     std::optional<std::uint64_t> offset;  // bytes to skip before the voxels
     std::optional<glm::dvec3> spacing;
     std::optional<std::int64_t> index;  // which 3-D volume of a 4-D file (NIfTI dim[4]), from 0
+    // What every source takes, applied to what it gives: the voxels kept, then averaged in blocks of
+    // downsample^3 (a volume too large for the device made smaller before it goes there).
+    std::optional<VoxelRegion> region;
+    std::optional<std::int64_t> downsample;
 
     // The scene keys of the options given, in the scene format's order.
     std::vector<std::string_view> given() const {
@@ -31,6 +41,8 @@ struct VolumeOptions {
         if (offset) keys.emplace_back("offset");
         if (spacing) keys.emplace_back("spacing");
         if (index) keys.emplace_back("index");
+        if (region) keys.emplace_back("region");
+        if (downsample) keys.emplace_back("downsample");
         return keys;
     }
 };

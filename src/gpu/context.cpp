@@ -154,6 +154,22 @@ std::string driver_string(VkPhysicalDevice device, const VkPhysicalDevicePropert
     return "driver version " + std::to_string(props.driverVersion);
 }
 
+DeviceCapacity capacity_of(VkPhysicalDevice physical) {
+    VkPhysicalDeviceMaintenance3Properties maintenance3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+    VkPhysicalDeviceProperties2 props2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    props2.pNext = &maintenance3;
+    vkGetPhysicalDeviceProperties2(physical, &props2);
+    DeviceCapacity capacity;
+    capacity.max_image_3d = props2.properties.limits.maxImageDimension3D;
+    capacity.max_allocation = maintenance3.maxMemoryAllocationSize;
+    VkPhysicalDeviceMemoryProperties memory;
+    vkGetPhysicalDeviceMemoryProperties(physical, &memory);
+    for (std::uint32_t h = 0; h < memory.memoryHeapCount; ++h)
+        if (memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+            capacity.device_local_heap = std::max(capacity.device_local_heap, memory.memoryHeaps[h].size);
+    return capacity;
+}
+
 std::vector<DeviceCandidate> candidates_of(VkInstance instance, std::vector<VkPhysicalDevice>& devices) {
     std::uint32_t count = 0;
     vkEnumeratePhysicalDevices(instance, &count, nullptr);
@@ -164,7 +180,7 @@ std::vector<DeviceCandidate> candidates_of(VkInstance instance, std::vector<VkPh
         VkPhysicalDeviceProperties props;
         vkGetPhysicalDeviceProperties(devices[i], &props);
         candidates.push_back({i, props.deviceName, kind_of(props.deviceType), driver_string(devices[i], props),
-                              unsuitable_reason(devices[i], props)});
+                              unsuitable_reason(devices[i], props), capacity_of(devices[i])});
     }
     return candidates;
 }
@@ -224,18 +240,11 @@ Context::Context(const ContextOptions& options) {
                               no_device_message(choice, options.device_selector));
         info_ = choice.verdicts[std::size_t(choice.chosen)].candidate;
         physical_ = devices[info_.index];
-        VkPhysicalDeviceMaintenance3Properties maintenance3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
-        VkPhysicalDeviceProperties2 props2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
-        props2.pNext = &maintenance3;
-        vkGetPhysicalDeviceProperties2(physical_, &props2);
-        const VkPhysicalDeviceProperties& props = props2.properties;
+        VkPhysicalDeviceProperties props;
+        vkGetPhysicalDeviceProperties(physical_, &props);
         limits_ = props.limits;
-        memory_.max_allocation = maintenance3.maxMemoryAllocationSize;
-        VkPhysicalDeviceMemoryProperties memory;
-        vkGetPhysicalDeviceMemoryProperties(physical_, &memory);
-        for (std::uint32_t h = 0; h < memory.memoryHeapCount; ++h)
-            if (memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
-                memory_.device_local_heap = std::max(memory_.device_local_heap, memory.memoryHeaps[h].size);
+        memory_.max_allocation = info_.capacity.max_allocation;
+        memory_.device_local_heap = info_.capacity.device_local_heap;
         queue_family_ = std::uint32_t(compute_queue_family(physical_));
         std::uint32_t family_count = 0;
         vkGetPhysicalDeviceQueueFamilyProperties(physical_, &family_count, nullptr);

@@ -4,22 +4,139 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <span>
 #include <vector>
 
 #include "core/error.h"
 
 namespace volcast::render {
+namespace {
 
-GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
-    for (int axis = 0; axis < 3; ++axis)
-        if (std::uint64_t(v.dims[axis]) > context.limits().maxImageDimension3D)
-            throw DeviceError(DeviceError::Kind::over_limit, v.origin + ": dimension " + std::to_string(v.dims[axis]) +
-                                                                 " exceeds this device's 3-D image limit of " +
-                                                                 std::to_string(context.limits().maxImageDimension3D));
+std::string gib(double bytes) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.2f GiB", bytes / double(1ull << 30));
+    return text;
+}
+
+}  // namespace
+
+std::array<std::int64_t, 3> TextureLayout::voxel_of(std::array<std::int64_t, 3> t,
+                                                    std::array<std::int64_t, 3> dims) const {
+    if (split()) {
+        const auto a = std::size_t(split_axis), b = std::size_t(stack_axis);
+        const std::int64_t slot = dims[b] + 2;  // a chunk's texels along the stacking axis
+        const std::int64_t c = t[b] / slot;
+        t[b] = t[b] % slot - 1;
+        t[a] = c * chunk + t[a] - 1;
+    }
+    for (std::size_t axis = 0; axis < 3; ++axis) t[axis] = std::clamp<std::int64_t>(t[axis], 0, dims[axis] - 1);
+    return t;
+}
+
+TextureLayout plan_texture(std::array<std::int64_t, 3> dims, std::uint32_t max_image_3d, const std::string& what) {
+    const auto limit = std::int64_t(max_image_3d);
+    TextureLayout layout;
+    int over = 0;
+    for (int a = 0; a < 3; ++a) {
+        layout.image[std::size_t(a)] = std::uint32_t(std::min<std::int64_t>(dims[std::size_t(a)], limit));
+        if (dims[std::size_t(a)] > limit) {
+            ++over;
+            layout.split_axis = a;
+        }
+    }
+    if (over == 0) return layout;
+    const auto refuse = [&](const std::string& why) {
+        return DeviceError(DeviceError::Kind::over_limit, what + ": dims " + volume::dims_string(dims) + " " + why +
+                                                              " (this device's 3-D images have at most " +
+                                                              std::to_string(limit) + " texels per axis)");
+    };
+    if (over > 1 || limit < 4) throw refuse("exceed the 3-D image limit on more than one axis");
+    const auto a = std::size_t(layout.split_axis);
+    // As few chunks as the limit allows, of even length: the last one wastes least.
+    layout.chunks = (dims[a] + (limit - 2) - 1) / (limit - 2);
+    layout.chunk = (dims[a] + layout.chunks - 1) / layout.chunks;
+    // Stacked along the other axis that takes them; the shorter one first.
+    std::array<std::size_t, 2> others{(a + 1) % 3, (a + 2) % 3};
+    if (dims[others[1]] < dims[others[0]]) std::swap(others[0], others[1]);
+    for (std::size_t b : others) {
+        if (layout.chunks * (dims[b] + 2) <= limit) {
+            layout.stack_axis = int(b);
+            layout.image[a] = std::uint32_t(layout.chunk + 2);
+            layout.image[b] = std::uint32_t(layout.chunks * (dims[b] + 2));
+            return layout;
+        }
+    }
+    throw refuse("need " + std::to_string(layout.chunks) + " chunks along axis " + std::to_string(a) +
+                 ", which do not fit side by side along either other axis");
+}
+
+void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapacity& capacity, const std::string& device,
+                       const std::string& what) {
+    // Planned, or failing that counted: a volume too large on both counts hears first how large it is.
+    const auto texture_bytes = [&](std::array<std::int64_t, 3> dims) -> std::optional<double> {
+        try {
+            return double(plan_texture(dims, capacity.max_image_3d, what).texels()) * sizeof(float);
+        } catch (const DeviceError&) {
+            return std::nullopt;
+        }
+    };
+    const std::optional<double> planned = texture_bytes(shape.dims);
+    const double bytes = planned ? *planned : double(shape.dims[0]) * double(shape.dims[1]) * double(shape.dims[2]) * 4;
+    // The texture is one allocation; the frame's images and tables need some of the heap beside it.
+    const double allowed = std::min(capacity.max_allocation ? double(capacity.max_allocation) : bytes,
+                                    capacity.device_local_heap ? 0.9 * double(capacity.device_local_heap) : bytes);
+    if (bytes <= allowed) {
+        if (!planned) plan_texture(shape.dims, capacity.max_image_3d, what);  // throws why
+        return;
+    }
+    // The smallest downsampling that fits, and a centred region of the same bytes.
+    std::int64_t factor = 2;
+    double reduced = 0.0;
+    for (; factor <= 64; ++factor) {
+        std::array<std::int64_t, 3> dims = shape.dims;
+        for (std::int64_t& d : dims) d = (d + factor - 1) / factor;
+        const std::optional<double> b = texture_bytes(dims);
+        if (b && *b <= allowed) {
+            reduced = *b;
+            break;
+        }
+    }
+    const double keep = std::cbrt(allowed / bytes);
+    std::string region = "[[";
+    std::string end = "[";
+    for (std::size_t a = 0; a < 3; ++a) {
+        // Within one image per axis too, so that the region needs no split.
+        const auto n = std::clamp<std::int64_t>(std::int64_t(std::floor(double(shape.dims[a]) * keep)), 1,
+                                                std::int64_t(capacity.max_image_3d ? capacity.max_image_3d : 1u << 30));
+        const std::int64_t begin = (shape.dims[a] - n) / 2;
+        region += std::to_string(begin) + (a < 2 ? ", " : "]");
+        end += std::to_string(begin + n) + (a < 2 ? ", " : "]]");
+    }
+    std::string limits;
+    if (capacity.max_allocation) limits += gib(double(capacity.max_allocation)) + " per allocation";
+    if (capacity.device_local_heap)
+        limits += (limits.empty() ? "" : " and ") + gib(double(capacity.device_local_heap)) + " of device memory";
+    const std::string downsample =
+        factor <= 64 ? "\"downsample\": " + std::to_string(factor) + " needs " + gib(reduced) + ", or " : "";
+    throw DeviceError(
+        DeviceError::Kind::over_limit,
+        what + ": " + volume::dims_string(shape.dims) + " " + std::string(to_string(shape.type)) + " voxels need " +
+            gib(bytes) + " on the device (a float32 texture" +
+            (planned && *planned > double(shape.dims[0]) * double(shape.dims[1]) * double(shape.dims[2]) * 4
+                 ? " in chunks"
+                 : "") +
+            "); " + device + " has " + limits + ". In the scene's volume, " + downsample + "\"region\": " + region +
+            ", " + end + " (the middle of each axis) fits");
+}
+
+GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uint32_t max_image_3d) {
+    const std::uint32_t limit = max_image_3d ? std::min(max_image_3d, context.limits().maxImageDimension3D)
+                                             : context.limits().maxImageDimension3D;
+    const TextureLayout layout = plan_texture(v.dims, limit, v.origin);
 
     // Refused before anything is allocated.
-    const VkDeviceSize texture = VkDeviceSize(v.voxel_count()) * sizeof(float);
+    const VkDeviceSize texture = VkDeviceSize(layout.texels()) * sizeof(float);
     gpu::require_memory(context, v.origin + ": the volume, as a float32 texture,", texture, texture);
 
     GpuVolume out;
@@ -47,22 +164,35 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v) {
     gpu::ImageDesc desc;
     desc.type = VK_IMAGE_TYPE_3D;
     desc.format = VK_FORMAT_R32_SFLOAT;
-    desc.width = std::uint32_t(v.dims[0]);
-    desc.height = std::uint32_t(v.dims[1]);
-    desc.depth = std::uint32_t(v.dims[2]);
+    desc.width = layout.image[0];
+    desc.height = layout.image[1];
+    desc.depth = layout.image[2];
     out.image = gpu::Image(context, desc, true);
+    out.layout = layout;
+    out.dims = v.dims;
     out.bricks = brick_ranges(v, stored_offset, multiply);
     // Converted slab by slab into the staging buffer: the host never holds a float copy of the volume.
     const std::size_t slice = std::size_t(v.dims[0]) * std::size_t(v.dims[1]);
     volume::with_stored_type(v.type, [&](auto tag) {
         const auto* stored = reinterpret_cast<const decltype(tag)*>(v.voxels.data());
+        const auto texel = [&](std::size_t i) { return float((double(stored[i]) - stored_offset) * multiply); };
         out.image.upload_slabs(
             context,
             [&](std::uint32_t z0, std::uint32_t z1, std::byte* staging) {
                 auto* texels = reinterpret_cast<float*>(staging);
-                const auto* from = stored + std::size_t(z0) * slice;
-                const std::size_t n = std::size_t(z1 - z0) * slice;
-                for (std::size_t i = 0; i < n; ++i) texels[i] = float((double(from[i]) - stored_offset) * multiply);
+                if (!layout.split()) {
+                    const std::size_t first = std::size_t(z0) * slice;
+                    const std::size_t n = std::size_t(z1 - z0) * slice;
+                    for (std::size_t i = 0; i < n; ++i) texels[i] = texel(first + i);
+                    return;
+                }
+                // Each texel gathers its voxel (a chunk's, or an apron's copy).
+                for (std::int64_t z = z0; z < std::int64_t(z1); ++z)
+                    for (std::int64_t y = 0; y < std::int64_t(layout.image[1]); ++y)
+                        for (std::int64_t x = 0; x < std::int64_t(layout.image[0]); ++x) {
+                            const auto at = layout.voxel_of({x, y, z}, v.dims);
+                            *texels++ = texel(std::size_t(at[0] + v.dims[0] * (at[1] + v.dims[1] * at[2])));
+                        }
             },
             VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
     });

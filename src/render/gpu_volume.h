@@ -5,6 +5,10 @@
 // put uint8 128 at 127.99999 and hid isosurfaces at powers of two); wider and floating types are stored
 // relative to their minimum, scaled into [0, 2) by a power of two. value_scale and value_offset map the
 // filtered texel back to data units.
+#include <array>
+#include <cstdint>
+#include <string>
+
 #include "gpu/context.h"
 #include "gpu/resources.h"
 #include "render/occupancy.h"
@@ -12,8 +16,39 @@
 
 namespace volcast::render {
 
+// Where the voxels lie in the volume's one 3-D image. Normally the image is the volume. When an axis is
+// longer than the device allows a 3-D image to be, the volume is cut across it (the split axis) into
+// chunks of `chunk` voxels, each with a one-texel apron on both sides along the split and the stacking
+// axes (copies of the next chunk's voxels, or of the edge voxels at the volume's faces), and the chunks
+// are laid side by side along another axis (the stacking axis). A trilinear footprint then always lies
+// in one chunk with its apron, so the texture unit blends the same eight texels it would in one image
+// (glsl/lib/atlas.glsl finds them).
+struct TextureLayout {
+    std::array<std::uint32_t, 3> image{};  // the image's texels per axis
+    int split_axis = 3;                    // 3: not split
+    int stack_axis = 3;
+    std::int64_t chunk = 0;  // voxels per chunk along the split axis
+    std::int64_t chunks = 1;
+    bool split() const { return split_axis < 3; }
+    std::uint64_t texels() const { return std::uint64_t(image[0]) * image[1] * image[2]; }
+    // The voxel (clamped to the volume) whose value texel `t` of the image holds.
+    std::array<std::int64_t, 3> voxel_of(std::array<std::int64_t, 3> t, std::array<std::int64_t, 3> dims) const;
+};
+
+// The layout of `dims` within a device's 3-D image limit: the volume as it is when it fits; else split
+// along its one axis over the limit. Throws DeviceError (over_limit) naming `what` when neither fits.
+TextureLayout plan_texture(std::array<std::int64_t, 3> dims, std::uint32_t max_image_3d, const std::string& what);
+
+// Refuses a volume of `shape` that `device` cannot hold, before its voxels are read: DeviceError
+// (over_limit) naming `what`, the sizes it needs and has, and the scene's "downsample" or "region" that
+// would make it fit.
+void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapacity& capacity, const std::string& device,
+                       const std::string& what);
+
 struct GpuVolume {
     gpu::Image image;
+    std::array<std::int64_t, 3> dims{};  // the volume's (the image's, unless the layout splits it)
+    TextureLayout layout;
     double value_scale = 1.0;  // data value = value_scale * texel + value_offset
     double value_offset = 0.0;
     BrickRanges bricks;  // texel ranges per 8^3 brick, for empty-space skipping
@@ -22,7 +57,8 @@ struct GpuVolume {
     double stored_multiply = 1.0;
 };
 
-GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume);
+// `max_image_3d` below the device's limit (0: the device's) forces a split layout, for tests.
+GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume, std::uint32_t max_image_3d = 0);
 
 // Bytes of the gradient texture of `volume` (RGBA32F, one texel of padding on every side).
 VkDeviceSize gradient_texture_bytes(const volume::Volume& volume);

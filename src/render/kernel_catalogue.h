@@ -24,6 +24,7 @@ struct KernelVariant {
     bool lit = false;               // Blinn-Phong shading (dvr, iso)
     bool preintegrated = false;     // dvr: pre-integrated classification
     bool gradient_texture = false;  // dvr: gradients from a texture of central differences (RendererOptions)
+    bool split_texture = false;     // the volume texture holds chunks of a volume too long for one image
 };
 
 enum class Classification : std::uint8_t {

@@ -61,8 +61,7 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
         p.value_range = glm::vec4(float(settings.value_range->x), float(settings.value_range->y), 0, 0);
     p.aov = glm::vec4(float(settings.depth_opacity), 0.0f, 0.0f, 0.0f);
     p.bricks = glm::uvec4(volume.bricks.grid[0], volume.bricks.grid[1], volume.bricks.grid[2], 0u);
-    const gpu::ImageDesc& dims = volume.image.desc();
-    p.texels = glm::vec4(float(dims.width), float(dims.height), float(dims.depth), 0.0f);
+    p.texels = glm::vec4(float(volume.dims[0]), float(volume.dims[1]), float(volume.dims[2]), 0.0f);
     if (settings.jitter) p.jitter = glm::uvec4(settings.jitter->seed, 0u, 0u, 0u);
     if (settings.crop) {
         p.crop_min = glm::vec4(glm::vec3(settings.crop->min), 0.0f);

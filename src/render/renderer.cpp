@@ -73,7 +73,8 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
 std::string describe(const KernelVariant& v, double occupied) {
     std::string text = std::string(scene::to_string(v.mode)) + ", " + scene::to_string(v.projection) +
                        (v.preintegrated ? ", pre-integrated" : "") + (v.lit ? ", phong shading" : "") +
-                       (v.gradient_texture ? ", gradient texture" : "") + ", early termination " +
+                       (v.gradient_texture ? ", gradient texture" : "") +
+                       (v.split_texture ? ", volume texture in chunks" : "") + ", early termination " +
                        (v.early_termination ? "on" : "off") + ", empty-space skipping ";
     if (!v.skip_empty) return text + "off";
     if (v.mode != scene::Mode::dvr) return text + "on (bricks that cannot change a ray)";
@@ -124,12 +125,14 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                                 std::to_string(planes) + " image plane(s) and their readbacks) with the volume",
                             plane, texture + 2 * planes * plane + 2 * table_bytes);
     }
-    volume_ = upload_volume(context, volume);
+    volume_ = upload_volume(context, volume, options.max_image_3d);
+    variant_.split_texture = volume_.layout.split();
     {
         const bool needs_gradient = settings.mode == scene::Mode::dvr &&
                                     (variant_.lit || !tf.shapes.empty() || tf.image.has_value()) &&
                                     settings.reconstruction == scene::Reconstruction::fast;
-        if (needs_gradient && options.gradient_texture) {
+        // A split volume's gradients are six fetches of it: the gradient texture is as long as the volume.
+        if (needs_gradient && options.gradient_texture && !volume_.layout.split()) {
             const VkDeviceSize bytes = gradient_texture_bytes(volume);
             const auto& limits = context.memory_limits();
             const VkDeviceSize texture = VkDeviceSize(volume.voxel_count()) * sizeof(float);
@@ -176,6 +179,15 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     // Every kernel cuts its chords the same way.
     constants.push_back({VC_SPEC_CROP, settings.crop ? 1u : 0u});
     constants.push_back({VC_SPEC_CLIP_PLANES, std::uint32_t(settings.clip_planes.size())});
+    // And every kernel reads the volume texture through its layout.
+    if (volume_.layout.split()) {
+        const TextureLayout& layout = volume_.layout;
+        constants.push_back({VC_SPEC_SPLIT, 1u});
+        constants.push_back({VC_SPEC_SPLIT_AXIS, std::uint32_t(layout.split_axis)});
+        constants.push_back({VC_SPEC_STACK_AXIS, std::uint32_t(layout.stack_axis)});
+        constants.push_back({VC_SPEC_CHUNK, std::uint32_t(layout.chunk)});
+        constants.push_back({VC_SPEC_CHUNKS, std::uint32_t(layout.chunks)});
+    }
     if (settings.mode == scene::Mode::dvr) {
         constants.push_back({VC_SPEC_SHAPES, std::uint32_t(tf.shapes.size())});
         constants.push_back({VC_SPEC_TF_IMAGE, tf.image ? 1u : 0u});

@@ -63,6 +63,9 @@ struct RendererOptions {
     // voxels' central differences (16 bytes per voxel, when the device has room) in one fetch instead of
     // six; the same image to float rounding (glsl/kernels/dvr.comp, central_gradient).
     bool gradient_texture = true;
+    // Below the device's 3-D image limit: volumes longer than this along an axis are split into chunks
+    // (render/gpu_volume.h), as the device's limit would split them. 0: the device's limit. For tests.
+    std::uint32_t max_image_3d = 0;
 };
 
 // What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the

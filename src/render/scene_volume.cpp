@@ -22,13 +22,13 @@ void place_volume(volume::Volume& volume, const scene::Scene& scene) {
                   " degrees; placed at the nearest axis-aligned frame (" + done.codes + ")");
 }
 
-volume::Volume load_scene_volume(const scene::Scene& scene) {
-    const scene::VolumeSpec& spec = scene.volume;
+namespace {
+
+// Runs `load`, naming the scene's keys in what the volume room throws.
+template <class Load>
+volume::Volume with_scene_context(const scene::Scene& scene, Load&& load) {
     try {
-        volume::Volume volume = spec.file.empty() ? volume::generate(spec.procedural, spec.options)
-                                                  : volume::load_file(spec.file, spec.options);
-        place_volume(volume, scene);
-        return volume;
+        return load();
     } catch (const volume::OptionError& e) {
         // The volume room names the scene key it judged; the scene knows where that key was written.
         using Kind = volume::OptionError::Kind;
@@ -38,6 +38,25 @@ volume::Volume load_scene_volume(const scene::Scene& scene) {
         // What the loader says names the volume file; the scene file and its key say whose volume it is.
         throw SceneError(scene.source.string(), "/volume", e.what());
     }
+}
+
+}  // namespace
+
+volume::Volume load_scene_volume(const scene::Scene& scene, const volume::ShapeCheck& check) {
+    const scene::VolumeSpec& spec = scene.volume;
+    return with_scene_context(scene, [&] {
+        volume::Volume volume = spec.file.empty() ? volume::generate(spec.procedural, spec.options, check)
+                                                  : volume::load_file(spec.file, spec.options, check);
+        place_volume(volume, scene);
+        return volume;
+    });
+}
+
+volume::Volume reduce_scene_volume(volume::Volume volume, const scene::Scene& scene, const volume::ShapeCheck& check) {
+    return with_scene_context(scene, [&] {
+        if (check) check(volume::reduced_shape({volume.dims, volume.type}, scene.volume.options));
+        return volume::reduce_volume(std::move(volume), scene.volume.options);
+    });
 }
 
 }  // namespace volcast::render

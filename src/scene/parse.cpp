@@ -133,6 +133,25 @@ std::array<std::int64_t, 3> read_dims(const Node& node) {
     return dims;
 }
 
+// [[x0, y0, z0], [x1, y1, z1]]: voxel indices, the begin inclusive, the end exclusive and past it.
+VoxelRegion read_region(const Node& node) {
+    node.array(2, "corners [[x0, y0, z0], [x1, y1, z1]] (voxel indices, the end exclusive)");
+    VoxelRegion region;
+    for (std::size_t c = 0; c < 2; ++c) {
+        Node corner = node.element(c);
+        corner.array(3, "integers");
+        for (std::size_t a = 0; a < 3; ++a)
+            (c == 0 ? region.begin : region.end)[a] = corner.element(a).integer_in(0, std::int64_t(1) << 40);
+    }
+    for (std::size_t a = 0; a < 3; ++a) {
+        if (region.end[a] <= region.begin[a])
+            node.element(1).element(a).fail("the region's end must be past its begin on every axis (got " +
+                                            std::to_string(region.begin[a]) + " .. " + std::to_string(region.end[a]) +
+                                            "; the end is exclusive)");
+    }
+    return region;
+}
+
 glm::dvec3 read_spacing(const Node& node) {
     node.array(3, "numbers");
     glm::dvec3 spacing;
@@ -183,6 +202,8 @@ VolumeSpec read_volume(ObjectReader volume, const fs::path& base) {
         options.offset = static_cast<std::uint64_t>(offset->integer_in(0, std::numeric_limits<std::int64_t>::max()));
     }
     if (auto index = volume.optional("index")) options.index = index->integer_in(0, 32766);
+    if (auto region = volume.optional("region")) options.region = read_region(*region);
+    if (auto downsample = volume.optional("downsample")) options.downsample = downsample->integer_in(1, 64);
     if (auto placement = volume.optional("placement")) spec.placement = choice(*placement, kPlacements, "placement");
     volume.finish();
     return spec;
@@ -772,9 +793,10 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     Scene scene;
     scene.source = origin;
     if (root.optional("version")) scene.version = 1;  // check_version accepted it
-    scene.volume = read_volume(ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing",
-                                                                      "endian", "offset", "placement", "index"}),
-                               base);
+    scene.volume =
+        read_volume(ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian",
+                                                           "offset", "placement", "index", "region", "downsample"}),
+                    base);
     scene.transfer_function =
         read_transfer_function(ObjectReader(root.required("transfer_function"),
                                             {"points", "opacity_unit", "shapes", "image", "value_range",

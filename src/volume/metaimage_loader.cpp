@@ -36,7 +36,7 @@ std::optional<VoxelType> meta_type(const std::string& name) {
 
 }  // namespace
 
-Volume load_metaimage(const std::filesystem::path& file) {
+Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check) {
     const std::string name = file.string();
     const TextHeader header = read_text_header(file, ends_header, "MetaImage");
     std::map<std::string, std::string> fields;
@@ -123,7 +123,8 @@ Volume load_metaimage(const std::filesystem::path& file) {
         offset += *bytes;
     }
     return read_laid_out_volume(
-        file, {dims, spacing, *type, big ? Endian::big : Endian::little, data, offset, encoding, frame}, "MetaImage");
+        file, {dims, spacing, *type, big ? Endian::big : Endian::little, data, offset, encoding, frame}, "MetaImage",
+        check);
 }
 
 namespace {
@@ -146,7 +147,8 @@ extern const FileFormat metaimage_format{
     .sniff = is_metaimage,
     .options = {},
     .why_no_options = "dims, type, spacing and byte order come from the MetaImage header",
-    .load = [](const std::filesystem::path& file, const VolumeOptions&) { return load_metaimage(file); },
+    .load = [](const std::filesystem::path& file, const VolumeOptions&,
+               const ShapeCheck& check) { return load_metaimage(file, check); },
 };
 
 }  // namespace volcast::volume

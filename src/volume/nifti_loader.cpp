@@ -392,7 +392,7 @@ std::filesystem::path pair_image(const std::filesystem::path& header) {
         "the voxels of this NIfTI pair belong in " + stem + (upper ? ".IMG" : ".img") + ", which does not exist");
 }
 
-Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index) {
+Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index, const ShapeCheck& check) {
     Reader header_reader(file);
     const Header header = read_header(header_reader);
     // A pair's voxels are read from its .img, from vox_offset on; a single file's follow its header.
@@ -523,6 +523,7 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
     const std::optional<std::uint64_t> plain_size = reader.plain_size();
     if (plain_size && *plain_size != needed) throw wrong_size(*plain_size);
 
+    if (check) check({dims, *type});
     // Skip the extensions between the header and the voxels, and the volumes before the chosen one.
     std::array<std::byte, 1 << 16> skip;
     while (reader.position() < before) {
@@ -564,8 +565,8 @@ bool has_magic(const FileHead& head, std::size_t at, char version) {
 bool is_nifti1(const FileHead& head) { return has_magic(head, at_magic, '1'); }   // at byte 344
 bool is_nifti2(const FileHead& head) { return has_magic(head, at_magic2, '2'); }  // at byte 4
 
-Volume load_nifti_file(const std::filesystem::path& file, const VolumeOptions& options) {
-    return load_nifti(file, options.index);
+Volume load_nifti_file(const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check) {
+    return load_nifti(file, options.index, check);
 }
 
 }  // namespace

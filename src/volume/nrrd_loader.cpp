@@ -88,7 +88,7 @@ std::optional<std::vector<std::optional<glm::dvec3>>> directions(const std::stri
 
 }  // namespace
 
-Volume load_nrrd(const std::filesystem::path& file) {
+Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check) {
     const std::string name = file.string();
     const TextHeader header = read_text_header(file, ends_header, "NRRD");
     if (header.lines.empty() || header.lines[0].rfind("NRRD000", 0) != 0)
@@ -210,7 +210,7 @@ Volume load_nrrd(const std::filesystem::path& file) {
     }
     if (field("line skip")) fail("line skip", "is not read by volcast; use \"byte skip\"");
 
-    return read_laid_out_volume(file, {dims, spacing, *type, endian, data, offset, encoding, frame}, "NRRD");
+    return read_laid_out_volume(file, {dims, spacing, *type, endian, data, offset, encoding, frame}, "NRRD", check);
 }
 
 namespace {
@@ -227,7 +227,8 @@ extern const FileFormat nrrd_format{
     .sniff = is_nrrd,
     .options = {},
     .why_no_options = "dims, type, spacing and byte order come from the NRRD header",
-    .load = [](const std::filesystem::path& file, const VolumeOptions&) { return load_nrrd(file); },
+    .load = [](const std::filesystem::path& file, const VolumeOptions&,
+               const ShapeCheck& check) { return load_nrrd(file, check); },
 };
 
 }  // namespace volcast::volume

@@ -197,11 +197,13 @@ std::optional<std::uint64_t> parse_count(const std::string& text) {
     return std::uint64_t((*v)[0]);
 }
 
-Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayout& layout, const char* format) {
+Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayout& layout, const char* format,
+                            const ShapeCheck& check) {
     const std::string name = file.string();
     check_spacing(layout.spacing, name);
     const std::size_t width = voxel_size(layout.type);
     const std::size_t count = checked_voxel_count(layout.dims, width, name);
+    if (check) check({layout.dims, layout.type});
     Volume volume;
     volume.dims = layout.dims;
     volume.spacing = layout.spacing;

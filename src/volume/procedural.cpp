@@ -139,8 +139,12 @@ namespace {
 constexpr std::string_view kGridOnly = "it applies to raw files; procedural volumes take \"dims\" and \"spacing\" only";
 
 template <ProceduralKind kind>
-Volume make(const VolumeOptions& options) {
+Volume make(const VolumeOptions& options, const ShapeCheck& check) {
     require_option(options.dims.has_value(), "dims", "a procedural volume needs its dims");
+    // Its own size limits first (a generated volume is held on the host too), then the caller's.
+    checked_voxel_count(*options.dims, sizeof(float),
+                        std::string("procedural:") + kind_name(kind) + " " + dims_string(*options.dims));
+    if (check) check({*options.dims, VoxelType::float32});
     return make_procedural(kind, *options.dims, options.spacing.value_or(glm::dvec3(1.0)));
 }
 

@@ -24,7 +24,7 @@ std::string os_reason(int error) { return std::generic_category().message(error)
 
 }  // namespace
 
-Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
+Volume load_raw(const std::filesystem::path& file, const RawLayout& layout, const ShapeCheck& check) {
     const std::string name = file.string();
     check_spacing(layout.spacing, name);
     // Sizes first: a layout that cannot be right never reaches the allocator or the disk.
@@ -51,6 +51,7 @@ Volume load_raw(const std::filesystem::path& file, const RawLayout& layout) {
                               std::to_string(layout.offset) + " need " + std::to_string(needed) + " bytes");
     }
 
+    if (check) check({layout.dims, layout.type});
     Volume volume;
     volume.dims = layout.dims;
     volume.spacing = layout.spacing;
@@ -88,11 +89,13 @@ extern const FileFormat raw_format{
     .options = {"dims", "type", "endian", "offset", "spacing"},
     .why_no_options = "",
     .load =
-        [](const std::filesystem::path& file, const VolumeOptions& options) {
+        [](const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check) {
             require_option(options.dims.has_value(), "dims", "a raw file needs its dims");
             require_option(options.type.has_value(), "type", "a raw file needs its voxel type");
-            return load_raw(file, {*options.dims, *options.type, options.endian.value_or(Endian::little),
-                                   options.offset.value_or(0), options.spacing.value_or(glm::dvec3(1.0))});
+            return load_raw(file,
+                            {*options.dims, *options.type, options.endian.value_or(Endian::little),
+                             options.offset.value_or(0), options.spacing.value_or(glm::dvec3(1.0))},
+                            check);
         },
 };
 

@@ -70,6 +70,7 @@ std::span<const Generator* const> generators() { return kGenerators; }
 void refuse_options_outside(const VolumeOptions& options, std::span<const std::string_view> accepted,
                             std::string_view why) {
     for (std::string_view key : options.given()) {
+        if (std::ranges::find(kEverySourceTakes, key) != std::end(kEverySourceTakes)) continue;
         if (std::find(accepted.begin(), accepted.end(), key) == accepted.end())
             throw OptionError(OptionError::Kind::refused, std::string(key),
                               quoted(key) + " is not allowed here: " + std::string(why));
@@ -112,18 +113,30 @@ const FileFormat& choose_format(const std::filesystem::path& file, const VolumeO
     throw InputError(file.string() + ": unsupported volume format" + reasons + ". Supported: " + supported);
 }
 
-Volume load_file(const std::filesystem::path& file, const VolumeOptions& options) {
-    const FileFormat& format = choose_format(file, options);
-    refuse_options_outside(options, format.options, format.why_no_options);
-    return format.load(file, options);
+namespace {
+
+// The source's shape as the caller will get it: reduced, then judged by the caller's check.
+ShapeCheck reduced_check(const VolumeOptions& options, const ShapeCheck& check) {
+    return [&options, &check](const VolumeShape& shape) {
+        const VolumeShape reduced = reduced_shape(shape, options);
+        if (check) check(reduced);
+    };
 }
 
-Volume generate(std::string_view name, const VolumeOptions& options) {
+}  // namespace
+
+Volume load_file(const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check) {
+    const FileFormat& format = choose_format(file, options);
+    refuse_options_outside(options, format.options, format.why_no_options);
+    return reduce_volume(format.load(file, options, reduced_check(options, check)), options);
+}
+
+Volume generate(std::string_view name, const VolumeOptions& options, const ShapeCheck& check) {
     std::vector<std::string_view> names;
     for (const Generator* generator : kGenerators) {
         if (generator->name == name) {
             refuse_options_outside(options, generator->options, generator->why_no_options);
-            return generator->make(options);
+            return reduce_volume(generator->make(options, reduced_check(options, check)), options);
         }
         names.push_back(generator->name);
     }

@@ -42,14 +42,14 @@ struct FileFormat {
     bool (*sniff)(const FileHead& head);
     std::vector<std::string_view> options;  // the VolumeOptions keys it takes
     std::string_view why_no_options;        // why it refuses the others ("... come from the header")
-    Volume (*load)(const std::filesystem::path& file, const VolumeOptions& options);
+    Volume (*load)(const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check);
 };
 
 struct Generator {
     std::string_view name;  // "blobs", the scene's "procedural" value
     std::vector<std::string_view> options;
     std::string_view why_no_options;
-    Volume (*make)(const VolumeOptions& options);
+    Volume (*make)(const VolumeOptions& options, const ShapeCheck& check);
 };
 
 std::span<const FileFormat* const> file_formats();
@@ -60,10 +60,23 @@ std::span<const Generator* const> generators();
 // says, for every format, why it was not taken, and lists what is supported.
 const FileFormat& choose_format(const std::filesystem::path& file, const VolumeOptions& options);
 
-// Chooses the format, holds the options to what it takes (OptionError otherwise), and loads.
-Volume load_file(const std::filesystem::path& file, const VolumeOptions& options);
+// Chooses the format, holds the options to what it takes (OptionError otherwise), and loads, calling
+// `check` with the shape the volume will have (after "region" and "downsample") before reading voxels.
+Volume load_file(const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check = {});
 // The same for a generated volume; an unknown name is an OptionError on "procedural" with a hint.
-Volume generate(std::string_view name, const VolumeOptions& options);
+Volume generate(std::string_view name, const VolumeOptions& options, const ShapeCheck& check = {});
+
+// The options every source takes ("region", "downsample"): the registry applies them to what it gives.
+inline constexpr std::string_view kEverySourceTakes[] = {"region", "downsample"};
+
+// The shape `shape` becomes once the scene's "region" and "downsample" are applied. Throws OptionError
+// (invalid, on "region") when the region reaches past the dims. Downsampling averages, so its result is
+// float32 (float64 from 32- and 64-bit sources, which float32 would round).
+VolumeShape reduced_shape(const VolumeShape& shape, const VolumeOptions& options);
+
+// Applies "region" (the voxels kept; spacing and frame unchanged) and then "downsample" f (each voxel the
+// mean of an f^3 block, fewer at the far faces where the dims do not divide; spacing times f).
+Volume reduce_volume(Volume volume, const VolumeOptions& options);
 
 // Throws OptionError(refused) for the first given option not in `accepted`, saying `why`.
 void refuse_options_outside(const VolumeOptions& options, std::span<const std::string_view> accepted,

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -62,6 +63,16 @@ decltype(auto) with_stored_type(VoxelType type, F&& f) {
     return f(std::uint8_t{});  // unreachable for a valid enum
 }
 
+// What a volume will be, known from a header (or a scene's layout) before its voxels are read.
+struct VolumeShape {
+    std::array<std::int64_t, 3> dims{};
+    VoxelType type = VoxelType::float32;
+};
+
+// Called by a loader once the shape is known and checked, before the voxels are allocated or read: a
+// caller that cannot take the volume (a device too small for it) throws, and nothing more is read.
+using ShapeCheck = std::function<void(const VolumeShape&)>;
+
 struct RawLayout {
     std::array<std::int64_t, 3> dims{};
     VoxelType type = VoxelType::uint8;
@@ -76,11 +87,14 @@ enum class ProceduralKind : std::uint8_t { sphere, blobs, marschner_lobb };
 // where it is known), rejects non-finite voxels (naming their count and the first index) and values
 // the float32 renderer cannot hold, and fills min_value / max_value.
 // Errors are InputError naming the file and, where it helps, the byte offset.
-Volume load_raw(const std::filesystem::path& file, const RawLayout& layout);
+Volume load_raw(const std::filesystem::path& file, const RawLayout& layout, const ShapeCheck& check = {});
 // .nii or .nii.gz; `index` picks one 3-D volume of a 4-D file (dim[4] > 1), which then needs it.
-Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index = std::nullopt);
-Volume load_nrrd(const std::filesystem::path& file);       // .nrrd or .nhdr with its data file
-Volume load_metaimage(const std::filesystem::path& file);  // .mha or .mhd with its data file
+Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index = std::nullopt,
+                  const ShapeCheck& check = {});
+// .nrrd or .nhdr with its data file
+Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check = {});
+// .mha or .mhd with its data file
+Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check = {});
 Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, glm::dvec3 spacing);
 
 // What reorient_to_frame did: the frame's axis codes before ("LAS"), and how far the frame is from the

@@ -836,7 +836,7 @@ TEST_F(Cli, AVolumeRemovedOrTruncatedMidSequenceDoesNotMatter) {
 TEST_F(Cli, WorkBeyondTheDevicesMemoryIsRefusedBeforeAnyAllocation) {
     // lavapipe allows 2 GiB per allocation: a 2048 x 2048 x 130 volume needs 2.03 GiB as a float32
     // texture (a sparse file: no disk), and a 16384^2 frame 4 GiB per image. Both refused with the sizes,
-    // exit 1, nothing written.
+    // exit 1, nothing written; the volume once its layout is known, before a voxel is read.
     const fs::path big = dir_ / "big.raw";
     { std::ofstream(big, std::ios::binary); }
     fs::resize_file(big, 2048ull * 2048ull * 130ull);
@@ -845,9 +845,9 @@ TEST_F(Cli, WorkBeyondTheDevicesMemoryIsRefusedBeforeAnyAllocation) {
               orbit_scene("out/big.exr", 1, R"({"file": "big.raw", "dims": [2048, 2048, 130], "type": "uint8"})"));
     CliResult r = run("render -q " + file.string());
     EXPECT_EQ(r.code, 1) << r.output;
-    EXPECT_NE(r.output.find("big.raw: the volume, as a float32 texture, needs 2.03 GiB in one allocation"),
-              std::string::npos)
+    EXPECT_NE(r.output.find("big.raw: 2048x2048x130 uint8 voxels need 2.03 GiB on the device"), std::string::npos)
         << r.output;
+    EXPECT_NE(r.output.find("has 2.00 GiB per allocation"), std::string::npos) << r.output;
     const auto small = write("small.json", orbit_scene("out/huge.exr", 1));
     r = run("render -q " + small.string() + " --set render.width=16384 --set render.height=16384");
     EXPECT_EQ(r.code, 1) << r.output;

@@ -402,3 +402,99 @@ TEST_F(Formats, ANiftiPairRendersAsTheSingleFile) {
     EXPECT_EQ(alone.code, 2) << alone.output;
     EXPECT_NE(alone.output.find("alone.img, which does not exist"), std::string::npos) << alone.output;
 }
+
+namespace volcast::e2e {
+namespace {
+
+TEST_F(Formats, ARegionAndADownsampleRenderAsTheVolumeTheyMake) {
+    // What the scene's region and downsample make of the ramp, written out by the test, renders the same.
+    const std::vector<std::int16_t> voxels = ramp();
+    write_raw("v.raw", voxels);
+    const std::string raw = R"("file": "v.raw", "dims": [20, 16, 12], "type": "int16", "spacing": [1.5, 2, 2.5])";
+    std::vector<std::int16_t> cropped;
+    for (int k = 1; k < 11; ++k)
+        for (int j = 3; j < 13; ++j)
+            for (int i = 2; i < 17; ++i) cropped.push_back(voxels[std::size_t(i + kX * (j + kY * k))]);
+    write_raw("cropped.raw", cropped);
+    const std::vector<float> region = render("{" + raw + R"(, "region": [[2, 3, 1], [17, 13, 11]]})");
+    ASSERT_FALSE(region.empty());
+    EXPECT_EQ(region,
+              render(R"({"file": "cropped.raw", "dims": [15, 10, 10], "type": "int16", "spacing": [1.5, 2, 2.5]})"));
+
+    // 20x16x12 in blocks of 3: 7x6x4, the last blocks along each axis partial (2, 1 and 0 voxels short).
+    std::vector<float> means;
+    for (int k = 0; k < 4; ++k)
+        for (int j = 0; j < 6; ++j)
+            for (int i = 0; i < 7; ++i) {
+                double sum = 0;
+                int n = 0;
+                for (int z = 3 * k; z < std::min(kZ, 3 * k + 3); ++z)
+                    for (int y = 3 * j; y < std::min(kY, 3 * j + 3); ++y)
+                        for (int x = 3 * i; x < std::min(kX, 3 * i + 3); ++x, ++n)
+                            sum += voxels[std::size_t(x + kX * (y + kY * z))];
+                means.push_back(float(sum / n));
+            }
+    write_raw("means.raw", means);
+    const std::vector<float> downsampled = render("{" + raw + R"(, "downsample": 3})");
+    ASSERT_FALSE(downsampled.empty());
+    EXPECT_EQ(downsampled,
+              render(R"({"file": "means.raw", "dims": [7, 6, 4], "type": "float32", "spacing": [4.5, 6, 7.5]})"));
+    EXPECT_NE(downsampled, region);
+
+    // A region past the dims names the key and the dims; an empty one is refused as the scene is read.
+    const fs::path past = write("past.json", R"({"volume": {)" + raw + R"(, "region": [[0, 0, 0], [21, 16, 12]]},
+      "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "out/p.png"}})");
+    CliResult r = run("render -q " + past.string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("/volume/region: region [[0, 0, 0], [21, 16, 12]] reaches past the volume's dims 20x16x12"),
+              std::string::npos)
+        << r.output;
+    r = run("render -q " + past.string() + " --set volume.region=[[4,0,0],[4,16,12]]");
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("/volume/region/1/0: the region's end must be past its begin"), std::string::npos)
+        << r.output;
+    EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Formats, AVolumeTheDeviceCannotHoldIsRefusedOnceItsHeaderIsRead) {
+    // A gzipped NIfTI whose header claims 16385x16385x63 uint8 voxels (15.8 GiB, within the host's limit;
+    // 63 GiB as the device's float32 texture, and longer than any device's 3-D images on two axes) and
+    // holds a few: refused before a voxel is read (else its short stream would be the error), naming the
+    // file and its dims; where memory is what it lacks, also what would fit.
+    write_nifti_int16(dir_ / "huge.nii", 4, 4, 4, 1.0f, std::vector<std::int16_t>(64, 7));
+    {
+        std::fstream f(dir_ / "huge.nii", std::ios::binary | std::ios::in | std::ios::out);
+        const std::int16_t dims[3] = {16385, 16385, 63};
+        f.seekp(42);
+        f.write(reinterpret_cast<const char*>(dims), sizeof dims);
+        const std::int16_t uint8_code[2] = {2, 8};  // datatype, bitpix
+        f.seekp(70);
+        f.write(reinterpret_cast<const char*>(uint8_code), sizeof uint8_code);
+    }
+    ASSERT_EQ(std::system(("gzip -f " + (dir_ / "huge.nii").string()).c_str()), 0);
+    const fs::path scene = write("huge.json", R"({"volume": {"file": "huge.nii.gz"},
+      "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "out/h.png"}})");
+    const auto expect_refused_for_size = [](const CliResult& r, const std::string& what) {
+        EXPECT_EQ(r.code, 1) << r.output;
+        EXPECT_NE(r.output.find(what), std::string::npos) << r.output;
+        if (r.output.find("voxels need") != std::string::npos) {
+            EXPECT_NE(r.output.find("\"downsample\": "), std::string::npos) << r.output;
+            EXPECT_NE(r.output.find("\"region\": [["), std::string::npos) << r.output;
+        } else {
+            EXPECT_NE(r.output.find("exceed the 3-D image limit on more than one axis"), std::string::npos) << r.output;
+        }
+    };
+    CliResult r = run("render -q " + scene.string());
+    expect_refused_for_size(r, "huge.nii.gz: ");
+    EXPECT_NE(r.output.find("16385x16385x63"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("file ends"), std::string::npos) << r.output;
+
+    // A generated volume likewise, before it is generated (15 slices: 15 GiB on the host, within its limit).
+    r = run("render -q " + scene.string() + " --unset volume.file --set volume.procedural=blobs " +
+            "volume.dims=[16385,16385,15]");
+    expect_refused_for_size(r, "procedural:blobs: ");
+    EXPECT_TRUE(out_is_empty());
+}
+
+}  // namespace
+}  // namespace volcast::e2e

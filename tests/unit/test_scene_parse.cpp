@@ -540,6 +540,29 @@ TEST(SceneParse, VolumeOptionsAreCheckedAsWritten) {
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["offset"] = -4; }), "/volume/offset",
                  "must be an integer in [0, ");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["file"] = ""; }), "/volume/file", "must not be empty");
+
+    // What every source takes: a region of voxels and a downsampling factor.
+    Scene reduced = parse_scene(scene_with([&](json& s) {
+                                    raw(s), s["volume"]["region"] = {{0, 1, 0}, {2, 2, 1}};
+                                    s["volume"]["downsample"] = 2;
+                                }),
+                                kOrigin);
+    ASSERT_TRUE(reduced.volume.options.region);
+    EXPECT_EQ(reduced.volume.options.region->begin, (std::array<std::int64_t, 3>{0, 1, 0}));
+    EXPECT_EQ(reduced.volume.options.region->end, (std::array<std::int64_t, 3>{2, 2, 1}));
+    EXPECT_EQ(reduced.volume.options.downsample, 2);
+    expect_error(scene_with([&](json& s) {
+                     raw(s), s["volume"]["region"] = {{0, 0, 0}, {2, 0, 2}};
+                 }),
+                 "/volume/region/1/1", "the region's end must be past its begin on every axis (got 0 .. 0");
+    expect_error(scene_with([&](json& s) {
+                     raw(s), s["volume"]["region"] = {{0, 0, -1}, {2, 2, 2}};
+                 }),
+                 "/volume/region/0/2", "must be an integer in [0, ");
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["region"] = {0, 0, 0, 2, 2, 2}; }), "/volume/region",
+                 "corners [[x0, y0, z0], [x1, y1, z1]]");
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["downsample"] = 0; }), "/volume/downsample",
+                 "must be an integer in [1, 64]");
 }
 
 // Which options a source takes is the volume registry's to judge; the message still points into the scene.
@@ -578,6 +601,11 @@ TEST(VolumeSources, EachSourceJudgesItsOptionsAtTheirPlaceInTheScene) {
                           s["volume"] = {{"file", "b.nii"}, {"spacing", {1, 1, 1}}};
                       }),
                       "/volume/spacing", "dims, type and spacing come from the NIfTI header");
+    // Every source takes a region, and holds it to its dims once they are known.
+    expect_load_error(scene_with([](json& s) {
+                          s["volume"]["region"] = {{0, 0, 0}, {9, 8, 8}};
+                      }),
+                      "/volume/region", "region [[0, 0, 0], [9, 8, 8]] reaches past the volume's dims 8x8x8");
     // The location is the scene's own: file, line and column of the key.
     const std::string message = load_error_of(
         "{\"volume\": {\"file\": \"b.nii\",\n \"spacing\": [1, 1, 1]},"

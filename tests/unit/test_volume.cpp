@@ -982,5 +982,57 @@ TEST(Reorientation, RasIsLeftAloneAndAnObliqueFrameSaysHowOblique) {
     EXPECT_EQ(v.voxels, before) << "the nearest axis-aligned frame is RAS itself";
 }
 
+TEST(VolumeReduction, ARegionThenADownsampleMakeTheMeansOfTheKeptVoxels) {
+    // int32 voxels v = i + 10 j + 100 k over 7x5x4, scaled by 0.5 (NIfTI-style): kept [1, 7) x [0, 5) x
+    // [1, 4), then averaged in 2^3 blocks (partial at the far faces); the means of int32 stay float64.
+    Volume v;
+    v.dims = {7, 5, 4};
+    v.type = VoxelType::int32;
+    v.scale = 0.5;
+    v.spacing = {1.0, 2.0, 3.0};
+    v.origin = "ints";
+    for (std::int32_t k = 0; k < 4; ++k)
+        for (std::int32_t j = 0; j < 5; ++j)
+            for (std::int32_t i = 0; i < 7; ++i) {
+                const std::int32_t value = i + 10 * j + 100 * k;
+                const auto* bytes = reinterpret_cast<const std::byte*>(&value);
+                v.voxels.insert(v.voxels.end(), bytes, bytes + 4);
+            }
+    finish_volume(v);
+    VolumeOptions options;
+    options.region = VoxelRegion{{1, 0, 1}, {7, 5, 4}};
+    options.downsample = 2;
+    const VolumeShape shape = reduced_shape({v.dims, v.type}, options);
+    EXPECT_EQ(shape.dims, (std::array<std::int64_t, 3>{3, 3, 2}));
+    EXPECT_EQ(shape.type, VoxelType::float64);
+    const Volume r = reduce_volume(v, options);
+    EXPECT_EQ(r.dims, shape.dims);
+    EXPECT_EQ(r.type, VoxelType::float64);
+    EXPECT_EQ(r.spacing, glm::dvec3(2.0, 4.0, 6.0));
+    EXPECT_EQ(r.origin, "ints (region [[1, 0, 1], [7, 5, 4]], downsample 2)");
+    // Block (0, 0, 0): i in {1, 2}, j in {0, 1}, k in {1, 2}: mean 1.5 + 5 + 150; block (2, 2, 1): i in
+    // {5, 6}, j = 4 alone, k = 3 alone: 5.5 + 40 + 300. Data values are half of these.
+    EXPECT_DOUBLE_EQ(r.value(0, 0, 0), 0.5 * 156.5);
+    EXPECT_DOUBLE_EQ(r.value(2, 2, 1), 0.5 * 345.5);
+    EXPECT_DOUBLE_EQ(r.min_value, 0.5 * 156.5);
+    EXPECT_DOUBLE_EQ(r.max_value, 0.5 * 345.5);
+
+    // A region alone keeps the voxels and their type; a region past the dims names the option.
+    VolumeOptions crop;
+    crop.region = VoxelRegion{{6, 4, 3}, {7, 5, 4}};
+    const Volume corner = reduce_volume(v, crop);
+    EXPECT_EQ(corner.type, VoxelType::int32);
+    EXPECT_EQ(corner.voxel_count(), 1u);
+    EXPECT_DOUBLE_EQ(corner.value(0, 0, 0), 0.5 * 346);
+    crop.region->end[0] = 8;
+    try {
+        reduced_shape({v.dims, v.type}, crop);
+        FAIL() << "a region past the dims was taken";
+    } catch (const OptionError& e) {
+        EXPECT_EQ(e.option, "region");
+        EXPECT_NE(std::string(e.what()).find("reaches past the volume's dims 7x5x4"), std::string::npos) << e.what();
+    }
+}
+
 }  // namespace
 }  // namespace volcast::volume

@@ -1,0 +1,180 @@
+// A volume longer than the device's 3-D images along one axis goes to the device in chunks stacked side by
+// side (render/gpu_volume.h, TextureLayout): every kernel must read from them the field it reads from one
+// image. Forced here on small volumes by a low image limit, so that the split and the whole image can be
+// compared on one device.
+#include <random>
+
+#include "core/error.h"
+#include "gpu_test.h"
+#include "render/gpu_volume.h"
+
+namespace volcast {
+namespace {
+
+using testing::GpuTest;
+
+volume::Volume random_bytes(std::array<std::int64_t, 3> dims, unsigned seed) {
+    volume::Volume v;
+    v.dims = dims;
+    v.type = VoxelType::uint8;
+    v.voxels.resize(std::size_t(dims[0] * dims[1] * dims[2]));
+    std::mt19937 rng(seed);
+    for (auto& b : v.voxels) b = std::byte(rng() % 256);
+    v.origin = "random";
+    volume::finish_volume(v);
+    return v;
+}
+
+scene::TransferFunction ramp_tf() {
+    scene::TransferFunction tf;
+    tf.points = {{0, {0.1, 0.2, 0.9}, 0.0}, {120, {0.9, 0.5, 0.1}, 0.4}, {255, {1.0, 1.0, 0.8}, 0.9}};
+    tf.opacity_unit = 4.0;
+    return tf;
+}
+
+// Along the long axis, at a slant: its rays cross every chunk boundary, the faces and the aprons.
+scene::Camera slanted(const volume::Volume& v, int long_axis) {
+    scene::Camera c;
+    glm::dvec3 eye(9.0, -13.0, 7.0);
+    eye[long_axis] = 1.2 * double(v.dims[std::size_t(long_axis)]);
+    c.eye = eye;
+    c.up = long_axis == 2 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
+    c.fov_y_degrees = 40;
+    return c;
+}
+
+struct Case {
+    const char* name;
+    scene::Mode mode;
+    scene::Reconstruction reconstruction;
+    scene::Shading shading;
+    bool bit_equal;  // the kernel reads texels by index: the same texels, so the same image
+};
+
+TEST(TextureLayout, SplitsTheOneLongAxisAndStacksTheChunksAlongAnother) {
+    const render::TextureLayout whole = render::plan_texture({300, 20, 10}, 512, "v");
+    EXPECT_FALSE(whole.split());
+    EXPECT_EQ(whole.texels(), 300u * 20u * 10u);
+
+    // 1000 voxels in 2 chunks of 500 (balanced, not 510 + 490), stacked along z, the shorter other axis.
+    const render::TextureLayout split = render::plan_texture({1000, 20, 10}, 512, "v");
+    ASSERT_TRUE(split.split());
+    EXPECT_EQ(split.split_axis, 0);
+    EXPECT_EQ(split.stack_axis, 2);
+    EXPECT_EQ(split.chunks, 2);
+    EXPECT_EQ(split.chunk, 500);
+    EXPECT_EQ(split.image, (std::array<std::uint32_t, 3>{502, 20, 24}));
+    // Every voxel is held by its chunk, and each apron texel copies the neighbour chunk's voxel (or the face's).
+    using Index = std::array<std::int64_t, 3>;
+    const Index dims{1000, 20, 10};
+    EXPECT_EQ(split.voxel_of({1, 0, 1}, dims), (Index{0, 0, 0}));         // chunk 0's first voxel
+    EXPECT_EQ(split.voxel_of({0, 0, 1}, dims), (Index{0, 0, 0}));         // its apron at the face: clamped
+    EXPECT_EQ(split.voxel_of({501, 0, 1}, dims), (Index{500, 0, 0}));     // its upper apron: chunk 1's first
+    EXPECT_EQ(split.voxel_of({0, 0, 13}, dims), (Index{499, 0, 0}));      // chunk 1's lower apron: chunk 0's last
+    EXPECT_EQ(split.voxel_of({1, 0, 12}, dims), (Index{500, 0, 0}));      // chunk 1's apron along the stacking
+    EXPECT_EQ(split.voxel_of({501, 19, 23}, dims), (Index{999, 19, 9}));  // past the far faces: clamped
+
+    // What cannot be laid out is refused, naming the dims and the limit.
+    EXPECT_THROW(render::plan_texture({1000, 1000, 10}, 512, "v"), DeviceError);
+    try {
+        render::plan_texture({5000, 300, 300}, 512, "big.nii");
+        FAIL() << "a layout that cannot fit was planned";
+    } catch (const DeviceError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("big.nii: dims 5000x300x300"), std::string::npos) << what;
+        EXPECT_NE(what.find("at most 512 texels per axis"), std::string::npos) << what;
+    }
+}
+
+TEST(TextureLayout, AVolumeTooLargeForTheDeviceIsRefusedWithWhatWouldFit) {
+    const gpu::DeviceCapacity lavapipe{4096, std::uint64_t(2) << 30, std::uint64_t(2) << 30};
+    EXPECT_NO_THROW(render::check_volume_fits({{512, 512, 512}, VoxelType::uint8}, lavapipe, "llvmpipe", "v"));
+    EXPECT_NO_THROW(render::check_volume_fits({{8000, 256, 64}, VoxelType::int16}, lavapipe, "llvmpipe", "v"));
+    try {
+        render::check_volume_fits({{1024, 1024, 1024}, VoxelType::uint8}, lavapipe, "llvmpipe", "big.nrrd");
+        FAIL() << "a 4 GiB texture was let through to a 2 GiB device";
+    } catch (const DeviceError& e) {
+        const std::string what = e.what();
+        for (const char* expected : {"big.nrrd: 1024x1024x1024 uint8 voxels need 4.00 GiB", "llvmpipe has 2.00 GiB",
+                                     "\"downsample\": 2 needs 0.50 GiB", "\"region\": [[", "]]"})
+            EXPECT_NE(what.find(expected), std::string::npos) << expected << " in " << what;
+    }
+}
+
+TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
+    const std::array<Case, 6> cases{{
+        {"dvr", scene::Mode::dvr, scene::Reconstruction::fast, scene::Shading::none, false},
+        {"dvr exact", scene::Mode::dvr, scene::Reconstruction::exact, scene::Shading::none, true},
+        {"dvr lit", scene::Mode::dvr, scene::Reconstruction::fast, scene::Shading::phong, false},
+        {"iso", scene::Mode::iso, scene::Reconstruction::fast, scene::Shading::phong, true},
+        {"mip", scene::Mode::mip, scene::Reconstruction::fast, scene::Shading::none, true},
+        {"average", scene::Mode::average, scene::Reconstruction::fast, scene::Shading::none, false},
+    }};
+    // Split along x (stacked along y) and along z (stacked along x): at limit 24, 40 voxels make 2 chunks.
+    for (const int long_axis : {0, 2}) {
+        std::array<std::int64_t, 3> dims{5, 6, 7};
+        dims[std::size_t(long_axis)] = 40;
+        const volume::Volume v = random_bytes(dims, 11u + unsigned(long_axis));
+        const scene::Camera camera = slanted(v, long_axis);
+        for (const Case& c : cases) {
+            scene::RenderSettings s;
+            s.width = s.height = 48;
+            s.step = 0.5;
+            s.mode = c.mode;
+            s.reconstruction = c.reconstruction;
+            s.shading = c.shading;
+            if (c.mode == scene::Mode::iso) s.isosurfaces = {scene::IsoSurface{140.0, {}, 1.0}};
+            render::RendererOptions whole;
+            whole.gradient_texture = false;  // a split volume's gradients are six fetches: compare like with like
+            render::RendererOptions chunks = whole;
+            chunks.max_image_3d = 24;
+            render::Renderer one(context(), v, ramp_tf(), s, camera.projection, whole);
+            render::Renderer split(context(), v, ramp_tf(), s, camera.projection, chunks);
+            ASSERT_FALSE(one.variant().split_texture) << c.name;
+            ASSERT_TRUE(split.variant().split_texture) << c.name;
+            const Frame a = one.render(camera);
+            const Frame b = split.render(camera);
+            const auto e = testing::compare(a, b);
+            std::printf("[ figures ] split along %d, %s: RMSE %.3g, max %.3g\n", long_axis, c.name, e.rmse, e.max_abs);
+            double alpha = 0.0;
+            for (const auto& px : a.rgba) alpha += px.a;
+            EXPECT_GT(alpha, 0.05 * double(a.rgba.size())) << c.name << ": the view shows too little to compare";
+            if (c.bit_equal)
+                EXPECT_TRUE(testing::bit_equal(a, b)) << c.name << " along " << long_axis << ": max " << e.max_abs;
+            else
+                EXPECT_LE(e.max_abs, 2e-5) << c.name << " along " << long_axis;
+        }
+    }
+}
+
+TEST_F(GpuTest, AVolumeLongerThanTheDevicesImagesRendersInChunks) {
+    // 300 voxels past the device's own limit: split into two chunks, the boundary at the box's centre,
+    // where this view looks. MIP and the average against the CPU reference of the contract.
+    const auto limit = std::int64_t(context().limits().maxImageDimension3D);
+    const volume::Volume v = random_bytes({limit + 300, 6, 5}, 5u);
+    scene::Camera camera;
+    camera.projection = scene::Projection::orthographic;
+    camera.eye = {0, -50, 0};
+    camera.up = {0, 0, 1};
+    camera.ortho_height = 8;
+    const reference::Field field(v);
+    for (const auto& [mode, reference_mode] : {std::pair{scene::Mode::mip, reference::ProjectionMode::maximum},
+                                               std::pair{scene::Mode::average, reference::ProjectionMode::average}}) {
+        scene::RenderSettings s;
+        s.width = s.height = 64;
+        s.mode = mode;
+        render::Renderer renderer(context(), v, ramp_tf(), s, camera.projection);
+        ASSERT_TRUE(renderer.variant().split_texture);
+        const Frame frame = renderer.render(camera);
+        const Frame exact = reference::render_projection(camera, ramp_tf(), s, field, reference_mode);
+        const auto e = testing::compare(frame, exact);
+        std::printf("[ figures ] %lldx6x5 in chunks, %s against the reference: RMSE %.3g, max %.3g\n",
+                    static_cast<long long>(v.dims[0]), scene::to_string(mode), e.rmse, e.max_abs);
+        // MIP is exact; the average is a midpoint sum at step 0.5 (about 1e-4 here); a wrong chunk's voxel
+        // would be off by tenths.
+        EXPECT_LE(e.max_abs, mode == scene::Mode::mip ? 1e-6 : 1e-3) << scene::to_string(mode);
+    }
+}
+
+}  // namespace
+}  // namespace volcast
