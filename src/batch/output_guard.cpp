@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "core/error.h"
+#include "volume/registry.h"
 
 namespace volcast::batch {
 namespace {
@@ -40,7 +41,10 @@ std::string how_same(const NamedFile& a, const NamedFile& b) {
 std::vector<NamedFile> scene_inputs(const scene::Scene& scene) {
     std::vector<NamedFile> inputs;
     if (!scene.source.empty()) inputs.push_back({"the scene file", scene.source});
-    if (!scene.volume.file.empty()) inputs.push_back({"the volume file", scene.volume.file});
+    if (!scene.volume.file.empty()) {
+        for (const std::filesystem::path& file : volume::source_files(scene.volume.file))
+            inputs.push_back({file == scene.volume.file ? "the volume file" : "a slice of the volume", file});
+    }
     if (scene.transfer_function.image)
         inputs.push_back({"the transfer function's image", scene.transfer_function.image->file});
     return inputs;

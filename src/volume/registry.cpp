@@ -18,13 +18,14 @@ extern const FileFormat nifti2_format;
 extern const FileFormat nrrd_format;
 extern const FileFormat metaimage_format;
 extern const FileFormat raw_format;
+extern const FileFormat image_stack_format;
 extern const Generator sphere_generator, blobs_generator, marschner_lobb_generator;
 
 namespace {
 
-// Sniffed in this order; raw, which has no magic, last.
-constexpr std::array<const FileFormat*, 5> kFormats{&nifti_format, &nifti2_format, &nrrd_format, &metaimage_format,
-                                                    &raw_format};
+// Sniffed in this order; raw, which has no magic, last. The image stack is known by its path.
+constexpr std::array<const FileFormat*, 6> kFormats{&nifti_format,     &nifti2_format, &nrrd_format,
+                                                    &metaimage_format, &raw_format,    &image_stack_format};
 constexpr std::array<const Generator*, 3> kGenerators{&sphere_generator, &blobs_generator, &marschner_lobb_generator};
 
 // Enough for every header we sniff (NIfTI-1's magic ends at byte 348).
@@ -84,11 +85,16 @@ void require_option(bool present, std::string_view option, std::string_view why)
 }
 
 const FileFormat& choose_format(const std::filesystem::path& file, const VolumeOptions& options) {
+    // A raw layout says the path is one file of voxels, whatever its name or kind (a folder is then the
+    // raw loader's to refuse).
+    const bool raw_layout = options.dims || options.type;
+    for (const FileFormat* format : kFormats)
+        if (!raw_layout && format->names && format->names(file)) return *format;
     const FileHead head = read_head(file);
     for (const FileFormat* format : kFormats)
         if (format->sniff && !head.bytes.empty() && format->sniff(head)) return *format;
     // No magic matched. A raw layout in the scene says what the bytes are; else the name may.
-    if (options.dims || options.type) return raw_format;
+    if (raw_layout) return raw_format;
     for (const FileFormat* format : kFormats)
         if (has_extension(file, *format)) return *format;
 
@@ -105,12 +111,27 @@ const FileFormat& choose_format(const std::filesystem::path& file, const VolumeO
     std::string reasons, supported;
     for (const FileFormat* format : kFormats) {
         reasons += "; not " + std::string(format->name) + ": ";
-        reasons += format->sniff ? "no " + std::string(format->recognised_by) + (head.gzip ? " (after gunzip)" : "")
-                                 : std::string(format->recognised_by);
-        supported +=
-            (supported.empty() ? "" : ", ") + std::string(format->name) + " (" + joined(format->extensions) + ")";
+        reasons += format->sniff   ? "no " + std::string(format->recognised_by) + (head.gzip ? " (after gunzip)" : "")
+                   : format->names ? "not " + std::string(format->recognised_by)
+                                   : std::string(format->recognised_by);
+        supported += (supported.empty() ? "" : ", ") + std::string(format->name) + " (" +
+                     (format->extensions.empty() ? std::string(format->recognised_by) : joined(format->extensions)) +
+                     ")";
     }
     throw InputError(file.string() + ": unsupported volume format" + reasons + ". Supported: " + supported);
+}
+
+std::vector<std::filesystem::path> source_files(const std::filesystem::path& file) {
+    for (const FileFormat* format : kFormats) {
+        if (format->names && format->names(file) && format->files) {
+            try {
+                return format->files(file);
+            } catch (const InputError&) {
+                return {};
+            }
+        }
+    }
+    return {file};
 }
 
 namespace {

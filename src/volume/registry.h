@@ -40,9 +40,13 @@ struct FileFormat {
     // True when `head` is this format's. Null for a format with no magic (raw), which a file is taken
     // for only when the scene gives its layout (dims or type) or the file has its extension.
     bool (*sniff)(const FileHead& head);
+    // True when the path itself says the format (a folder, a pattern of names): asked before any sniffer.
+    bool (*names)(const std::filesystem::path& file) = nullptr;
     std::vector<std::string_view> options;  // the VolumeOptions keys it takes
     std::string_view why_no_options;        // why it refuses the others ("... come from the header")
     Volume (*load)(const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check);
+    // The files it reads for `file`, when they are others than `file` itself (an image stack's slices).
+    std::vector<std::filesystem::path> (*files)(const std::filesystem::path& file) = nullptr;
 };
 
 struct Generator {
@@ -59,6 +63,10 @@ std::span<const Generator* const> generators();
 // layout; else the one its name ends with. Otherwise an InputError "unsupported volume format" that
 // says, for every format, why it was not taken, and lists what is supported.
 const FileFormat& choose_format(const std::filesystem::path& file, const VolumeOptions& options);
+
+// The files a volume source `file` reads: `file` itself, or what its format reads for it (an image stack's
+// slices), so that no output replaces one. Never throws: what cannot be listed is the loader's to report.
+std::vector<std::filesystem::path> source_files(const std::filesystem::path& file);
 
 // Chooses the format, holds the options to what it takes (OptionError otherwise), and loads, calling
 // `check` with the shape the volume will have (after "region" and "downsample") before reading voxels.

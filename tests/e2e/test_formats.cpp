@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -493,6 +494,108 @@ TEST_F(Formats, AVolumeTheDeviceCannotHoldIsRefusedOnceItsHeaderIsRead) {
     r = run("render -q " + scene.string() + " --unset volume.file --set volume.procedural=blobs " +
             "volume.dims=[16385,16385,15]");
     expect_refused_for_size(r, "procedural:blobs: ");
+    EXPECT_TRUE(out_is_empty());
+}
+
+// Slices of `voxels` (kX x kY x kZ, x fastest) written by OpenImageIO as `type` images, slice k to
+// name(k); row 0 of each picture is the largest y.
+template <class T>
+void write_slices(const std::vector<T>& voxels, OIIO::TypeDesc type, const std::function<fs::path(int)>& name) {
+    for (int k = 0; k < kZ; ++k) {
+        std::vector<T> picture;
+        for (int row = 0; row < kY; ++row)
+            for (int i = 0; i < kX; ++i) picture.push_back(voxels[std::size_t(i + kX * (kY - 1 - row + kY * k))]);
+        auto out = OIIO::ImageOutput::create(name(k).string());
+        ASSERT_TRUE(out) << name(k);
+        ASSERT_TRUE(out->open(name(k).string(), OIIO::ImageSpec(kX, kY, 1, type))) << out->geterror();
+        ASSERT_TRUE(out->write_image(type, picture.data())) << out->geterror();
+        out->close();
+    }
+}
+
+TEST_F(Formats, ImageStacksRenderAsTheirRawVoxels) {
+    // The ramp as 16-bit TIFF slices in a folder, named 1..12 (natural order, not 1, 10, 11, 12, 2 ...), as
+    // 8-bit PNGs by a %03d pattern, and as float TIFFs: each renders as the same voxels in a raw file.
+    const std::vector<float> reference = raw_reference();
+    ASSERT_FALSE(reference.empty());
+    fs::create_directories(dir_ / "tif16");
+    write_slices(ramp(), OIIO::TypeDesc::INT16,
+                 [&](int k) { return dir_ / "tif16" / ("slice" + std::to_string(k + 1) + ".tif"); });
+    const std::string spacing = R"(, "spacing": [1.5, 2, 2.5]})";
+    EXPECT_EQ(render(R"({"file": "tif16")" + spacing), reference);
+
+    std::vector<std::uint8_t> bytes;
+    for (const std::int16_t v : ramp()) bytes.push_back(std::uint8_t((v + 50) * 255 / 299));
+    write_raw("bytes.raw", bytes);
+    fs::create_directories(dir_ / "png");
+    write_slices(bytes, OIIO::TypeDesc::UINT8, [&](int k) {
+        char name[32];
+        std::snprintf(name, sizeof name, "p_%03d.png", k + 7);  // a pattern may start anywhere
+        return dir_ / "png" / name;
+    });
+    const std::vector<float> from_bytes =
+        render(R"({"file": "bytes.raw", "dims": [20, 16, 12], "type": "uint8", "spacing": [1.5, 2, 2.5]})");
+    ASSERT_FALSE(from_bytes.empty());
+    EXPECT_EQ(render(R"({"file": "png/p_%03d.png")" + spacing), from_bytes);
+
+    std::vector<float> floats;
+    for (const std::int16_t v : ramp()) floats.push_back(float(v) * 0.75f);
+    write_raw("floats.raw", floats);
+    fs::create_directories(dir_ / "float");
+    write_slices(floats, OIIO::TypeDesc::FLOAT,
+                 [&](int k) { return dir_ / "float" / ("f" + std::to_string(k) + ".tiff"); });
+    const std::vector<float> from_floats =
+        render(R"({"file": "floats.raw", "dims": [20, 16, 12], "type": "float32", "spacing": [1.5, 2, 2.5]})");
+    EXPECT_EQ(render(R"({"file": "float")" + spacing), from_floats);
+
+    const CliResult info = run("info " + (dir_ / "png/p_%03d.png").string());
+    EXPECT_NE(info.output.find("image stack, 20x16x12 uint8"), std::string::npos) << info.output;
+
+    // No frame may replace a slice.
+    const fs::path scene = write("onto.json", R"({"volume": {"file": "png/p_%03d.png"},
+      "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "png/p_009.png"}})");
+    const auto before = fs::file_size(dir_ / "png/p_009.png");
+    const CliResult onto = run("render -q " + scene.string());
+    EXPECT_EQ(onto.code, 2) << onto.output;
+    EXPECT_NE(onto.output.find("would overwrite a slice of the volume"), std::string::npos) << onto.output;
+    EXPECT_EQ(fs::file_size(dir_ / "png/p_009.png"), before);
+}
+
+TEST_F(Formats, MalformedImageStacksAreRefusedNamingTheSlice) {
+    fs::create_directories(dir_ / "s");
+    write_slices(ramp(), OIIO::TypeDesc::INT16, [&](int k) { return dir_ / "s" / ("s" + std::to_string(k) + ".tif"); });
+    const auto stack_render = [&](const std::string& file) {
+        const fs::path scene = write("stack.json", R"({"volume": {"file": ")" + file + R"("},
+          "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "out/s.png"}})");
+        return run("render -q " + scene.string());
+    };
+    // A gap in a pattern's numbers.
+    fs::rename(dir_ / "s/s5.tif", dir_ / "s5.tif");
+    expect_refused(stack_render("s/s%d.tif"), "s/s%d.tif", "slice 5 is missing");
+    // A slice of another size, named.
+    {
+        auto out = OIIO::ImageOutput::create("tif");
+        const std::vector<std::int16_t> small(4 * 4, 3);
+        ASSERT_TRUE(out->open((dir_ / "s/s5.tif").string(), OIIO::ImageSpec(4, 4, 1, OIIO::TypeDesc::INT16)));
+        out->write_image(OIIO::TypeDesc::INT16, small.data());
+        out->close();
+    }
+    expect_refused(stack_render("s"), "s5.tif",
+                   "slice 5 is 4x4 int16; the stack's first slice (s0.tif) is 20x16 int16");
+    // An RGB slice; slices of two kinds in one folder; a folder with none.
+    {
+        auto out = OIIO::ImageOutput::create("png");
+        const std::vector<std::uint8_t> rgb(20 * 16 * 3, 9);
+        ASSERT_TRUE(out->open((dir_ / "s/s5.tif").string(), OIIO::ImageSpec(20, 16, 3, OIIO::TypeDesc::UINT8)));
+        out->write_image(OIIO::TypeDesc::UINT8, rgb.data());
+        out->close();
+    }
+    expect_refused(stack_render("s"), "s5.tif", "the slice has 3 channels");
+    fs::copy_file(dir_ / "s5.tif", dir_ / "s/extra.png");
+    expect_refused(stack_render("s"), "/s", "mixes image kinds (1 .png, 12 .tif)");
+    fs::create_directories(dir_ / "none");
+    expect_refused(stack_render("none"), "/none", "holds no .tif, .tiff or .png file");
+    expect_refused(stack_render("none/x_%04d.png"), "x_%04d.png", "no file matches the slice pattern");
     EXPECT_TRUE(out_is_empty());
 }
 

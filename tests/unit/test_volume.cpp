@@ -845,7 +845,10 @@ TEST_F(VolumeRegistry, ARawLayoutMakesAnyNameRaw) {
     const Volume vol = load_file(file, options);
     EXPECT_EQ(vol.dims, (std::array<std::int64_t, 3>{2, 2, 2}));
     EXPECT_EQ(vol.max_value, 7.0);
-    EXPECT_EQ(&choose_format(dir_ / "absent.raw", {}), file_formats().back()) << "a .raw name is raw";
+    EXPECT_EQ(choose_format(dir_ / "absent.raw", {}).name, "raw") << "a .raw name is raw";
+    EXPECT_EQ(choose_format(dir_, {}).name, "image stack") << "a folder is a stack of slices";
+    EXPECT_EQ(choose_format(dir_ / "ct_%04d.png", {}).name, "image stack") << "a pattern names a stack";
+    EXPECT_EQ(choose_format(dir_, options).name, "raw") << "a raw layout wins";
 }
 
 TEST_F(VolumeRegistry, UnknownContentIsUnsupportedWithEveryReason) {
