@@ -18,6 +18,8 @@ option(VOLCAST_FUZZ "Build the libFuzzer targets alone (scripts/fuzz.sh; clang w
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 find_package(glm REQUIRED)
 find_package(OpenImageIO REQUIRED)
+# DICOM series: GDCM reads every transfer syntax (JPEG, JPEG 2000, RLE) scanners write.
+find_package(GDCM REQUIRED)
 # Debian 12's OpenImageIO config names /usr/include/opencv4 as an include folder although we need none of
 # OpenCV; drop the folders that do not exist rather than install OpenCV's headers.
 get_target_property(_oiio_includes OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)

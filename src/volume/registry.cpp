@@ -19,13 +19,14 @@ extern const FileFormat nrrd_format;
 extern const FileFormat metaimage_format;
 extern const FileFormat raw_format;
 extern const FileFormat image_stack_format;
+extern const FileFormat dicom_format;
 extern const Generator sphere_generator, blobs_generator, marschner_lobb_generator;
 
 namespace {
 
 // Sniffed in this order; raw, which has no magic, last. The image stack is known by its path.
-constexpr std::array<const FileFormat*, 6> kFormats{&nifti_format,     &nifti2_format, &nrrd_format,
-                                                    &metaimage_format, &raw_format,    &image_stack_format};
+constexpr std::array<const FileFormat*, 7> kFormats{
+    &nifti_format, &nifti2_format, &nrrd_format, &metaimage_format, &dicom_format, &raw_format, &image_stack_format};
 constexpr std::array<const Generator*, 3> kGenerators{&sphere_generator, &blobs_generator, &marschner_lobb_generator};
 
 // Enough for every header we sniff (NIfTI-1's magic ends at byte 348).
@@ -122,14 +123,11 @@ const FileFormat& choose_format(const std::filesystem::path& file, const VolumeO
 }
 
 std::vector<std::filesystem::path> source_files(const std::filesystem::path& file) {
-    for (const FileFormat* format : kFormats) {
-        if (format->names && format->names(file) && format->files) {
-            try {
-                return format->files(file);
-            } catch (const InputError&) {
-                return {};
-            }
-        }
+    try {
+        const FileFormat& format = choose_format(file, {});
+        if (format.files) return format.files(file);
+    } catch (const InputError&) {
+        // Not readable as any format: the loader says so.
     }
     return {file};
 }

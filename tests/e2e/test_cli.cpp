@@ -1150,7 +1150,7 @@ TEST_F(Cli, AnUnknownVolumeFormatSaysWhatIsSupported) {
     expect_input_error(r, {"s.json", "/volume", "head.vdb: unsupported volume format", "not NIfTI-1", "not NRRD",
                            "not MetaImage", "not raw",
                            "Supported: NIfTI-1 (.nii, .nii.gz), NIfTI-2 (.nii, .nii.gz), NRRD (.nrrd, .nhdr), "
-                           "MetaImage (.mha, .mhd), raw (.raw)"});
+                           "MetaImage (.mha, .mhd), DICOM (.dcm), raw (.raw), image stack (a folder of"});
     EXPECT_EQ(r.output.find("a raw file needs its dims"), std::string::npos) << r.output;
     EXPECT_TRUE(out_is_empty());
     expect_input_error(run("validate " + file.string()), {"unsupported volume format"});
