@@ -43,7 +43,7 @@ std::vector<NamedFile> scene_inputs(const scene::Scene& scene) {
     if (!scene.source.empty()) inputs.push_back({"the scene file", scene.source});
     if (!scene.volume.file.empty()) {
         for (const std::filesystem::path& file : volume::source_files(scene.volume.file))
-            inputs.push_back({file == scene.volume.file ? "the volume file" : "a slice of the volume", file});
+            inputs.push_back({file == scene.volume.file ? "the volume file" : "a file the volume reads", file});
     }
     if (scene.transfer_function.image)
         inputs.push_back({"the transfer function's image", scene.transfer_function.image->file});

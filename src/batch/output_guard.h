@@ -19,7 +19,9 @@ struct NamedFile {
     std::filesystem::path path;
 };
 
-// The files a scene reads: the scene file itself and its volume file (none for a procedural volume).
+// The files a scene reads: the scene file itself, its volume file and what that reads (a detached data
+// file, a NIfTI pair's .img, a DICOM series' or an image stack's slices; none for a procedural volume), and
+// a transfer function's picture.
 std::vector<NamedFile> scene_inputs(const scene::Scene& scene);
 
 // Throws an InputError naming both files when an output is one of the inputs, or when two outputs are

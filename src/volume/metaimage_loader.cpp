@@ -36,7 +36,10 @@ std::optional<VoxelType> meta_type(const std::string& name) {
 
 }  // namespace
 
-Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check) {
+namespace {
+
+// What the header says of the voxels, judged; the payload is not read.
+HeaderLayout metaimage_layout(const std::filesystem::path& file) {
     const std::string name = file.string();
     const TextHeader header = read_text_header(file, ends_header, "MetaImage");
     std::map<std::string, std::string> fields;
@@ -122,9 +125,13 @@ Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check
             fail("HeaderSize", "must be a whole number >= 0 (-1, counting from the end, is not read by volcast)");
         offset += *bytes;
     }
-    return read_laid_out_volume(
-        file, {dims, spacing, *type, big ? Endian::big : Endian::little, data, offset, encoding, frame}, "MetaImage",
-        check);
+    return {dims, spacing, *type, big ? Endian::big : Endian::little, data, offset, encoding, frame};
+}
+
+}  // namespace
+
+Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check) {
+    return read_laid_out_volume(file, metaimage_layout(file), "MetaImage", check);
 }
 
 namespace {
@@ -149,6 +156,7 @@ extern const FileFormat metaimage_format{
     .why_no_options = "dims, type, spacing and byte order come from the MetaImage header",
     .load = [](const std::filesystem::path& file, const VolumeOptions&,
                const ShapeCheck& check) { return load_metaimage(file, check); },
+    .files = [](const std::filesystem::path& file) { return header_and_data(file, metaimage_layout(file)); },
 };
 
 }  // namespace volcast::volume

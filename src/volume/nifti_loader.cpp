@@ -565,6 +565,13 @@ bool has_magic(const FileHead& head, std::size_t at, char version) {
 bool is_nifti1(const FileHead& head) { return has_magic(head, at_magic, '1'); }   // at byte 344
 bool is_nifti2(const FileHead& head) { return has_magic(head, at_magic2, '2'); }  // at byte 4
 
+// A pair's .hdr reads its .img too.
+std::vector<std::filesystem::path> nifti_files(const std::filesystem::path& file) {
+    Reader reader(file);
+    if (read_header(reader).pair) return {file, pair_image(file)};
+    return {file};
+}
+
 Volume load_nifti_file(const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check) {
     return load_nifti(file, options.index, check);
 }
@@ -581,6 +588,7 @@ extern const FileFormat nifti2_format{
     .options = {"index"},
     .why_no_options = "dims, type and spacing come from the NIfTI header",
     .load = load_nifti_file,
+    .files = nifti_files,
 };
 
 extern const FileFormat nifti_format{
@@ -591,6 +599,7 @@ extern const FileFormat nifti_format{
     .options = {"index"},
     .why_no_options = "dims, type and spacing come from the NIfTI header",
     .load = load_nifti_file,
+    .files = nifti_files,
 };
 
 }  // namespace volcast::volume

@@ -88,7 +88,10 @@ std::optional<std::vector<std::optional<glm::dvec3>>> directions(const std::stri
 
 }  // namespace
 
-Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check) {
+namespace {
+
+// What the header says of the voxels, judged; the payload is not read.
+HeaderLayout nrrd_layout(const std::filesystem::path& file) {
     const std::string name = file.string();
     const TextHeader header = read_text_header(file, ends_header, "NRRD");
     if (header.lines.empty() || header.lines[0].rfind("NRRD000", 0) != 0)
@@ -210,7 +213,13 @@ Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check) {
     }
     if (field("line skip")) fail("line skip", "is not read by volcast; use \"byte skip\"");
 
-    return read_laid_out_volume(file, {dims, spacing, *type, endian, data, offset, encoding, frame}, "NRRD", check);
+    return {dims, spacing, *type, endian, data, offset, encoding, frame};
+}
+
+}  // namespace
+
+Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check) {
+    return read_laid_out_volume(file, nrrd_layout(file), "NRRD", check);
 }
 
 namespace {
@@ -229,6 +238,7 @@ extern const FileFormat nrrd_format{
     .why_no_options = "dims, type, spacing and byte order come from the NRRD header",
     .load = [](const std::filesystem::path& file, const VolumeOptions&,
                const ShapeCheck& check) { return load_nrrd(file, check); },
+    .files = [](const std::filesystem::path& file) { return header_and_data(file, nrrd_layout(file)); },
 };
 
 }  // namespace volcast::volume

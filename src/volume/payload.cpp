@@ -197,6 +197,12 @@ std::optional<std::uint64_t> parse_count(const std::string& text) {
     return std::uint64_t((*v)[0]);
 }
 
+std::vector<std::filesystem::path> header_and_data(const std::filesystem::path& header, const HeaderLayout& layout) {
+    std::vector<std::filesystem::path> files{header};
+    if (layout.data != header) files.push_back(layout.data);
+    return files;
+}
+
 Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayout& layout, const char* format,
                             const ShapeCheck& check) {
     const std::string name = file.string();

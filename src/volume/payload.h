@@ -70,6 +70,9 @@ std::optional<glm::dmat3> ras_frame(glm::dmat3 axes, bool flip_x, bool flip_y);
 
 // The volume `layout` describes, for header `file` of `format`: sizes checked before anything is
 // allocated, the payload read (read_payload), brought into host byte order and finished.
+// The header and, when it is another file, its detached data: the files such a volume reads.
+std::vector<std::filesystem::path> header_and_data(const std::filesystem::path& header, const HeaderLayout& layout);
+
 // `check` is called with the shape before the payload is read.
 Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayout& layout, const char* format,
                             const ShapeCheck& check);

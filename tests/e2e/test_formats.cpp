@@ -119,6 +119,22 @@ TEST_F(Formats, NrrdFromTeemRendersAsItsRawVoxels) {
     EXPECT_NE(info.output.find("NRRD, 20x16x12 int16, spacing 1.5 x 2 x 2.5"), std::string::npos) << info.output;
 }
 
+TEST_F(Formats, NoFrameReplacesADetachedDataFile) {
+    // The data file of an .nhdr (named like a frame, as nothing forbids) is an input: a frame onto it is
+    // refused before anything is read or written.
+    put("voxels.png", "", as_bytes(ramp()));
+    put("d.nhdr",
+        "NRRD0004\ntype: short\ndimension: 3\nsizes: 20 16 12\nendian: little\nencoding: raw\ndata file: "
+        "voxels.png\n\n");
+    const auto before = fs::file_size(dir_ / "voxels.png");
+    const fs::path scene = write("d.json", R"({"volume": {"file": "d.nhdr"},
+      "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "voxels.png"}})");
+    const CliResult r = run("render -q " + scene.string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("voxels.png would overwrite a file the volume reads"), std::string::npos) << r.output;
+    EXPECT_EQ(fs::file_size(dir_ / "voxels.png"), before);
+}
+
 TEST_F(Formats, MetaImageRendersAsItsRawVoxels) {
     const std::vector<float> reference = raw_reference();
     const std::string head =
@@ -557,7 +573,7 @@ TEST_F(Formats, ImageStacksRenderAsTheirRawVoxels) {
     const auto before = fs::file_size(dir_ / "png/p_009.png");
     const CliResult onto = run("render -q " + scene.string());
     EXPECT_EQ(onto.code, 2) << onto.output;
-    EXPECT_NE(onto.output.find("would overwrite a slice of the volume"), std::string::npos) << onto.output;
+    EXPECT_NE(onto.output.find("would overwrite a file the volume reads"), std::string::npos) << onto.output;
     EXPECT_EQ(fs::file_size(dir_ / "png/p_009.png"), before);
 }
 
