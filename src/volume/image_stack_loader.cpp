@@ -230,7 +230,7 @@ Volume load_stack(const fs::path& source, const VolumeOptions& options, const Sh
             throw VolumeError(slices[k].string(), std::nullopt, "cannot read the slice's pixels: " + in->geterror());
         }
     }
-    finish_volume(volume);
+    finish_volume(volume, options.nan);
     return volume;
 }
 
@@ -257,7 +257,7 @@ extern const FileFormat image_stack_format{
     .recognised_by = "a folder of .tif, .tiff or .png slices, or a name with a %d or %0Nd field",
     .sniff = nullptr,
     .names = names_stack,
-    .options = {"spacing"},
+    .options = {"spacing", "nan"},
     .why_no_options = "an image stack takes its dims and voxel type from its slices, and \"spacing\" from the scene",
     .load = load_stack,
     .files = image_stack_slices,

@@ -130,8 +130,8 @@ HeaderLayout metaimage_layout(const std::filesystem::path& file) {
 
 }  // namespace
 
-Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check) {
-    return read_laid_out_volume(file, metaimage_layout(file), "MetaImage", check);
+Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check, std::optional<double> nan) {
+    return read_laid_out_volume(file, metaimage_layout(file), "MetaImage", check, nan);
 }
 
 namespace {
@@ -152,10 +152,10 @@ extern const FileFormat metaimage_format{
     .extensions = {".mha", ".mhd"},
     .recognised_by = "MetaImage header (a first line \"ObjectType = ...\" or \"NDims = ...\")",
     .sniff = is_metaimage,
-    .options = {},
+    .options = {"nan"},
     .why_no_options = "dims, type, spacing and byte order come from the MetaImage header",
-    .load = [](const std::filesystem::path& file, const VolumeOptions&,
-               const ShapeCheck& check) { return load_metaimage(file, check); },
+    .load = [](const std::filesystem::path& file, const VolumeOptions& options,
+               const ShapeCheck& check) { return load_metaimage(file, check, options.nan); },
     .files = [](const std::filesystem::path& file) { return header_and_data(file, metaimage_layout(file)); },
 };
 

@@ -392,7 +392,8 @@ std::filesystem::path pair_image(const std::filesystem::path& header) {
         "the voxels of this NIfTI pair belong in " + stem + (upper ? ".IMG" : ".img") + ", which does not exist");
 }
 
-Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index, const ShapeCheck& check) {
+Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index, const ShapeCheck& check,
+                  std::optional<double> nan) {
     Reader header_reader(file);
     const Header header = read_header(header_reader);
     // A pair's voxels are read from its .img, from vox_offset on; a single file's follow its header.
@@ -543,7 +544,7 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
     if (volume.voxels.size() < data_bytes) throw wrong_size(reader.position());
     if (reader.read_to_end() != trailing) throw wrong_size(reader.position());
     to_host_byte_order(volume.voxels, width, header.endian);
-    finish_volume(volume);
+    finish_volume(volume, nan);
     return volume;
 }
 
@@ -573,7 +574,7 @@ std::vector<std::filesystem::path> nifti_files(const std::filesystem::path& file
 }
 
 Volume load_nifti_file(const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check) {
-    return load_nifti(file, options.index, check);
+    return load_nifti(file, options.index, check, options.nan);
 }
 
 }  // namespace
@@ -585,7 +586,7 @@ extern const FileFormat nifti2_format{
     .extensions = {".nii", ".nii.gz"},
     .recognised_by = "NIfTI-2 magic (\"n+2\" at byte 4)",
     .sniff = is_nifti2,
-    .options = {"index"},
+    .options = {"index", "nan"},
     .why_no_options = "dims, type and spacing come from the NIfTI header",
     .load = load_nifti_file,
     .files = nifti_files,
@@ -596,7 +597,7 @@ extern const FileFormat nifti_format{
     .extensions = {".nii", ".nii.gz"},
     .recognised_by = "NIfTI magic (\"n+1\" at byte 344)",
     .sniff = is_nifti1,
-    .options = {"index"},
+    .options = {"index", "nan"},
     .why_no_options = "dims, type and spacing come from the NIfTI header",
     .load = load_nifti_file,
     .files = nifti_files,

@@ -218,8 +218,8 @@ HeaderLayout nrrd_layout(const std::filesystem::path& file) {
 
 }  // namespace
 
-Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check) {
-    return read_laid_out_volume(file, nrrd_layout(file), "NRRD", check);
+Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check, std::optional<double> nan) {
+    return read_laid_out_volume(file, nrrd_layout(file), "NRRD", check, nan);
 }
 
 namespace {
@@ -234,10 +234,10 @@ extern const FileFormat nrrd_format{
     .extensions = {".nrrd", ".nhdr"},
     .recognised_by = "NRRD magic (\"NRRD000\" at byte 0)",
     .sniff = is_nrrd,
-    .options = {},
+    .options = {"nan"},
     .why_no_options = "dims, type, spacing and byte order come from the NRRD header",
-    .load = [](const std::filesystem::path& file, const VolumeOptions&,
-               const ShapeCheck& check) { return load_nrrd(file, check); },
+    .load = [](const std::filesystem::path& file, const VolumeOptions& options,
+               const ShapeCheck& check) { return load_nrrd(file, check, options.nan); },
     .files = [](const std::filesystem::path& file) { return header_and_data(file, nrrd_layout(file)); },
 };
 

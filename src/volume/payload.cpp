@@ -204,7 +204,7 @@ std::vector<std::filesystem::path> header_and_data(const std::filesystem::path& 
 }
 
 Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayout& layout, const char* format,
-                            const ShapeCheck& check) {
+                            const ShapeCheck& check, std::optional<double> nan) {
     const std::string name = file.string();
     check_spacing(layout.spacing, name);
     const std::size_t width = voxel_size(layout.type);
@@ -218,7 +218,7 @@ Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayou
     volume.voxels = read_payload(layout.data, layout.offset, std::uint64_t(count) * width, layout.encoding, format);
     to_host_byte_order(volume.voxels, width, layout.endian);
     volume.frame = layout.frame;
-    finish_volume(volume);
+    finish_volume(volume, nan);
     return volume;
 }
 

@@ -75,6 +75,6 @@ std::vector<std::filesystem::path> header_and_data(const std::filesystem::path& 
 
 // `check` is called with the shape before the payload is read.
 Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayout& layout, const char* format,
-                            const ShapeCheck& check);
+                            const ShapeCheck& check, std::optional<double> nan);
 
 }  // namespace volcast::volume

@@ -24,7 +24,8 @@ std::string os_reason(int error) { return std::generic_category().message(error)
 
 }  // namespace
 
-Volume load_raw(const std::filesystem::path& file, const RawLayout& layout, const ShapeCheck& check) {
+Volume load_raw(const std::filesystem::path& file, const RawLayout& layout, const ShapeCheck& check,
+                std::optional<double> nan) {
     const std::string name = file.string();
     check_spacing(layout.spacing, name);
     // Sizes first: a layout that cannot be right never reaches the allocator or the disk.
@@ -71,7 +72,7 @@ Volume load_raw(const std::filesystem::path& file, const RawLayout& layout, cons
                               " voxel bytes from offset " + std::to_string(layout.offset) + ": " + why);
     }
     to_host_byte_order(volume.voxels, width, layout.endian);
-    finish_volume(volume);
+    finish_volume(volume, nan);
     return volume;
 }
 
@@ -86,7 +87,7 @@ extern const FileFormat raw_format{
     .extensions = {".raw"},
     .recognised_by = "the scene gives no \"dims\" and \"type\" (raw voxels may have any file name)",
     .sniff = nullptr,
-    .options = {"dims", "type", "endian", "offset", "spacing"},
+    .options = {"dims", "type", "endian", "offset", "spacing", "nan"},
     .why_no_options = "",
     .load =
         [](const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check) {
@@ -95,7 +96,7 @@ extern const FileFormat raw_format{
             return load_raw(file,
                             {*options.dims, *options.type, options.endian.value_or(Endian::little),
                              options.offset.value_or(0), options.spacing.value_or(glm::dvec3(1.0))},
-                            check);
+                            check, options.nan);
         },
 };
 

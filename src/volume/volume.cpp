@@ -131,7 +131,7 @@ std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t vo
     return static_cast<std::size_t>(count);
 }
 
-void finish_volume(Volume& volume) {
+void finish_volume(Volume& volume, std::optional<double> nan) {
     const std::size_t count = volume.voxel_count();
     if (volume.voxels.size() != count * voxel_size(volume.type)) {
         // A loader bug, not bad input: the array does not match the dims it claims.
@@ -153,9 +153,15 @@ void finish_volume(Volume& volume) {
         T stored_hi = std::numeric_limits<T>::lowest();
         std::size_t bad = 0;
         std::size_t first_bad = 0;
+        std::size_t nans = 0;
         for (std::size_t index = 0; index < count; ++index) {
-            const T v = load_at<T>(data, index);
+            T v = load_at<T>(data, index);
             if constexpr (std::is_floating_point_v<T>) {
+                if (nan && std::isnan(v)) {
+                    v = static_cast<T>((*nan - volume.offset) / volume.scale);
+                    std::memcpy(volume.voxels.data() + index * sizeof(T), &v, sizeof(T));
+                    ++nans;
+                }
                 if (!std::isfinite(v)) {
                     if (bad++ == 0) first_bad = index;
                     continue;
@@ -167,8 +173,12 @@ void finish_volume(Volume& volume) {
         if (bad > 0) {
             throw VolumeError(volume.origin, std::nullopt,
                               std::to_string(bad) + " of " + std::to_string(count) +
-                                  " voxels are NaN or infinite; the first is at " + index_text(volume, first_bad));
+                                  " voxels are NaN or infinite; the first is at " + index_text(volume, first_bad) +
+                                  (nan ? "" : " (\"nan\": a value in the scene's volume replaces NaN voxels)"));
         }
+        if (nans > 0 && nans == count)
+            throw VolumeError(volume.origin, std::nullopt,
+                              "every voxel is NaN: \"nan\" would make the volume one constant");
         lo = static_cast<double>(stored_lo);
         hi = static_cast<double>(stored_hi);
     });

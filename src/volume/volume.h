@@ -87,14 +87,18 @@ enum class ProceduralKind : std::uint8_t { sphere, blobs, marschner_lobb };
 // where it is known), rejects non-finite voxels (naming their count and the first index) and values
 // the float32 renderer cannot hold, and fills min_value / max_value.
 // Errors are InputError naming the file and, where it helps, the byte offset.
-Volume load_raw(const std::filesystem::path& file, const RawLayout& layout, const ShapeCheck& check = {});
+// `nan`, when given, is what NaN voxels become (data units), instead of an error (finish_volume).
+Volume load_raw(const std::filesystem::path& file, const RawLayout& layout, const ShapeCheck& check = {},
+                std::optional<double> nan = std::nullopt);
 // .nii or .nii.gz; `index` picks one 3-D volume of a 4-D file (dim[4] > 1), which then needs it.
 Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t> index = std::nullopt,
-                  const ShapeCheck& check = {});
+                  const ShapeCheck& check = {}, std::optional<double> nan = std::nullopt);
 // .nrrd or .nhdr with its data file
-Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check = {});
+Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check = {},
+                 std::optional<double> nan = std::nullopt);
 // .mha or .mhd with its data file
-Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check = {});
+Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check = {},
+                      std::optional<double> nan = std::nullopt);
 Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, glm::dvec3 spacing);
 
 // What reorient_to_frame did: the frame's axis codes before ("LAS"), and how far the frame is from the
@@ -144,7 +148,9 @@ std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t vo
 
 // Fills min/max and throws InputError if any voxel is NaN or infinite, or if the values (data units)
 // or the stored floats the renderer uploads reach past max_abs_value.
-void finish_volume(Volume& volume);
+// With `nan`, NaN voxels (of float types) become that data value instead: statistical maps carry NaN
+// outside the brain. Infinite voxels stay an error.
+void finish_volume(Volume& volume, std::optional<double> nan = std::nullopt);
 
 // "256x256x128", the way messages and origins spell dims.
 std::string dims_string(std::array<std::int64_t, 3> dims);

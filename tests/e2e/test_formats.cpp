@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -117,6 +118,40 @@ TEST_F(Formats, NrrdFromTeemRendersAsItsRawVoxels) {
     }
     const CliResult info = run("info " + (dir_ / "gz.nrrd").string());
     EXPECT_NE(info.output.find("NRRD, 20x16x12 int16, spacing 1.5 x 2 x 2.5"), std::string::npos) << info.output;
+}
+
+TEST_F(Formats, NanVoxelsBecomeTheValueTheSceneGives) {
+    // A statistical map's NaN outside the brain: refused by default, with the way out named; with
+    // "nan": 7.5 the image is that of the same volume with 7.5 written in their place. Infinity stays an
+    // error.
+    std::vector<float> voxels;
+    for (const std::int16_t v : ramp()) voxels.push_back(float(v));
+    std::vector<float> with_nan = voxels;
+    for (std::size_t i = 0; i < with_nan.size(); i += 7) {
+        with_nan[i] = std::numeric_limits<float>::quiet_NaN();
+        voxels[i] = 7.5f;
+    }
+    write_raw("nan.raw", with_nan);
+    write_raw("filled.raw", voxels);
+    const std::string layout = R"("dims": [20, 16, 12], "type": "float32", "spacing": [1.5, 2, 2.5])";
+    const std::vector<float> filled = render(R"({"file": "filled.raw", )" + layout + "}");
+    ASSERT_FALSE(filled.empty());
+    EXPECT_EQ(render(R"({"file": "nan.raw", "nan": 7.5, )" + layout + "}"), filled);
+    const fs::path scene = write("n.json", R"({"volume": {"file": "nan.raw", )" + layout + R"(},
+      "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "out/n.png"}})");
+    CliResult r = run("render -q " + scene.string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(
+        r.output.find(
+            "549 of 3840 voxels are NaN or infinite; the first is at (0, 0, 0), linear index 0 (\"nan\": a value"),
+        std::string::npos)
+        << r.output;
+    with_nan[3] = std::numeric_limits<float>::infinity();
+    write_raw("nan.raw", with_nan);
+    r = run("render -q " + scene.string() + " --set volume.nan=0");
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("1 of 3840 voxels are NaN or infinite; the first is at (3, 0, 0)"), std::string::npos)
+        << r.output;
 }
 
 TEST_F(Formats, NoFrameReplacesADetachedDataFile) {

@@ -563,6 +563,10 @@ TEST(SceneParse, VolumeOptionsAreCheckedAsWritten) {
                  "corners [[x0, y0, z0], [x1, y1, z1]]");
     expect_error(scene_with([&](json& s) { raw(s), s["volume"]["downsample"] = 0; }), "/volume/downsample",
                  "must be an integer in [1, 64]");
+    EXPECT_EQ(parse_scene(scene_with([&](json& s) { raw(s), s["volume"]["nan"] = -1.5; }), kOrigin).volume.options.nan,
+              -1.5);
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["nan"] = "transparent"; }), "/volume/nan",
+                 "expected a number");
 }
 
 // Which options a source takes is the volume registry's to judge; the message still points into the scene.
@@ -601,6 +605,8 @@ TEST(VolumeSources, EachSourceJudgesItsOptionsAtTheirPlaceInTheScene) {
                           s["volume"] = {{"file", "b.nii"}, {"spacing", {1, 1, 1}}};
                       }),
                       "/volume/spacing", "dims, type and spacing come from the NIfTI header");
+    expect_load_error(scene_with([](json& s) { s["volume"]["nan"] = 0; }), "/volume/nan",
+                      "\"nan\" is not allowed here: it applies to raw files");
     // Every source takes a region, and holds it to its dims once they are known.
     expect_load_error(scene_with([](json& s) {
                           s["volume"]["region"] = {{0, 0, 0}, {9, 8, 8}};
