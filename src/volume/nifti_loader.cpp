@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/text.h"
 #include "volume/registry.h"
 #include "volume/volume.h"
 
@@ -57,6 +58,9 @@ struct Header {
     Endian endian = host_endian;
     const Layout* layout = &kNifti1;
     bool pair = false;  // magic "ni1" / "ni2": a .hdr whose voxels are in the .img beside it
+    // No magic: an Analyze 7.5 .hdr (NIfTI-1's ancestor: the same sizes, spacing, type and vox_offset, the
+    // scale factor where scl_slope is, but no orientation: bytes 252.. hold other fields).
+    bool analyze = false;
 
     template <class T>
     T get(std::size_t at) const {
@@ -280,6 +284,13 @@ void append_from(Reader& reader, std::vector<std::byte>& out, std::uint64_t n, b
     }
 }
 
+// Analyze 7.5 has no magic: a 348-byte header without one is taken for it only when named .hdr.
+bool is_analyze_name(const std::string& name) {
+    std::string lower = ascii_lowercase(name);
+    if (lower.ends_with(".gz")) lower.resize(lower.size() - 3);
+    return lower.ends_with(".hdr");
+}
+
 Header read_header(Reader& reader) {
     Header header;
     const std::uint64_t got = reader.read(header.bytes.data(), header_bytes);
@@ -333,6 +344,10 @@ Header read_header(Reader& reader) {
         header.pair = true;
         return header;
     }
+    if (is_analyze_name(reader.name())) {
+        header.pair = header.analyze = true;
+        return header;
+    }
     throw VolumeError(
         name, at_magic,
         std::string("magic is \"") + printable(magic, 4) + "\", not \"n+1\\x00\": not a single-file NIfTI-1 image");
@@ -342,6 +357,7 @@ Header read_header(Reader& reader) {
 // else method 2, the qform's quaternion with qfac = pixdim[0]; else none: nifti1.h, "ORIENTATION AND
 // LOCATION IN SPACE"). Columns normalized; a degenerate matrix counts as none.
 std::optional<glm::dmat3> nifti_frame(const Header& header) {
+    if (header.analyze) return std::nullopt;
     glm::dmat3 frame(0.0);
     if (header.form_code(header.layout->sform_code) > 0) {
         for (int row = 0; row < 3; ++row)
@@ -404,7 +420,7 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
     const auto field = [&](std::size_t at) { return name + ": byte " + std::to_string(at) + ": "; };
 
     const Layout& at = *header.layout;
-    const std::string version = "NIfTI-" + std::to_string(at.version);
+    const std::string version = header.analyze ? std::string("Analyze 7.5") : "NIfTI-" + std::to_string(at.version);
     const auto rank = header.dim(0);
     if (rank < 3 || rank > 7) {
         throw VolumeError(name, header.dim_at(0),
@@ -565,6 +581,13 @@ bool has_magic(const FileHead& head, std::size_t at, char version) {
 }
 bool is_nifti1(const FileHead& head) { return has_magic(head, at_magic, '1'); }   // at byte 344
 bool is_nifti2(const FileHead& head) { return has_magic(head, at_magic2, '2'); }  // at byte 4
+// sizeof_hdr 348 in either byte order and no NIfTI magic (the loader then requires the .hdr name).
+bool is_analyze(const FileHead& head) {
+    if (head.bytes.size() < header_bytes || is_nifti1(head)) return false;
+    std::int32_t size = 0;
+    std::memcpy(&size, head.bytes.data(), 4);
+    return size == 348 || std::int32_t(__builtin_bswap32(std::uint32_t(size))) == 348;
+}
 
 // A pair's .hdr reads its .img too.
 std::vector<std::filesystem::path> nifti_files(const std::filesystem::path& file) {
@@ -588,6 +611,17 @@ extern const FileFormat nifti2_format{
     .sniff = is_nifti2,
     .options = {"index", "nan"},
     .why_no_options = "dims, type and spacing come from the NIfTI header",
+    .load = load_nifti_file,
+    .files = nifti_files,
+};
+
+extern const FileFormat analyze_format{
+    .name = "Analyze 7.5",
+    .extensions = {".hdr"},
+    .recognised_by = "Analyze 7.5 header (sizeof_hdr 348 at byte 0, no NIfTI magic)",
+    .sniff = is_analyze,
+    .options = {"nan"},
+    .why_no_options = "dims, type and spacing come from the Analyze header",
     .load = load_nifti_file,
     .files = nifti_files,
 };

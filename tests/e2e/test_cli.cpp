@@ -1147,10 +1147,11 @@ TEST_F(Cli, AnUnknownVolumeFormatSaysWhatIsSupported) {
     write("head.vdb", std::string(" BD\x0b\0\0\0\0", 8) + "an OpenVDB grid, which volcast does not read yet");
     const auto file = write("s.json", scene(R"({"file": "head.vdb"})"));
     const CliResult r = run("render " + file.string());
-    expect_input_error(r, {"s.json", "/volume", "head.vdb: unsupported volume format", "not NIfTI-1", "not NRRD",
-                           "not MetaImage", "not raw",
-                           "Supported: NIfTI-1 (.nii, .nii.gz), NIfTI-2 (.nii, .nii.gz), NRRD (.nrrd, .nhdr), "
-                           "MetaImage (.mha, .mhd), DICOM (.dcm), raw (.raw), image stack (a folder of"});
+    expect_input_error(
+        r, {"s.json", "/volume", "head.vdb: unsupported volume format", "not NIfTI-1", "not NRRD", "not MetaImage",
+            "not raw",
+            "Supported: NIfTI-1 (.nii, .nii.gz), NIfTI-2 (.nii, .nii.gz), Analyze 7.5 (.hdr), NRRD (.nrrd, .nhdr), "
+            "MetaImage (.mha, .mhd), DICOM (.dcm), raw (.raw), image stack (a folder of"});
     EXPECT_EQ(r.output.find("a raw file needs its dims"), std::string::npos) << r.output;
     EXPECT_TRUE(out_is_empty());
     expect_input_error(run("validate " + file.string()), {"unsupported volume format"});

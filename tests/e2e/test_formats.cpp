@@ -453,6 +453,17 @@ TEST_F(Formats, ANiftiPairRendersAsTheSingleFile) {
     const CliResult alone = run("info " + (dir_ / "alone.hdr").string());
     EXPECT_EQ(alone.code, 2) << alone.output;
     EXPECT_NE(alone.output.find("alone.img, which does not exist"), std::string::npos) << alone.output;
+
+    // An Analyze 7.5 pair: the same header without a magic, and no orientation (its bytes 252.. are
+    // other fields, here the NIfTI's sform, which must not be read): the block in voxel axes, as the
+    // NIfTI placed "centred".
+    std::memset(header.data() + 344, 0, 4);
+    write("analyze.hdr", header);
+    write("analyze.img", image);
+    const CliResult info = run("info " + (dir_ / "analyze.hdr").string());
+    EXPECT_NE(info.output.find("Analyze 7.5, 20x16x12 int16"), std::string::npos) << info.output;
+    EXPECT_EQ(front_view("analyze.hdr"), front_view("las.nii", "centred"));
+    EXPECT_NE(front_view("analyze.hdr"), one);
 }
 
 namespace volcast::e2e {

@@ -857,9 +857,11 @@ TEST_F(VolumeRegistry, UnknownContentIsUnsupportedWithEveryReason) {
     EXPECT_NE(message.find("not NIfTI-1: no NIfTI magic"), std::string::npos) << message;
     EXPECT_NE(message.find("not NRRD: no NRRD magic"), std::string::npos) << message;
     EXPECT_NE(message.find("not raw: the scene gives no \"dims\""), std::string::npos) << message;
-    EXPECT_NE(message.find("Supported: NIfTI-1 (.nii, .nii.gz), NIfTI-2 (.nii, .nii.gz), NRRD (.nrrd, .nhdr), "
-                           "MetaImage (.mha, .mhd), DICOM (.dcm), raw (.raw), image stack (a folder of"),
-              std::string::npos)
+    EXPECT_NE(
+        message.find(
+            "Supported: NIfTI-1 (.nii, .nii.gz), NIfTI-2 (.nii, .nii.gz), Analyze 7.5 (.hdr), NRRD (.nrrd, .nhdr), "
+            "MetaImage (.mha, .mhd), DICOM (.dcm), raw (.raw), image stack (a folder of"),
+        std::string::npos)
         << message;
     // A name that promises a format is that format's to judge: it says what is wrong inside.
     EXPECT_NE(input_error([&] {
