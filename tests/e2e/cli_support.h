@@ -2,6 +2,7 @@
 // What every end-to-end test needs: the real binary run as a shell runs it, and a scratch folder per test.
 #include <gtest/gtest.h>
 
+#include <OpenImageIO/imageio.h>
 #include <sys/wait.h>
 
 #include <array>
@@ -35,6 +36,14 @@ inline CliResult run(const std::string& args, const std::string& env = "") {
     const int status = pclose(pipe);
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
+}
+
+// The float RGBA pixels of a `width` x `height` frame, or none when it cannot be read.
+inline std::vector<float> read_rgba(const fs::path& file, int width, int height) {
+    std::vector<float> px(std::size_t(width) * std::size_t(height) * 4);
+    auto in = OIIO::ImageInput::open(file.string());
+    if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
+    return px;
 }
 
 class Cli : public ::testing::Test {

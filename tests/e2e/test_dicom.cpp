@@ -104,9 +104,7 @@ protected:
           "output": {"path": "out/f.exr", "pixel_type": "float"}})");
         const CliResult r = run("render -q " + scene.string());
         EXPECT_EQ(r.code, 0) << volume << ": " << r.output;
-        std::vector<float> px(32 * 24 * 4);
-        auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
-        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
+        std::vector<float> px = read_rgba(dir_ / "out/f.exr", 32, 24);
         fs::remove(dir_ / "out/f.exr");
         return px;
     }

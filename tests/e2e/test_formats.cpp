@@ -73,9 +73,7 @@ protected:
           "output": {"path": "out/f.exr", "pixel_type": "float"}})");
         const CliResult r = run("render -q " + scene.string());
         EXPECT_EQ(r.code, 0) << volume << ": " << r.output;
-        std::vector<float> px(32 * 24 * 4);
-        auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
-        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
+        std::vector<float> px = volcast::e2e::read_rgba(dir_ / "out/f.exr", 32, 24);
         fs::remove(dir_ / "out/f.exr");
         return px;
     }
@@ -87,10 +85,7 @@ protected:
           "output": {"path": "out/f.exr", "pixel_type": "float"}})";
         const CliResult r = run("render -q " + write("o.json", scene).string());
         EXPECT_EQ(r.code, 0) << r.output;
-        std::vector<float> px(40 * 30 * 4);
-        auto in = OIIO::ImageInput::open((dir_ / "out/f.exr").string());
-        if (!in || !in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data())) px.clear();
-        return px;
+        return volcast::e2e::read_rgba(dir_ / "out/f.exr", 40, 30);
     }
     std::vector<float> raw_reference() {
         write_raw("v.raw", ramp());

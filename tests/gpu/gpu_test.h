@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -129,6 +130,19 @@ inline double homogeneous_box_error(const Frame& frame, const scene::Camera& cam
             for (int c = 0; c < 4; ++c) worst = std::max(worst, std::abs(double(frame.at(px, py)[c]) - expected[c]));
         }
     return worst;
+}
+
+// Uniformly random uint8 voxels: any voxel read from the wrong place shows.
+inline volume::Volume random_uint8(std::array<std::int64_t, 3> dims, unsigned seed) {
+    volume::Volume v;
+    v.dims = dims;
+    v.type = VoxelType::uint8;
+    v.voxels.resize(std::size_t(dims[0] * dims[1] * dims[2]));
+    std::mt19937 rng(seed);
+    for (auto& b : v.voxels) b = std::byte(rng() % 256);
+    v.origin = "random";
+    volume::finish_volume(v);
+    return v;
 }
 
 inline volume::Volume constant_volume(std::array<std::int64_t, 3> dims, glm::dvec3 spacing, float value) {

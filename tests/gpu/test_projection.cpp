@@ -22,18 +22,7 @@ scene::TransferFunction gray_ramp() {
 // Nearest lookup in the 65536-entry TF table: a value reads back within half an entry.
 constexpr double kTableTolerance = 255.0 / 65535.0;
 
-volume::Volume random_uint8(std::array<std::int64_t, 3> dims, unsigned seed) {
-    volume::Volume v;
-    v.dims = dims;
-    v.type = VoxelType::uint8;
-    v.voxels.resize(std::size_t(dims[0] * dims[1] * dims[2]));
-    std::mt19937 rng(seed);
-    for (auto& b : v.voxels) b = std::byte(rng() % 256);
-    v.min_value = 0;
-    v.max_value = 255;
-    v.origin = "random";
-    return v;
-}
+using volcast::testing::random_uint8;
 
 // Looking down -z, one pixel per voxel column: pixel (px, py) is the ray through the centres of voxel
 // column (px, dims.y - 1 - py).

@@ -13,17 +13,7 @@ namespace {
 
 using testing::GpuTest;
 
-volume::Volume random_bytes(std::array<std::int64_t, 3> dims, unsigned seed) {
-    volume::Volume v;
-    v.dims = dims;
-    v.type = VoxelType::uint8;
-    v.voxels.resize(std::size_t(dims[0] * dims[1] * dims[2]));
-    std::mt19937 rng(seed);
-    for (auto& b : v.voxels) b = std::byte(rng() % 256);
-    v.origin = "random";
-    volume::finish_volume(v);
-    return v;
-}
+using volcast::testing::random_uint8;
 
 scene::TransferFunction ramp_tf() {
     scene::TransferFunction tf;
@@ -114,7 +104,7 @@ TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
     for (const int long_axis : {0, 2}) {
         std::array<std::int64_t, 3> dims{5, 6, 7};
         dims[std::size_t(long_axis)] = 40;
-        const volume::Volume v = random_bytes(dims, 11u + unsigned(long_axis));
+        const volume::Volume v = random_uint8(dims, 11u + unsigned(long_axis));
         const scene::Camera camera = slanted(v, long_axis);
         for (const Case& c : cases) {
             scene::RenderSettings s;
@@ -151,7 +141,7 @@ TEST_F(GpuTest, AVolumeLongerThanTheDevicesImagesRendersInChunks) {
     // 300 voxels past the device's own limit: split into two chunks, the boundary at the box's centre,
     // where this view looks. MIP and the average against the CPU reference of the contract.
     const auto limit = std::int64_t(context().limits().maxImageDimension3D);
-    const volume::Volume v = random_bytes({limit + 300, 6, 5}, 5u);
+    const volume::Volume v = random_uint8({limit + 300, 6, 5}, 5u);
     scene::Camera camera;
     camera.projection = scene::Projection::orthographic;
     camera.eye = {0, -50, 0};
