@@ -260,13 +260,15 @@ void Image::upload_slabs(Context& context, const std::function<void(std::uint32_
     }
 }
 
+std::string gib_text(double bytes) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.2f GiB", bytes / double(1ull << 30));
+    return text;
+}
+
 void require_memory(const Context& context, const std::string& what, VkDeviceSize largest, VkDeviceSize total) {
     const Context::MemoryLimits& limits = context.memory_limits();
-    auto gib = [](VkDeviceSize bytes) {
-        char text[32];
-        std::snprintf(text, sizeof text, "%.2f GiB", double(bytes) / double(1ull << 30));
-        return std::string(text);
-    };
+    const auto gib = [](VkDeviceSize bytes) { return gib_text(double(bytes)); };
     if (limits.max_allocation && largest > limits.max_allocation)
         throw DeviceError(
             DeviceError::Kind::out_of_memory,

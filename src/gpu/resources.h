@@ -110,6 +110,9 @@ private:
 // Bytes per texel of the formats volcast uses.
 std::size_t texel_size(VkFormat format);
 
+// "2.00 GiB": how messages about device memory spell sizes.
+std::string gib_text(double bytes);
+
 // Refuses, before anything is allocated, work this device cannot hold: `largest` bytes in one allocation
 // (past VkPhysicalDeviceMaintenance3Properties::maxMemoryAllocationSize) or `total` bytes in all (past the
 // largest device-local heap). Throws DeviceError (out of memory) saying what needs how much.

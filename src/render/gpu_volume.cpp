@@ -11,15 +11,6 @@
 #include "core/error.h"
 
 namespace volcast::render {
-namespace {
-
-std::string gib(double bytes) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.2f GiB", bytes / double(1ull << 30));
-    return text;
-}
-
-}  // namespace
 
 std::array<std::int64_t, 3> TextureLayout::voxel_of(std::array<std::int64_t, 3> t,
                                                     std::array<std::int64_t, 3> dims) const {
@@ -82,7 +73,8 @@ void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
         }
     };
     const std::optional<double> planned = texture_bytes(shape.dims);
-    const double bytes = planned ? *planned : double(shape.dims[0]) * double(shape.dims[1]) * double(shape.dims[2]) * 4;
+    const double voxel_bytes = double(shape.dims[0]) * double(shape.dims[1]) * double(shape.dims[2]) * sizeof(float);
+    const double bytes = planned ? *planned : voxel_bytes;
     // The texture is one allocation; the frame's images and tables need some of the heap beside it.
     const double allowed = std::min(capacity.max_allocation ? double(capacity.max_allocation) : bytes,
                                     capacity.device_local_heap ? 0.9 * double(capacity.device_local_heap) : bytes);
@@ -114,20 +106,18 @@ void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
         end += std::to_string(begin + n) + (a < 2 ? ", " : "]]");
     }
     std::string limits;
-    if (capacity.max_allocation) limits += gib(double(capacity.max_allocation)) + " per allocation";
+    if (capacity.max_allocation) limits += gpu::gib_text(double(capacity.max_allocation)) + " per allocation";
     if (capacity.device_local_heap)
-        limits += (limits.empty() ? "" : " and ") + gib(double(capacity.device_local_heap)) + " of device memory";
+        limits +=
+            (limits.empty() ? "" : " and ") + gpu::gib_text(double(capacity.device_local_heap)) + " of device memory";
     const std::string downsample =
-        factor <= 64 ? "\"downsample\": " + std::to_string(factor) + " needs " + gib(reduced) + ", or " : "";
-    throw DeviceError(
-        DeviceError::Kind::over_limit,
-        what + ": " + volume::dims_string(shape.dims) + " " + std::string(to_string(shape.type)) + " voxels need " +
-            gib(bytes) + " on the device (a float32 texture" +
-            (planned && *planned > double(shape.dims[0]) * double(shape.dims[1]) * double(shape.dims[2]) * 4
-                 ? " in chunks"
-                 : "") +
-            "); " + device + " has " + limits + ". In the scene's volume, " + downsample + "\"region\": " + region +
-            ", " + end + " (the middle of each axis) fits");
+        factor <= 64 ? "\"downsample\": " + std::to_string(factor) + " needs " + gpu::gib_text(reduced) + ", or " : "";
+    throw DeviceError(DeviceError::Kind::over_limit,
+                      what + ": " + volume::dims_string(shape.dims) + " " + std::string(to_string(shape.type)) +
+                          " voxels need " + gpu::gib_text(bytes) + " on the device (a float32 texture" +
+                          (bytes > voxel_bytes ? " in chunks" : "") + "); " + device + " has " + limits +
+                          ". In the scene's volume, " + downsample + "\"region\": " + region + ", " + end +
+                          " (the middle of each axis) fits");
 }
 
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uint32_t max_image_3d) {

@@ -59,6 +59,13 @@ std::vector<fs::path> regular_files(const fs::path& folder) {
     return files;
 }
 
+// The folder a series is read from: `source` itself, or the folder of the one file given.
+fs::path series_folder(const fs::path& source) {
+    std::error_code ec;
+    if (fs::is_directory(source, ec)) return source;
+    return source.has_parent_path() ? source.parent_path() : fs::path(".");
+}
+
 std::string trimmed(std::string text) {
     while (!text.empty() && (text.back() == ' ' || text.back() == '\0')) text.pop_back();
     return text;
@@ -196,7 +203,7 @@ std::vector<Slice> series_slices(const fs::path& source) {
             throw VolumeError(source.string(), std::nullopt, "not a DICOM file (no \"DICM\" at byte 128)");
     }
     std::map<std::string, std::vector<Slice>> by_series;
-    for (const fs::path& file : regular_files(folder ? source : source.parent_path())) {
+    for (const fs::path& file : regular_files(series_folder(source))) {
         std::string series;
         if (auto slice = read_slice_header(file, series)) by_series[series].push_back(std::move(*slice));
     }
@@ -358,10 +365,12 @@ bool names_series(const fs::path& file) {
     return false;
 }
 
+// For the output guard: every DICOM file in the series' folder (the series and its neighbours), known by
+// its magic alone: no slice is parsed (or forked for) twice to say which files are inputs.
 std::vector<fs::path> series_files(const fs::path& source) {
-    quiet_gdcm();
     std::vector<fs::path> files;
-    for (const Slice& s : series_slices(source)) files.push_back(s.file);
+    for (const fs::path& file : regular_files(series_folder(source)))
+        if (has_dicm(file)) files.push_back(file);
     return files;
 }
 

@@ -25,7 +25,8 @@ extern const Generator sphere_generator, blobs_generator, marschner_lobb_generat
 
 namespace {
 
-// Sniffed in this order; raw, which has no magic, last. The image stack is known by its path.
+// Sniffed in this order; raw, which has no magic, last. DICOM folders and image stacks are also known by
+// their path (FileFormat::names), DICOM first.
 constexpr std::array<const FileFormat*, 8> kFormats{&nifti_format, &nifti2_format,     &analyze_format,
                                                     &nrrd_format,  &metaimage_format,  &dicom_format,
                                                     &raw_format,   &image_stack_format};
