@@ -20,6 +20,9 @@ find_package(glm REQUIRED)
 find_package(OpenImageIO REQUIRED)
 # DICOM series: GDCM reads every transfer syntax (JPEG, JPEG 2000, RLE) scanners write.
 find_package(GDCM REQUIRED)
+# OpenVDB: Debian ships its find module beside the library, not on CMake's default path.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
 # Debian 12's OpenImageIO config names /usr/include/opencv4 as an include folder although we need none of
 # OpenCV; drop the folders that do not exist rather than install OpenCV's headers.
 get_target_property(_oiio_includes OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)

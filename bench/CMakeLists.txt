@@ -17,3 +17,7 @@ if(TARGET volcast_reference)
   target_link_libraries(volcast_reference_image PRIVATE volcast_reference_scene volcast_render volcast_output
                         volcast_scene)
 endif()
+
+# The sparse grid bench/sparse-vdb.sh renders: written by OpenVDB itself.
+add_executable(volcast_make_sparse_vdb make_sparse_vdb.cpp)
+target_link_libraries(volcast_make_sparse_vdb PRIVATE OpenVDB::openvdb)

@@ -146,12 +146,14 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
                             {"histogram", {{"min", stats.min}, {"max", stats.max}, {"counts", stats.histogram}}}};
         for (std::size_t k = 0; k < stats.percentiles.size(); ++k)
             j["percentiles"][volcast::volume::number_string(stats.kPercentiles[k])] = stats.percentiles[k];
+        if (!volume.header_facts.empty()) j["header"] = volume.header_facts;
         print_json(j);
         return 0;
     }
     std::printf("%s: %s, %s %s, spacing %g x %g x %g (world units per voxel), orientation %s\n", file.c_str(),
                 std::string(format.name).c_str(), volcast::volume::dims_string(volume.dims).c_str(), type.c_str(),
                 volume.spacing.x, volume.spacing.y, volume.spacing.z, orientation.c_str());
+    for (const std::string& fact : volume.header_facts) std::printf("  %s\n", fact.c_str());
     std::printf("values %g .. %g; percentiles 1 / 50 / 99: %g / %g / %g; %.1f%% of the voxels at the minimum\n",
                 stats.min, stats.max, stats.percentiles[0], stats.percentiles[1], stats.percentiles[2],
                 100.0 * stats.fraction_at_min);

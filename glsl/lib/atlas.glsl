@@ -5,9 +5,24 @@
 // corner of its trilinear footprint; the apron holds the upper one, so the filter blends the same
 // voxels it would in one image. (Within one image the texture unit's clamp is what holds beyond the faces;
 // here positions are clamped to the outer voxel centres, which gives the same field.)
+//
+// With SPARSE, the texture is a sparse volume's brick atlas (render/gpu_volume.h, AtlasLayout): a cell of
+// 8^3 grid positions (voxel v at grid position v + SHIFT) either has a slot of 9^3 texels, its voxels and
+// the next cells' first ones toward +x, +y, +z, or reads as one constant, and so does every footprint
+// starting in it (volume/volume.h, SparseBricks): a sample costs one table read and at most one fetch.
 // Needs, declared before inclusion: sampler3D volume_texture.
 #ifndef VOLCAST_ATLAS_GLSL
 #define VOLCAST_ATLAS_GLSL
+
+layout(constant_id = VC_SPEC_SPARSE) const bool SPARSE = false;
+layout(constant_id = VC_SPEC_ATLAS_COLUMNS) const int ATLAS_COLUMNS = 1;
+layout(constant_id = VC_SPEC_ATLAS_ROWS) const int ATLAS_ROWS = 1;
+layout(constant_id = VC_SPEC_SPARSE_SHIFT_X) const int SPARSE_SHIFT_X = 0;
+layout(constant_id = VC_SPEC_SPARSE_SHIFT_Y) const int SPARSE_SHIFT_Y = 0;
+layout(constant_id = VC_SPEC_SPARSE_SHIFT_Z) const int SPARSE_SHIFT_Z = 0;
+layout(std430, binding = VC_BINDING_BRICK_TABLE) readonly buffer BrickTable { uvec2 brick_table[]; };
+
+const int kAtlasSlot = 9;
 
 layout(constant_id = VC_SPEC_SPLIT) const bool SPLIT = false;
 layout(constant_id = VC_SPEC_SPLIT_AXIS) const int SPLIT_AXIS = 0;
@@ -35,6 +50,49 @@ ivec3 image_texel(ivec3 v, ivec3 dims) {
     v[SPLIT_AXIS] += 1 - c * CHUNK;
     v[STACK_AXIS] += 1 + c * (dims[STACK_AXIS] + 2);
     return v;
+}
+
+ivec3 sparse_shift() { return ivec3(SPARSE_SHIFT_X, SPARSE_SHIFT_Y, SPARSE_SHIFT_Z); }
+
+// The table entry of the cell holding grid position g, in a volume of `dims` voxels.
+uvec2 sparse_cell(ivec3 g, ivec3 dims) {
+    ivec3 grid = (dims + sparse_shift() + 7) >> 3;
+    ivec3 cell = g >> 3;
+    return brick_table[cell.x + grid.x * (cell.y + grid.y * cell.z)];
+}
+
+// The first texel of atlas slot `slot`.
+ivec3 slot_origin(uint slot) {
+    int s = int(slot);
+    return ivec3(s % ATLAS_COLUMNS, (s / ATLAS_COLUMNS) % ATLAS_ROWS, s / (ATLAS_COLUMNS * ATLAS_ROWS)) * kAtlasSlot;
+}
+
+// Voxel v of the volume of `dims` voxels.
+float volume_voxel(ivec3 v, ivec3 dims) {
+    if (SPARSE) {
+        ivec3 g = v + sparse_shift();
+        uvec2 entry = sparse_cell(g, dims);
+        if (entry.x == 0u) return uintBitsToFloat(entry.y);
+        return texelFetch(volume_texture, slot_origin(entry.x - 1u) + (g & 7), 0).r;
+    }
+    return texelFetch(volume_texture, image_texel(v, dims), 0).r;
+}
+
+// The trilinear field at volume texture coordinate tc, through the texture unit's filter.
+float volume_sample(vec3 tc, vec3 dims) {
+    if (SPARSE) {
+        // The footprint's lower corner, as a grid position: clamped to the outer voxel centres, as within
+        // one image the clamp to its edge holds.
+        vec3 g = clamp(tc * dims, vec3(0.5), dims - 0.5) - 0.5 + vec3(sparse_shift());
+        ivec3 cell = ivec3(floor(g)) >> 3;
+        uvec2 entry = sparse_cell(ivec3(floor(g)), ivec3(dims));
+        if (entry.x == 0u) return uintBitsToFloat(entry.y);
+        vec3 a = vec3(slot_origin(entry.x - 1u)) + (g - vec3(cell * 8)) + 0.5;
+        return textureLod(volume_texture, a / vec3(textureSize(volume_texture, 0)), 0.0).r;
+    }
+    // textureLod, not texture: with an explicit level lavapipe skips its level-of-detail work (measured
+    // 10-15% of a frame).
+    return textureLod(volume_texture, image_coordinate(tc, dims), 0.0).r;
 }
 
 #endif

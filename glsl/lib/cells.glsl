@@ -44,7 +44,7 @@ void cell_advance(inout CellWalk w) {
 }
 
 float cell_corner(ivec3 c) {
-    return texelFetch(volume_texture, image_texel(clamp(c, ivec3(0), iso.dims.xyz - 1), iso.dims.xyz), 0).r;
+    return volume_voxel(clamp(c, ivec3(0), iso.dims.xyz - 1), iso.dims.xyz);
 }
 
 struct Corners {

@@ -10,22 +10,20 @@
 #include "lib/atlas.glsl"
 
 float field_sample(vec3 tc) {
-    // textureLod, not texture: with an explicit level lavapipe skips its level-of-detail work (measured
-    // 10-15% of a frame).
-    if (!EXACT_RECONSTRUCTION) return textureLod(volume_texture, image_coordinate(tc, p.texels.xyz), 0.0).r;
+    if (!EXACT_RECONSTRUCTION) return volume_sample(tc, p.texels.xyz);
     vec3 g = tc * p.texels.xyz - 0.5;
     vec3 c = floor(g);
     vec3 f = g - c;
     ivec3 last = ivec3(p.texels.xyz) - 1;
     ivec3 a = clamp(ivec3(c), ivec3(0), last), b = clamp(ivec3(c) + 1, ivec3(0), last);
-    float v000 = texelFetch(volume_texture, image_texel(a, last + 1), 0).r;
-    float v100 = texelFetch(volume_texture, image_texel(ivec3(b.x, a.y, a.z), last + 1), 0).r;
-    float v010 = texelFetch(volume_texture, image_texel(ivec3(a.x, b.y, a.z), last + 1), 0).r;
-    float v110 = texelFetch(volume_texture, image_texel(ivec3(b.x, b.y, a.z), last + 1), 0).r;
-    float v001 = texelFetch(volume_texture, image_texel(ivec3(a.x, a.y, b.z), last + 1), 0).r;
-    float v101 = texelFetch(volume_texture, image_texel(ivec3(b.x, a.y, b.z), last + 1), 0).r;
-    float v011 = texelFetch(volume_texture, image_texel(ivec3(a.x, b.y, b.z), last + 1), 0).r;
-    float v111 = texelFetch(volume_texture, image_texel(b, last + 1), 0).r;
+    float v000 = volume_voxel(a, last + 1);
+    float v100 = volume_voxel(ivec3(b.x, a.y, a.z), last + 1);
+    float v010 = volume_voxel(ivec3(a.x, b.y, a.z), last + 1);
+    float v110 = volume_voxel(ivec3(b.x, b.y, a.z), last + 1);
+    float v001 = volume_voxel(ivec3(a.x, a.y, b.z), last + 1);
+    float v101 = volume_voxel(ivec3(b.x, a.y, b.z), last + 1);
+    float v011 = volume_voxel(ivec3(a.x, b.y, b.z), last + 1);
+    float v111 = volume_voxel(b, last + 1);
     // a + w (b - a): exact where the corners are equal.
     float y0 = fma(fma(v110 - v010, f.x, v010) - fma(v100 - v000, f.x, v000), f.y, fma(v100 - v000, f.x, v000));
     float y1 = fma(fma(v111 - v011, f.x, v011) - fma(v101 - v001, f.x, v001), f.y, fma(v101 - v001, f.x, v001));

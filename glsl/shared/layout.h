@@ -22,6 +22,8 @@
                                 //   (cleared before it; glsl/lib/counters.glsl)
 #define VC_BINDING_GRADIENT 10  // sampler3D, dvr with GRADIENT_TEXTURE: xyz = each voxel's central differences
                                 //   (texel units, one voxel either side, clamped); the volume itself otherwise
+#define VC_BINDING_BRICK_TABLE 11 // storage buffer uvec2[]: a sparse volume's cells, x fastest: (1 + atlas slot,
+                                  //   or 0, the cell's constant texel as bits) (render/gpu_volume.h, AtlasLayout)
 
 // Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
 // this list (render/kernel_catalogue.cpp), so a binding is declared here once. GLSL never expands it.
@@ -36,7 +38,8 @@
     X(VC_BINDING_OCCUPANCY, STORAGE_BUFFER)      \
     X(VC_BINDING_BRICK_RANGE, STORAGE_BUFFER)    \
     X(VC_BINDING_COUNTERS, STORAGE_BUFFER)       \
-    X(VC_BINDING_GRADIENT, COMBINED_IMAGE_SAMPLER)
+    X(VC_BINDING_GRADIENT, COMBINED_IMAGE_SAMPLER)   \
+    X(VC_BINDING_BRICK_TABLE, STORAGE_BUFFER)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6
@@ -73,6 +76,12 @@
 #define VC_SPEC_STACK_AXIS 24         // int, with SPLIT: the axis the chunks lie side by side along
 #define VC_SPEC_CHUNK 25              // int, with SPLIT: voxels per chunk along the split axis
 #define VC_SPEC_CHUNKS 26             // int, with SPLIT: how many chunks
+#define VC_SPEC_SPARSE 27             // bool: the volume texture is a sparse volume's brick atlas
+#define VC_SPEC_ATLAS_COLUMNS 28      // int, with SPARSE: atlas slots per row (render/gpu_volume.h, AtlasLayout)
+#define VC_SPEC_ATLAS_ROWS 29         // int, with SPARSE: rows of slots per layer
+#define VC_SPEC_SPARSE_SHIFT_X 30     // int, with SPARSE: the brick grid position of voxel 0 along x (0..7)
+#define VC_SPEC_SPARSE_SHIFT_Y 31
+#define VC_SPEC_SPARSE_SHIFT_Z 32
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

@@ -301,6 +301,12 @@ std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume) 
     hash.add(volume.dims.data(), sizeof volume.dims);
     hash.add(&volume.spacing, sizeof volume.spacing);
     hash.add(volume.voxels.data(), volume.voxels.size());
+    if (const auto& sparse = volume.sparse) {
+        hash.add(sparse->shift.data(), sizeof sparse->shift);
+        hash.add(sparse->brick.data(), sparse->brick.size() * sizeof(sparse->brick[0]));
+        hash.add(sparse->constant.data(), sparse->constant.size() * sizeof(sparse->constant[0]));
+        hash.add(sparse->values.data(), sparse->values.size() * sizeof(sparse->values[0]));
+    }
     return hash.hex();
 }
 
@@ -477,6 +483,7 @@ JobResult render_job(const PreparedJob& job, const JobOptions& options) {
     // prepare_job judged the settings of every frame, so neither this nor update() below refuses them.
     render::Renderer renderer(context, volume, scene.transfer_function, scene.render, scene.camera.projection);
     log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()));
+    log::detail("volume on the device: " + renderer.residency());
     result.device = device.name + " / " + device.driver;
 
     // render.tolerance picks each frame's step where there is one to pick; the cell walks are exact.

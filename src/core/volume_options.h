@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -28,6 +29,7 @@ struct VolumeOptions {
     std::optional<glm::dvec3> spacing;
     std::optional<std::int64_t> index;  // which 3-D volume of a 4-D file (NIfTI dim[4]), from 0
     std::optional<double> nan;          // what NaN voxels become (data units); none: they are an error
+    std::optional<std::string> grid;    // which grid of an OpenVDB file, by name
     // What every source takes, applied to what it gives: the voxels kept, then averaged in blocks of
     // downsample^3 (a volume too large for the device made smaller before it goes there).
     std::optional<VoxelRegion> region;
@@ -43,6 +45,7 @@ struct VolumeOptions {
         if (spacing) keys.emplace_back("spacing");
         if (index) keys.emplace_back("index");
         if (nan) keys.emplace_back("nan");
+        if (grid) keys.emplace_back("grid");
         if (region) keys.emplace_back("region");
         if (downsample) keys.emplace_back("downsample");
         return keys;

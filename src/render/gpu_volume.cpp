@@ -1,7 +1,9 @@
 #include "render/gpu_volume.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -62,8 +64,72 @@ TextureLayout plan_texture(std::array<std::int64_t, 3> dims, std::uint32_t max_i
                  ", which do not fit side by side along either other axis");
 }
 
+AtlasLayout plan_atlas(std::uint64_t bricks, std::uint32_t max_image_3d, const std::string& what) {
+    const std::uint64_t most = max_image_3d / AtlasLayout::kSlot;  // slots per axis
+    const std::uint64_t n = std::max<std::uint64_t>(bricks, 1);
+    AtlasLayout atlas;
+    const auto side = std::min(most, std::uint64_t(std::ceil(std::cbrt(double(n)))));
+    const std::uint64_t layers = side ? (n + side * side - 1) / (side * side) : most + 1;
+    if (layers > most)
+        throw DeviceError(DeviceError::Kind::over_limit,
+                          what + ": " + std::to_string(bricks) + " bricks of 9^3 texels do not fit in one 3-D image (" +
+                              std::to_string(max_image_3d) + " texels per axis on this device)");
+    atlas.columns = atlas.rows = std::uint32_t(side);
+    atlas.layers = std::uint32_t(layers);
+    // As few rows as the bricks fill.
+    if (atlas.layers == 1) atlas.rows = std::uint32_t((n + side - 1) / side);
+    return atlas;
+}
+
+namespace {
+
+// Cells of a sparse volume's brick table, at most: its shift (0..7 per axis) is not known from the shape.
+double table_cells(const std::array<std::int64_t, 3>& dims) {
+    double cells = 1.0;
+    for (std::int64_t d : dims) cells *= std::ceil(double(d + 7) / 8.0);
+    return cells;
+}
+
+void check_sparse_fits(const volume::VolumeShape& shape, const gpu::DeviceCapacity& capacity, const std::string& device,
+                       const std::string& what) {
+    const AtlasLayout atlas = plan_atlas(shape.bricks, capacity.max_image_3d, what);
+    const double table = table_cells(shape.dims) * 2 * sizeof(std::uint32_t);
+    if (capacity.max_storage_buffer && table > double(capacity.max_storage_buffer))
+        throw DeviceError(DeviceError::Kind::over_limit,
+                          what + ": the bounding box " + volume::dims_string(shape.dims) + " needs a brick table of " +
+                              gpu::gib_text(table) + "; " + device + " binds at most " +
+                              gpu::gib_text(double(capacity.max_storage_buffer)) + " per storage buffer");
+    const double bytes = double(atlas.texels()) * sizeof(float);
+    const double allowed = std::min(capacity.max_allocation ? double(capacity.max_allocation) : bytes,
+                                    capacity.device_local_heap ? 0.9 * double(capacity.device_local_heap) : bytes);
+    if (bytes + table > allowed)
+        throw DeviceError(DeviceError::Kind::over_limit,
+                          what + ": " + std::to_string(shape.bricks) + " bricks need " + gpu::gib_text(bytes + table) +
+                              " on the device (a float32 atlas of 9^3 texels a brick, and the brick table); " + device +
+                              " allows " + gpu::gib_text(allowed));
+}
+
+}  // namespace
+
+double device_volume_bytes(const volume::VolumeShape& shape, std::uint32_t max_image_3d) {
+    if (shape.bricks > 0) {
+        try {
+            return double(plan_atlas(shape.bricks, max_image_3d, "").texels()) * sizeof(float) +
+                   table_cells(shape.dims) * 2 * sizeof(std::uint32_t);
+        } catch (const DeviceError&) {
+            return double(shape.bricks) * std::pow(AtlasLayout::kSlot, 3) * sizeof(float);
+        }
+    }
+    try {
+        return double(plan_texture(shape.dims, max_image_3d, "").texels()) * sizeof(float);
+    } catch (const DeviceError&) {
+        return double(shape.dims[0]) * double(shape.dims[1]) * double(shape.dims[2]) * sizeof(float);
+    }
+}
+
 void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapacity& capacity, const std::string& device,
                        const std::string& what) {
+    if (shape.bricks > 0) return check_sparse_fits(shape, capacity, device, what);
     // Planned, or failing that counted: a volume too large on both counts hears first how large it is.
     const auto texture_bytes = [&](std::array<std::int64_t, 3> dims) -> std::optional<double> {
         try {
@@ -120,14 +186,100 @@ void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
                           " (the middle of each axis) fits");
 }
 
+namespace {
+
+// The float32 texels of a sparse volume's bricks in their atlas slots, and its brick table.
+void upload_sparse(gpu::Context& context, const volume::Volume& v, std::uint32_t limit, GpuVolume& out) {
+    const volume::SparseBricks& sparse = *v.sparse;
+    const AtlasLayout atlas = plan_atlas(sparse.brick_count(), limit, v.origin);
+    const VkDeviceSize table_bytes = VkDeviceSize(sparse.brick.size()) * 2 * sizeof(std::uint32_t);
+    if (table_bytes > context.limits().maxStorageBufferRange)
+        throw DeviceError(DeviceError::Kind::over_limit,
+                          v.origin + ": its brick table takes " + gpu::gib_text(double(table_bytes)) +
+                              ", past this device's storage-buffer range of " +
+                              gpu::gib_text(double(context.limits().maxStorageBufferRange)));
+    const VkDeviceSize texture = VkDeviceSize(atlas.texels()) * sizeof(float);
+    gpu::require_memory(context, v.origin + ": the volume's bricks, as a float32 atlas,", texture,
+                        texture + table_bytes);
+    const double offset = out.stored_offset, multiply = out.stored_multiply;
+    const auto texel = [&](float value) { return float((double(value) - offset) * multiply); };
+
+    std::vector<std::uint32_t> table(2 * sparse.brick.size());
+    std::vector<std::array<std::int64_t, 3>> cell_of_brick(sparse.brick_count());
+    for (std::int64_t z = 0, c = 0; z < sparse.grid[2]; ++z)
+        for (std::int64_t y = 0; y < sparse.grid[1]; ++y)
+            for (std::int64_t x = 0; x < sparse.grid[0]; ++x, ++c) {
+                const std::uint32_t b = sparse.brick[std::size_t(c)];
+                table[2 * std::size_t(c)] = b;
+                table[2 * std::size_t(c) + 1] = std::bit_cast<std::uint32_t>(texel(sparse.constant[std::size_t(c)]));
+                if (b) cell_of_brick[b - 1] = {x, y, z};
+            }
+    out.brick_table =
+        gpu::Buffer(context, table_bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryLocation::device_local);
+    out.brick_table.upload(context, std::as_bytes(std::span(table)));
+
+    gpu::ImageDesc desc;
+    desc.type = VK_IMAGE_TYPE_3D;
+    desc.format = VK_FORMAT_R32_SFLOAT;
+    const auto image = atlas.image();
+    desc.width = image[0];
+    desc.height = image[1];
+    desc.depth = image[2];
+    out.image = gpu::Image(context, desc, true);
+    out.atlas = atlas;
+    out.shift = sparse.shift;
+    constexpr std::int64_t kSlot = AtlasLayout::kSlot, kEdge = volume::SparseBricks::kEdge;
+    const std::array<std::int64_t, 3> last{sparse.grid[0] * kEdge - 1, sparse.grid[1] * kEdge - 1,
+                                           sparse.grid[2] * kEdge - 1};
+    out.image.upload_slabs(
+        context,
+        [&](std::uint32_t z0, std::uint32_t z1, std::byte* staging) {
+            auto* texels = reinterpret_cast<float*>(staging);
+            for (std::int64_t z = z0; z < std::int64_t(z1); ++z)
+                for (std::int64_t y = 0; y < std::int64_t(image[1]); ++y)
+                    for (std::int64_t x = 0; x < std::int64_t(image[0]); ++x) {
+                        const std::uint64_t slot =
+                            std::uint64_t(x / kSlot) +
+                            atlas.columns * (std::uint64_t(y / kSlot) + atlas.rows * std::uint64_t(z / kSlot));
+                        if (slot >= cell_of_brick.size()) {
+                            *texels++ = 0.0f;
+                            continue;
+                        }
+                        // The grid position this texel holds; past the grid's far faces, the last one.
+                        const auto& cell = cell_of_brick[slot];
+                        const auto at = [&](std::int64_t t, std::size_t a) {
+                            return std::min(cell[a] * kEdge + t % kSlot, last[a]);
+                        };
+                        *texels++ = texel(sparse.at(at(x, 0), at(y, 1), at(z, 2)));
+                    }
+        },
+        VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+}
+
+}  // namespace
+
+std::string describe_residency(const GpuVolume& v) {
+    const auto mib = [](double bytes) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%.1f MiB", bytes / double(1 << 20));
+        return std::string(text);
+    };
+    const double dense = double(v.dims[0]) * double(v.dims[1]) * double(v.dims[2]) * sizeof(float);
+    if (!v.atlas) return "a float32 texture of " + mib(double(v.layout.texels()) * sizeof(float));
+    const double atlas = double(v.atlas->texels()) * sizeof(float);
+    const double table = double(v.brick_table.size());
+    return "sparse bricks: a float32 atlas of " + mib(atlas) + " and a brick table of " + mib(table) + " (" +
+           mib(atlas + table) + "; dense it would take " + mib(dense) + ")";
+}
+
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uint32_t max_image_3d) {
     const std::uint32_t limit = max_image_3d ? std::min(max_image_3d, context.limits().maxImageDimension3D)
                                              : context.limits().maxImageDimension3D;
-    const TextureLayout layout = plan_texture(v.dims, limit, v.origin);
+    const TextureLayout layout = v.sparse ? TextureLayout{} : plan_texture(v.dims, limit, v.origin);
 
     // Refused before anything is allocated.
     const VkDeviceSize texture = VkDeviceSize(layout.texels()) * sizeof(float);
-    gpu::require_memory(context, v.origin + ": the volume, as a float32 texture,", texture, texture);
+    if (!v.sparse) gpu::require_memory(context, v.origin + ": the volume, as a float32 texture,", texture, texture);
 
     GpuVolume out;
     double stored_offset = 0.0;  // stored = texel * stored_scale + stored_offset
@@ -150,6 +302,15 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
     out.value_offset = v.scale * stored_offset + v.offset;
     out.stored_offset = stored_offset;
     out.stored_multiply = multiply;
+    out.dims = v.dims;
+    out.bricks = brick_ranges(v, stored_offset, multiply);
+    if (v.sparse) {
+        upload_sparse(context, v, limit, out);
+        return out;
+    }
+    // The kernels' table binding reads nothing of a dense volume's.
+    out.brick_table = gpu::Buffer(context, 2 * sizeof(std::uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                  gpu::MemoryLocation::device_local);
 
     gpu::ImageDesc desc;
     desc.type = VK_IMAGE_TYPE_3D;
@@ -159,8 +320,6 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
     desc.depth = layout.image[2];
     out.image = gpu::Image(context, desc, true);
     out.layout = layout;
-    out.dims = v.dims;
-    out.bricks = brick_ranges(v, stored_offset, multiply);
     // Converted slab by slab into the staging buffer: the host never holds a float copy of the volume.
     const std::size_t slice = std::size_t(v.dims[0]) * std::size_t(v.dims[1]);
     volume::with_stored_type(v.type, [&](auto tag) {

@@ -7,6 +7,7 @@
 // filtered texel back to data units.
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "gpu/context.h"
@@ -35,6 +36,26 @@ struct TextureLayout {
     std::array<std::int64_t, 3> voxel_of(std::array<std::int64_t, 3> t, std::array<std::int64_t, 3> dims) const;
 };
 
+// Where a sparse volume's bricks lie in its one 3-D image, the atlas: brick k (SparseBricks) in slot k of
+// 9^3 texels, its 8^3 voxels and, toward +x, +y and +z, the next cells' first voxels, so that a
+// trilinear footprint starting in the brick blends the eight texels it would in the dense volume. Slots lie
+// in rows of `columns`, layers of columns x rows. The brick table goes beside it as a storage buffer of
+// (1 + slot or 0, the constant's texel bits) per cell (glsl/lib/atlas.glsl, SPARSE).
+struct AtlasLayout {
+    static constexpr std::uint32_t kSlot = 9;
+    std::uint32_t columns = 1, rows = 1, layers = 1;
+    std::array<std::uint32_t, 3> image() const { return {columns * kSlot, rows * kSlot, layers * kSlot}; }
+    std::uint64_t texels() const { return std::uint64_t(columns * kSlot) * rows * kSlot * layers * kSlot; }
+};
+
+// Slots for `bricks` within a device's 3-D image limit, near a cube. Throws DeviceError (over_limit)
+// naming `what` when they do not fit.
+AtlasLayout plan_atlas(std::uint64_t bricks, std::uint32_t max_image_3d, const std::string& what);
+
+// What the volume's texture (and a sparse volume's brick table) takes on a device whose 3-D images have at
+// most `max_image_3d` texels per axis, in bytes: planned, or, when no layout fits, the voxels' own count.
+double device_volume_bytes(const volume::VolumeShape& shape, std::uint32_t max_image_3d);
+
 // The layout of `dims` within a device's 3-D image limit: the volume as it is when it fits; else split
 // along its one axis over the limit. Throws DeviceError (over_limit) naming `what` when neither fits.
 TextureLayout plan_texture(std::array<std::int64_t, 3> dims, std::uint32_t max_image_3d, const std::string& what);
@@ -47,15 +68,22 @@ void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
 
 struct GpuVolume {
     gpu::Image image;
-    std::array<std::int64_t, 3> dims{};  // the volume's (the image's, unless the layout splits it)
+    std::array<std::int64_t, 3> dims{};  // the volume's (the image's, unless the layout splits it or it is sparse)
     TextureLayout layout;
-    double value_scale = 1.0;  // data value = value_scale * texel + value_offset
+    std::optional<AtlasLayout> atlas;     // a sparse volume's: `image` is then its atlas
+    std::array<std::int64_t, 3> shift{};  // a sparse volume's SparseBricks::shift
+    gpu::Buffer brick_table;              // a sparse volume's table (AtlasLayout); one placeholder entry otherwise
+    double value_scale = 1.0;             // data value = value_scale * texel + value_offset
     double value_offset = 0.0;
     BrickRanges bricks;  // texel ranges per 8^3 brick, for empty-space skipping
     // texel = (stored number - stored_offset) * stored_multiply
     double stored_offset = 0.0;
     double stored_multiply = 1.0;
 };
+
+// What the volume holds on the device, for -v: "a float32 texture of 64.0 MiB", or a sparse volume's
+// bricks, atlas and table beside what it would take dense.
+std::string describe_residency(const GpuVolume& volume);
 
 // `max_image_3d` below the device's limit (0: the device's) forces a split layout, for tests.
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume, std::uint32_t max_image_3d = 0);

@@ -25,6 +25,7 @@ struct KernelVariant {
     bool preintegrated = false;     // dvr: pre-integrated classification
     bool gradient_texture = false;  // dvr: gradients from a texture of central differences (RendererOptions)
     bool split_texture = false;     // the volume texture holds chunks of a volume too long for one image
+    bool sparse_bricks = false;     // the volume texture is a sparse volume's brick atlas
 };
 
 enum class Classification : std::uint8_t {

@@ -78,7 +78,60 @@ BrickRanges brick_ranges(std::span<const float> texels, const std::array<std::in
     return ranges(texels, dims, [](float t) { return t; });
 }
 
+namespace {
+
+// A sparse volume's ranges, from its cells' (a brick's min and max, or the constant), each kernel brick
+// taking every cell its window overlaps: as wide or wider than its voxels' own, which skips no less
+// safely, and never walks the voxels of the bounding box.
+BrickRanges sparse_ranges(const volume::Volume& volume, double subtract, double multiply) {
+    const volume::SparseBricks& s = *volume.sparse;
+    constexpr std::int64_t kEdge = volume::SparseBricks::kEdge;
+    std::vector<float> cell_lo(s.brick.size()), cell_hi(s.brick.size());
+    for (std::size_t c = 0; c < s.brick.size(); ++c) {
+        float lo = s.constant[c], hi = s.constant[c];
+        if (s.brick[c]) {
+            const auto first = s.values.begin() + std::ptrdiff_t(s.brick[c] - 1) * kEdge * kEdge * kEdge;
+            const auto [mn, mx] = std::minmax_element(first, first + kEdge * kEdge * kEdge);
+            lo = *mn;
+            hi = *mx;
+        }
+        cell_lo[c] = float((double(lo) - subtract) * multiply);
+        cell_hi[c] = float((double(hi) - subtract) * multiply);
+    }
+    BrickRanges out;
+    out.grid = {bricks_along(volume.dims[0]), bricks_along(volume.dims[1]), bricks_along(volume.dims[2])};
+    const std::size_t n = std::size_t(out.grid[0]) * out.grid[1] * out.grid[2];
+    out.min.assign(n, std::numeric_limits<float>::infinity());
+    out.max.assign(n, -std::numeric_limits<float>::infinity());
+    // The cells brick b's window [b * 8 - kApron, (b + 1) * 8 + kApron) of voxels reaches, per axis.
+    const auto cells = [&](std::uint32_t b, std::size_t a) {
+        const auto [lo, hi] = window(b, volume.dims[a]);
+        return std::pair{(lo + s.shift[a]) / kEdge, (hi - 1 + s.shift[a]) / kEdge};
+    };
+    std::size_t at = 0;
+    for (std::uint32_t bz = 0; bz < out.grid[2]; ++bz) {
+        const auto [z0, z1] = cells(bz, 2);
+        for (std::uint32_t by = 0; by < out.grid[1]; ++by) {
+            const auto [y0, y1] = cells(by, 1);
+            for (std::uint32_t bx = 0; bx < out.grid[0]; ++bx, ++at) {
+                const auto [x0, x1] = cells(bx, 0);
+                for (std::int64_t z = z0; z <= z1; ++z)
+                    for (std::int64_t y = y0; y <= y1; ++y)
+                        for (std::int64_t x = x0; x <= x1; ++x) {
+                            const std::size_t c = s.cell_index(x, y, z);
+                            out.min[at] = std::min(out.min[at], cell_lo[c]);
+                            out.max[at] = std::max(out.max[at], cell_hi[c]);
+                        }
+            }
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
 BrickRanges brick_ranges(const volume::Volume& volume, double subtract, double multiply) {
+    if (volume.sparse) return sparse_ranges(volume, subtract, multiply);
     BrickRanges out;
     volume::with_stored_type(volume.type, [&](auto tag) {
         using Stored = decltype(tag);

@@ -74,7 +74,8 @@ std::string describe(const KernelVariant& v, double occupied) {
     std::string text = std::string(scene::to_string(v.mode)) + ", " + scene::to_string(v.projection) +
                        (v.preintegrated ? ", pre-integrated" : "") + (v.lit ? ", phong shading" : "") +
                        (v.gradient_texture ? ", gradient texture" : "") +
-                       (v.split_texture ? ", volume texture in chunks" : "") + ", early termination " +
+                       (v.split_texture ? ", volume texture in chunks" : "") +
+                       (v.sparse_bricks ? ", sparse bricks" : "") + ", early termination " +
                        (v.early_termination ? "on" : "off") + ", empty-space skipping ";
     if (!v.skip_empty) return text + "off";
     if (v.mode != scene::Mode::dvr) return text + "on (bricks that cannot change a ray)";
@@ -113,13 +114,19 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         const VkDeviceSize plane = VkDeviceSize(settings.width) * settings.height * sizeof(glm::vec4);
         const VkDeviceSize planes =
             1 + (aovs.depth || aovs.transmittance || aovs.value ? 1 : 0) + (aovs.normal ? 1 : 0);
-        const VkDeviceSize texture = VkDeviceSize(volume.voxel_count()) * sizeof(float);
+        const auto texture = VkDeviceSize(device_volume_bytes(
+            {volume.dims, volume.type, volume.sparse ? volume.sparse->brick_count() : 0},
+            options.max_image_3d ? std::min(options.max_image_3d, context.limits().maxImageDimension3D)
+                                 : context.limits().maxImageDimension3D));
         const VkDeviceSize table_entries =
             preintegrated() ? VkDeviceSize(preintegration_resolution_) * preintegration_resolution_
             : tf.image      ? std::max<VkDeviceSize>(kTableResolution, tf.image->pixels.size())
                             : kTableResolution;
         const VkDeviceSize table_bytes = table_entries * sizeof(glm::vec4);
-        gpu::require_memory(context, volume.origin + ": the volume, as a float32 texture,", texture, texture);
+        gpu::require_memory(context,
+                            volume.origin + (volume.sparse ? ": the volume's bricks, as a float32 atlas,"
+                                                           : ": the volume, as a float32 texture,"),
+                            texture, texture);
         gpu::require_memory(context,
                             "a " + std::to_string(settings.width) + "x" + std::to_string(settings.height) + " frame (" +
                                 std::to_string(planes) + " image plane(s) and their readbacks) with the volume",
@@ -127,15 +134,17 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     }
     volume_ = upload_volume(context, volume, options.max_image_3d);
     variant_.split_texture = volume_.layout.split();
+    variant_.sparse_bricks = volume_.atlas.has_value();
     {
         const bool needs_gradient = settings.mode == scene::Mode::dvr &&
                                     (variant_.lit || !tf.shapes.empty() || tf.image.has_value()) &&
                                     settings.reconstruction == scene::Reconstruction::fast;
-        // A split volume's gradients are six fetches of it: the gradient texture is as long as the volume.
-        if (needs_gradient && options.gradient_texture && !volume_.layout.split()) {
+        // A split or sparse volume's gradients are six fetches of it: a gradient texture would be as long
+        // as the volume, or dense over a sparse one's bounding box.
+        if (needs_gradient && options.gradient_texture && !volume_.layout.split() && !volume.sparse) {
             const VkDeviceSize bytes = gradient_texture_bytes(volume);
             const auto& limits = context.memory_limits();
-            const VkDeviceSize texture = VkDeviceSize(volume.voxel_count()) * sizeof(float);
+            const VkDeviceSize texture = VkDeviceSize(volume_.layout.texels()) * sizeof(float);
             // Where it would take more than half the heap with the volume, six fetches per sample do the same.
             if (bytes <= limits.max_allocation && 2 * (texture + bytes) <= limits.device_local_heap) {
                 gradient_ = upload_gradient(context, volume, volume_);
@@ -187,6 +196,14 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_STACK_AXIS, std::uint32_t(layout.stack_axis)});
         constants.push_back({VC_SPEC_CHUNK, std::uint32_t(layout.chunk)});
         constants.push_back({VC_SPEC_CHUNKS, std::uint32_t(layout.chunks)});
+    }
+    if (volume_.atlas) {
+        constants.push_back({VC_SPEC_SPARSE, 1u});
+        constants.push_back({VC_SPEC_ATLAS_COLUMNS, volume_.atlas->columns});
+        constants.push_back({VC_SPEC_ATLAS_ROWS, volume_.atlas->rows});
+        constants.push_back({VC_SPEC_SPARSE_SHIFT_X, std::uint32_t(volume_.shift[0])});
+        constants.push_back({VC_SPEC_SPARSE_SHIFT_Y, std::uint32_t(volume_.shift[1])});
+        constants.push_back({VC_SPEC_SPARSE_SHIFT_Z, std::uint32_t(volume_.shift[2])});
     }
     if (settings.mode == scene::Mode::dvr) {
         constants.push_back({VC_SPEC_SHAPES, std::uint32_t(tf.shapes.size())});
@@ -372,6 +389,7 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer.buffer(), set);
     pipeline_->bind_buffer(VC_BINDING_OCCUPANCY, pass.occupancy.buffer(), set);
     pipeline_->bind_buffer(VC_BINDING_BRICK_RANGE, brick_range_, set);
+    pipeline_->bind_buffer(VC_BINDING_BRICK_TABLE, volume_.brick_table, set);
     pass.counters = gpu::Buffer(context_, 2 * sizeof(std::uint32_t),
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     pipeline_->bind_buffer(VC_BINDING_COUNTERS, pass.counters, set);

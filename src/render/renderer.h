@@ -139,6 +139,8 @@ public:
     void update(const scene::RenderSettings& settings);
 
     const KernelVariant& variant() const { return variant_; }
+    // What the volume takes on the device (render/gpu_volume.h, describe_residency).
+    std::string residency() const { return describe_residency(volume_); }
     double early_termination() const { return early_termination_; }
     double step_world() const { return step_world_; }
     // Fraction of the occupancy grid's bricks that the frame's kernel cannot step over (1 without skipping).

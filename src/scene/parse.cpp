@@ -205,6 +205,7 @@ VolumeSpec read_volume(ObjectReader volume, const fs::path& base) {
     if (auto region = volume.optional("region")) options.region = read_region(*region);
     if (auto downsample = volume.optional("downsample")) options.downsample = downsample->integer_in(1, 64);
     if (auto nan = volume.optional("nan")) options.nan = nan->number_in(-kMaxDataValue, kMaxDataValue, "nan");
+    if (auto grid = volume.optional("grid")) options.grid = grid->nonempty_string();
     if (auto placement = volume.optional("placement")) spec.placement = choice(*placement, kPlacements, "placement");
     volume.finish();
     return spec;
@@ -796,7 +797,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     if (root.optional("version")) scene.version = 1;  // check_version accepted it
     scene.volume = read_volume(
         ObjectReader(root.required("volume"), {"file", "procedural", "dims", "type", "spacing", "endian", "offset",
-                                               "placement", "index", "region", "downsample", "nan"}),
+                                               "placement", "index", "region", "downsample", "nan", "grid"}),
         base);
     scene.transfer_function =
         read_transfer_function(ObjectReader(root.required("transfer_function"),

@@ -73,6 +73,13 @@ std::vector<std::byte> block_means(const Volume& volume, std::array<std::int64_t
 
 VolumeShape reduced_shape(const VolumeShape& shape, const VolumeOptions& options) {
     VolumeShape reduced = shape;
+    // A sparse volume's memory follows its active voxels already; cropping or averaging its bricks would
+    // give a dense one.
+    if (shape.bricks > 0 && (options.region || (options.downsample && *options.downsample > 1)))
+        throw OptionError(OptionError::Kind::refused, options.region ? "region" : "downsample",
+                          std::string("\"") + (options.region ? "region" : "downsample") +
+                              "\" is not applied to a sparse grid: it is rendered over its active voxels' "
+                              "bounding box, with device memory for its occupied bricks only");
     if (options.region) {
         const VoxelRegion& region = *options.region;
         for (std::size_t a = 0; a < 3; ++a) {

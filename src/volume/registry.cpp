@@ -21,15 +21,16 @@ extern const FileFormat raw_format;
 extern const FileFormat image_stack_format;
 extern const FileFormat dicom_format;
 extern const FileFormat analyze_format;
+extern const FileFormat vdb_format;
 extern const Generator sphere_generator, blobs_generator, marschner_lobb_generator;
 
 namespace {
 
 // Sniffed in this order; raw, which has no magic, last. DICOM folders and image stacks are also known by
 // their path (FileFormat::names), DICOM first.
-constexpr std::array<const FileFormat*, 8> kFormats{&nifti_format, &nifti2_format,     &analyze_format,
-                                                    &nrrd_format,  &metaimage_format,  &dicom_format,
-                                                    &raw_format,   &image_stack_format};
+constexpr std::array<const FileFormat*, 9> kFormats{&nifti_format, &nifti2_format,    &analyze_format,
+                                                    &nrrd_format,  &metaimage_format, &vdb_format,
+                                                    &dicom_format, &raw_format,       &image_stack_format};
 constexpr std::array<const Generator*, 3> kGenerators{&sphere_generator, &blobs_generator, &marschner_lobb_generator};
 
 // Enough for every header we sniff (NIfTI-1's magic ends at byte 348).

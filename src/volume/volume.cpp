@@ -13,6 +13,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 
@@ -65,6 +66,7 @@ double Volume::stored(std::size_t index) const {
 
 double Volume::value(std::int64_t i, std::int64_t j, std::int64_t k) const {
     assert(i >= 0 && i < dims[0] && j >= 0 && j < dims[1] && k >= 0 && k < dims[2]);
+    if (sparse) return sparse->at(i + sparse->shift[0], j + sparse->shift[1], k + sparse->shift[2]);
     const auto index = static_cast<std::size_t>(i + dims[0] * (j + dims[1] * k));  // x fastest
     return scale * stored(index) + offset;
 }
@@ -131,9 +133,35 @@ std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t vo
     return static_cast<std::size_t>(count);
 }
 
+namespace {
+
+// A sparse volume's range over the voxels it holds within its dims; NaN and infinities are refused.
+std::pair<double, double> sparse_range(const Volume& volume) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    std::uint64_t bad = 0;
+    for_each_value(volume, [&](double v, std::uint64_t count) {
+        if (!std::isfinite(v)) {
+            bad += count;
+            return;
+        }
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+    });
+    if (bad > 0)
+        throw VolumeError(
+            volume.origin, std::nullopt,
+            std::to_string(bad) + " of " + std::to_string(volume.voxel_count()) + " voxels are NaN or infinite");
+    return {lo, hi};
+}
+
+}  // namespace
+
 void finish_volume(Volume& volume, std::optional<double> nan) {
     const std::size_t count = volume.voxel_count();
-    if (volume.voxels.size() != count * voxel_size(volume.type)) {
+    if (volume.sparse) {
+        if (volume.scale != 1.0 || volume.offset != 0.0 || volume.type != VoxelType::float32 || nan)
+            throw std::logic_error(volume.origin + ": a sparse volume holds float32 data values");
+    } else if (volume.voxels.size() != count * voxel_size(volume.type)) {
         // A loader bug, not bad input: the array does not match the dims it claims.
         throw std::logic_error(volume.origin + ": voxel array is " + std::to_string(volume.voxels.size()) +
                                " bytes for dims " + dims_string(volume.dims) + " of " +
@@ -146,42 +174,45 @@ void finish_volume(Volume& volume, std::optional<double> nan) {
     // Range over the stored numbers in their own type; the (affine) scaling is applied to the ends.
     double lo = 0.0;
     double hi = 0.0;
-    with_stored_type(volume.type, [&](auto tag) {
-        using T = decltype(tag);
-        const std::byte* data = volume.voxels.data();
-        T stored_lo = std::numeric_limits<T>::max();
-        T stored_hi = std::numeric_limits<T>::lowest();
-        std::size_t bad = 0;
-        std::size_t first_bad = 0;
-        std::size_t nans = 0;
-        for (std::size_t index = 0; index < count; ++index) {
-            T v = load_at<T>(data, index);
-            if constexpr (std::is_floating_point_v<T>) {
-                if (nan && std::isnan(v)) {
-                    v = static_cast<T>((*nan - volume.offset) / volume.scale);
-                    std::memcpy(volume.voxels.data() + index * sizeof(T), &v, sizeof(T));
-                    ++nans;
+    if (volume.sparse)
+        std::tie(lo, hi) = sparse_range(volume);
+    else
+        with_stored_type(volume.type, [&](auto tag) {
+            using T = decltype(tag);
+            const std::byte* data = volume.voxels.data();
+            T stored_lo = std::numeric_limits<T>::max();
+            T stored_hi = std::numeric_limits<T>::lowest();
+            std::size_t bad = 0;
+            std::size_t first_bad = 0;
+            std::size_t nans = 0;
+            for (std::size_t index = 0; index < count; ++index) {
+                T v = load_at<T>(data, index);
+                if constexpr (std::is_floating_point_v<T>) {
+                    if (nan && std::isnan(v)) {
+                        v = static_cast<T>((*nan - volume.offset) / volume.scale);
+                        std::memcpy(volume.voxels.data() + index * sizeof(T), &v, sizeof(T));
+                        ++nans;
+                    }
+                    if (!std::isfinite(v)) {
+                        if (bad++ == 0) first_bad = index;
+                        continue;
+                    }
                 }
-                if (!std::isfinite(v)) {
-                    if (bad++ == 0) first_bad = index;
-                    continue;
-                }
+                stored_lo = v < stored_lo ? v : stored_lo;
+                stored_hi = v > stored_hi ? v : stored_hi;
             }
-            stored_lo = v < stored_lo ? v : stored_lo;
-            stored_hi = v > stored_hi ? v : stored_hi;
-        }
-        if (bad > 0) {
-            throw VolumeError(volume.origin, std::nullopt,
-                              std::to_string(bad) + " of " + std::to_string(count) +
-                                  " voxels are NaN or infinite; the first is at " + index_text(volume, first_bad) +
-                                  (nan ? "" : " (\"nan\": a value in the scene's volume replaces NaN voxels)"));
-        }
-        if (nans > 0 && nans == count)
-            throw VolumeError(volume.origin, std::nullopt,
-                              "every voxel is NaN: \"nan\" would make the volume one constant");
-        lo = static_cast<double>(stored_lo);
-        hi = static_cast<double>(stored_hi);
-    });
+            if (bad > 0) {
+                throw VolumeError(volume.origin, std::nullopt,
+                                  std::to_string(bad) + " of " + std::to_string(count) +
+                                      " voxels are NaN or infinite; the first is at " + index_text(volume, first_bad) +
+                                      (nan ? "" : " (\"nan\": a value in the scene's volume replaces NaN voxels)"));
+            }
+            if (nans > 0 && nans == count)
+                throw VolumeError(volume.origin, std::nullopt,
+                                  "every voxel is NaN: \"nan\" would make the volume one constant");
+            lo = static_cast<double>(stored_lo);
+            hi = static_cast<double>(stored_hi);
+        });
     double a = volume.scale * lo + volume.offset;
     double b = volume.scale * hi + volume.offset;
     if (a > b) std::swap(a, b);  // a negative scale reverses the range
@@ -307,6 +338,11 @@ Reorientation reorient_to_frame(Volume& volume) {
     const bool identity = source == std::array<int, 3>{0, 1, 2} && !flip[0] && !flip[1] && !flip[2];
     volume.frame.reset();  // the voxels are in world axes now (or were already)
     if (identity) return out;
+    if (volume.sparse)
+        throw VolumeError(volume.origin, std::nullopt,
+                          "its transform turns the voxel axes (" + out.codes +
+                              "), which volcast does not apply to a sparse volume; \"placement\": \"centred\" "
+                              "renders it in its own index axes");
 
     const std::array<std::int64_t, 3> old_dims = volume.dims;
     std::array<std::int64_t, 3> dims{};

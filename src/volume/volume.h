@@ -18,6 +18,30 @@
 
 namespace volcast::volume {
 
+// A volume kept as bricks of 8^3 voxels (OpenVDB's leaves), so that memory grows with what the volume holds,
+// not with its bounding box. The brick grid is the source's own (its leaves' alignment): voxel (0, 0, 0)
+// lies at grid position `shift`, and cell c covers grid positions [8c, 8c + 8) per axis. A cell either
+// holds a brick of its 512 values or reads as one constant (a tile's value, or the background).
+// Invariant (make_sparse keeps it): a cell without a brick reads as the same constant as its seven
+// neighbours toward +x, +y and +z, so every trilinear footprint whose lower corner lies in it is that
+// constant, and one look into the table answers a sample.
+struct SparseBricks {
+    static constexpr std::int64_t kEdge = 8;
+    std::array<std::int64_t, 3> shift{};  // grid position of voxel (0, 0, 0), 0..7 per axis
+    std::array<std::int64_t, 3> grid{};   // cells per axis: ceil((dims + shift) / 8)
+    std::vector<std::uint32_t> brick;     // per cell, x fastest: 1 + its brick's index, or 0: a constant
+    std::vector<float> constant;          // per cell: what a cell without a brick reads as (data units)
+    std::vector<float> values;            // 512 per brick, x fastest within it (data units)
+    std::size_t leaves = 0;               // bricks that hold the source's own voxels (the rest pad footprints)
+
+    std::size_t brick_count() const { return values.size() / std::size_t(kEdge * kEdge * kEdge); }
+    std::size_t cell_index(std::int64_t cx, std::int64_t cy, std::int64_t cz) const {
+        return std::size_t(cx + grid[0] * (cy + grid[1] * cz));
+    }
+    // The value at grid position (gx, gy, gz), within the grid.
+    float at(std::int64_t gx, std::int64_t gy, std::int64_t gz) const;
+};
+
 struct Volume {
     std::array<std::int64_t, 3> dims{};
     glm::dvec3 spacing{1.0};
@@ -31,9 +55,13 @@ struct Volume {
     // The file's anatomical frame, when it states one (NIfTI sform or qform): column a is the world (RAS:
     // x right, y anterior, z superior) direction of voxel axis a, unit length.
     std::optional<glm::dmat3> frame;
+    // Set for a volume kept sparse: `voxels` is then empty, the type float32, scale 1 and offset 0.
+    std::optional<SparseBricks> sparse;
+    // What the file's header says beyond dims, type, spacing and frame, one fact per line (volcast info).
+    std::vector<std::string> header_facts;
 
     std::size_t voxel_count() const;
-    double stored(std::size_t index) const;                              // the stored number, as double
+    double stored(std::size_t index) const;                              // the stored number (dense only)
     double value(std::int64_t i, std::int64_t j, std::int64_t k) const;  // data units
     glm::dvec3 extent() const { return glm::dvec3(dims[0], dims[1], dims[2]) * spacing; }
 };
@@ -67,6 +95,7 @@ decltype(auto) with_stored_type(VoxelType type, F&& f) {
 struct VolumeShape {
     std::array<std::int64_t, 3> dims{};
     VoxelType type = VoxelType::float32;
+    std::uint64_t bricks = 0;  // a sparse volume's 8^3 bricks (SparseBricks); 0 for a dense one
 };
 
 // Called by a loader once the shape is known and checked, before the voxels are allocated or read: a
@@ -100,6 +129,23 @@ Volume load_nrrd(const std::filesystem::path& file, const ShapeCheck& check = {}
 Volume load_metaimage(const std::filesystem::path& file, const ShapeCheck& check = {},
                       std::optional<double> nan = std::nullopt);
 Volume make_procedural(ProceduralKind kind, std::array<std::int64_t, 3> dims, glm::dvec3 spacing);
+
+// Brick table of a sparse volume of `dims` whose voxel (0, 0, 0) lies at grid position `shift`: `leaf` and
+// `constant` (per cell, x fastest) say which cells hold voxels of their own and what the others read as.
+// Gives every cell that needs one a brick (the leaves, and each cell a footprint reaching a leaf or a
+// change of constant starts in: the invariant of SparseBricks), with values still unset; `values` is sized.
+// Throws VolumeError naming `what` when the table itself would pass max_volume_bytes.
+SparseBricks plan_sparse(std::array<std::int64_t, 3> dims, std::array<std::int64_t, 3> shift,
+                         const std::vector<std::uint8_t>& leaf, std::vector<float> constant, const std::string& what);
+
+// The cells a sparse volume of `dims` at `shift` has (its brick table's length), checked against
+// max_volume_bytes at 8 bytes per cell.
+std::size_t sparse_cell_count(std::array<std::int64_t, 3> dims, std::array<std::int64_t, 3> shift,
+                              const std::string& what);
+
+// Calls f(value, count) for runs of equal values (data units) that together cover every voxel once:
+// each voxel of a dense volume, a brick's voxels within the volume, and a constant cell's count.
+void for_each_value(const Volume& volume, const std::function<void(double, std::uint64_t)>& f);
 
 // What reorient_to_frame did: the frame's axis codes before ("LAS"), and how far the frame is from the
 // nearest axis-aligned one (0 for an axis-aligned frame), in degrees.

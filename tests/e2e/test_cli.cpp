@@ -1144,14 +1144,14 @@ TEST_F(Cli, StatsNamingAFrameIsRefused) {
 // A file no format recognises gets the registry's verdict, with every format's reason, not the raw
 // loader's complaint about dims; a NIfTI file is known by its content whatever its name.
 TEST_F(Cli, AnUnknownVolumeFormatSaysWhatIsSupported) {
-    write("head.vdb", std::string(" BD\x0b\0\0\0\0", 8) + "an OpenVDB grid, which volcast does not read yet");
-    const auto file = write("s.json", scene(R"({"file": "head.vdb"})"));
+    write("head.mrc", std::string("\x40\0\0\0\x40\0\0\0", 8) + "a cryo-EM map (MRC), which volcast does not read");
+    const auto file = write("s.json", scene(R"({"file": "head.mrc"})"));
     const CliResult r = run("render " + file.string());
     expect_input_error(
-        r, {"s.json", "/volume", "head.vdb: unsupported volume format", "not NIfTI-1", "not NRRD", "not MetaImage",
+        r, {"s.json", "/volume", "head.mrc: unsupported volume format", "not NIfTI-1", "not NRRD", "not MetaImage",
             "not raw",
             "Supported: NIfTI-1 (.nii, .nii.gz), NIfTI-2 (.nii, .nii.gz), Analyze 7.5 (.hdr), NRRD (.nrrd, .nhdr), "
-            "MetaImage (.mha, .mhd), DICOM (.dcm), raw (.raw), image stack (a folder of"});
+            "MetaImage (.mha, .mhd), OpenVDB (.vdb), DICOM (.dcm), raw (.raw), image stack (a folder of"});
     EXPECT_EQ(r.output.find("a raw file needs its dims"), std::string::npos) << r.output;
     EXPECT_TRUE(out_is_empty());
     expect_input_error(run("validate " + file.string()), {"unsupported volume format"});
@@ -1211,8 +1211,8 @@ TEST_F(Cli, InfoDescribesAVolumeFile) {
 
     write("v.nrrd", "NRRD0004\n");  // the magic alone: a NRRD, whose header says too little
     expect_input_error(run("info " + (dir_ / "v.nrrd").string()), {"v.nrrd: the NRRD header has no \"type\" field"});
-    write("v.vdb", "not a volume\n");
-    expect_input_error(run("info " + (dir_ / "v.vdb").string()), {"v.vdb: unsupported volume format"});
+    write("v.mrc", "not a volume\n");
+    expect_input_error(run("info " + (dir_ / "v.mrc").string()), {"v.mrc: unsupported volume format"});
     expect_input_error(run("info " + (dir_ / "missing.nii").string()), {"missing.nii"});
 }
 

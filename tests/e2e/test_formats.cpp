@@ -202,7 +202,8 @@ TEST_F(Formats, MalformedFilesAreRefusedWithoutAllocatingWhatTheyClaim) {
                             std::vector<char>(voxels.begin(), voxels.begin() + 1000))),
                    "cut.nrrd", "need 7680 bytes of data here, the file has 1000");
     expect_refused(info(put("huge.nrrd", nrrd + "sizes: 1000 1000 1000\nencoding: gzip\n\n", deflated(voxels))),
-                   "huge.nrrd", "the compressed data inflates to 7680 bytes, but the header's voxels need 2000000000");
+                   "huge.nrrd",
+                   "the compressed data inflates to 7680 bytes, but the header's voxels need 2000000000");
     expect_refused(info(put("huge-raw.nrrd", nrrd + "sizes: 1000 1000 1000\nencoding: raw\n\n", voxels)),
                    "huge-raw.nrrd", "need 2000000000 bytes of data here, the file has 7680");
     expect_refused(info(put("negative.nrrd", nrrd + "sizes: 20 -16 12\nencoding: raw\n\n", voxels)), "negative.nrrd",
@@ -238,10 +239,10 @@ TEST_F(Formats, MalformedFilesAreRefusedWithoutAllocatingWhatTheyClaim) {
 }
 
 TEST_F(Formats, AnUnknownFormatListsTheKnownOnes) {
-    const CliResult r = run("info " + put("x.vdb", "not a volume\n").string());
+    const CliResult r = run("info " + put("x.mrc", "not a volume\n").string());
     EXPECT_EQ(r.code, 2) << r.output;
     for (const char* known : {"unsupported volume format", "NIfTI-1 (.nii, .nii.gz)", "NIfTI-2 (.nii, .nii.gz)",
-                              "NRRD (.nrrd, .nhdr)", "MetaImage (.mha, .mhd)", "raw (.raw)"})
+                              "NRRD (.nrrd, .nhdr)", "MetaImage (.mha, .mhd)", "OpenVDB (.vdb)", "raw (.raw)"})
         EXPECT_NE(r.output.find(known), std::string::npos) << known << " in: " << r.output;
 }
 

@@ -11,7 +11,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     constexpr std::size_t kHeader = 16;
     if (size < kHeader) return 0;
-    static constexpr const char* kNames[] = {"v.raw", "v.nii", "v.nii.gz", "v.bin", "v"};
+    static constexpr const char* kNames[] = {"v.raw", "v.nii", "v.nii.gz", "v.bin", "v", "v.vdb"};
     const std::uint8_t* h = data;
     volcast::VolumeOptions options;
     const unsigned given = h[0];
@@ -26,13 +26,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const double spacing[] = {1.0, 0.5, 2.0, 1e-9, 1e9, 0.0, -1.0, 1e300};
         options.spacing = glm::dvec3(spacing[h[12] % 8], spacing[(h[12] >> 3) % 8], spacing[h[13] % 8]);
     }
-    const char* name = kNames[h[14] % 5];
+    const char* name = kNames[h[14] % 6];
     const bool gzip = std::strstr(name, ".gz") != nullptr && (h[15] & 1);
     const auto path = volcast::fuzz::write_input(name, data + kHeader, size - kHeader, gzip);
     volcast::fuzz::expect_only_input_errors([&] {
         const volcast::volume::Volume v = volcast::volume::load_file(path, options);
-        volcast::fuzz::require(v.voxels.size() == v.voxel_count() * volcast::voxel_size(v.type),
-                               "a loaded volume's bytes do not match its dims and type");
+        if (v.sparse)
+            volcast::fuzz::require(v.voxels.empty() && v.sparse->values.size() == v.sparse->brick_count() * 512,
+                                   "a sparse volume holds dense voxels or partial bricks");
+        else
+            volcast::fuzz::require(v.voxels.size() == v.voxel_count() * volcast::voxel_size(v.type),
+                                   "a loaded volume's bytes do not match its dims and type");
     });
     return 0;
 }

@@ -852,15 +852,15 @@ TEST_F(VolumeRegistry, ARawLayoutMakesAnyNameRaw) {
 }
 
 TEST_F(VolumeRegistry, UnknownContentIsUnsupportedWithEveryReason) {
-    const std::string message = input_error([&] { load_file(write("head.vdb", Bytes(400, std::byte{'N'})), {}); });
-    EXPECT_NE(message.find("head.vdb: unsupported volume format"), std::string::npos) << message;
+    const std::string message = input_error([&] { load_file(write("head.mrc", Bytes(400, std::byte{'N'})), {}); });
+    EXPECT_NE(message.find("head.mrc: unsupported volume format"), std::string::npos) << message;
     EXPECT_NE(message.find("not NIfTI-1: no NIfTI magic"), std::string::npos) << message;
     EXPECT_NE(message.find("not NRRD: no NRRD magic"), std::string::npos) << message;
     EXPECT_NE(message.find("not raw: the scene gives no \"dims\""), std::string::npos) << message;
     EXPECT_NE(
         message.find(
             "Supported: NIfTI-1 (.nii, .nii.gz), NIfTI-2 (.nii, .nii.gz), Analyze 7.5 (.hdr), NRRD (.nrrd, .nhdr), "
-            "MetaImage (.mha, .mhd), DICOM (.dcm), raw (.raw), image stack (a folder of"),
+            "MetaImage (.mha, .mhd), OpenVDB (.vdb), DICOM (.dcm), raw (.raw), image stack (a folder of"),
         std::string::npos)
         << message;
     // A name that promises a format is that format's to judge: it says what is wrong inside.
@@ -869,7 +869,7 @@ TEST_F(VolumeRegistry, UnknownContentIsUnsupportedWithEveryReason) {
               }).find("head.nrrd: byte 0: not a NRRD file"),
               std::string::npos);
     EXPECT_EQ(message.find("a raw file needs its dims"), std::string::npos) << "not the raw loader's complaint";
-    EXPECT_NE(input_error([&] { load_file(dir_ / "missing.vdb", {}); }).find("missing.vdb: volume file not found"),
+    EXPECT_NE(input_error([&] { load_file(dir_ / "missing.mrc", {}); }).find("missing.mrc: volume file not found"),
               std::string::npos);
 }
 
