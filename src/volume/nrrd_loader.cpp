@@ -180,9 +180,11 @@ HeaderLayout nrrd_layout(const std::filesystem::path& file) {
     Encoding encoding = Encoding::raw;
     if (encoding_name == "gzip" || encoding_name == "gz")
         encoding = Encoding::deflate;
+    else if (encoding_name == "bzip2" || encoding_name == "bz2")
+        encoding = Encoding::bzip2;
     else if (encoding_name != "raw")
         fail("encoding",
-             "\"" + encoding_name + "\" is not read by volcast (raw and gzip are; `unu save -e gzip` converts)");
+             "\"" + encoding_name + "\" is not read by volcast (raw, gzip and bzip2 are; `unu save -e gzip` converts)");
 
     const std::size_t width = voxel_size(*type);
     Endian endian = Endian::little;

@@ -1,5 +1,6 @@
 #include "volume/payload.h"
 
+#include <bzlib.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -94,53 +95,90 @@ std::vector<std::byte> read_payload(const std::filesystem::path& file, std::uint
         return out;
     }
 
+    // A stream decoded into a buffer that grows as data arrives, with one byte of room past the expected
+    // size so that a stream that would decode beyond it shows itself.
+    std::vector<unsigned char> in(std::size_t{1} << 16);
+    constexpr std::uint64_t kGrowth = std::uint64_t{64} << 20;
+    const auto refill = [&](std::size_t produced) {
+        const std::size_t got = std::fread(in.data(), 1, in.size(), f.get());
+        if (got == 0)
+            throw VolumeError(name, offset,
+                              "the compressed data ends after decompressing to " + std::to_string(produced) + " of " +
+                                  std::to_string(bytes) + " bytes (cut off?)");
+        return got;
+    };
+    const auto grow = [&]() {
+        const std::size_t at = out.size();
+        if (at > bytes)
+            throw VolumeError(name, offset,
+                              "the compressed data decompresses beyond the " + std::to_string(bytes) +
+                                  " bytes the header's voxels need");
+        // Doubling from 1 MiB, in steps of at most 64 MiB: a lying header costs about what the stream holds.
+        const std::uint64_t more =
+            std::min<std::uint64_t>({kGrowth, std::max<std::uint64_t>(std::uint64_t{1} << 20, at), bytes + 1 - at});
+        out.resize(at + static_cast<std::size_t>(more));
+        return std::pair{out.data() + at, static_cast<std::size_t>(more)};
+    };
+    const auto check_size = [&](std::uint64_t produced) {
+        if (produced != bytes)
+            throw VolumeError(name, offset,
+                              produced > bytes ? "the compressed data decompresses beyond the " +
+                                                     std::to_string(bytes) + " bytes the header's voxels need"
+                                               : "the compressed data decompresses to " + std::to_string(produced) +
+                                                     " bytes, but the header's voxels need " + std::to_string(bytes));
+        out.resize(static_cast<std::size_t>(bytes));
+    };
+
+    if (encoding == Encoding::bzip2) {
+        bz_stream b{};
+        if (BZ2_bzDecompressInit(&b, 0, 0) != BZ_OK)
+            throw VolumeError(name, offset, "cannot start decompressing bzip2: out of memory");
+        struct End {
+            bz_stream* b;
+            ~End() { BZ2_bzDecompressEnd(b); }
+        } end{&b};
+        const auto total = [&] { return (std::uint64_t(b.total_out_hi32) << 32) | b.total_out_lo32; };
+        for (int status = BZ_OK; status != BZ_STREAM_END;) {
+            if (b.avail_in == 0) {
+                b.avail_in = static_cast<unsigned>(refill(std::size_t(total())));
+                b.next_in = reinterpret_cast<char*>(in.data());
+            }
+            if (b.avail_out == 0) {
+                const auto [room, length] = grow();
+                b.next_out = reinterpret_cast<char*>(room);
+                b.avail_out = static_cast<unsigned>(length);
+            }
+            status = BZ2_bzDecompress(&b);
+            if (status != BZ_OK && status != BZ_STREAM_END)
+                throw VolumeError(name, offset + ((std::uint64_t(b.total_in_hi32) << 32) | b.total_in_lo32),
+                                  "corrupt bzip2 data (libbz2 error " + std::to_string(status) + ")");
+        }
+        check_size(total());
+        return out;
+    }
+
     z_stream z{};
     if (inflateInit2(&z, 15 + 32) != Z_OK) throw VolumeError(name, offset, "cannot start inflating: out of memory");
     struct End {
         z_stream* z;
         ~End() { inflateEnd(z); }
     } end{&z};
-    std::vector<unsigned char> in(std::size_t{1} << 16);
-    constexpr std::uint64_t kGrowth = std::uint64_t{64} << 20;
-    int status = Z_OK;
-    while (status != Z_STREAM_END) {
+    for (int status = Z_OK; status != Z_STREAM_END;) {
         if (z.avail_in == 0) {
-            const std::size_t got = std::fread(in.data(), 1, in.size(), f.get());
-            if (got == 0)
-                throw VolumeError(name, offset,
-                                  "the compressed data ends after inflating to " + std::to_string(out.size()) + " of " +
-                                      std::to_string(bytes) + " bytes (cut off?)");
+            z.avail_in = static_cast<uInt>(refill(std::size_t(z.total_out)));
             z.next_in = in.data();
-            z.avail_in = static_cast<uInt>(got);
         }
-        // Room for more, in steps of at most 64 MiB, and one byte past the expected size so that a stream
-        // that would inflate beyond it shows itself.
         if (z.avail_out == 0) {
-            const std::size_t at = out.size();
-            if (at > bytes)
-                throw VolumeError(name, offset,
-                                  "the compressed data inflates beyond the " + std::to_string(bytes) +
-                                      " bytes the header's voxels need");
-            // Doubling from 1 MiB: a lying header costs about what the stream really holds.
-            const std::uint64_t more =
-                std::min<std::uint64_t>({kGrowth, std::max<std::uint64_t>(std::uint64_t{1} << 20, at), bytes + 1 - at});
-            out.resize(at + static_cast<std::size_t>(more));
-            z.next_out = reinterpret_cast<Bytef*>(out.data() + at);
-            z.avail_out = static_cast<uInt>(more);
+            const auto [room, length] = grow();
+            z.next_out = reinterpret_cast<Bytef*>(room);
+            z.avail_out = static_cast<uInt>(length);
         }
         status = inflate(&z, Z_NO_FLUSH);
         if (status != Z_OK && status != Z_STREAM_END && status != Z_BUF_ERROR)
             throw VolumeError(name, offset + z.total_in,
                               std::string("corrupt compressed data: ") + (z.msg ? z.msg : "inflate failed"));
     }
-    const std::uint64_t produced = z.total_out;
-    if (produced != bytes)
-        throw VolumeError(name, offset,
-                          produced > bytes ? "the compressed data inflates beyond the " + std::to_string(bytes) +
-                                                 " bytes the header's voxels need"
-                                           : "the compressed data inflates to " + std::to_string(produced) +
-                                                 " bytes, but the header's voxels need " + std::to_string(bytes));
-    out.resize(static_cast<std::size_t>(bytes));
+    check_size(z.total_out);
     return out;
 }
 

@@ -26,10 +26,11 @@ struct TextHeader {
 TextHeader read_text_header(const std::filesystem::path& file, bool (*is_last)(const std::string& line),
                             const char* format);
 
-enum class Encoding : std::uint8_t { raw, deflate };  // deflate: a gzip or zlib stream, told by its header
+// deflate: a gzip or zlib stream, told by its header; bzip2: a bzip2 stream (NRRD's "bzip2" encoding)
+enum class Encoding : std::uint8_t { raw, deflate, bzip2 };
 
 // `bytes` bytes of voxels from `file` at `offset`. Raw: the file must hold exactly offset + bytes (so a
-// wrong header fails here, before anything is allocated). Deflated: the stream must inflate to exactly
+// wrong header fails here, before anything is allocated). Compressed: the stream must decompress to exactly
 // `bytes`; the buffer grows only as data arrives, so a header that claims gigabytes costs what the stream
 // holds, and one that would inflate beyond `bytes` is refused at that point.
 std::vector<std::byte> read_payload(const std::filesystem::path& file, std::uint64_t offset, std::uint64_t bytes,

@@ -106,8 +106,9 @@ TEST_F(Formats, NrrdFromTeemRendersAsItsRawVoxels) {
     unu("save -i a.nrrd -e gzip -f nrrd -o gz.nrrd");
     unu("save -i a.nrrd -e raw -en big -f nrrd -o big.nrrd");
     unu("save -i a.nrrd -e gzip -f nrrd -o detached.nhdr");
+    unu("save -i a.nrrd -e bzip2 -f nrrd -o bz2.nrrd");
     unu("axinsert -i a.nrrd -a 0 -o four.nrrd");
-    for (const std::string name : {"a.nrrd", "gz.nrrd", "big.nrrd", "detached.nhdr", "four.nrrd"}) {
+    for (const std::string name : {"a.nrrd", "gz.nrrd", "big.nrrd", "detached.nhdr", "bz2.nrrd", "four.nrrd"}) {
         SCOPED_TRACE(name);
         EXPECT_EQ(render(file_volume(name)), reference);
     }
@@ -203,7 +204,7 @@ TEST_F(Formats, MalformedFilesAreRefusedWithoutAllocatingWhatTheyClaim) {
                    "cut.nrrd", "need 7680 bytes of data here, the file has 1000");
     expect_refused(info(put("huge.nrrd", nrrd + "sizes: 1000 1000 1000\nencoding: gzip\n\n", deflated(voxels))),
                    "huge.nrrd",
-                   "the compressed data inflates to 7680 bytes, but the header's voxels need 2000000000");
+                   "the compressed data decompresses to 7680 bytes, but the header's voxels need 2000000000");
     expect_refused(info(put("huge-raw.nrrd", nrrd + "sizes: 1000 1000 1000\nencoding: raw\n\n", voxels)),
                    "huge-raw.nrrd", "need 2000000000 bytes of data here, the file has 7680");
     expect_refused(info(put("negative.nrrd", nrrd + "sizes: 20 -16 12\nencoding: raw\n\n", voxels)), "negative.nrrd",
@@ -213,7 +214,7 @@ TEST_F(Formats, MalformedFilesAreRefusedWithoutAllocatingWhatTheyClaim) {
         "overflow.nrrd", "overflow.nrrd");
     // A stream that inflates beyond what the header's voxels need.
     expect_refused(info(put("bomb.nrrd", nrrd + "sizes: 2 2 2\nencoding: gzip\n\n", deflated(voxels))), "bomb.nrrd",
-                   "inflates beyond the 16 bytes");
+                   "decompresses beyond the 16 bytes");
     // Detached names that escape the header's folder, or are no file.
     put("../outside.raw", "", voxels);
     expect_refused(info(put("up.nhdr", nrrd + "sizes: 20 16 12\nencoding: raw\ndata file: ../outside.raw\n")),
@@ -230,7 +231,7 @@ TEST_F(Formats, MalformedFilesAreRefusedWithoutAllocatingWhatTheyClaim) {
                    "cut.mha", "the file has 100");
     expect_refused(info(put("bomb.mha", mha + "DimSize = 2 2 2\nCompressedData = True\nElementDataFile = LOCAL\n",
                             deflated(voxels))),
-                   "bomb.mha", "inflates beyond");
+                   "bomb.mha", "decompresses beyond");
     expect_refused(info(put("up.mhd", mha + "DimSize = 20 16 12\nElementDataFile = ../outside.raw\n")), "up.mhd",
                    "would leave the header's folder");
     expect_refused(info(put("list.mhd", mha + "DimSize = 20 16 12\nElementDataFile = LIST\n")), "list.mhd",
