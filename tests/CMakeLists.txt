@@ -46,7 +46,7 @@ target_link_libraries(volcast_fail_fsync PRIVATE ${CMAKE_DL_LIBS})
 
 # End-to-end: the real CLI on real scene files.
 add_executable(volcast_e2e_tests e2e/test_cli.cpp e2e/test_one_line.cpp e2e/test_formats.cpp e2e/test_dicom.cpp
-  e2e/test_vdb.cpp)
+  e2e/test_vdb.cpp e2e/test_nibabel.cpp)
 target_include_directories(volcast_e2e_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_include_directories(volcast_e2e_tests SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
 # GDCM writes the DICOM series the tests read (an independent writer, as a scanner's export is).

@@ -1,0 +1,97 @@
+// NIfTI and Analyze files written by nibabel (Debian's python3-nibabel), an independent writer, at test
+// time: NIfTI-1 and -2, gzipped, .hdr/.img pairs, Analyze 7.5, 4-D, and frames stated by sform or qform.
+// Each renders bit for bit as the same voxels written raw by numpy, turned as the file's frame says.
+#include <cstdlib>
+
+#include "e2e/cli_support.h"
+
+namespace volcast::e2e {
+namespace {
+
+// Debian's interpreter, whose dist-packages hold nibabel (a python3 earlier on PATH may not).
+constexpr const char* kPython = "/usr/bin/python3";
+
+// Writes every file the tests read: the volume v[i, j, k] (int16, 20x16x12) as raw (x fastest) and
+// through nibabel, and the raw voxels each frame should turn it into.
+constexpr const char* kWriter = R"PY(
+import sys, numpy as np, nibabel as nib
+out = sys.argv[1]
+i, j, k = np.meshgrid(np.arange(20), np.arange(16), np.arange(12), indexing="ij")
+v = ((i * 7 + j * 3 + k * 11) % 300 - 50).astype(np.int16)
+def raw(name, a):
+    a.T.tofile(f"{out}/{name}")  # the transpose in C order: x fastest
+spacing = np.diag([1.5, 2.0, 2.5, 1.0])
+raw("v.raw", v)
+nib.save(nib.Nifti1Image(v, spacing), f"{out}/n1.nii")
+nib.save(nib.Nifti2Image(v, spacing), f"{out}/n2.nii")
+nib.save(nib.Nifti1Image(v, spacing), f"{out}/n1.nii.gz")
+nib.save(nib.Nifti1Pair(v, spacing), f"{out}/pair.hdr")
+nib.save(nib.AnalyzeImage(v, spacing), f"{out}/analyze.hdr")
+# Voxel i toward the subject's left (LAS): placed, x runs reversed.
+las = np.diag([-1.5, 2.0, 2.5, 1.0])
+nib.save(nib.Nifti1Image(v, las), f"{out}/las.nii")
+raw("las.raw", v[::-1, :, :])
+# The same frame in the qform alone.
+q = nib.Nifti1Image(v, None)
+q.set_qform(las, code=1)
+q.set_sform(None, code=0)
+nib.save(q, f"{out}/qform.nii")
+# Voxel i along world y, j along world x: placed, the volume is transposed.
+swap = np.array([[0, 2.0, 0, 0], [1.5, 0, 0, 0], [0, 0, 2.5, 0], [0, 0, 0, 1]])
+nib.save(nib.Nifti1Image(v, swap), f"{out}/swap.nii")
+raw("swap.raw", v.transpose(1, 0, 2))
+# A 4-D series: volume t is v + 10 t.
+nib.save(nib.Nifti1Image(np.stack([v + 10 * t for t in range(3)], axis=3).astype(np.int16), spacing),
+         f"{out}/series.nii")
+raw("series2.raw", (v + 20).astype(np.int16))
+)PY";
+
+class Nibabel : public Cli {
+protected:
+    void SetUp() override {
+        Cli::SetUp();
+        write("writer.py", kWriter);
+        const int code = std::system(
+            (std::string(kPython) + " " + (dir_ / "writer.py").string() + " " + dir_.string() + " 2>&1").c_str());
+        ASSERT_EQ(code, 0) << "nibabel writer (python3-nibabel, scripts/debian-packages.txt)";
+    }
+    std::vector<float> render(const std::string& volume) {
+        const fs::path scene = write("s.json", R"({"volume": )" + volume + R"(,
+          "transfer_function": {"points": [[-50, 0, 0, 0, 0], [100, 1, 0.5, 0.2, 0.3], [249, 1, 1, 1, 0.9]], "opacity_unit": 4},
+          "camera": {"frame": "auto", "view": "front"}, "render": {"width": 32, "height": 24},
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})");
+        const CliResult r = run("render -q " + scene.string());
+        EXPECT_EQ(r.code, 0) << volume << ": " << r.output;
+        std::vector<float> px = read_rgba(dir_ / "out/f.exr", 32, 24);
+        fs::remove(dir_ / "out/f.exr");
+        return px;
+    }
+    std::vector<float> raw(const std::string& file, const std::string& dims, const std::string& spacing) {
+        return render(R"({"file": ")" + file + R"(", "dims": )" + dims + R"(, "type": "int16", "spacing": )" + spacing +
+                      "}");
+    }
+};
+
+TEST_F(Nibabel, EveryKindOfFileRendersAsItsVoxelsRaw) {
+    const std::vector<float> want = raw("v.raw", "[20, 16, 12]", "[1.5, 2, 2.5]");
+    ASSERT_FALSE(want.empty());
+    for (const char* file : {"n1.nii", "n2.nii", "n1.nii.gz", "pair.hdr", "analyze.hdr"})
+        EXPECT_EQ(render(std::string(R"({"file": ")") + file + R"("})"), want) << file;
+    EXPECT_EQ(render(R"({"file": "series.nii", "index": 2})"), raw("series2.raw", "[20, 16, 12]", "[1.5, 2, 2.5]"));
+    const CliResult info = run("info " + (dir_ / "n2.nii").string());
+    EXPECT_NE(info.output.find("NIfTI-2, 20x16x12 int16, spacing 1.5 x 2 x 2.5"), std::string::npos) << info.output;
+}
+
+TEST_F(Nibabel, FramesTurnTheVoxelsAsTheyState) {
+    const std::vector<float> las = raw("las.raw", "[20, 16, 12]", "[1.5, 2, 2.5]");
+    ASSERT_FALSE(las.empty());
+    EXPECT_EQ(render(R"({"file": "las.nii"})"), las) << "sform";
+    EXPECT_EQ(render(R"({"file": "qform.nii"})"), las) << "qform";
+    EXPECT_NE(las, raw("v.raw", "[20, 16, 12]", "[1.5, 2, 2.5]")) << "the flip shows from the front";
+    EXPECT_EQ(render(R"({"file": "las.nii", "placement": "centred"})"), raw("v.raw", "[20, 16, 12]", "[1.5, 2, 2.5]"));
+    EXPECT_EQ(render(R"({"file": "swap.nii"})"), raw("swap.raw", "[16, 20, 12]", "[2, 1.5, 2.5]"));
+    EXPECT_NE(run("info " + (dir_ / "las.nii").string()).output.find("orientation LAS"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace volcast::e2e
