@@ -7,6 +7,7 @@
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,6 +16,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <string>
@@ -175,6 +177,31 @@ openvdb::GridBase::Ptr read_chosen_grid(const std::string& what, const VolumeOpt
     return grid;
 }
 
+// A malformed file can claim gigabytes that the reader then allocates and clears (fuzzing found one that
+// took 20 s of page faults), or send it round a topology for minutes: the child may take what such a
+// file could need, not the machine. A grid in memory is a few times its file (compressed leaves; tiles
+// stay tiles), so 32 times the file and 512 MiB more leave real files room (RLIMIT_DATA counts from
+// what the process maps already); OpenVDB reads well over 100 MB/s here, so 2 s of CPU and a second per
+// 16 MiB of file do too.
+std::uint64_t child_cpu_seconds(std::uintmax_t file_bytes) { return 2 + file_bytes / (std::uint64_t{16} << 20); }
+
+void limit_child(const std::string& what) {
+    std::error_code ec;
+    const std::uintmax_t size = std::filesystem::file_size(what, ec);
+    std::uint64_t mapped = 0;
+    if (std::FILE* status = std::fopen("/proc/self/status", "r")) {
+        char line[256];
+        while (std::fgets(line, sizeof line, status))
+            if (std::strncmp(line, "VmData:", 7) == 0) mapped = std::strtoull(line + 7, nullptr, 10) * 1024;
+        std::fclose(status);
+    }
+    const std::uint64_t budget = (std::uint64_t{512} << 20) + 32 * std::uint64_t(ec ? 0 : size);
+    const rlimit memory{mapped + budget, mapped + budget};
+    ::setrlimit(RLIMIT_DATA, &memory);
+    const rlimit cpu{child_cpu_seconds(ec ? 0 : size), child_cpu_seconds(ec ? 0 : size) + 1};
+    ::setrlimit(RLIMIT_CPU, &cpu);
+}
+
 // OpenVDB's reader is not hardened against malformed files: fuzzing found at once that it leaks the
 // nodes it was reading when it throws, and a reader that trusts sizes may do worse. So the file is first
 // read in a child process, which reports how it went through a pipe (a byte of kind, then the message),
@@ -191,7 +218,8 @@ void check_vdb_reads(const std::string& what, const VolumeOptions& options) {
     if (child == 0) {
         ::close(fds[0]);
         // The child dies of what OpenVDB does, not of handlers its parent installed (a fuzzer's).
-        for (const int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) ::signal(sig, SIG_DFL);
+        for (const int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGXCPU}) ::signal(sig, SIG_DFL);
+        limit_child(what);
         std::string report = "0";
         try {
             read_chosen_grid(what, options);
@@ -220,6 +248,13 @@ void check_vdb_reads(const std::string& what, const VolumeOptions& options) {
     int status = 0;
     while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {}
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && report == "0") return;
+    if (WIFSIGNALED(status) && (WTERMSIG(status) == SIGXCPU || WTERMSIG(status) == SIGKILL)) {
+        std::error_code ec;
+        throw VolumeError(what, std::nullopt,
+                          "a malformed OpenVDB file: its reader ran past " +
+                              std::to_string(child_cpu_seconds(std::filesystem::file_size(what, ec))) +
+                              " s of CPU (or its memory limit) on it");
+    }
     if (WIFSIGNALED(status))
         throw VolumeError(what, std::nullopt,
                           "a malformed OpenVDB file (OpenVDB's reader stopped on it with signal " +
