@@ -27,7 +27,7 @@ done
 # they read. The build's own tools come from system-files.txt.
 commands=(bash realpath ctest timeout seq awk dd chown chmod su hostname pgrep pkill
           munged slurmctld slurmd sinfo sbatch parallel vulkaninfo clang-format clang-tidy find xargs
-          clang-14 clang++-14 wc sed teem-unu)
+          clang-14 clang++-14 wc sed teem-unu plastimatch)
 data=(/usr/share/mricron/templates/ch2.nii.gz                       # the demo's volume
       /usr/share/vulkan/icd.d/lvp_icd.x86_64.json                   # lavapipe, the device on every machine
       /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json    # the GPU tests run under it

@@ -1,6 +1,7 @@
-// End-to-end: NRRD files written by Teem's unu (an independent tool) and MetaImage files written here from
-// the format's text, each rendered against the same voxels as raw: bit-identical images; and malformed
-// files of both formats refused with exit 2, naming the file and the problem.
+// End-to-end: NRRD files written by Teem's unu and MetaImage files by ITK (independent tools), and
+// MetaImage files written here from the format's text, each rendered against the same voxels as raw:
+// bit-identical images; and malformed files of both formats refused with exit 2, naming the file and the
+// problem.
 #include <OpenImageIO/imageio.h>
 #include <zlib.h>
 
@@ -186,6 +187,41 @@ TEST_F(Formats, MetaImageRendersAsItsRawVoxels) {
         SCOPED_TRACE(name);
         EXPECT_EQ(render(file_volume(name)), reference);
     }
+}
+
+// MetaImage as ITK writes it: plastimatch (Debian) converts with ITK's own MetaIO writer, an independent
+// implementation of the format.
+TEST_F(Formats, MetaImageFromItkRendersAsItsRawVoxels) {
+    const std::vector<float> reference = raw_reference();
+    ASSERT_FALSE(reference.empty());
+    unu("make -i v.raw -t short -s 20 16 12 -sp 1.5 2 2.5 -e raw -en little -o a.nrrd");
+    const auto plastimatch = [&](const std::string& args) {
+        const int code =
+            std::system(("cd " + dir_.string() + " && plastimatch convert " + args + " >/dev/null 2>&1").c_str());
+        ASSERT_EQ(code, 0) << "plastimatch convert " << args;
+    };
+    plastimatch("--input a.nrrd --output-img local.mha");
+    plastimatch("--input a.nrrd --output-img detached.mhd");
+    plastimatch("--input a.nrrd --output-img float.mha --output-type float");
+    // ITK states the identity TransformMatrix, LPS: in voxel axes ("centred") each is the raw volume.
+    for (const std::string name : {"local.mha", "detached.mhd"}) {
+        SCOPED_TRACE(name);
+        EXPECT_EQ(render(R"({"file": ")" + name + R"(", "placement": "centred"})"), reference);
+    }
+    std::vector<float> values;
+    for (const std::int16_t v : ramp()) values.push_back(float(v));
+    write_raw("float.raw", values);
+    EXPECT_EQ(render(R"({"file": "float.mha", "placement": "centred"})"),
+              render(R"({"file": "float.raw", "dims": [20, 16, 12], "type": "float32", "spacing": [1.5, 2, 2.5]})"));
+
+    // A frame ITK carries over from a NRRD's space directions renders as the NRRD does.
+    put("o.nhdr",
+        "NRRD0004\ntype: short\ndimension: 3\nspace: left-posterior-superior\nsizes: 20 16 12\n"
+        "space directions: (-1.5,0,0) (0,2,0) (0,0,2.5)\nendian: little\nencoding: raw\ndata file: v.raw\n");
+    plastimatch("--input o.nhdr --output-img oriented.mha");
+    const std::vector<float> placed = render(file_volume("oriented.mha"));
+    EXPECT_EQ(placed, render(file_volume("o.nhdr")));
+    EXPECT_NE(placed, reference);
 }
 
 void expect_refused(const CliResult& r, const std::string& file, const std::string& problem) {
