@@ -316,7 +316,7 @@ int run_render(const std::string& scene_file, const std::vector<volcast::scene::
             volcast::batch::prepare_job(volcast::scene::parse_scene(quick.text, quick_origin(scene_file), overrides),
                                         options, std::move(quick.volume));
     }
-    const auto& job = *prepared;
+    auto& job = *prepared;
     const auto& scene = job.scene;
     volcast::batch::stop_between_frames_on_signals();
     const auto result = volcast::batch::render_job(job, options);

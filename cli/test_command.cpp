@@ -148,7 +148,7 @@ CaseResult run_case(const fs::path& folder, const TestRequest& request) {
         batch::JobOptions options;
         options.device_selector = request.device_selector;
         options.output_override = actual / fs::path(parsed.output.pattern.text()).filename();
-        const batch::PreparedJob job = batch::prepare_job(folder / "scene.json", {}, options);
+        batch::PreparedJob job = batch::prepare_job(folder / "scene.json", {}, options);
         const batch::JobResult rendered = batch::render_job(job, options);
         std::set<std::string> names;
         for (const fs::path& image : rendered.images) {

@@ -466,7 +466,7 @@ double step_for_tolerance(render::Renderer& renderer, const volume::Volume& volu
 
 }  // namespace
 
-JobResult render_job(const PreparedJob& job, const JobOptions& options) {
+JobResult render_job(PreparedJob& job, const JobOptions& options) {
     JobResult result;
     result.scene_hash = job.scene_hash;
     result.skipped = job.frames.size() - job.todo.size();
@@ -484,6 +484,11 @@ JobResult render_job(const PreparedJob& job, const JobOptions& options) {
     render::Renderer renderer(context, volume, scene.transfer_function, scene.render, scene.camera.projection);
     log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()));
     log::detail("volume on the device: " + renderer.residency());
+    // What the frames read of the volume from here on is its geometry (dims, spacing, range): its voxels
+    // are on the device. On lavapipe the device's memory is the host's, so this halves what a large
+    // volume costs.
+    std::vector<std::byte>().swap(job.volume.voxels);
+    job.volume.sparse.reset();
     result.device = device.name + " / " + device.driver;
 
     // render.tolerance picks each frame's step where there is one to pick; the cell walks are exact.

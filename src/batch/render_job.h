@@ -61,8 +61,9 @@ PreparedJob prepare_job(scene::Scene scene, const JobOptions& options, std::opti
 void stop_between_frames_on_signals();
 
 // Renders the job's frames still to do, each to its file. The volume is uploaded and the pipeline built
-// once for the whole sequence.
-JobResult render_job(const PreparedJob& job, const JobOptions& options);
+// once for the whole sequence; then the job's voxels are released (its dims, spacing and range stay), so
+// that a sequence holds the volume once, on the device, not twice.
+JobResult render_job(PreparedJob& job, const JobOptions& options);
 
 // Hash of the canonical scene and the voxels it reads: equal hashes mean the same image.
 std::string scene_hash(const scene::Scene& scene, const volume::Volume& volume);
