@@ -21,6 +21,11 @@ layout(constant_id = VC_SPEC_SPARSE_SHIFT_X) const int SPARSE_SHIFT_X = 0;
 layout(constant_id = VC_SPEC_SPARSE_SHIFT_Y) const int SPARSE_SHIFT_Y = 0;
 layout(constant_id = VC_SPEC_SPARSE_SHIFT_Z) const int SPARSE_SHIFT_Z = 0;
 layout(std430, binding = VC_BINDING_BRICK_TABLE) readonly buffer BrickTable { uvec2 brick_table[]; };
+// Texels in the volume's own width (8 or 16 bits, UNORM): code * NATIVE_SCALE, rounded, plus NATIVE_LOWEST
+// is the stored integer exactly. The host compiles such volumes with exact reconstruction, so they are
+// read by texel only.
+layout(constant_id = VC_SPEC_NATIVE_SCALE) const float NATIVE_SCALE = 0.0;
+layout(constant_id = VC_SPEC_NATIVE_LOWEST) const float NATIVE_LOWEST = 0.0;
 
 const int kAtlasSlot = 9;
 
@@ -75,7 +80,8 @@ float volume_voxel(ivec3 v, ivec3 dims) {
         if (entry.x == 0u) return uintBitsToFloat(entry.y);
         return texelFetch(volume_texture, slot_origin(entry.x - 1u) + (g & 7), 0).r;
     }
-    return texelFetch(volume_texture, image_texel(v, dims), 0).r;
+    float t = texelFetch(volume_texture, image_texel(v, dims), 0).r;
+    return NATIVE_SCALE > 0.0 ? round(t * NATIVE_SCALE) + NATIVE_LOWEST : t;
 }
 
 // The trilinear field at volume texture coordinate tc, through the texture unit's filter.
@@ -92,7 +98,8 @@ float volume_sample(vec3 tc, vec3 dims) {
     }
     // textureLod, not texture: with an explicit level lavapipe skips its level-of-detail work (measured
     // 10-15% of a frame).
-    return textureLod(volume_texture, image_coordinate(tc, dims), 0.0).r;
+    float t = textureLod(volume_texture, image_coordinate(tc, dims), 0.0).r;
+    return NATIVE_SCALE > 0.0 ? t * NATIVE_SCALE + NATIVE_LOWEST : t;
 }
 
 #endif

@@ -82,6 +82,9 @@
 #define VC_SPEC_SPARSE_SHIFT_X 30     // int, with SPARSE: the brick grid position of voxel 0 along x (0..7)
 #define VC_SPEC_SPARSE_SHIFT_Y 31
 #define VC_SPEC_SPARSE_SHIFT_Z 32
+#define VC_SPEC_NATIVE_SCALE 33       // float: 255 or 65535 when the texels are UNORM codes of the volume's own
+                                      //   width (render/gpu_volume.h, TexelFormat); 0: float32 texels
+#define VC_SPEC_NATIVE_LOWEST 34      // float, with NATIVE_SCALE: the texel code 0 stands for (-32768, -128 or 0)
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

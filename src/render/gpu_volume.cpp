@@ -111,7 +111,37 @@ void check_sparse_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
 
 }  // namespace
 
-double device_volume_bytes(const volume::VolumeShape& shape, std::uint32_t max_image_3d) {
+double native_lowest(VoxelType type, TexelFormat format) {
+    if (format == TexelFormat::float32) return 0.0;
+    return type == VoxelType::int8 ? -128.0 : type == VoxelType::int16 ? -32768.0 : 0.0;
+}
+
+std::size_t texel_bytes(TexelFormat format) {
+    switch (format) {
+        case TexelFormat::unorm8:
+            return 1;
+        case TexelFormat::unorm16:
+            return 2;
+        case TexelFormat::float32:
+            break;
+    }
+    return sizeof(float);
+}
+
+TexelFormat choose_texel_format(VoxelType type, std::uint64_t texels, std::uint64_t max_allocation, std::uint64_t heap,
+                                bool force_native) {
+    const TexelFormat own = voxel_size(type) == 1   ? TexelFormat::unorm8
+                            : voxel_size(type) == 2 ? TexelFormat::unorm16
+                                                    : TexelFormat::float32;
+    const auto fits = [&](TexelFormat format) {
+        const double bytes = double(texels) * double(texel_bytes(format));
+        return (!max_allocation || bytes <= double(max_allocation)) && (!heap || bytes <= 0.9 * double(heap));
+    };
+    if (force_native || (!fits(TexelFormat::float32) && fits(own))) return own;
+    return TexelFormat::float32;
+}
+
+double device_volume_bytes(const volume::VolumeShape& shape, std::uint32_t max_image_3d, TexelFormat format) {
     if (shape.bricks > 0) {
         try {
             return double(plan_atlas(shape.bricks, max_image_3d, "").texels()) * sizeof(float) +
@@ -120,10 +150,11 @@ double device_volume_bytes(const volume::VolumeShape& shape, std::uint32_t max_i
             return double(shape.bricks) * std::pow(AtlasLayout::kSlot, 3) * sizeof(float);
         }
     }
+    const double per_texel = double(texel_bytes(format));
     try {
-        return double(plan_texture(shape.dims, max_image_3d, "").texels()) * sizeof(float);
+        return double(plan_texture(shape.dims, max_image_3d, "").texels()) * per_texel;
     } catch (const DeviceError&) {
-        return double(shape.dims[0]) * double(shape.dims[1]) * double(shape.dims[2]) * sizeof(float);
+        return double(shape.dims[0]) * double(shape.dims[1]) * double(shape.dims[2]) * per_texel;
     }
 }
 
@@ -140,7 +171,15 @@ void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
     };
     const std::optional<double> planned = texture_bytes(shape.dims);
     const double voxel_bytes = double(shape.dims[0]) * double(shape.dims[1]) * double(shape.dims[2]) * sizeof(float);
-    const double bytes = planned ? *planned : voxel_bytes;
+    // An 8- or 16-bit volume the device cannot hold as float32 goes in its own width (and is measured so
+    // when that does not fit either).
+    const double float_bytes = planned ? *planned : voxel_bytes;
+    const double limit = std::min(capacity.max_allocation ? double(capacity.max_allocation) : float_bytes,
+                                  capacity.device_local_heap ? 0.9 * double(capacity.device_local_heap) : float_bytes);
+    const TexelFormat format =
+        float_bytes > limit ? choose_texel_format(shape.type, 0, 0, 0, true) : TexelFormat::float32;
+    const double narrowing = double(texel_bytes(format)) / sizeof(float);
+    const double bytes = float_bytes * narrowing;
     // The texture is one allocation; the frame's images and tables need some of the heap beside it.
     const double allowed = std::min(capacity.max_allocation ? double(capacity.max_allocation) : bytes,
                                     capacity.device_local_heap ? 0.9 * double(capacity.device_local_heap) : bytes);
@@ -180,8 +219,11 @@ void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
         factor <= 64 ? "\"downsample\": " + std::to_string(factor) + " needs " + gpu::gib_text(reduced) + ", or " : "";
     throw DeviceError(DeviceError::Kind::over_limit,
                       what + ": " + volume::dims_string(shape.dims) + " " + std::string(to_string(shape.type)) +
-                          " voxels need " + gpu::gib_text(bytes) + " on the device (a float32 texture" +
-                          (bytes > voxel_bytes ? " in chunks" : "") + "); " + device + " has " + limits +
+                          " voxels need " + gpu::gib_text(bytes) + " on the device (" +
+                          (format == TexelFormat::float32
+                               ? "a float32 texture"
+                               : "a texture of their own " + std::to_string(8 * texel_bytes(format)) + " bits") +
+                          (bytes > voxel_bytes * narrowing ? " in chunks" : "") + "); " + device + " has " + limits +
                           ". In the scene's volume, " + downsample + "\"region\": " + region + ", " + end +
                           " (the middle of each axis) fits");
 }
@@ -265,23 +307,83 @@ std::string describe_residency(const GpuVolume& v) {
         return std::string(text);
     };
     const double dense = double(v.dims[0]) * double(v.dims[1]) * double(v.dims[2]) * sizeof(float);
-    if (!v.atlas) return "a float32 texture of " + mib(double(v.layout.texels()) * sizeof(float));
+    if (!v.atlas)
+        return (v.format == TexelFormat::float32 ? std::string("a float32 texture of ")
+                                                 : "a texture of " + std::to_string(8 * texel_bytes(v.format)) +
+                                                       "-bit texels (the volume's own width) of ") +
+               mib(double(v.layout.texels()) * double(texel_bytes(v.format)));
     const double atlas = double(v.atlas->texels()) * sizeof(float);
     const double table = double(v.brick_table.size());
     return "sparse bricks: a float32 atlas of " + mib(atlas) + " and a brick table of " + mib(table) + " (" +
            mib(atlas + table) + "; dense it would take " + mib(dense) + ")";
 }
 
-GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uint32_t max_image_3d) {
+namespace {
+
+// The texels of a dense volume, converted slab by slab into the staging buffer: the host never holds a
+// float copy of the volume. Texel = (stored - stored_offset) * stored_multiply, as float32 or as the
+// unsigned code of that width.
+template <class Texel>
+void fill_texels(gpu::Context& context, const volume::Volume& v, const TextureLayout& layout, GpuVolume& out) {
+    const std::size_t slice = std::size_t(v.dims[0]) * std::size_t(v.dims[1]);
+    const double stored_offset = out.stored_offset, multiply = out.stored_multiply;
+    // Unsigned codes in the volume's own width: a signed type's lowest value is code 0.
+    const double lowest = native_lowest(v.type, out.format);
+    volume::with_stored_type(v.type, [&](auto tag) {
+        const auto* stored = reinterpret_cast<const decltype(tag)*>(v.voxels.data());
+        const auto texel = [&](std::size_t i) {
+            return Texel((double(stored[i]) - stored_offset) * multiply - lowest);
+        };
+        out.image.upload_slabs(
+            context,
+            [&](std::uint32_t z0, std::uint32_t z1, std::byte* staging) {
+                auto* texels = reinterpret_cast<Texel*>(staging);
+                if (!layout.split()) {
+                    const std::size_t first = std::size_t(z0) * slice;
+                    const std::size_t n = std::size_t(z1 - z0) * slice;
+                    for (std::size_t i = 0; i < n; ++i) texels[i] = texel(first + i);
+                    return;
+                }
+                // Each texel gathers its voxel (a chunk's, or an apron's copy).
+                for (std::int64_t z = z0; z < std::int64_t(z1); ++z)
+                    for (std::int64_t y = 0; y < std::int64_t(layout.image[1]); ++y)
+                        for (std::int64_t x = 0; x < std::int64_t(layout.image[0]); ++x) {
+                            const auto at = layout.voxel_of({x, y, z}, v.dims);
+                            *texels++ = texel(std::size_t(at[0] + v.dims[0] * (at[1] + v.dims[1] * at[2])));
+                        }
+            },
+            VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    });
+}
+
+}  // namespace
+
+GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uint32_t max_image_3d, bool force_native) {
     const std::uint32_t limit = max_image_3d ? std::min(max_image_3d, context.limits().maxImageDimension3D)
                                              : context.limits().maxImageDimension3D;
     const TextureLayout layout = v.sparse ? TextureLayout{} : plan_texture(v.dims, limit, v.origin);
+    GpuVolume out;
+    if (!v.sparse) {
+        const auto& memory = context.memory_limits();
+        out.format =
+            choose_texel_format(v.type, layout.texels(), memory.max_allocation, memory.device_local_heap, force_native);
+        const VkFormat own = out.format == TexelFormat::unorm8 ? VK_FORMAT_R8_UNORM : VK_FORMAT_R16_UNORM;
+        if (out.format != TexelFormat::float32 &&
+            !gpu::format_supports(context, own,
+                                  VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT | VK_FORMAT_FEATURE_TRANSFER_DST_BIT))
+            out.format = TexelFormat::float32;  // refused just below, as before
+    }
 
     // Refused before anything is allocated.
-    const VkDeviceSize texture = VkDeviceSize(layout.texels()) * sizeof(float);
-    if (!v.sparse) gpu::require_memory(context, v.origin + ": the volume, as a float32 texture,", texture, texture);
+    const VkDeviceSize texture = VkDeviceSize(layout.texels()) * texel_bytes(out.format);
+    if (!v.sparse)
+        gpu::require_memory(context,
+                            v.origin + (out.format == TexelFormat::float32
+                                            ? std::string(": the volume, as a float32 texture,")
+                                            : ": the volume, in its own " +
+                                                  std::to_string(8 * texel_bytes(out.format)) + " bits a texel,"),
+                            texture, texture);
 
-    GpuVolume out;
     double stored_offset = 0.0;  // stored = texel * stored_scale + stored_offset
     double stored_scale = 1.0;
     // 8- and 16-bit integers are exact in float32 as they are: the texel is the stored number, so a
@@ -314,37 +416,25 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
 
     gpu::ImageDesc desc;
     desc.type = VK_IMAGE_TYPE_3D;
-    desc.format = VK_FORMAT_R32_SFLOAT;
+    desc.format = out.format == TexelFormat::unorm8    ? VK_FORMAT_R8_UNORM
+                  : out.format == TexelFormat::unorm16 ? VK_FORMAT_R16_UNORM
+                                                       : VK_FORMAT_R32_SFLOAT;
     desc.width = layout.image[0];
     desc.height = layout.image[1];
     desc.depth = layout.image[2];
     out.image = gpu::Image(context, desc, true);
     out.layout = layout;
-    // Converted slab by slab into the staging buffer: the host never holds a float copy of the volume.
-    const std::size_t slice = std::size_t(v.dims[0]) * std::size_t(v.dims[1]);
-    volume::with_stored_type(v.type, [&](auto tag) {
-        const auto* stored = reinterpret_cast<const decltype(tag)*>(v.voxels.data());
-        const auto texel = [&](std::size_t i) { return float((double(stored[i]) - stored_offset) * multiply); };
-        out.image.upload_slabs(
-            context,
-            [&](std::uint32_t z0, std::uint32_t z1, std::byte* staging) {
-                auto* texels = reinterpret_cast<float*>(staging);
-                if (!layout.split()) {
-                    const std::size_t first = std::size_t(z0) * slice;
-                    const std::size_t n = std::size_t(z1 - z0) * slice;
-                    for (std::size_t i = 0; i < n; ++i) texels[i] = texel(first + i);
-                    return;
-                }
-                // Each texel gathers its voxel (a chunk's, or an apron's copy).
-                for (std::int64_t z = z0; z < std::int64_t(z1); ++z)
-                    for (std::int64_t y = 0; y < std::int64_t(layout.image[1]); ++y)
-                        for (std::int64_t x = 0; x < std::int64_t(layout.image[0]); ++x) {
-                            const auto at = layout.voxel_of({x, y, z}, v.dims);
-                            *texels++ = texel(std::size_t(at[0] + v.dims[0] * (at[1] + v.dims[1] * at[2])));
-                        }
-            },
-            VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
-    });
+    switch (out.format) {
+        case TexelFormat::unorm8:
+            fill_texels<std::uint8_t>(context, v, layout, out);
+            break;
+        case TexelFormat::unorm16:
+            fill_texels<std::uint16_t>(context, v, layout, out);
+            break;
+        case TexelFormat::float32:
+            fill_texels<float>(context, v, layout, out);
+            break;
+    }
     return out;
 }
 

@@ -36,6 +36,23 @@ struct TextureLayout {
     std::array<std::int64_t, 3> voxel_of(std::array<std::int64_t, 3> t, std::array<std::int64_t, 3> dims) const;
 };
 
+// What a volume's texels are. float32 (R32_SFLOAT) by default: every driver filters it in float. An 8- or
+// 16-bit integer volume whose float32 texture the device cannot hold goes in its own width instead
+// (R8_UNORM / R16_UNORM codes of the stored number minus its type's lowest value: 1 or 2 bytes a voxel,
+// not 4); the kernels then read texels by index, recover the integer exactly (round(code * 255 or 65535)
+// plus the lowest value), and blend them as exact reconstruction does (glsl/lib/atlas.glsl, NATIVE_SCALE).
+enum class TexelFormat : std::uint8_t { float32, unorm8, unorm16 };
+std::size_t texel_bytes(TexelFormat format);
+// The texel that code 0 stands for in `format`: a signed type's lowest value (the kernels add it back, so
+// the texels are the stored numbers, as in float32); 0 for float32 and unsigned types.
+double native_lowest(VoxelType type, TexelFormat format);
+
+// float32 when a texture of `texels` of it fits in `max_allocation` and 90% of `heap` (0: unknown, no
+// limit); else the volume's own width when `type` has 8 or 16 bits and that fits; else float32 (which the
+// caller then refuses). `force_native` takes the own width whenever the type has one (tests).
+TexelFormat choose_texel_format(VoxelType type, std::uint64_t texels, std::uint64_t max_allocation, std::uint64_t heap,
+                                bool force_native = false);
+
 // Where a sparse volume's bricks lie in its one 3-D image, the atlas: brick k (SparseBricks) in slot k of
 // 9^3 texels, its 8^3 voxels and, toward +x, +y and +z, the next cells' first voxels, so that a
 // trilinear footprint starting in the brick blends the eight texels it would in the dense volume. Slots lie
@@ -53,8 +70,10 @@ struct AtlasLayout {
 AtlasLayout plan_atlas(std::uint64_t bricks, std::uint32_t max_image_3d, const std::string& what);
 
 // What the volume's texture (and a sparse volume's brick table) takes on a device whose 3-D images have at
-// most `max_image_3d` texels per axis, in bytes: planned, or, when no layout fits, the voxels' own count.
-double device_volume_bytes(const volume::VolumeShape& shape, std::uint32_t max_image_3d);
+// most `max_image_3d` texels per axis, in bytes, as float32 texels or in `format`: planned, or, when no
+// layout fits, the voxels' own count.
+double device_volume_bytes(const volume::VolumeShape& shape, std::uint32_t max_image_3d,
+                           TexelFormat format = TexelFormat::float32);
 
 // The layout of `dims` within a device's 3-D image limit: the volume as it is when it fits; else split
 // along its one axis over the limit. Throws DeviceError (over_limit) naming `what` when neither fits.
@@ -70,6 +89,7 @@ struct GpuVolume {
     gpu::Image image;
     std::array<std::int64_t, 3> dims{};  // the volume's (the image's, unless the layout splits it or it is sparse)
     TextureLayout layout;
+    TexelFormat format = TexelFormat::float32;
     std::optional<AtlasLayout> atlas;     // a sparse volume's: `image` is then its atlas
     std::array<std::int64_t, 3> shift{};  // a sparse volume's SparseBricks::shift
     gpu::Buffer brick_table;              // a sparse volume's table (AtlasLayout); one placeholder entry otherwise
@@ -85,8 +105,10 @@ struct GpuVolume {
 // bricks, atlas and table beside what it would take dense.
 std::string describe_residency(const GpuVolume& volume);
 
-// `max_image_3d` below the device's limit (0: the device's) forces a split layout, for tests.
-GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume, std::uint32_t max_image_3d = 0);
+// `max_image_3d` below the device's limit (0: the device's) forces a split layout, and `force_native`
+// an 8- or 16-bit volume's own texel width, for tests.
+GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume, std::uint32_t max_image_3d = 0,
+                        bool force_native = false);
 
 // Bytes of the gradient texture of `volume` (RGBA32F, one texel of padding on every side).
 VkDeviceSize gradient_texture_bytes(const volume::Volume& volume);

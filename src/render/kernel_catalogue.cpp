@@ -65,7 +65,8 @@ void dvr_constants(const scene::RenderSettings& settings, const KernelVariant& v
     constants.push_back({VC_SPEC_DIRECTIONAL_LIGHT, on(settings.light.has_value())});
     constants.push_back({VC_SPEC_PREINTEGRATED, on(settings.classification == scene::Classification::preintegrated)});
     constants.push_back({VC_SPEC_JITTER, on(settings.jitter.has_value())});
-    constants.push_back({VC_SPEC_EXACT_RECONSTRUCTION, on(settings.reconstruction == scene::Reconstruction::exact)});
+    constants.push_back({VC_SPEC_EXACT_RECONSTRUCTION,
+                         on(settings.reconstruction == scene::Reconstruction::exact || variant.native_texels)});
     constants.push_back({VC_SPEC_GRADIENT_TEXTURE, on(variant.gradient_texture)});
 }
 
@@ -85,7 +86,8 @@ void projection_constants(const scene::RenderSettings& settings, const KernelVar
     constants.push_back({VC_SPEC_AOV_VALUE, on(settings.aovs.value)});
     constants.push_back({VC_SPEC_PROJECTION_MODE, kProjectionMode});
     constants.push_back({VC_SPEC_VALUE_RANGE, on(settings.value_range.has_value())});
-    constants.push_back({VC_SPEC_EXACT_RECONSTRUCTION, on(settings.reconstruction == scene::Reconstruction::exact)});
+    constants.push_back({VC_SPEC_EXACT_RECONSTRUCTION,
+                         on(settings.reconstruction == scene::Reconstruction::exact || variant.native_texels)});
     constants.push_back({VC_SPEC_SKIP_EMPTY, on(variant.skip_empty)});
 }
 

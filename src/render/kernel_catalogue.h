@@ -26,6 +26,7 @@ struct KernelVariant {
     bool gradient_texture = false;  // dvr: gradients from a texture of central differences (RendererOptions)
     bool split_texture = false;     // the volume texture holds chunks of a volume too long for one image
     bool sparse_bricks = false;     // the volume texture is a sparse volume's brick atlas
+    bool native_texels = false;     // the volume's texels are in its own 8 or 16 bits (read exactly, by texel)
 };
 
 enum class Classification : std::uint8_t {

@@ -4,6 +4,7 @@
 #include "render/preintegration.h"
 
 #include <array>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -75,8 +76,9 @@ std::string describe(const KernelVariant& v, double occupied) {
                        (v.preintegrated ? ", pre-integrated" : "") + (v.lit ? ", phong shading" : "") +
                        (v.gradient_texture ? ", gradient texture" : "") +
                        (v.split_texture ? ", volume texture in chunks" : "") +
-                       (v.sparse_bricks ? ", sparse bricks" : "") + ", early termination " +
-                       (v.early_termination ? "on" : "off") + ", empty-space skipping ";
+                       (v.sparse_bricks ? ", sparse bricks" : "") +
+                       (v.native_texels ? ", texels in the volume's own width (read exactly)" : "") +
+                       ", early termination " + (v.early_termination ? "on" : "off") + ", empty-space skipping ";
     if (!v.skip_empty) return text + "off";
     if (v.mode != scene::Mode::dvr) return text + "on (bricks that cannot change a ray)";
     char share[96];
@@ -114,10 +116,18 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         const VkDeviceSize plane = VkDeviceSize(settings.width) * settings.height * sizeof(glm::vec4);
         const VkDeviceSize planes =
             1 + (aovs.depth || aovs.transmittance || aovs.value ? 1 : 0) + (aovs.normal ? 1 : 0);
-        const auto texture = VkDeviceSize(device_volume_bytes(
-            {volume.dims, volume.type, volume.sparse ? volume.sparse->brick_count() : 0},
-            options.max_image_3d ? std::min(options.max_image_3d, context.limits().maxImageDimension3D)
-                                 : context.limits().maxImageDimension3D));
+        const volume::VolumeShape shape{volume.dims, volume.type, volume.sparse ? volume.sparse->brick_count() : 0};
+        const std::uint32_t image_limit = options.max_image_3d
+                                              ? std::min(options.max_image_3d, context.limits().maxImageDimension3D)
+                                              : context.limits().maxImageDimension3D;
+        // As upload_volume will hold it: float32, or an 8- or 16-bit volume in its own width if it must.
+        const auto& memory = context.memory_limits();
+        const TexelFormat format =
+            volume.sparse ? TexelFormat::float32
+                          : choose_texel_format(volume.type,
+                                                std::uint64_t(device_volume_bytes(shape, image_limit) / sizeof(float)),
+                                                memory.max_allocation, memory.device_local_heap, options.native_texels);
+        const auto texture = VkDeviceSize(device_volume_bytes(shape, image_limit, format));
         const VkDeviceSize table_entries =
             preintegrated() ? VkDeviceSize(preintegration_resolution_) * preintegration_resolution_
             : tf.image      ? std::max<VkDeviceSize>(kTableResolution, tf.image->pixels.size())
@@ -125,23 +135,26 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         const VkDeviceSize table_bytes = table_entries * sizeof(glm::vec4);
         gpu::require_memory(context,
                             volume.origin + (volume.sparse ? ": the volume's bricks, as a float32 atlas,"
-                                                           : ": the volume, as a float32 texture,"),
+                                             : format == TexelFormat::float32 ? ": the volume, as a float32 texture,"
+                                                                              : ": the volume, in its own width,"),
                             texture, texture);
         gpu::require_memory(context,
                             "a " + std::to_string(settings.width) + "x" + std::to_string(settings.height) + " frame (" +
                                 std::to_string(planes) + " image plane(s) and their readbacks) with the volume",
                             plane, texture + 2 * planes * plane + 2 * table_bytes);
     }
-    volume_ = upload_volume(context, volume, options.max_image_3d);
+    volume_ = upload_volume(context, volume, options.max_image_3d, options.native_texels);
     variant_.split_texture = volume_.layout.split();
     variant_.sparse_bricks = volume_.atlas.has_value();
+    variant_.native_texels = volume_.format != TexelFormat::float32;
     {
         const bool needs_gradient = settings.mode == scene::Mode::dvr &&
                                     (variant_.lit || !tf.shapes.empty() || tf.image.has_value()) &&
                                     settings.reconstruction == scene::Reconstruction::fast;
         // A split or sparse volume's gradients are six fetches of it: a gradient texture would be as long
         // as the volume, or dense over a sparse one's bounding box.
-        if (needs_gradient && options.gradient_texture && !volume_.layout.split() && !volume.sparse) {
+        if (needs_gradient && options.gradient_texture && !volume_.layout.split() && !volume.sparse &&
+            !variant_.native_texels) {
             const VkDeviceSize bytes = gradient_texture_bytes(volume);
             const auto& limits = context.memory_limits();
             const VkDeviceSize texture = VkDeviceSize(volume_.layout.texels()) * sizeof(float);
@@ -196,6 +209,12 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_STACK_AXIS, std::uint32_t(layout.stack_axis)});
         constants.push_back({VC_SPEC_CHUNK, std::uint32_t(layout.chunk)});
         constants.push_back({VC_SPEC_CHUNKS, std::uint32_t(layout.chunks)});
+    }
+    if (variant_.native_texels) {
+        constants.push_back({VC_SPEC_NATIVE_SCALE,
+                             std::bit_cast<std::uint32_t>(volume_.format == TexelFormat::unorm8 ? 255.0f : 65535.0f)});
+        constants.push_back(
+            {VC_SPEC_NATIVE_LOWEST, std::bit_cast<std::uint32_t>(float(native_lowest(volume.type, volume_.format)))});
     }
     if (volume_.atlas) {
         constants.push_back({VC_SPEC_SPARSE, 1u});

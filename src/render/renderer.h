@@ -66,6 +66,9 @@ struct RendererOptions {
     // Below the device's 3-D image limit: volumes longer than this along an axis are split into chunks
     // (render/gpu_volume.h), as the device's limit would split them. 0: the device's limit. For tests.
     std::uint32_t max_image_3d = 0;
+    // An 8- or 16-bit volume in its own texel width even when float32 would fit (render/gpu_volume.h,
+    // TexelFormat). For tests.
+    bool native_texels = false;
 };
 
 // What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the

@@ -834,18 +834,18 @@ TEST_F(Cli, AVolumeRemovedOrTruncatedMidSequenceDoesNotMatter) {
 }
 
 TEST_F(Cli, WorkBeyondTheDevicesMemoryIsRefusedBeforeAnyAllocation) {
-    // lavapipe allows 2 GiB per allocation: a 2048 x 2048 x 130 volume needs 2.03 GiB as a float32
+    // lavapipe allows 2 GiB per allocation: a 2048 x 2048 x 130 float32 volume needs 2.03 GiB as its
     // texture (a sparse file: no disk), and a 16384^2 frame 4 GiB per image. Both refused with the sizes,
     // exit 1, nothing written; the volume once its layout is known, before a voxel is read.
     const fs::path big = dir_ / "big.raw";
     { std::ofstream(big, std::ios::binary); }
-    fs::resize_file(big, 2048ull * 2048ull * 130ull);
+    fs::resize_file(big, 2048ull * 2048ull * 130ull * 4ull);
     const auto file =
         write("big.json",
-              orbit_scene("out/big.exr", 1, R"({"file": "big.raw", "dims": [2048, 2048, 130], "type": "uint8"})"));
+              orbit_scene("out/big.exr", 1, R"({"file": "big.raw", "dims": [2048, 2048, 130], "type": "float32"})"));
     CliResult r = run("render -q " + file.string());
     EXPECT_EQ(r.code, 1) << r.output;
-    EXPECT_NE(r.output.find("big.raw: 2048x2048x130 uint8 voxels need 2.03 GiB on the device"), std::string::npos)
+    EXPECT_NE(r.output.find("big.raw: 2048x2048x130 float32 voxels need 2.03 GiB on the device"), std::string::npos)
         << r.output;
     EXPECT_NE(r.output.find("has 2.00 GiB per allocation"), std::string::npos) << r.output;
     const auto small = write("small.json", orbit_scene("out/huge.exr", 1));

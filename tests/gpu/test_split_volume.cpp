@@ -2,6 +2,7 @@
 // side (render/gpu_volume.h, TextureLayout): every kernel must read from them the field it reads from one
 // image. Forced here on small volumes by a low image limit, so that the split and the whole image can be
 // compared on one device.
+#include <cstring>
 #include <random>
 
 #include "core/error.h"
@@ -80,15 +81,39 @@ TEST(TextureLayout, AVolumeTooLargeForTheDeviceIsRefusedWithWhatWouldFit) {
     const gpu::DeviceCapacity lavapipe{4096, std::uint64_t(2) << 30, std::uint64_t(2) << 30};
     EXPECT_NO_THROW(render::check_volume_fits({{512, 512, 512}, VoxelType::uint8}, lavapipe, "llvmpipe", "v"));
     EXPECT_NO_THROW(render::check_volume_fits({{8000, 256, 64}, VoxelType::int16}, lavapipe, "llvmpipe", "v"));
+    // 4 GiB as float32, 1 GiB in its own 8 bits: it fits.
+    EXPECT_NO_THROW(render::check_volume_fits({{1024, 1024, 1024}, VoxelType::uint8}, lavapipe, "llvmpipe", "v"));
     try {
-        render::check_volume_fits({{1024, 1024, 1024}, VoxelType::uint8}, lavapipe, "llvmpipe", "big.nrrd");
+        render::check_volume_fits({{1024, 1024, 1024}, VoxelType::float32}, lavapipe, "llvmpipe", "big.nrrd");
         FAIL() << "a 4 GiB texture was let through to a 2 GiB device";
     } catch (const DeviceError& e) {
         const std::string what = e.what();
-        for (const char* expected : {"big.nrrd: 1024x1024x1024 uint8 voxels need 4.00 GiB", "llvmpipe has 2.00 GiB",
-                                     "\"downsample\": 2 needs 0.50 GiB", "\"region\": [[", "]]"})
+        for (const char* expected :
+             {"big.nrrd: 1024x1024x1024 float32 voxels need 4.00 GiB", "a float32 texture", "llvmpipe has 2.00 GiB",
+              "\"downsample\": 2 needs 0.50 GiB", "\"region\": [[", "]]"})
             EXPECT_NE(what.find(expected), std::string::npos) << expected << " in " << what;
     }
+    try {
+        render::check_volume_fits({{1536, 1536, 1024}, VoxelType::int16}, lavapipe, "llvmpipe", "ct.nrrd");
+        FAIL() << "a 4.5 GiB texture was let through to a 2 GiB device";
+    } catch (const DeviceError& e) {
+        const std::string what = e.what();
+        for (const char* expected : {"ct.nrrd: 1536x1536x1024 int16 voxels need 4.50 GiB",
+                                     "a texture of their own 16 bits", "\"downsample\": 2 needs 1.1"})
+            EXPECT_NE(what.find(expected), std::string::npos) << expected << " in " << what;
+    }
+}
+
+TEST(TexelFormat, AnIntegerVolumeGoesInItsOwnWidthOnlyWhenFloatDoesNotFit) {
+    const std::uint64_t gib = std::uint64_t(1) << 30;
+    using render::TexelFormat;
+    EXPECT_EQ(render::choose_texel_format(VoxelType::uint8, gib / 8, 2 * gib, 2 * gib), TexelFormat::float32);
+    EXPECT_EQ(render::choose_texel_format(VoxelType::uint8, gib, 2 * gib, 2 * gib), TexelFormat::unorm8);
+    EXPECT_EQ(render::choose_texel_format(VoxelType::int16, gib / 2, 2 * gib, 2 * gib), TexelFormat::unorm16);
+    EXPECT_EQ(render::choose_texel_format(VoxelType::int16, gib, 2 * gib, 2 * gib), TexelFormat::float32)
+        << "2 GiB of 16-bit texels do not fit either: float32 is what is refused";
+    EXPECT_EQ(render::choose_texel_format(VoxelType::int32, gib, 2 * gib, 2 * gib), TexelFormat::float32);
+    EXPECT_EQ(render::choose_texel_format(VoxelType::int8, 8, 0, 0, true), TexelFormat::unorm8);
 }
 
 TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
@@ -133,6 +158,64 @@ TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
                 EXPECT_TRUE(testing::bit_equal(a, b)) << c.name << " along " << long_axis << ": max " << e.max_abs;
             else
                 EXPECT_LE(e.max_abs, 2e-5) << c.name << " along " << long_axis;
+        }
+    }
+}
+
+// An 8- or 16-bit volume in its own texel width (render/gpu_volume.h, TexelFormat) is read by texel and
+// blended as exact reconstruction does: every kernel's image is the float32 texture's with exact
+// reconstruction, bit for bit (the integers come back exactly from their UNORM codes).
+TEST_F(GpuTest, EveryKernelReadsTexelsInTheVolumesOwnWidthExactly) {
+    volume::Volume signed16 = random_uint8({9, 8, 7}, 21u);
+    {
+        std::vector<std::byte> wide(signed16.voxels.size() * 2);
+        for (std::size_t i = 0; i < signed16.voxels.size(); ++i) {
+            // Spread over int16, negative values and the type's lowest included.
+            const auto value = std::int16_t(i == 0 ? -32768 : (int(signed16.voxels[i]) - 100) * 97);
+            std::memcpy(wide.data() + 2 * i, &value, 2);
+        }
+        signed16.voxels = std::move(wide);
+        signed16.type = VoxelType::int16;
+        volume::finish_volume(signed16);
+    }
+    for (const volume::Volume& v : {random_uint8({9, 8, 7}, 20u), signed16}) {
+        scene::TransferFunction tf;
+        tf.points = {{v.min_value, {0.1, 0.2, 0.9}, 0.0},
+                     {0.5 * (v.min_value + v.max_value), {0.9, 0.5, 0.1}, 0.4},
+                     {v.max_value, {1.0, 1.0, 0.8}, 0.9}};
+        tf.opacity_unit = 4.0;
+        const scene::Camera camera = slanted(v, 0);
+        for (const Case& c : std::array<Case, 5>{{
+                 {"dvr", scene::Mode::dvr, scene::Reconstruction::fast, scene::Shading::none, true},
+                 {"dvr lit", scene::Mode::dvr, scene::Reconstruction::fast, scene::Shading::phong, true},
+                 {"iso", scene::Mode::iso, scene::Reconstruction::fast, scene::Shading::phong, true},
+                 {"mip", scene::Mode::mip, scene::Reconstruction::fast, scene::Shading::none, true},
+                 {"average", scene::Mode::average, scene::Reconstruction::fast, scene::Shading::none, true},
+             }}) {
+            scene::RenderSettings s;
+            s.width = s.height = 40;
+            s.step = 0.5;
+            s.mode = c.mode;
+            s.shading = c.shading;
+            if (c.mode == scene::Mode::iso)
+                s.isosurfaces = {scene::IsoSurface{0.4 * v.min_value + 0.6 * v.max_value, {}, 1.0}};
+            scene::RenderSettings exact = s;
+            exact.reconstruction = scene::Reconstruction::exact;
+            render::RendererOptions float_texels;
+            float_texels.gradient_texture = false;  // the own-width path takes six exact samples
+            render::RendererOptions own = float_texels;
+            own.native_texels = true;
+            render::Renderer reference(context(), v, tf, exact, camera.projection, float_texels);
+            render::Renderer narrow(context(), v, tf, s, camera.projection, own);
+            ASSERT_FALSE(reference.variant().native_texels) << c.name;
+            ASSERT_TRUE(narrow.variant().native_texels) << c.name;
+            const Frame a = reference.render(camera);
+            const Frame b = narrow.render(camera);
+            double alpha = 0.0;
+            for (const auto& px : a.rgba) alpha += px.a;
+            EXPECT_GT(alpha, 0.05 * double(a.rgba.size())) << c.name << ": the view shows too little to compare";
+            EXPECT_TRUE(testing::bit_equal(a, b))
+                << c.name << " of " << to_string(v.type) << ": max " << testing::compare(a, b).max_abs;
         }
     }
 }
