@@ -68,6 +68,28 @@ protected:
     }
     bool out_is_empty() const { return fs::is_empty(dir_ / "out"); }
 
+    // Renders the scene `text` (written to s.json, its output out/f.exr as float) and gives its RGBA pixels,
+    // `width` x `height` as the scene says, removing the frame again; empty, with the test failed, when the
+    // render fails.
+    std::vector<float> render_frame(const std::string& text, int width, int height) {
+        const fs::path scene = write("s.json", text);
+        const CliResult r = run("render -q " + scene.string());
+        EXPECT_EQ(r.code, 0) << text << ": " << r.output;
+        std::vector<float> px = read_rgba(dir_ / "out/f.exr", width, height);
+        fs::remove(dir_ / "out/f.exr");
+        return px;
+    }
+    // A scene of `volume` (a scene's "volume" object) must be refused as bad input (exit 2) with `problem`
+    // in the message, and write nothing.
+    void expect_volume_refused(const std::string& volume, const std::string& problem) {
+        const fs::path scene = write("bad.json", R"({"volume": )" + volume + R"(,
+          "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "out/b.png"}})");
+        const CliResult r = run("render -q " + scene.string());
+        EXPECT_EQ(r.code, 2) << r.output;
+        EXPECT_NE(r.output.find(problem), std::string::npos) << "want '" << problem << "' in: " << r.output;
+        EXPECT_TRUE(out_is_empty());
+    }
+
     fs::path dir_;
 };
 

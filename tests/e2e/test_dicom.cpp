@@ -98,23 +98,11 @@ protected:
         }
     }
     std::vector<float> render(const std::string& volume) {
-        const fs::path scene = write("s.json", R"({"volume": )" + volume + R"(,
+        return render_frame(R"({"volume": )" + volume + R"(,
           "transfer_function": {"points": [[50, 0, 0, 0, 0], [200, 1, 0.5, 0.2, 0.3], [349, 1, 1, 1, 0.9]], "opacity_unit": 4},
           "camera": {"frame": "auto", "view": "iso"}, "render": {"width": 32, "height": 24},
-          "output": {"path": "out/f.exr", "pixel_type": "float"}})");
-        const CliResult r = run("render -q " + scene.string());
-        EXPECT_EQ(r.code, 0) << volume << ": " << r.output;
-        std::vector<float> px = read_rgba(dir_ / "out/f.exr", 32, 24);
-        fs::remove(dir_ / "out/f.exr");
-        return px;
-    }
-    void expect_refused(const std::string& volume, const std::string& problem) {
-        const fs::path scene = write("bad.json", R"({"volume": )" + volume + R"(,
-          "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "out/b.png"}})");
-        const CliResult r = run("render -q " + scene.string());
-        EXPECT_EQ(r.code, 2) << r.output;
-        EXPECT_NE(r.output.find(problem), std::string::npos) << "want '" << problem << "' in: " << r.output;
-        EXPECT_TRUE(out_is_empty());
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})",
+                            32, 24);
     }
 };
 
@@ -158,25 +146,25 @@ TEST_F(Dicom, ASeriesRendersAsTheSameVoxelsInANiftiAndMirroredAsItsFrameSays) {
 TEST_F(Dicom, BrokenSeriesAreRefusedNamingTheSlices) {
     write_series("gap");
     fs::remove(dir_ / "gap" / ("IM" + std::to_string((6 * 5) % kZ)));  // slice 6
-    expect_refused(R"({"file": "gap"})", "uneven slice spacing: 5 mm from IM1 to IM11, 2.5 mm elsewhere");
+    expect_volume_refused(R"({"file": "gap"})", "uneven slice spacing: 5 mm from IM1 to IM11, 2.5 mm elsewhere");
 
     write_series("tilt", [](int k) { return 0.4 * k; });  // each slice 0.4 mm further along y
-    expect_refused(R"({"file": "tilt"})", "the slices are sheared");
+    expect_volume_refused(R"({"file": "tilt"})", "the slices are sheared");
 
     write_series("two");
     SliceGeometry other;
     other.series = "1.2.826.0.1.3680043.10.1234.2";
     other.position[0] = 0, other.position[1] = 0, other.position[2] = 0;
     write_slice(dir_ / "two" / "other", ramp(), 0, other);
-    expect_refused(R"({"file": "two"})", "the folder holds 2 DICOM series; name one file");
+    expect_volume_refused(R"({"file": "two"})", "the folder holds 2 DICOM series; name one file");
     // One file of either names its own series: the lone slice of the second is too few.
-    expect_refused(R"({"file": "two/other"})", "the series has one slice");
+    expect_volume_refused(R"({"file": "two/other"})", "the series has one slice");
 
     write_series("same");
     SliceGeometry twin;
     twin.position[0] = -10, twin.position[1] = 7, twin.position[2] = 30 + kSliceSpacing * 4;
     write_slice(dir_ / "same" / "twin", ramp(), 4, twin);
-    expect_refused(R"({"file": "same"})", "lie at the same position");
+    expect_volume_refused(R"({"file": "same"})", "lie at the same position");
 
     // A file meta element cut short: GDCM's parser asserts on it, which must not take volcast down.
     {
@@ -189,11 +177,11 @@ TEST_F(Dicom, BrokenSeriesAreRefusedNamingTheSlices) {
                  '\0';
         write("cut.dcm", bytes);
     }
-    expect_refused(R"({"file": "cut.dcm"})", "cut.dcm: a malformed DICOM file");
+    expect_volume_refused(R"({"file": "cut.dcm"})", "cut.dcm: a malformed DICOM file");
 
     // Options a DICOM header answers are refused at their key.
     write_series("ok");
-    expect_refused(R"({"file": "ok", "spacing": [1, 1, 1]})", "come from the DICOM headers");
+    expect_volume_refused(R"({"file": "ok", "spacing": [1, 1, 1]})", "come from the DICOM headers");
 }
 
 }  // namespace

@@ -68,15 +68,11 @@ protected:
     }
     // The image of `volume` (a scene's "volume" object) under one camera and TF, as float RGBA.
     std::vector<float> render(const std::string& volume) {
-        const fs::path scene = write("s.json", R"({"volume": )" + volume + R"(,
+        return render_frame(R"({"volume": )" + volume + R"(,
           "transfer_function": {"points": [[-50, 0, 0, 0, 0], [100, 1, 0.5, 0.2, 0.3], [249, 1, 1, 1, 0.9]], "opacity_unit": 4},
           "camera": {"frame": "auto", "view": "iso"}, "render": {"width": 32, "height": 24},
-          "output": {"path": "out/f.exr", "pixel_type": "float"}})");
-        const CliResult r = run("render -q " + scene.string());
-        EXPECT_EQ(r.code, 0) << volume << ": " << r.output;
-        std::vector<float> px = volcast::e2e::read_rgba(dir_ / "out/f.exr", 32, 24);
-        fs::remove(dir_ / "out/f.exr");
-        return px;
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})",
+                            32, 24);
     }
     // The front view of the orientation tests' block (value 200) in `file`, 40x30 float RGBA.
     std::vector<float> front_view(const std::string& file, const std::string& placement = "file") {

@@ -56,15 +56,11 @@ protected:
         ASSERT_EQ(code, 0) << "nibabel writer (python3-nibabel, scripts/debian-packages.txt)";
     }
     std::vector<float> render(const std::string& volume) {
-        const fs::path scene = write("s.json", R"({"volume": )" + volume + R"(,
+        return render_frame(R"({"volume": )" + volume + R"(,
           "transfer_function": {"points": [[-50, 0, 0, 0, 0], [100, 1, 0.5, 0.2, 0.3], [249, 1, 1, 1, 0.9]], "opacity_unit": 4},
           "camera": {"frame": "auto", "view": "front"}, "render": {"width": 32, "height": 24},
-          "output": {"path": "out/f.exr", "pixel_type": "float"}})");
-        const CliResult r = run("render -q " + scene.string());
-        EXPECT_EQ(r.code, 0) << volume << ": " << r.output;
-        std::vector<float> px = read_rgba(dir_ / "out/f.exr", 32, 24);
-        fs::remove(dir_ / "out/f.exr");
-        return px;
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})",
+                            32, 24);
     }
     std::vector<float> raw(const std::string& file, const std::string& dims, const std::string& spacing) {
         return render(R"({"file": ")" + file + R"(", "dims": )" + dims + R"(, "type": "int16", "spacing": )" + spacing +

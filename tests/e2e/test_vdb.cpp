@@ -57,25 +57,12 @@ protected:
     }
 
     std::vector<float> render(const std::string& volume, const std::string& mode) {
-        const fs::path scene = write("s.json", R"({"volume": )" + volume + R"(,
+        return render_frame(R"({"volume": )" + volume + R"(,
           "transfer_function": {"points": [[0, 0, 0, 0, 0], [1.5, 0.2, 0.4, 1, 0.05], [6, 1, 0.6, 0.2, 0.6], [11, 1, 1, 1, 1]], "opacity_unit": 2},
           "camera": {"frame": "auto", "view": "iso"}, "render": {"width": 40, "height": 32, )" +
-                                                   mode + R"(},
-          "output": {"path": "out/f.exr", "pixel_type": "float"}})");
-        const CliResult r = run("render -q " + scene.string());
-        EXPECT_EQ(r.code, 0) << volume << ": " << r.output;
-        std::vector<float> px = read_rgba(dir_ / "out/f.exr", 40, 32);
-        fs::remove(dir_ / "out/f.exr");
-        return px;
-    }
-
-    void expect_refused(const std::string& volume, const std::string& problem) {
-        const fs::path scene = write("bad.json", R"({"volume": )" + volume + R"(,
-          "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "out/b.png"}})");
-        const CliResult r = run("render -q " + scene.string());
-        EXPECT_EQ(r.code, 2) << r.output;
-        EXPECT_NE(r.output.find(problem), std::string::npos) << "want '" << problem << "' in: " << r.output;
-        EXPECT_TRUE(out_is_empty());
+                                mode + R"(},
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})",
+                            40, 32);
     }
 };
 
@@ -178,23 +165,23 @@ TEST_F(Vdb, GridsAreChosenByNameAndTheWrongOnesAreNamed) {
     EXPECT_EQ(render(R"({"file": "many.vdb", "grid": "temperature"})", mode),
               render(R"({"file": "temperature.vdb"})", mode));
 
-    expect_refused(R"({"file": "many.vdb", "grid": "temp"})",
-                   R"(no grid "temp"; the file holds "density" (float), "temperature" (float), "v" (vec3s))");
-    expect_refused(R"({"file": "many.vdb", "grid": "v"})", R"(grid "v" holds vec3s values)");
-    expect_refused(R"({"file": "vectors.vdb"})", "vectors.vdb: no float, double or half grid to render");
-    expect_refused(R"({"file": "density.vdb", "downsample": 2})", "is not applied to a sparse grid");
-    expect_refused(R"({"file": "density.vdb", "dims": [4, 4, 4]})", "\"dims\" is not allowed here");
+    expect_volume_refused(R"({"file": "many.vdb", "grid": "temp"})",
+                          R"(no grid "temp"; the file holds "density" (float), "temperature" (float), "v" (vec3s))");
+    expect_volume_refused(R"({"file": "many.vdb", "grid": "v"})", R"(grid "v" holds vec3s values)");
+    expect_volume_refused(R"({"file": "vectors.vdb"})", "vectors.vdb: no float, double or half grid to render");
+    expect_volume_refused(R"({"file": "density.vdb", "downsample": 2})", "is not applied to a sparse grid");
+    expect_volume_refused(R"({"file": "density.vdb", "dims": [4, 4, 4]})", "\"dims\" is not allowed here");
     auto empty = openvdb::FloatGrid::create(0.0f);
     empty->setName("nothing");
     write_vdb("empty.vdb", {empty});
-    expect_refused(R"({"file": "empty.vdb"})", "grid \"nothing\" has no active voxels");
+    expect_volume_refused(R"({"file": "empty.vdb"})", "grid \"nothing\" has no active voxels");
 
     // Cut short: OpenVDB's reader says what it met, and volcast names the file.
     const auto size = fs::file_size(dir_ / "density.vdb");
     fs::copy_file(dir_ / "density.vdb", dir_ / "short.vdb");
     fs::resize_file(dir_ / "short.vdb", size / 2);
-    expect_refused(R"({"file": "short.vdb"})", "short.vdb: not a readable OpenVDB file");
-    expect_refused(R"({"file": "absent.vdb"})", "absent.vdb: cannot open: No such file or directory");
+    expect_volume_refused(R"({"file": "short.vdb"})", "short.vdb: not a readable OpenVDB file");
+    expect_volume_refused(R"({"file": "absent.vdb"})", "absent.vdb: cannot open: No such file or directory");
 }
 
 TEST_F(Vdb, AGridWhoseBoundingBoxWouldNotFitDenseRendersWithItsBricksOnly) {
