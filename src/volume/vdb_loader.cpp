@@ -7,12 +7,14 @@
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 
+#include <poll.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -237,17 +239,38 @@ void check_vdb_reads(const std::string& what, const VolumeOptions& options) {
         ::_exit(written == ssize_t(report.size()) && report == "0" ? 0 : 1);
     }
     ::close(fds[1]);
+    // The CPU limit stops a child that computes; one that waits (on a lock a thread of the parent held
+    // when it forked) is stopped by the clock: twice its CPU budget and 5 s more.
+    std::error_code size_error;
+    const auto budget = std::chrono::seconds(2 * child_cpu_seconds(std::filesystem::file_size(what, size_error)) + 5);
+    const auto deadline = std::chrono::steady_clock::now() + budget;
     std::string report;
+    bool stuck = false;
     char buffer[4096];
-    for (ssize_t n; (n = ::read(fds[0], buffer, sizeof buffer)) != 0;) {
+    for (;;) {
+        const auto left =
+            std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+        pollfd ready{fds[0], POLLIN, 0};
+        const int polled = ::poll(&ready, 1, int(std::max<std::int64_t>(left.count(), 0)));
+        if (polled < 0 && errno == EINTR) continue;
+        if (polled <= 0) {
+            stuck = polled == 0;
+            break;
+        }
+        const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
         if (n < 0 && errno == EINTR) continue;
-        if (n < 0) break;
+        if (n <= 0) break;
         report.append(buffer, std::size_t(n));
     }
     ::close(fds[0]);
+    if (stuck) ::kill(child, SIGKILL);
     int status = 0;
     while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {}
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && report == "0") return;
+    if (stuck)
+        throw VolumeError(what, std::nullopt,
+                          "OpenVDB's reader did not finish with it in " + std::to_string(budget.count()) +
+                              " s; a malformed file, or one too large to read here");
     if (WIFSIGNALED(status) && (WTERMSIG(status) == SIGXCPU || WTERMSIG(status) == SIGKILL)) {
         std::error_code ec;
         throw VolumeError(what, std::nullopt,
