@@ -89,4 +89,12 @@ void check_outputs_spare_inputs(std::span<const NamedFile> inputs, std::span<con
     }
 }
 
+void check_outputs_join_no_source(const std::filesystem::path& volume_file, std::span<const NamedFile> outputs) {
+    if (volume_file.empty()) return;
+    for (const auto& output : outputs)
+        if (volume::source_would_read(volume_file, output.path))
+            throw InputError(describe(output) + " would become a slice of the volume " + volume_file.string() +
+                             " (an image stack) the next time it is read; write the output elsewhere");
+}
+
 }  // namespace volcast::batch

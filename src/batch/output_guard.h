@@ -28,6 +28,11 @@ std::vector<NamedFile> scene_inputs(const scene::Scene& scene);
 // the same file. Only existing files can be inputs, so outputs that do not exist yet cost one stat each.
 void check_outputs_spare_inputs(std::span<const NamedFile> inputs, std::span<const NamedFile> outputs);
 
+// Throws an InputError naming the output when it would become part of the volume `volume_file` reads
+// next time (a new slice in an image stack's folder, or a name its pattern matches), though no such
+// file exists yet. Nothing for an empty `volume_file` (a procedural volume).
+void check_outputs_join_no_source(const std::filesystem::path& volume_file, std::span<const NamedFile> outputs);
+
 // The outputs of a job: each selected frame's file (`pattern_role` names where the pattern came from:
 // "output.path" or "--output") and the statistics file, if any.
 std::vector<NamedFile> job_outputs(const FramePattern& pattern, const std::string& pattern_role,

@@ -397,9 +397,11 @@ PreparedJob prepare_job(scene::Scene scene, const JobOptions& options, std::opti
     std::vector<std::int64_t> frames = select_frames(scene::frame_count(scene), options.frames);
     check_unique_frame_names(output.pattern, frames);
     // Before anything is read or written: no output may replace one of the scene's own inputs.
-    check_outputs_spare_inputs(scene_inputs(scene),
-                               job_outputs(output.pattern, options.output_override ? "--output" : "output.path", frames,
-                                           options.stats ? &*options.stats : nullptr));
+    const std::vector<NamedFile> outputs =
+        job_outputs(output.pattern, options.output_override ? "--output" : "output.path", frames,
+                    options.stats ? &*options.stats : nullptr);
+    check_outputs_spare_inputs(scene_inputs(scene), outputs);
+    check_outputs_join_no_source(scene.volume.file, outputs);
     // Warned here, so validate says it too.
     if (scene.render.aovs.any() && output.format != ImageFormat::exr)
         log::warn(output.pattern.text() + ": AOVs are written to EXR only; PNG frames get the colour alone");

@@ -94,26 +94,28 @@ std::vector<fs::path> slices_of_folder(const fs::path& folder) {
     return slices;
 }
 
+// The number in `name` when it is a name the pattern's field writes (as printf would), else nullopt.
+std::optional<std::int64_t> pattern_number(const std::string& name, const PatternField& field) {
+    if (name.size() <= field.before.size() + field.after.size() || !name.starts_with(field.before) ||
+        !name.ends_with(field.after))
+        return std::nullopt;
+    const std::string digits = name.substr(field.before.size(), name.size() - field.before.size() - field.after.size());
+    if (digits.empty() || digits.size() > 12 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
+        return std::nullopt;
+    if (field.width ? digits.size() != field.width && !(digits.size() > field.width && digits[0] != '0')
+                    : digits.size() > 1 && digits[0] == '0')
+        return std::nullopt;  // not what printf writes for this field
+    return std::stoll(digits);
+}
+
 std::vector<fs::path> slices_of_pattern(const fs::path& pattern, const PatternField& field) {
     const fs::path folder = pattern.has_parent_path() ? pattern.parent_path() : fs::path(".");
     std::error_code ec;
     std::map<std::int64_t, fs::path> numbered;
-    for (const auto& entry : fs::directory_iterator(folder, ec)) {
-        const std::string name = entry.path().filename().string();
-        if (name.size() <= field.before.size() + field.after.size() || !name.starts_with(field.before) ||
-            !name.ends_with(field.after))
-            continue;
-        const std::string digits =
-            name.substr(field.before.size(), name.size() - field.before.size() - field.after.size());
-        if (digits.empty() || digits.size() > 12 || !std::all_of(digits.begin(), digits.end(), [](char c) {
-                return std::isdigit(static_cast<unsigned char>(c));
-            }))
-            continue;
-        if (field.width ? digits.size() != field.width && !(digits.size() > field.width && digits[0] != '0')
-                        : digits.size() > 1 && digits[0] == '0')
-            continue;  // not what printf writes for this field
-        numbered[std::stoll(digits)] = entry.path();
-    }
+    for (const auto& entry : fs::directory_iterator(folder, ec))
+        if (const auto number = pattern_number(entry.path().filename().string(), field))
+            numbered[*number] = entry.path();
     if (ec) throw VolumeError(pattern.string(), std::nullopt, "cannot list the slices' folder: " + ec.message());
     if (numbered.empty()) throw VolumeError(pattern.string(), std::nullopt, "no file matches the slice pattern");
     std::vector<fs::path> slices;
@@ -251,6 +253,19 @@ std::vector<std::filesystem::path> image_stack_slices(const std::filesystem::pat
     return slices_of_pattern(source, *field);
 }
 
+bool image_stack_would_read(const std::filesystem::path& source, const std::filesystem::path& file) {
+    std::error_code ec;
+    const auto same_folder = [&](const fs::path& folder) {
+        const fs::path parent = file.has_parent_path() ? file.parent_path() : fs::path(".");
+        return fs::equivalent(folder, parent, ec);
+    };
+    const std::string name = file.filename().string();
+    if (fs::is_directory(source, ec)) return !name.starts_with(".") && is_slice_name(file) && same_folder(source);
+    const auto field = pattern_field(source.filename().string());
+    return field && pattern_number(name, *field) &&
+           same_folder(source.has_parent_path() ? source.parent_path() : fs::path("."));
+}
+
 extern const FileFormat image_stack_format{
     .name = "image stack",
     .extensions = {},
@@ -261,6 +276,7 @@ extern const FileFormat image_stack_format{
     .why_no_options = "an image stack takes its dims and voxel type from its slices, and \"spacing\" from the scene",
     .load = load_stack,
     .files = image_stack_slices,
+    .would_read = image_stack_would_read,
 };
 
 }  // namespace volcast::volume

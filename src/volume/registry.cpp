@@ -136,6 +136,15 @@ std::vector<std::filesystem::path> source_files(const std::filesystem::path& fil
     return {file};
 }
 
+bool source_would_read(const std::filesystem::path& file, const std::filesystem::path& path) {
+    try {
+        const FileFormat& format = choose_format(file, {});
+        return format.would_read && format.would_read(file, path);
+    } catch (const InputError&) {
+        return false;  // not readable as any format: the loader says so
+    }
+}
+
 namespace {
 
 // The source's shape as the caller will get it: reduced, then judged by the caller's check.

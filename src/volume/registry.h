@@ -47,6 +47,9 @@ struct FileFormat {
     Volume (*load)(const std::filesystem::path& file, const VolumeOptions& options, const ShapeCheck& check);
     // The files it reads for `file`, when they are others than `file` itself (an image stack's slices).
     std::vector<std::filesystem::path> (*files)(const std::filesystem::path& file) = nullptr;
+    // True when a file at `path` (existing or not) would be read for `file` next time: a new slice of a
+    // stack. Null when only the files `files` lists are read.
+    bool (*would_read)(const std::filesystem::path& file, const std::filesystem::path& path) = nullptr;
 };
 
 struct Generator {
@@ -67,6 +70,10 @@ const FileFormat& choose_format(const std::filesystem::path& file, const VolumeO
 // The files a volume source `file` reads: `file` itself, or what its format reads for it (an image stack's
 // slices), so that no output replaces one. Never throws: what cannot be listed is the loader's to report.
 std::vector<std::filesystem::path> source_files(const std::filesystem::path& file);
+
+// Whether writing `path` would add to what the volume source `file` reads (FileFormat::would_read). Never
+// throws.
+bool source_would_read(const std::filesystem::path& file, const std::filesystem::path& path);
 
 // Chooses the format, holds the options to what it takes (OptionError otherwise), and loads, calling
 // `check` with the shape the volume will have (after "region" and "downsample") before reading voxels.

@@ -650,6 +650,28 @@ TEST_F(Formats, ImageStacksRenderAsTheirRawVoxels) {
     EXPECT_EQ(onto.code, 2) << onto.output;
     EXPECT_NE(onto.output.find("would overwrite a file the volume reads"), std::string::npos) << onto.output;
     EXPECT_EQ(fs::file_size(dir_ / "png/p_009.png"), before);
+    // Nor become one: a new name the pattern matches (p_019.png, the next slice), or a slice-named file in
+    // a folder stack (the same folder read as one). A name the stack would pass over (p_19.png, an .exr)
+    // is fine.
+    const auto render_into = [&](const std::string& volume, const std::string& output) {
+        return run("render -q " + write("into.json", R"({"volume": {"file": ")" + volume + R"("},
+          "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"},
+          "render": {"width": 8, "height": 8}, "output": {"path": ")" +
+                                                         output + R"("}})")
+                                      .string());
+    };
+    for (const auto& [volume, output] :
+         {std::pair{"png/p_%03d.png", "png/p_019.png"}, std::pair{"png", "png/render.png"}}) {
+        const CliResult r = render_into(volume, output);
+        EXPECT_EQ(r.code, 2) << output << ": " << r.output;
+        EXPECT_NE(r.output.find("would become a slice of the volume"), std::string::npos) << r.output;
+        EXPECT_FALSE(fs::exists(dir_ / output)) << output;
+    }
+    for (const auto& [volume, output] :
+         {std::pair{"png", "png/render.exr"}, std::pair{"png/p_%03d.png", "png/p_19.png"}}) {
+        const CliResult r = render_into(volume, output);
+        EXPECT_EQ(r.code, 0) << output << ": " << r.output;
+    }
 }
 
 TEST_F(Formats, MalformedImageStacksAreRefusedNamingTheSlice) {
