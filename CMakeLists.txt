@@ -13,6 +13,7 @@ add_compile_options(-Wall -Wextra -Wno-missing-field-initializers $<$<CXX_COMPIL
 
 option(VOLCAST_BUILD_TESTS "Build the tests" ON)
 option(VOLCAST_BUILD_BENCH "Build the benchmarks" ON)
+option(VOLCAST_GPU_TESTS "Build the GPU and hard-case tests (the sanitizer build, which runs neither, leaves them out)" ON)
 option(VOLCAST_FUZZ "Build the libFuzzer targets alone (scripts/fuzz.sh; clang with -fsanitize=fuzzer-no-link)" OFF)
 
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)

@@ -4,7 +4,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = --sanitize ]; then
-  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOLCAST_BUILD_BENCH=OFF \
+  # -O1 -g1: what the sanitizers need (line numbers in their reports), in half the compile time of -O2 -g;
+  # no benchmarks and no GPU or hard-case tests, which the sanitizer passes do not run.
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+    -DVOLCAST_BUILD_BENCH=OFF -DVOLCAST_GPU_TESTS=OFF \
     -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" >/dev/null
   cmake --build build-asan -j2
   exit

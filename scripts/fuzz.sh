@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fuzzes every parser and loader with libFuzzer (clang, AddressSanitizer + UndefinedBehaviorSanitizer):
 # the scene parser, --set overrides, the output-name, --frames and --shard parsers, the NIfTI loader, the
-# volume registry with the raw loader, and the transfer-function tables (tests/fuzz/*.cpp).
+# volume registry with the raw loader, the OpenVDB loader, and the transfer-function tables (tests/fuzz/*.cpp).
 #   scripts/fuzz.sh [SECONDS]   each target for SECONDS (default 30), two at a time; exit 1 on a finding
 # Each starts from its seed corpus (tests/fuzz/corpus/<target>, plus scenes/ for the scene parser and the
 # target's past findings in tests/fuzz/regressions/<target>). A finding is saved under
@@ -10,7 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-30}
-targets=(scene override frame_pattern nifti volume_file transfer_function)
+targets=(scene override frame_pattern nifti volume_file vdb_file transfer_function)
 
 CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DVOLCAST_FUZZ=ON -DVOLCAST_BUILD_TESTS=OFF -DVOLCAST_BUILD_BENCH=OFF \
@@ -36,7 +36,8 @@ run_target() {
       -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 -artifact_prefix=build-fuzz/findings/"$t"- \
       >"$log" 2>&1; then
     local runs corpus
-    runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+    # The last count is the fuzzer's own: a loader's forked children print theirs when they die.
+    runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
     corpus=$(find "$work" -type f | wc -l)
     echo "fuzz $t: $runs executions in ${seconds}s, corpus $corpus inputs, no finding"
   else

@@ -23,6 +23,7 @@ add_executable(volcast_reference_tests reference/test_reference.cpp)
 target_link_libraries(volcast_reference_tests PRIVATE volcast_reference GTest::gtest_main)
 gtest_discover_tests(volcast_reference_tests DISCOVERY_TIMEOUT 60)
 
+if(VOLCAST_GPU_TESTS)
 # GPU tests: lavapipe or a real GPU, always under the validation layer.
 add_executable(volcast_gpu_tests gpu/test_dvr.cpp gpu/test_head.cpp gpu/test_projection.cpp gpu/test_iso.cpp
   gpu/test_frames_in_flight.cpp gpu/test_empty_space.cpp gpu/test_exact_values.cpp gpu/test_lighting.cpp
@@ -36,6 +37,7 @@ add_executable(volcast_hard_tests hard/test_hard_cases.cpp)
 target_include_directories(volcast_hard_tests PRIVATE gpu)
 target_link_libraries(volcast_hard_tests PRIVATE volcast_render volcast_reference volcast_scene GTest::gtest_main)
 gtest_discover_tests(volcast_hard_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "gpu;hard")
+endif()
 
 # Fuzz targets, replayed over their seed corpora and past findings (scripts/fuzz.sh fuzzes them).
 add_subdirectory(fuzz)

@@ -1,12 +1,13 @@
 # Fuzz targets. With VOLCAST_FUZZ (scripts/fuzz.sh: clang, -fsanitize=fuzzer-no-link,address,undefined
 # on everything) each links libFuzzer; otherwise each links replay_main.cpp, and ctest runs its seed
 # corpus and its past findings through it.
-set(_fuzz_targets scene override frame_pattern nifti volume_file transfer_function)
+set(_fuzz_targets scene override frame_pattern nifti volume_file vdb_file transfer_function)
 set(_fuzz_libs_scene volcast_scene)
 set(_fuzz_libs_override volcast_scene)
 set(_fuzz_libs_frame_pattern volcast_core)
 set(_fuzz_libs_nifti volcast_volume ZLIB::ZLIB)
 set(_fuzz_libs_volume_file volcast_volume ZLIB::ZLIB)
+set(_fuzz_libs_vdb_file volcast_volume ZLIB::ZLIB)
 # The classification code alone: the render library would bring Vulkan along.
 set(_fuzz_libs_transfer_function volcast_scene glm::glm)
 set(_fuzz_sources_transfer_function ${PROJECT_SOURCE_DIR}/src/render/classification.cpp)

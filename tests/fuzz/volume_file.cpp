@@ -11,7 +11,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     constexpr std::size_t kHeader = 16;
     if (size < kHeader) return 0;
-    static constexpr const char* kNames[] = {"v.raw", "v.nii", "v.nii.gz", "v.bin", "v", "v.vdb"};
+    static constexpr const char* kNames[] = {"v.raw", "v.nii", "v.nii.gz", "v.bin", "v"};
     const std::uint8_t* h = data;
     volcast::VolumeOptions options;
     const unsigned given = h[0];
@@ -26,17 +26,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const double spacing[] = {1.0, 0.5, 2.0, 1e-9, 1e9, 0.0, -1.0, 1e300};
         options.spacing = glm::dvec3(spacing[h[12] % 8], spacing[(h[12] >> 3) % 8], spacing[h[13] % 8]);
     }
-    const char* name = kNames[h[14] % 6];
+    const char* name = kNames[h[14] % 5];
+    // OpenVDB files have their own target (vdb_file.cpp): each is read by a forked child first, which at
+    // a few executions a second would starve every other format here.
+    static constexpr std::uint8_t kVdbMagic[4] = {0x20, 0x42, 0x44, 0x56};
+    if (size >= kHeader + 4 && std::memcmp(data + kHeader, kVdbMagic, 4) == 0) return 0;
     const bool gzip = std::strstr(name, ".gz") != nullptr && (h[15] & 1);
     const auto path = volcast::fuzz::write_input(name, data + kHeader, size - kHeader, gzip);
     volcast::fuzz::expect_only_input_errors([&] {
         const volcast::volume::Volume v = volcast::volume::load_file(path, options);
-        if (v.sparse)
-            volcast::fuzz::require(v.voxels.empty() && v.sparse->values.size() == v.sparse->brick_count() * 512,
-                                   "a sparse volume holds dense voxels or partial bricks");
-        else
-            volcast::fuzz::require(v.voxels.size() == v.voxel_count() * volcast::voxel_size(v.type),
-                                   "a loaded volume's bytes do not match its dims and type");
+        volcast::fuzz::require(v.voxels.size() == v.voxel_count() * volcast::voxel_size(v.type),
+                               "a loaded volume's bytes do not match its dims and type");
     });
     return 0;
 }
