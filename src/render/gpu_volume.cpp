@@ -14,6 +14,19 @@
 
 namespace volcast::render {
 
+namespace {
+
+// The most a volume's texture may take: one allocation, and 90% of the heap (the frame's images and
+// tables need the rest). Either limit 0: the device does not state it.
+double texture_allowance(std::uint64_t max_allocation, std::uint64_t heap) {
+    double allowed = std::numeric_limits<double>::infinity();
+    if (max_allocation) allowed = std::min(allowed, double(max_allocation));
+    if (heap) allowed = std::min(allowed, 0.9 * double(heap));
+    return allowed;
+}
+
+}  // namespace
+
 std::array<std::int64_t, 3> TextureLayout::voxel_of(std::array<std::int64_t, 3> t,
                                                     std::array<std::int64_t, 3> dims) const {
     if (split()) {
@@ -100,8 +113,7 @@ void check_sparse_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
                               gpu::gib_text(table) + "; " + device + " binds at most " +
                               gpu::gib_text(double(capacity.max_storage_buffer)) + " per storage buffer");
     const double bytes = double(atlas.texels()) * sizeof(float);
-    const double allowed = std::min(capacity.max_allocation ? double(capacity.max_allocation) : bytes,
-                                    capacity.device_local_heap ? 0.9 * double(capacity.device_local_heap) : bytes);
+    const double allowed = texture_allowance(capacity.max_allocation, capacity.device_local_heap);
     if (bytes + table > allowed)
         throw DeviceError(DeviceError::Kind::over_limit,
                           what + ": " + std::to_string(shape.bricks) + " bricks need " + gpu::gib_text(bytes + table) +
@@ -134,8 +146,7 @@ TexelFormat choose_texel_format(VoxelType type, std::uint64_t texels, std::uint6
                             : voxel_size(type) == 2 ? TexelFormat::unorm16
                                                     : TexelFormat::float32;
     const auto fits = [&](TexelFormat format) {
-        const double bytes = double(texels) * double(texel_bytes(format));
-        return (!max_allocation || bytes <= double(max_allocation)) && (!heap || bytes <= 0.9 * double(heap));
+        return double(texels) * double(texel_bytes(format)) <= texture_allowance(max_allocation, heap);
     };
     if (force_native || (!fits(TexelFormat::float32) && fits(own))) return own;
     return TexelFormat::float32;
@@ -174,15 +185,11 @@ void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
     // An 8- or 16-bit volume the device cannot hold as float32 goes in its own width (and is measured so
     // when that does not fit either).
     const double float_bytes = planned ? *planned : voxel_bytes;
-    const double limit = std::min(capacity.max_allocation ? double(capacity.max_allocation) : float_bytes,
-                                  capacity.device_local_heap ? 0.9 * double(capacity.device_local_heap) : float_bytes);
+    const double allowed = texture_allowance(capacity.max_allocation, capacity.device_local_heap);
     const TexelFormat format =
-        float_bytes > limit ? choose_texel_format(shape.type, 0, 0, 0, true) : TexelFormat::float32;
+        float_bytes > allowed ? choose_texel_format(shape.type, 0, 0, 0, true) : TexelFormat::float32;
     const double narrowing = double(texel_bytes(format)) / sizeof(float);
     const double bytes = float_bytes * narrowing;
-    // The texture is one allocation; the frame's images and tables need some of the heap beside it.
-    const double allowed = std::min(capacity.max_allocation ? double(capacity.max_allocation) : bytes,
-                                    capacity.device_local_heap ? 0.9 * double(capacity.device_local_heap) : bytes);
     if (bytes <= allowed) {
         if (!planned) plan_texture(shape.dims, capacity.max_image_3d, what);  // throws why
         return;
