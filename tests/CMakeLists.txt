@@ -4,7 +4,7 @@ include(GoogleTest)
 add_executable(volcast_unit_tests
   unit/test_json_document.cpp unit/test_scene_parse.cpp unit/test_volume.cpp unit/test_device_choice.cpp
   unit/test_classification.cpp unit/test_layout.cpp unit/test_image_writer.cpp unit/test_frame_pattern.cpp unit/test_camera_path.cpp unit/test_compare.cpp
-  unit/test_occupancy.cpp unit/test_errors.cpp unit/test_framing.cpp unit/test_schema.cpp)
+  unit/test_occupancy.cpp unit/test_errors.cpp unit/test_framing.cpp unit/test_schema.cpp unit/test_footprint.cpp)
 target_link_libraries(volcast_unit_tests PRIVATE volcast_scene volcast_volume volcast_render volcast_output volcast_compare
   volcast_kernels volcast_layout OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB GTest::gtest_main)
 target_include_directories(volcast_unit_tests PRIVATE ${PROJECT_SOURCE_DIR})   # cli/errors.h
@@ -28,7 +28,7 @@ if(VOLCAST_GPU_TESTS)
 add_executable(volcast_gpu_tests gpu/test_dvr.cpp gpu/test_head.cpp gpu/test_projection.cpp gpu/test_iso.cpp
   gpu/test_frames_in_flight.cpp gpu/test_empty_space.cpp gpu/test_exact_values.cpp gpu/test_lighting.cpp
   gpu/test_preintegration.cpp gpu/test_clipping.cpp gpu/test_jitter.cpp
-  gpu/test_transfer_2d.cpp gpu/test_step_search.cpp gpu/test_split_volume.cpp)
+  gpu/test_transfer_2d.cpp gpu/test_step_search.cpp gpu/test_split_volume.cpp gpu/test_footprint.cpp)
 target_link_libraries(volcast_gpu_tests PRIVATE volcast_render volcast_reference volcast_bench_support GTest::gtest_main)
 gtest_discover_tests(volcast_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
 

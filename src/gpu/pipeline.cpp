@@ -50,6 +50,9 @@ void ComputePipeline::build(std::span<const std::uint32_t> spirv, std::span<cons
     VkSpecializationInfo spec{std::uint32_t(entries.size()), entries.data(), values.size() * sizeof(std::uint32_t),
                               values.data()};
     VkComputePipelineCreateInfo pipeline_info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    // Dispatches may start past the grid's origin (record_dispatch with a base): a frame runs only the
+    // workgroups that can see the volume.
+    pipeline_info.flags = VK_PIPELINE_CREATE_DISPATCH_BASE_BIT;
     pipeline_info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
     pipeline_info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
     pipeline_info.stage.module = module_;
@@ -120,9 +123,14 @@ void ComputePipeline::bind_storage_image(std::uint32_t binding, const Image& ima
 
 void ComputePipeline::record_dispatch(VkCommandBuffer cmd, std::uint32_t groups_x, std::uint32_t groups_y,
                                       std::uint32_t set) const {
+    record_dispatch(cmd, Groups{0, 0, groups_x, groups_y}, set);
+}
+
+void ComputePipeline::record_dispatch(VkCommandBuffer cmd, const Groups& groups, std::uint32_t set) const {
+    if (groups.count_x == 0 || groups.count_y == 0) return;
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &sets_.at(set), 0, nullptr);
-    vkCmdDispatch(cmd, groups_x, groups_y, 1);
+    vkCmdDispatchBase(cmd, groups.base_x, groups.base_y, 0, groups.count_x, groups.count_y, 1);
 }
 
 }  // namespace volcast::gpu

@@ -33,6 +33,12 @@ public:
     // Binds the pipeline and set `set` and records a 2-D dispatch.
     void record_dispatch(VkCommandBuffer cmd, std::uint32_t groups_x, std::uint32_t groups_y,
                          std::uint32_t set = 0) const;
+    // The same for the workgroups [base, base + count) of a larger grid: gl_GlobalInvocationID counts
+    // from the grid's origin, as if the whole grid ran. Nothing for an empty range.
+    struct Groups {
+        std::uint32_t base_x = 0, base_y = 0, count_x = 0, count_y = 0;
+    };
+    void record_dispatch(VkCommandBuffer cmd, const Groups& groups, std::uint32_t set) const;
 
 private:
     void build(std::span<const std::uint32_t> spirv, std::span<const SpecializationConstant> constants,

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <limits>
 
 #include <glm/vec3.hpp>
 
@@ -91,21 +93,57 @@ void projection_constants(const scene::RenderSettings& settings, const KernelVar
     constants.push_back({VC_SPEC_SKIP_EMPTY, on(variant.skip_empty)});
 }
 
+// Each as its kernel computes a pixel no ray step reached (radiance 0, transmittance 1), so that the
+// same float operations give the same bits.
+constexpr float kInfinity = std::numeric_limits<float>::infinity();
+glm::vec4 background(const scene::RenderSettings& s) { return glm::vec4(s.background); }
+
+MissPixels dvr_miss(const scene::RenderSettings& s) {
+    const glm::vec4 bg = background(s);
+    const float transmittance = 1.0f, alpha = 0.0f;
+    MissPixels m;
+    m.color = glm::vec4(glm::vec3(0.0f) + transmittance * glm::vec3(bg), alpha + transmittance * bg.a);
+    m.aov = glm::vec4(kInfinity, 1.0f - alpha, 0.0f, 0.0f);  // Z not reached; T: 1 - alpha where T >= 0.5
+    return m;
+}
+
+template <int Projection>
+MissPixels projection_miss(const scene::RenderSettings& s) {
+    const glm::vec4 color(0.0f);
+    MissPixels m;
+    m.color = color + (1.0f - color.a) * background(s);
+    // Where no value is seen: -inf for MIP, +inf for MinIP, NaN for the average.
+    const float none = Projection == VC_PROJECTION_MAXIMUM   ? -kInfinity
+                       : Projection == VC_PROJECTION_MINIMUM ? kInfinity
+                                                             : std::bit_cast<float>(0x7fc00000u);
+    m.aov = glm::vec4(0.0f, 0.0f, none, 0.0f);
+    return m;
+}
+
+MissPixels iso_miss(const scene::RenderSettings& s) {
+    const glm::vec4 bg = background(s);
+    const float transmittance = 1.0f;
+    MissPixels m;
+    m.color = glm::vec4(glm::vec3(0.0f) + transmittance * glm::vec3(bg), 1.0f - transmittance + transmittance * bg.a);
+    m.aov = glm::vec4(kInfinity, 0.0f, std::bit_cast<float>(0x7fc00000u), 0.0f);  // Z, -, first value: none
+    return m;
+}
+
 }  // namespace
 
 const KernelEntry& kernel_entry(scene::Mode mode) {
     using scene::Mode;
     static const std::array<KernelEntry, 5> catalogue = {{
         {Mode::dvr, shaders::dvr, Classification::per_step, Skipping::occupancy, true, 4.0 / 3.0, lit_emission,
-         dvr_constants},
+         dvr_constants, dvr_miss},
         {Mode::mip, shaders::projection, Classification::per_value, Skipping::brick_ranges, false, 1.0, tf_emission,
-         projection_constants<VC_PROJECTION_MAXIMUM>},
+         projection_constants<VC_PROJECTION_MAXIMUM>, projection_miss<VC_PROJECTION_MAXIMUM>},
         {Mode::minip, shaders::projection, Classification::per_value, Skipping::brick_ranges, false, 1.0, tf_emission,
-         projection_constants<VC_PROJECTION_MINIMUM>},
+         projection_constants<VC_PROJECTION_MINIMUM>, projection_miss<VC_PROJECTION_MINIMUM>},
         {Mode::average, shaders::projection, Classification::per_value, Skipping::none, false, 4.0 / 3.0, tf_emission,
-         projection_constants<VC_PROJECTION_AVERAGE>},
+         projection_constants<VC_PROJECTION_AVERAGE>, projection_miss<VC_PROJECTION_AVERAGE>},
         {Mode::iso, shaders::iso, Classification::per_value, Skipping::brick_ranges, true, 1.0, surface_emission,
-         iso_constants},
+         iso_constants, iso_miss},
     }};
     for (const KernelEntry& entry : catalogue)
         if (entry.mode == mode) return entry;

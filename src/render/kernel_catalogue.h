@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <vulkan/vulkan.h>
+#include <glm/vec4.hpp>
 
 #include "gpu/pipeline.h"
 #include "scene/scene.h"
@@ -40,6 +41,12 @@ enum class Skipping : std::uint8_t {
     none,          // average: every sample counts
 };
 
+// What a kernel writes for a ray that sees no volume, per plane (glsl/lib/output.glsl): colour, the AOV
+// plane (Z, T, value) and the normal plane.
+struct MissPixels {
+    glm::vec4 color{0.0f}, aov{0.0f}, normal{0.0f};
+};
+
 struct KernelEntry {
     scene::Mode mode;
     std::span<const std::uint32_t> spirv;
@@ -55,6 +62,10 @@ struct KernelEntry {
     // The mode's own specialization constants (the common ones are set by the renderer).
     void (*add_constants)(const scene::RenderSettings& settings, const KernelVariant& variant,
                           std::vector<gpu::SpecializationConstant>& constants);
+    // The kernel's misses, in its own float arithmetic: the renderer writes them itself to the pixels outside
+    // the box's footprint instead of running the kernel there (tests/gpu/test_footprint.cpp holds the two
+    // to the same bits).
+    MissPixels (*miss)(const scene::RenderSettings& settings);
 };
 
 const KernelEntry& kernel_entry(scene::Mode mode);

@@ -1,6 +1,8 @@
 #include "render/march_params.h"
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
@@ -26,6 +28,60 @@ double anchor_distance(const scene::Camera& camera, const CameraBasis& basis, gl
     // of the centre, where float holds the box entry to the box's own resolution.
     const double centre_distance = glm::dot(-camera.eye, basis.forward);
     return std::max(0.0, centre_distance - glm::length(extent));
+}
+
+PixelRect box_footprint(const scene::Camera& camera, std::uint32_t width, std::uint32_t height, glm::dvec3 lo,
+                        glm::dvec3 hi) {
+    const PixelRect whole{0, 0, width, height};
+    const CameraBasis b = camera_basis(camera, width, height);
+    const bool perspective = camera.projection == scene::Projection::perspective;
+    double u_min = HUGE_VAL, u_max = -HUGE_VAL, v_min = HUGE_VAL, v_max = -HUGE_VAL;
+    int in_front = 0;
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::dvec3 x((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y, (corner & 4) ? hi.z : lo.z);
+        const glm::dvec3 d = x - camera.eye;
+        const double z = glm::dot(d, b.forward);
+        if (z > 0.0) ++in_front;
+        // A perspective ray through (u, v) runs along forward + u right + v up: the corner is on the ray
+        // of u = right.d / z. An orthographic one starts at eye + u right + v up.
+        const double scale = perspective ? 1.0 / z : 1.0;
+        const double u = glm::dot(d, b.right) * scale / b.u_scale, v = glm::dot(d, b.true_up) * scale / b.v_scale;
+        u_min = std::min(u_min, u);
+        u_max = std::max(u_max, u);
+        v_min = std::min(v_min, v);
+        v_max = std::max(v_max, v);
+    }
+    // Every ray moves forward from the eye's plane (camera_ray), so a box wholly behind it is never met;
+    // one that straddles it has corners projecting anywhere.
+    if (in_front == 0) return {};
+    if (perspective && in_front < 8) return whole;
+    // Pixel px has u = (2 (px + 0.5) / width - 1), v = (1 - 2 (py + 0.5) / height), as fractions of the
+    // half extents; the rays of [u_min, u_max] are those of pixels [x_lo, x_hi].
+    auto pixels = [](double a, double b, std::uint32_t n) -> std::pair<std::uint32_t, std::uint32_t> {
+        const double first = std::floor((a + 1.0) * 0.5 * n - 0.5) - 2.0;
+        const double last = std::ceil((b + 1.0) * 0.5 * n - 0.5) + 2.0;
+        if (!(last >= 0.0) || !(first < double(n))) return {0, 0};  // also NaN: nothing
+        return {std::uint32_t(std::max(first, 0.0)), std::uint32_t(std::min(last + 1.0, double(n)))};
+    };
+    const auto [x0, x1] = pixels(u_min, u_max, width);
+    const auto [y0, y1] = pixels(-v_max, -v_min, height);  // rows count down from the top
+    if (x0 >= x1 || y0 >= y1) return {};
+    return {x0, y0, x1, y1};
+}
+
+GroupRect groups_covering(const PixelRect& rect, const PixelGrid& grid, std::uint32_t local_size) {
+    if (rect.empty()) return {};
+    // Grid pixel g is image pixel g * stride + offset: the grid pixels in [a, b) are those from
+    // ceil((a - offset) / stride) to before ceil((b - offset) / stride).
+    auto grid_pixels = [&](std::uint32_t a, std::uint32_t n) {
+        if (a <= grid.offset) return std::uint32_t(0);
+        return std::min((a - grid.offset + grid.stride - 1) / grid.stride, n);
+    };
+    const std::uint32_t gx0 = grid_pixels(rect.x0, grid.width), gx1 = grid_pixels(rect.x1, grid.width);
+    const std::uint32_t gy0 = grid_pixels(rect.y0, grid.height), gy1 = grid_pixels(rect.y1, grid.height);
+    if (gx0 >= gx1 || gy0 >= gy1) return {};
+    return {gx0 / local_size, gy0 / local_size, (gx1 + local_size - 1) / local_size,
+            (gy1 + local_size - 1) / local_size};
 }
 
 gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,

@@ -40,4 +40,24 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
                                     const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid,
                                     const TransferPoints* points = nullptr);
 
+// Image pixels [x0, x1) x [y0, y1).
+struct PixelRect {
+    std::uint32_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    bool empty() const { return x0 >= x1 || y0 >= y1; }
+};
+
+// The pixels whose rays can meet the box [lo, hi] (volume frame, as the camera): the rectangle around
+// its corners' projections, two pixels wider on every side so that the kernels' float rays at the
+// silhouette stay inside. Empty when the box lies wholly behind the eye's plane, the whole image when it
+// straddles that plane (the projection has no bound). Pixels outside see only the background.
+PixelRect box_footprint(const scene::Camera& camera, std::uint32_t width, std::uint32_t height, glm::dvec3 lo,
+                        glm::dvec3 hi);
+
+// The workgroups of a dispatch over `grid` (groups of `local_size` x `local_size` grid pixels) that hold a
+// pixel of `rect`: [first, end) per axis.
+struct GroupRect {
+    std::uint32_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+GroupRect groups_covering(const PixelRect& rect, const PixelGrid& grid, std::uint32_t local_size);
+
 }  // namespace volcast::render

@@ -3,6 +3,7 @@
 #include "render/march_params.h"
 #include "render/preintegration.h"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <chrono>
@@ -13,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
 
@@ -230,6 +232,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     }
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
                                                        std::uint32_t(2 * kMaxFramesInFlight + 2));
+    box_footprint_ = options.box_footprint;
 
     init_slots(frame_table, probe_table, options.second_frame_budget);
     warm_up();
@@ -394,12 +397,15 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     // writes.
     const VkDeviceSize plane = VkDeviceSize(pass.grid.width) * pass.grid.height * sizeof(glm::vec4);
     auto pixels = [&](bool wanted) {
-        return gpu::Buffer(context_, wanted ? plane : sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+        return gpu::Buffer(context_, wanted ? plane : sizeof(glm::vec4),
+                           VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     };
     const auto& aovs = settings_.aovs;
     pass.readback = pixels(true);
     pass.aov_readback = pixels(aovs.depth || aovs.transmittance || aovs.value);
     pass.normal_readback = pixels(aovs.normal);
+    pass.miss_row =
+        gpu::Buffer(context_, 3 * VkDeviceSize(pass.grid.width) * sizeof(glm::vec4), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
 
     pipeline_->bind_buffer(VC_BINDING_PARAMS, pass.params, set);
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
@@ -475,23 +481,64 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
         // interval is this frame's kernel alone.
         vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, timestamps_, slot.first_query);
     }
-    pipeline_->record_dispatch(cmd, (pass.grid.width + kLocalSize - 1) / kLocalSize,
-                               (pass.grid.height + kLocalSize - 1) / kLocalSize, pass.set);
-    if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timestamps_, slot.first_query + 1);
+    record_dispatches(cmd, pass);
+    if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, timestamps_, slot.first_query + 1);
 
     // What the kernel wrote (the sample count and the pixel planes) becomes visible to the host.
     std::vector<VkBufferMemoryBarrier> to_host;
     for (const gpu::Buffer* written : {&pass.counters, &pass.readback, &pass.aov_readback, &pass.normal_readback}) {
         VkBufferMemoryBarrier b{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
-        b.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        b.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
         b.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
         b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
         b.buffer = written->handle();
         b.size = VK_WHOLE_SIZE;
         to_host.push_back(b);
     }
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr,
-                         std::uint32_t(to_host.size()), to_host.data(), 0, nullptr);
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, std::uint32_t(to_host.size()), to_host.data(), 0,
+                         nullptr);
+}
+
+void Renderer::record_dispatches(VkCommandBuffer cmd, const Pass& pass) const {
+    const PixelGrid& grid = pass.grid;
+    const std::uint32_t gx = (grid.width + kLocalSize - 1) / kLocalSize;
+    const std::uint32_t gy = (grid.height + kLocalSize - 1) / kLocalSize;
+    const GroupRect& r = pass.footprint;
+    if (!box_footprint_ || (r.x0 == 0 && r.y0 == 0 && r.x1 == gx && r.y1 == gy)) {
+        pipeline_->record_dispatch(cmd, gx, gy, pass.set);
+        return;
+    }
+    pipeline_->record_dispatch(cmd, gpu::ComputePipeline::Groups{r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0}, pass.set);
+    // The grid pixels the kernel wrote, and the misses copied around them, row by row: whole rows above
+    // and below, the ends of the rows between. On a CPU device a masked-off lane still runs every
+    // instruction of the march, so a miss costs a copy here instead of a whole kernel invocation.
+    const std::uint32_t x0 = std::min(r.x0 * kLocalSize, grid.width), x1 = std::min(r.x1 * kLocalSize, grid.width);
+    const std::uint32_t y0 = std::min(r.y0 * kLocalSize, grid.height), y1 = std::min(r.y1 * kLocalSize, grid.height);
+    const VkDeviceSize texel = sizeof(glm::vec4), row = VkDeviceSize(grid.width) * texel;
+    std::vector<VkBufferCopy> regions;
+    for (std::uint32_t y = 0; y < grid.height; ++y) {
+        const VkDeviceSize start = y * row;
+        if (y < y0 || y >= y1 || x0 >= x1) {
+            regions.push_back({0, start, row});
+            continue;
+        }
+        if (x0 > 0) regions.push_back({0, start, x0 * texel});
+        if (x1 < grid.width) regions.push_back({x1 * texel, start + x1 * texel, (grid.width - x1) * texel});
+    }
+    if (regions.empty()) return;
+    const auto& aovs = settings_.aovs;
+    const std::array<std::pair<const gpu::Buffer*, bool>, 3> planes = {
+        {{&pass.readback, true},
+         {&pass.aov_readback, aovs.depth || aovs.transmittance || aovs.value},
+         {&pass.normal_readback, aovs.normal}}};
+    for (std::size_t k = 0; k < planes.size(); ++k) {
+        if (!planes[k].second) continue;
+        std::vector<VkBufferCopy> plane = regions;
+        for (VkBufferCopy& c : plane) c.srcOffset += k * row;  // plane k's row of misses
+        vkCmdCopyBuffer(cmd, pass.miss_row.handle(), planes[k].first->handle(), std::uint32_t(plane.size()),
+                        plane.data());
+    }
 }
 
 void Renderer::submit(const FrameRequest& request) {
@@ -525,6 +572,13 @@ void Renderer::submit_slot(Slot& slot, bool timed, bool probe) {
 }
 
 void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const {
+    // What a ray can see: the box, within the crop box when there is one.
+    glm::dvec3 seen_min = -0.5 * extent_, seen_max = 0.5 * extent_;
+    if (settings_.crop) {
+        seen_min = glm::max(seen_min, settings_.crop->min);
+        seen_max = glm::min(seen_max, settings_.crop->max);
+    }
+    const MissPixels miss = kernel_->miss(settings_);
     for (Pass* pass : {&slot.frame, &slot.probe}) {
         gpu_layout::MarchParams p =
             make_params(camera, settings_, extent_, pass->step_world, early_termination_, volume_, pass->table,
@@ -532,6 +586,13 @@ void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_
         // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
         p.jitter.y = std::uint32_t(std::uint64_t(frame));
         std::memcpy(pass->params.mapped(), &p, sizeof p);
+        pass->footprint = groups_covering(box_footprint(camera, settings_.width, settings_.height, seen_min, seen_max),
+                                          pass->grid, kLocalSize);
+        auto* row = reinterpret_cast<glm::vec4*>(pass->miss_row.mapped());
+        const std::uint32_t width = pass->grid.width;
+        std::fill(row, row + width, miss.color);
+        std::fill(row + width, row + 2 * width, miss.aov);
+        std::fill(row + 2 * width, row + 3 * width, miss.normal);
     }
 }
 

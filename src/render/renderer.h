@@ -69,6 +69,10 @@ struct RendererOptions {
     // An 8- or 16-bit volume in its own texel width even when float32 would fit (render/gpu_volume.h,
     // TexelFormat). For tests.
     bool native_texels = false;
+    // The kernel runs only on the workgroups the volume box can be seen from (render/march_params.h,
+    // box_footprint); the other pixels are copied from a row of the kernel's misses. The same image bit for
+    // bit. Off: for tests and benchmarks.
+    bool box_footprint = true;
 };
 
 // What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the
@@ -164,6 +168,8 @@ private:
         gpu::Buffer normal_readback;  // xyz = N (iso); one pixel, never written, without it
         gpu::Buffer counters;         // samples taken, two words (glsl/lib/counters.glsl)
         std::uint32_t set = 0;        // descriptor set of the pipeline
+        GroupRect footprint;          // the workgroups that may see the box this frame (write_params)
+        gpu::Buffer miss_row;         // one row of the kernel's misses per plane: colour, AOV, normal
     };
     // Everything one frame in flight owns, so the next frame never touches it before it is collected.
     struct Slot {
@@ -201,6 +207,8 @@ private:
     void prepare(Slot& slot);
     void write_iso_params(Slot& slot);
     void record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const;
+    // The pass's kernel over its footprint's workgroups, and the misses copied to the pixels around them.
+    void record_dispatches(VkCommandBuffer cmd, const Pass& pass) const;
     // From the probe's pixels and the frame's at the same places (grid coordinates).
     ErrorEstimate estimate_error(const Slot& slot,
                                  const std::function<glm::vec4(std::uint32_t, std::uint32_t)>& coarse_at) const;
@@ -222,6 +230,7 @@ private:
     gpu::Image gradient_;      // VariantKernel::gradient_texture only
     gpu::Buffer brick_range_;  // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
+    bool box_footprint_ = true;  // RendererOptions::box_footprint
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
     std::array<Slot, kMaxFramesInFlight> slots_;         // after what their frames use: destroyed first
     std::unique_ptr<Slot> trial_;                        // estimate()'s, made on its first call
