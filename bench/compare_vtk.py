@@ -112,8 +112,10 @@ class VtkScene:
         image = vtk.vtkImageData()
         image.SetDimensions(*dims)
         image.SetSpacing(*spacing)
-        # volcast's box is centred on the origin with voxel centres half a spacing in from its faces.
-        image.SetOrigin(*[-0.5 * d * s + 0.5 * s for d, s in zip(dims, spacing)])
+        # volcast's box is centred where its file places it (the origin without a frame), with voxel centres
+        # half a spacing in from its faces.
+        centre = meta.get("centre", [0.0, 0.0, 0.0])
+        image.SetOrigin(*[c - 0.5 * d * s + 0.5 * s for c, d, s in zip(centre, dims, spacing)])
         array = numpy_support.numpy_to_vtk(values, deep=True)
         image.GetPointData().SetScalars(array)
         self.image = image

@@ -1,7 +1,7 @@
 // The exact picture of a scene's frame 0 by the CPU reference, for bench/compare-vtk.sh, and the scene's
 // volume as float32 data values for a peer renderer to read:
 //   volcast_reference_image SCENE OUT.exr [--volume-raw OUT.raw]
-// The raw file is x fastest, native byte order; its dims and spacing are the scene's (printed as JSON on
+// The raw file is x fastest, native byte order; its dims, spacing and centre are the scene's (printed as JSON on
 // stdout with the volume's value range, so a script needs no NIfTI reader of its own).
 #include <cstdio>
 #include <cstring>
@@ -37,10 +37,12 @@ int main(int argc, char** argv) {
         output::WriteOptions options;
         options.pixel_type = PixelType::float32;
         output::write_image(frame, argv[2], options);
-        std::printf("{\"dims\": [%lld, %lld, %lld], \"spacing\": [%.17g, %.17g, %.17g], \"range\": [%.17g, %.17g]}\n",
-                    static_cast<long long>(volume.dims[0]), static_cast<long long>(volume.dims[1]),
-                    static_cast<long long>(volume.dims[2]), volume.spacing.x, volume.spacing.y, volume.spacing.z,
-                    volume.min_value, volume.max_value);
+        std::printf(
+            "{\"dims\": [%lld, %lld, %lld], \"spacing\": [%.17g, %.17g, %.17g], \"range\": [%.17g, %.17g], "
+            "\"centre\": [%.17g, %.17g, %.17g]}\n",
+            static_cast<long long>(volume.dims[0]), static_cast<long long>(volume.dims[1]),
+            static_cast<long long>(volume.dims[2]), volume.spacing.x, volume.spacing.y, volume.spacing.z,
+            volume.min_value, volume.max_value, volume.centre.x, volume.centre.y, volume.centre.z);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "volcast_reference_image: %s\n", e.what());
         return 1;

@@ -133,6 +133,9 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
                              ? " (oblique by " + volcast::volume::number_string(how.oblique_degrees) + " degrees)"
                              : std::string());
     }
+    // Where `"placement": "file"` puts the box (its centre, world units, RAS), when the file says.
+    std::optional<glm::dvec3> centre;
+    if (volume.frame && volume.frame_origin) centre = volcast::volume::file_box_centre(volume);
     if (as_json) {
         nlohmann::json j = {{"file", file},
                             {"format", std::string(format.name)},
@@ -147,12 +150,16 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
         for (std::size_t k = 0; k < stats.percentiles.size(); ++k)
             j["percentiles"][volcast::volume::number_string(stats.kPercentiles[k])] = stats.percentiles[k];
         if (!volume.header_facts.empty()) j["header"] = volume.header_facts;
+        if (centre) j["centre"] = {centre->x, centre->y, centre->z};
         print_json(j);
         return 0;
     }
     std::printf("%s: %s, %s %s, spacing %g x %g x %g (world units per voxel), orientation %s\n", file.c_str(),
                 std::string(format.name).c_str(), volcast::volume::dims_string(volume.dims).c_str(), type.c_str(),
                 volume.spacing.x, volume.spacing.y, volume.spacing.z, orientation.c_str());
+    if (centre)
+        std::printf("placed by the file: the box centred at [%g, %g, %g], voxel 0 at [%g, %g, %g]\n", centre->x,
+                    centre->y, centre->z, volume.frame_origin->x, volume.frame_origin->y, volume.frame_origin->z);
     for (const std::string& fact : volume.header_facts) std::printf("  %s\n", fact.c_str());
     std::printf("values %g .. %g; percentiles 1 / 50 / 99: %g / %g / %g; %.1f%% of the voxels at the minimum\n",
                 stats.min, stats.max, stats.percentiles[0], stats.percentiles[1], stats.percentiles[2],

@@ -22,7 +22,7 @@ namespace {
 
 // The box rays can see: the volume's, within the crop when there is one that overlaps it.
 scene::Box visible_box(const scene::Scene& scene, const volume::Volume& volume) {
-    scene::Box box{-0.5 * volume.extent(), 0.5 * volume.extent()};
+    scene::Box box{volume.centre - 0.5 * volume.extent(), volume.centre + 0.5 * volume.extent()};
     if (const auto& crop = scene.render.crop) {
         const scene::Box cropped{glm::max(box.min, crop->min), glm::min(box.max, crop->max)};
         if (glm::all(glm::lessThan(cropped.min, cropped.max))) return cropped;

@@ -84,10 +84,13 @@ GroupRect groups_covering(const PixelRect& rect, const PixelGrid& grid, std::uin
             (gy1 + local_size - 1) / local_size};
 }
 
-gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
-                                    glm::dvec3 extent, double step_world, double early_termination,
+gpu_layout::MarchParams make_params(const scene::Camera& world_camera, const scene::RenderSettings& settings,
+                                    glm::dvec3 extent, glm::dvec3 centre, double step_world, double early_termination,
                                     const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid,
                                     const TransferPoints* points) {
+    scene::Camera camera = world_camera;
+    camera.eye -= centre;
+    camera.target -= centre;
     const CameraBasis b = camera_basis(camera, settings.width, settings.height);
     gpu_layout::MarchParams p{};
     const double anchor = anchor_distance(camera, b, extent);
@@ -120,12 +123,12 @@ gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::Re
     p.texels = glm::vec4(float(volume.dims[0]), float(volume.dims[1]), float(volume.dims[2]), 0.0f);
     if (settings.jitter) p.jitter = glm::uvec4(settings.jitter->seed, 0u, 0u, 0u);
     if (settings.crop) {
-        p.crop_min = glm::vec4(glm::vec3(settings.crop->min), 0.0f);
-        p.crop_max = glm::vec4(glm::vec3(settings.crop->max), 0.0f);
+        p.crop_min = glm::vec4(glm::vec3(settings.crop->min - centre), 0.0f);
+        p.crop_max = glm::vec4(glm::vec3(settings.crop->max - centre), 0.0f);
     }
     for (std::size_t k = 0; k < settings.clip_planes.size() && k < VC_MAX_CLIP_PLANES; ++k) {
         const scene::ClipPlane& plane = settings.clip_planes[k];
-        p.clip[k] = glm::vec4(glm::vec3(plane.normal), float(-glm::dot(plane.point, plane.normal)));
+        p.clip[k] = glm::vec4(glm::vec3(plane.normal), float(-glm::dot(plane.point - centre, plane.normal)));
     }
     if (settings.light) {
         // Camera space: x right, y up, z toward the viewer (against forward).

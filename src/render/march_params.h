@@ -34,9 +34,10 @@ double anchor_distance(const scene::Camera& camera, const CameraBasis& basis, gl
 
 // The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
 // `points`: the TF's points a projection kernel evaluates (their sign and count; the entries are its
-// table buffer).
+// table buffer). `centre`: the box's centre in the world (volume::Volume::centre); the block is in the
+// volume's frame, the box centred on the origin, so the camera, crop box and clip planes move by -centre.
 gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
-                                    glm::dvec3 extent, double step_world, double early_termination,
+                                    glm::dvec3 extent, glm::dvec3 centre, double step_world, double early_termination,
                                     const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid,
                                     const TransferPoints* points = nullptr);
 

@@ -94,6 +94,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     : context_(context), settings_(settings), tf_(tf), extent_(volume.extent()) {
     geometry_.dims = volume.dims;
     geometry_.spacing = volume.spacing;
+    geometry_.centre = volume.centre;
     geometry_.min_value = volume.min_value;
     geometry_.max_value = volume.max_value;
     preintegration_resolution_ =
@@ -572,24 +573,28 @@ void Renderer::submit_slot(Slot& slot, bool timed, bool probe) {
 }
 
 void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const {
-    // What a ray can see: the box, within the crop box when there is one.
+    // What a ray can see: the box, within the crop box when there is one; in the volume's frame.
+    const glm::dvec3 centre = geometry_.centre;
+    scene::Camera local = camera;
+    local.eye -= centre;
+    local.target -= centre;
     glm::dvec3 seen_min = -0.5 * extent_, seen_max = 0.5 * extent_;
     if (settings_.crop) {
-        seen_min = glm::max(seen_min, settings_.crop->min);
-        seen_max = glm::min(seen_max, settings_.crop->max);
+        seen_min = glm::max(seen_min, settings_.crop->min - centre);
+        seen_max = glm::min(seen_max, settings_.crop->max - centre);
     }
     const MissPixels miss = kernel_->miss(settings_);
     for (Pass* pass : {&slot.frame, &slot.probe}) {
         gpu_layout::MarchParams p =
-            make_params(camera, settings_, extent_, pass->step_world, early_termination_, volume_, pass->table,
+            make_params(camera, settings_, extent_, centre, pass->step_world, early_termination_, volume_, pass->table,
                         pass->grid, points_.count > 0 ? &points_ : nullptr);
         // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
         p.jitter.y = std::uint32_t(std::uint64_t(frame));
         std::memcpy(pass->params.mapped(), &p, sizeof p);
-        pass->footprint = groups_covering(box_footprint(camera, settings_.width, settings_.height, seen_min, seen_max),
+        pass->footprint = groups_covering(box_footprint(local, settings_.width, settings_.height, seen_min, seen_max),
                                           pass->grid, kLocalSize);
         auto* row = reinterpret_cast<glm::vec4*>(pass->miss_row.mapped());
-        const std::uint32_t width = pass->grid.width;
+        const std::size_t width = pass->grid.width;
         std::fill(row, row + width, miss.color);
         std::fill(row + width, row + 2 * width, miss.aov);
         std::fill(row + 2 * width, row + 3 * width, miss.normal);

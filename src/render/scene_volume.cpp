@@ -1,5 +1,7 @@
 #include "render/scene_volume.h"
 
+#include <cstdio>
+
 #include "core/error.h"
 #include "core/log.h"
 #include "scene/parse.h"
@@ -13,10 +15,16 @@ void place_volume(volume::Volume& volume, const scene::Scene& scene) {
         log::detail("volume placement centred: the file's " + volume::axis_codes(*volume.frame) +
                     " frame is not applied (voxel axes are world axes)");
         volume.frame.reset();
+        volume.frame_origin.reset();
         return;
     }
+    volume.centre = volume::file_box_centre(volume);
     const volume::Reorientation done = volume::reorient_to_frame(volume);
-    log::detail("volume placement from the file: its " + done.codes + " voxel axes brought to RAS");
+    volume.frame_origin.reset();  // voxel (0, 0, 0) may have moved; the centre says where the box is
+    char centre[160];
+    std::snprintf(centre, sizeof centre, ", the box centred at [%.9g, %.9g, %.9g]", volume.centre.x, volume.centre.y,
+                  volume.centre.z);
+    log::detail("volume placement from the file: its " + done.codes + " voxel axes brought to RAS" + centre);
     if (done.oblique_degrees > 0.01)
         log::warn(volume.origin + ": the file's frame is oblique by " + volume::number_string(done.oblique_degrees) +
                   " degrees; placed at the nearest axis-aligned frame (" + done.codes + ")");

@@ -343,6 +343,8 @@ Volume load_series(const fs::path& source, const VolumeOptions&, const ShapeChec
     // Voxel x runs along a row, y down a column, z along the normal in order of position: LPS directions.
     volume.frame =
         ras_frame(glm::dmat3(first.row, first.column, glm::normalize(glm::cross(first.row, first.column))), true, true);
+    // Voxel (0, 0, 0) is the first slice's first pixel, at its Image Position (Patient), LPS.
+    volume.frame_origin = glm::dvec3(-slices.front().position.x, -slices.front().position.y, slices.front().position.z);
     finish_volume(volume);
     return volume;
 }

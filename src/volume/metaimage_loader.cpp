@@ -104,6 +104,12 @@ HeaderLayout metaimage_layout(const std::filesystem::path& file) {
         frame = ras_frame(axes, true, true);
         if (!frame) fail("TransformMatrix", "its axes are degenerate");
     }
+    std::optional<glm::dvec3> frame_origin;  // ITK's LPS, as RAS
+    if (auto text = field("Offset") ? field("Offset") : field("Position") ? field("Position") : field("Origin")) {
+        const auto v = numbers(*text);
+        if (!v || v->size() != 3) fail("Offset", "needs 3 numbers");
+        frame_origin = glm::dvec3(-(*v)[0], -(*v)[1], (*v)[2]);
+    }
     if (auto binary = field("BinaryData"); binary && ascii_lowercase(*binary) != "true")
         fail("BinaryData", "text voxels are not read by volcast");
     const bool big = is_true("BinaryDataByteOrderMSB") || is_true("ElementByteOrderMSB");
@@ -125,7 +131,7 @@ HeaderLayout metaimage_layout(const std::filesystem::path& file) {
             fail("HeaderSize", "must be a whole number >= 0 (-1, counting from the end, is not read by volcast)");
         offset += *bytes;
     }
-    return {dims, spacing, *type, big ? Endian::big : Endian::little, data, offset, encoding, frame};
+    return {dims, spacing, *type, big ? Endian::big : Endian::little, data, offset, encoding, frame, frame_origin};
 }
 
 }  // namespace

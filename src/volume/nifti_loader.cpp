@@ -355,13 +355,16 @@ Header read_header(Reader& reader) {
 
 // The voxel axes' world directions the header states (NIfTI-1's method 3, the sform, when sform_code > 0;
 // else method 2, the qform's quaternion with qfac = pixdim[0]; else none: nifti1.h, "ORIENTATION AND
-// LOCATION IN SPACE"). Columns normalized; a degenerate matrix counts as none.
-std::optional<glm::dmat3> nifti_frame(const Header& header) {
+// LOCATION IN SPACE"). Columns normalized; a degenerate matrix counts as none. `origin`: where the same
+// form puts voxel (0, 0, 0) (the sform's fourth column, or qoffset_x, y, z).
+std::optional<glm::dmat3> nifti_frame(const Header& header, glm::dvec3& origin) {
     if (header.analyze) return std::nullopt;
     glm::dmat3 frame(0.0);
     if (header.form_code(header.layout->sform_code) > 0) {
-        for (int row = 0; row < 3; ++row)
+        for (int row = 0; row < 3; ++row) {
             for (int a = 0; a < 3; ++a) frame[a][row] = header.real(header.srow_at(row, a));
+            origin[row] = header.real(header.srow_at(row, 3));
+        }
     } else if (header.form_code(header.layout->qform_code) > 0) {
         const double b = header.real(header.quatern_at(0)), c = header.real(header.quatern_at(1)),
                      d = header.real(header.quatern_at(2));
@@ -371,6 +374,7 @@ std::optional<glm::dmat3> nifti_frame(const Header& header) {
         frame[0] = {a * a + b * b - c * c - d * d, 2 * (b * c + a * d), 2 * (b * d - a * c)};
         frame[1] = {2 * (b * c - a * d), a * a + c * c - b * b - d * d, 2 * (c * d + a * b)};
         frame[2] = qfac * glm::dvec3(2 * (b * d + a * c), 2 * (c * d - a * b), a * a + d * d - c * c - b * b);
+        for (int i = 0; i < 3; ++i) origin[i] = header.real(header.quatern_at(3 + i));  // qoffset_x, y, z
     } else {
         return std::nullopt;
     }
@@ -555,7 +559,10 @@ Volume load_nifti(const std::filesystem::path& file, std::optional<std::int64_t>
     volume.scale = scale;
     volume.offset = offset;
     volume.origin = name;
-    volume.frame = nifti_frame(header);
+    glm::dvec3 frame_origin(0.0);
+    volume.frame = nifti_frame(header, frame_origin);
+    if (volume.frame && std::isfinite(frame_origin.x) && std::isfinite(frame_origin.y) && std::isfinite(frame_origin.z))
+        volume.frame_origin = frame_origin;
     append_from(reader, volume.voxels, data_bytes, plain_size.has_value());
     if (volume.voxels.size() < data_bytes) throw wrong_size(reader.position());
     if (reader.read_to_end() != trailing) throw wrong_size(reader.position());

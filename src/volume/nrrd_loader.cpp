@@ -143,6 +143,7 @@ HeaderLayout nrrd_layout(const std::filesystem::path& file) {
 
     glm::dvec3 spacing(1.0);
     std::optional<glm::dmat3> frame;
+    std::optional<glm::dvec3> frame_origin;
     if (auto text = field("space directions")) {
         const auto vectors = directions(*text);
         if (!vectors || int(vectors->size()) != rank) fail("space directions", "needs one (x,y,z) or none per axis");
@@ -156,16 +157,28 @@ HeaderLayout nrrd_layout(const std::filesystem::path& file) {
         // Only an anatomical space says which way the subject lies; scanner-xyz and 3D-right-handed do not.
         if (auto space = field("space")) {
             const std::string name = ascii_lowercase(*space);
-            bool anatomical = true;
+            bool anatomical = true, flip_x = false, flip_y = false;
             if (name == "right-anterior-superior" || name == "ras")
-                frame = ras_frame(axes, false, false);
+                ;
             else if (name == "left-anterior-superior" || name == "las")
-                frame = ras_frame(axes, true, false);
+                flip_x = true;
             else if (name == "left-posterior-superior" || name == "lps")
-                frame = ras_frame(axes, true, true);
+                flip_x = flip_y = true;
             else
                 anatomical = false;
-            if (anatomical && !frame) fail("space directions", "the axes are degenerate");
+            if (anatomical) {
+                frame = ras_frame(axes, flip_x, flip_y);
+                if (!frame) fail("space directions", "the axes are degenerate");
+                if (auto origin_text = field("space origin")) {
+                    const auto origin = directions(*origin_text);
+                    if (!origin || origin->size() != 1 || !(*origin)[0])
+                        fail("space origin", "needs one (x,y,z) vector");
+                    glm::dvec3 o = *(*origin)[0];
+                    if (flip_x) o.x = -o.x;
+                    if (flip_y) o.y = -o.y;
+                    frame_origin = o;
+                }
+            }
         }
     } else if (auto text = field("spacings")) {
         const auto values = numbers(*text);
@@ -215,7 +228,7 @@ HeaderLayout nrrd_layout(const std::filesystem::path& file) {
     }
     if (field("line skip")) fail("line skip", "is not read by volcast; use \"byte skip\"");
 
-    return {dims, spacing, *type, endian, data, offset, encoding, frame};
+    return {dims, spacing, *type, endian, data, offset, encoding, frame, frame_origin};
 }
 
 }  // namespace

@@ -256,6 +256,7 @@ Volume read_laid_out_volume(const std::filesystem::path& file, const HeaderLayou
     volume.voxels = read_payload(layout.data, layout.offset, std::uint64_t(count) * width, layout.encoding, format);
     to_host_byte_order(volume.voxels, width, layout.endian);
     volume.frame = layout.frame;
+    if (layout.frame) volume.frame_origin = layout.frame_origin;
     finish_volume(volume, nan);
     return volume;
 }

@@ -61,7 +61,8 @@ struct HeaderLayout {
     std::filesystem::path data;  // the header itself, or its detached data file
     std::uint64_t offset = 0;    // where the voxels start in `data`
     Encoding encoding = Encoding::raw;
-    std::optional<glm::dmat3> frame;  // Volume::frame, when the header states an anatomical one
+    std::optional<glm::dmat3> frame;         // Volume::frame, when the header states an anatomical one
+    std::optional<glm::dvec3> frame_origin;  // Volume::frame_origin (RAS), with the frame
 };
 
 // The RAS frame (Volume::frame) of the voxel axes' world directions `axes` (columns) given in a space

@@ -101,12 +101,21 @@ Volume reduce_volume(Volume volume, const VolumeOptions& options) {
     if (!options.region && !(options.downsample && *options.downsample > 1)) return volume;
     const VolumeShape shape = reduced_shape({volume.dims, volume.type}, options);
     std::string note;
+    // The file's frame keeps each voxel where it was: voxel (0, 0, 0) is now the region's first one, then
+    // the mean of the first block, centred (f - 1) / 2 voxels in.
+    auto move_origin = [&](glm::dvec3 voxels) {
+        if (volume.frame && volume.frame_origin)
+            for (int a = 0; a < 3; ++a) *volume.frame_origin += (*volume.frame)[a] * (volume.spacing[a] * voxels[a]);
+    };
     if (options.region) {
+        move_origin(glm::dvec3(double(options.region->begin[0]), double(options.region->begin[1]),
+                               double(options.region->begin[2])));
         volume = crop(std::move(volume), *options.region);
         note += "region " + region_string(*options.region);
     }
     if (options.downsample && *options.downsample > 1) {
         const std::int64_t f = *options.downsample;
+        move_origin(glm::dvec3(0.5 * double(f - 1)));
         volume.voxels = with_stored_type(volume.type, [&](auto tag) {
             using Stored = decltype(tag);
             return shape.type == VoxelType::float64 ? block_means<Stored, double>(volume, shape.dims, f)

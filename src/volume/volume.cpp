@@ -329,6 +329,14 @@ AxisMatch match_axes(const glm::dmat3& frame) {
 
 Reorientation describe_frame(const glm::dmat3& frame) { return {axis_codes(frame), match_axes(frame).oblique_degrees}; }
 
+glm::dvec3 file_box_centre(const Volume& volume) {
+    if (!volume.frame || !volume.frame_origin) return glm::dvec3(0.0);
+    glm::dvec3 centre = *volume.frame_origin;
+    for (int a = 0; a < 3; ++a)
+        centre += (*volume.frame)[a] * (volume.spacing[a] * 0.5 * double(volume.dims[std::size_t(a)] - 1));
+    return centre;
+}
+
 Reorientation reorient_to_frame(Volume& volume) {
     if (!volume.frame) return {};
     Reorientation out = describe_frame(*volume.frame);

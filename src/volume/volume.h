@@ -55,6 +55,13 @@ struct Volume {
     // The file's anatomical frame, when it states one (NIfTI sform or qform): column a is the world (RAS:
     // x right, y anterior, z superior) direction of voxel axis a, unit length.
     std::optional<glm::dmat3> frame;
+    // With a frame, where the file puts voxel (0, 0, 0)'s centre in the same world (RAS, its length unit):
+    // NIfTI's sform translation or qoffset, NRRD's space origin, MetaImage's Offset, DICOM's first slice.
+    std::optional<glm::dvec3> frame_origin;
+    // Where the box's centre lies in the world: the origin (the contract's centred box) unless the volume
+    // was placed by its file's frame and origin (place_volume). The kernels march a box centred on the
+    // origin; the camera is moved by -centre instead.
+    glm::dvec3 centre{0.0};
     // Set for a volume kept sparse: `voxels` is then empty, the type float32, scale 1 and offset 0.
     std::optional<SparseBricks> sparse;
     // What the file's header says beyond dims, type, spacing and frame, one fact per line (volcast info).
@@ -160,6 +167,11 @@ std::string axis_codes(const glm::dmat3& frame);
 
 // The frame's codes and obliqueness, as reorient_to_frame would report them.
 Reorientation describe_frame(const glm::dmat3& frame);
+
+// The world position of the box's centre that the file's frame and origin state (voxel axes as stored,
+// before reorient_to_frame): the origin plus each axis's direction times half its voxels' span. The
+// world origin when the file states none.
+glm::dvec3 file_box_centre(const Volume& volume);
 
 // Brings the voxels into the world's axes: voxel axis a becomes the one nearest world axis a, increasing
 // toward R, A, S, so that the contract's box (voxel axes = world axes) shows the anatomy as the file says.

@@ -141,6 +141,9 @@ TEST_F(Dicom, ASeriesRendersAsTheSameVoxelsInANiftiAndMirroredAsItsFrameSays) {
     const CliResult info = run("info " + (dir_ / "ct").string());
     EXPECT_NE(info.output.find("DICOM, 20x16x12 int16, spacing 1.5 x 2 x 2.5"), std::string::npos) << info.output;
     EXPECT_NE(info.output.find("orientation LPS"), std::string::npos) << info.output;
+    // Voxel 0 at the first slice's position, LPS (-10, 7, 30); the box's centre the LPS axes' half spans on.
+    EXPECT_NE(info.output.find("the box centred at [-4.25, -22, 43.75], voxel 0 at [10, -7, 30]"), std::string::npos)
+        << info.output;
 }
 
 TEST_F(Dicom, BrokenSeriesAreRefusedNamingTheSlices) {

@@ -6,11 +6,14 @@
 #include <zlib.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <limits>
 #include <string>
 #include <vector>
+
+#include <glm/vec3.hpp>
 
 #include "e2e/cli_support.h"
 
@@ -411,6 +414,47 @@ TEST_F(Formats, NrrdAndMetaImageOrientationIsTheFramesAsNiftisIs) {
     const CliResult flat = run("info " + (dir_ / "flat.nrrd").string());
     EXPECT_EQ(flat.code, 2) << flat.output;
     EXPECT_NE(flat.output.find("space directions"), std::string::npos) << flat.output;
+}
+
+TEST_F(Formats, NrrdSpaceOriginAndMetaImageOffsetMoveTheBox) {
+    // Both in LPS, voxel 0 at (-10, 20, 30): RAS (10, -20, 30), the RAS axes' half spans beyond it. Seen from
+    // one world camera, each is the frame-only file seen from the camera moved by minus that centre.
+    const std::vector<char> bytes = as_bytes(block());
+    const std::string sizes = std::to_string(kX) + " " + std::to_string(kY) + " " + std::to_string(kZ);
+    auto nrrd = [&](const std::string& name, const std::string& origin) {
+        std::string text = "NRRD0004\ntype: short\ndimension: 3\nsizes: " + sizes +
+                           "\nspace: left-posterior-superior\nspace directions: (-4,0,0) (0,-4,0) (0,0,4)\n" + origin +
+                           "encoding: raw\nendian: little\n\n";
+        text.append(bytes.begin(), bytes.end());
+        write(name, text);
+    };
+    nrrd("frame.nrrd", "");
+    nrrd("moved.nrrd", "space origin: (-10,20,30)\n");
+    std::string mha =
+        "ObjectType = Image\nNDims = 3\nTransformMatrix = -1 0 0 0 -1 0 0 0 1\nOffset = -10 20 30\n"
+        "ElementSpacing = 4 4 4\nDimSize = " +
+        sizes + "\nElementType = MET_SHORT\nElementDataFile = LOCAL\n";
+    mha.append(bytes.begin(), bytes.end());
+    write("moved.mha", mha);
+
+    const glm::dvec3 centre = glm::dvec3(10, -20, 30) + 2.0 * glm::dvec3(kX - 1, kY - 1, kZ - 1);
+    auto seen = [&](const std::string& file, glm::dvec3 shift) {
+        const glm::dvec3 eye = glm::dvec3(30, -160, 50) + shift, target = glm::dvec3(2, 3, -4) + shift;
+        char camera[256];
+        std::snprintf(camera, sizeof camera, R"({"eye": [%.17g, %.17g, %.17g], "target": [%.17g, %.17g, %.17g]})",
+                      eye.x, eye.y, eye.z, target.x, target.y, target.z);
+        return render_frame(R"({"volume": {"file": ")" + file + R"("},
+          "transfer_function": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.6, 0.3, 0.8]], "opacity_unit": 8},
+          "camera": )" + camera +
+                                R"(, "render": {"width": 40, "height": 30},
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})",
+                            40, 30);
+    };
+    const std::vector<float> want = seen("frame.nrrd", glm::dvec3(0.0));
+    ASSERT_FALSE(want.empty());
+    EXPECT_EQ(seen("moved.nrrd", centre), want);
+    EXPECT_EQ(seen("moved.mha", centre), want);
+    EXPECT_NE(seen("moved.nrrd", glm::dvec3(0.0)), want) << "the move shows";
 }
 
 TEST_F(Formats, NiftiTwoRendersAsTheSameNiftiOne) {

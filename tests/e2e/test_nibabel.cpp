@@ -40,6 +40,14 @@ nib.save(q, f"{out}/qform.nii")
 swap = np.array([[0, 2.0, 0, 0], [1.5, 0, 0, 0], [0, 0, 2.5, 0], [0, 0, 0, 1]])
 nib.save(nib.Nifti1Image(v, swap), f"{out}/swap.nii")
 raw("swap.raw", v.transpose(1, 0, 2))
+# LAS again, voxel 0 at (30, -12.5, 7): the box's centre at (15.75, 2.5, 20.75), in the sform and in the qform.
+moved = las.copy()
+moved[:3, 3] = [30, -12.5, 7]
+nib.save(nib.Nifti1Image(v, moved), f"{out}/moved.nii")
+q = nib.Nifti1Image(v, None)
+q.set_qform(moved, code=1)
+q.set_sform(None, code=0)
+nib.save(q, f"{out}/moved-qform.nii")
 # A 4-D series: volume t is v + 10 t.
 nib.save(nib.Nifti1Image(np.stack([v + 10 * t for t in range(3)], axis=3).astype(np.int16), spacing),
          f"{out}/series.nii")
@@ -55,10 +63,12 @@ protected:
             (std::string(kPython) + " " + (dir_ / "writer.py").string() + " " + dir_.string() + " 2>&1").c_str());
         ASSERT_EQ(code, 0) << "nibabel writer (python3-nibabel, scripts/debian-packages.txt)";
     }
-    std::vector<float> render(const std::string& volume) {
+    std::vector<float> render(const std::string& volume,
+                              const std::string& camera = R"({"frame": "auto", "view": "front"})") {
         return render_frame(R"({"volume": )" + volume + R"(,
           "transfer_function": {"points": [[-50, 0, 0, 0, 0], [100, 1, 0.5, 0.2, 0.3], [249, 1, 1, 1, 0.9]], "opacity_unit": 4},
-          "camera": {"frame": "auto", "view": "front"}, "render": {"width": 32, "height": 24},
+          "camera": )" + camera +
+                                R"(, "render": {"width": 32, "height": 24},
           "output": {"path": "out/f.exr", "pixel_type": "float"}})",
                             32, 24);
     }
@@ -87,6 +97,26 @@ TEST_F(Nibabel, FramesTurnTheVoxelsAsTheyState) {
     EXPECT_EQ(render(R"({"file": "las.nii", "placement": "centred"})"), raw("v.raw", "[20, 16, 12]", "[1.5, 2, 2.5]"));
     EXPECT_EQ(render(R"({"file": "swap.nii"})"), raw("swap.raw", "[16, 20, 12]", "[2, 1.5, 2.5]"));
     EXPECT_NE(run("info " + (dir_ / "las.nii").string()).output.find("orientation LAS"), std::string::npos);
+}
+
+TEST_F(Nibabel, OriginsPlaceTheBoxWhereTheFileSays) {
+    // Seen from the same world camera, the moved box is the centred one seen from the camera moved by minus
+    // its centre, (15.75, 2.5, 20.75): voxel 0 at the file's (30, -12.5, 7) and the LAS axes' half spans.
+    const std::string world = R"({"eye": [25.75, -87.5, 40.75], "target": [16.75, 4.5, 19.75], "fov_y": 40})";
+    const std::string local = R"({"eye": [10, -90, 20], "target": [1, 2, -1], "fov_y": 40})";
+    const std::vector<float> want = render(R"({"file": "las.raw", "dims": [20, 16, 12], "type": "int16",
+                                                "spacing": [1.5, 2, 2.5]})",
+                                           local);
+    ASSERT_FALSE(want.empty());
+    EXPECT_EQ(render(R"({"file": "moved.nii"})", world), want) << "sform";
+    EXPECT_EQ(render(R"({"file": "moved-qform.nii"})", world), want) << "qform";
+    EXPECT_NE(render(R"({"file": "moved.nii"})", local), want) << "the move shows";
+    // Centred, the file's frame and origin are both left alone: the voxels as stored, around the origin.
+    EXPECT_EQ(render(R"({"file": "moved.nii", "placement": "centred"})", local),
+              render(R"({"file": "v.raw", "dims": [20, 16, 12], "type": "int16", "spacing": [1.5, 2, 2.5]})", local));
+    const CliResult info = run("info " + (dir_ / "moved.nii").string());
+    EXPECT_NE(info.output.find("the box centred at [15.75, 2.5, 20.75], voxel 0 at [30, -12.5, 7]"), std::string::npos)
+        << info.output;
 }
 
 }  // namespace

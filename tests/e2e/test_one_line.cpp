@@ -154,13 +154,17 @@ TEST_F(Cli, NamedViewsEqualScenesWithTheEquivalentExplicitCamera) {
         std::smatch m;
         ASSERT_TRUE(std::regex_search(r.output, m, framed)) << r.output;
         const auto eye = nlohmann::json::parse("[" + m[1].str() + "]");
+        const auto target = nlohmann::json::parse("[" + m[2].str() + "]");
+        // The target is the box's centre, where the file places it: Colin27's sform puts it at (0, -17, 19).
+        EXPECT_EQ(target, nlohmann::json::parse("[0, -17, 19]"));
+        auto from_centre = [&](int i) { return eye[i].get<double>() - target[i].get<double>(); };
         for (int i = 0; i < 3; ++i) {
             if (e.axis < 0)  // iso: on the diagonal toward +x, +y, +z
-                EXPECT_NEAR(eye[i].get<double>(), eye[0].get<double>(), 1e-9 * std::abs(eye[0].get<double>()));
+                EXPECT_NEAR(from_centre(i), from_centre(0), 1e-9 * std::abs(from_centre(0)));
             else if (i == e.axis)
-                EXPECT_GT(e.sign * eye[i].get<double>(), 100.0);
+                EXPECT_GT(e.sign * from_centre(i), 100.0);
             else
-                EXPECT_EQ(eye[i].get<double>(), 0.0);
+                EXPECT_EQ(from_centre(i), 0.0);
         }
         // The same scene with the camera written out.
         nlohmann::json scene = nlohmann::json::parse(run("scene " + kHead + " --view " + e.view).output);
