@@ -96,8 +96,9 @@ void plain_march(benchmark::State& state) {
     const std::uint64_t samples = bench::dense_sample_count(s.camera, s.render, v.extent(), renderer.step_world());
     render::GpuVolume gv = render::upload_volume(ctx, v);
     const auto table = render::make_step_table(s.transfer_function, 2, 0.5);
-    const auto params_value = render::make_params(s.camera, s.render, v.extent(), v.centre, renderer.step_world(), 0.0,
-                                                  gv, table, render::PixelGrid{1, 0, s.render.width, s.render.height});
+    const auto params_value = render::make_params(
+        s.camera, s.render, v.extent(), render::BoxPlacement{v.centre, v.rotation}, renderer.step_world(), 0.0, gv,
+        table, render::PixelGrid{1, 0, s.render.width, s.render.height});
     gpu::Buffer params(ctx, sizeof params_value, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     std::memcpy(params.mapped(), &params_value, sizeof params_value);
     gpu::Buffer out(ctx, VkDeviceSize(s.render.width) * s.render.height * sizeof(glm::vec4),
@@ -138,8 +139,9 @@ void floor_dispatch(benchmark::State& state) {
     gpu::Context& ctx = context();
     render::GpuVolume gv = render::upload_volume(ctx, v);
     const auto table = render::make_step_table(s.transfer_function, 2, 0.5);
-    const auto params_value = render::make_params(s.camera, s.render, v.extent(), v.centre, 0.5, 0.0, gv, table,
-                                                  render::PixelGrid{1, 0, s.render.width, s.render.height});
+    const auto params_value =
+        render::make_params(s.camera, s.render, v.extent(), render::BoxPlacement{v.centre, v.rotation}, 0.5, 0.0, gv,
+                            table, render::PixelGrid{1, 0, s.render.width, s.render.height});
     gpu::Buffer params(ctx, sizeof params_value, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     std::memcpy(params.mapped(), &params_value, sizeof params_value);
     gpu::ImageDesc out_desc;

@@ -14,6 +14,7 @@
 #include "render/march_params.h"
 #include "scene/camera_path.h"
 #include "scene/framing.h"
+#include "scene/parse.h"
 #include "scene/presets.h"
 
 namespace volcast::batch {
@@ -22,7 +23,10 @@ namespace {
 
 // The box rays can see: the volume's, within the crop when there is one that overlaps it.
 scene::Box visible_box(const scene::Scene& scene, const volume::Volume& volume) {
-    scene::Box box{volume.centre - 0.5 * volume.extent(), volume.centre + 0.5 * volume.extent()};
+    // The world's axis-aligned box around the volume's, which its file's frame may turn.
+    glm::dvec3 half(0.0);
+    for (int a = 0; a < 3; ++a) half += glm::abs(volume.rotation[a]) * (0.5 * volume.extent()[a]);
+    scene::Box box{volume.centre - half, volume.centre + half};
     if (const auto& crop = scene.render.crop) {
         const scene::Box cropped{glm::max(box.min, crop->min), glm::min(box.max, crop->max)};
         if (glm::all(glm::lessThan(cropped.min, cropped.max))) return cropped;
@@ -67,6 +71,11 @@ bool box_may_show(const scene::Camera& camera, const scene::Box& box, std::uint3
 }  // namespace
 
 void resolve_for_volume(scene::Scene& scene, const volume::Volume& volume) {
+    if (scene.render.crop && volume.rotation != glm::dmat3(1.0))
+        throw scene::scene_error(scene, "/render/crop",
+                                 "the volume's file places it turned (an oblique frame), and a crop box is "
+                                 "axis-aligned in the world: cut it with clip_planes instead, or set "
+                                 "\"placement\": \"centred\"");
     const glm::dvec3 spacing = volume.spacing;
     if (scene.transfer_function.preset)
         scene::resolve_preset(scene.transfer_function, volume.min_value, volume.max_value,

@@ -7,6 +7,8 @@
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
 
+#include "core/error.h"
+
 namespace volcast::render {
 
 CameraBasis camera_basis(const scene::Camera& c, std::uint32_t width, std::uint32_t height) {
@@ -84,13 +86,19 @@ GroupRect groups_covering(const PixelRect& rect, const PixelGrid& grid, std::uin
             (gy1 + local_size - 1) / local_size};
 }
 
+scene::Camera BoxPlacement::camera(const scene::Camera& world) const {
+    scene::Camera c = world;
+    c.eye = point(world.eye);
+    c.target = point(world.target);
+    c.up = direction(world.up);
+    return c;
+}
+
 gpu_layout::MarchParams make_params(const scene::Camera& world_camera, const scene::RenderSettings& settings,
-                                    glm::dvec3 extent, glm::dvec3 centre, double step_world, double early_termination,
-                                    const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid,
-                                    const TransferPoints* points) {
-    scene::Camera camera = world_camera;
-    camera.eye -= centre;
-    camera.target -= centre;
+                                    glm::dvec3 extent, const BoxPlacement& placement, double step_world,
+                                    double early_termination, const GpuVolume& volume, const TransferTable& table,
+                                    const PixelGrid& grid, const TransferPoints* points) {
+    const scene::Camera camera = placement.camera(world_camera);
     const CameraBasis b = camera_basis(camera, settings.width, settings.height);
     gpu_layout::MarchParams p{};
     const double anchor = anchor_distance(camera, b, extent);
@@ -123,18 +131,21 @@ gpu_layout::MarchParams make_params(const scene::Camera& world_camera, const sce
     p.texels = glm::vec4(float(volume.dims[0]), float(volume.dims[1]), float(volume.dims[2]), 0.0f);
     if (settings.jitter) p.jitter = glm::uvec4(settings.jitter->seed, 0u, 0u, 0u);
     if (settings.crop) {
-        p.crop_min = glm::vec4(glm::vec3(settings.crop->min - centre), 0.0f);
-        p.crop_max = glm::vec4(glm::vec3(settings.crop->max - centre), 0.0f);
+        if (placement.turned()) throw RuntimeError("internal: a crop box on a turned volume box");
+        p.crop_min = glm::vec4(glm::vec3(placement.point(settings.crop->min)), 0.0f);
+        p.crop_max = glm::vec4(glm::vec3(placement.point(settings.crop->max)), 0.0f);
     }
     for (std::size_t k = 0; k < settings.clip_planes.size() && k < VC_MAX_CLIP_PLANES; ++k) {
         const scene::ClipPlane& plane = settings.clip_planes[k];
-        p.clip[k] = glm::vec4(glm::vec3(plane.normal), float(-glm::dot(plane.point - centre, plane.normal)));
+        const glm::dvec3 normal = placement.direction(plane.normal);
+        p.clip[k] = glm::vec4(glm::vec3(normal), float(-glm::dot(placement.point(plane.point), normal)));
     }
     if (settings.light) {
         // Camera space: x right, y up, z toward the viewer (against forward).
         const glm::dvec3 d = settings.light->direction;
-        const glm::dvec3 toward =
-            settings.light->space == scene::LightSpace::world ? d : d.x * b.right + d.y * b.true_up - d.z * b.forward;
+        const glm::dvec3 toward = settings.light->space == scene::LightSpace::world
+                                      ? placement.direction(d)
+                                      : d.x * b.right + d.y * b.true_up - d.z * b.forward;
         p.light = glm::vec4(glm::vec3(glm::normalize(toward)), 0.0f);
     }
     return p;

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <utility>
 
+#include <glm/mat3x3.hpp>
+#include <glm/matrix.hpp>
 #include <glm/vec3.hpp>
 
 #include "render/classification.h"
@@ -32,14 +34,26 @@ struct PixelGrid {
 // volume, else the distance to the plane one box diagonal in front of the volume's centre.
 double anchor_distance(const scene::Camera& camera, const CameraBasis& basis, glm::dvec3 extent);
 
+// Where the box lies in the world (volume::Volume::centre and rotation): the kernels march it centred on
+// the origin along its own axes, so what the scene states in the world (the camera, a light, clip planes)
+// is brought into that frame: points by R^T (x - centre), directions by R^T.
+struct BoxPlacement {
+    glm::dvec3 centre{0.0};
+    glm::dmat3 rotation{1.0};  // columns: the world directions of the box's axes
+    bool turned() const { return rotation != glm::dmat3(1.0); }
+    glm::dvec3 point(glm::dvec3 world) const { return glm::transpose(rotation) * (world - centre); }
+    glm::dvec3 direction(glm::dvec3 world) const { return glm::transpose(rotation) * world; }
+    scene::Camera camera(const scene::Camera& world) const;
+};
+
 // The parameter block for one dispatch: camera basis in double precision, then rounded once to float.
 // `points`: the TF's points a projection kernel evaluates (their sign and count; the entries are its
-// table buffer). `centre`: the box's centre in the world (volume::Volume::centre); the block is in the
-// volume's frame, the box centred on the origin, so the camera, crop box and clip planes move by -centre.
+// table buffer). A crop box is axis-aligned in the world, so a turned box takes none (the scene checks
+// refuse it).
 gpu_layout::MarchParams make_params(const scene::Camera& camera, const scene::RenderSettings& settings,
-                                    glm::dvec3 extent, glm::dvec3 centre, double step_world, double early_termination,
-                                    const GpuVolume& volume, const TransferTable& table, const PixelGrid& grid,
-                                    const TransferPoints* points = nullptr);
+                                    glm::dvec3 extent, const BoxPlacement& placement, double step_world,
+                                    double early_termination, const GpuVolume& volume, const TransferTable& table,
+                                    const PixelGrid& grid, const TransferPoints* points = nullptr);
 
 // Image pixels [x0, x1) x [y0, y1).
 struct PixelRect {

@@ -95,6 +95,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     geometry_.dims = volume.dims;
     geometry_.spacing = volume.spacing;
     geometry_.centre = volume.centre;
+    geometry_.rotation = volume.rotation;
     geometry_.min_value = volume.min_value;
     geometry_.max_value = volume.max_value;
     preintegration_resolution_ =
@@ -574,20 +575,18 @@ void Renderer::submit_slot(Slot& slot, bool timed, bool probe) {
 
 void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const {
     // What a ray can see: the box, within the crop box when there is one; in the volume's frame.
-    const glm::dvec3 centre = geometry_.centre;
-    scene::Camera local = camera;
-    local.eye -= centre;
-    local.target -= centre;
+    const BoxPlacement placement{geometry_.centre, geometry_.rotation};
+    const scene::Camera local = placement.camera(camera);
     glm::dvec3 seen_min = -0.5 * extent_, seen_max = 0.5 * extent_;
-    if (settings_.crop) {
-        seen_min = glm::max(seen_min, settings_.crop->min - centre);
-        seen_max = glm::min(seen_max, settings_.crop->max - centre);
+    if (settings_.crop && !placement.turned()) {
+        seen_min = glm::max(seen_min, placement.point(settings_.crop->min));
+        seen_max = glm::min(seen_max, placement.point(settings_.crop->max));
     }
     const MissPixels miss = kernel_->miss(settings_);
     for (Pass* pass : {&slot.frame, &slot.probe}) {
         gpu_layout::MarchParams p =
-            make_params(camera, settings_, extent_, centre, pass->step_world, early_termination_, volume_, pass->table,
-                        pass->grid, points_.count > 0 ? &points_ : nullptr);
+            make_params(camera, settings_, extent_, placement, pass->step_world, early_termination_, volume_,
+                        pass->table, pass->grid, points_.count > 0 ? &points_ : nullptr);
         // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
         p.jitter.y = std::uint32_t(std::uint64_t(frame));
         std::memcpy(pass->params.mapped(), &p, sizeof p);
@@ -650,10 +649,14 @@ RenderedFrame Renderer::collect() {
     }
     if (settings_.aovs.normal) {
         const auto* normal = reinterpret_cast<const glm::vec4*>(slot.frame.normal_readback.mapped());
+        // The kernel's normals are in the box's frame; N is the world's.
+        const bool turned = geometry_.rotation != glm::dmat3(1.0);
+        const glm::mat3 to_world(geometry_.rotation);
         for (int c = 0; c < 3; ++c) {
             std::vector<float>& plane_out = frame.aovs[std::string("N.") + "XYZ"[c]];
             plane_out.resize(frame.rgba.size());
-            for (std::size_t i = 0; i < plane_out.size(); ++i) plane_out[i] = normal[i][c];
+            for (std::size_t i = 0; i < plane_out.size(); ++i)
+                plane_out[i] = turned ? (to_world * glm::vec3(normal[i]))[c] : normal[i][c];
         }
     }
     if (slot.probed) {

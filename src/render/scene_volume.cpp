@@ -25,9 +25,9 @@ void place_volume(volume::Volume& volume, const scene::Scene& scene) {
     std::snprintf(centre, sizeof centre, ", the box centred at [%.9g, %.9g, %.9g]", volume.centre.x, volume.centre.y,
                   volume.centre.z);
     log::detail("volume placement from the file: its " + done.codes + " voxel axes brought to RAS" + centre);
-    if (done.oblique_degrees > 0.01)
-        log::warn(volume.origin + ": the file's frame is oblique by " + volume::number_string(done.oblique_degrees) +
-                  " degrees; placed at the nearest axis-aligned frame (" + done.codes + ")");
+    if (done.oblique_degrees > 0.0)
+        log::detail("the file's frame is oblique by " + volume::number_string(done.oblique_degrees) +
+                    " degrees beyond " + done.codes + ": the box is turned by the rest");
 }
 
 namespace {

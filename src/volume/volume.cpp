@@ -18,6 +18,7 @@
 #include <utility>
 
 #include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 
 #include "core/error.h"
 
@@ -325,6 +326,20 @@ AxisMatch match_axes(const glm::dmat3& frame) {
     return m;
 }
 
+// The orthonormal matrix nearest `m` (its polar factor), by Newton's iteration m <- (m + m^-T) / 2: a
+// frame with a shear keeps its rotation. m is near a rotation here (the frame matched to its nearest
+// axes), so a few turns reach double precision.
+glm::dmat3 nearest_rotation(glm::dmat3 m) {
+    for (int turn = 0; turn < 12; ++turn) {
+        const glm::dmat3 next = 0.5 * (m + glm::transpose(glm::inverse(m)));
+        double change = 0.0;
+        for (int c = 0; c < 3; ++c) change = std::max(change, glm::length(next[c] - m[c]));
+        m = next;
+        if (change < 1e-15) break;
+    }
+    return m;
+}
+
 }  // namespace
 
 Reorientation describe_frame(const glm::dmat3& frame) { return {axis_codes(frame), match_axes(frame).oblique_degrees}; }
@@ -344,7 +359,12 @@ Reorientation reorient_to_frame(Volume& volume) {
     const std::array<int, 3>& source = m.source;
     const std::array<bool, 3>& flip = m.flip;
     const bool identity = source == std::array<int, 3>{0, 1, 2} && !flip[0] && !flip[1] && !flip[2];
-    volume.frame.reset();  // the voxels are in world axes now (or were already)
+    // New voxel axis w is old axis source[w], reversed where flipped: its world direction is that column.
+    glm::dmat3 turn;
+    for (int w = 0; w < 3; ++w)
+        turn[w] = glm::normalize((*volume.frame)[source[std::size_t(w)]]) * (flip[std::size_t(w)] ? -1.0 : 1.0);
+    volume.rotation = out.oblique_degrees > 0.0 ? nearest_rotation(turn) : glm::dmat3(1.0);
+    volume.frame.reset();  // the voxels are in world axes now (or were already), but for `rotation`
     if (identity) return out;
     if (volume.sparse)
         throw VolumeError(volume.origin, std::nullopt,

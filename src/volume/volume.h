@@ -62,6 +62,9 @@ struct Volume {
     // was placed by its file's frame and origin (place_volume). The kernels march a box centred on the
     // origin; the camera is moved by -centre instead.
     glm::dvec3 centre{0.0};
+    // And the world direction of each of the box's axes (columns, orthonormal): the identity, or what an
+    // oblique frame turns beyond the axis-aligned frame its voxels were brought to (reorient_to_frame).
+    glm::dmat3 rotation{1.0};
     // Set for a volume kept sparse: `voxels` is then empty, the type float32, scale 1 and offset 0.
     std::optional<SparseBricks> sparse;
     // What the file's header says beyond dims, type, spacing and frame, one fact per line (volcast info).
@@ -176,7 +179,8 @@ glm::dvec3 file_box_centre(const Volume& volume);
 // Brings the voxels into the world's axes: voxel axis a becomes the one nearest world axis a, increasing
 // toward R, A, S, so that the contract's box (voxel axes = world axes) shows the anatomy as the file says.
 // Axis-aligned frames are exact (a permutation and flips of the voxels); an oblique one is brought to its
-// nearest axis-aligned frame and says by how much it is oblique. A volume without a frame is left alone.
+// nearest axis-aligned frame, and `rotation` takes the box the rest of the way (the frame's directions
+// made orthonormal, a shear dropped). A volume without a frame is left alone.
 Reorientation reorient_to_frame(Volume& volume);
 
 // The largest voxel array a loader will allocate: 16 GiB, well past any GPU's 3D-image limit, so a

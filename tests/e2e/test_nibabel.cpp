@@ -1,7 +1,15 @@
 // NIfTI and Analyze files written by nibabel (Debian's python3-nibabel), an independent writer, at test
 // time: NIfTI-1 and -2, gzipped, .hdr/.img pairs, Analyze 7.5, 4-D, and frames stated by sform or qform.
 // Each renders bit for bit as the same voxels written raw by numpy, turned as the file's frame says.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
 
 #include "e2e/cli_support.h"
 
@@ -48,6 +56,11 @@ q = nib.Nifti1Image(v, None)
 q.set_qform(moved, code=1)
 q.set_sform(None, code=0)
 nib.save(q, f"{out}/moved-qform.nii")
+# Turned 30 degrees about z (oblique: no axis-aligned frame is it), voxel 0 at (30, -12.5, 7).
+c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
+oblique = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]) @ spacing
+oblique[:3, 3] = [30, -12.5, 7]
+nib.save(nib.Nifti1Image(v, oblique), f"{out}/oblique.nii")
 # A 4-D series: volume t is v + 10 t.
 nib.save(nib.Nifti1Image(np.stack([v + 10 * t for t in range(3)], axis=3).astype(np.int16), spacing),
          f"{out}/series.nii")
@@ -117,6 +130,47 @@ TEST_F(Nibabel, OriginsPlaceTheBoxWhereTheFileSays) {
     const CliResult info = run("info " + (dir_ / "moved.nii").string());
     EXPECT_NE(info.output.find("the box centred at [15.75, 2.5, 20.75], voxel 0 at [30, -12.5, 7]"), std::string::npos)
         << info.output;
+}
+
+TEST_F(Nibabel, AnObliqueFrameTurnsTheBox) {
+    // The box turned 30 degrees about z and moved: seen from a world camera, it is the stored voxels seen
+    // from that camera brought into the box's frame, R^T (x - centre), to the float rounding of the file's
+    // stored frame (float32 cosines).
+    const double c = std::cos(std::numbers::pi / 6), s = std::sin(std::numbers::pi / 6);
+    auto to_box = [&](glm::dvec3 d) { return glm::dvec3(c * d.x + s * d.y, -s * d.x + c * d.y, d.z); };
+    const glm::dvec3 half_span(1.5 * 9.5, 2.0 * 7.5, 2.5 * 5.5);
+    const glm::dvec3 centre = glm::dvec3(30, -12.5, 7) + glm::dvec3(c * half_span.x - s * half_span.y,
+                                                                    s * half_span.x + c * half_span.y, half_span.z);
+    auto camera = [](glm::dvec3 eye, glm::dvec3 target, glm::dvec3 up) {
+        char text[320];
+        std::snprintf(text, sizeof text,
+                      R"({"eye": [%.17g, %.17g, %.17g], "target": [%.17g, %.17g, %.17g], "up": [%.17g, %.17g, %.17g],
+                          "fov_y": 40})",
+                      eye.x, eye.y, eye.z, target.x, target.y, target.z, up.x, up.y, up.z);
+        return std::string(text);
+    };
+    const glm::dvec3 eye = centre + glm::dvec3(40, -80, 30), target = centre + glm::dvec3(1, 2, -1), up(0, 0.3, 1);
+    const std::string raw = R"({"file": "v.raw", "dims": [20, 16, 12], "type": "int16", "spacing": [1.5, 2, 2.5]})";
+    const std::vector<float> want = render(raw, camera(to_box(eye - centre), to_box(target - centre), to_box(up)));
+    const std::vector<float> placed = render(R"({"file": "oblique.nii"})", camera(eye, target, up));
+    ASSERT_EQ(placed.size(), want.size());
+    ASSERT_FALSE(want.empty());
+    double worst = 0.0, turned = 0.0;
+    const std::vector<float> unturned = render(raw, camera(eye - centre, target - centre, up));
+    for (std::size_t i = 0; i < want.size(); ++i) {
+        worst = std::max(worst, double(std::abs(placed[i] - want[i])));
+        turned = std::max(turned, double(std::abs(unturned[i] - want[i])));
+    }
+    EXPECT_LT(worst, 1e-3) << "the turned box, as its frame says";
+    EXPECT_GT(turned, 0.05) << "the turn shows";
+    // A crop box is axis-aligned in the world: refused on a turned box, naming the key.
+    const CliResult crop = run("render -q " + write("crop.json", R"({"volume": {"file": "oblique.nii"},
+        "transfer_function": {"points": [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]}, "camera": {"frame": "auto"},
+        "render": {"width": 8, "height": 8, "crop": {"min": [0, 0, 0], "max": [40, 40, 40]}},
+        "output": {"path": "out/c.exr"}})")
+                                                  .string());
+    EXPECT_EQ(crop.code, 2) << crop.output;
+    EXPECT_NE(crop.output.find("/render/crop"), std::string::npos) << crop.output;
 }
 
 }  // namespace

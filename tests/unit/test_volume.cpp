@@ -16,6 +16,9 @@
 #include <string>
 #include <vector>
 
+#include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
+
 #include "core/error.h"
 #include "volume/registry.h"
 #include "volume/statistics.h"
@@ -983,8 +986,17 @@ TEST(Reorientation, RasIsLeftAloneAndAnObliqueFrameSaysHowOblique) {
     v.frame = glm::dmat3(glm::dvec3(std::cos(t), std::sin(t), 0), glm::dvec3(-std::sin(t), std::cos(t), 0),
                          glm::dvec3(0, 0, 1));
     EXPECT_NEAR(describe_frame(*v.frame).oblique_degrees, 20.0, 1e-9);
+    const glm::dmat3 frame = *v.frame;
     EXPECT_EQ(reorient_to_frame(v).codes, "RAS");
     EXPECT_EQ(v.voxels, before) << "the nearest axis-aligned frame is RAS itself";
+    for (int c = 0; c < 3; ++c)
+        for (int r = 0; r < 3; ++r) EXPECT_NEAR(v.rotation[c][r], frame[c][r], 1e-12) << "the box turns the rest";
+    // Sheared (voxel j leaning 5% toward x): the rotation stays orthonormal, the shear is dropped.
+    v.frame = glm::dmat3(glm::dvec3(1, 0, 0), glm::normalize(glm::dvec3(0.05, 1, 0)), glm::dvec3(0, 0, 1));
+    reorient_to_frame(v);
+    const glm::dmat3 should_be_identity = glm::transpose(v.rotation) * v.rotation;
+    for (int c = 0; c < 3; ++c)
+        for (int r = 0; r < 3; ++r) EXPECT_NEAR(should_be_identity[c][r], c == r ? 1.0 : 0.0, 1e-12);
 }
 
 TEST(VolumeReduction, ARegionThenADownsampleMakeTheMeansOfTheKeptVoxels) {
