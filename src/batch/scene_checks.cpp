@@ -43,29 +43,10 @@ double peak_alpha(const scene::TransferFunction& tf, double lo, double hi) {
     return peak;
 }
 
-// False only when no ray of the camera can meet the box: every corner behind the eye, or the corners'
-// projections all beyond one edge of the image. Corners on both sides of the eye's plane count as seen.
+// False only when no ray of the camera can meet the box: the pixels that may see it (the renderer's own
+// footprint of it) are none.
 bool box_may_show(const scene::Camera& camera, const scene::Box& box, std::uint32_t width, std::uint32_t height) {
-    const render::CameraBasis basis = render::camera_basis(camera, width, height);
-    const glm::dvec3 forward = basis.forward, right = basis.right, up = basis.true_up;
-    const bool perspective = camera.projection == scene::Projection::perspective;
-    const double half_h = basis.v_scale, half_w = basis.u_scale;
-    int behind = 0;
-    glm::dvec2 lo{INFINITY}, hi{-INFINITY};
-    for (int corner = 0; corner < 8; ++corner) {
-        const glm::dvec3 p{(corner & 1) ? box.max.x : box.min.x, (corner & 2) ? box.max.y : box.min.y,
-                           (corner & 4) ? box.max.z : box.min.z};
-        const glm::dvec3 d = p - camera.eye;
-        const double depth = glm::dot(d, forward);
-        if (depth <= 0) ++behind;
-        glm::dvec2 at{glm::dot(d, right), glm::dot(d, up)};
-        if (perspective) at /= std::max(depth, 1e-300);
-        lo = glm::min(lo, at);
-        hi = glm::max(hi, at);
-    }
-    if (behind == 8) return false;
-    if (perspective && behind > 0) return true;
-    return !(hi.x < -half_w || lo.x > half_w || hi.y < -half_h || lo.y > half_h);
+    return !render::box_footprint(camera, width, height, box.min, box.max).empty();
 }
 
 }  // namespace

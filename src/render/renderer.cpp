@@ -91,11 +91,10 @@ std::string describe(const KernelVariant& v, double occupied) {
 
 Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const scene::TransferFunction& tf,
                    const scene::RenderSettings& settings, scene::Projection projection, RendererOptions options)
-    : context_(context), settings_(settings), tf_(tf), extent_(volume.extent()) {
+    : context_(context), settings_(settings), tf_(tf),
+      extent_(volume.extent()), placement_{volume.centre, volume.rotation} {
     geometry_.dims = volume.dims;
     geometry_.spacing = volume.spacing;
-    geometry_.centre = volume.centre;
-    geometry_.rotation = volume.rotation;
     geometry_.min_value = volume.min_value;
     geometry_.max_value = volume.max_value;
     preintegration_resolution_ =
@@ -406,8 +405,15 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.readback = pixels(true);
     pass.aov_readback = pixels(aovs.depth || aovs.transmittance || aovs.value);
     pass.normal_readback = pixels(aovs.normal);
+    // The kernel's misses depend on the mode and the background alone, which no frame changes.
     pass.miss_row =
         gpu::Buffer(context_, 3 * VkDeviceSize(pass.grid.width) * sizeof(glm::vec4), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    const MissPixels miss = kernel_->miss(settings_);
+    auto* row = reinterpret_cast<glm::vec4*>(pass.miss_row.mapped());
+    const std::size_t width = pass.grid.width;
+    std::fill(row, row + width, miss.color);
+    std::fill(row + width, row + 2 * width, miss.aov);
+    std::fill(row + 2 * width, row + 3 * width, miss.normal);
 
     pipeline_->bind_buffer(VC_BINDING_PARAMS, pass.params, set);
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
@@ -575,28 +581,21 @@ void Renderer::submit_slot(Slot& slot, bool timed, bool probe) {
 
 void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const {
     // What a ray can see: the box, within the crop box when there is one; in the volume's frame.
-    const BoxPlacement placement{geometry_.centre, geometry_.rotation};
-    const scene::Camera local = placement.camera(camera);
+    const scene::Camera local = placement_.camera(camera);
     glm::dvec3 seen_min = -0.5 * extent_, seen_max = 0.5 * extent_;
-    if (settings_.crop && !placement.turned()) {
-        seen_min = glm::max(seen_min, placement.point(settings_.crop->min));
-        seen_max = glm::min(seen_max, placement.point(settings_.crop->max));
+    if (settings_.crop && !placement_.turned()) {
+        seen_min = glm::max(seen_min, placement_.point(settings_.crop->min));
+        seen_max = glm::min(seen_max, placement_.point(settings_.crop->max));
     }
-    const MissPixels miss = kernel_->miss(settings_);
     for (Pass* pass : {&slot.frame, &slot.probe}) {
         gpu_layout::MarchParams p =
-            make_params(camera, settings_, extent_, placement, pass->step_world, early_termination_, volume_,
+            make_params(camera, settings_, extent_, placement_, pass->step_world, early_termination_, volume_,
                         pass->table, pass->grid, points_.count > 0 ? &points_ : nullptr);
         // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
         p.jitter.y = std::uint32_t(std::uint64_t(frame));
         std::memcpy(pass->params.mapped(), &p, sizeof p);
         pass->footprint = groups_covering(box_footprint(local, settings_.width, settings_.height, seen_min, seen_max),
                                           pass->grid, kLocalSize);
-        auto* row = reinterpret_cast<glm::vec4*>(pass->miss_row.mapped());
-        const std::size_t width = pass->grid.width;
-        std::fill(row, row + width, miss.color);
-        std::fill(row + width, row + 2 * width, miss.aov);
-        std::fill(row + 2 * width, row + 3 * width, miss.normal);
     }
 }
 
@@ -650,8 +649,8 @@ RenderedFrame Renderer::collect() {
     if (settings_.aovs.normal) {
         const auto* normal = reinterpret_cast<const glm::vec4*>(slot.frame.normal_readback.mapped());
         // The kernel's normals are in the box's frame; N is the world's.
-        const bool turned = geometry_.rotation != glm::dmat3(1.0);
-        const glm::mat3 to_world(geometry_.rotation);
+        const bool turned = placement_.turned();
+        const glm::mat3 to_world(placement_.rotation);
         for (int c = 0; c < 3; ++c) {
             std::vector<float>& plane_out = frame.aovs[std::string("N.") + "XYZ"[c]];
             plane_out.resize(frame.rgba.size());

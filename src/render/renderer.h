@@ -221,6 +221,7 @@ private:
     const KernelEntry* kernel_ = nullptr;  // the catalogue's entry for the mode
     KernelVariant variant_;
     glm::dvec3 extent_;
+    BoxPlacement placement_;  // where the file puts the box (volume::Volume::centre, rotation)
     double step_world_ = 0.0;
     double early_termination_ = 0.0;
     double max_emission_ = 0.0;

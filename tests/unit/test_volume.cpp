@@ -1033,6 +1033,14 @@ TEST(VolumeReduction, ARegionThenADownsampleMakeTheMeansOfTheKeptVoxels) {
     EXPECT_DOUBLE_EQ(r.value(2, 2, 1), 0.5 * 345.5);
     EXPECT_DOUBLE_EQ(r.min_value, 0.5 * 156.5);
     EXPECT_DOUBLE_EQ(r.max_value, 0.5 * 345.5);
+    // With a file's frame (LAS, voxel 0 at (10, 20, 30)), voxel 0 becomes block (0, 0, 0): the mean of the
+    // kept voxels (1..2, 0..1, 1..2), at index (1.5, 0.5, 1.5): x runs toward -x, spacing 1, 2, 3.
+    Volume framed = v;
+    framed.frame = glm::dmat3(glm::dvec3(-1, 0, 0), glm::dvec3(0, 1, 0), glm::dvec3(0, 0, 1));
+    framed.frame_origin = glm::dvec3(10, 20, 30);
+    const Volume placed = reduce_volume(framed, options);
+    ASSERT_TRUE(placed.frame_origin);
+    EXPECT_EQ(*placed.frame_origin, glm::dvec3(8.5, 21, 34.5));
 
     // A region alone keeps the voxels and their type; a region past the dims names the option.
     VolumeOptions crop;
