@@ -2,8 +2,8 @@
 // the bricks of a SparseBricks over the grid's active bounding box, in the leaves' own alignment; every
 // other cell reads as the tree's value there (a tile's, or the background), so inactive space costs one
 // table entry per 8^3 and no voxel memory. Float grids (half-float files read as float) and double grids
-// (rounded to float32, the renderer's texels); the transform's voxel size is the spacing and its rotation
-// the volume's frame.
+// (rounded to float32, the renderer's texels); the transform's voxel size is the spacing, its rotation
+// the volume's frame and its translation (with the active box's first index) where voxel 0 lies.
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 
@@ -132,7 +132,11 @@ Volume sparse_volume(const GridT& grid, const std::string& what, const ShapeChec
         frame[a] = length > 0.0 ? axis / length : axis;
     }
     check_spacing(volume.spacing, what + ": grid \"" + grid.getName() + "\" voxel size");
-    if (frame != glm::dmat3(1.0)) volume.frame = frame;
+    // A grid's world is where its transform puts it, as every application that writes one places it: the
+    // frame (the identity for most grids) and voxel 0 = the active box's first index, in world units.
+    volume.frame = frame;
+    const openvdb::Vec3d first = transform.indexToWorld(box.min().asVec3d());
+    volume.frame_origin = glm::dvec3(first[0], first[1], first[2]);
     const std::size_t leaves = sparse.leaves, bricks = sparse.brick_count();
     volume.sparse = std::move(sparse);
     finish_volume(volume);

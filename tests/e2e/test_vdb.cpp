@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+
+#include <glm/vec3.hpp>
 
 #include "e2e/cli_support.h"
 
@@ -77,6 +80,45 @@ std::string raw_volume(const std::string& file, const std::array<int, 3>& d, dou
     return R"({"file": ")" + file + R"(", "dims": [)" + std::to_string(d[0]) + ", " + std::to_string(d[1]) + ", " +
            std::to_string(d[2]) + R"(], "type": "float32", "spacing": [)" + std::to_string(spacing) + ", " +
            std::to_string(spacing) + ", " + std::to_string(spacing) + "]}";
+}
+
+TEST_F(Vdb, TheTransformsTranslationPlacesTheGrid) {
+    // Voxel size 0.5 and a translation: index (i, j, k) lies at 0.5 (i, j, k) + (7, -3, 12). The active box
+    // starts at index (-5, 0, -11) (the tile's inactive neighbours aside), so its centre is that point's
+    // world position plus half the span of the voxel centres. Seen from one world camera, the grid is the
+    // dense twin (centred) seen from the camera moved by minus that centre.
+    auto grid = fog();
+    grid->transform().postTranslate(openvdb::Vec3d(7.0, -3.0, 12.0));
+    write_vdb("moved.vdb", {grid});
+    std::array<int, 3> dims{};
+    write_dense("moved.raw", *grid, dims);
+    const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
+    const openvdb::Vec3d first = grid->transform().indexToWorld(box.min().asVec3d());
+    const glm::dvec3 centre =
+        glm::dvec3(first[0], first[1], first[2]) + 0.25 * glm::dvec3(dims[0] - 1, dims[1] - 1, dims[2] - 1);
+    auto seen = [&](const std::string& volume, glm::dvec3 shift) {
+        const glm::dvec3 eye = glm::dvec3(25, -30, 18) + shift, target = glm::dvec3(1, 0.5, -1) + shift;
+        char camera[256];
+        std::snprintf(camera, sizeof camera, R"({"eye": [%.17g, %.17g, %.17g], "target": [%.17g, %.17g, %.17g]})",
+                      eye.x, eye.y, eye.z, target.x, target.y, target.z);
+        return render_frame(R"({"volume": )" + volume + R"(,
+          "transfer_function": {"points": [[0, 0, 0, 0, 0], [1.5, 0.2, 0.4, 1, 0.05], [11, 1, 1, 1, 1]], "opacity_unit": 2},
+          "camera": )" + camera +
+                                R"(, "render": {"width": 40, "height": 32, "mode": "mip"},
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})",
+                            40, 32);
+    };
+    const std::vector<float> want = seen(raw_volume("moved.raw", dims, 0.5), glm::dvec3(0.0));
+    ASSERT_FALSE(want.empty());
+    EXPECT_EQ(seen(R"({"file": "moved.vdb"})", centre), want);
+    EXPECT_NE(seen(R"({"file": "moved.vdb"})", glm::dvec3(0.0)), want) << "the move shows";
+    EXPECT_EQ(seen(R"({"file": "moved.vdb", "placement": "centred"})", glm::dvec3(0.0)), want);
+
+    const CliResult info = run("info " + (dir_ / "moved.vdb").string());
+    char line[160];
+    std::snprintf(line, sizeof line, "the box centred at [%g, %g, %g], voxel 0 at [%g, %g, %g]", centre.x, centre.y,
+                  centre.z, first[0], first[1], first[2]);
+    EXPECT_NE(info.output.find(line), std::string::npos) << info.output;
 }
 
 TEST_F(Vdb, AFogRendersAsTheSameVoxelsDense) {
