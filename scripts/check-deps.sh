@@ -32,7 +32,8 @@ data=(/usr/share/mricron/templates/ch2.nii.gz                       # the demo's
       /usr/share/vulkan/icd.d/lvp_icd.x86_64.json                   # lavapipe, the device on every machine
       /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json    # the GPU tests run under it
       /usr/lib/llvm-14/lib/clang/14.0.6/lib/linux/libclang_rt.fuzzer-x86_64.a   # scripts/fuzz.sh links it
-      /usr/bin/python3 /usr/lib/python3/dist-packages/nibabel/__init__.py)       # tests/e2e/test_nibabel.cpp
+      /usr/bin/python3 /usr/lib/python3/dist-packages/nibabel/__init__.py        # tests/e2e/test_nibabel.cpp
+      /usr/lib/python3/dist-packages/pydicom/__init__.py)                        # tests/e2e/test_dicom.cpp
 
 mapfile -t listed < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' -e '/^$/d' "$list")
 [ ${#listed[@]} -gt 0 ] || { echo "check-deps: $list names no package" >&2; exit 2; }

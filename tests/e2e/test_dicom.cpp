@@ -1,7 +1,7 @@
 // End-to-end: DICOM series written at test time by GDCM's writer (slice by slice, as a scanner's export
-// is), rendered against the same voxels as NIfTI and raw files: bit-identical images; and broken series
-// (a missing slice, two slices at one place, a gantry tilt, two series in one folder) refused with exit 2,
-// naming the folder and the slices.
+// is) and by pydicom, rendered against the same voxels as NIfTI and raw files: bit-identical images; and
+// broken series (a missing slice, two slices at one place, a gantry tilt, two series in one folder)
+// refused with exit 2, naming the folder and the slices.
 #include <gdcmAttribute.h>
 #include <gdcmImage.h>
 #include <gdcmImageWriter.h>
@@ -11,9 +11,11 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -144,6 +146,79 @@ TEST_F(Dicom, ASeriesRendersAsTheSameVoxelsInANiftiAndMirroredAsItsFrameSays) {
     // Voxel 0 at the first slice's position, LPS (-10, 7, 30); the box's centre the LPS axes' half spans on.
     EXPECT_NE(info.output.find("the box centred at [-4.25, -22, 43.75], voxel 0 at [10, -7, 30]"), std::string::npos)
         << info.output;
+}
+
+// A sagittal MR series written by pydicom (Debian's python3-pydicom), a writer independent of GDCM, which
+// volcast reads through: rows toward posterior, columns downward, slices toward the subject's right,
+// non-square pixels, files named out of order. Also the same voxels, brought to RAS by hand, as raw.
+constexpr const char* kPydicomWriter = R"PY(
+import sys, numpy as np, pydicom
+from pydicom.dataset import Dataset, FileMetaDataset
+from pydicom.uid import ExplicitVRLittleEndian, MRImageStorage, generate_uid
+out = sys.argv[1]
+ni, nj, nk = 18, 14, 10                      # along a row, down the columns, across the slices
+i, j, k = np.meshgrid(np.arange(ni), np.arange(nj), np.arange(nk), indexing="ij")
+v = ((i * 13 + j * 5 + k * 17) % 400 + 20).astype(np.uint16)
+row_spacing, column_spacing, slice_spacing = 1.25, 0.75, 2.0
+first = np.array([40.0, -20.0, 35.0])         # LPS, slice 0's first pixel
+normal = np.array([-1.0, 0.0, 0.0])          # (0, 1, 0) x (0, 0, -1): toward the subject's right
+def series(folder, slope, intercept, uid):
+    for n in range(nk):
+        meta = FileMetaDataset()
+        meta.MediaStorageSOPClassUID = MRImageStorage
+        meta.MediaStorageSOPInstanceUID = generate_uid()
+        meta.TransferSyntaxUID = ExplicitVRLittleEndian
+        ds = Dataset()
+        ds.file_meta = meta
+        ds.is_little_endian, ds.is_implicit_VR = True, False
+        ds.SOPClassUID, ds.SOPInstanceUID = MRImageStorage, meta.MediaStorageSOPInstanceUID
+        ds.Modality, ds.PatientName, ds.PatientID = "MR", "Phantom", "1"
+        ds.StudyInstanceUID, ds.SeriesInstanceUID = "1.2.826.0.1.3680043.10.99.1", uid
+        ds.InstanceNumber = n + 1
+        ds.Rows, ds.Columns = nj, ni
+        ds.PixelSpacing = [row_spacing, column_spacing]
+        ds.SliceThickness = slice_spacing
+        ds.ImageOrientationPatient = [0, 1, 0, 0, 0, -1]
+        ds.ImagePositionPatient = list(first + slice_spacing * n * normal)
+        ds.SamplesPerPixel, ds.PhotometricInterpretation = 1, "MONOCHROME2"
+        ds.BitsAllocated, ds.BitsStored, ds.HighBit, ds.PixelRepresentation = 16, 16, 15, 0
+        ds.RescaleSlope, ds.RescaleIntercept = slope, intercept
+        ds.PixelData = np.ascontiguousarray(v[:, :, n].T).astype("<u2").tobytes()
+        ds.save_as(f"{out}/{folder}/slice-{(n * 7) % nk:02d}", write_like_original=False)
+import os
+for folder in ("mr", "scaled"):
+    os.makedirs(f"{out}/{folder}")
+series("mr", 1, 0, "1.2.826.0.1.3680043.10.99.2")
+series("scaled", 2, -7, "1.2.826.0.1.3680043.10.99.3")
+# RAS: x (right) along the slices, y (anterior) against the rows' direction, z (superior) up the columns.
+world = v[::-1, ::-1, :].transpose(2, 0, 1)  # [x, y, z] = v[ni-1-y, nj-1-z, x]
+world.T.astype("<u2").tofile(f"{out}/world.raw")  # x fastest
+centre_lps = first + slice_spacing * (nk - 1) / 2 * normal + \
+    np.array([0, column_spacing * (ni - 1) / 2, -row_spacing * (nj - 1) / 2])
+with open(f"{out}/centre.txt", "w") as f:
+    f.write("the box centred at [%g, %g, %g]" % (-centre_lps[0], -centre_lps[1], centre_lps[2]))
+)PY";
+
+TEST_F(Dicom, ASeriesWrittenByPydicomIsPlacedAsItsHeadersSay) {
+    write("pydicom_writer.py", kPydicomWriter);
+    const int code = std::system(
+        ("/usr/bin/python3 " + (dir_ / "pydicom_writer.py").string() + " " + dir_.string() + " 2>&1").c_str());
+    ASSERT_EQ(code, 0) << "pydicom writer (python3-pydicom, scripts/debian-packages.txt)";
+    const std::vector<float> placed = render(R"({"file": "mr"})");
+    ASSERT_FALSE(placed.empty());
+    EXPECT_EQ(placed, render(R"({"file": "world.raw", "dims": [10, 18, 14], "type": "uint16",
+                                 "spacing": [2, 0.75, 1.25]})"));
+    EXPECT_NE(placed, render(R"({"file": "mr", "placement": "centred"})")) << "the frame shows";
+
+    const CliResult info = run("info " + (dir_ / "mr").string());
+    EXPECT_NE(info.output.find("DICOM, 18x14x10 uint16, spacing 0.75 x 1.25 x 2"), std::string::npos) << info.output;
+    EXPECT_NE(info.output.find("orientation PIR"), std::string::npos) << info.output;
+    std::ifstream centre(dir_ / "centre.txt");
+    const std::string want((std::istreambuf_iterator<char>(centre)), std::istreambuf_iterator<char>());
+    EXPECT_NE(info.output.find(want), std::string::npos) << want << "\n" << info.output;
+    // Rescale Slope 2 and Intercept -7 (0028,1053/1052) make the data units: 2 (20 .. 419) - 7.
+    const CliResult scaled = run("info " + (dir_ / "scaled").string());
+    EXPECT_NE(scaled.output.find("values 33 .. 831"), std::string::npos) << scaled.output;
 }
 
 TEST_F(Dicom, BrokenSeriesAreRefusedNamingTheSlices) {
