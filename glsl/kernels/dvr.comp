@@ -50,6 +50,7 @@ layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 #include "lib/shading.glsl"
 #include "lib/clip.glsl"
 #include "lib/field.glsl"
+#include "lib/nan_cells.glsl"
 
 // The contract's gradient (per world length): central differences of the reconstructed field one voxel
 // apart along each axis, the texture's clamp-to-edge holding outside the box. Along an axis the trilinear
@@ -151,8 +152,10 @@ vec4 classify_shapes(float texel, vec3 grad) {
 }
 
 // A post-classified step at its centre, lit when the scene asks: the 1-D table, or the 2-D TF (which
-// needs the gradient whether lit or not). `partial`, a constant at each call, shortens it to len.
+// needs the gradient whether lit or not). `partial`, a constant at each call, shortens it to len. A
+// centre in a cell without field (NAN_CELLS) emits and absorbs nothing.
 vec4 centre_step(vec3 centre, vec3 dir, bool partial, float len) {
+    if (NAN_CELLS && nan_at(centre, p.texels.xyz)) return vec4(0.0);
     vec4 step;
     if (SHAPES > 0 || TF_IMAGE) {
         vec3 grad = central_gradient(centre);
@@ -243,6 +246,9 @@ void partial_step(vec3 tc_origin, vec3 tc_dir, float t_a, float len, vec3 dir, f
                                                field_sample(tc_origin + (t_a + len) * tc_dir)),
                             len);
         if (PHONG) step = lit_step(step, centre, dir);
+        if (NAN_CELLS && (nan_at(tc_origin + t_a * tc_dir, p.texels.xyz) ||
+                          nan_at(tc_origin + (t_a + len) * tc_dir, p.texels.xyz)))
+            step = vec4(0.0);
     } else {
         step = centre_step(centre, dir, true, len);
     }
@@ -310,6 +316,10 @@ void main() {
                 step = preintegrated_step(front, back);
                 front = back;
                 if (PHONG) step = lit_step(step, centre, ray.dir);
+                // A step with an end in a cell without field emits and absorbs nothing.
+                if (NAN_CELLS && (nan_at(tc_origin + t_a * tc_dir, p.texels.xyz) ||
+                                  nan_at(tc_origin + (t_a + h) * tc_dir, p.texels.xyz)))
+                    step = vec4(0.0);
             } else {
                 step = centre_step(centre, ray.dir, false, h);
             }

@@ -37,6 +37,7 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 #include "lib/counters.glsl"
 #include "lib/shading.glsl"
 #include "lib/clip.glsl"
+#include "lib/nan_cells.glsl"
 
 const int kBisections = 24;   // a cell piece / 2^24: ~6e-8 voxel
 
@@ -118,6 +119,16 @@ void main() {
         int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
         for (int n = 0; n < max_cells && !done && t_in < t1; ++n) {
             float t_out = cell_exit(walk, t1);
+            // A cell without field (NAN_CELLS) holds no surface, and after it the sides are new, as where
+            // the ray enters the box: its faces are no surface either. (Bricks with such cells are never
+            // skipped: render/occupancy.h.)
+            if (NAN_CELLS && is_nan_cell(walk.cell, iso.dims.xyz)) {
+                pending = 0u;
+                started = false;
+                cell_advance(walk);
+                t_in = t_out;
+                continue;
+            }
             // A brick wholly on the side the ray is on holds no crossable cell: walk through it without
             // fetching corners. (Only once the sides are known, from the first cell; a brick found
             // crossable stays so even after a hit flips a side, which only costs the fetches.)

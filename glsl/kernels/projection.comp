@@ -41,6 +41,7 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 #include "lib/counters.glsl"
 #include "lib/clip.glsl"
 #include "lib/field.glsl"
+#include "lib/nan_cells.glsl"
 
 // x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the
 // difference dwarfs lo.
@@ -89,10 +90,13 @@ void main() {
             taken = steps + 1u;
             float t_a = t0;
             float a = fma(field_sample(tc_origin + t0 * tc_dir), p.classify.z, p.classify.w);
+            // A step with an end in a cell without field (NAN_CELLS) does not count.
+            bool a_absent = nan_at(tc_origin + t0 * tc_dir, p.texels.xyz);
             for (uint i = 1u; i <= steps; ++i) {
                 float t_b = min(t0 + float(i) * h, t1);
                 float b = fma(field_sample(tc_origin + t_b * tc_dir), p.classify.z, p.classify.w);
-                float w = t_b - t_a;
+                bool b_absent = nan_at(tc_origin + t_b * tc_dir, p.texels.xyz);
+                float w = NAN_CELLS && (a_absent || b_absent) ? 0.0 : t_b - t_a;
                 float mean = 0.5 * (a + b);
                 if (VALUE_RANGE) {
                     float s0 = 0.0, s1 = 1.0;   // the part of the step inside the range, as fractions
@@ -116,6 +120,7 @@ void main() {
                     highest = max(highest, part_hi);
                 }
                 a = b;
+                a_absent = b_absent;
                 t_a = t_b;
             }
             seen = length > 0.0;
@@ -141,18 +146,22 @@ void main() {
                         continue;
                     }
                 }
-                float L = max(t_out - t_in, 0.0);
-                ++taken;
-                Corners k = cell_corners(walk.cell);
-                vec4 f = sign_ * cell_cubic(k, walk.g0 + t_in * walk.gd - vec3(walk.cell), walk.gd);
-                vec2 turns = cubic_turns(f, L);
-                float extremum = max(max(f.x, cubic_at(f, L)), max(cubic_at(f, turns.x), cubic_at(f, turns.y)));
-                best = max(best, min(extremum, sign_ * (PROJECTION_MODE == VC_PROJECTION_MINIMUM ? corner_min(k) : corner_max(k))));
+                // A cell without field (NAN_CELLS) holds no value to project.
+                if (!(NAN_CELLS && is_nan_cell(walk.cell, iso.dims.xyz))) {
+                    float L = max(t_out - t_in, 0.0);
+                    ++taken;
+                    Corners k = cell_corners(walk.cell);
+                    vec4 f = sign_ * cell_cubic(k, walk.g0 + t_in * walk.gd - vec3(walk.cell), walk.gd);
+                    vec2 turns = cubic_turns(f, L);
+                    float extremum = max(max(f.x, cubic_at(f, L)), max(cubic_at(f, turns.x), cubic_at(f, turns.y)));
+                    best = max(best, min(extremum, sign_ * (PROJECTION_MODE == VC_PROJECTION_MINIMUM ? corner_min(k) : corner_max(k))));
+                }
                 if (t_out >= t1) break;
                 cell_advance(walk);
                 t_in = t_out;
             }
             texel = sign_ * best;
+            if (NAN_CELLS) seen = best > -uintBitsToFloat(0x7f800000u);
         }
     }
     if (seen) {

@@ -24,6 +24,8 @@
                                 //   (texel units, one voxel either side, clamped); the volume itself otherwise
 #define VC_BINDING_BRICK_TABLE 11 // storage buffer uvec2[]: a sparse volume's cells, x fastest: (1 + atlas slot,
                                   //   or 0, the cell's constant texel as bits) (render/gpu_volume.h, AtlasLayout)
+#define VC_BINDING_NAN_CELLS 12   // storage buffer uint[]: with NAN_CELLS, a bit per cell, set where it has a NaN
+                                  //   corner (volume::NanCells, glsl/lib/nan_cells.glsl)
 
 // Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
 // this list (render/kernel_catalogue.cpp), so a binding is declared here once. GLSL never expands it.
@@ -39,7 +41,8 @@
     X(VC_BINDING_BRICK_RANGE, STORAGE_BUFFER)    \
     X(VC_BINDING_COUNTERS, STORAGE_BUFFER)       \
     X(VC_BINDING_GRADIENT, COMBINED_IMAGE_SAMPLER)   \
-    X(VC_BINDING_BRICK_TABLE, STORAGE_BUFFER)
+    X(VC_BINDING_BRICK_TABLE, STORAGE_BUFFER)    \
+    X(VC_BINDING_NAN_CELLS, STORAGE_BUFFER)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6
@@ -85,6 +88,8 @@
 #define VC_SPEC_NATIVE_SCALE 33       // float: 255 or 65535 when the texels are UNORM codes of the volume's own
                                       //   width (render/gpu_volume.h, TexelFormat); 0: float32 texels
 #define VC_SPEC_NATIVE_LOWEST 34      // float, with NATIVE_SCALE: the texel code 0 stands for (-32768, -128 or 0)
+#define VC_SPEC_NAN_CELLS 35          // bool: the volume kept NaN voxels ("nan": "transparent"): the cells they
+                                      //   touch hold no field (VC_BINDING_NAN_CELLS)
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

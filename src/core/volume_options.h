@@ -28,8 +28,10 @@ struct VolumeOptions {
     std::optional<std::uint64_t> offset;  // bytes to skip before the voxels
     std::optional<glm::dvec3> spacing;
     std::optional<std::int64_t> index;  // which 3-D volume of a 4-D file (NIfTI dim[4]), from 0
-    std::optional<double> nan;          // what NaN voxels become (data units); none: they are an error
-    std::optional<std::string> grid;    // which grid of an OpenVDB file, by name
+    // What NaN voxels become (data units); none: they are an error. NaN itself ("nan": "transparent",
+    // keeps_nan): they stay NaN through loading, and the cells they touch hold no field (mark_nan_cells).
+    std::optional<double> nan;
+    std::optional<std::string> grid;  // which grid of an OpenVDB file, by name
     // What every source takes, applied to what it gives: the voxels kept, then averaged in blocks of
     // downsample^3 (a volume too large for the device made smaller before it goes there).
     std::optional<VoxelRegion> region;
@@ -51,5 +53,8 @@ struct VolumeOptions {
         return keys;
     }
 };
+
+// "nan": "transparent": the NaN voxels are kept (VolumeOptions::nan).
+inline bool keeps_nan(const std::optional<double>& nan) { return nan && *nan != *nan; }
 
 }  // namespace volcast

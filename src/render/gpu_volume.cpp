@@ -237,6 +237,27 @@ void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
 
 namespace {
 
+// The NaN cells' bits as a storage buffer, or one placeholder word the kernels never read.
+void upload_nan_cells(gpu::Context& context, const volume::Volume& v, GpuVolume& out) {
+    if (!v.nan_cells) {
+        out.nan_cells = gpu::Buffer(context, sizeof(std::uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                    gpu::MemoryLocation::device_local);
+        return;
+    }
+    const std::vector<std::uint32_t>& bits = v.nan_cells->bits;
+    const VkDeviceSize bytes = VkDeviceSize(bits.size()) * sizeof(std::uint32_t);
+    if (bytes > context.limits().maxStorageBufferRange)
+        throw DeviceError(DeviceError::Kind::over_limit,
+                          v.origin + ": its NaN cells (\"nan\": \"transparent\", a bit per cell) take " +
+                              gpu::gib_text(double(bytes)) + ", past this device's storage-buffer range of " +
+                              gpu::gib_text(double(context.limits().maxStorageBufferRange)) +
+                              "; \"nan\": a value, or \"downsample\", would fit");
+    out.nan_cells = gpu::Buffer(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                gpu::MemoryLocation::device_local);
+    out.nan_cells.upload(context, std::as_bytes(std::span(bits)));
+    out.has_nan_cells = true;
+}
+
 // The float32 texels of a sparse volume's bricks in their atlas slots, and its brick table.
 void upload_sparse(gpu::Context& context, const volume::Volume& v, std::uint32_t limit, GpuVolume& out) {
     const volume::SparseBricks& sparse = *v.sparse;
@@ -413,6 +434,7 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
     out.stored_multiply = multiply;
     out.dims = v.dims;
     out.bricks = brick_ranges(v, stored_offset, multiply);
+    upload_nan_cells(context, v, out);
     if (v.sparse) {
         upload_sparse(context, v, limit, out);
         return out;

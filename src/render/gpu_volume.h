@@ -93,7 +93,11 @@ struct GpuVolume {
     std::optional<AtlasLayout> atlas;     // a sparse volume's: `image` is then its atlas
     std::array<std::int64_t, 3> shift{};  // a sparse volume's SparseBricks::shift
     gpu::Buffer brick_table;              // a sparse volume's table (AtlasLayout); one placeholder entry otherwise
-    double value_scale = 1.0;             // data value = value_scale * texel + value_offset
+    // The cells kept NaN voxels touch (volume::NanCells' bits, glsl/lib/nan_cells.glsl); one placeholder word
+    // otherwise.
+    gpu::Buffer nan_cells;
+    bool has_nan_cells = false;
+    double value_scale = 1.0;  // data value = value_scale * texel + value_offset
     double value_offset = 0.0;
     BrickRanges bricks;  // texel ranges per 8^3 brick, for empty-space skipping
     // texel = (stored number - stored_offset) * stored_multiply

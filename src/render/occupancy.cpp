@@ -249,6 +249,19 @@ std::vector<glm::vec2> widened_brick_ranges(const BrickRanges& bricks) {
     return ranges;
 }
 
+void open_bricks_with_nan_cells(std::vector<glm::vec2>& ranges, const std::array<std::uint32_t, 3>& grid,
+                                const volume::NanCells& cells) {
+    const float inf = std::numeric_limits<float>::infinity();
+    const auto brick_of = [&](std::int64_t c, int a) {
+        return std::size_t(std::clamp<std::int64_t>(c >> VC_BRICK_SHIFT, 0, std::int64_t(grid[std::size_t(a)]) - 1));
+    };
+    for (std::int64_t z = -1; z < cells.grid[2] - 1; ++z)
+        for (std::int64_t y = -1; y < cells.grid[1] - 1; ++y)
+            for (std::int64_t x = -1; x < cells.grid[0] - 1; ++x)
+                if (cells.at(x, y, z))
+                    ranges[brick_of(x, 0) + grid[0] * (brick_of(y, 1) + grid[1] * brick_of(z, 2))] = {-inf, inf};
+}
+
 double occupied_fraction(std::span<const std::uint32_t> occupancy) {
     if (occupancy.empty()) return 1.0;
     std::size_t occupied = 0;

@@ -50,6 +50,12 @@ std::vector<std::uint32_t> preintegrated_occupancy(const BrickRanges& bricks, co
 // evaluated a few ulps of its largest corner past its range, stay inside.
 std::vector<glm::vec2> widened_brick_ranges(const BrickRanges& bricks);
 
+// Iso's walk resets at a NaN cell (it holds no field, so the side of every surface is new after it): a
+// brick that holds one must be walked cell by cell. Its range becomes (-inf, inf), which no walk skips.
+// Brick b holds cells 8b .. 8b + 7 per axis, the first also cell -1 and the last those up to dims - 1.
+void open_bricks_with_nan_cells(std::vector<glm::vec2>& ranges, const std::array<std::uint32_t, 3>& grid,
+                                const volume::NanCells& cells);
+
 // Fraction of bricks that are occupied (1 for an empty grid).
 double occupied_fraction(std::span<const std::uint32_t> occupancy);
 

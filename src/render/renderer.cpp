@@ -187,9 +187,11 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                               : kernel.skipping == Skipping::brick_ranges && options.empty_space_skipping;
     {
         // Read only by the cell walks that skip; the others get a placeholder.
-        const std::vector<glm::vec2> ranges = variant_.skip_empty && kernel.skipping == Skipping::brick_ranges
-                                                  ? widened_brick_ranges(volume_.bricks)
-                                                  : std::vector<glm::vec2>(1);
+        std::vector<glm::vec2> ranges = variant_.skip_empty && kernel.skipping == Skipping::brick_ranges
+                                            ? widened_brick_ranges(volume_.bricks)
+                                            : std::vector<glm::vec2>(1);
+        if (ranges.size() > 1 && volume.nan_cells && settings.mode == scene::Mode::iso)
+            open_bricks_with_nan_cells(ranges, volume_.bricks.grid, *volume.nan_cells);
         brick_range_ = gpu::Buffer(context, ranges.size() * sizeof(glm::vec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                                    gpu::MemoryLocation::device_local);
         brick_range_.upload(context, std::as_bytes(std::span(ranges)));
@@ -219,6 +221,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back(
             {VC_SPEC_NATIVE_LOWEST, std::bit_cast<std::uint32_t>(float(native_lowest(volume.type, volume_.format)))});
     }
+    if (volume_.has_nan_cells) constants.push_back({VC_SPEC_NAN_CELLS, 1u});
     if (volume_.atlas) {
         constants.push_back({VC_SPEC_SPARSE, 1u});
         constants.push_back({VC_SPEC_ATLAS_COLUMNS, volume_.atlas->columns});
@@ -423,6 +426,7 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pipeline_->bind_buffer(VC_BINDING_OCCUPANCY, pass.occupancy.buffer(), set);
     pipeline_->bind_buffer(VC_BINDING_BRICK_RANGE, brick_range_, set);
     pipeline_->bind_buffer(VC_BINDING_BRICK_TABLE, volume_.brick_table, set);
+    pipeline_->bind_buffer(VC_BINDING_NAN_CELLS, volume_.nan_cells, set);
     pass.counters = gpu::Buffer(context_, 2 * sizeof(std::uint32_t),
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     pipeline_->bind_buffer(VC_BINDING_COUNTERS, pass.counters, set);

@@ -9,7 +9,9 @@
 
 namespace volcast::render {
 
-void place_volume(volume::Volume& volume, const scene::Scene& scene) {
+namespace {
+
+void orient_volume(volume::Volume& volume, const scene::Scene& scene) {
     if (!volume.frame) return;
     if (scene.volume.placement == scene::Placement::centred) {
         log::detail("volume placement centred: the file's " + volume::axis_codes(*volume.frame) +
@@ -28,6 +30,19 @@ void place_volume(volume::Volume& volume, const scene::Scene& scene) {
     if (done.oblique_degrees > 0.0)
         log::detail("the file's frame is oblique by " + volume::number_string(done.oblique_degrees) +
                     " degrees beyond " + done.codes + ": the box is turned by the rest");
+}
+
+}  // namespace
+
+void place_volume(volume::Volume& volume, const scene::Scene& scene) {
+    orient_volume(volume, scene);
+    // After the voxels have moved: the cells are those of the volume as the renderer reads it.
+    if (keeps_nan(scene.volume.options.nan)) {
+        volume::mark_nan_cells(volume);
+        if (volume.nan_cells)
+            log::detail("nan transparent: " + std::to_string(volume.nan_cells->nan_voxels) +
+                        " NaN voxels; the cells they touch hold no field");
+    }
 }
 
 namespace {

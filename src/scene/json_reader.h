@@ -154,6 +154,8 @@ public:
         return number;
     }
 
+    bool is_string() const { return value_->is_string(); }
+
     std::string string() const {
         if (!value_->is_string()) fail("expected a string, got " + describe(*value_));
         return value_->get<std::string>();

@@ -204,7 +204,17 @@ VolumeSpec read_volume(ObjectReader volume, const fs::path& base) {
     if (auto index = volume.optional("index")) options.index = index->integer_in(0, 32766);
     if (auto region = volume.optional("region")) options.region = read_region(*region);
     if (auto downsample = volume.optional("downsample")) options.downsample = downsample->integer_in(1, 64);
-    if (auto nan = volume.optional("nan")) options.nan = nan->number_in(-kMaxDataValue, kMaxDataValue, "nan");
+    if (auto nan = volume.optional("nan")) {
+        if (nan->is_string()) {
+            const std::string text = nan->string();
+            if (text != "transparent")
+                nan->fail("expected a number (what NaN voxels become, data units) or \"transparent\", got \"" + text +
+                          "\"");
+            options.nan = std::numeric_limits<double>::quiet_NaN();  // kept: keeps_nan
+        } else {
+            options.nan = nan->number_in(-kMaxDataValue, kMaxDataValue, "nan");
+        }
+    }
     if (auto grid = volume.optional("grid")) options.grid = grid->nonempty_string();
     if (auto placement = volume.optional("placement")) spec.placement = choice(*placement, kPlacements, "placement");
     volume.finish();

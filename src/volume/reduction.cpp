@@ -127,7 +127,7 @@ Volume reduce_volume(Volume volume, const VolumeOptions& options) {
         note += std::string(note.empty() ? "" : ", ") + "downsample " + std::to_string(f);
     }
     volume.origin += " (" + note + ")";
-    finish_volume(volume);  // the new min and max
+    finish_volume(volume, options.nan);  // the new min and max (a block with a kept NaN voxel is NaN)
     return volume;
 }
 

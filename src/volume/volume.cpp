@@ -21,6 +21,7 @@
 #include <glm/matrix.hpp>
 
 #include "core/error.h"
+#include "core/volume_options.h"
 
 namespace volcast::volume {
 namespace {
@@ -190,6 +191,10 @@ void finish_volume(Volume& volume, std::optional<double> nan) {
                 T v = load_at<T>(data, index);
                 if constexpr (std::is_floating_point_v<T>) {
                     if (nan && std::isnan(v)) {
+                        if (keeps_nan(nan)) {  // "transparent": kept for mark_nan_cells, outside the range
+                            ++nans;
+                            continue;
+                        }
                         v = static_cast<T>((*nan - volume.offset) / volume.scale);
                         std::memcpy(volume.voxels.data() + index * sizeof(T), &v, sizeof(T));
                         ++nans;
@@ -206,11 +211,14 @@ void finish_volume(Volume& volume, std::optional<double> nan) {
                 throw VolumeError(volume.origin, std::nullopt,
                                   std::to_string(bad) + " of " + std::to_string(count) +
                                       " voxels are NaN or infinite; the first is at " + index_text(volume, first_bad) +
-                                      (nan ? "" : " (\"nan\": a value in the scene's volume replaces NaN voxels)"));
+                                      (nan ? ""
+                                           : " (\"nan\" in the scene's volume: a value replaces NaN voxels, "
+                                             "\"transparent\" shows nothing where they are)"));
             }
             if (nans > 0 && nans == count)
                 throw VolumeError(volume.origin, std::nullopt,
-                                  "every voxel is NaN: \"nan\" would make the volume one constant");
+                                  keeps_nan(nan) ? "every voxel is NaN: a transparent volume has nothing to show"
+                                                 : "every voxel is NaN: \"nan\" would make the volume one constant");
             lo = static_cast<double>(stored_lo);
             hi = static_cast<double>(stored_hi);
         });
@@ -343,6 +351,50 @@ glm::dmat3 nearest_rotation(glm::dmat3 m) {
 }  // namespace
 
 Reorientation describe_frame(const glm::dmat3& frame) { return {axis_codes(frame), match_axes(frame).oblique_degrees}; }
+
+void mark_nan_cells(Volume& volume) {
+    if (volume.sparse || (volume.type != VoxelType::float32 && volume.type != VoxelType::float64)) return;
+    with_stored_type(volume.type, [&](auto tag) {
+        using T = decltype(tag);
+        if constexpr (std::is_floating_point_v<T>) {
+            const std::size_t count = volume.voxel_count();
+            auto* stored = reinterpret_cast<T*>(volume.voxels.data());
+            // The stored number of the lowest data value (the highest stored one under a negative scale).
+            T lowest = std::numeric_limits<T>::max(), highest = std::numeric_limits<T>::lowest();
+            std::size_t nans = 0;
+            for (std::size_t index = 0; index < count; ++index) {
+                if (std::isnan(stored[index])) {
+                    ++nans;
+                } else {
+                    lowest = std::min(lowest, stored[index]);
+                    highest = std::max(highest, stored[index]);
+                }
+            }
+            if (nans == 0) return;
+            const T fill = volume.scale < 0.0 ? highest : lowest;
+            NanCells cells;
+            cells.grid = {volume.dims[0] + 1, volume.dims[1] + 1, volume.dims[2] + 1};
+            cells.bits.assign((std::size_t(cells.grid[0] * cells.grid[1] * cells.grid[2]) + 31) / 32, 0u);
+            cells.nan_voxels = nans;
+            const std::int64_t nx = volume.dims[0], ny = volume.dims[1];
+            for (std::size_t index = 0; index < count; ++index) {
+                if (!std::isnan(stored[index])) continue;
+                stored[index] = fill;
+                const auto i = std::int64_t(index % std::size_t(nx)),
+                           j = std::int64_t(index / std::size_t(nx) % std::size_t(ny)),
+                           k = std::int64_t(index / std::size_t(nx * ny));
+                // Voxel v is a corner of cells v - 1 and v along each axis: bits at v and v + 1.
+                for (std::int64_t z = k; z <= k + 1; ++z)
+                    for (std::int64_t y = j; y <= j + 1; ++y)
+                        for (std::int64_t x = i; x <= i + 1; ++x) {
+                            const auto bit = std::size_t(x + cells.grid[0] * (y + cells.grid[1] * z));
+                            cells.bits[bit >> 5] |= 1u << (bit & 31u);
+                        }
+            }
+            volume.nan_cells = std::move(cells);
+        }
+    });
+}
 
 glm::dvec3 file_box_centre(const Volume& volume) {
     if (!volume.frame || !volume.frame_origin) return glm::dvec3(0.0);

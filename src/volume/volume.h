@@ -42,6 +42,20 @@ struct SparseBricks {
     float at(std::int64_t gx, std::int64_t gy, std::int64_t gz) const;
 };
 
+// The cells a volume's NaN voxels touch ("nan": "transparent"): cell c spans grid points c .. c + 1 per
+// axis, from -1 (the clamp margin before the first voxel centre) to dims - 1, its corners clamped to the
+// volume, as a trilinear sample blends them. A cell with a NaN corner holds no field: nothing is seen in it.
+// One bit per cell, x fastest, at (c + 1) over a grid of dims + 1 per axis.
+struct NanCells {
+    std::array<std::int64_t, 3> grid{};  // dims + 1
+    std::vector<std::uint32_t> bits;
+    std::size_t nan_voxels = 0;
+    bool at(std::int64_t cx, std::int64_t cy, std::int64_t cz) const {
+        const auto i = std::size_t((cx + 1) + grid[0] * ((cy + 1) + grid[1] * (cz + 1)));
+        return (bits[i >> 5] >> (i & 31u)) & 1u;
+    }
+};
+
 struct Volume {
     std::array<std::int64_t, 3> dims{};
     glm::dvec3 spacing{1.0};
@@ -65,6 +79,9 @@ struct Volume {
     // And the world direction of each of the box's axes (columns, orthonormal): the identity, or what an
     // oblique frame turns beyond the axis-aligned frame its voxels were brought to (reorient_to_frame).
     glm::dmat3 rotation{1.0};
+    // Set when NaN voxels were kept ("nan": "transparent") and mark_nan_cells found some: they then read as
+    // the lowest value (where a gradient or a brick's range reaches them) and these cells are empty.
+    std::optional<NanCells> nan_cells;
     // Set for a volume kept sparse: `voxels` is then empty, the type float32, scale 1 and offset 0.
     std::optional<SparseBricks> sparse;
     // What the file's header says beyond dims, type, spacing and frame, one fact per line (volcast info).
@@ -212,7 +229,13 @@ std::size_t checked_voxel_count(std::array<std::int64_t, 3> dims, std::size_t vo
 // or the stored floats the renderer uploads reach past max_abs_value.
 // With `nan`, NaN voxels (of float types) become that data value instead: statistical maps carry NaN
 // outside the brain. Infinite voxels stay an error.
+// With `nan` NaN itself (keeps_nan), NaN voxels stay (outside the range) for mark_nan_cells.
 void finish_volume(Volume& volume, std::optional<double> nan = std::nullopt);
+
+// The kept NaN voxels of a placed volume made into NanCells: each becomes the volume's lowest stored
+// value, and the cells it is a corner of are marked. Nothing when there are none. Run after placement and
+// reduction, which move voxels.
+void mark_nan_cells(Volume& volume);
 
 // "256x256x128", the way messages and origins spell dims.
 std::string dims_string(std::array<std::int64_t, 3> dims);

@@ -65,6 +65,9 @@ nib.save(nib.Nifti1Image(v, oblique), f"{out}/oblique.nii")
 nib.save(nib.Nifti1Image(np.stack([v + 10 * t for t in range(3)], axis=3).astype(np.int16), spacing),
          f"{out}/series.nii")
 raw("series2.raw", (v + 20).astype(np.int16))
+# A statistical map: float32, NaN outside a ball.
+ball = (i - 10.0) ** 2 + (j - 8.0) ** 2 + (k - 6.0) ** 2 < 30
+nib.save(nib.Nifti1Image(np.where(ball, (v + 60) / 300.0, np.nan).astype(np.float32), spacing), f"{out}/map.nii")
 )PY";
 
 class Nibabel : public Cli {
@@ -130,6 +133,49 @@ TEST_F(Nibabel, OriginsPlaceTheBoxWhereTheFileSays) {
     const CliResult info = run("info " + (dir_ / "moved.nii").string());
     EXPECT_NE(info.output.find("the box centred at [15.75, 2.5, 20.75], voxel 0 at [30, -12.5, 7]"), std::string::npos)
         << info.output;
+}
+
+TEST_F(Nibabel, AStatisticalMapsNaNsAreTransparentOrAValue) {
+    // MinIP of a map whose outside is NaN: with "transparent" a ray that meets only NaN shows the background,
+    // one through the ball its lowest value; with "nan": 0 every ray sees the 0 outside.
+    const auto minip = [&](const std::string& nan) {
+        return render_frame(R"({"volume": {"file": "map.nii", "nan": )" + nan + R"(},
+          "transfer_function": {"points": [[0, 0.2, 0.4, 1, 1], [1.2, 1, 0.3, 0.1, 1]]},
+          "camera": {"frame": "auto", "view": "front"}, "render": {"width": 32, "height": 24, "mode": "minip"},
+          "output": {"path": "out/f.exr", "pixel_type": "float"}})",
+                            32, 24);
+    };
+    const std::vector<float> transparent = minip(R"("transparent")"), zero = minip("0");
+    ASSERT_EQ(transparent.size(), 32u * 24u * 4u);
+    ASSERT_EQ(zero.size(), transparent.size());
+    // Rays that meet the box: with 0 each shows the TF at 0; with "transparent" those meeting only NaN show
+    // the background and the others a value of the ball, above 0.
+    std::size_t only_nan = 0, ball = 0;
+    for (std::size_t i = 0; i < zero.size(); i += 4) {
+        if (zero[i + 3] == 0.0f) continue;  // the box is not in this pixel
+        EXPECT_EQ(std::vector<float>(zero.begin() + std::ptrdiff_t(i), zero.begin() + std::ptrdiff_t(i + 4)),
+                  (std::vector<float>{0.2f, 0.4f, 1, 1}));
+        if (transparent[i + 3] == 0.0f) {
+            ++only_nan;
+        } else {
+            ++ball;
+            EXPECT_GT(transparent[i], 0.2f);
+        }
+    }
+    EXPECT_GT(only_nan, 20u);
+    EXPECT_GT(ball, 20u);
+
+    // Without "nan" the map is refused, naming both ways; a word other than "transparent" at its key.
+    write("map.json",
+          R"({"volume": {"file": "map.nii"}, "transfer_function": {"points": [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]},
+      "camera": {"eye": [0, -100, 0], "target": [0, 0, 0]}, "output": {"path": "out/m.png"}})");
+    CliResult r = run("render -q " + (dir_ / "map.json").string());
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("\"transparent\" shows nothing where they are"), std::string::npos) << r.output;
+    r = run("render -q " + (dir_ / "map.json").string() + R"( --set 'volume.nan="clear"')");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("/volume/nan"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(R"(or "transparent", got "clear")"), std::string::npos) << r.output;
 }
 
 TEST_F(Nibabel, AnObliqueFrameTurnsTheBox) {

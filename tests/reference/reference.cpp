@@ -365,6 +365,7 @@ struct Piece {
     double f0[3], df[3];
     // The range of the corners. The value is a convex combination of them, so it bounds the cubic.
     double lo = INFINITY, hi = -INFINITY;
+    bool absent = false;  // a cell with a NaN corner: no field here (Field::absent)
 
     // The value along the piece as one cubic in u, built exactly from the corners: linear in x, then
     // bilinear with y, then trilinear with z. With an offset, the cubic of value - offset, from the corners
@@ -386,11 +387,13 @@ Piece make_piece(const Field& field, const Ray& ray, double ta, double tb) {
     const glm::dvec3 extent = field.extent();
     const double tm = 0.5 * (ta + tb);
     Piece piece;
-    std::int64_t i0[3], i1[3];
+    std::int64_t i0[3], i1[3], cell[3];
     for (int a = 0; a < 3; ++a) {
         auto g = [&](double t) { return (ray.origin[a] + t * ray.direction[a] + extent[a] / 2) / spacing[a] - 0.5; };
         const double gm = g(tm);
         const std::int64_t n = dims[a];
+        // The cell, numbered as the contract numbers them: -1 the margin before the first voxel centre.
+        cell[a] = std::clamp<std::int64_t>(std::int64_t(std::floor(gm)), -1, n - 1);
         if (n == 1 || gm <= 0) {  // clamp-to-edge margin (or a single layer): constant along this axis
             i0[a] = i1[a] = 0;
             piece.f0[a] = piece.df[a] = 0;
@@ -413,6 +416,7 @@ Piece make_piece(const Field& field, const Ray& ray, double ta, double tb) {
                 piece.lo = std::min(piece.lo, c);
                 piece.hi = std::max(piece.hi, c);
             }
+    piece.absent = field.has_absent_cells() && field.absent(i0, i1, cell);
     return piece;
 }
 
@@ -531,8 +535,9 @@ void cut_at_values(const Cubic& p, std::span<const double> values, std::vector<d
 
 void RayIntegrator::piece(const Ray& ray, double ta, double tb) {
     const Piece corners = make_piece(field_, ray, ta, tb);
-    // If the TF is transparent over the corners' range, nothing is emitted or absorbed here.
-    if (tf_.transparent_on(corners.lo, corners.hi)) return;
+    // If the TF is transparent over the corners' range, nothing is emitted or absorbed here; nor where
+    // there is no field.
+    if (corners.absent || tf_.transparent_on(corners.lo, corners.hi)) return;
     const Cubic p = corners.cubic();
 
     // Monotone parts of the cubic, cut again at every TF break it crosses.
@@ -691,6 +696,7 @@ std::optional<double> ProjectionTracer::run(const Ray& ray) {
 
 void ProjectionTracer::extreme(const Ray& ray, double ta, double tb) {
     const Piece corners = make_piece(field_, ray, ta, tb);
+    if (corners.absent) return;
     const bool maximum = mode_ == ProjectionMode::maximum;
     if (found_ && (maximum ? corners.hi <= best_ : corners.lo >= best_)) return;  // cannot win here
     const Cubic p = corners.cubic();
@@ -708,6 +714,7 @@ void ProjectionTracer::extreme(const Ray& ray, double ta, double tb) {
 
 void ProjectionTracer::mean(const Ray& ray, double ta, double tb) {
     const Piece corners = make_piece(field_, ray, ta, tb);
+    if (corners.absent) return;  // neither its integral nor its length counts
     const double length = tb - ta;
     auto count = [&](const Cubic& p, double u0, double u1) {
         integral_ += length * (antiderivative(p, u1) - antiderivative(p, u0));
@@ -816,6 +823,14 @@ void IsoTracer::run(const Ray& ray, std::vector<IsoHit>& hits) {
 
 void IsoTracer::piece(const Ray& ray, double ta, double tb, std::vector<IsoHit>& hits) {
     const Piece corners = make_piece(field_, ray, ta, tb);
+    if (corners.absent) {
+        // No field: no hit, a pending entry never gets its length, and the ray's sides are new after it,
+        // as where it enters the box.
+        for (State& s : states_) s.pending = false;
+        entered_ = false;
+        has_previous_ = false;
+        return;
+    }
     const double length = tb - ta;
     // The normal: the gradient in the piece the hit lies in, or, for a hit where the piece begins and the
     // gradient vanishes in it (the face of a plateau at the value, reached from a rising cell), in the
@@ -1113,8 +1128,32 @@ Field::Field(const volume::Volume& volume) : dims_(volume.dims), spacing_(volume
         throw InputError("reference: volume '" + volume.origin + "' holds " + std::to_string(volume.voxels.size()) +
                          " bytes, dims and type need " + std::to_string(count * size));
     values_.resize(count);
-    for (std::size_t n = 0; n < count; ++n)
+    double lowest = INFINITY;
+    for (std::size_t n = 0; n < count; ++n) {
         values_[n] = volume.scale * decode(volume.type, volume.voxels.data() + n * size) + volume.offset;
+        if (std::isnan(values_[n])) {
+            if (nan_voxel_.empty()) nan_voxel_.assign(count, false);
+            nan_voxel_[n] = true;
+        } else {
+            lowest = std::min(lowest, values_[n]);
+        }
+    }
+    if (!nan_voxel_.empty())
+        for (std::size_t n = 0; n < count; ++n)
+            if (nan_voxel_[n]) values_[n] = lowest;
+    nan_cells_ = volume.nan_cells;
+}
+
+bool Field::absent(const std::int64_t i0[3], const std::int64_t i1[3], const std::int64_t cell[3]) const {
+    if (nan_cells_ && nan_cells_->at(cell[0], cell[1], cell[2])) return true;
+    if (nan_voxel_.empty()) return false;
+    for (int z = 0; z < 2; ++z)
+        for (int y = 0; y < 2; ++y)
+            for (int x = 0; x < 2; ++x) {
+                const std::int64_t i = x ? i1[0] : i0[0], j = y ? i1[1] : i0[1], k = z ? i1[2] : i0[2];
+                if (nan_voxel_[std::size_t((k * dims_[1] + j) * dims_[0] + i)]) return true;
+            }
+    return false;
 }
 
 double Field::sample(glm::dvec3 world) const {

@@ -88,6 +88,10 @@ double extinction(const scene::TransferFunction& tf, double value);
 
 // The volume in data units (scale * stored + offset) as doubles, reconstructed trilinearly between voxel
 // centres with clamp-to-edge inside the box.
+// "nan": "transparent": NaN voxels (kept in the volume as NaN, or already marked: Volume::nan_cells) make
+// every cell they are a corner of hold no field: nothing is emitted, absorbed, projected or hit there, and
+// an isosurface's sides are new after it. Elsewhere (central differences reaching them) they read as the
+// volume's lowest value.
 class Field {
 public:
     explicit Field(const volume::Volume& volume);  // throws InputError on bad dims or a short voxel buffer
@@ -97,6 +101,9 @@ public:
     }
     // Trilinear reconstruction at a world point (meaningful inside the box; clamps outside it).
     double sample(glm::dvec3 world) const;
+    // Whether the cell with corner voxels i0 .. i1 per axis (i1 = i0 or i0 + 1, clamped) holds no field.
+    bool absent(const std::int64_t i0[3], const std::int64_t i1[3], const std::int64_t cell[3]) const;
+    bool has_absent_cells() const { return !nan_voxel_.empty() || nan_cells_.has_value(); }
 
     // What every mode integrates or searches along a ray: its chord through the box, cut by the clipping
     // (none by default).
@@ -111,6 +118,8 @@ private:
     std::array<std::int64_t, 3> dims_{};
     glm::dvec3 spacing_{1.0};
     std::vector<double> values_;
+    std::vector<bool> nan_voxel_;  // per voxel, where the volume holds NaN (empty: none)
+    std::optional<volume::NanCells> nan_cells_;
     Clipping clipping_;
 };
 

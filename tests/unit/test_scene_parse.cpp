@@ -565,8 +565,11 @@ TEST(SceneParse, VolumeOptionsAreCheckedAsWritten) {
                  "must be an integer in [1, 64]");
     EXPECT_EQ(parse_scene(scene_with([&](json& s) { raw(s), s["volume"]["nan"] = -1.5; }), kOrigin).volume.options.nan,
               -1.5);
-    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["nan"] = "transparent"; }), "/volume/nan",
-                 "expected a number");
+    const auto kept = parse_scene(scene_with([&](json& s) { raw(s), s["volume"]["nan"] = "transparent"; }), kOrigin);
+    EXPECT_TRUE(keeps_nan(kept.volume.options.nan));
+    EXPECT_FALSE(keeps_nan(std::optional<double>(0.0)));
+    expect_error(scene_with([&](json& s) { raw(s), s["volume"]["nan"] = "clear"; }), "/volume/nan",
+                 R"(expected a number (what NaN voxels become, data units) or "transparent", got "clear")");
 }
 
 // Which options a source takes is the volume registry's to judge; the message still points into the scene.

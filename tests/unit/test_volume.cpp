@@ -740,6 +740,53 @@ TEST_F(NiftiLoader, MissingFileNamesFileAndReason) {
     EXPECT_CONTAINS(m, "No such file or directory");
 }
 
+TEST(NanCells, AVoxelMarksTheEightCellsItIsACornerOf) {
+    // 4x3x2 float32, NaN at (0, 0, 0) and (3, 2, 1): the cells around each (the margin cells included) are
+    // marked, the voxels take the lowest value, and the rest stays.
+    Volume v;
+    v.dims = {4, 3, 2};
+    v.type = VoxelType::float32;
+    std::vector<float> values(24);
+    for (std::size_t n = 0; n < values.size(); ++n) values[n] = float(n) + 5.0f;
+    values[0] = values[23] = std::numeric_limits<float>::quiet_NaN();
+    v.voxels.resize(values.size() * sizeof(float));
+    std::memcpy(v.voxels.data(), values.data(), v.voxels.size());
+    finish_volume(v, std::numeric_limits<double>::quiet_NaN());
+    EXPECT_EQ(v.min_value, 6.0);
+    EXPECT_EQ(v.max_value, 27.0);
+    mark_nan_cells(v);
+    ASSERT_TRUE(v.nan_cells.has_value());
+    EXPECT_EQ(v.nan_cells->nan_voxels, 2u);
+    EXPECT_EQ(v.nan_cells->grid, (std::array<std::int64_t, 3>{5, 4, 3}));
+    std::size_t marked = 0;
+    for (std::int64_t z = -1; z < 2; ++z)
+        for (std::int64_t y = -1; y < 3; ++y)
+            for (std::int64_t x = -1; x < 4; ++x) {
+                const bool near_first = x <= 0 && y <= 0 && z <= 0;
+                const bool near_last = x >= 2 && y >= 1 && z >= 0;
+                EXPECT_EQ(v.nan_cells->at(x, y, z), near_first || near_last) << x << " " << y << " " << z;
+                marked += v.nan_cells->at(x, y, z) ? 1 : 0;
+            }
+    EXPECT_EQ(marked, 16u);
+    EXPECT_EQ(v.value(0, 0, 0), 6.0);
+    EXPECT_EQ(v.value(3, 2, 1), 6.0);
+    EXPECT_EQ(v.value(1, 0, 0), 6.0);
+    EXPECT_EQ(v.value(2, 0, 0), 7.0);
+
+    // Without "transparent" NaN is still an error naming the ways out; a volume without NaN gets no cells.
+    Volume plain = v;
+    plain.nan_cells.reset();
+    mark_nan_cells(plain);
+    EXPECT_FALSE(plain.nan_cells.has_value());
+    std::memcpy(v.voxels.data(), values.data(), v.voxels.size());
+    try {
+        finish_volume(v);
+        ADD_FAILURE() << "NaN accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("\"transparent\" shows nothing"), std::string::npos) << e.what();
+    }
+}
+
 TEST(NiftiTemplate, LoadsColinBrainCh2) {
     const fs::path path = "/usr/share/mricron/templates/ch2.nii.gz";
     if (!fs::exists(path)) GTEST_SKIP() << path << " is absent (Debian package mricron-data)";
