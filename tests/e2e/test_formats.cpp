@@ -139,7 +139,8 @@ TEST_F(Formats, NanVoxelsBecomeTheValueTheSceneGives) {
     EXPECT_EQ(r.code, 2) << r.output;
     EXPECT_NE(
         r.output.find(
-            "549 of 3840 voxels are NaN or infinite; the first is at (0, 0, 0), linear index 0 (\"nan\": a value"),
+            "549 of 3840 voxels are NaN or infinite; the first is at (0, 0, 0), linear index 0 (\"nan\" in the "
+            "scene's volume: a value replaces NaN voxels, \"transparent\" shows nothing where they are)"),
         std::string::npos)
         << r.output;
     with_nan[3] = std::numeric_limits<float>::infinity();
