@@ -1,8 +1,9 @@
 // Where a volume position lies in the volume texture. Normally the texture is the volume. With SPLIT,
-// the volume was longer than a 3-D image may be along SPLIT_AXIS and the texture holds it in CHUNKS
-// chunks of CHUNK voxels, side by side along STACK_AXIS, each with a one-texel apron on both sides along
-// both axes (render/gpu_volume.h, TextureLayout). A sample is read from the chunk that holds the lower
-// corner of its trilinear footprint; the apron holds the upper one, so the filter blends the same
+// the volume was longer than a 3-D image may be along one or two axes, and the texture holds it in
+// chunks: CHUNKS_a of CHUNK_a voxels along each such axis a (1 along the others), side by side along
+// STACK_AXIS in x-fastest chunk order, each with a one-texel apron on both sides along its split axes and
+// the stacking axis (render/gpu_volume.h, TextureLayout). A sample is read from the chunk that holds the
+// lower corner of its trilinear footprint; the apron holds the upper one, so the filter blends the same
 // voxels it would in one image. (Within one image the texture unit's clamp is what holds beyond the faces;
 // here positions are clamped to the outer voxel centres, which gives the same field.)
 //
@@ -30,10 +31,13 @@ layout(constant_id = VC_SPEC_NATIVE_LOWEST) const float NATIVE_LOWEST = 0.0;
 const int kAtlasSlot = 9;
 
 layout(constant_id = VC_SPEC_SPLIT) const bool SPLIT = false;
-layout(constant_id = VC_SPEC_SPLIT_AXIS) const int SPLIT_AXIS = 0;
 layout(constant_id = VC_SPEC_STACK_AXIS) const int STACK_AXIS = 1;
-layout(constant_id = VC_SPEC_CHUNK) const int CHUNK = 1;
-layout(constant_id = VC_SPEC_CHUNKS) const int CHUNKS = 1;
+layout(constant_id = VC_SPEC_CHUNK_X) const int CHUNK_X = 1;
+layout(constant_id = VC_SPEC_CHUNK_Y) const int CHUNK_Y = 1;
+layout(constant_id = VC_SPEC_CHUNK_Z) const int CHUNK_Z = 1;
+layout(constant_id = VC_SPEC_CHUNKS_X) const int CHUNKS_X = 1;
+layout(constant_id = VC_SPEC_CHUNKS_Y) const int CHUNKS_Y = 1;
+layout(constant_id = VC_SPEC_CHUNKS_Z) const int CHUNKS_Z = 1;
 
 // The texture coordinate of volume texture coordinate tc ([0, 1] over the volume of `dims` voxels).
 vec3 image_coordinate(vec3 tc, vec3 dims) {
@@ -41,19 +45,33 @@ vec3 image_coordinate(vec3 tc, vec3 dims) {
     // Beyond the outer voxel centres the clamp-to-edge field is the face's value: clamped to them, a
     // position outside the box (a gradient's neighbour sample) cannot reach into the next chunk's texels.
     vec3 u = clamp(tc * dims, vec3(0.5), dims - 0.5);
-    int lower = int(floor(u[SPLIT_AXIS] - 0.5));  // the footprint's lower voxel along the split
-    int c = clamp(lower < 0 ? 0 : lower / CHUNK, 0, CHUNKS - 1);
-    u[SPLIT_AXIS] += 1.0 - float(c * CHUNK);
-    u[STACK_AXIS] += 1.0 + float(c) * (dims[STACK_AXIS] + 2.0);
+    const ivec3 chunk = ivec3(CHUNK_X, CHUNK_Y, CHUNK_Z), chunks = ivec3(CHUNKS_X, CHUNKS_Y, CHUNKS_Z);
+    int index = 0, stride = 1;   // the chunk's place along the stacking axis
+    for (int a = 0; a < 3; ++a) {
+        if (chunks[a] == 1) continue;   // not split: no apron along it
+        int lower = int(floor(u[a] - 0.5));  // the footprint's lower voxel along the split
+        int c = clamp(lower < 0 ? 0 : lower / chunk[a], 0, chunks[a] - 1);
+        u[a] += 1.0 - float(c * chunk[a]);
+        index += c * stride;
+        stride *= chunks[a];
+    }
+    u[STACK_AXIS] += 1.0 + float(index) * (dims[STACK_AXIS] + 2.0);
     return u / vec3(textureSize(volume_texture, 0));
 }
 
 // The texel that holds voxel v (within the volume of `dims` voxels).
 ivec3 image_texel(ivec3 v, ivec3 dims) {
     if (!SPLIT) return v;
-    int c = min(v[SPLIT_AXIS] / CHUNK, CHUNKS - 1);
-    v[SPLIT_AXIS] += 1 - c * CHUNK;
-    v[STACK_AXIS] += 1 + c * (dims[STACK_AXIS] + 2);
+    const ivec3 chunk = ivec3(CHUNK_X, CHUNK_Y, CHUNK_Z), chunks = ivec3(CHUNKS_X, CHUNKS_Y, CHUNKS_Z);
+    int index = 0, stride = 1;
+    for (int a = 0; a < 3; ++a) {
+        if (chunks[a] == 1) continue;
+        int c = min(v[a] / chunk[a], chunks[a] - 1);
+        v[a] += 1 - c * chunk[a];
+        index += c * stride;
+        stride *= chunks[a];
+    }
+    v[STACK_AXIS] += 1 + index * (dims[STACK_AXIS] + 2);
     return v;
 }
 

@@ -75,10 +75,7 @@
 #define VC_SPEC_TF_IMAGE 20           // bool, dvr: a 2-D TF picture, its pixels in the TF table buffer
 #define VC_SPEC_GRADIENT_TEXTURE 21   // bool, dvr: gradients from VC_BINDING_GRADIENT, not six fetches
 #define VC_SPEC_SPLIT 22              // bool: the volume texture holds chunks of a volume too long for one image
-#define VC_SPEC_SPLIT_AXIS 23         // int, with SPLIT: the axis the volume is cut across (render/gpu_volume.h)
 #define VC_SPEC_STACK_AXIS 24         // int, with SPLIT: the axis the chunks lie side by side along
-#define VC_SPEC_CHUNK 25              // int, with SPLIT: voxels per chunk along the split axis
-#define VC_SPEC_CHUNKS 26             // int, with SPLIT: how many chunks
 #define VC_SPEC_SPARSE 27             // bool: the volume texture is a sparse volume's brick atlas
 #define VC_SPEC_ATLAS_COLUMNS 28      // int, with SPARSE: atlas slots per row (render/gpu_volume.h, AtlasLayout)
 #define VC_SPEC_ATLAS_ROWS 29         // int, with SPARSE: rows of slots per layer
@@ -90,6 +87,12 @@
 #define VC_SPEC_NATIVE_LOWEST 34      // float, with NATIVE_SCALE: the texel code 0 stands for (-32768, -128 or 0)
 #define VC_SPEC_NAN_CELLS 35          // bool: the volume kept NaN voxels ("nan": "transparent"): the cells they
                                       //   touch hold no field (VC_BINDING_NAN_CELLS)
+#define VC_SPEC_CHUNK_X 36            // int, with SPLIT: voxels per chunk along x (the volume's, unsplit)
+#define VC_SPEC_CHUNK_Y 37
+#define VC_SPEC_CHUNK_Z 38
+#define VC_SPEC_CHUNKS_X 39           // int, with SPLIT: chunks along x (1: x is not split)
+#define VC_SPEC_CHUNKS_Y 40
+#define VC_SPEC_CHUNKS_Z 41
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

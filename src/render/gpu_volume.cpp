@@ -30,11 +30,15 @@ double texture_allowance(std::uint64_t max_allocation, std::uint64_t heap) {
 std::array<std::int64_t, 3> TextureLayout::voxel_of(std::array<std::int64_t, 3> t,
                                                     std::array<std::int64_t, 3> dims) const {
     if (split()) {
-        const auto a = std::size_t(split_axis), b = std::size_t(stack_axis);
+        const auto b = std::size_t(stack_axis);
         const std::int64_t slot = dims[b] + 2;  // a chunk's texels along the stacking axis
-        const std::int64_t c = t[b] / slot;
+        std::int64_t index = t[b] / slot;
         t[b] = t[b] % slot - 1;
-        t[a] = c * chunk + t[a] - 1;
+        for (std::size_t a = 0; a < 3; ++a) {
+            if (chunks[a] == 1) continue;
+            t[a] = (index % chunks[a]) * chunk[a] + t[a] - 1;
+            index /= chunks[a];
+        }
     }
     for (std::size_t axis = 0; axis < 3; ++axis) t[axis] = std::clamp<std::int64_t>(t[axis], 0, dims[axis] - 1);
     return t;
@@ -43,13 +47,11 @@ std::array<std::int64_t, 3> TextureLayout::voxel_of(std::array<std::int64_t, 3> 
 TextureLayout plan_texture(std::array<std::int64_t, 3> dims, std::uint32_t max_image_3d, const std::string& what) {
     const auto limit = std::int64_t(max_image_3d);
     TextureLayout layout;
+    layout.chunk = dims;
     int over = 0;
-    for (int a = 0; a < 3; ++a) {
-        layout.image[std::size_t(a)] = std::uint32_t(std::min<std::int64_t>(dims[std::size_t(a)], limit));
-        if (dims[std::size_t(a)] > limit) {
-            ++over;
-            layout.split_axis = a;
-        }
+    for (std::size_t a = 0; a < 3; ++a) {
+        layout.image[a] = std::uint32_t(dims[a]);
+        if (dims[a] > limit) ++over;
     }
     if (over == 0) return layout;
     const auto refuse = [&](const std::string& why) {
@@ -57,24 +59,30 @@ TextureLayout plan_texture(std::array<std::int64_t, 3> dims, std::uint32_t max_i
                                                               " (this device's 3-D images have at most " +
                                                               std::to_string(limit) + " texels per axis)");
     };
-    if (over > 1 || limit < 4) throw refuse("exceed the 3-D image limit on more than one axis");
-    const auto a = std::size_t(layout.split_axis);
-    // As few chunks as the limit allows, of even length: the last one wastes least.
-    layout.chunks = (dims[a] + (limit - 2) - 1) / (limit - 2);
-    layout.chunk = (dims[a] + layout.chunks - 1) / layout.chunks;
-    // Stacked along the other axis that takes them; the shorter one first.
-    std::array<std::size_t, 2> others{(a + 1) % 3, (a + 2) % 3};
-    if (dims[others[1]] < dims[others[0]]) std::swap(others[0], others[1]);
+    if (over == 3 || limit < 4) throw refuse("exceed the 3-D image limit on every axis");
+    // Along each long axis as few chunks as the limit allows, of even length: the last one wastes least.
+    std::int64_t total = 1;
+    for (std::size_t a = 0; a < 3; ++a) {
+        if (dims[a] <= limit) continue;
+        layout.chunks[a] = (dims[a] + (limit - 2) - 1) / (limit - 2);
+        layout.chunk[a] = (dims[a] + layout.chunks[a] - 1) / layout.chunks[a];
+        layout.image[a] = std::uint32_t(layout.chunk[a] + 2);
+        total *= layout.chunks[a];
+    }
+    // Stacked along an axis that is not split and takes them; the shorter one first.
+    std::vector<std::size_t> others;
+    for (std::size_t b = 0; b < 3; ++b)
+        if (layout.chunks[b] == 1) others.push_back(b);
+    std::sort(others.begin(), others.end(), [&](std::size_t x, std::size_t y) { return dims[x] < dims[y]; });
     for (std::size_t b : others) {
-        if (layout.chunks * (dims[b] + 2) <= limit) {
+        if (total * (dims[b] + 2) <= limit) {
             layout.stack_axis = int(b);
-            layout.image[a] = std::uint32_t(layout.chunk + 2);
-            layout.image[b] = std::uint32_t(layout.chunks * (dims[b] + 2));
+            layout.image[b] = std::uint32_t(total * (dims[b] + 2));
             return layout;
         }
     }
-    throw refuse("need " + std::to_string(layout.chunks) + " chunks along axis " + std::to_string(a) +
-                 ", which do not fit side by side along either other axis");
+    throw refuse("need " + std::to_string(total) + " chunks, which do not fit side by side along " +
+                 (others.size() == 1 ? "the axis that is not split" : "either axis that is not split"));
 }
 
 AtlasLayout plan_atlas(std::uint64_t bricks, std::uint32_t max_image_3d, const std::string& what) {
@@ -335,11 +343,24 @@ std::string describe_residency(const GpuVolume& v) {
         return std::string(text);
     };
     const double dense = double(v.dims[0]) * double(v.dims[1]) * double(v.dims[2]) * sizeof(float);
-    if (!v.atlas)
+    if (!v.atlas) {
+        std::string chunks;
+        if (v.layout.split()) {
+            std::int64_t count = 1;
+            std::string along;
+            for (int a = 0; a < 3; ++a)
+                if (v.layout.split_along(a)) {
+                    count *= v.layout.chunks[std::size_t(a)];
+                    along += std::string(along.empty() ? "" : " and ") + "xyz"[a];
+                }
+            chunks = ", in " + std::to_string(count) + " chunks (split along " + along + ", side by side along " +
+                     "xyz"[v.layout.stack_axis] + ")";
+        }
         return (v.format == TexelFormat::float32 ? std::string("a float32 texture of ")
                                                  : "a texture of " + std::to_string(8 * texel_bytes(v.format)) +
                                                        "-bit texels (the volume's own width) of ") +
-               mib(double(v.layout.texels()) * double(texel_bytes(v.format)));
+               mib(double(v.layout.texels()) * double(texel_bytes(v.format))) + chunks;
+    }
     const double atlas = double(v.atlas->texels()) * sizeof(float);
     const double table = double(v.brick_table.size());
     return "sparse bricks: a float32 atlas of " + mib(atlas) + " and a brick table of " + mib(table) + " (" +

@@ -17,20 +17,20 @@
 
 namespace volcast::render {
 
-// Where the voxels lie in the volume's one 3-D image. Normally the image is the volume. When an axis is
-// longer than the device allows a 3-D image to be, the volume is cut across it (the split axis) into
-// chunks of `chunk` voxels, each with a one-texel apron on both sides along the split and the stacking
-// axes (copies of the next chunk's voxels, or of the edge voxels at the volume's faces), and the chunks
-// are laid side by side along another axis (the stacking axis). A trilinear footprint then always lies
-// in one chunk with its apron, so the texture unit blends the same eight texels it would in one image
-// (glsl/lib/atlas.glsl finds them).
+// Where the voxels lie in the volume's one 3-D image. Normally the image is the volume. When one or two
+// axes are longer than the device allows a 3-D image to be, the volume is cut across each (the split
+// axes) into chunks of `chunk[a]` voxels, each with a one-texel apron on both sides along its split axes
+// and the stacking axis (copies of the next chunk's voxels, or of the edge voxels at the volume's faces),
+// and the chunks are laid side by side along an axis that is not split (the stacking axis), in x-fastest
+// order of their indices. A trilinear footprint then always lies in one chunk with its apron, so the
+// texture unit blends the same eight texels it would in one image (glsl/lib/atlas.glsl finds them).
 struct TextureLayout {
     std::array<std::uint32_t, 3> image{};  // the image's texels per axis
-    int split_axis = 3;                    // 3: not split
-    int stack_axis = 3;
-    std::int64_t chunk = 0;  // voxels per chunk along the split axis
-    std::int64_t chunks = 1;
-    bool split() const { return split_axis < 3; }
+    int stack_axis = 3;                    // 3: not split
+    std::array<std::int64_t, 3> chunk{};   // voxels per chunk along each axis (the volume's where not split)
+    std::array<std::int64_t, 3> chunks{1, 1, 1};
+    bool split() const { return stack_axis < 3; }
+    bool split_along(int axis) const { return chunks[std::size_t(axis)] > 1; }
     std::uint64_t texels() const { return std::uint64_t(image[0]) * image[1] * image[2]; }
     // The voxel (clamped to the volume) whose value texel `t` of the image holds.
     std::array<std::int64_t, 3> voxel_of(std::array<std::int64_t, 3> t, std::array<std::int64_t, 3> dims) const;
@@ -76,7 +76,8 @@ double device_volume_bytes(const volume::VolumeShape& shape, std::uint32_t max_i
                            TexelFormat format = TexelFormat::float32);
 
 // The layout of `dims` within a device's 3-D image limit: the volume as it is when it fits; else split
-// along its one axis over the limit. Throws DeviceError (over_limit) naming `what` when neither fits.
+// along its one or two axes over the limit. Throws DeviceError (over_limit) naming `what` when neither
+// fits (all three axes over it, or more chunks than the stacking axis holds).
 TextureLayout plan_texture(std::array<std::int64_t, 3> dims, std::uint32_t max_image_3d, const std::string& what);
 
 // Refuses a volume of `shape` that `device` cannot hold, before its voxels are read: DeviceError

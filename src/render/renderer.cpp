@@ -210,10 +210,11 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     if (volume_.layout.split()) {
         const TextureLayout& layout = volume_.layout;
         constants.push_back({VC_SPEC_SPLIT, 1u});
-        constants.push_back({VC_SPEC_SPLIT_AXIS, std::uint32_t(layout.split_axis)});
         constants.push_back({VC_SPEC_STACK_AXIS, std::uint32_t(layout.stack_axis)});
-        constants.push_back({VC_SPEC_CHUNK, std::uint32_t(layout.chunk)});
-        constants.push_back({VC_SPEC_CHUNKS, std::uint32_t(layout.chunks)});
+        for (std::uint32_t a = 0; a < 3; ++a) {
+            constants.push_back({VC_SPEC_CHUNK_X + a, std::uint32_t(layout.chunk[a])});
+            constants.push_back({VC_SPEC_CHUNKS_X + a, std::uint32_t(layout.chunks[a])});
+        }
     }
     if (variant_.native_texels) {
         constants.push_back({VC_SPEC_NATIVE_SCALE,

@@ -5,6 +5,7 @@
 #include <OpenImageIO/imageio.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -137,11 +138,10 @@ TEST_F(Formats, NanVoxelsBecomeTheValueTheSceneGives) {
       "transfer_function": {"points": [[0, 1, 1, 1, 1]]}, "camera": {"frame": "auto"}, "output": {"path": "out/n.png"}})");
     CliResult r = run("render -q " + scene.string());
     EXPECT_EQ(r.code, 2) << r.output;
-    EXPECT_NE(
-        r.output.find(
-            "549 of 3840 voxels are NaN or infinite; the first is at (0, 0, 0), linear index 0 (\"nan\" in the "
-            "scene's volume: a value replaces NaN voxels, \"transparent\" shows nothing where they are)"),
-        std::string::npos)
+    EXPECT_NE(r.output.find(
+                  "549 of 3840 voxels are NaN or infinite; the first is at (0, 0, 0), linear index 0 (\"nan\" in the "
+                  "scene's volume: a value replaces NaN voxels, \"transparent\" shows nothing where they are)"),
+              std::string::npos)
         << r.output;
     with_nan[3] = std::numeric_limits<float>::infinity();
     write_raw("nan.raw", with_nan);
@@ -591,6 +591,34 @@ TEST_F(Formats, ARegionAndADownsampleRenderAsTheVolumeTheyMake) {
     EXPECT_NE(r.output.find("/volume/region/1/0: the region's end must be past its begin"), std::string::npos)
         << r.output;
     EXPECT_TRUE(out_is_empty());
+}
+
+TEST_F(Formats, AVolumeLongerThanTheDevicesImagesOnTwoAxesRenders) {
+    // 4100 x 4100 x 2 uint8 (34 MB): past lavapipe's 4096 texels per 3-D image axis along x and y, well
+    // within its memory. It goes to the device in 2 x 2 chunks side by side along z, and renders: blocks of
+    // 512 voxels alternate 20 and 220, so seen from above the frame shows both.
+    constexpr std::int64_t n = 4100;
+    std::vector<std::uint8_t> voxels(std::size_t(n * n * 2));
+    for (std::int64_t k = 0; k < 2; ++k)
+        for (std::int64_t j = 0; j < n; ++j)
+            for (std::int64_t i = 0; i < n; ++i)
+                voxels[std::size_t(i + n * (j + n * k))] = ((i / 512 + j / 512) % 2) ? 220 : 20;
+    write_raw("wide.raw", voxels);
+    const fs::path scene =
+        write("wide.json", R"({"volume": {"file": "wide.raw", "dims": [4100, 4100, 2], "type": "uint8"},
+      "transfer_function": {"points": [[0, 0, 0, 0, 0], [255, 1, 0.8, 0.5, 1]], "opacity_unit": 0.5},
+      "camera": {"frame": "auto", "view": "top"}, "render": {"width": 32, "height": 32},
+      "output": {"path": "out/f.exr", "pixel_type": "float"}})");
+    const CliResult r = run("-v render " + scene.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find("in 4 chunks (split along x and y, side by side along z)"), std::string::npos) << r.output;
+    const std::vector<float> px = read_rgba(dir_ / "out/f.exr", 32, 32);
+    ASSERT_EQ(px.size(), 32u * 32u * 4u);
+    float lo = 1.0f, hi = 0.0f;
+    for (std::size_t i = 3; i < px.size(); i += 4)
+        if (px[i] > 0.0f) lo = std::min(lo, px[i]), hi = std::max(hi, px[i]);
+    EXPECT_GT(hi, 2.0f * lo) << "both kinds of block show";
+    EXPECT_GT(lo, 0.0f);
 }
 
 TEST_F(Formats, AVolumeTheDeviceCannotHoldIsRefusedOnceItsHeaderIsRead) {

@@ -1,5 +1,5 @@
-// A volume longer than the device's 3-D images along one axis goes to the device in chunks stacked side by
-// side (render/gpu_volume.h, TextureLayout): every kernel must read from them the field it reads from one
+// A volume longer than the device's 3-D images along one or two axes goes to the device in chunks stacked
+// side by side (render/gpu_volume.h, TextureLayout): every kernel must read from them the field it reads from one
 // image. Forced here on small volumes by a low image limit, so that the split and the whole image can be
 // compared on one device.
 #include <cstring>
@@ -50,10 +50,9 @@ TEST(TextureLayout, SplitsTheOneLongAxisAndStacksTheChunksAlongAnother) {
     // 1000 voxels in 2 chunks of 500 (balanced, not 510 + 490), stacked along z, the shorter other axis.
     const render::TextureLayout split = render::plan_texture({1000, 20, 10}, 512, "v");
     ASSERT_TRUE(split.split());
-    EXPECT_EQ(split.split_axis, 0);
     EXPECT_EQ(split.stack_axis, 2);
-    EXPECT_EQ(split.chunks, 2);
-    EXPECT_EQ(split.chunk, 500);
+    EXPECT_EQ(split.chunks, (std::array<std::int64_t, 3>{2, 1, 1}));
+    EXPECT_EQ(split.chunk[0], 500);
     EXPECT_EQ(split.image, (std::array<std::uint32_t, 3>{502, 20, 24}));
     // Every voxel is held by its chunk, and each apron texel copies the neighbour chunk's voxel (or the face's).
     using Index = std::array<std::int64_t, 3>;
@@ -65,8 +64,24 @@ TEST(TextureLayout, SplitsTheOneLongAxisAndStacksTheChunksAlongAnother) {
     EXPECT_EQ(split.voxel_of({1, 0, 12}, dims), (Index{500, 0, 0}));      // chunk 1's apron along the stacking
     EXPECT_EQ(split.voxel_of({501, 19, 23}, dims), (Index{999, 19, 9}));  // past the far faces: clamped
 
+    // Two long axes: 1000 x 700 in 2 x 2 chunks (500 and 350 voxels), the four stacked along z in x-fastest
+    // order of their indices.
+    const render::TextureLayout two = render::plan_texture({1000, 700, 10}, 512, "v");
+    ASSERT_TRUE(two.split());
+    EXPECT_EQ(two.stack_axis, 2);
+    EXPECT_EQ(two.chunks, (std::array<std::int64_t, 3>{2, 2, 1}));
+    EXPECT_EQ(two.chunk, (std::array<std::int64_t, 3>{500, 350, 10}));
+    EXPECT_EQ(two.image, (std::array<std::uint32_t, 3>{502, 352, 48}));
+    const Index wide{1000, 700, 10};
+    EXPECT_EQ(two.voxel_of({1, 1, 1}, wide), (Index{0, 0, 0}));       // chunk (0, 0)
+    EXPECT_EQ(two.voxel_of({1, 1, 13}, wide), (Index{500, 0, 0}));    // chunk (1, 0)
+    EXPECT_EQ(two.voxel_of({1, 1, 25}, wide), (Index{0, 350, 0}));    // chunk (0, 1)
+    EXPECT_EQ(two.voxel_of({0, 0, 37}, wide), (Index{499, 349, 0}));  // chunk (1, 1)'s corner apron
+    EXPECT_EQ(two.voxel_of({501, 351, 47}, wide), (Index{999, 699, 9}));
+
     // What cannot be laid out is refused, naming the dims and the limit.
-    EXPECT_THROW(render::plan_texture({1000, 1000, 10}, 512, "v"), DeviceError);
+    EXPECT_THROW(render::plan_texture({1000, 1000, 1000}, 512, "v"), DeviceError);
+    EXPECT_THROW(render::plan_texture({1000, 1000, 200}, 512, "v"), DeviceError) << "4 x 202 along z";
     try {
         render::plan_texture({5000, 300, 300}, 512, "big.nii");
         FAIL() << "a layout that cannot fit was planned";
@@ -125,11 +140,16 @@ TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
         {"mip", scene::Mode::mip, scene::Reconstruction::fast, scene::Shading::none, true},
         {"average", scene::Mode::average, scene::Reconstruction::fast, scene::Shading::none, false},
     }};
-    // Split along x (stacked along y) and along z (stacked along x): at limit 24, 40 voxels make 2 chunks.
-    for (const int long_axis : {0, 2}) {
-        std::array<std::int64_t, 3> dims{5, 6, 7};
-        dims[std::size_t(long_axis)] = 40;
-        const volume::Volume v = random_uint8(dims, 11u + unsigned(long_axis));
+    // Split along x (stacked along y), along x and y (stacked along z) and along x and z (along y): at
+    // limit 24, 40 or 36 voxels make 2 chunks.
+    struct Split {
+        std::array<std::int64_t, 3> dims;
+        int long_axis;  // the camera's
+    };
+    for (const Split& split_case : {Split{{40, 6, 7}, 0}, Split{{40, 36, 4}, 0}, Split{{36, 4, 40}, 2}}) {
+        const std::array<std::int64_t, 3> dims = split_case.dims;
+        const int long_axis = split_case.long_axis;
+        const volume::Volume v = random_uint8(dims, 11u + unsigned(dims[0] + dims[1]));
         const scene::Camera camera = slanted(v, long_axis);
         for (const Case& c : cases) {
             scene::RenderSettings s;
@@ -150,14 +170,16 @@ TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
             const Frame a = one.render(camera);
             const Frame b = split.render(camera);
             const auto e = testing::compare(a, b);
-            std::printf("[ figures ] split along %d, %s: RMSE %.3g, max %.3g\n", long_axis, c.name, e.rmse, e.max_abs);
+            std::printf("[ figures ] split %s, %s: RMSE %.3g, max %.3g\n", volume::dims_string(dims).c_str(), c.name,
+                        e.rmse, e.max_abs);
             double alpha = 0.0;
             for (const auto& px : a.rgba) alpha += px.a;
             EXPECT_GT(alpha, 0.05 * double(a.rgba.size())) << c.name << ": the view shows too little to compare";
             if (c.bit_equal)
-                EXPECT_TRUE(testing::bit_equal(a, b)) << c.name << " along " << long_axis << ": max " << e.max_abs;
+                EXPECT_TRUE(testing::bit_equal(a, b))
+                    << c.name << " of " << volume::dims_string(dims) << ": max " << e.max_abs;
             else
-                EXPECT_LE(e.max_abs, 2e-5) << c.name << " along " << long_axis;
+                EXPECT_LE(e.max_abs, 2e-5) << c.name << " of " << volume::dims_string(dims);
         }
     }
 }
