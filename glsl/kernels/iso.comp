@@ -118,53 +118,66 @@ void main() {
         float t_in = t0;
         int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
         for (int n = 0; n < max_cells && !done && t_in < t1; ++n) {
-            float t_out = cell_exit(walk, t1);
-            // A cell without field (NAN_CELLS) holds no surface, and after it the sides are new, as where
-            // the ray enters the box: its faces are no surface either. (Bricks with such cells are never
-            // skipped: render/occupancy.h.)
-            if (NAN_CELLS && is_nan_cell(walk.cell, iso.dims.xyz)) {
-                pending = 0u;
-                started = false;
-                cell_advance(walk);
-                t_in = t_out;
-                continue;
-            }
-            // A brick wholly on the side the ray is on holds no crossable cell: walk through it without
-            // fetching corners. (Only once the sides are known, from the first cell; a brick found
-            // crossable stays so even after a hit flips a side, which only costs the fetches.)
-            if (SKIP_EMPTY && started) {
-                ivec3 brick = brick_of_cell(walk.cell);
-                vec2 range = brick_range[brick_index(brick)];
-                bool uncrossable_brick = true;
-                for (int s = 0; s < ISO_COUNT; ++s)
-                    uncrossable_brick = uncrossable_brick &&
-                                        (inside[s] ? range.x >= iso.surface[s].x : range.y < iso.surface[s].x);
-                if (uncrossable_brick && pending == 0u) {
-                    t_in = cell_walk_leave_brick(walk, brick, t_in);
+            // The walk to the next cell the ray may cross a surface in, as a loop of its own: on a SIMD
+            // machine (lavapipe's 8 lanes run an if's both sides, masked) the crossing work below then runs
+            // once for the lanes together, not on every cell some lane walks.
+            bool found = false;
+            float t_out = t_in, L = 0.0, lowest = 0.0, highest = 0.0;
+            Corners k;
+            vec3 a = vec3(0.0);
+            vec4 f = vec4(0.0);
+            for (; n < max_cells && t_in < t1; ++n) {
+                t_out = cell_exit(walk, t1);
+                // A cell without field (NAN_CELLS) holds no surface, and after it the sides are new, as
+                // where the ray enters the box: its faces are no surface either. (Bricks with such cells
+                // are never skipped: render/occupancy.h.)
+                if (NAN_CELLS && is_nan_cell(walk.cell, iso.dims.xyz)) {
+                    pending = 0u;
+                    started = false;
+                    cell_advance(walk);
+                    t_in = t_out;
                     continue;
                 }
-            }
-            float L = max(t_out - t_in, 0.0);
-            ++taken;
-            Corners k = cell_corners(walk.cell);
-            vec3 a = walk.g0 + t_in * walk.gd - vec3(walk.cell);
-            vec3 d = walk.gd;
-            vec4 f = cell_cubic(k, a, d);
-            // The trilinear field stays within its corners' range, and so do the values used here.
-            float lowest = corner_min(k), highest = corner_max(k);
-            if (!started) {
-                for (int s = 0; s < ISO_COUNT; ++s) inside[s] = field_at(f, 0.0, lowest, highest) >= iso.surface[s].x;
-                started = true;
-            }
-            // A cell wholly on the side the ray is already on cannot be crossed, so most cells end here.
-            bool crossable = pending != 0u;
-            for (int s = 0; s < ISO_COUNT; ++s)
-                crossable = crossable || (inside[s] ? lowest < iso.surface[s].x : highest >= iso.surface[s].x);
-            if (!crossable || L <= 0.0) {
+                // A brick wholly on the side the ray is on holds no crossable cell: walk through it without
+                // fetching corners. (Only once the sides are known, from the first cell; a brick found
+                // crossable stays so even after a hit flips a side, which only costs the fetches.)
+                if (SKIP_EMPTY && started) {
+                    ivec3 brick = brick_of_cell(walk.cell);
+                    vec2 range = brick_range[brick_index(brick)];
+                    bool uncrossable_brick = true;
+                    for (int s = 0; s < ISO_COUNT; ++s)
+                        uncrossable_brick = uncrossable_brick &&
+                                            (inside[s] ? range.x >= iso.surface[s].x : range.y < iso.surface[s].x);
+                    if (uncrossable_brick && pending == 0u) {
+                        t_in = cell_walk_leave_brick(walk, brick, t_in);
+                        continue;
+                    }
+                }
+                L = max(t_out - t_in, 0.0);
+                ++taken;
+                k = cell_corners(walk.cell);
+                a = walk.g0 + t_in * walk.gd - vec3(walk.cell);
+                f = cell_cubic(k, a, walk.gd);
+                // The trilinear field stays within its corners' range, and so do the values used here.
+                lowest = corner_min(k);
+                highest = corner_max(k);
+                if (!started) {
+                    for (int s = 0; s < ISO_COUNT; ++s) inside[s] = field_at(f, 0.0, lowest, highest) >= iso.surface[s].x;
+                    started = true;
+                }
+                // A cell wholly on the side the ray is already on cannot be crossed, so most cells end here.
+                bool crossable = pending != 0u;
+                for (int s = 0; s < ISO_COUNT; ++s)
+                    crossable = crossable || (inside[s] ? lowest < iso.surface[s].x : highest >= iso.surface[s].x);
+                if (crossable && L > 0.0) {
+                    found = true;
+                    break;
+                }
                 cell_advance(walk);
                 t_in = t_out;
-                continue;
             }
+            if (!found) break;
+            vec3 d = walk.gd;
             // The value where the ray leaves the cell: on the face it crosses, from that face alone (the
             // chord's end is no face: there the cubic).
             int exit_axis = (walk.t_next.x <= walk.t_next.y && walk.t_next.x <= walk.t_next.z) ? 0
