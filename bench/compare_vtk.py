@@ -37,7 +37,7 @@ import OpenEXR  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-SUITE = ["head-dvr", "head-lit", "head-mip", "blobs-dense", "blobs-sparse"]
+SUITE = ["head-dvr", "head-lit", "head-mip", "head-iso", "blobs-dense", "blobs-sparse"]
 VOLCAST_STEPS = [0.5, 1, 2, 4]
 VOLCAST_TOLERANCES = [2e-3, 8e-3]
 VTK_SAMPLE_DISTANCES = [0.5, 1, 2]
@@ -165,6 +165,12 @@ class VtkScene:
         mapper.SetImageSampleDistance(1.0)
         if self.mode == "mip":
             mapper.SetBlendModeToMaximumIntensity()
+        elif self.mode == "iso":
+            # The GPU mapper's isosurface blend: the first crossing of each value, coloured and lit by the
+            # property (the fixed-point mapper has no isosurface mode).
+            mapper.SetBlendModeToIsoSurface()
+            for k, surface in enumerate(self.scene["render"]["isosurfaces"]):
+                self.prop.GetIsoSurfaceValues().SetValue(k, surface["value"])
         volume = vtk.vtkVolume()
         volume.SetMapper(mapper)
         volume.SetProperty(self.prop)
@@ -272,7 +278,8 @@ def main():
             configs += [("volcast", f"tolerance {t:g}", f"render.tolerance={t}") for t in tolerances]
         else:
             configs += [("volcast", "exact", "")]
-        vtk_configs = [(m, d) for m in ("fixed-point", "gpu") for d in distances]
+        mappers = ("gpu",) if mode == "iso" else ("fixed-point", "gpu")
+        vtk_configs = [(m, d) for m in mappers for d in distances]
         best = {}
         for sweep in range(sweeps):
             for renderer, label, setting in configs:
