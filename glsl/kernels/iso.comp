@@ -116,7 +116,9 @@ void main() {
         vec3 pending_n[VC_MAX_ISOSURFACES];
         bool started = false;
         float t_in = t0;
-        int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
+        CarriedCorners corners = carried_corners_start();
+        // A cell a turn, and a turn more per fresh cell (the first, and one per brick jumped to).
+        int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + int(p.bricks.x + p.bricks.y + p.bricks.z) + 4;
         for (int n = 0; n < max_cells && !done && t_in < t1; ++n) {
             // The walk to the next cell the ray may cross a surface in, as a loop of its own: on a SIMD
             // machine (lavapipe's 8 lanes run an if's both sides, masked) the crossing work below then runs
@@ -135,6 +137,7 @@ void main() {
                     pending = 0u;
                     started = false;
                     cell_advance(walk);
+                    carried_corners_jumped(corners);   // its corners were not fetched
                     t_in = t_out;
                     continue;
                 }
@@ -150,12 +153,15 @@ void main() {
                                             (inside[s] ? range.x >= iso.surface[s].x : range.y < iso.surface[s].x);
                     if (uncrossable_brick && pending == 0u) {
                         t_in = cell_walk_leave_brick(walk, brick, t_in);
+                        carried_corners_jumped(corners);
                         continue;
                     }
                 }
+                // The cell's corners, one face a turn (a fresh cell's first face takes a turn of its own).
+                if (!carried_corners_fetch(corners, walk.cell)) continue;
                 L = max(t_out - t_in, 0.0);
                 ++taken;
-                k = cell_corners(walk.cell);
+                k = corners.k;
                 a = walk.g0 + t_in * walk.gd - vec3(walk.cell);
                 f = cell_cubic(k, a, walk.gd);
                 // The trilinear field stays within its corners' range, and so do the values used here.
@@ -173,7 +179,7 @@ void main() {
                     found = true;
                     break;
                 }
-                cell_advance(walk);
+                carried_corners_advanced(corners, cell_advance(walk), walk.step_dir);
                 t_in = t_out;
             }
             if (!found) break;
@@ -238,7 +244,7 @@ void main() {
                 }
                 piece_start = max(piece_start, r);
             }
-            cell_advance(walk);
+            carried_corners_advanced(corners, cell_advance(walk), walk.step_dir);
             t_in = t_out;
         }
     }

@@ -134,6 +134,9 @@ void main() {
             float best = -uintBitsToFloat(0x7f800000u);
             float t_in = t0;
             int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
+            // Each cell's corners: the previous cell's shared face carried over, the other one fetched.
+            CarriedCorners corners = carried_corners_start();
+            max_cells += int(p.bricks.x + p.bricks.y + p.bricks.z) + 1;   // a turn more per fresh cell
             for (int n = 0; n < max_cells; ++n) {
                 float t_out = cell_exit(walk, t1);
                 // A brick whose range cannot beat the extremum so far: walk through without fetching.
@@ -142,22 +145,24 @@ void main() {
                     vec2 range = brick_range[brick_index(brick)];
                     if ((PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -range.x : range.y) < best) {
                         t_in = cell_walk_leave_brick(walk, brick, t_in);
+                        carried_corners_jumped(corners);
                         if (t_in >= t1) break;
                         continue;
                     }
                 }
+                if (!carried_corners_fetch(corners, walk.cell)) continue;   // a fresh cell's first face
+                Corners k = corners.k;
                 // A cell without field (NAN_CELLS) holds no value to project.
                 if (!(NAN_CELLS && is_nan_cell(walk.cell, iso.dims.xyz))) {
                     float L = max(t_out - t_in, 0.0);
                     ++taken;
-                    Corners k = cell_corners(walk.cell);
                     vec4 f = sign_ * cell_cubic(k, walk.g0 + t_in * walk.gd - vec3(walk.cell), walk.gd);
                     vec2 turns = cubic_turns(f, L);
                     float extremum = max(max(f.x, cubic_at(f, L)), max(cubic_at(f, turns.x), cubic_at(f, turns.y)));
                     best = max(best, min(extremum, sign_ * (PROJECTION_MODE == VC_PROJECTION_MINIMUM ? corner_min(k) : corner_max(k))));
                 }
                 if (t_out >= t1) break;
-                cell_advance(walk);
+                carried_corners_advanced(corners, cell_advance(walk), walk.step_dir);
                 t_in = t_out;
             }
             texel = sign_ * best;

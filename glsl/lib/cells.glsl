@@ -37,10 +37,12 @@ CellWalk cell_walk_start(vec3 origin, vec3 dir, vec3 box_min, float t0, float t1
 
 float cell_exit(CellWalk w, float t1) { return min(min(w.t_next.x, w.t_next.y), min(w.t_next.z, t1)); }
 
-void cell_advance(inout CellWalk w) {
+// Moves the walk into the next cell; returns the axis it crossed.
+int cell_advance(inout CellWalk w) {
     int axis = (w.t_next.x <= w.t_next.y && w.t_next.x <= w.t_next.z) ? 0 : (w.t_next.y <= w.t_next.z ? 1 : 2);
     w.cell[axis] += w.step_dir[axis];
     w.t_next[axis] = plane_crossing(w, axis);
+    return axis;
 }
 
 float cell_corner(ivec3 c) {
@@ -62,6 +64,79 @@ Corners cell_corners(ivec3 c) {
     k.v011 = cell_corner(c + ivec3(0, 1, 1));
     k.v111 = cell_corner(c + ivec3(1, 1, 1));
     return k;
+}
+
+// The four corners of cell c's face across `axis` on side `side` (0: lower, 1: upper), in the order of the
+// other two axes' bits (axis + 1 and axis + 2, mod 3): (0, 0), (1, 0), (0, 1), (1, 1).
+vec4 face_corners(ivec3 c, int axis, int side) {
+    const ivec3 axes = ivec3(0, 1, 2);
+    ivec3 eu = ivec3(equal(axes, ivec3((axis + 1) % 3))), ew = ivec3(equal(axes, ivec3((axis + 2) % 3)));
+    ivec3 base = c + side * ivec3(equal(axes, ivec3(axis)));
+    return vec4(cell_corner(base), cell_corner(base + eu), cell_corner(base + ew), cell_corner(base + eu + ew));
+}
+
+// The corners of a cell whose face across `axis` on side `far` is `face` and whose opposite face is k's
+// face on side `far` (the cell the walk came from across that face, whose far face it shares): a walk's
+// next cell for four texel fetches, not eight (on lavapipe the fetches are most of a cell's cost).
+Corners with_face(Corners k, vec4 face, int axis, int far) {
+    Corners n;
+    n.v000 = axis == 0 ? (far == 1 ? k.v100 : face.x) : (axis == 1 ? (far == 1 ? k.v010 : face.x) : (far == 1 ? k.v001 : face.x));
+    n.v100 = axis == 0 ? (far == 1 ? face.x : k.v000) : (axis == 1 ? (far == 1 ? k.v110 : face.z) : (far == 1 ? k.v101 : face.y));
+    n.v010 = axis == 0 ? (far == 1 ? k.v110 : face.y) : (axis == 1 ? (far == 1 ? face.x : k.v000) : (far == 1 ? k.v011 : face.z));
+    n.v110 = axis == 0 ? (far == 1 ? face.y : k.v010) : (axis == 1 ? (far == 1 ? face.z : k.v100) : (far == 1 ? k.v111 : face.w));
+    n.v001 = axis == 0 ? (far == 1 ? k.v101 : face.z) : (axis == 1 ? (far == 1 ? k.v011 : face.y) : (far == 1 ? face.x : k.v000));
+    n.v101 = axis == 0 ? (far == 1 ? face.z : k.v001) : (axis == 1 ? (far == 1 ? k.v111 : face.w) : (far == 1 ? face.y : k.v100));
+    n.v011 = axis == 0 ? (far == 1 ? k.v111 : face.w) : (axis == 1 ? (far == 1 ? face.y : k.v001) : (far == 1 ? face.z : k.v010));
+    n.v111 = axis == 0 ? (far == 1 ? face.w : k.v011) : (axis == 1 ? (far == 1 ? face.w : k.v101) : (far == 1 ? face.w : k.v110));
+    return n;
+}
+
+// A cell walk's corners, carried from cell to cell: each turn of the walk fetches one face, four texels.
+// Entering a cell across a face, the face it shares with the cell before is carried over and the other
+// one fetched. The first cell, and one a brick jump lands in, share nothing: they take a turn of their
+// own to fetch their lower face across z first (on a SIMD machine a second fetch in the same turn, even
+// under an if, would be paid by every lane on every turn).
+struct CarriedCorners {
+    Corners k;
+    int axis, far;   // the face to fetch next: across `axis`, on side `far`
+    bool lower;      // the next fetch is a fresh cell's lower face across z: no corners yet
+};
+
+CarriedCorners carried_corners_start() {
+    CarriedCorners c;
+    c.k = Corners(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    c.axis = 2;
+    c.far = 0;
+    c.lower = true;
+    return c;
+}
+
+// Fetches the next face of the walk's current cell; true when the cell's corners (c.k) are then whole.
+bool carried_corners_fetch(inout CarriedCorners c, ivec3 cell) {
+    vec4 face = face_corners(cell, c.axis, c.far);
+    if (c.lower) {
+        // Held where with_face takes the shared face from, as if the walk had come up across z.
+        c.k.v001 = face.x;
+        c.k.v101 = face.y;
+        c.k.v011 = face.z;
+        c.k.v111 = face.w;
+        c.far = 1;
+        c.lower = false;
+        return false;
+    }
+    c.k = with_face(c.k, face, c.axis, c.far);
+    return true;
+}
+
+// After cell_advance crossed `axis`; after a jump to a cell that shares nothing.
+void carried_corners_advanced(inout CarriedCorners c, int axis, ivec3 step_dir) {
+    c.axis = axis;
+    c.far = step_dir[axis] > 0 ? 1 : 0;
+}
+void carried_corners_jumped(inout CarriedCorners c) {
+    c.axis = 2;
+    c.far = 0;
+    c.lower = true;
 }
 
 float corner_min(Corners k) {
