@@ -30,6 +30,12 @@ layout(constant_id = VC_SPEC_NATIVE_LOWEST) const float NATIVE_LOWEST = 0.0;
 
 const int kAtlasSlot = 9;
 
+// With VOXEL_BUFFER the volume's float32 texels are a storage buffer, x fastest, read by index (the cell
+// walks of iso, mip and minip, which never filter): on a CPU device (lavapipe) a buffer load costs less
+// than a texel fetch through its sampler. The texture is then a placeholder nothing reads.
+layout(constant_id = VC_SPEC_VOXEL_BUFFER) const bool VOXEL_BUFFER = false;
+layout(std430, binding = VC_BINDING_VOXELS) readonly buffer VoxelTexels { float voxel_texels[]; };
+
 layout(constant_id = VC_SPEC_SPLIT) const bool SPLIT = false;
 layout(constant_id = VC_SPEC_STACK_AXIS) const int STACK_AXIS = 1;
 layout(constant_id = VC_SPEC_CHUNK_X) const int CHUNK_X = 1;
@@ -92,6 +98,7 @@ ivec3 slot_origin(uint slot) {
 
 // Voxel v of the volume of `dims` voxels.
 float volume_voxel(ivec3 v, ivec3 dims) {
+    if (VOXEL_BUFFER) return voxel_texels[v.x + dims.x * (v.y + dims.y * v.z)];
     if (SPARSE) {
         ivec3 g = v + sparse_shift();
         uvec2 entry = sparse_cell(g, dims);

@@ -26,6 +26,7 @@
                                   //   or 0, the cell's constant texel as bits) (render/gpu_volume.h, AtlasLayout)
 #define VC_BINDING_NAN_CELLS 12   // storage buffer uint[]: with NAN_CELLS, a bit per cell, set where it has a NaN
                                   //   corner (volume::NanCells, glsl/lib/nan_cells.glsl)
+#define VC_BINDING_VOXELS 13      // storage buffer float[]: with VOXEL_BUFFER, the volume's float32 texels, x fastest
 
 // Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
 // this list (render/kernel_catalogue.cpp), so a binding is declared here once. GLSL never expands it.
@@ -42,7 +43,8 @@
     X(VC_BINDING_COUNTERS, STORAGE_BUFFER)       \
     X(VC_BINDING_GRADIENT, COMBINED_IMAGE_SAMPLER)   \
     X(VC_BINDING_BRICK_TABLE, STORAGE_BUFFER)    \
-    X(VC_BINDING_NAN_CELLS, STORAGE_BUFFER)
+    X(VC_BINDING_NAN_CELLS, STORAGE_BUFFER)      \
+    X(VC_BINDING_VOXELS, STORAGE_BUFFER)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6
@@ -93,6 +95,8 @@
 #define VC_SPEC_CHUNKS_X 39           // int, with SPLIT: chunks along x (1: x is not split)
 #define VC_SPEC_CHUNKS_Y 40
 #define VC_SPEC_CHUNKS_Z 41
+#define VC_SPEC_VOXEL_BUFFER 42       // bool: voxels are read by index from VC_BINDING_VOXELS, not the texture
+                                      //   (iso, mip, minip on a CPU device: render/gpu_volume.h)
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

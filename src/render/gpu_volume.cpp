@@ -266,6 +266,32 @@ void upload_nan_cells(gpu::Context& context, const volume::Volume& v, GpuVolume&
     out.has_nan_cells = true;
 }
 
+// The float32 texels as a storage buffer the cell walks read by index, and a one-texel image for the
+// binding nothing then reads.
+void upload_voxel_buffer(gpu::Context& context, const volume::Volume& v, GpuVolume& out) {
+    std::vector<float> texels(v.voxel_count());
+    volume::with_stored_type(v.type, [&](auto tag) {
+        const auto* stored = reinterpret_cast<const decltype(tag)*>(v.voxels.data());
+        for (std::size_t i = 0; i < texels.size(); ++i)
+            texels[i] = float((double(stored[i]) - out.stored_offset) * out.stored_multiply);
+    });
+    out.voxels = gpu::Buffer(context, VkDeviceSize(texels.size()) * sizeof(float),
+                             VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                             gpu::MemoryLocation::device_local);
+    out.voxels.upload(context, std::as_bytes(std::span(texels)));
+    out.voxels_in_buffer = true;
+    out.brick_table = gpu::Buffer(context, 2 * sizeof(std::uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                  gpu::MemoryLocation::device_local);
+    gpu::ImageDesc desc;
+    desc.type = VK_IMAGE_TYPE_3D;
+    desc.format = VK_FORMAT_R32_SFLOAT;
+    desc.width = desc.height = desc.depth = 1;
+    out.image = gpu::Image(context, desc, true);
+    out.image.upload_slabs(
+        context, [](std::uint32_t, std::uint32_t, std::byte* staging) { std::memset(staging, 0, sizeof(float)); },
+        VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+}
+
 // The float32 texels of a sparse volume's bricks in their atlas slots, and its brick table.
 void upload_sparse(gpu::Context& context, const volume::Volume& v, std::uint32_t limit, GpuVolume& out) {
     const volume::SparseBricks& sparse = *v.sparse;
@@ -343,6 +369,8 @@ std::string describe_residency(const GpuVolume& v) {
         return std::string(text);
     };
     const double dense = double(v.dims[0]) * double(v.dims[1]) * double(v.dims[2]) * sizeof(float);
+    if (v.voxels_in_buffer)
+        return "a float32 storage buffer of " + mib(double(v.voxels.size())) + " (the cell walk reads voxels by index)";
     if (!v.atlas) {
         std::string chunks;
         if (v.layout.split()) {
@@ -407,7 +435,8 @@ void fill_texels(gpu::Context& context, const volume::Volume& v, const TextureLa
 
 }  // namespace
 
-GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uint32_t max_image_3d, bool force_native) {
+GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uint32_t max_image_3d, bool force_native,
+                        bool voxel_buffer) {
     const std::uint32_t limit = max_image_3d ? std::min(max_image_3d, context.limits().maxImageDimension3D)
                                              : context.limits().maxImageDimension3D;
     const TextureLayout layout = v.sparse ? TextureLayout{} : plan_texture(v.dims, limit, v.origin);
@@ -456,6 +485,14 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
     out.dims = v.dims;
     out.bricks = brick_ranges(v, stored_offset, multiply);
     upload_nan_cells(context, v, out);
+    const VkDeviceSize buffer_bytes = VkDeviceSize(v.voxel_count()) * sizeof(float);
+    if (voxel_buffer && !v.sparse && out.format == TexelFormat::float32 &&
+        buffer_bytes <= context.limits().maxStorageBufferRange) {
+        upload_voxel_buffer(context, v, out);
+        return out;
+    }
+    out.voxels =
+        gpu::Buffer(context, sizeof(float), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryLocation::device_local);
     if (v.sparse) {
         upload_sparse(context, v, limit, out);
         return out;

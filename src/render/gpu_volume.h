@@ -98,6 +98,10 @@ struct GpuVolume {
     // otherwise.
     gpu::Buffer nan_cells;
     bool has_nan_cells = false;
+    // The float32 texels as a storage buffer, x fastest (upload_volume's `voxel_buffer`): `image` is then a
+    // one-texel placeholder. One placeholder word otherwise.
+    gpu::Buffer voxels;
+    bool voxels_in_buffer = false;
     double value_scale = 1.0;  // data value = value_scale * texel + value_offset
     double value_offset = 0.0;
     BrickRanges bricks;  // texel ranges per 8^3 brick, for empty-space skipping
@@ -111,9 +115,11 @@ struct GpuVolume {
 std::string describe_residency(const GpuVolume& volume);
 
 // `max_image_3d` below the device's limit (0: the device's) forces a split layout, and `force_native`
-// an 8- or 16-bit volume's own texel width, for tests.
+// an 8- or 16-bit volume's own texel width, for tests. `voxel_buffer`: the kernels will only read voxels
+// by index (iso, mip, minip), and from a storage buffer where the float32 texels fit one (on a CPU device
+// a buffer load is cheaper than a texel fetch): then no texture is made.
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume, std::uint32_t max_image_3d = 0,
-                        bool force_native = false);
+                        bool force_native = false, bool voxel_buffer = false);
 
 // Bytes of the gradient texture of `volume` (RGBA32F, one texel of padding on every side).
 VkDeviceSize gradient_texture_bytes(const volume::Volume& volume);

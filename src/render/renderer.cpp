@@ -146,7 +146,12 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                                 std::to_string(planes) + " image plane(s) and their readbacks) with the volume",
                             plane, texture + 2 * planes * plane + 2 * table_bytes);
     }
-    volume_ = upload_volume(context, volume, options.max_image_3d, options.native_texels);
+    const bool cell_walk =
+        settings.mode == scene::Mode::iso || settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip;
+    const bool voxel_buffer =
+        cell_walk && options.voxel_buffer.value_or(context.device_info().kind == gpu::DeviceKind::cpu);
+    volume_ = upload_volume(context, volume, options.max_image_3d, options.native_texels, voxel_buffer);
+    variant_.voxel_buffer = volume_.voxels_in_buffer;
     variant_.split_texture = volume_.layout.split();
     variant_.sparse_bricks = volume_.atlas.has_value();
     variant_.native_texels = volume_.format != TexelFormat::float32;
@@ -223,6 +228,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
             {VC_SPEC_NATIVE_LOWEST, std::bit_cast<std::uint32_t>(float(native_lowest(volume.type, volume_.format)))});
     }
     if (volume_.has_nan_cells) constants.push_back({VC_SPEC_NAN_CELLS, 1u});
+    if (volume_.voxels_in_buffer) constants.push_back({VC_SPEC_VOXEL_BUFFER, 1u});
     if (volume_.atlas) {
         constants.push_back({VC_SPEC_SPARSE, 1u});
         constants.push_back({VC_SPEC_ATLAS_COLUMNS, volume_.atlas->columns});
@@ -428,6 +434,7 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pipeline_->bind_buffer(VC_BINDING_BRICK_RANGE, brick_range_, set);
     pipeline_->bind_buffer(VC_BINDING_BRICK_TABLE, volume_.brick_table, set);
     pipeline_->bind_buffer(VC_BINDING_NAN_CELLS, volume_.nan_cells, set);
+    pipeline_->bind_buffer(VC_BINDING_VOXELS, volume_.voxels, set);
     pass.counters = gpu::Buffer(context_, 2 * sizeof(std::uint32_t),
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     pipeline_->bind_buffer(VC_BINDING_COUNTERS, pass.counters, set);

@@ -73,6 +73,10 @@ struct RendererOptions {
     // box_footprint); the other pixels are copied from a row of the kernel's misses. The same image bit for
     // bit. Off: for tests and benchmarks.
     bool box_footprint = true;
+    // Iso, mip and minip read voxels from a storage buffer instead of the texture (render/gpu_volume.h,
+    // upload_volume) where the float32 texels fit one. Default: on a CPU device (lavapipe), where a buffer
+    // load costs less than a texel fetch; GPUs keep the texture and its cache. The same image bit for bit.
+    std::optional<bool> voxel_buffer;
 };
 
 // What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the

@@ -2,8 +2,10 @@
 // side by side (render/gpu_volume.h, TextureLayout): every kernel must read from them the field it reads from one
 // image. Forced here on small volumes by a low image limit, so that the split and the whole image can be
 // compared on one device.
+#include <cmath>
 #include <cstring>
 #include <random>
+#include <tuple>
 
 #include "core/error.h"
 #include "gpu_test.h"
@@ -161,6 +163,7 @@ TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
             if (c.mode == scene::Mode::iso) s.isosurfaces = {scene::IsoSurface{140.0, {}, 1.0}};
             render::RendererOptions whole;
             whole.gradient_texture = false;  // a split volume's gradients are six fetches: compare like with like
+            whole.voxel_buffer = false;      // the cell walks read the (split) texture, as on a GPU
             render::RendererOptions chunks = whole;
             chunks.max_image_3d = 24;
             render::Renderer one(context(), v, ramp_tf(), s, camera.projection, whole);
@@ -182,6 +185,52 @@ TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
                 EXPECT_LE(e.max_abs, 2e-5) << c.name << " of " << volume::dims_string(dims);
         }
     }
+}
+
+// The cell walks (iso, mip, minip) read voxels by index: from a storage buffer of the float32 texels (the
+// default on a CPU device) they read what they read from the texture, so the images are the same bit for
+// bit, AOVs included.
+TEST_F(GpuTest, CellWalksReadTheSameVoxelsFromABufferAsFromTheTexture) {
+    volume::Volume floats = volume::make_procedural(volume::ProceduralKind::blobs, {23, 19, 17}, {1.0, 1.3, 0.8});
+    for (const volume::Volume& v : {random_uint8({13, 11, 9}, 31u), floats}) {
+        scene::TransferFunction tf;
+        tf.points = {{v.min_value, {0.1, 0.2, 0.9}, 0.0}, {v.max_value, {1.0, 1.0, 0.8}, 0.9}};
+        const scene::Camera camera = slanted(v, 0);
+        for (const scene::Mode mode : {scene::Mode::iso, scene::Mode::mip, scene::Mode::minip}) {
+            scene::RenderSettings s;
+            s.width = s.height = 40;
+            s.mode = mode;
+            s.aovs.value = true;
+            if (mode == scene::Mode::iso) {
+                s.isosurfaces = {scene::IsoSurface{0.4 * v.min_value + 0.6 * v.max_value, {}, 1.0}};
+                s.aovs.depth = s.aovs.normal = true;
+            }
+            render::RendererOptions texture, buffer;
+            texture.voxel_buffer = false;
+            buffer.voxel_buffer = true;
+            render::Renderer a(context(), v, tf, s, camera.projection, texture);
+            render::Renderer b(context(), v, tf, s, camera.projection, buffer);
+            ASSERT_FALSE(a.variant().voxel_buffer);
+            ASSERT_TRUE(b.variant().voxel_buffer);
+            const Frame fa = a.render(camera), fb = b.render(camera);
+            // Rays that see a value (MinIP's lowest is often transparent, so not alpha).
+            std::size_t seen = 0;
+            for (const float value : fa.aovs.at("value")) seen += std::isfinite(value) ? 1 : 0;
+            EXPECT_GT(seen, fa.rgba.size() / 20) << scene::to_string(mode) << ": too little to compare";
+            EXPECT_TRUE(testing::bit_equal(fa, fb)) << scene::to_string(mode) << " of " << to_string(v.type);
+            for (const auto& [name, plane] : fa.aovs)
+                EXPECT_EQ(std::memcmp(plane.data(), fb.aovs.at(name).data(), plane.size() * sizeof(plane[0])), 0)
+                    << scene::to_string(mode) << ", AOV " << name;
+        }
+    }
+    // Average and DVR filter the field through the texture: never a buffer.
+    scene::RenderSettings dvr;
+    dvr.width = dvr.height = 8;
+    render::RendererOptions buffer;
+    buffer.voxel_buffer = true;
+    EXPECT_FALSE(render::Renderer(context(), floats, ramp_tf(), dvr, scene::Projection::perspective, buffer)
+                     .variant()
+                     .voxel_buffer);
 }
 
 // An 8- or 16-bit volume in its own texel width (render/gpu_volume.h, TexelFormat) is read by texel and
@@ -253,13 +302,20 @@ TEST_F(GpuTest, AVolumeLongerThanTheDevicesImagesRendersInChunks) {
     camera.up = {0, 0, 1};
     camera.ortho_height = 8;
     const reference::Field field(v);
-    for (const auto& [mode, reference_mode] : {std::pair{scene::Mode::mip, reference::ProjectionMode::maximum},
-                                               std::pair{scene::Mode::average, reference::ProjectionMode::average}}) {
+    // MIP through the split texture (as on a GPU) and from the voxel buffer (lavapipe's default), which
+    // no image limit cuts.
+    for (const auto& [mode, reference_mode, buffer] :
+         {std::tuple{scene::Mode::mip, reference::ProjectionMode::maximum, false},
+          std::tuple{scene::Mode::mip, reference::ProjectionMode::maximum, true},
+          std::tuple{scene::Mode::average, reference::ProjectionMode::average, false}}) {
         scene::RenderSettings s;
         s.width = s.height = 64;
         s.mode = mode;
-        render::Renderer renderer(context(), v, ramp_tf(), s, camera.projection);
-        ASSERT_TRUE(renderer.variant().split_texture);
+        render::RendererOptions options;
+        options.voxel_buffer = buffer;
+        render::Renderer renderer(context(), v, ramp_tf(), s, camera.projection, options);
+        ASSERT_EQ(renderer.variant().split_texture, !buffer);
+        ASSERT_EQ(renderer.variant().voxel_buffer, buffer);
         const Frame frame = renderer.render(camera);
         const Frame exact = reference::render_projection(camera, ramp_tf(), s, field, reference_mode);
         const auto e = testing::compare(frame, exact);
