@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <new>
 #include <optional>
 #include <string>
@@ -97,15 +98,15 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
                                       ": a 2-D transfer function (shapes) has no curve over a histogram of values");
     }
     const auto& format = volcast::volume::choose_format(file, {});
-    // The one option info takes: which volume of a 4-D file (the first unless --index says).
+    // Which volume of a 4-D file (the first unless --index says), and NaN voxels kept (a statistical
+    // map's outside): counted apart, as a scene's "nan": "transparent" would show them.
+    const auto takes = [&](std::string_view option) {
+        return std::find(format.options.begin(), format.options.end(), option) != format.options.end();
+    };
     volcast::VolumeOptions options;
-    options.index = histogram.index;
-    const volcast::volume::Volume volume =
-        format.load(file,
-                    std::find(format.options.begin(), format.options.end(), "index") != format.options.end()
-                        ? options
-                        : volcast::VolumeOptions{},
-                    {});
+    if (takes("index")) options.index = histogram.index;
+    if (takes("nan")) options.nan = std::numeric_limits<double>::quiet_NaN();
+    const volcast::volume::Volume volume = format.load(file, options, {});
     const auto stats = volcast::volume::value_statistics(volume, kInfoBins);
     if (histogram.plot) {
         const auto target = volcast::image_format_of(*histogram.plot);
@@ -146,6 +147,7 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
                             {"min", stats.min},
                             {"max", stats.max},
                             {"fraction_at_min", stats.fraction_at_min},
+                            {"nan_voxels", stats.nan_voxels},
                             {"histogram", {{"min", stats.min}, {"max", stats.max}, {"counts", stats.histogram}}}};
         for (std::size_t k = 0; k < stats.percentiles.size(); ++k)
             j["percentiles"][volcast::volume::number_string(stats.kPercentiles[k])] = stats.percentiles[k];
@@ -164,6 +166,11 @@ int run_info(const std::string& file, bool as_json, const HistogramRequest& hist
     std::printf("values %g .. %g; percentiles 1 / 50 / 99: %g / %g / %g; %.1f%% of the voxels at the minimum\n",
                 stats.min, stats.max, stats.percentiles[0], stats.percentiles[1], stats.percentiles[2],
                 100.0 * stats.fraction_at_min);
+    if (stats.nan_voxels > 0)
+        std::printf(
+            "%llu of %zu voxels are NaN, in none of these figures (a scene needs \"nan\": a value, or "
+            "\"transparent\")\n",
+            static_cast<unsigned long long>(stats.nan_voxels), volume.voxel_count());
     // Bars on a log scale: background voxels outnumber tissue by orders of magnitude.
     const std::uint64_t most = *std::max_element(stats.histogram.begin(), stats.histogram.end());
     const double width = (stats.max - stats.min) / double(stats.histogram.size());

@@ -14,7 +14,8 @@ struct ValueStatistics {
     // Nearest-rank percentiles: the smallest value with at least p% of the voxels at or below it.
     static constexpr std::array<double, 3> kPercentiles = {1.0, 50.0, 99.0};
     std::array<double, 3> percentiles{};
-    double fraction_at_min = 0.0;          // of all voxels
+    double fraction_at_min = 0.0;          // of the voxels with a value (NaN ones aside)
+    std::uint64_t nan_voxels = 0;          // kept NaN voxels ("nan": "transparent"): in no figure above
     std::vector<std::uint64_t> histogram;  // equal-width bins over [min, max]; one bin when min == max
 };
 

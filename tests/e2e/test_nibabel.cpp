@@ -165,6 +165,12 @@ TEST_F(Nibabel, AStatisticalMapsNaNsAreTransparentOrAValue) {
     EXPECT_GT(only_nan, 20u);
     EXPECT_GT(ball, 20u);
 
+    // info counts the NaN voxels apart from the values' figures.
+    const CliResult info = run("info " + (dir_ / "map.nii").string());
+    EXPECT_EQ(info.code, 0) << info.output;
+    EXPECT_NE(info.output.find(" of 3840 voxels are NaN, in none of these figures"), std::string::npos) << info.output;
+    EXPECT_EQ(info.output.find("values 0 .."), std::string::npos) << "NaN is not a value: " << info.output;
+
     // Without "nan" the map is refused, naming both ways; a word other than "transparent" at its key.
     write("map.json",
           R"({"volume": {"file": "map.nii"}, "transfer_function": {"points": [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]]},
