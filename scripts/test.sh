@@ -28,5 +28,9 @@ if [ -n "$sanitize" ]; then
   # allocations outlive their unloading at exit and show as leaks in no module LeakSanitizer can name.
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
   ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -LE 'gpu|e2e' -E '^(deps|style)\.'
-  ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 -L e2e
+  # Three end-to-end tests are left to the Release pass: their time is many frames through host paths the
+  # others cover (every named view, every preset, the one-line render in every mode), 68 s of the
+  # sanitizer pass's 310.
+  heavy='^Cli\.(NamedViewsEqualScenesWithTheEquivalentExplicitCamera|EveryPresetShowsSomethingOnItsKindOfData|OneLineRenderFramesTheWholeHeadInEveryMode)$'
+  ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 -L e2e -E "$heavy"
 fi

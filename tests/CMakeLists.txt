@@ -70,6 +70,10 @@ add_test(NAME style.ClangTidy COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/style.s
 # The install list (scripts/debian-packages.txt) holds every package the build and the tests need.
 add_test(NAME deps.InstallListIsComplete
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deps/test_check_deps.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+# The two longest single tests (about 190 s and 50 s on one core) start first: a clean clone has no
+# timings for ctest to order by, and declared last they ran alone at the end, the other core idle.
+set_tests_properties(style.ClangTidy PROPERTIES COST 1000)
+set_tests_properties(deps.InstallListIsComplete PROPERTIES COST 500)
 
 # Our goldens (tests/golden): each blessed image checked against the CPU reference, then the renderer
 # held to the goldens by `volcast test`, as users' CI would run it.

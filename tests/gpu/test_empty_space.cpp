@@ -4,6 +4,7 @@
 // Iso, MIP and MinIP jump whole bricks that cannot change a ray, and must agree to float rounding.
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include <glm/geometric.hpp>
 
@@ -42,6 +43,31 @@ Pair render_both(const volume::Volume& v, const scene::TransferFunction& tf, con
     render::Renderer without(GpuTest::context(), v, tf, s, camera.projection, off);
     EXPECT_FALSE(without.variant().skip_empty);
     out.dense = without.render(camera, nullptr, &out.dense_error);
+    return out;
+}
+
+// The same for several cameras, with one pair of renderers per projection: building a pipeline costs
+// more than a small frame.
+std::vector<Pair> render_both(const volume::Volume& v, const scene::TransferFunction& tf,
+                              const scene::RenderSettings& s, const std::vector<scene::Camera>& cameras) {
+    std::vector<Pair> out(cameras.size());
+    render::RendererOptions off;
+    off.empty_space_skipping = false;
+    for (const scene::Projection projection : {scene::Projection::perspective, scene::Projection::orthographic}) {
+        std::optional<render::Renderer> with, without;
+        for (std::size_t c = 0; c < cameras.size(); ++c) {
+            if (cameras[c].projection != projection) continue;
+            if (!with) {
+                with.emplace(GpuTest::context(), v, tf, s, projection);
+                without.emplace(GpuTest::context(), v, tf, s, projection, off);
+                EXPECT_FALSE(without->variant().skip_empty);
+            }
+            out[c].skipped = with->render(cameras[c], nullptr, &out[c].skipped_error);
+            out[c].occupied = with->occupied_fraction();
+            out[c].skipping = with->variant().skip_empty;
+            out[c].dense = without->render(cameras[c], nullptr, &out[c].dense_error);
+        }
+    }
     return out;
 }
 
@@ -133,10 +159,11 @@ TEST_F(EmptySpace, LoneVoxelsOnBrickFacesAreNeverSkipped) {
          {std::pair{scene::Classification::post, 0.5}, std::pair{scene::Classification::post, 0.25},
           std::pair{scene::Classification::post, 2.0}, std::pair{scene::Classification::preintegrated, 1.0},
           std::pair{scene::Classification::preintegrated, 16.0}}) {
+        auto s = settings(64, 64, step);
+        s.classification = classification;
+        const std::vector<Pair> pairs = render_both(v, lone_voxel_tf(), s, cameras);
         for (std::size_t c = 0; c < cameras.size(); ++c) {
-            auto s = settings(64, 64, step);
-            s.classification = classification;
-            const Pair r = render_both(v, lone_voxel_tf(), s, cameras[c]);
+            const Pair& r = pairs[c];
             ASSERT_TRUE(r.skipping);
             EXPECT_LT(r.occupied, classification == scene::Classification::post ? 0.5 : 0.95);
             EXPECT_TRUE(bit_equal(r.skipped, r.dense))

@@ -4,6 +4,7 @@
 // for cameras that put the box across each image edge, in a corner, off the image, behind the eye, or
 // around the eye.
 #include <cstring>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,15 +64,20 @@ bool planes_equal(const Frame& a, const Frame& b) {
 void expect_same_with_footprint(const scene::RenderSettings& s, const scene::TransferFunction& tf) {
     // Not a multiple of the 8x8 workgroups, so partial groups sit at the image's edges.
     const volume::Volume v = volume::make_procedural(volume::ProceduralKind::blobs, {40, 36, 30}, {1.0, 1.2, 0.9});
+    // One pair of renderers per projection (building a pipeline costs more than these frames).
+    render::RendererOptions full;
+    full.box_footprint = false;
+    std::optional<render::Renderer> with[2], without[2];
     for (const Case& c : cases()) {
         SCOPED_TRACE(c.name);
-        render::RendererOptions full;
-        full.box_footprint = false;
-        render::Renderer with(GpuTest::context(), v, tf, s, c.camera.projection);
-        render::Renderer without(GpuTest::context(), v, tf, s, c.camera.projection, full);
+        const int p = c.camera.projection == scene::Projection::orthographic ? 1 : 0;
+        if (!with[p]) {
+            with[p].emplace(GpuTest::context(), v, tf, s, c.camera.projection);
+            without[p].emplace(GpuTest::context(), v, tf, s, c.camera.projection, full);
+        }
         render::ErrorEstimate e_with, e_without;
-        const Frame a = with.render(c.camera, nullptr, &e_with);
-        const Frame b = without.render(c.camera, nullptr, &e_without);
+        const Frame a = with[p]->render(c.camera, nullptr, &e_with);
+        const Frame b = without[p]->render(c.camera, nullptr, &e_without);
         EXPECT_TRUE(bit_equal(a, b));
         EXPECT_TRUE(planes_equal(a, b));
         EXPECT_EQ(e_with.rms, e_without.rms);

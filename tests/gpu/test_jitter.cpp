@@ -76,13 +76,15 @@ TEST_F(GpuTest, JitterAveragesToTheExactIntegral) {
     camera.fov_y_degrees = 40;
     auto s = jittered(48, 2.0, 0);
     const Frame ref = reference::render_dvr(camera, tf, s, volume);
+    // 32 frames of one renderer: each frame's jitter is another hash of pixel, frame and seed.
     const int seeds = 32;
     Frame mean = ref;
     for (auto& px : mean.rgba) px = glm::vec4(0.0f);
     double single = 0;
+    render::Renderer renderer(context(), volume, tf, s, camera.projection);
     for (int k = 0; k < seeds; ++k) {
-        s.jitter->seed = std::uint32_t(k);
-        const Frame f = render(volume, tf, s, camera);
+        renderer.submit({k, camera, false});
+        const Frame f = renderer.collect().frame;
         if (k == 0) single = volcast::testing::compare(f, ref).rmse;
         for (std::size_t i = 0; i < f.rgba.size(); ++i) mean.rgba[i] += f.rgba[i] / float(seeds);
     }
@@ -94,7 +96,7 @@ TEST_F(GpuTest, JitterAveragesToTheExactIntegral) {
     for (std::size_t i = 0; i < mean.rgba.size(); ++i) signed_error += double(mean.rgba[i].a) - double(ref.rgba[i].a);
     signed_error /= double(mean.rgba.size());
     std::printf(
-        "[ figures ] marschner_lobb step 2: RMSE unjittered %.3g, one jittered %.3g, mean of %d seeds %.3g; "
+        "[ figures ] marschner_lobb step 2: RMSE unjittered %.3g, one jittered %.3g, mean of %d jittered frames %.3g; "
         "mean signed alpha error %.2g\n",
         fixed, single, seeds, averaged, signed_error);
     EXPECT_LT(averaged, single / 3);  // noise falls as 1/sqrt(seeds) (1/5.7) while nothing biases it
