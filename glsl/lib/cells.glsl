@@ -53,18 +53,6 @@ struct Corners {
     float v000, v100, v010, v110, v001, v101, v011, v111;
 };
 
-Corners cell_corners(ivec3 c) {
-    Corners k;
-    k.v000 = cell_corner(c);
-    k.v100 = cell_corner(c + ivec3(1, 0, 0));
-    k.v010 = cell_corner(c + ivec3(0, 1, 0));
-    k.v110 = cell_corner(c + ivec3(1, 1, 0));
-    k.v001 = cell_corner(c + ivec3(0, 0, 1));
-    k.v101 = cell_corner(c + ivec3(1, 0, 1));
-    k.v011 = cell_corner(c + ivec3(0, 1, 1));
-    k.v111 = cell_corner(c + ivec3(1, 1, 1));
-    return k;
-}
 
 // The four corners of cell c's face across `axis` on side `side` (0: lower, 1: upper), in the order of the
 // other two axes' bits (axis + 1 and axis + 2, mod 3): (0, 0), (1, 0), (0, 1), (1, 1).
@@ -102,12 +90,12 @@ struct CarriedCorners {
     bool lower;      // the next fetch is a fresh cell's lower face across z: no corners yet
 };
 
+void carried_corners_jumped(inout CarriedCorners c);
+
 CarriedCorners carried_corners_start() {
     CarriedCorners c;
     c.k = Corners(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    c.axis = 2;
-    c.far = 0;
-    c.lower = true;
+    carried_corners_jumped(c);   // nothing to share yet
     return c;
 }
 

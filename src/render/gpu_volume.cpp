@@ -280,8 +280,6 @@ void upload_voxel_buffer(gpu::Context& context, const volume::Volume& v, GpuVolu
                              gpu::MemoryLocation::device_local);
     out.voxels.upload(context, std::as_bytes(std::span(texels)));
     out.voxels_in_buffer = true;
-    out.brick_table = gpu::Buffer(context, 2 * sizeof(std::uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                  gpu::MemoryLocation::device_local);
     gpu::ImageDesc desc;
     desc.type = VK_IMAGE_TYPE_3D;
     desc.format = VK_FORMAT_R32_SFLOAT;
@@ -485,6 +483,10 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
     out.dims = v.dims;
     out.bricks = brick_ranges(v, stored_offset, multiply);
     upload_nan_cells(context, v, out);
+    // The kernels' table binding reads nothing of a dense volume's.
+    if (!v.sparse)
+        out.brick_table = gpu::Buffer(context, 2 * sizeof(std::uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                      gpu::MemoryLocation::device_local);
     const VkDeviceSize buffer_bytes = VkDeviceSize(v.voxel_count()) * sizeof(float);
     if (voxel_buffer && !v.sparse && out.format == TexelFormat::float32 &&
         buffer_bytes <= context.limits().maxStorageBufferRange) {
@@ -497,10 +499,6 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
         upload_sparse(context, v, limit, out);
         return out;
     }
-    // The kernels' table binding reads nothing of a dense volume's.
-    out.brick_table = gpu::Buffer(context, 2 * sizeof(std::uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                  gpu::MemoryLocation::device_local);
-
     gpu::ImageDesc desc;
     desc.type = VK_IMAGE_TYPE_3D;
     desc.format = out.format == TexelFormat::unorm8    ? VK_FORMAT_R8_UNORM

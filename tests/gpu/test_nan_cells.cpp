@@ -49,8 +49,7 @@ scene::Scene nan_scene(scene::Mode mode) {
 }
 
 Frame gpu_frame(const volume::Volume& v, const scene::Scene& s) {
-    render::Renderer r(GpuTest::context(), v, s.transfer_function, s.render, s.camera.projection);
-    return r.render(s.camera);
+    return GpuTest::render(v, s.transfer_function, s.render, s.camera);
 }
 
 class NanCells : public GpuTest {};

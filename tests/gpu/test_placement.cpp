@@ -53,8 +53,7 @@ scene::Scene in_box_frame(scene::Scene s, glm::dvec3 centre, const glm::dmat3& r
 }
 
 Frame gpu_frame(const volume::Volume& v, const scene::Scene& s) {
-    render::Renderer r(GpuTest::context(), v, s.transfer_function, s.render, s.camera.projection);
-    return r.render(s.camera);
+    return GpuTest::render(v, s.transfer_function, s.render, s.camera);
 }
 
 class Placement : public GpuTest {};
