@@ -12,6 +12,12 @@ if(TARGET volcast_reference)
   target_link_libraries(volcast_speed_error PRIVATE volcast_render volcast_reference)
   add_test(NAME bench.speed_error.quick COMMAND volcast_speed_error --quick)
   set_tests_properties(bench.speed_error.quick PROPERTIES LABELS gpu)
+  # The VTK comparison in its smoke-test form, so it never rots: VTK from PyPI (the script's own venv, made
+  # on first use, about 30 s), one tiny scene, one setting each.
+  add_test(NAME bench.compare_vtk.quick
+           COMMAND bash ${PROJECT_SOURCE_DIR}/bench/compare-vtk.sh --quick --out ${PROJECT_BINARY_DIR}/compare-vtk-quick
+                   --volcast $<TARGET_FILE:volcast> --tool $<TARGET_FILE:volcast_reference_image>)
+  set_tests_properties(bench.compare_vtk.quick PROPERTIES LABELS "gpu;bench" COST 400)
   # bench/compare-vtk.sh's yardstick: the exact picture of a scene, and its volume for VTK to read.
   add_executable(volcast_reference_image reference_image.cpp)
   target_link_libraries(volcast_reference_image PRIVATE volcast_reference_scene volcast_render volcast_output

@@ -317,6 +317,32 @@ def main():
         for label, times in orbit_rows.items():
             print(f"orbit 36 frames  {label:36s} {min(times):6.2f} s", flush=True)
     write_outputs(rows, args.out, {k: min(v) for k, v in orbit_rows.items()})
+    if args.quick:
+        return check_quick(rows)
+    return 0
+
+
+def check_quick(rows):
+    """The smoke test's verdict: every renderer rendered, with finite times and errors, and volcast at step 1
+    closer to the reference than VTK at sample distance 1 (what the full suite measures at every scale)."""
+    problems = []
+    by_renderer = {}
+    for r in rows:
+        by_renderer.setdefault(r["renderer"], []).append(r)
+        if not (r["ms"] > 0 and np.isfinite(r["ms"]) and np.isfinite(r["rmse"])):
+            problems.append(f"{r['renderer']} {r['setting']}: time {r['ms']} ms, RMSE {r['rmse']}")
+    for renderer in ("volcast", "vtk fixed-point", "vtk gpu"):
+        if renderer not in by_renderer:
+            problems.append(f"no {renderer} row")
+    if not problems:
+        volcast = min(r["rmse"] for r in by_renderer["volcast"] if r["setting"] == "step 1")
+        vtk_best = min(r["rmse"] for name, rs in by_renderer.items() if name.startswith("vtk") for r in rs)
+        if not volcast < vtk_best:
+            problems.append(f"volcast at step 1 (RMSE {volcast:.3g}) is not closer to the reference than VTK "
+                            f"({vtk_best:.3g})")
+    for p in problems:
+        print("compare-vtk --quick: " + p, file=sys.stderr)
+    return 1 if problems else 0
 
 
 def write_outputs(rows, out, orbit):

@@ -33,7 +33,8 @@ data=(/usr/share/mricron/templates/ch2.nii.gz                       # the demo's
       /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json    # the GPU tests run under it
       /usr/lib/llvm-14/lib/clang/14.0.6/lib/linux/libclang_rt.fuzzer-x86_64.a   # scripts/fuzz.sh links it
       /usr/bin/python3 /usr/lib/python3/dist-packages/nibabel/__init__.py        # tests/e2e/test_nibabel.cpp
-      /usr/lib/python3/dist-packages/pydicom/__init__.py)                        # tests/e2e/test_dicom.cpp
+      /usr/lib/python3/dist-packages/pydicom/__init__.py                         # tests/e2e/test_dicom.cpp
+      /usr/lib/python3.11/venv/__init__.py /usr/lib/x86_64-linux-gnu/libOSMesa.so.8)  # bench.compare_vtk.quick
 
 mapfile -t listed < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' -e '/^$/d' "$list")
 [ ${#listed[@]} -gt 0 ] || { echo "check-deps: $list names no package" >&2; exit 2; }

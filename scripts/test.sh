@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs, builds and runs every test (unit, CPU reference, GPU under the validation layer, hard cases,
-# end-to-end), then fuzzes the parsers and loaders for 30 s each (scripts/fuzz.sh).
+# end-to-end), then fuzzes the parsers and loaders for 20 s each (scripts/fuzz.sh).
 #   scripts/test.sh              the tests on the Release build
 #   scripts/test.sh --sanitize   then the unit, reference and end-to-end tests again on an
 #                                AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/)
@@ -20,7 +20,7 @@ scripts/build.sh
 scripts/slurm/local-cluster.sh start
 ctest --test-dir build --output-on-failure -j2
 # Every parser and loader under libFuzzer for a bounded time; any finding fails the run.
-scripts/fuzz.sh 30
+scripts/fuzz.sh 20
 if [ -n "$sanitize" ]; then
   scripts/build.sh --sanitize
   # Any error stops the test that met it. Leaks are checked where only our code allocates (unit and

@@ -64,13 +64,17 @@ TEST_F(GpuTest, HomogeneousBoxMatchesClosedForm) {
     const auto volume = volcast::testing::constant_volume({16, 16, 16}, {1, 1, 1}, 1.0f);
     const glm::dvec3 rgb(0.9, 0.6, 0.3);
     const glm::dvec4 bg(0.1, 0.2, 0.05, 0.5);
+    auto s = settings(64, 48);
+    s.background = bg;
     for (double kappa : {1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0}) {
         // a = 1/2 everywhere, so kappa = ln 2 / opacity_unit.
         const auto tf = constant_tf(rgb, 0.5, std::log(2.0) / kappa);
+        // One renderer per projection: building one is most of a frame's time here.
+        render::Renderer perspective(context(), volume, tf, s, scene::Projection::perspective);
+        render::Renderer orthographic(context(), volume, tf, s, scene::Projection::orthographic);
         for (const auto& [name, camera] : homogeneous_cameras()) {
-            auto s = settings(64, 48);
-            s.background = bg;
-            const Frame frame = render(volume, tf, s, camera);
+            const Frame frame =
+                (camera.projection == scene::Projection::orthographic ? orthographic : perspective).render(camera);
             double max_err = 0.0;
             int grazing_rays = 0;
             for (std::uint32_t py = 0; py < s.height; ++py)

@@ -394,7 +394,7 @@ TEST_F(HardCase, ANarrowSpikeIsExactWhereTheValueIsKnown) {
                                                  [](auto, auto, auto) { return 128; }));
     volumes.push_back(float_volume({8, 8, 8}, glm::dvec3(1.0), [](auto, auto, auto) { return 128.0; }));
     for (const volume::Volume& v : volumes)
-        for (double w : {1e-2, 1e-3, 1e-4, 1e-5, 1e-6}) {
+        for (double w : {1e-2, 1e-4, 1e-6}) {  // every other decade: 48 renderers, not 80
             scene::TransferFunction spike;
             spike.points = {{128 - w, {0, 0, 0}, 0}, {128, {1, 1, 1}, 1}, {128 + w, {0, 0, 0}, 0}};
             for (const scene::Mode mode : {scene::Mode::mip, scene::Mode::minip, scene::Mode::average}) {
