@@ -51,6 +51,7 @@ layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 #include "lib/clip.glsl"
 #include "lib/field.glsl"
 #include "lib/nan_cells.glsl"
+#include "lib/probe_pixel.glsl"
 
 // The contract's gradient (per world length): central differences of the reconstructed field one voxel
 // apart along each axis, the texture's clamp-to-edge holding outside the box. Along an axis the trilinear
@@ -276,6 +277,7 @@ void main() {
     // The image pixel this invocation renders: all of them, or every image.z-th for the error probe.
     uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
     if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
+    pixel = probe_pixel(pixel);
 
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
     // Front to back: the radiance and the opacity reached so far, and the transmittance that weighs the
@@ -337,6 +339,7 @@ void main() {
     count_samples(taken);
     output_pixels[grid_index()] =
         vec4(radiance + transmittance * p.background.rgb, alpha + transmittance * p.background.a);
+    note_probe_pixel(pixel, grid_index());
     // T: the product where it is small (its relative precision), 1 - alpha where it is near 1 (there the
     // product has rounded each (1 - a) to float, 1 - alpha keeps what float can hold).
     if (AOV_DEPTH || AOV_TRANSMITTANCE)

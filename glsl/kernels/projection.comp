@@ -42,6 +42,7 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 #include "lib/clip.glsl"
 #include "lib/field.glsl"
 #include "lib/nan_cells.glsl"
+#include "lib/probe_pixel.glsl"
 
 // x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the
 // difference dwarfs lo.
@@ -68,6 +69,7 @@ vec4 transfer_function_at(float texel) {
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
     if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
+    pixel = probe_pixel(pixel);
 
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
     vec4 color = vec4(0.0);
@@ -175,6 +177,7 @@ void main() {
     }
     count_samples(taken);
     output_pixels[grid_index()] = color + (1.0 - color.a) * p.background;
+    note_probe_pixel(pixel, grid_index());
     if (AOV_VALUE) {
         // Where no value is seen: -inf for MIP, +inf for MinIP, NaN for the average.
         float none = PROJECTION_MODE == VC_PROJECTION_MAXIMUM   ? uintBitsToFloat(0xff800000u)

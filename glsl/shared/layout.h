@@ -27,6 +27,8 @@
 #define VC_BINDING_NAN_CELLS 12   // storage buffer uint[]: with NAN_CELLS, a bit per cell, set where it has a NaN
                                   //   corner (volume::NanCells, glsl/lib/nan_cells.glsl)
 #define VC_BINDING_VOXELS 13      // storage buffer float[]: with VOXEL_BUFFER, the volume's float32 texels, x fastest
+#define VC_BINDING_FRAME_PIXELS 14 // storage buffer vec4[]: the contrast probe reads its frame's colour plane here
+                                   //   (glsl/lib/probe_pixel.glsl); the pass's own output otherwise
 
 // Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
 // this list (render/kernel_catalogue.cpp), so a binding is declared here once. GLSL never expands it.
@@ -44,7 +46,8 @@
     X(VC_BINDING_GRADIENT, COMBINED_IMAGE_SAMPLER)   \
     X(VC_BINDING_BRICK_TABLE, STORAGE_BUFFER)    \
     X(VC_BINDING_NAN_CELLS, STORAGE_BUFFER)      \
-    X(VC_BINDING_VOXELS, STORAGE_BUFFER)
+    X(VC_BINDING_VOXELS, STORAGE_BUFFER)         \
+    X(VC_BINDING_FRAME_PIXELS, STORAGE_BUFFER)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6
@@ -137,6 +140,8 @@ struct MarchParams {
     vec4 crop_max;
     vec4 clip[VC_MAX_CLIP_PLANES];  // xyz: unit normal toward what is kept; w: -dot(point, normal) (CLIP_PLANES)
     uvec4 jitter;      // x: seed, y: frame number (JITTER)
+    uvec4 contrast;    // the contrast probe (glsl/lib/probe_pixel.glsl): x = the side of the frame's blocks
+                       //   (0: any other pass), y = where in the output its chosen pixels go (the grid's size)
 };
 
 // The isosurfaces, in the volume's texel units, and what the iso kernel needs of the voxel grid.
@@ -161,7 +166,7 @@ struct IsoParams {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(MarchParams) == (20 + VC_MAX_CLIP_PLANES) * 16, "MarchParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == (21 + VC_MAX_CLIP_PLANES) * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

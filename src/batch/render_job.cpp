@@ -59,7 +59,10 @@ std::string error_json(const render::ErrorEstimate& e) {
     j["max"] = e.max;
     j["early_termination_bound"] = e.early_termination;
     j["probe_pixels"] = e.pixels;
-    j["method"] = "step halving on one pixel per 8x8 block";
+    j["contrast_pixels"] = e.contrast_pixels;
+    j["method"] = e.contrast_pixels ? "step halving on the centre of every 8x8 block (rms, max) and on its pixel of "
+                                      "greatest contrast (max)"
+                                    : "step halving on the centre of every 8x8 block";
     return j.dump();
 }
 

@@ -134,15 +134,15 @@ MissPixels iso_miss(const scene::RenderSettings& s) {
 const KernelEntry& kernel_entry(scene::Mode mode) {
     using scene::Mode;
     static const std::array<KernelEntry, 5> catalogue = {{
-        {Mode::dvr, shaders::dvr, Classification::per_step, Skipping::occupancy, true, 4.0 / 3.0, lit_emission,
+        {Mode::dvr, shaders::dvr, Classification::per_step, Skipping::occupancy, true, 4.0 / 3.0, true, lit_emission,
          dvr_constants, dvr_miss},
-        {Mode::mip, shaders::projection, Classification::per_value, Skipping::brick_ranges, false, 1.0, tf_emission,
-         projection_constants<VC_PROJECTION_MAXIMUM>, projection_miss<VC_PROJECTION_MAXIMUM>},
-        {Mode::minip, shaders::projection, Classification::per_value, Skipping::brick_ranges, false, 1.0, tf_emission,
-         projection_constants<VC_PROJECTION_MINIMUM>, projection_miss<VC_PROJECTION_MINIMUM>},
-        {Mode::average, shaders::projection, Classification::per_value, Skipping::none, false, 4.0 / 3.0, tf_emission,
-         projection_constants<VC_PROJECTION_AVERAGE>, projection_miss<VC_PROJECTION_AVERAGE>},
-        {Mode::iso, shaders::iso, Classification::per_value, Skipping::brick_ranges, true, 1.0, surface_emission,
+        {Mode::mip, shaders::projection, Classification::per_value, Skipping::brick_ranges, false, 1.0, false,
+         tf_emission, projection_constants<VC_PROJECTION_MAXIMUM>, projection_miss<VC_PROJECTION_MAXIMUM>},
+        {Mode::minip, shaders::projection, Classification::per_value, Skipping::brick_ranges, false, 1.0, false,
+         tf_emission, projection_constants<VC_PROJECTION_MINIMUM>, projection_miss<VC_PROJECTION_MINIMUM>},
+        {Mode::average, shaders::projection, Classification::per_value, Skipping::none, false, 4.0 / 3.0, true,
+         tf_emission, projection_constants<VC_PROJECTION_AVERAGE>, projection_miss<VC_PROJECTION_AVERAGE>},
+        {Mode::iso, shaders::iso, Classification::per_value, Skipping::brick_ranges, true, 1.0, false, surface_emission,
          iso_constants, iso_miss},
     }};
     for (const KernelEntry& entry : catalogue)

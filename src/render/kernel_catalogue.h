@@ -58,6 +58,9 @@ struct KernelEntry {
     // Richardson's factor for the second-order marches (midpoint rule); extrema refined between samples
     // and exact iso hits take the difference itself.
     double probe_error_factor;
+    // The probe also takes, per block, the frame's pixel of greatest contrast, where a march's error
+    // concentrates (glsl/lib/probe_pixel.glsl). The cell walks are exact: their probes measure rounding.
+    bool contrast_probe;
     // The brightest light one unit of opacity can send back: bounds what early termination drops.
     double (*max_emission)(const scene::TransferFunction& tf, const scene::RenderSettings& settings);
     // The mode's own specialization constants (the common ones are set by the renderer).

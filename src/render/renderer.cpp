@@ -30,6 +30,9 @@ constexpr std::uint32_t kLocalSize = 8;
 // The error probe renders one pixel per kProbeStride x kProbeStride block: 1/64 of the pixels at twice
 // the samples, about 3% of a frame.
 constexpr std::uint32_t kProbeStride = 8;
+// The contrast probe takes the pixel of greatest contrast in each kContrastBlock x kContrastBlock block
+// (glsl/lib/probe_pixel.glsl). At 16 (1/256 of the pixels) it missed a random volume's worst pixels by 3x.
+constexpr std::uint32_t kContrastBlock = 8;
 // lavapipe (llvmpipe) stops every shader loop after this many iterations without telling anyone.
 constexpr std::uint32_t kMaxStepsPerRay = 65535;
 // Entries in the step table across the TF's value range (see TransferTable): 1 MiB, nearest lookup.
@@ -242,7 +245,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_TF_IMAGE, tf.image ? 1u : 0u});
     }
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
-                                                       std::uint32_t(2 * kMaxFramesInFlight + 2));
+                                                       std::uint32_t(3 * (kMaxFramesInFlight + 2)));
     box_footprint_ = options.box_footprint;
 
     init_slots(frame_table, probe_table, options.second_frame_budget);
@@ -257,9 +260,9 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     }
 }
 
-PixelGrid Renderer::probe_grid() const {
-    // The centre pixel of every 8x8 block (or the whole frame when it is smaller).
-    const std::uint32_t stride = std::min({kProbeStride, settings_.width, settings_.height});
+PixelGrid Renderer::probe_grid(std::uint32_t block) const {
+    // The centre pixel of every block (or the whole frame when it is smaller).
+    const std::uint32_t stride = std::min({block, settings_.width, settings_.height});
     return {stride, stride / 2, (settings_.width - stride / 2 + stride - 1) / stride,
             (settings_.height - stride / 2 + stride - 1) / stride};
 }
@@ -269,15 +272,23 @@ void Renderer::init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_g
     slot.frame.step_world = step_world_;
     slot.frame.grid = frame_grid;
     slot.probe.step_world = 0.5 * step_world_;
-    slot.probe.grid = probe_grid();
+    slot.probe.grid = probe_grid(kProbeStride);
     slot.frame.table = frame_table;
     slot.probe.table = probe_table;
+    // Only a whole frame shows where its contrast is.
+    slot.contrast_probe = kernel_->contrast_probe && frame_grid.stride == 1;
+    slot.contrast.step_world = slot.probe.step_world;
+    slot.contrast.grid = probe_grid(kContrastBlock);
+    slot.contrast.table = probe_table;
     slot.iso_params = gpu::Buffer(context_, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     write_iso_params(slot);
-    init_pass(slot.frame, std::uint32_t(2 * index));
-    init_pass(slot.probe, std::uint32_t(2 * index + 1));
-    for (const Pass* pass : {&slot.frame, &slot.probe})
+    init_pass(slot.frame, std::uint32_t(3 * index));
+    init_pass(slot.probe, std::uint32_t(3 * index + 1));
+    init_pass(slot.contrast, std::uint32_t(3 * index + 2), 2);
+    for (const Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
         pipeline_->bind_buffer(VC_BINDING_ISO, slot.iso_params, pass->set);
+        pipeline_->bind_buffer(VC_BINDING_FRAME_PIXELS, slot.frame.readback, pass->set);
+    }
     slot.step = settings_.step;
     slot.first_query = std::uint32_t(2 * index);
     slot.commands = std::make_unique<gpu::CommandStream>(context_);
@@ -373,9 +384,10 @@ void Renderer::prepare(Slot& slot) {
     if (slot.step != settings_.step) {
         slot.frame.step_world = step_world_;
         slot.probe.step_world = 0.5 * step_world_;
+        slot.contrast.step_world = slot.probe.step_world;
         if (kernel_->classification == Classification::per_step) {
             // Staged here, copied by the slot's own submission: the host never waits on the queue for it.
-            for (Pass* pass : {&slot.frame, &slot.probe}) {
+            for (Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
                 pass->table = step_table(pass->step_world);
                 pass->table_buffer.stage(context_, std::as_bytes(std::span(pass->table.entries)));
                 if (variant_.skip_empty) {
@@ -392,7 +404,7 @@ void Renderer::prepare(Slot& slot) {
     if (isovalues_changed) write_iso_params(slot);
 }
 
-void Renderer::init_pass(Pass& pass, std::uint32_t set) {
+void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_planes) {
     pass.set = set;
     pass.table_buffer =
         gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table.entries)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -412,7 +424,8 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
                            VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     };
     const auto& aovs = settings_.aovs;
-    pass.readback = pixels(true);
+    pass.readback = gpu::Buffer(context_, colour_planes * plane,
+                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     pass.aov_readback = pixels(aovs.depth || aovs.transmittance || aovs.value);
     pass.normal_readback = pixels(aovs.normal);
     // The kernel's misses depend on the mode and the background alone, which no frame changes.
@@ -582,13 +595,36 @@ void Renderer::submit(const FrameRequest& request) {
 void Renderer::submit_slot(Slot& slot, bool timed, bool probe) {
     slot.commands->submit([&](VkCommandBuffer cmd) {
         // Tables staged by prepare() are copied by the slot's own submission.
-        for (Pass* pass : {&slot.frame, &slot.probe}) {
+        for (Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
             pass->table_buffer.record(cmd);
             pass->occupancy.record(cmd);
         }
         record_pass(cmd, slot.frame, slot, timed);
         if (probe) record_pass(cmd, slot.probe, slot, false);
+        if (probe && slot.contrast_probe) record_contrast_probe(cmd, slot);
     });
+}
+
+void Renderer::record_contrast_probe(VkCommandBuffer cmd, const Slot& slot) const {
+    // Its pixels' half all ones: what blocks outside the footprint keep. The frame's colours, written by its
+    // kernel and its miss copies, become readable to the search for contrast.
+    const PixelGrid& g = slot.contrast.grid;
+    const VkDeviceSize plane = VkDeviceSize(g.width) * g.height * sizeof(glm::vec4);
+    vkCmdFillBuffer(cmd, slot.contrast.readback.handle(), plane, plane, ~0u);
+    std::array<VkBufferMemoryBarrier, 2> ready{};
+    for (VkBufferMemoryBarrier& b : ready) {
+        b.sType = VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER;
+        b.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+        b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+        b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        b.size = VK_WHOLE_SIZE;
+    }
+    ready[0].buffer = slot.frame.readback.handle();
+    ready[1].buffer = slot.contrast.readback.handle();
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, std::uint32_t(ready.size()), ready.data(),
+                         0, nullptr);
+    record_pass(cmd, slot.contrast, slot, false);
 }
 
 void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const {
@@ -599,10 +635,12 @@ void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_
         seen_min = glm::max(seen_min, placement_.point(settings_.crop->min));
         seen_max = glm::min(seen_max, placement_.point(settings_.crop->max));
     }
-    for (Pass* pass : {&slot.frame, &slot.probe}) {
+    for (Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
         gpu_layout::MarchParams p =
             make_params(camera, settings_, extent_, placement_, pass->step_world, early_termination_, volume_,
                         pass->table, pass->grid, points_.count > 0 ? &points_ : nullptr);
+        if (pass == &slot.contrast)
+            p.contrast = glm::uvec4(pass->grid.stride, pass->grid.width * pass->grid.height, 0u, 0u);
         // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
         p.jitter.y = std::uint32_t(std::uint64_t(frame));
         std::memcpy(pass->params.mapped(), &p, sizeof p);
@@ -611,22 +649,33 @@ void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_
     }
 }
 
-ErrorEstimate Renderer::estimate(const scene::Camera& camera, std::int64_t frame) {
-    if (!trial_) {
-        trial_ = std::make_unique<Slot>();
+ErrorEstimate Renderer::estimate(const scene::Camera& camera, std::int64_t frame, bool whole_frame) {
+    std::unique_ptr<Slot>& trial = whole_frame ? whole_trial_ : trial_;
+    if (!trial) {
+        trial = std::make_unique<Slot>();
         const TransferTable frame_table = slots_[0].frame.table;
         const TransferTable probe_table = slots_[0].probe.table;
-        init_slot(*trial_, kMaxFramesInFlight, probe_grid(), frame_table, probe_table);
-        trial_->step = slots_[0].step;  // the tables copied are that slot's
+        const PixelGrid grid =
+            whole_frame ? PixelGrid{1, 0, settings_.width, settings_.height} : probe_grid(kProbeStride);
+        init_slot(*trial, kMaxFramesInFlight + (whole_frame ? 1 : 0), grid, frame_table, probe_table);
+        trial->step = slots_[0].step;  // the tables copied are that slot's
     }
-    Slot& slot = *trial_;
+    Slot& slot = *trial;
     prepare(slot);
     write_params(slot, camera, frame);
     submit_slot(slot, false, true);
     slot.commands->wait();
     const auto* coarse = reinterpret_cast<const glm::vec4*>(slot.frame.readback.mapped());
-    const std::uint32_t width = slot.frame.grid.width;
-    return estimate_error(slot, [&](std::uint32_t x, std::uint32_t y) { return coarse[std::size_t(y) * width + x]; });
+    const PixelGrid& g = slot.frame.grid;
+    auto grid_at = [&](std::uint32_t x, std::uint32_t y) { return coarse[std::size_t(y) * g.width + x]; };
+    if (!whole_frame) return estimate_error(slot, grid_at, nullptr);
+    const PixelGrid& probed = slot.probe.grid;
+    return estimate_error(
+        slot,
+        [&](std::uint32_t x, std::uint32_t y) {
+            return grid_at(x * probed.stride + probed.offset, y * probed.stride + probed.offset);
+        },
+        grid_at);
 }
 
 RenderedFrame Renderer::collect() {
@@ -672,9 +721,12 @@ RenderedFrame Renderer::collect() {
     }
     if (slot.probed) {
         const PixelGrid& g = slot.probe.grid;
-        out.error = estimate_error(slot, [&](std::uint32_t x, std::uint32_t y) {
-            return frame.at(x * g.stride + g.offset, y * g.stride + g.offset);
-        });
+        out.error = estimate_error(
+            slot,
+            [&](std::uint32_t x, std::uint32_t y) {
+                return frame.at(x * g.stride + g.offset, y * g.stride + g.offset);
+            },
+            [&](std::uint32_t x, std::uint32_t y) { return frame.at(x, y); });
     }
 
     const auto since = last_collected_ ? std::max(*last_collected_, slot.submitted) : slot.submitted;
@@ -701,7 +753,8 @@ Frame Renderer::render(const scene::Camera& camera, FrameTiming* timing, ErrorEs
 }
 
 ErrorEstimate Renderer::estimate_error(const Slot& slot,
-                                       const std::function<glm::vec4(std::uint32_t, std::uint32_t)>& coarse_at) const {
+                                       const std::function<glm::vec4(std::uint32_t, std::uint32_t)>& coarse_at,
+                                       const std::function<glm::vec4(std::uint32_t, std::uint32_t)>& frame_at) const {
     // Richardson for the second-order marches: I_h - I_exact ~ (4/3) (I_h - I_{h/2}) (KernelEntry).
     const double richardson = kernel_->probe_error_factor;
     const auto* probe = reinterpret_cast<const glm::vec4*>(slot.probe.readback.mapped());
@@ -720,6 +773,22 @@ ErrorEstimate Renderer::estimate_error(const Slot& slot,
             ++e.pixels;
         }
     e.rms = e.pixels ? std::sqrt(sum / (4.0 * e.pixels)) : 0.0;
+    if (slot.contrast_probe && frame_at) {
+        // Colours first, then each one's pixel as bits; blocks outside the box's footprint were never run
+        // (their pixel is still all ones) and show the kernel's misses, exactly.
+        const auto* contrast = reinterpret_cast<const glm::vec4*>(slot.contrast.readback.mapped());
+        const PixelGrid& blocks = slot.contrast.grid;
+        const std::size_t n = std::size_t(blocks.width) * blocks.height;
+        for (std::size_t k = 0; k < n; ++k) {
+            std::uint32_t at[2];
+            std::memcpy(at, &contrast[n + k], sizeof at);
+            if (at[0] == ~0u) continue;
+            const glm::vec4 coarse = frame_at(at[0], at[1]);
+            for (int c = 0; c < 4; ++c)
+                e.max = std::max(e.max, richardson * std::abs(double(coarse[c]) - double(contrast[k][c])));
+            ++e.contrast_pixels;
+        }
+    }
     const glm::dvec4& bg = settings_.background;
     e.early_termination = early_termination_ * std::max({1.0, max_emission_, bg.r, bg.g, bg.b, bg.a});
     return e;

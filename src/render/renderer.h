@@ -43,7 +43,10 @@ struct FrameTiming {
 struct ErrorEstimate {
     double rms = 0.0;
     double max = 0.0;
-    std::uint32_t pixels = 0;        // probe pixels it rests on
+    std::uint32_t pixels = 0;  // probe pixels it rests on: the centre of every 8x8 block
+    // Of a whole frame (not a trial of the probe's pixels alone) of a mode that marches in steps, the max
+    // also covers the pixel of greatest contrast in every 16x16 block (KernelEntry::contrast_probe): this many.
+    std::uint32_t contrast_pixels = 0;
     double early_termination = 0.0;  // bound on what early termination may add (not in rms/max)
 };
 
@@ -142,7 +145,10 @@ public:
     // settings, from the probe's pixels alone: the frame's pass runs on the probe's grid only, then the
     // probe, on a slot of their own, so frames in flight are not disturbed. Equal, bit for bit, to what
     // the whole frame's estimate will be (about 1/20 of its work). Waits for the device.
-    ErrorEstimate estimate(const scene::Camera& camera, std::int64_t frame = 0);
+    // With `whole_frame`, the trial renders the whole frame and the contrast probe too: the estimate the frame
+    // will carry, max included (a trial of the probe's pixels alone has the frame's rms, and a max that
+    // may be lower: it cannot see where the frame's contrast is).
+    ErrorEstimate estimate(const scene::Camera& camera, std::int64_t frame = 0, bool whole_frame = false);
 
     // Takes up the numeric settings an animation may change between frames: the step (DVR step tables
     // are rebuilt) and the isovalues, for the frames submitted from now on. Everything else must stay as
@@ -179,6 +185,8 @@ private:
     struct Slot {
         Pass frame;
         Pass probe;
+        Pass contrast;                   // the probe at each block's pixel of greatest contrast
+        bool contrast_probe = false;     // whether it runs with the probe: whole frames of the marching modes
         gpu::Buffer iso_params;          // IsoParams (iso), a placeholder otherwise
         double step = 0.0;               // the settings' step its tables were built for
         std::vector<double> isovalues;   // the isovalues its IsoParams hold
@@ -189,13 +197,15 @@ private:
         std::chrono::steady_clock::time_point submitted;
         std::unique_ptr<gpu::CommandStream> commands;  // last: destroyed (waited for) first
     };
-    void init_pass(Pass& pass, std::uint32_t set);
+    // `colour_planes`: 2 for the contrast probe, which writes its pixels after its colours.
+    void init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_planes = 1);
     void init_slots(const TransferTable& frame_table, const TransferTable& probe_table,
                     std::size_t second_frame_budget);
-    // Slot `index` (its descriptor sets 2 index and 2 index + 1), the frame's pass over `frame_grid`.
+    // Slot `index` (its descriptor sets 3 index .. 3 index + 2), the frame's pass over `frame_grid`.
     void init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_grid, const TransferTable& frame_table,
                    const TransferTable& probe_table);
-    PixelGrid probe_grid() const;
+    // One pixel per `block` x `block` block, its centre.
+    PixelGrid probe_grid(std::uint32_t block) const;
     void write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const;
     // Records the slot's staged tables, its frame pass (timestamped when `timed`) and, with `probe`, the
     // error probe, and submits them.
@@ -211,11 +221,15 @@ private:
     void prepare(Slot& slot);
     void write_iso_params(Slot& slot);
     void record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const;
+    // After the frame's pass: the contrast probe, which reads the frame's colours.
+    void record_contrast_probe(VkCommandBuffer cmd, const Slot& slot) const;
     // The pass's kernel over its footprint's workgroups, and the misses copied to the pixels around them.
     void record_dispatches(VkCommandBuffer cmd, const Pass& pass) const;
-    // From the probe's pixels and the frame's at the same places (grid coordinates).
+    // From the probe's pixels and the frame's at the same places (grid coordinates), and with the contrast
+    // probe the frame's pixel at image coordinates.
     ErrorEstimate estimate_error(const Slot& slot,
-                                 const std::function<glm::vec4(std::uint32_t, std::uint32_t)>& coarse_at) const;
+                                 const std::function<glm::vec4(std::uint32_t, std::uint32_t)>& coarse_at,
+                                 const std::function<glm::vec4(std::uint32_t, std::uint32_t)>& frame_at) const;
 
     gpu::Context& context_;
     scene::RenderSettings settings_;
@@ -239,6 +253,7 @@ private:
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
     std::array<Slot, kMaxFramesInFlight> slots_;         // after what their frames use: destroyed first
     std::unique_ptr<Slot> trial_;                        // estimate()'s, made on its first call
+    std::unique_ptr<Slot> whole_trial_;                  // estimate(.., whole_frame)'s, likewise
     std::size_t frames_in_flight_ = kMaxFramesInFlight;  // slots in use
     std::size_t next_slot_ = 0;                          // where the next submit() goes
     std::size_t in_flight_ = 0;  // submitted, not collected; the oldest is next_slot_ - in_flight_

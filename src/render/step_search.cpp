@@ -75,6 +75,27 @@ StepChoice choose_step(Renderer& renderer, const volume::Volume& volume, scene::
         if (std::abs(next - step) <= 1e-3 * step) break;
         step = next;
     }
+    if (meets && tolerance.measure == scene::Tolerance::Measure::max) {
+        // The trials' max is over the probe's block centres; the frame's also covers each block's pixel of
+        // greatest contrast, where the error concentrates, which only a whole frame shows: check the step
+        // on one, and go finer while it misses.
+        double step = meets->first;
+        for (int check = 0; check < 4; ++check) {
+            settings.step = step;
+            renderer.update(settings);
+            const ErrorEstimate e = renderer.estimate(camera, frame, true);
+            ++choice.trials;
+            if (e.max <= tolerance.value) {
+                meets = {step, e};
+                break;
+            }
+            meets.reset();
+            misses = {step, e};
+            if (step <= finest) break;
+            const double ratio = e.max > 0.0 ? std::sqrt(0.8 * tolerance.value / e.max) : 0.5;
+            step = std::max(finest, step * std::clamp(ratio, 0.125, 0.9));
+        }
+    }
     if (meets) {
         choice.step = meets->first;
         choice.error = meets->second;

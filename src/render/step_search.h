@@ -11,8 +11,11 @@
 // accepted (the same pixels, the same kernels).
 //
 // What it bounds is what the estimate measures: the probe's RGBA error at one pixel in every 8x8 block,
-// against Richardson's extrapolation of the march (a statistic of the frame's RMSE, and the max over the
-// probed pixels only), plus at most a quarter of the tolerance dropped by early termination.
+// against Richardson's extrapolation of the march (a statistic of the frame's RMSE), plus at most a
+// quarter of the tolerance dropped by early termination. A max tolerance is held over those pixels and
+// each block's pixel of greatest contrast (Renderer, the contrast probe), which a trial of the probe's
+// pixels cannot see: the step found is checked on whole-frame trials, and made finer while they miss (a
+// max-tolerance frame costs at least one frame more than an rmse one).
 #include <cstdint>
 
 #include "render/renderer.h"

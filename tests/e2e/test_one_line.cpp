@@ -368,6 +368,8 @@ TEST_F(Cli, SixteenBitPngResumesAndStatsAppendWithTheErrorEstimate) {
         EXPECT_GE(e["error"]["rms"].get<double>(), 0.0);
         EXPECT_LE(e["error"]["rms"].get<double>(), e["error"]["max"].get<double>()) << "a root mean square, not a max";
         EXPECT_GT(e["error"]["probe_pixels"].get<int>(), 0) << "the estimate of this frame, probed";
+        // dvr: the max also covers each block's pixel of greatest contrast (those the box is seen in).
+        EXPECT_GT(e["error"]["contrast_pixels"].get<int>(), 0);
     }
     EXPECT_EQ(run("render -q " + file.string() + " --stats-append").code, 2) << "needs --stats";
 }

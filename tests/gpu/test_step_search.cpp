@@ -85,6 +85,23 @@ Case marschner_lobb_case(double rmse) {
     return c;
 }
 
+// Random voxels in a 7^3 box seen from close by along one axis: the steepest parts of the image (the box's
+// edges, the jumps between neighbouring voxels' colours) fall between the probe's block centres.
+Case random_faces_case(double max) {
+    Case c{"random 7^3 along its faces 64x64",
+           volcast::testing::random_uint8({7, 7, 7}, 3),
+           {},
+           with_tolerance(64, 64, max),
+           {}};
+    c.settings.tolerance->measure = scene::Tolerance::Measure::max;
+    c.tf.points = {{0.0, {0.1, 0.2, 0.9}, 0.0}, {128.0, {0.9, 0.6, 0.2}, 0.5}, {255.0, {1, 1, 1}, 1.0}};
+    c.tf.opacity_unit = 2.0;
+    c.camera.eye = {0.8, 0.5, 9};
+    c.camera.target = {0, 0, 0};
+    c.camera.fov_y_degrees = 50;
+    return c;
+}
+
 }  // namespace
 
 TEST_F(GpuTest, TheTrialEstimateIsTheFramesOwnBitForBit) {
@@ -93,12 +110,64 @@ TEST_F(GpuTest, TheTrialEstimateIsTheFramesOwnBitForBit) {
     c.settings.step = 0.7;
     render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection);
     const render::ErrorEstimate trial = renderer.estimate(c.camera);
+    const render::ErrorEstimate whole = renderer.estimate(c.camera, 0, true);
     render::ErrorEstimate frame;
     (void)renderer.render(c.camera, nullptr, &frame);
     EXPECT_GT(trial.rms, 0.0);
     EXPECT_EQ(trial.rms, frame.rms);
-    EXPECT_EQ(trial.max, frame.max);
     EXPECT_EQ(trial.pixels, frame.pixels);
+    // The trial of the probe's pixels alone has no contrast probe: its max is over the block centres.
+    EXPECT_EQ(trial.contrast_pixels, 0u);
+    EXPECT_LE(trial.max, frame.max);
+    // The whole-frame trial is the frame's estimate.
+    EXPECT_EQ(whole.rms, frame.rms);
+    EXPECT_EQ(whole.max, frame.max);
+    EXPECT_EQ(whole.contrast_pixels, frame.contrast_pixels);
+    EXPECT_EQ(frame.contrast_pixels, frame.pixels);  // the head fills the frame's footprint
+}
+
+TEST_F(GpuTest, TheFramesMaxIsFoundWhereItsContrastIs) {
+    Case c = random_faces_case(1e-2);
+    c.settings.tolerance.reset();
+    // And orthographic rays along the box's faces.
+    scene::Camera along;
+    along.projection = scene::Projection::orthographic;
+    along.eye = {0, 0, 20};
+    along.target = {0, 0, 0};
+    along.up = {0, 1, 0};
+    along.ortho_height = 8;
+    for (const scene::Camera& camera : {c.camera, along}) {
+        c.camera = camera;
+        const Frame ref = reference::render_dvr(c.camera, c.tf, c.settings, c.volume);
+        for (const double step : {1.0, 0.5}) {
+            c.settings.step = step;
+            render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection);
+            const render::ErrorEstimate centres = renderer.estimate(c.camera);
+            render::ErrorEstimate estimate;
+            const Frame frame = renderer.render(c.camera, nullptr, &estimate);
+            const auto truth = volcast::testing::compare(frame, ref);
+            std::printf(
+                "[ figures ] step %.2f: max at the block centres %.3g, with the contrast probe %.3g; true max %.3g "
+                "(RMS estimated %.3g, true %.3g)\n",
+                step, centres.max, estimate.max, truth.max_abs, estimate.rms, truth.rmse);
+            EXPECT_GT(estimate.contrast_pixels, 0u);
+            EXPECT_GE(estimate.max, 0.5 * truth.max_abs) << "step " << step;
+            EXPECT_LE(estimate.max, 2.0 * truth.max_abs) << "step " << step;
+        }
+    }
+}
+
+TEST_F(GpuTest, AMaxToleranceIsMetWhereTheFramesContrastIs) {
+    for (const double max : {2e-2, 5e-3}) {
+        const Case c = random_faces_case(max);
+        const Outcome o = render_to_tolerance(c);
+        std::printf("[ figures ] max tolerance %.3g: estimated max %.3g over %u + %u pixels, true max %.3g\n", max,
+                    o.frame_estimate.max, o.frame_estimate.pixels, o.frame_estimate.contrast_pixels, o.actual.max_abs);
+        EXPECT_TRUE(o.choice.met);
+        EXPECT_LE(o.frame_estimate.max, max);
+        EXPECT_EQ(o.frame_estimate.max, o.choice.error.max);  // the frame carries what the search accepted
+        EXPECT_LE(o.actual.max_abs, max) << "step " << o.choice.step;
+    }
 }
 
 TEST_F(GpuTest, ToleranceIsMetAgainstTheReferenceOnThreeScenes) {

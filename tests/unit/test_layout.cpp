@@ -92,9 +92,10 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         {"crop_max", offsetof(MarchParams, crop_max)},
         {"clip", offsetof(MarchParams, clip)},
         {"jitter", offsetof(MarchParams, jitter)},
+        {"contrast", offsetof(MarchParams, contrast)},
     };
     expect_offsets_match(s, host, "MarchParams");
-    EXPECT_EQ(sizeof(MarchParams), (20u + VC_MAX_CLIP_PLANES) * 16u);
+    EXPECT_EQ(sizeof(MarchParams), (21u + VC_MAX_CLIP_PLANES) * 16u);
 }
 
 TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {

@@ -1,0 +1,59 @@
+// Which image pixel an invocation renders. A frame's pass and the error probe take a grid:
+// pixel = invocation * image.z + image.w (all of them, or the centre of each 8x8 block). The contrast probe
+// takes, in each block of its frame, the pixel whose colour differs most from any of its four neighbours'
+// (over RGBA, the frame's own pixels read back from VC_BINDING_FRAME_PIXELS): the march's error
+// concentrates where the image changes fast (silhouettes, the box's edges, steep TF features), and a
+// fixed pixel per block misses those. The candidates are every other pixel of every other row: an edge
+// between two rows or columns always has candidates on one side of it (a lone pixel at an odd column and
+// row has none and is missed), at a quarter of the reads, which dominate the search's cost on lavapipe
+// (a buffer load per lane: reading every pixel took about 14 ms of a 512x512 frame).
+// The last block of a row or column reaches to the image's edge, so every pixel can be chosen. Ties go
+// to the first candidate in row order.
+//
+// The search is a loop (contrast.x = 0 outside the contrast probe: no iteration), not an if: lavapipe
+// runs both sides of an if for every lane, a loop no one enters costs only its test.
+// Needs, declared before inclusion: MarchParams p and the buffer output_pixels.
+#ifndef VOLCAST_PROBE_PIXEL_GLSL
+#define VOLCAST_PROBE_PIXEL_GLSL
+
+layout(std430, binding = VC_BINDING_FRAME_PIXELS) readonly buffer FramePixels { vec4 frame_pixels[]; };
+
+vec4 frame_pixel(uvec2 q) { return frame_pixels[q.y * p.image.x + q.x]; }
+
+// How far pixel q's colour is from its four neighbours' (clamped at the image's edge), the largest over RGBA.
+float contrast_at(uvec2 q) {
+    vec4 c = frame_pixel(q);
+    uvec2 lo = uvec2(max(ivec2(q) - 1, ivec2(0))), hi = min(q + 1u, p.image.xy - 1u);
+    vec4 d = max(max(abs(c - frame_pixel(uvec2(lo.x, q.y))), abs(c - frame_pixel(uvec2(hi.x, q.y)))),
+                 max(abs(c - frame_pixel(uvec2(q.x, lo.y))), abs(c - frame_pixel(uvec2(q.x, hi.y)))));
+    return max(max(d.x, d.y), max(d.z, d.w));
+}
+
+// The contrast of the pixel chosen (the contrast probe), else -1.
+float chosen_contrast = -1.0;
+
+// `pixel`: the invocation's place in its grid (in the image); the contrast probe's choice in its block.
+uvec2 probe_pixel(uvec2 pixel) {
+    uint side = p.contrast.x;
+    uvec2 grid = (p.image.xy - p.image.w + p.image.z - 1u) / p.image.z;
+    uvec2 block_lo = gl_GlobalInvocationID.xy * side;
+    uvec2 block_hi = mix(min(block_lo + side, p.image.xy), p.image.xy, equal(gl_GlobalInvocationID.xy + 1u, grid));
+    if (side == 0u) block_hi = block_lo;   // not the contrast probe: no iteration
+    for (uint y = block_lo.y; y < block_hi.y; y += 2u)
+        for (uint x = block_lo.x; x < block_hi.x; x += 2u) {
+            float c = contrast_at(uvec2(x, y));
+            if (c > chosen_contrast) {
+                chosen_contrast = c;
+                pixel = uvec2(x, y);
+            }
+        }
+    return pixel;
+}
+
+// The contrast probe writes, after its grid's colours, each invocation's pixel (as bits) and its contrast.
+void note_probe_pixel(uvec2 pixel, uint index) {
+    if (p.contrast.x != 0u)
+        output_pixels[p.contrast.y + index] = vec4(uintBitsToFloat(pixel.x), uintBitsToFloat(pixel.y), chosen_contrast, 0.0);
+}
+
+#endif
