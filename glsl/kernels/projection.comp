@@ -23,6 +23,7 @@ layout(constant_id = VC_SPEC_PROJECTION_MODE) const int PROJECTION_MODE = VC_PRO
 layout(constant_id = VC_SPEC_VALUE_RANGE) const bool VALUE_RANGE = false;
 layout(constant_id = VC_SPEC_AOV_VALUE) const bool AOV_VALUE = false;
 layout(constant_id = VC_SPEC_SKIP_EMPTY) const bool SKIP_EMPTY = false;
+layout(constant_id = VC_SPEC_CELL_REACH) const bool CELL_REACH = false;
 layout(constant_id = VC_SPEC_EXACT_RECONSTRUCTION) const bool EXACT_RECONSTRUCTION = false;
 layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
 layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
@@ -43,6 +44,16 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 #include "lib/field.glsl"
 #include "lib/nan_cells.glsl"
 #include "lib/probe_pixel.glsl"
+
+// The largest corner of each cell (mip), or minus the smallest (minip), in the extremum's sign: a cell whose
+// reach is at most the extremum so far cannot change it (what a cell adds is at most its reach), so the
+// walk passes it without fetching its corners, and the image is the one without, bit for bit.
+layout(std430, binding = VC_BINDING_CELL_REACH) readonly buffer CellReach { float cell_reach[]; };
+float reach_of(ivec3 cell) {
+    ivec3 n = iso.dims.xyz + 1;
+    ivec3 c = cell + 1;
+    return cell_reach[(c.z * n.y + c.y) * n.x + c.x];
+}
 
 // x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the
 // difference dwarfs lo.
@@ -151,6 +162,24 @@ void main() {
                         if (t_in >= t1) break;
                         continue;
                     }
+                }
+                if (CELL_REACH) {
+                    // Through the cells that cannot beat the extremum, in a loop of their own: on lavapipe an
+                    // if's body is paid by every lane, a loop's only while some lane needs it.
+                    bool passed = false, done = false;
+                    for (; reach_of(walk.cell) <= best && n < max_cells; ++n) {
+                        if (t_out >= t1) {
+                            done = true;
+                            break;
+                        }
+                        cell_advance(walk);
+                        t_in = t_out;
+                        t_out = cell_exit(walk, t1);
+                        passed = true;
+                    }
+                    if (done) break;
+                    // The cell the walk stopped in shares no fetched face.
+                    if (passed) carried_corners_jumped(corners);
                 }
                 if (!carried_corners_fetch(corners, walk.cell)) continue;   // a fresh cell's first face
                 Corners k = corners.k;

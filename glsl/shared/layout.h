@@ -29,6 +29,8 @@
 #define VC_BINDING_VOXELS 13      // storage buffer float[]: with VOXEL_BUFFER, the volume's float32 texels, x fastest
 #define VC_BINDING_FRAME_PIXELS 14 // storage buffer vec4[]: the contrast probe reads its frame's colour plane here
                                    //   (glsl/lib/probe_pixel.glsl); the pass's own output otherwise
+#define VC_BINDING_CELL_REACH 15   // storage buffer float[]: with CELL_REACH, per cell (-1 .. dims - 1 per axis, x
+                                   //   fastest), the largest corner (mip) or minus the smallest (minip)
 
 // Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
 // this list (render/kernel_catalogue.cpp), so a binding is declared here once. GLSL never expands it.
@@ -47,7 +49,8 @@
     X(VC_BINDING_BRICK_TABLE, STORAGE_BUFFER)    \
     X(VC_BINDING_NAN_CELLS, STORAGE_BUFFER)      \
     X(VC_BINDING_VOXELS, STORAGE_BUFFER)         \
-    X(VC_BINDING_FRAME_PIXELS, STORAGE_BUFFER)
+    X(VC_BINDING_FRAME_PIXELS, STORAGE_BUFFER)     \
+    X(VC_BINDING_CELL_REACH, STORAGE_BUFFER)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6
@@ -99,6 +102,8 @@
 #define VC_SPEC_CHUNKS_Y 40
 #define VC_SPEC_CHUNKS_Z 41
 #define VC_SPEC_VOXEL_BUFFER 42       // bool: voxels are read by index from VC_BINDING_VOXELS, not the texture
+#define VC_SPEC_CELL_REACH 43         // bool, mip/minip with VOXEL_BUFFER: the walk passes cells that cannot beat
+                                      //   the extremum so far by VC_BINDING_CELL_REACH, without fetching corners
                                       //   (iso, mip, minip on a CPU device: render/gpu_volume.h)
 
 #define VC_PROJECTION_MAXIMUM 0

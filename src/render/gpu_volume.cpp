@@ -266,15 +266,24 @@ void upload_nan_cells(gpu::Context& context, const volume::Volume& v, GpuVolume&
     out.has_nan_cells = true;
 }
 
-// The float32 texels as a storage buffer the cell walks read by index, and a one-texel image for the
-// binding nothing then reads.
-void upload_voxel_buffer(gpu::Context& context, const volume::Volume& v, GpuVolume& out) {
+namespace {
+
+std::vector<float> float_texels(const volume::Volume& v, const GpuVolume& out) {
     std::vector<float> texels(v.voxel_count());
     volume::with_stored_type(v.type, [&](auto tag) {
         const auto* stored = reinterpret_cast<const decltype(tag)*>(v.voxels.data());
         for (std::size_t i = 0; i < texels.size(); ++i)
             texels[i] = float((double(stored[i]) - out.stored_offset) * out.stored_multiply);
     });
+    return texels;
+}
+
+}  // namespace
+
+// The float32 texels as a storage buffer the cell walks read by index, and a one-texel image for the
+// binding nothing then reads.
+void upload_voxel_buffer(gpu::Context& context, const volume::Volume& v, GpuVolume& out) {
+    const std::vector<float> texels = float_texels(v, out);
     out.voxels = gpu::Buffer(context, VkDeviceSize(texels.size()) * sizeof(float),
                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                              gpu::MemoryLocation::device_local);
@@ -577,6 +586,34 @@ gpu::Image upload_gradient(gpu::Context& context, const volume::Volume& v, const
             VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
     });
     return image;
+}
+
+std::vector<float> cell_reach(const volume::Volume& v, const GpuVolume& uploaded, bool maximum) {
+    const std::vector<float> texels = float_texels(v, uploaded);
+    const std::size_t nx = std::size_t(v.dims[0]), ny = std::size_t(v.dims[1]), nz = std::size_t(v.dims[2]);
+    // Separable: the extreme of the two corners along x, then of two such along y, then along z; cell c
+    // (from -1) has corners clamp(c) and clamp(c + 1), so cell index c + 1 runs over 0 .. n.
+    auto extreme = [maximum](float a, float b) { return maximum ? std::max(a, b) : std::min(a, b); };
+    auto clamped = [](std::size_t c, std::size_t n) { return c == 0 ? 0 : std::min(c - 1, n - 1); };
+    std::vector<float> along_x((nx + 1) * ny * nz);
+    for (std::size_t k = 0; k < ny * nz; ++k)
+        for (std::size_t c = 0; c <= nx; ++c)
+            along_x[k * (nx + 1) + c] = extreme(texels[k * nx + clamped(c, nx)], texels[k * nx + std::min(c, nx - 1)]);
+    std::vector<float> along_y((nx + 1) * (ny + 1) * nz);
+    for (std::size_t z = 0; z < nz; ++z)
+        for (std::size_t c = 0; c <= ny; ++c)
+            for (std::size_t x = 0; x <= nx; ++x)
+                along_y[(z * (ny + 1) + c) * (nx + 1) + x] =
+                    extreme(along_x[(z * ny + clamped(c, ny)) * (nx + 1) + x],
+                            along_x[(z * ny + std::min(c, ny - 1)) * (nx + 1) + x]);
+    std::vector<float> reach((nx + 1) * (ny + 1) * (nz + 1));
+    const std::size_t slice = (nx + 1) * (ny + 1);
+    for (std::size_t c = 0; c <= nz; ++c)
+        for (std::size_t i = 0; i < slice; ++i) {
+            const float e = extreme(along_y[clamped(c, nz) * slice + i], along_y[std::min(c, nz - 1) * slice + i]);
+            reach[c * slice + i] = maximum ? e : -e;
+        }
+    return reach;
 }
 
 }  // namespace volcast::render

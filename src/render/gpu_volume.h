@@ -121,6 +121,11 @@ std::string describe_residency(const GpuVolume& volume);
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume, std::uint32_t max_image_3d = 0,
                         bool force_native = false, bool voxel_buffer = false);
 
+// Per cell of the walks (-1 .. dims - 1 per axis, x fastest), the largest of its eight corners' texels
+// (clamped to the volume), or with `maximum` false minus the smallest: what a cell can add to a MIP, or a
+// MinIP in its negated form (glsl/kernels/projection.comp, CELL_REACH). The texels are the voxel buffer's.
+std::vector<float> cell_reach(const volume::Volume& volume, const GpuVolume& uploaded, bool maximum);
+
 // Bytes of the gradient texture of `volume` (RGBA32F, one texel of padding on every side).
 VkDeviceSize gradient_texture_bytes(const volume::Volume& volume);
 

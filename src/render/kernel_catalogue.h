@@ -29,6 +29,7 @@ struct KernelVariant {
     bool sparse_bricks = false;     // the volume texture is a sparse volume's brick atlas
     bool native_texels = false;     // the volume's texels are in its own 8 or 16 bits (read exactly, by texel)
     bool voxel_buffer = false;      // iso, mip, minip: voxels from a storage buffer, not the texture
+    bool cell_reach = false;        // mip, minip with voxel_buffer: cells passed by their corners' extreme
 };
 
 enum class Classification : std::uint8_t {

@@ -204,6 +204,18 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                                    gpu::MemoryLocation::device_local);
         brick_range_.upload(context, std::as_bytes(std::span(ranges)));
     }
+    {
+        // mip and minip read voxels by index on a CPU device, where passing a cell by one load of its reach
+        // costs a quarter of fetching its corners (bench Mip/head).
+        const bool projection = settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip;
+        variant_.cell_reach = projection && variant_.voxel_buffer && variant_.skip_empty;
+        const std::vector<float> reach = variant_.cell_reach
+                                             ? cell_reach(volume, volume_, settings.mode == scene::Mode::mip)
+                                             : std::vector<float>(1);
+        cell_reach_ = gpu::Buffer(context, reach.size() * sizeof(float), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                  gpu::MemoryLocation::device_local);
+        cell_reach_.upload(context, std::as_bytes(std::span(reach)));
+    }
 
     std::vector<gpu::SpecializationConstant> constants = {
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
@@ -232,6 +244,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     }
     if (volume_.has_nan_cells) constants.push_back({VC_SPEC_NAN_CELLS, 1u});
     if (volume_.voxels_in_buffer) constants.push_back({VC_SPEC_VOXEL_BUFFER, 1u});
+    if (variant_.cell_reach) constants.push_back({VC_SPEC_CELL_REACH, 1u});
     if (volume_.atlas) {
         constants.push_back({VC_SPEC_SPARSE, 1u});
         constants.push_back({VC_SPEC_ATLAS_COLUMNS, volume_.atlas->columns});
@@ -448,6 +461,7 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_pla
     pipeline_->bind_buffer(VC_BINDING_BRICK_TABLE, volume_.brick_table, set);
     pipeline_->bind_buffer(VC_BINDING_NAN_CELLS, volume_.nan_cells, set);
     pipeline_->bind_buffer(VC_BINDING_VOXELS, volume_.voxels, set);
+    pipeline_->bind_buffer(VC_BINDING_CELL_REACH, cell_reach_, set);
     pass.counters = gpu::Buffer(context_, 2 * sizeof(std::uint32_t),
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     pipeline_->bind_buffer(VC_BINDING_COUNTERS, pass.counters, set);

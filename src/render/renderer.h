@@ -248,6 +248,7 @@ private:
     GpuVolume volume_;
     gpu::Image gradient_;      // VariantKernel::gradient_texture only
     gpu::Buffer brick_range_;  // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
+    gpu::Buffer cell_reach_;   // KernelVariant::cell_reach (render/gpu_volume.h); one placeholder otherwise
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     bool box_footprint_ = true;  // RendererOptions::box_footprint
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
