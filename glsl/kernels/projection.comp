@@ -166,8 +166,10 @@ void main() {
                 if (CELL_REACH) {
                     // Through the cells that cannot beat the extremum, in a loop of their own: on lavapipe an
                     // if's body is paid by every lane, a loop's only while some lane needs it.
+                    // Its own count: the outer loop's turns are the cells' own, and one more per pass for the
+                    // fresh cell's first face (the host keeps twice the cells within the shader's loop limit).
                     bool passed = false, done = false;
-                    for (; reach_of(walk.cell) <= best && n < max_cells; ++n) {
+                    for (int m = 0; reach_of(walk.cell) <= best && m < max_cells; ++m) {
                         if (t_out >= t1) {
                             done = true;
                             break;
@@ -179,7 +181,10 @@ void main() {
                     }
                     if (done) break;
                     // The cell the walk stopped in shares no fetched face.
-                    if (passed) carried_corners_jumped(corners);
+                    if (passed) {
+                        carried_corners_jumped(corners);
+                        ++max_cells;
+                    }
                 }
                 if (!carried_corners_fetch(corners, walk.cell)) continue;   // a fresh cell's first face
                 Corners k = corners.k;

@@ -206,12 +206,18 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     }
     {
         // mip and minip read voxels by index on a CPU device, where passing a cell by one load of its reach
-        // costs a quarter of fetching its corners (bench Mip/head).
+        // costs a quarter of fetching its corners, where the buffer fits one binding. (Iso passed the same
+        // way the cells wholly on the ray's sides, by their range: the head's iso took as long as before,
+        // its time being in the cells it crosses.)
+        const std::size_t cells = std::size_t(volume.dims[0] + 1) * (volume.dims[1] + 1) * (volume.dims[2] + 1);
         const bool projection = settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip;
-        variant_.cell_reach = projection && variant_.voxel_buffer && variant_.skip_empty;
-        const std::vector<float> reach = variant_.cell_reach
-                                             ? cell_reach(volume, volume_, settings.mode == scene::Mode::mip)
-                                             : std::vector<float>(1);
+        variant_.cell_reach = projection && variant_.voxel_buffer && variant_.skip_empty &&
+                              cells * sizeof(float) <= context.limits().maxStorageBufferRange &&
+                              // A walk's turns: a cell each, and a fresh face per pass (at most one per two
+                              // cells) and per brick jump: under twice its cells.
+                              2.0 * double(volume.dims[0] + volume.dims[1] + volume.dims[2] + 3) <= kMaxStepsPerRay;
+        std::vector<float> reach(1);
+        if (variant_.cell_reach) reach = cell_reach(volume, volume_, settings.mode == scene::Mode::mip);
         cell_reach_ = gpu::Buffer(context, reach.size() * sizeof(float), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                                   gpu::MemoryLocation::device_local);
         cell_reach_.upload(context, std::as_bytes(std::span(reach)));

@@ -212,6 +212,8 @@ TEST_F(GpuTest, CellWalksReadTheSameVoxelsFromABufferAsFromTheTexture) {
             render::Renderer b(context(), v, tf, s, camera.projection, buffer);
             ASSERT_FALSE(a.variant().voxel_buffer);
             ASSERT_TRUE(b.variant().voxel_buffer);
+            // MIP and MinIP pass cells by their reach there (the image must not change).
+            EXPECT_EQ(b.variant().cell_reach, mode != scene::Mode::iso) << scene::to_string(mode);
             const Frame fa = a.render(camera), fb = b.render(camera);
             // Rays that see a value (MinIP's lowest is often transparent, so not alpha).
             std::size_t seen = 0;
@@ -231,6 +233,36 @@ TEST_F(GpuTest, CellWalksReadTheSameVoxelsFromABufferAsFromTheTexture) {
     EXPECT_FALSE(render::Renderer(context(), floats, ramp_tf(), dvr, scene::Projection::perspective, buffer)
                      .variant()
                      .voxel_buffer);
+}
+
+TEST(CellReach, IsTheExtremeOfEachCellsEightClampedCorners) {
+    // Cells -1 .. dims - 1 per axis; corners clamp to the volume, texels as the voxel buffer holds them.
+    const volume::Volume v = random_uint8({5, 4, 3}, 7u);
+    render::GpuVolume uploaded;
+    uploaded.stored_multiply = 1.0 / 255.0;
+    const std::vector<float> highest = render::cell_reach(v, uploaded, true);
+    const std::vector<float> lowest = render::cell_reach(v, uploaded, false);
+    const auto nx = v.dims[0], ny = v.dims[1], nz = v.dims[2];
+    ASSERT_EQ(highest.size(), std::size_t((nx + 1) * (ny + 1) * (nz + 1)));
+    auto texel = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+        x = std::clamp<std::int64_t>(x, 0, nx - 1), y = std::clamp<std::int64_t>(y, 0, ny - 1);
+        z = std::clamp<std::int64_t>(z, 0, nz - 1);
+        return float((double(std::to_integer<int>(v.voxels[std::size_t((z * ny + y) * nx + x)])) - 0.0) *
+                     uploaded.stored_multiply);
+    };
+    for (std::int64_t z = -1; z < nz; ++z)
+        for (std::int64_t y = -1; y < ny; ++y)
+            for (std::int64_t x = -1; x < nx; ++x) {
+                float hi = -1.0f, lo = 2.0f;
+                for (int c = 0; c < 8; ++c) {
+                    const float t = texel(x + (c & 1), y + ((c >> 1) & 1), z + (c >> 2));
+                    hi = std::max(hi, t);
+                    lo = std::min(lo, t);
+                }
+                const std::size_t i = std::size_t(((z + 1) * (ny + 1) + (y + 1)) * (nx + 1) + (x + 1));
+                EXPECT_EQ(highest[i], hi) << x << " " << y << " " << z;
+                EXPECT_EQ(lowest[i], -lo) << x << " " << y << " " << z;
+            }
 }
 
 // An 8- or 16-bit volume in its own texel width (render/gpu_volume.h, TexelFormat) is read by texel and
