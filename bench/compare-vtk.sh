@@ -12,7 +12,7 @@ if [ ! -x build/volcast ] || [ ! -x build/bench/volcast_reference_image ]; then
     echo "compare-vtk: build first (scripts/build.sh)" >&2
     exit 2
 fi
-if ! ldconfig -p | grep -q libOSMesa; then
+if ! ldconfig -p | grep libOSMesa > /dev/null; then   # not -q: an early exit would fail ldconfig (pipefail)
     echo "compare-vtk: VTK renders offscreen through OSMesa: apt-get install libosmesa6" >&2
     exit 2
 fi

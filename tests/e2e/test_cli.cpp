@@ -776,7 +776,8 @@ TEST_F(Cli, AFullDiskFailsTheFrameItHitsAndKeepsTheOnesBefore) {
 }
 
 TEST_F(Cli, SigkillLeavesNoFrameHalfWrittenAndResumeFinishesTheSequence) {
-    std::string text = orbit_scene("out/f_%04d.exr", 400);
+    // Slow frames (96x96, step 0.2), so the kill lands mid-sequence.
+    std::string text = orbit_scene("out/f_%04d.exr", 200);
     const std::string small = R"("width": 24, "height": 16)";
     text.replace(text.find(small), small.size(), R"("width": 96, "height": 96, "step": 0.2)");
     const auto file = write("long.json", text);
@@ -793,16 +794,16 @@ TEST_F(Cli, SigkillLeavesNoFrameHalfWrittenAndResumeFinishesTheSequence) {
     // What a killed process leaves: complete frames, and perhaps a temporary file no frame is mistaken for.
     const std::size_t before = complete_frames(dir_ / "out", true);
     EXPECT_GE(before, 3u);
-    EXPECT_LT(before, 400u) << "it was killed early";
+    EXPECT_LT(before, 200u) << "it was killed early";
     // --resume removes the dead run's temporaries and renders exactly what is missing.
     const fs::path stats = dir_ / "stats.jsonl";
     const CliResult resumed = run("render -q --resume " + file.string() + " --stats " + stats.string());
     ASSERT_EQ(resumed.code, 0) << resumed.output;
-    EXPECT_EQ(complete_frames(dir_ / "out", false), 400u);
+    EXPECT_EQ(complete_frames(dir_ / "out", false), 200u);
     std::ifstream lines(stats);
     std::size_t rendered = 0;
     for (std::string line; std::getline(lines, line);) ++rendered;
-    EXPECT_EQ(rendered, 400u - before);
+    EXPECT_EQ(rendered, 200u - before);
 }
 
 TEST_F(Cli, AVolumeRemovedOrTruncatedMidSequenceDoesNotMatter) {
