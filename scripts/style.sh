@@ -7,7 +7,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 case "${1:-}" in
   format)
-    mapfile -t files < <(find src cli tests bench -name '*.h' -o -name '*.cpp' | sort)
+    # Not the benchmarks' virtual environments (bench/.venv*), which hold Python packages' own headers.
+    mapfile -t files < <(find src cli tests bench -path 'bench/.venv*' -prune -o \( -name '*.h' -o -name '*.cpp' \) -print | sort)
     if [ "${2:-}" = --fix ]; then clang-format -i "${files[@]}"; exit; fi
     clang-format --dry-run --Werror "${files[@]}"
     echo "style: ${#files[@]} files follow .clang-format"

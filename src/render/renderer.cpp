@@ -205,10 +205,10 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         brick_range_.upload(context, std::as_bytes(std::span(ranges)));
     }
     {
-        // mip and minip read voxels by index on a CPU device, where passing a cell by one load of its reach
-        // costs a quarter of fetching its corners, where the buffer fits one binding. (Iso passed the same
-        // way the cells wholly on the ray's sides, by their range: the head's iso took as long as before,
-        // its time being in the cells it crosses.)
+        // mip and minip read voxels by index on a CPU device: there a cell passed by one load of its reach
+        // costs a quarter of one whose corners are fetched (when the reach fits one binding). Iso passing the
+        // cells wholly on the ray's sides by their range the same way took as long as before on the head:
+        // its time is in the cells it crosses.
         const std::size_t cells = std::size_t(volume.dims[0] + 1) * (volume.dims[1] + 1) * (volume.dims[2] + 1);
         const bool projection = settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip;
         variant_.cell_reach = projection && variant_.voxel_buffer && variant_.skip_empty &&
@@ -406,13 +406,20 @@ void Renderer::prepare(Slot& slot) {
         slot.contrast.step_world = slot.probe.step_world;
         if (kernel_->classification == Classification::per_step) {
             // Staged here, copied by the slot's own submission: the host never waits on the queue for it.
-            for (Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
+            // The contrast probe marches at the probe's step: its tables are the probe's, copied.
+            std::vector<std::uint32_t> occupancy;
+            for (Pass* pass : {&slot.frame, &slot.probe}) {
                 pass->table = step_table(pass->step_world);
                 pass->table_buffer.stage(context_, std::as_bytes(std::span(pass->table.entries)));
                 if (variant_.skip_empty) {
-                    const std::vector<std::uint32_t> occupancy = occupancy_for(pass->table, pass->step_world);
+                    occupancy = occupancy_for(pass->table, pass->step_world);
                     pass->occupancy.stage(context_, std::as_bytes(std::span(occupancy)));
                 }
+            }
+            if (slot.contrast_probe) {
+                slot.contrast.table = slot.probe.table;
+                slot.contrast.table_buffer.stage(context_, std::as_bytes(std::span(slot.contrast.table.entries)));
+                if (variant_.skip_empty) slot.contrast.occupancy.stage(context_, std::as_bytes(std::span(occupancy)));
             }
         }
         slot.step = settings_.step;
