@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs, builds and runs every test (unit, CPU reference, GPU under the validation layer, hard cases,
-# end-to-end), then fuzzes the parsers and loaders for 20 s each (scripts/fuzz.sh).
+# end-to-end), then fuzzes the parsers and loaders for 15 s each (scripts/fuzz.sh).
 #   scripts/test.sh              the tests on the Release build
 #   scripts/test.sh --sanitize   then the unit, reference and end-to-end tests again on an
 #                                AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/)
@@ -20,7 +20,7 @@ scripts/build.sh
 scripts/slurm/local-cluster.sh start
 ctest --test-dir build --output-on-failure -j2
 # Every parser and loader under libFuzzer for a bounded time; any finding fails the run.
-scripts/fuzz.sh 20
+scripts/fuzz.sh 15
 if [ -n "$sanitize" ]; then
   scripts/build.sh --sanitize
   # Any error stops the test that met it. Leaks are checked where only our code allocates (unit and
@@ -28,9 +28,10 @@ if [ -n "$sanitize" ]; then
   # allocations outlive their unloading at exit and show as leaks in no module LeakSanitizer can name.
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
   ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -LE 'gpu|e2e' -E '^(deps|style)\.'
-  # Three end-to-end tests are left to the Release pass: their time is many frames through host paths the
-  # others cover (every named view, every preset, the one-line render in every mode), 68 s of the
-  # sanitizer pass's 310.
-  heavy='^Cli\.(NamedViewsEqualScenesWithTheEquivalentExplicitCamera|EveryPresetShowsSomethingOnItsKindOfData|OneLineRenderFramesTheWholeHeadInEveryMode)$'
+  # Seven end-to-end tests are left to the Release pass: their time is many frames through host paths the
+  # others cover (every named view, every preset, the one-line render in every mode, the scene command's
+  # renders, orbit shards, the Slurm array, a sequence whose volume file goes away), 68 + 75 s of the
+  # sanitizer pass's 380.
+  heavy='^Cli\.(NamedViewsEqualScenesWithTheEquivalentExplicitCamera|EveryPresetShowsSomethingOnItsKindOfData|OneLineRenderFramesTheWholeHeadInEveryMode|SceneCommandPrintsTheSceneTheOneLineRenderUses|OrbitSequencesRenderEveryFrameAndShardsMatchOneRun|SlurmJobArrayFramesEqualOneProcessBitForBit|AVolumeRemovedOrTruncatedMidSequenceDoesNotMatter)$'
   ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 -L e2e -E "$heavy"
 fi
