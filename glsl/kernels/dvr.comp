@@ -67,14 +67,13 @@ vec3 central_gradient(vec3 tc) {
         vec3 padded = (tc * p.texels.xyz + 1.0) / (p.texels.xyz + 2.0);
         return textureLod(gradient_texture, padded, 0.0).xyz * (0.5 * iso.grid.xyz);
     }
-    vec3 d = 1.0 / p.texels.xyz;
-    float dx = field_sample(tc + vec3(d.x, 0.0, 0.0)) -
-               field_sample(tc - vec3(d.x, 0.0, 0.0));
-    float dy = field_sample(tc + vec3(0.0, d.y, 0.0)) -
-               field_sample(tc - vec3(0.0, d.y, 0.0));
-    float dz = field_sample(tc + vec3(0.0, 0.0, d.z)) -
-               field_sample(tc - vec3(0.0, 0.0, d.z));
-    return vec3(dx, dy, dz) * (0.5 * iso.grid.xyz);
+    // An axis at a time in a loop, for the reason field_sample gives.
+    vec3 d = 1.0 / p.texels.xyz, difference;
+    for (int a = 0; a < 3; ++a) {
+        vec3 offset = mix(vec3(0.0), d, equal(ivec3(a), ivec3(0, 1, 2)));
+        difference[a] = field_sample(tc + offset) - field_sample(tc - offset);
+    }
+    return difference * (0.5 * iso.grid.xyz);
 }
 
 // A step's emission lit with gradient grad: rgb (1 - s + s (ka + kd |n.l|)) + s ks |n.h|^shininess times

@@ -16,14 +16,14 @@ float field_sample(vec3 tc) {
     vec3 f = g - c;
     ivec3 last = ivec3(p.texels.xyz) - 1;
     ivec3 a = clamp(ivec3(c), ivec3(0), last), b = clamp(ivec3(c) + 1, ivec3(0), last);
-    float v000 = volume_voxel(a, last + 1);
-    float v100 = volume_voxel(ivec3(b.x, a.y, a.z), last + 1);
-    float v010 = volume_voxel(ivec3(a.x, b.y, a.z), last + 1);
-    float v110 = volume_voxel(ivec3(b.x, b.y, a.z), last + 1);
-    float v001 = volume_voxel(ivec3(a.x, a.y, b.z), last + 1);
-    float v101 = volume_voxel(ivec3(b.x, a.y, b.z), last + 1);
-    float v011 = volume_voxel(ivec3(a.x, b.y, b.z), last + 1);
-    float v111 = volume_voxel(b, last + 1);
+    // The corners in a loop, not eight calls: the driver inlines every call before it drops the paths
+    // the specialization constants rule out, and eight copies of volume_voxel at each of the DVR
+    // kernel's sample sites made its pipeline take a second to create on lavapipe (0.1 s so). Corner k
+    // takes b along x, y, z where bit 0, 1, 2 of k is set.
+    float v[8];
+    for (int k = 0; k < 8; ++k)
+        v[k] = volume_voxel(mix(a, b, notEqual(ivec3(k) & ivec3(1, 2, 4), ivec3(0))), last + 1);
+    float v000 = v[0], v100 = v[1], v010 = v[2], v110 = v[3], v001 = v[4], v101 = v[5], v011 = v[6], v111 = v[7];
     // a + w (b - a): exact where the corners are equal.
     float y0 = fma(fma(v110 - v010, f.x, v010) - fma(v100 - v000, f.x, v000), f.y, fma(v100 - v000, f.x, v000));
     float y1 = fma(fma(v111 - v011, f.x, v011) - fma(v101 - v001, f.x, v001), f.y, fma(v101 - v001, f.x, v001));
