@@ -2,8 +2,9 @@
 # Installs, builds and runs every test (unit, CPU reference, GPU under the validation layer, hard cases,
 # end-to-end), then fuzzes the parsers and loaders for 15 s each (scripts/fuzz.sh).
 #   scripts/test.sh              the tests on the Release build
-#   scripts/test.sh --sanitize   then the unit, reference and end-to-end tests again on an
-#                                AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/)
+#   scripts/test.sh --sanitize   then the unit, reference, golden and end-to-end tests again on an
+#                                AddressSanitizer + UndefinedBehaviorSanitizer build of the program
+#                                (build-asan/; the end-to-end tests run against its binary)
 # CI (CI=true) always adds the sanitizer pass.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,11 +28,17 @@ if [ -n "$sanitize" ]; then
   # reference tests); the end-to-end runs load the Vulkan driver and the validation layer, whose
   # allocations outlive their unloading at exit and show as leaks in no module LeakSanitizer can name.
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-  ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -LE 'gpu|e2e' -E '^(deps|style)\.'
+  # Each suite in one process: a process per test spent 69 s of the pass starting the sanitized runtime,
+  # against 9 s for the three suites' own work.
+  for suite in volcast_unit_tests volcast_reference_tests volcast_golden_tests; do
+    ASAN_OPTIONS=abort_on_error=1:detect_leaks=1 "build-asan/tests/$suite" --gtest_brief=1
+  done
   # Seven end-to-end tests are left to the Release pass: their time is many frames through host paths the
   # others cover (every named view, every preset, the one-line render in every mode, the scene command's
   # renders, orbit shards, the Slurm array, a sequence whose volume file goes away), 68 + 75 s of the
   # sanitizer pass's 380.
   heavy='^Cli\.(NamedViewsEqualScenesWithTheEquivalentExplicitCamera|EveryPresetShowsSomethingOnItsKindOfData|OneLineRenderFramesTheWholeHeadInEveryMode|SceneCommandPrintsTheSceneTheOneLineRenderUses|OrbitSequencesRenderEveryFrameAndShardsMatchOneRun|SlurmJobArrayFramesEqualOneProcessBitForBit|AVolumeRemovedOrTruncatedMidSequenceDoesNotMatter)$'
-  ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 -L e2e -E "$heavy"
+  # The end-to-end tests are the Release build's, run against the sanitized binary.
+  VOLCAST_TEST_CLI="$PWD/build-asan/volcast" ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 \
+    ctest --test-dir build --output-on-failure -j2 -L e2e -E "$heavy"
 fi

@@ -48,7 +48,7 @@ add_subdirectory(fuzz)
 add_library(volcast_fail_fsync MODULE failure/fail_fsync.cpp)
 target_link_libraries(volcast_fail_fsync PRIVATE ${CMAKE_DL_LIBS})
 
-# End-to-end: the real CLI on real scene files.
+# End-to-end: the real CLI on real scene files (this build's, or the one VOLCAST_TEST_CLI names).
 add_executable(volcast_e2e_tests e2e/test_cli.cpp e2e/test_one_line.cpp e2e/test_formats.cpp e2e/test_dicom.cpp
   e2e/test_vdb.cpp e2e/test_nibabel.cpp)
 target_include_directories(volcast_e2e_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -57,7 +57,7 @@ target_include_directories(volcast_e2e_tests SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS}
 # and OpenVDB the grids (the format's own library).
 target_link_libraries(volcast_e2e_tests PRIVATE OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB gdcmMSFF
   OpenVDB::openvdb GTest::gtest_main)
-target_compile_definitions(volcast_e2e_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
+target_compile_definitions(volcast_e2e_tests PRIVATE VOLCAST_BUILT_CLI="$<TARGET_FILE:volcast>"
   VOLCAST_SCENES="${PROJECT_SOURCE_DIR}/scenes" VOLCAST_SOURCE="${PROJECT_SOURCE_DIR}"
   VOLCAST_FAIL_FSYNC="$<TARGET_FILE:volcast_fail_fsync>")
 add_dependencies(volcast_e2e_tests volcast volcast_fail_fsync)

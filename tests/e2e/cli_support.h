@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +20,15 @@ namespace volcast::e2e {
 
 namespace fs = std::filesystem;
 
+// The binary under test: this build's, or the one VOLCAST_TEST_CLI names. The sanitizer pass
+// (scripts/test.sh) runs these tests, built once without sanitizers, against its instrumented binary:
+// what it checks is the program, and the harness (OpenVDB and GDCM writing the inputs, images compared)
+// is the costliest part of the build to instrument.
+inline const char* volcast_cli() {
+    const char* named = std::getenv("VOLCAST_TEST_CLI");
+    return named && *named ? named : VOLCAST_BUILT_CLI;
+}
+
 struct CliResult {
     int code = -1;
     std::string output;  // stdout and stderr together
@@ -27,7 +37,7 @@ struct CliResult {
 // `env` is prefixed to the command line, e.g. "VK_ICD_FILENAMES=/nowhere.json".
 inline CliResult run(const std::string& args, const std::string& env = "") {
     const std::string command =
-        (env.empty() ? "" : "env " + env + " ") + std::string(VOLCAST_CLI) + " " + args + " 2>&1";
+        (env.empty() ? "" : "env " + env + " ") + std::string(volcast_cli()) + " " + args + " 2>&1";
     CliResult r;
     FILE* pipe = popen(command.c_str(), "r");
     if (!pipe) return r;

@@ -25,6 +25,7 @@ namespace fs = std::filesystem;
 using volcast::e2e::Cli;
 using volcast::e2e::CliResult;
 using volcast::e2e::run;
+using volcast::e2e::volcast_cli;
 
 namespace {
 
@@ -663,7 +664,7 @@ TEST_F(Cli, SigintStopsAfterTheFrameInProgressWithNoPartialFile) {
         fs::remove_all(dir_ / "out");
         fs::create_directories(dir_ / "out");
         // Start the render, wait for its first frames, then signal it.
-        const std::string script = std::string(VOLCAST_CLI) + " render -q " + file.string() +
+        const std::string script = std::string(volcast_cli()) + " render -q " + file.string() +
                                    " > /dev/null 2>&1 & pid=$!; " + "for i in $(seq 200); do [ -e " +
                                    (dir_ / "out" / "f_0001.exr").string() + " ] && break; sleep 0.05; done; kill -" +
                                    signal + " $pid; wait $pid; echo $?";
@@ -713,7 +714,7 @@ TEST_F(Cli, AFailedWriteNamesTheFileAndTheFramesWrittenStayValid) {
     };
 
     // The shell ignores SIGXFSZ, so the limit turns into a failed write() rather than a killed process.
-    const std::string limited = "bash -c \"trap '' XFSZ; ulimit -f 24; exec " + std::string(VOLCAST_CLI) +
+    const std::string limited = "bash -c \"trap '' XFSZ; ulimit -f 24; exec " + std::string(volcast_cli()) +
                                 " render -q " + scene_file.string() + "\" 2>&1";
     CliResult r;
     FILE* pipe = popen(limited.c_str(), "r");
@@ -781,7 +782,7 @@ TEST_F(Cli, SigkillLeavesNoFrameHalfWrittenAndResumeFinishesTheSequence) {
     const std::string small = R"("width": 24, "height": 16)";
     text.replace(text.find(small), small.size(), R"("width": 96, "height": 96, "step": 0.2)");
     const auto file = write("long.json", text);
-    const std::string script = std::string(VOLCAST_CLI) + " render -q " + file.string() +
+    const std::string script = std::string(volcast_cli()) + " render -q " + file.string() +
                                " > /dev/null 2>&1 & pid=$!; for i in $(seq 400); do [ -e " +
                                (dir_ / "out" / "f_0003.exr").string() +
                                " ] && break; sleep 0.02; done; kill -KILL $pid; wait $pid; echo $?";
@@ -820,7 +821,7 @@ TEST_F(Cli, AVolumeRemovedOrTruncatedMidSequenceDoesNotMatter) {
         fs::create_directories(dir_ / "out");
         std::ofstream(dir_ / "v.raw", std::ios::binary | std::ios::trunc)
             .write(reinterpret_cast<const char*>(voxels.data()), std::streamsize(voxels.size()));
-        const std::string script = std::string(VOLCAST_CLI) + " render -q " + file.string() +
+        const std::string script = std::string(volcast_cli()) + " render -q " + file.string() +
                                    " > /dev/null 2>&1 & pid=$!; for i in $(seq 400); do [ -e " +
                                    (dir_ / "out" / "f_001.exr").string() + " ] && break; sleep 0.02; done; " + damage +
                                    " " + (dir_ / "v.raw").string() + "; wait $pid; echo $?";
@@ -991,7 +992,7 @@ TEST_F(Cli, SlurmJobArrayFramesEqualOneProcessBitForBit) {
     const auto file = write("orbit.json", orbit_scene("out/single/f_%02d.exr", 7));
     ASSERT_EQ(run("render -q " + file.string()).code, 0);
     const std::string script = std::string(VOLCAST_SOURCE) + "/scripts/slurm/render-array.sbatch";
-    const std::string command = "cd " + dir_.string() + " && VOLCAST=" + VOLCAST_CLI +
+    const std::string command = "cd " + dir_.string() + " && VOLCAST=" + volcast_cli() +
                                 " timeout 300 sbatch --wait --array=0-2 " + script + " " + file.string() + " -q -o " +
                                 (dir_ / "out" / "slurm" / "f_%02d.exr").string() + " > sbatch.log 2>&1";
     ASSERT_EQ(std::system(command.c_str()), 0) << "sbatch failed; see " << (dir_ / "sbatch.log");
@@ -1017,7 +1018,7 @@ TEST_F(Cli, GnuParallelShardsEqualOneProcessBitForBit) {
     }
     const auto file = write("orbit.json", orbit_scene("out/single/f_%02d.exr", 5));
     ASSERT_EQ(run("render -q " + file.string()).code, 0);
-    const std::string command = "parallel --will-cite " + std::string(VOLCAST_CLI) + " render -q " + file.string() +
+    const std::string command = "parallel --will-cite " + std::string(volcast_cli()) + " render -q " + file.string() +
                                 " --shard {}/3 -o " + (dir_ / "out" / "parallel" / "f_%02d.exr").string() +
                                 " ::: 0 1 2 > " + (dir_ / "parallel.log").string() + " 2>&1";
     ASSERT_EQ(std::system(command.c_str()), 0) << "see " << (dir_ / "parallel.log");

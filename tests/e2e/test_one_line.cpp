@@ -20,6 +20,7 @@ namespace {
 using volcast::e2e::Cli;
 using volcast::e2e::CliResult;
 using volcast::e2e::run;
+using volcast::e2e::volcast_cli;
 using volcast::e2e::write_nifti_int16;
 namespace fs = std::filesystem;
 
@@ -205,8 +206,8 @@ TEST_F(Cli, SceneCommandPrintsTheSceneTheOneLineRenderUses) {
     }
     // Standard input takes a scene as well.
     const fs::path piped = dir_ / "out" / "piped.exr";
-    const CliResult p = run("scene " + kHead + " | " + std::string(VOLCAST_CLI) + " render -q - -o " + piped.string() +
-                            " --set render.width=32 render.height=32");
+    const CliResult p = run("scene " + kHead + " | " + std::string(volcast_cli()) + " render -q - -o " +
+                            piped.string() + " --set render.width=32 render.height=32");
     ASSERT_EQ(p.code, 0) << p.output;
     EXPECT_EQ(read_rgba(piped).width, 32);
 }
@@ -273,7 +274,7 @@ TEST_F(Cli, OutputFlagWinsOverSetAndUnsetRemovesKeys) {
     EXPECT_EQ(read_rgba(dir_ / "out/d.exr").height, 512) << "an unset key takes its default";
     // A path typed on the command line is relative to the current folder, not the scene's.
     fs::create_directories(dir_ / "elsewhere");
-    ASSERT_EQ(std::system(("cd " + (dir_ / "elsewhere").string() + " && " + VOLCAST_CLI + " render -q " +
+    ASSERT_EQ(std::system(("cd " + (dir_ / "elsewhere").string() + " && " + volcast_cli() + " render -q " +
                            file.string() + " --set output.path=here.png > /dev/null 2>&1")
                               .c_str()),
               0);
