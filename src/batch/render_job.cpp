@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -487,7 +488,8 @@ JobResult render_job(PreparedJob& job, const JobOptions& options) {
 
     // prepare_job judged the settings of every frame, so neither this nor update() below refuses them.
     render::Renderer renderer(context, volume, scene.transfer_function, scene.render, scene.camera.projection);
-    log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()));
+    log::detail("kernel: " + render::describe(renderer.variant(), renderer.occupied_fraction()) + "; pipeline " +
+                std::to_string(std::lround(renderer.pipeline_ms())) + " ms");
     log::detail("volume on the device: " + renderer.residency());
     // What the frames read of the volume from here on is its geometry (dims, spacing, range): its voxels
     // are on the device. On lavapipe the device's memory is the host's, so this halves what a large

@@ -263,12 +263,16 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         constants.push_back({VC_SPEC_SHAPES, std::uint32_t(tf.shapes.size())});
         constants.push_back({VC_SPEC_TF_IMAGE, tf.image ? 1u : 0u});
     }
+    const auto pipeline_start = std::chrono::steady_clock::now();
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
                                                        std::uint32_t(3 * (kMaxFramesInFlight + 2)));
+    pipeline_ms_ = ms_since(pipeline_start);
     box_footprint_ = options.box_footprint;
 
     init_slots(frame_table, probe_table, options.second_frame_budget);
+    const auto warm_up_start = std::chrono::steady_clock::now();
     warm_up();
+    pipeline_ms_ += ms_since(warm_up_start);
 
     // Last: nothing after it may throw, or the pool would leak (a throwing constructor runs no destructor).
     if (context.timestamps_supported()) {

@@ -162,6 +162,9 @@ public:
     double step_world() const { return step_world_; }
     // Fraction of the occupancy grid's bricks that the frame's kernel cannot step over (1 without skipping).
     double occupied_fraction() const { return occupied_fraction_; }
+    // What creating the kernel's pipeline took, the driver's compile included (the warm-up dispatch): most
+    // of a short job's start-up on a CPU device.
+    double pipeline_ms() const { return pipeline_ms_; }
 
 private:
     // One dispatch's own resources: its step, table, parameters, output and readback.
@@ -244,6 +247,7 @@ private:
     double early_termination_ = 0.0;
     double max_emission_ = 0.0;
     double occupied_fraction_ = 1.0;
+    double pipeline_ms_ = 0.0;
     std::uint32_t preintegration_resolution_ = 0;  // dvr, preintegrated: table entries per axis
     GpuVolume volume_;
     gpu::Image gradient_;      // VariantKernel::gradient_texture only
