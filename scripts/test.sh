@@ -38,7 +38,13 @@ if [ -n "$sanitize" ]; then
   # renders, orbit shards, the Slurm array, a sequence whose volume file goes away), 68 + 75 s of the
   # sanitizer pass's 380.
   heavy='^Cli\.(NamedViewsEqualScenesWithTheEquivalentExplicitCamera|EveryPresetShowsSomethingOnItsKindOfData|OneLineRenderFramesTheWholeHeadInEveryMode|SceneCommandPrintsTheSceneTheOneLineRenderUses|OrbitSequencesRenderEveryFrameAndShardsMatchOneRun|SlurmJobArrayFramesEqualOneProcessBitForBit|AVolumeRemovedOrTruncatedMidSequenceDoesNotMatter)$'
-  # The end-to-end tests are the Release build's, run against the sanitized binary.
+  # The end-to-end tests are the Release build's, run against the sanitized binary. They must run the
+  # binary VOLCAST_TEST_CLI names, or this pass would check the Release one again: with /bin/false one fails.
+  if VOLCAST_TEST_CLI=/bin/false build/tests/volcast_e2e_tests --gtest_filter=Cli.MalformedJsonNamesLineAndColumn \
+      >/dev/null 2>&1; then
+    echo "test.sh: the end-to-end tests ignore VOLCAST_TEST_CLI" >&2
+    exit 1
+  fi
   VOLCAST_TEST_CLI="$PWD/build-asan/volcast" ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 \
     ctest --test-dir build --output-on-failure -j2 -L e2e -E "$heavy"
 fi
