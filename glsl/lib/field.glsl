@@ -18,7 +18,7 @@ float field_sample(vec3 tc) {
     ivec3 a = clamp(ivec3(c), ivec3(0), last), b = clamp(ivec3(c) + 1, ivec3(0), last);
     // The corners in a loop, not eight calls: the driver inlines every call before it drops the paths
     // the specialization constants rule out, and eight copies of volume_voxel at each of the DVR
-    // kernel's sample sites made its pipeline take a second to create on lavapipe (0.1 s so). Corner k
+    // kernel's sample sites made its pipeline take a second to create on lavapipe (0.2 s so). Corner k
     // takes b along x, y, z where bit 0, 1, 2 of k is set.
     float v[8];
     for (int k = 0; k < 8; ++k)
