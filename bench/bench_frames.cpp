@@ -1,5 +1,6 @@
 // Frame times on the device volcast would choose, all measured in one run so the ratios mean something:
-//   PlainMarch/blobs256  the yardstick: trilinear samples only, same rays and steps
+//   PlainMarch/blobs256  the yardstick: trilinear samples only, same rays and steps (PlainMarch/head: the
+//                        head's rays, every step of every chord: no skipping, no early termination)
 //   Dvr/blobs256         the DVR kernel on a 256^3 blobs volume, 512x512, step 0.5
 //   Dvr/blobs256-sparse  the same blobs, transparent below 0.45: 9.5% of the bricks occupied
 //   Dvr/head             the demo scene (Colin27 head), 512x512, step 0.5
@@ -87,8 +88,8 @@ double time_dispatches(benchmark::State& state, const std::function<void()>& dis
     return total;
 }
 
-void plain_march(benchmark::State& state) {
-    const scene::Scene s = bundled("blobs.json");
+void plain_march(benchmark::State& state, const char* scene_name) {
+    const scene::Scene s = bundled(scene_name);
     const volume::Volume v = render::load_scene_volume(s);
     gpu::Context& ctx = context();
     // A Renderer for its sample count and resources' shapes; the yardstick kernel gets its own pipeline.
@@ -229,7 +230,16 @@ BENCHMARK(floor_dispatch)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(10);
-BENCHMARK(plain_march)->Name("PlainMarch/blobs256")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(plain_march, blobs256, "blobs.json")
+    ->Name("PlainMarch/blobs256")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
+BENCHMARK_CAPTURE(plain_march, head, "head.json")
+    ->Name("PlainMarch/head")
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
 BENCHMARK_CAPTURE(frame, blobs256, "blobs.json")
     ->Name("Dvr/blobs256")
     ->UseManualTime()

@@ -38,7 +38,7 @@ layout(constant_id = VC_SPEC_GRADIENT_TEXTURE) const bool GRADIENT_TEXTURE = fal
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
-layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
+layout(binding = VC_BINDING_TF_TABLE) uniform samplerBuffer tf_table;
 layout(std430, binding = VC_BINDING_OCCUPANCY) readonly buffer Occupancy { uint occupied[]; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_GRADIENT) uniform sampler3D gradient_texture;
@@ -127,12 +127,12 @@ vec4 classify_image(float texel, vec3 grad) {
     vec2 x = clamp(vec2(fma(texel, iso.image_value.x, iso.image_value.y),
                         fma(gradient_magnitude(grad), iso.image_gradient.x, iso.image_gradient.y)),
                    vec2(0.0), vec2(iso.image_value.z, iso.image_gradient.z));
-    uvec2 i0 = uvec2(x);
-    uvec2 i1 = min(i0 + 1u, uvec2(uint(iso.image_value.z), uint(iso.image_gradient.z)));
+    ivec2 i0 = ivec2(x);
+    ivec2 i1 = min(i0 + 1, ivec2(int(iso.image_value.z), int(iso.image_gradient.z)));
     vec2 f = x - vec2(i0);
-    uint w = uint(iso.image_value.w);
-    vec4 c = mix(mix(tf_table[i0.y * w + i0.x], tf_table[i0.y * w + i1.x], f.x),
-                 mix(tf_table[i1.y * w + i0.x], tf_table[i1.y * w + i1.x], f.x), f.y);
+    int w = int(iso.image_value.w);
+    vec4 c = mix(mix(texelFetch(tf_table, i0.y * w + i0.x), texelFetch(tf_table, i0.y * w + i1.x), f.x),
+                 mix(texelFetch(tf_table, i1.y * w + i0.x), texelFetch(tf_table, i1.y * w + i1.x), f.x), f.y);
     return step_of(log_one_minus(c.a), c.rgb);
 }
 

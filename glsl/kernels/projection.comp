@@ -32,7 +32,7 @@ layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
 // The TF's control points in texel order (src/render/classification.h, make_point_table): per point,
 // (position hi, position lo, 1 / distance to the next point, 0) in sign-adjusted texel units, then rgba.
-layout(std430, binding = VC_BINDING_TF_TABLE) readonly buffer Table { vec4 tf_table[]; };
+layout(binding = VC_BINDING_TF_TABLE) uniform samplerBuffer tf_table;
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };   // grid and dims for the cell walk
 layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { vec2 brick_range[]; };
@@ -57,24 +57,27 @@ float reach_of(ivec3 cell) {
 
 // x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the
 // difference dwarfs lo.
-bool at_or_past(float x, int k) { return x - tf_table[2 * k].x >= tf_table[2 * k].y; }
+bool at_or_past(float x, int k) {
+    vec4 point = texelFetch(tf_table, 2 * k);
+    return x - point.x >= point.y;
+}
 
 // The TF at a texel: piecewise linear between the points, clamped outside them, right-continuous at a
 // step (the later of two equal points wins at the step).
 vec4 transfer_function_at(float texel) {
     float x = texel * p.lookup.y;
     int n = int(p.lookup.z);
-    if (!at_or_past(x, 0)) return tf_table[1];
+    if (!at_or_past(x, 0)) return texelFetch(tf_table, 1);
     // The last point at or before x: lo is, hi is not (or is the end).
     int lo = 0, hi = n;
     while (hi - lo > 1) {
         int mid = (lo + hi) / 2;
         if (at_or_past(x, mid)) lo = mid; else hi = mid;
     }
-    if (lo == n - 1) return tf_table[2 * lo + 1];
-    float past = (x - tf_table[2 * lo].x) - tf_table[2 * lo].y;
-    float w = past > 0.0 ? min(past * tf_table[2 * lo].z, 1.0) : 0.0;
-    return mix(tf_table[2 * lo + 1], tf_table[2 * lo + 3], w);
+    if (lo == n - 1) return texelFetch(tf_table, 2 * lo + 1);
+    float past = (x - texelFetch(tf_table, 2 * lo).x) - texelFetch(tf_table, 2 * lo).y;
+    float w = past > 0.0 ? min(past * texelFetch(tf_table, 2 * lo).z, 1.0) : 0.0;
+    return mix(texelFetch(tf_table, 2 * lo + 1), texelFetch(tf_table, 2 * lo + 3), w);
 }
 
 void main() {

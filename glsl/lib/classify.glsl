@@ -6,7 +6,7 @@
 // would lose thin ones (1 - 1e-9 is 1 too, and the medium would vanish). The table is fine enough (65536
 // entries across the TF's range) that the nearest entry is as good as interpolating, and one lookup
 // replaces the TF evaluation, a log and an exp per sample.
-// Needs, declared before inclusion: MarchParams p and the buffer tf_table.
+// Needs, declared before inclusion: MarchParams p and the texel buffer tf_table.
 #ifndef VOLCAST_CLASSIFY_GLSL
 #define VOLCAST_CLASSIFY_GLSL
 
@@ -15,7 +15,7 @@
 // where the TF's range is a millionth of its values (a narrow spike at 128), which texel * scale + offset
 // loses to cancellation.
 vec4 classify_step(float texel) {
-    return tf_table[uint(clamp(fma(texel - p.lookup.x, p.classify.x, p.classify.y), 0.0, p.march.z))];
+    return texelFetch(tf_table, int(clamp(fma(texel - p.lookup.x, p.classify.x, p.classify.y), 0.0, p.march.z)));
 }
 
 // log(1 - a) and 1 - exp(y), accurate where a and y are small: float's log(1 - a) is 0 below a = 6e-8.
@@ -45,12 +45,12 @@ vec4 shorten_step(vec4 step, float rest) {
 vec4 preintegrated_step(float front, float back) {
     vec2 x = clamp(vec2(fma(front - p.lookup.x, p.classify.x, p.classify.y),
                         fma(back - p.lookup.x, p.classify.x, p.classify.y)), 0.0, p.march.z);
-    uvec2 i0 = uvec2(x);
-    uvec2 i1 = min(i0 + 1u, uvec2(uint(p.march.z)));
+    ivec2 i0 = ivec2(x);
+    ivec2 i1 = min(i0 + 1, ivec2(int(p.march.z)));
     vec2 f = x - vec2(i0);
-    uint n = uint(p.lookup.w);
-    vec4 e = mix(mix(tf_table[i0.y * n + i0.x], tf_table[i0.y * n + i1.x], f.x),
-                 mix(tf_table[i1.y * n + i0.x], tf_table[i1.y * n + i1.x], f.x), f.y);
+    int n = int(p.lookup.w);
+    vec4 e = mix(mix(texelFetch(tf_table, i0.y * n + i0.x), texelFetch(tf_table, i0.y * n + i1.x), f.x),
+                 mix(texelFetch(tf_table, i1.y * n + i0.x), texelFetch(tf_table, i1.y * n + i1.x), f.x), f.y);
     float opacity = one_minus_exp(-e.w);
     return vec4(e.rgb, opacity <= 0.5 ? opacity : -exp(-e.w));
 }

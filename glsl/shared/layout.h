@@ -8,7 +8,7 @@
 // Descriptor bindings (set 0).
 #define VC_BINDING_PARAMS 0     // uniform MarchParams
 #define VC_BINDING_VOLUME 1     // sampler3D: the volume, one channel
-#define VC_BINDING_TF_TABLE 2   // storage buffer vec4[]: dvr: per data value, one step's (emitted rgb,
+#define VC_BINDING_TF_TABLE 2   // texel buffer rgba32f: dvr: per data value, one step's (emitted rgb,
                                 //   opacity); mip/minip/average: the TF's points, (position, rgba) pairs
 #define VC_BINDING_OUTPUT 3     // storage buffer vec4[]: premultiplied RGBA, row-major over the pass's grid
 #define VC_BINDING_AOV 4        // storage buffer vec4[]: x = Z, y = T, z = value (only the AOVs asked for)
@@ -37,7 +37,7 @@
 #define VC_BINDING_TYPES(X)                      \
     X(VC_BINDING_PARAMS, UNIFORM_BUFFER)         \
     X(VC_BINDING_VOLUME, COMBINED_IMAGE_SAMPLER) \
-    X(VC_BINDING_TF_TABLE, STORAGE_BUFFER)       \
+    X(VC_BINDING_TF_TABLE, UNIFORM_TEXEL_BUFFER) \
     X(VC_BINDING_OUTPUT, STORAGE_BUFFER)         \
     X(VC_BINDING_AOV, STORAGE_BUFFER)            \
     X(VC_BINDING_ISO, UNIFORM_BUFFER)            \

@@ -95,7 +95,7 @@ void ComputePipeline::release() {
 }
 
 void ComputePipeline::write(std::uint32_t set, std::uint32_t binding, const VkDescriptorImageInfo* image,
-                            const VkDescriptorBufferInfo* buffer) {
+                            const VkDescriptorBufferInfo* buffer, const VkBufferView* texel_view) {
     VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
     write.dstSet = sets_.at(set);
     write.dstBinding = binding;
@@ -103,6 +103,7 @@ void ComputePipeline::write(std::uint32_t set, std::uint32_t binding, const VkDe
     write.descriptorType = bindings_.at(binding);
     write.pImageInfo = image;
     write.pBufferInfo = buffer;
+    write.pTexelBufferView = texel_view;
     vkUpdateDescriptorSets(device_, 1, &write, 0, nullptr);
 }
 
@@ -114,6 +115,11 @@ void ComputePipeline::bind_buffer(std::uint32_t binding, const Buffer& buffer, s
 void ComputePipeline::bind_sampled_image(std::uint32_t binding, const Image& image, std::uint32_t set) {
     const VkDescriptorImageInfo info{image.sampler(), image.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     write(set, binding, &info, nullptr);
+}
+
+void ComputePipeline::bind_texel_buffer(std::uint32_t binding, const TexelView& view, std::uint32_t set) {
+    const VkBufferView handle = view.handle();
+    write(set, binding, nullptr, nullptr, &handle);
 }
 
 void ComputePipeline::bind_storage_image(std::uint32_t binding, const Image& image, std::uint32_t set) {

@@ -29,6 +29,7 @@ public:
     void bind_buffer(std::uint32_t binding, const Buffer& buffer, std::uint32_t set = 0);
     void bind_sampled_image(std::uint32_t binding, const Image& image, std::uint32_t set = 0);
     void bind_storage_image(std::uint32_t binding, const Image& image, std::uint32_t set = 0);
+    void bind_texel_buffer(std::uint32_t binding, const TexelView& view, std::uint32_t set = 0);
 
     // Binds the pipeline and set `set` and records a 2-D dispatch.
     void record_dispatch(VkCommandBuffer cmd, std::uint32_t groups_x, std::uint32_t groups_y,
@@ -44,7 +45,7 @@ private:
     void build(std::span<const std::uint32_t> spirv, std::span<const SpecializationConstant> constants,
                std::uint32_t set_count);
     void write(std::uint32_t set, std::uint32_t binding, const VkDescriptorImageInfo* image,
-               const VkDescriptorBufferInfo* buffer);
+               const VkDescriptorBufferInfo* buffer, const VkBufferView* texel_view = nullptr);
     void release();  // destroys what exists; safe on a partly built pipeline
 
     VkDevice device_;

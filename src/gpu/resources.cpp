@@ -16,7 +16,11 @@ std::size_t texel_size(VkFormat format) {
         case VK_FORMAT_R16_UNORM:
             return 2;
         case VK_FORMAT_R32_SFLOAT:
+        case VK_FORMAT_R32_UINT:
             return 4;
+        case VK_FORMAT_R32G32_SFLOAT:
+        case VK_FORMAT_R32G32_UINT:
+            return 8;
         case VK_FORMAT_R32G32B32A32_SFLOAT:
             return 16;
         default:
@@ -127,6 +131,42 @@ void Buffer::release() {
     buffer_ = VK_NULL_HANDLE;
     memory_ = VK_NULL_HANDLE;
     mapped_ = nullptr;
+}
+
+// ---- TexelView ----
+
+TexelView::TexelView(Context& context, const Buffer& buffer, VkFormat format, const std::string& what)
+    : device_(context.device()) {
+    const VkDeviceSize texels = buffer.size() / texel_size(format);
+    const std::uint32_t limit = context.limits().maxTexelBufferElements;
+    if (texels > limit)
+        throw DeviceError(DeviceError::Kind::over_limit,
+                          what + " holds " + std::to_string(texels) + " entries; this device's texel buffers hold " +
+                              std::to_string(limit) + " (maxTexelBufferElements)");
+    VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+    info.buffer = buffer.handle();
+    info.format = format;
+    info.offset = 0;
+    info.range = VK_WHOLE_SIZE;
+    check(vkCreateBufferView(device_, &info, nullptr, &view_), "vkCreateBufferView");
+}
+
+TexelView::~TexelView() { release(); }
+
+TexelView::TexelView(TexelView&& other) noexcept { *this = std::move(other); }
+
+TexelView& TexelView::operator=(TexelView&& other) noexcept {
+    if (this != &other) {
+        release();
+        device_ = std::exchange(other.device_, VK_NULL_HANDLE);
+        view_ = std::exchange(other.view_, VK_NULL_HANDLE);
+    }
+    return *this;
+}
+
+void TexelView::release() {
+    if (device_ && view_) vkDestroyBufferView(device_, view_, nullptr);
+    view_ = VK_NULL_HANDLE;
 }
 
 // ---- Image ----

@@ -43,6 +43,27 @@ private:
     std::byte* mapped_ = nullptr;
 };
 
+// A formatted view of a whole buffer, read by kernels as a uniform texel buffer (texelFetch): on lavapipe
+// a texel fetch at a per-lane index is one vectorized gather, where a storage-buffer load at one is a loop
+// over the lanes per component (a vec4 step-table entry cost DVR on the head 3x its trilinear fetch). The
+// buffer must outlive the view and carry VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT.
+class TexelView {
+public:
+    TexelView() = default;
+    // Throws DeviceError when the buffer holds more texels than the device lets a texel buffer hold.
+    TexelView(Context& context, const Buffer& buffer, VkFormat format, const std::string& what);
+    ~TexelView();
+    TexelView(TexelView&& other) noexcept;
+    TexelView& operator=(TexelView&& other) noexcept;
+
+    VkBufferView handle() const { return view_; }
+
+private:
+    void release();
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkBufferView view_ = VK_NULL_HANDLE;
+};
+
 struct ImageDesc {
     VkImageType type = VK_IMAGE_TYPE_3D;
     VkFormat format = VK_FORMAT_R32_SFLOAT;

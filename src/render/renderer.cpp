@@ -436,8 +436,10 @@ void Renderer::prepare(Slot& slot) {
 
 void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_planes) {
     pass.set = set;
-    pass.table_buffer =
-        gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table.entries)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    pass.table_buffer = gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table.entries)),
+                                          VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    pass.table_view = gpu::TexelView(context_, pass.table_buffer.buffer(), VK_FORMAT_R32G32B32A32_SFLOAT,
+                                     "the transfer function's table");
     // Without skipping the kernel never reads the grid: one placeholder brick.
     const bool dvr_skipping = variant_.skip_empty && kernel_->skipping == Skipping::occupancy;
     const std::vector<std::uint32_t> occupancy =
@@ -472,7 +474,7 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_pla
     pipeline_->bind_sampled_image(VC_BINDING_VOLUME, volume_.image, set);
     // Without a gradient texture the kernel never reads the binding: the volume stands in.
     pipeline_->bind_sampled_image(VC_BINDING_GRADIENT, variant_.gradient_texture ? gradient_ : volume_.image, set);
-    pipeline_->bind_buffer(VC_BINDING_TF_TABLE, pass.table_buffer.buffer(), set);
+    pipeline_->bind_texel_buffer(VC_BINDING_TF_TABLE, pass.table_view, set);
     pipeline_->bind_buffer(VC_BINDING_OCCUPANCY, pass.occupancy.buffer(), set);
     pipeline_->bind_buffer(VC_BINDING_BRICK_RANGE, brick_range_, set);
     pipeline_->bind_buffer(VC_BINDING_BRICK_TABLE, volume_.brick_table, set);

@@ -173,6 +173,7 @@ private:
         PixelGrid grid;
         TransferTable table;  // dvr: its step table; the per-value kernels: the TF's points (points_)
         gpu::StagedBuffer table_buffer;
+        gpu::TexelView table_view;  // the kernels read the table through it (rgba32f texels)
         gpu::StagedBuffer occupancy;  // per brick of the volume, from this pass's table (dvr)
         gpu::Buffer params;
         // The pixels, written by the kernel and read by the host where they are (glsl/lib/output.glsl).
