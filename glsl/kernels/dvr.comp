@@ -39,7 +39,7 @@ layout(constant_id = VC_SPEC_GRADIENT_TEXTURE) const bool GRADIENT_TEXTURE = fal
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
 layout(binding = VC_BINDING_TF_TABLE) uniform samplerBuffer tf_table;
-layout(std430, binding = VC_BINDING_OCCUPANCY) readonly buffer Occupancy { uint occupied[]; };
+layout(binding = VC_BINDING_OCCUPANCY) uniform usamplerBuffer occupied;
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(binding = VC_BINDING_GRADIENT) uniform sampler3D gradient_texture;
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
@@ -220,14 +220,14 @@ void skip_empty_ends(vec3 tc_origin, vec3 tc_dir, float t0, inout uint first, in
     vec3 u_dir = tc_dir * p.texels.xyz;
     while (first < end) {
         ivec3 brick = brick_of_step(first, u_origin, u_dir, t0);
-        if (occupied[brick_index(brick)] != 0u) break;
+        if (texelFetch(occupied, brick_index(brick)).r != 0u) break;
         // The first step centred past the brick's far side.
         float past = floor((brick_span(brick, u_origin, u_dir).y - t0) * p.march.w - 0.5) + 1.0;
         first = max(first + 1u, uint(clamp(past, 0.0, float(end))));
     }
     while (end > first) {
         ivec3 brick = brick_of_step(end - 1u, u_origin, u_dir, t0);
-        if (occupied[brick_index(brick)] != 0u) break;
+        if (texelFetch(occupied, brick_index(brick)).r != 0u) break;
         // One past the last step centred before the brick's near side.
         float before = ceil((brick_span(brick, u_origin, u_dir).x - t0) * p.march.w - 0.5);
         end = min(end - 1u, uint(clamp(before, float(first), float(end))));

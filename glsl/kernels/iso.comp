@@ -30,7 +30,7 @@ layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
-layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { vec2 brick_range[]; };
+layout(binding = VC_BINDING_BRICK_RANGE) uniform samplerBuffer brick_range;
 
 #include "lib/cells.glsl"
 #include "lib/bricks.glsl"
@@ -146,7 +146,7 @@ void main() {
                 // crossable stays so even after a hit flips a side, which only costs the fetches.)
                 if (SKIP_EMPTY && started) {
                     ivec3 brick = brick_of_cell(walk.cell);
-                    vec2 range = brick_range[brick_index(brick)];
+                    vec2 range = texelFetch(brick_range, brick_index(brick)).xy;
                     bool uncrossable_brick = true;
                     for (int s = 0; s < ISO_COUNT; ++s)
                         uncrossable_brick = uncrossable_brick &&

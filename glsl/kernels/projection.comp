@@ -35,7 +35,7 @@ layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 layout(binding = VC_BINDING_TF_TABLE) uniform samplerBuffer tf_table;
 layout(binding = VC_BINDING_VOLUME) uniform sampler3D volume_texture;
 layout(std140, binding = VC_BINDING_ISO) uniform Iso { IsoParams iso; };   // grid and dims for the cell walk
-layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { vec2 brick_range[]; };
+layout(binding = VC_BINDING_BRICK_RANGE) uniform samplerBuffer brick_range;
 
 #include "lib/cells.glsl"
 #include "lib/bricks.glsl"
@@ -48,11 +48,11 @@ layout(std430, binding = VC_BINDING_BRICK_RANGE) readonly buffer BrickRange { ve
 // The largest corner of each cell (mip), or minus the smallest (minip), in the extremum's sign: a cell whose
 // reach is at most the extremum so far cannot change it (what a cell adds is at most its reach), so the
 // walk passes it without fetching its corners, and the image is the one without, bit for bit.
-layout(std430, binding = VC_BINDING_CELL_REACH) readonly buffer CellReach { float cell_reach[]; };
+layout(binding = VC_BINDING_CELL_REACH) uniform samplerBuffer cell_reach;
 float reach_of(ivec3 cell) {
     ivec3 n = iso.dims.xyz + 1;
     ivec3 c = cell + 1;
-    return cell_reach[(c.z * n.y + c.y) * n.x + c.x];
+    return texelFetch(cell_reach, (c.z * n.y + c.y) * n.x + c.x).r;
 }
 
 // x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the
@@ -158,7 +158,7 @@ void main() {
                 // A brick whose range cannot beat the extremum so far: walk through without fetching.
                 if (SKIP_EMPTY) {
                     ivec3 brick = brick_of_cell(walk.cell);
-                    vec2 range = brick_range[brick_index(brick)];
+                    vec2 range = texelFetch(brick_range, brick_index(brick)).xy;
                     if ((PROJECTION_MODE == VC_PROJECTION_MINIMUM ? -range.x : range.y) < best) {
                         t_in = cell_walk_leave_brick(walk, brick, t_in);
                         carried_corners_jumped(corners);

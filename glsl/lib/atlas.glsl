@@ -21,7 +21,7 @@ layout(constant_id = VC_SPEC_ATLAS_ROWS) const int ATLAS_ROWS = 1;
 layout(constant_id = VC_SPEC_SPARSE_SHIFT_X) const int SPARSE_SHIFT_X = 0;
 layout(constant_id = VC_SPEC_SPARSE_SHIFT_Y) const int SPARSE_SHIFT_Y = 0;
 layout(constant_id = VC_SPEC_SPARSE_SHIFT_Z) const int SPARSE_SHIFT_Z = 0;
-layout(std430, binding = VC_BINDING_BRICK_TABLE) readonly buffer BrickTable { uvec2 brick_table[]; };
+layout(binding = VC_BINDING_BRICK_TABLE) uniform usamplerBuffer brick_table;
 // Texels in the volume's own width (8 or 16 bits, UNORM): code * NATIVE_SCALE, rounded, plus NATIVE_LOWEST
 // is the stored integer exactly. The host compiles such volumes with exact reconstruction, so they are
 // read by texel only.
@@ -30,11 +30,12 @@ layout(constant_id = VC_SPEC_NATIVE_LOWEST) const float NATIVE_LOWEST = 0.0;
 
 const int kAtlasSlot = 9;
 
-// With VOXEL_BUFFER the volume's float32 texels are a storage buffer, x fastest, read by index (the cell
-// walks of iso, mip and minip, which never filter): on a CPU device (lavapipe) a buffer load costs less
-// than a texel fetch through its sampler. The texture is then a placeholder nothing reads.
+// With VOXEL_BUFFER the volume's float32 texels are a texel buffer, x fastest, read by index (the cell
+// walks of iso, mip and minip, which never filter): on a CPU device (lavapipe) a texel-buffer fetch costs
+// less than a fetch from the 3-D texture through its sampler, and far less than a storage-buffer load,
+// which lavapipe makes one lane at a time. The texture is then a placeholder nothing reads.
 layout(constant_id = VC_SPEC_VOXEL_BUFFER) const bool VOXEL_BUFFER = false;
-layout(std430, binding = VC_BINDING_VOXELS) readonly buffer VoxelTexels { float voxel_texels[]; };
+layout(binding = VC_BINDING_VOXELS) uniform samplerBuffer voxel_texels;
 
 layout(constant_id = VC_SPEC_SPLIT) const bool SPLIT = false;
 layout(constant_id = VC_SPEC_STACK_AXIS) const int STACK_AXIS = 1;
@@ -87,7 +88,7 @@ ivec3 sparse_shift() { return ivec3(SPARSE_SHIFT_X, SPARSE_SHIFT_Y, SPARSE_SHIFT
 uvec2 sparse_cell(ivec3 g, ivec3 dims) {
     ivec3 grid = (dims + sparse_shift() + 7) >> 3;
     ivec3 cell = g >> 3;
-    return brick_table[cell.x + grid.x * (cell.y + grid.y * cell.z)];
+    return texelFetch(brick_table, cell.x + grid.x * (cell.y + grid.y * cell.z)).xy;
 }
 
 // The first texel of atlas slot `slot`.
@@ -98,7 +99,7 @@ ivec3 slot_origin(uint slot) {
 
 // Voxel v of the volume of `dims` voxels.
 float volume_voxel(ivec3 v, ivec3 dims) {
-    if (VOXEL_BUFFER) return voxel_texels[v.x + dims.x * (v.y + dims.y * v.z)];
+    if (VOXEL_BUFFER) return texelFetch(voxel_texels, v.x + dims.x * (v.y + dims.y * v.z)).r;
     if (SPARSE) {
         ivec3 g = v + sparse_shift();
         uvec2 entry = sparse_cell(g, dims);

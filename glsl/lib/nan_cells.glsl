@@ -5,7 +5,7 @@
 #define VOLCAST_NAN_CELLS_GLSL
 
 layout(constant_id = VC_SPEC_NAN_CELLS) const bool NAN_CELLS = false;
-layout(std430, binding = VC_BINDING_NAN_CELLS) readonly buffer NanCellBits { uint nan_cell_bits[]; };
+layout(binding = VC_BINDING_NAN_CELLS) uniform usamplerBuffer nan_cell_bits;
 
 // Whether cell `cell` of a volume of `dims` voxels is empty; beyond the margin cells, the margin's.
 bool is_nan_cell(ivec3 cell, ivec3 dims) {
@@ -13,7 +13,7 @@ bool is_nan_cell(ivec3 cell, ivec3 dims) {
     ivec3 g = dims + 1;
     ivec3 c = clamp(cell, ivec3(-1), dims - 1) + 1;
     uint i = uint(c.x + g.x * (c.y + g.y * c.z));
-    return ((nan_cell_bits[i >> 5] >> (i & 31u)) & 1u) != 0u;
+    return ((texelFetch(nan_cell_bits, int(i >> 5)).r >> (i & 31u)) & 1u) != 0u;
 }
 
 // Whether the trilinear sample at volume texture coordinate tc blends a NaN voxel: its footprint's cell.

@@ -14,22 +14,22 @@
 #define VC_BINDING_AOV 4        // storage buffer vec4[]: x = Z, y = T, z = value (only the AOVs asked for)
 #define VC_BINDING_ISO 5        // uniform IsoParams (iso kernel; lit dvr: the lighting and the grid)
 #define VC_BINDING_AOV_NORMAL 6 // storage buffer vec4[]: xyz = world normal (iso with N)
-#define VC_BINDING_OCCUPANCY 7  // storage buffer uint[]: per 8^3 brick, x fastest, 0 when no sample in it
+#define VC_BINDING_OCCUPANCY 7  // texel buffer r32ui: per 8^3 brick, x fastest, 0 when no sample in it
                                 //   can change a ray (dvr with empty-space skipping)
-#define VC_BINDING_BRICK_RANGE 8 // storage buffer vec2[]: per 8^3 brick, x fastest, the (min, max) texel a
+#define VC_BINDING_BRICK_RANGE 8 // texel buffer rg32f: per 8^3 brick, x fastest, the (min, max) texel a
                                  //   cell of it can reach, widened by a few ulps (iso, mip, minip skipping)
 #define VC_BINDING_COUNTERS 9   // storage buffer uint[2]: samples taken by the dispatch, low and high word
                                 //   (cleared before it; glsl/lib/counters.glsl)
 #define VC_BINDING_GRADIENT 10  // sampler3D, dvr with GRADIENT_TEXTURE: xyz = each voxel's central differences
                                 //   (texel units, one voxel either side, clamped); the volume itself otherwise
-#define VC_BINDING_BRICK_TABLE 11 // storage buffer uvec2[]: a sparse volume's cells, x fastest: (1 + atlas slot,
+#define VC_BINDING_BRICK_TABLE 11 // texel buffer rg32ui: a sparse volume's cells, x fastest: (1 + atlas slot,
                                   //   or 0, the cell's constant texel as bits) (render/gpu_volume.h, AtlasLayout)
-#define VC_BINDING_NAN_CELLS 12   // storage buffer uint[]: with NAN_CELLS, a bit per cell, set where it has a NaN
+#define VC_BINDING_NAN_CELLS 12   // texel buffer r32ui: with NAN_CELLS, a bit per cell, set where it has a NaN
                                   //   corner (volume::NanCells, glsl/lib/nan_cells.glsl)
-#define VC_BINDING_VOXELS 13      // storage buffer float[]: with VOXEL_BUFFER, the volume's float32 texels, x fastest
+#define VC_BINDING_VOXELS 13      // texel buffer r32f: with VOXEL_BUFFER, the volume's float32 texels, x fastest
 #define VC_BINDING_FRAME_PIXELS 14 // storage buffer vec4[]: the contrast probe reads its frame's colour plane here
                                    //   (glsl/lib/probe_pixel.glsl); the pass's own output otherwise
-#define VC_BINDING_CELL_REACH 15   // storage buffer float[]: with CELL_REACH, per cell (-1 .. dims - 1 per axis, x
+#define VC_BINDING_CELL_REACH 15   // texel buffer r32f: with CELL_REACH, per cell (-1 .. dims - 1 per axis, x
                                    //   fastest), the largest corner (mip) or minus the smallest (minip)
 
 // Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
@@ -42,15 +42,15 @@
     X(VC_BINDING_AOV, STORAGE_BUFFER)            \
     X(VC_BINDING_ISO, UNIFORM_BUFFER)            \
     X(VC_BINDING_AOV_NORMAL, STORAGE_BUFFER)     \
-    X(VC_BINDING_OCCUPANCY, STORAGE_BUFFER)      \
-    X(VC_BINDING_BRICK_RANGE, STORAGE_BUFFER)    \
+    X(VC_BINDING_OCCUPANCY, UNIFORM_TEXEL_BUFFER) \
+    X(VC_BINDING_BRICK_RANGE, UNIFORM_TEXEL_BUFFER) \
     X(VC_BINDING_COUNTERS, STORAGE_BUFFER)       \
     X(VC_BINDING_GRADIENT, COMBINED_IMAGE_SAMPLER)   \
-    X(VC_BINDING_BRICK_TABLE, STORAGE_BUFFER)    \
-    X(VC_BINDING_NAN_CELLS, STORAGE_BUFFER)      \
-    X(VC_BINDING_VOXELS, STORAGE_BUFFER)         \
+    X(VC_BINDING_BRICK_TABLE, UNIFORM_TEXEL_BUFFER) \
+    X(VC_BINDING_NAN_CELLS, UNIFORM_TEXEL_BUFFER) \
+    X(VC_BINDING_VOXELS, UNIFORM_TEXEL_BUFFER)    \
     X(VC_BINDING_FRAME_PIXELS, STORAGE_BUFFER)     \
-    X(VC_BINDING_CELL_REACH, STORAGE_BUFFER)
+    X(VC_BINDING_CELL_REACH, UNIFORM_TEXEL_BUFFER)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6

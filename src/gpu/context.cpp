@@ -162,7 +162,7 @@ DeviceCapacity capacity_of(VkPhysicalDevice physical) {
     DeviceCapacity capacity;
     capacity.max_image_3d = props2.properties.limits.maxImageDimension3D;
     capacity.max_allocation = maintenance3.maxMemoryAllocationSize;
-    capacity.max_storage_buffer = props2.properties.limits.maxStorageBufferRange;
+    capacity.max_texel_buffer = props2.properties.limits.maxTexelBufferElements;
     VkPhysicalDeviceMemoryProperties memory;
     vkGetPhysicalDeviceMemoryProperties(physical, &memory);
     for (std::uint32_t h = 0; h < memory.memoryHeapCount; ++h)

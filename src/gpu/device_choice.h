@@ -13,10 +13,10 @@ enum class DeviceKind : std::uint8_t { discrete_gpu, integrated_gpu, virtual_gpu
 // What a device can hold, read before any logical device exists, so that work too large for it is refused
 // before anything is loaded.
 struct DeviceCapacity {
-    std::uint32_t max_image_3d = 0;        // texels along each axis of a 3-D image
-    std::uint64_t max_allocation = 0;      // bytes in one allocation (maxMemoryAllocationSize); 0: unknown
-    std::uint64_t device_local_heap = 0;   // bytes of the largest device-local heap; 0: unknown
-    std::uint64_t max_storage_buffer = 0;  // bytes one storage-buffer binding reads (maxStorageBufferRange)
+    std::uint32_t max_image_3d = 0;       // texels along each axis of a 3-D image
+    std::uint64_t max_allocation = 0;     // bytes in one allocation (maxMemoryAllocationSize); 0: unknown
+    std::uint64_t device_local_heap = 0;  // bytes of the largest device-local heap; 0: unknown
+    std::uint64_t max_texel_buffer = 0;   // texels one texel-buffer binding reads (maxTexelBufferElements)
 };
 
 struct DeviceCandidate {

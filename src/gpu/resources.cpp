@@ -137,12 +137,7 @@ void Buffer::release() {
 
 TexelView::TexelView(Context& context, const Buffer& buffer, VkFormat format, const std::string& what)
     : device_(context.device()) {
-    const VkDeviceSize texels = buffer.size() / texel_size(format);
-    const std::uint32_t limit = context.limits().maxTexelBufferElements;
-    if (texels > limit)
-        throw DeviceError(DeviceError::Kind::over_limit,
-                          what + " holds " + std::to_string(texels) + " entries; this device's texel buffers hold " +
-                              std::to_string(limit) + " (maxTexelBufferElements)");
+    require_texels(context, buffer.size() / texel_size(format), what);
     VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
     info.buffer = buffer.handle();
     info.format = format;
@@ -167,6 +162,24 @@ TexelView& TexelView::operator=(TexelView&& other) noexcept {
 void TexelView::release() {
     if (device_ && view_) vkDestroyBufferView(device_, view_, nullptr);
     view_ = VK_NULL_HANDLE;
+}
+
+void require_texels(const Context& context, VkDeviceSize texels, const std::string& what) {
+    const std::uint32_t limit = context.limits().maxTexelBufferElements;
+    if (texels > limit)
+        throw DeviceError(DeviceError::Kind::over_limit, what + " holds " + std::to_string(texels) +
+                                                             " entries; this device's texel buffers hold " +
+                                                             std::to_string(limit) + " (maxTexelBufferElements)");
+}
+
+TexelBuffer::TexelBuffer(Context& context, std::span<const std::byte> texels, VkFormat format,
+                         const std::string& what) {
+    require_texels(context, texels.size() / texel_size(format), what);
+    buffer_ =
+        Buffer(context, texels.size(), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+               MemoryLocation::device_local);
+    buffer_.upload(context, texels);
+    view_ = TexelView(context, buffer_, format, what);
 }
 
 // ---- Image ----

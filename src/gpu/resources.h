@@ -64,6 +64,24 @@ private:
     VkBufferView view_ = VK_NULL_HANDLE;
 };
 
+// A device-local buffer of formatted texels with its view: what a kernel reads at per-lane indices (see
+// TexelView). `what` names it in the error a device too small for it raises, before anything is allocated.
+class TexelBuffer {
+public:
+    TexelBuffer() = default;
+    TexelBuffer(Context& context, std::span<const std::byte> texels, VkFormat format, const std::string& what);
+
+    const Buffer& buffer() const { return buffer_; }
+    const TexelView& view() const { return view_; }
+
+private:
+    Buffer buffer_;
+    TexelView view_;  // after buffer_: destroyed first
+};
+
+// Throws DeviceError (over the limit) when `texels` entries are more than this device's texel buffers hold.
+void require_texels(const Context& context, VkDeviceSize texels, const std::string& what);
+
 struct ImageDesc {
     VkImageType type = VK_IMAGE_TYPE_3D;
     VkFormat format = VK_FORMAT_R32_SFLOAT;

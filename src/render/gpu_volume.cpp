@@ -114,12 +114,13 @@ double table_cells(const std::array<std::int64_t, 3>& dims) {
 void check_sparse_fits(const volume::VolumeShape& shape, const gpu::DeviceCapacity& capacity, const std::string& device,
                        const std::string& what) {
     const AtlasLayout atlas = plan_atlas(shape.bricks, capacity.max_image_3d, what);
-    const double table = table_cells(shape.dims) * 2 * sizeof(std::uint32_t);
-    if (capacity.max_storage_buffer && table > double(capacity.max_storage_buffer))
+    const double cells = table_cells(shape.dims);
+    const double table = cells * 2 * sizeof(std::uint32_t);
+    if (capacity.max_texel_buffer && cells > double(capacity.max_texel_buffer))
         throw DeviceError(DeviceError::Kind::over_limit,
                           what + ": the bounding box " + volume::dims_string(shape.dims) + " needs a brick table of " +
-                              gpu::gib_text(table) + "; " + device + " binds at most " +
-                              gpu::gib_text(double(capacity.max_storage_buffer)) + " per storage buffer");
+                              std::to_string(std::int64_t(cells)) + " cells; " + device + " binds at most " +
+                              std::to_string(capacity.max_texel_buffer) + " per texel buffer");
     const double bytes = double(atlas.texels()) * sizeof(float);
     const double allowed = texture_allowance(capacity.max_allocation, capacity.device_local_heap);
     if (bytes + table > allowed)
@@ -245,24 +246,22 @@ void check_volume_fits(const volume::VolumeShape& shape, const gpu::DeviceCapaci
 
 namespace {
 
-// The NaN cells' bits as a storage buffer, or one placeholder word the kernels never read.
+// One placeholder word (the kernels' binding reads nothing of it).
+gpu::TexelBuffer placeholder_words(gpu::Context& context, VkFormat format) {
+    const std::array<std::uint32_t, 2> zero{};
+    return gpu::TexelBuffer(context, std::as_bytes(std::span(zero).first(gpu::texel_size(format) / 4)), format,
+                            "a placeholder");
+}
+
+// The NaN cells' bits as 32-bit words, or one placeholder word the kernels never read.
 void upload_nan_cells(gpu::Context& context, const volume::Volume& v, GpuVolume& out) {
     if (!v.nan_cells) {
-        out.nan_cells = gpu::Buffer(context, sizeof(std::uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                    gpu::MemoryLocation::device_local);
+        out.nan_cells = placeholder_words(context, VK_FORMAT_R32_UINT);
         return;
     }
-    const std::vector<std::uint32_t>& bits = v.nan_cells->bits;
-    const VkDeviceSize bytes = VkDeviceSize(bits.size()) * sizeof(std::uint32_t);
-    if (bytes > context.limits().maxStorageBufferRange)
-        throw DeviceError(DeviceError::Kind::over_limit,
-                          v.origin + ": its NaN cells (\"nan\": \"transparent\", a bit per cell) take " +
-                              gpu::gib_text(double(bytes)) + ", past this device's storage-buffer range of " +
-                              gpu::gib_text(double(context.limits().maxStorageBufferRange)) +
-                              "; \"nan\": a value, or \"downsample\", would fit");
-    out.nan_cells = gpu::Buffer(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                                gpu::MemoryLocation::device_local);
-    out.nan_cells.upload(context, std::as_bytes(std::span(bits)));
+    out.nan_cells = gpu::TexelBuffer(context, std::as_bytes(std::span(v.nan_cells->bits)), VK_FORMAT_R32_UINT,
+                                     v.origin + ": its NaN cells (\"nan\": \"transparent\", 32 cells per word; " +
+                                         "\"nan\": a value, or \"downsample\", would fit)");
     out.has_nan_cells = true;
 }
 
@@ -280,14 +279,12 @@ std::vector<float> float_texels(const volume::Volume& v, const GpuVolume& out) {
 
 }  // namespace
 
-// The float32 texels as a storage buffer the cell walks read by index, and a one-texel image for the
+// The float32 texels as a texel buffer the cell walks read by index, and a one-texel image for the
 // binding nothing then reads.
 void upload_voxel_buffer(gpu::Context& context, const volume::Volume& v, GpuVolume& out) {
     const std::vector<float> texels = float_texels(v, out);
-    out.voxels = gpu::Buffer(context, VkDeviceSize(texels.size()) * sizeof(float),
-                             VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                             gpu::MemoryLocation::device_local);
-    out.voxels.upload(context, std::as_bytes(std::span(texels)));
+    out.voxels = gpu::TexelBuffer(context, std::as_bytes(std::span(texels)), VK_FORMAT_R32_SFLOAT,
+                                  v.origin + ": the volume's voxels, read by index");
     out.voxels_in_buffer = true;
     gpu::ImageDesc desc;
     desc.type = VK_IMAGE_TYPE_3D;
@@ -304,11 +301,7 @@ void upload_sparse(gpu::Context& context, const volume::Volume& v, std::uint32_t
     const volume::SparseBricks& sparse = *v.sparse;
     const AtlasLayout atlas = plan_atlas(sparse.brick_count(), limit, v.origin);
     const VkDeviceSize table_bytes = VkDeviceSize(sparse.brick.size()) * 2 * sizeof(std::uint32_t);
-    if (table_bytes > context.limits().maxStorageBufferRange)
-        throw DeviceError(DeviceError::Kind::over_limit,
-                          v.origin + ": its brick table takes " + gpu::gib_text(double(table_bytes)) +
-                              ", past this device's storage-buffer range of " +
-                              gpu::gib_text(double(context.limits().maxStorageBufferRange)));
+    gpu::require_texels(context, sparse.brick.size(), v.origin + ": its brick table");
     const VkDeviceSize texture = VkDeviceSize(atlas.texels()) * sizeof(float);
     gpu::require_memory(context, v.origin + ": the volume's bricks, as a float32 atlas,", texture,
                         texture + table_bytes);
@@ -325,9 +318,8 @@ void upload_sparse(gpu::Context& context, const volume::Volume& v, std::uint32_t
                 table[2 * std::size_t(c) + 1] = std::bit_cast<std::uint32_t>(texel(sparse.constant[std::size_t(c)]));
                 if (b) cell_of_brick[b - 1] = {x, y, z};
             }
-    out.brick_table =
-        gpu::Buffer(context, table_bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryLocation::device_local);
-    out.brick_table.upload(context, std::as_bytes(std::span(table)));
+    out.brick_table = gpu::TexelBuffer(context, std::as_bytes(std::span(table)), VK_FORMAT_R32G32_UINT,
+                                       v.origin + ": its brick table");
 
     gpu::ImageDesc desc;
     desc.type = VK_IMAGE_TYPE_3D;
@@ -377,7 +369,8 @@ std::string describe_residency(const GpuVolume& v) {
     };
     const double dense = double(v.dims[0]) * double(v.dims[1]) * double(v.dims[2]) * sizeof(float);
     if (v.voxels_in_buffer)
-        return "a float32 storage buffer of " + mib(double(v.voxels.size())) + " (the cell walk reads voxels by index)";
+        return "a float32 texel buffer of " + mib(double(v.voxels.buffer().size())) +
+               " (the cell walk reads voxels by index)";
     if (!v.atlas) {
         std::string chunks;
         if (v.layout.split()) {
@@ -397,7 +390,7 @@ std::string describe_residency(const GpuVolume& v) {
                mib(double(v.layout.texels()) * double(texel_bytes(v.format))) + chunks;
     }
     const double atlas = double(v.atlas->texels()) * sizeof(float);
-    const double table = double(v.brick_table.size());
+    const double table = double(v.brick_table.buffer().size());
     return "sparse bricks: a float32 atlas of " + mib(atlas) + " and a brick table of " + mib(table) + " (" +
            mib(atlas + table) + "; dense it would take " + mib(dense) + ")";
 }
@@ -493,17 +486,13 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
     out.bricks = brick_ranges(v, stored_offset, multiply);
     upload_nan_cells(context, v, out);
     // The kernels' table binding reads nothing of a dense volume's.
-    if (!v.sparse)
-        out.brick_table = gpu::Buffer(context, 2 * sizeof(std::uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                      gpu::MemoryLocation::device_local);
-    const VkDeviceSize buffer_bytes = VkDeviceSize(v.voxel_count()) * sizeof(float);
+    if (!v.sparse) out.brick_table = placeholder_words(context, VK_FORMAT_R32G32_UINT);
     if (voxel_buffer && !v.sparse && out.format == TexelFormat::float32 &&
-        buffer_bytes <= context.limits().maxStorageBufferRange) {
+        VkDeviceSize(v.voxel_count()) <= context.limits().maxTexelBufferElements) {
         upload_voxel_buffer(context, v, out);
         return out;
     }
-    out.voxels =
-        gpu::Buffer(context, sizeof(float), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryLocation::device_local);
+    out.voxels = placeholder_words(context, VK_FORMAT_R32_SFLOAT);
     if (v.sparse) {
         upload_sparse(context, v, limit, out);
         return out;

@@ -56,7 +56,7 @@ TexelFormat choose_texel_format(VoxelType type, std::uint64_t texels, std::uint6
 // Where a sparse volume's bricks lie in its one 3-D image, the atlas: brick k (SparseBricks) in slot k of
 // 9^3 texels, its 8^3 voxels and, toward +x, +y and +z, the next cells' first voxels, so that a
 // trilinear footprint starting in the brick blends the eight texels it would in the dense volume. Slots lie
-// in rows of `columns`, layers of columns x rows. The brick table goes beside it as a storage buffer of
+// in rows of `columns`, layers of columns x rows. The brick table goes beside it as a texel buffer of
 // (1 + slot or 0, the constant's texel bits) per cell (glsl/lib/atlas.glsl, SPARSE).
 struct AtlasLayout {
     static constexpr std::uint32_t kSlot = 9;
@@ -93,14 +93,14 @@ struct GpuVolume {
     TexelFormat format = TexelFormat::float32;
     std::optional<AtlasLayout> atlas;     // a sparse volume's: `image` is then its atlas
     std::array<std::int64_t, 3> shift{};  // a sparse volume's SparseBricks::shift
-    gpu::Buffer brick_table;              // a sparse volume's table (AtlasLayout); one placeholder entry otherwise
-    // The cells kept NaN voxels touch (volume::NanCells' bits, glsl/lib/nan_cells.glsl); one placeholder word
-    // otherwise.
-    gpu::Buffer nan_cells;
+    gpu::TexelBuffer brick_table;  // a sparse volume's table (AtlasLayout), rg32ui; one placeholder entry otherwise
+    // The cells kept NaN voxels touch (volume::NanCells' bits as r32ui words, glsl/lib/nan_cells.glsl); one
+    // placeholder word otherwise.
+    gpu::TexelBuffer nan_cells;
     bool has_nan_cells = false;
-    // The float32 texels as a storage buffer, x fastest (upload_volume's `voxel_buffer`): `image` is then a
-    // one-texel placeholder. One placeholder word otherwise.
-    gpu::Buffer voxels;
+    // The float32 texels as a texel buffer, x fastest (upload_volume's `voxel_buffer`): `image` is then a
+    // one-texel placeholder. One placeholder texel otherwise.
+    gpu::TexelBuffer voxels;
     bool voxels_in_buffer = false;
     double value_scale = 1.0;  // data value = value_scale * texel + value_offset
     double value_offset = 0.0;
@@ -116,8 +116,8 @@ std::string describe_residency(const GpuVolume& volume);
 
 // `max_image_3d` below the device's limit (0: the device's) forces a split layout, and `force_native`
 // an 8- or 16-bit volume's own texel width, for tests. `voxel_buffer`: the kernels will only read voxels
-// by index (iso, mip, minip), and from a storage buffer where the float32 texels fit one (on a CPU device
-// a buffer load is cheaper than a texel fetch): then no texture is made.
+// by index (iso, mip, minip), and from a texel buffer where the float32 texels fit one (on a CPU device
+// its fetch is cheaper than one from the 3-D texture): then no texture is made.
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume, std::uint32_t max_image_3d = 0,
                         bool force_native = false, bool voxel_buffer = false);
 

@@ -28,7 +28,7 @@ struct KernelVariant {
     bool split_texture = false;     // the volume texture holds chunks of a volume too long for one image
     bool sparse_bricks = false;     // the volume texture is a sparse volume's brick atlas
     bool native_texels = false;     // the volume's texels are in its own 8 or 16 bits (read exactly, by texel)
-    bool voxel_buffer = false;      // iso, mip, minip: voxels from a storage buffer, not the texture
+    bool voxel_buffer = false;      // iso, mip, minip: voxels from a texel buffer, not the texture
     bool cell_reach = false;        // mip, minip with voxel_buffer: cells passed by their corners' extreme
 };
 

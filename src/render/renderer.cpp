@@ -190,9 +190,13 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     TransferTable probe_table = per_step ? step_table(0.5 * step_world_) : frame_table;
     if (kernel.skipping == Skipping::occupancy && options.empty_space_skipping)
         occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table, step_world_));
-    variant_.skip_empty = kernel.skipping == Skipping::occupancy
-                              ? occupied_fraction_ < 1.0
-                              : kernel.skipping == Skipping::brick_ranges && options.empty_space_skipping;
+    // The brick grids are texel buffers: on a device whose texel buffers cannot hold one per brick the
+    // kernels take every step and walk every cell, which gives the same image bit for bit.
+    const bool grid_fits = volume_.bricks.min.size() <= context.limits().maxTexelBufferElements;
+    variant_.skip_empty =
+        grid_fits && (kernel.skipping == Skipping::occupancy
+                          ? occupied_fraction_ < 1.0
+                          : kernel.skipping == Skipping::brick_ranges && options.empty_space_skipping);
     {
         // Read only by the cell walks that skip; the others get a placeholder.
         std::vector<glm::vec2> ranges = variant_.skip_empty && kernel.skipping == Skipping::brick_ranges
@@ -200,9 +204,8 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                                             : std::vector<glm::vec2>(1);
         if (ranges.size() > 1 && volume.nan_cells && settings.mode == scene::Mode::iso)
             open_bricks_with_nan_cells(ranges, volume_.bricks.grid, *volume.nan_cells);
-        brick_range_ = gpu::Buffer(context, ranges.size() * sizeof(glm::vec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                   gpu::MemoryLocation::device_local);
-        brick_range_.upload(context, std::as_bytes(std::span(ranges)));
+        brick_range_ = gpu::TexelBuffer(context, std::as_bytes(std::span(ranges)), VK_FORMAT_R32G32_SFLOAT,
+                                        volume.origin + ": its bricks' value ranges");
     }
     {
         // mip and minip read voxels by index on a CPU device: there a cell passed by one load of its reach
@@ -212,15 +215,14 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         const std::size_t cells = std::size_t(volume.dims[0] + 1) * (volume.dims[1] + 1) * (volume.dims[2] + 1);
         const bool projection = settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip;
         variant_.cell_reach = projection && variant_.voxel_buffer && variant_.skip_empty &&
-                              cells * sizeof(float) <= context.limits().maxStorageBufferRange &&
+                              cells <= context.limits().maxTexelBufferElements &&
                               // A walk's turns: a cell each, and a fresh face per pass (at most one per two
                               // cells) and per brick jump: under twice its cells.
                               2.0 * double(volume.dims[0] + volume.dims[1] + volume.dims[2] + 3) <= kMaxStepsPerRay;
         std::vector<float> reach(1);
         if (variant_.cell_reach) reach = cell_reach(volume, volume_, settings.mode == scene::Mode::mip);
-        cell_reach_ = gpu::Buffer(context, reach.size() * sizeof(float), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                  gpu::MemoryLocation::device_local);
-        cell_reach_.upload(context, std::as_bytes(std::span(reach)));
+        cell_reach_ = gpu::TexelBuffer(context, std::as_bytes(std::span(reach)), VK_FORMAT_R32_SFLOAT,
+                                       volume.origin + ": its cells' reach");
     }
 
     std::vector<gpu::SpecializationConstant> constants = {
@@ -445,7 +447,9 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_pla
     const std::vector<std::uint32_t> occupancy =
         dvr_skipping ? occupancy_for(pass.table, pass.step_world) : std::vector<std::uint32_t>{1u};
     pass.occupancy =
-        gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+        gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    pass.occupancy_view =
+        gpu::TexelView(context_, pass.occupancy.buffer(), VK_FORMAT_R32_UINT, "the volume's occupancy grid");
 
     pass.params = gpu::Buffer(context_, sizeof(gpu_layout::MarchParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     // The AOV planes are full size only when asked for; otherwise one-pixel placeholders the kernel never
@@ -475,12 +479,12 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_pla
     // Without a gradient texture the kernel never reads the binding: the volume stands in.
     pipeline_->bind_sampled_image(VC_BINDING_GRADIENT, variant_.gradient_texture ? gradient_ : volume_.image, set);
     pipeline_->bind_texel_buffer(VC_BINDING_TF_TABLE, pass.table_view, set);
-    pipeline_->bind_buffer(VC_BINDING_OCCUPANCY, pass.occupancy.buffer(), set);
-    pipeline_->bind_buffer(VC_BINDING_BRICK_RANGE, brick_range_, set);
-    pipeline_->bind_buffer(VC_BINDING_BRICK_TABLE, volume_.brick_table, set);
-    pipeline_->bind_buffer(VC_BINDING_NAN_CELLS, volume_.nan_cells, set);
-    pipeline_->bind_buffer(VC_BINDING_VOXELS, volume_.voxels, set);
-    pipeline_->bind_buffer(VC_BINDING_CELL_REACH, cell_reach_, set);
+    pipeline_->bind_texel_buffer(VC_BINDING_OCCUPANCY, pass.occupancy_view, set);
+    pipeline_->bind_texel_buffer(VC_BINDING_BRICK_RANGE, brick_range_.view(), set);
+    pipeline_->bind_texel_buffer(VC_BINDING_BRICK_TABLE, volume_.brick_table.view(), set);
+    pipeline_->bind_texel_buffer(VC_BINDING_NAN_CELLS, volume_.nan_cells.view(), set);
+    pipeline_->bind_texel_buffer(VC_BINDING_VOXELS, volume_.voxels.view(), set);
+    pipeline_->bind_texel_buffer(VC_BINDING_CELL_REACH, cell_reach_.view(), set);
     pass.counters = gpu::Buffer(context_, 2 * sizeof(std::uint32_t),
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     pipeline_->bind_buffer(VC_BINDING_COUNTERS, pass.counters, set);

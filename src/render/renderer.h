@@ -76,9 +76,9 @@ struct RendererOptions {
     // box_footprint); the other pixels are copied from a row of the kernel's misses. The same image bit for
     // bit. Off: for tests and benchmarks.
     bool box_footprint = true;
-    // Iso, mip and minip read voxels from a storage buffer instead of the texture (render/gpu_volume.h,
-    // upload_volume) where the float32 texels fit one. Default: on a CPU device (lavapipe), where a buffer
-    // load costs less than a texel fetch; GPUs keep the texture and its cache. The same image bit for bit.
+    // Iso, mip and minip read voxels from a texel buffer instead of the texture (render/gpu_volume.h,
+    // upload_volume) where the float32 texels fit one. Default: on a CPU device (lavapipe), where its fetch
+    // costs less than one from the 3-D texture; GPUs keep the texture and its cache. The same image bit for bit.
     std::optional<bool> voxel_buffer;
 };
 
@@ -173,8 +173,9 @@ private:
         PixelGrid grid;
         TransferTable table;  // dvr: its step table; the per-value kernels: the TF's points (points_)
         gpu::StagedBuffer table_buffer;
-        gpu::TexelView table_view;  // the kernels read the table through it (rgba32f texels)
-        gpu::StagedBuffer occupancy;  // per brick of the volume, from this pass's table (dvr)
+        gpu::TexelView table_view;      // the kernels read the table through it (rgba32f texels)
+        gpu::StagedBuffer occupancy;    // per brick of the volume, from this pass's table (dvr)
+        gpu::TexelView occupancy_view;  // r32ui
         gpu::Buffer params;
         // The pixels, written by the kernel and read by the host where they are (glsl/lib/output.glsl).
         gpu::Buffer readback;
@@ -251,9 +252,9 @@ private:
     double pipeline_ms_ = 0.0;
     std::uint32_t preintegration_resolution_ = 0;  // dvr, preintegrated: table entries per axis
     GpuVolume volume_;
-    gpu::Image gradient_;      // VariantKernel::gradient_texture only
-    gpu::Buffer brick_range_;  // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
-    gpu::Buffer cell_reach_;   // KernelVariant::cell_reach (render/gpu_volume.h); one placeholder otherwise
+    gpu::Image gradient_;           // VariantKernel::gradient_texture only
+    gpu::TexelBuffer brick_range_;  // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
+    gpu::TexelBuffer cell_reach_;   // KernelVariant::cell_reach (render/gpu_volume.h); one placeholder otherwise
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     bool box_footprint_ = true;  // RendererOptions::box_footprint
     VkQueryPool timestamps_ = VK_NULL_HANDLE;

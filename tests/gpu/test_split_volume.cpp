@@ -187,7 +187,7 @@ TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
     }
 }
 
-// The cell walks (iso, mip, minip) read voxels by index: from a storage buffer of the float32 texels (the
+// The cell walks (iso, mip, minip) read voxels by index: from a texel buffer of the float32 texels (the
 // default on a CPU device) they read what they read from the texture, so the images are the same bit for
 // bit, AOVs included.
 TEST_F(GpuTest, CellWalksReadTheSameVoxelsFromABufferAsFromTheTexture) {
