@@ -1,9 +1,9 @@
 """volcast against VTK's volume mappers, speed against error, on the same machine (bench/compare-vtk.sh).
 
 For each suite scene (bench/compare/*.json): the exact picture of the scene contract from volcast's CPU
-reference, volcast at several steps and tolerances, and VTK's fixed-point CPU ray caster and its GPU ray
-caster (on whatever OpenGL the machine has: Mesa llvmpipe here, through OSMesa) at several sample
-distances. Each renderer's frame time is the median of its frames after a warm-up; the sweeps alternate
+reference, volcast at several steps (uniform and adaptive) and tolerances, and VTK's fixed-point CPU ray
+caster and its GPU ray caster (on whatever OpenGL the machine has: Mesa llvmpipe here, through OSMesa) at
+several sample distances. Each renderer's frame time is the median of its frames after a warm-up; the sweeps alternate
 (volcast, VTK, volcast, VTK) and each configuration keeps its faster sweep, since this machine's timings
 drift. Error is the RGBA RMSE of frame 0 against the reference.
 
@@ -92,8 +92,7 @@ def run_volcast(volcast, scene_path, out, name, frames, setting):
         command += ["--unset", "render.step"]
     command += ["--set", f"animation={{\"frames\": {frames}, \"orbit\": {{\"degrees\": 0}}}}",
                 f"output.path={json.dumps(pattern)}", "output.pixel_type=\"float\""]
-    if setting:
-        command.append(setting)
+    command += setting.split()  # one or more overrides, none with a space
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     lines = [json.loads(line) for line in open(stats)]
     total = statistics.median(line["total_ms"] for line in lines[1:])
@@ -215,7 +214,7 @@ def orbit_volcast(volcast, scene_path, out, frames, setting):
                f"output.path={json.dumps(os.path.join(folder, 'f_%02d.png'))}"]
     if setting.startswith("render.tolerance"):
         command[4:4] = ["--unset", "render.step"]
-    command.append(setting)
+    command += setting.split()
     start = time.perf_counter()
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - start
@@ -275,6 +274,8 @@ def main():
         configs = []
         if mode == "dvr":
             configs += [("volcast", f"step {s}", f"render.step={s}") for s in steps]
+            configs += [("volcast", f"adaptive step {s}", f"render.step={s} render.adaptive_steps=true")
+                        for s in (steps if not args.quick else [])]
             configs += [("volcast", f"tolerance {t:g}", f"render.tolerance={t}") for t in tolerances]
         else:
             configs += [("volcast", "exact", "")]
@@ -374,7 +375,8 @@ def write_outputs(rows, out, orbit):
         series = {}
         for r in rows:
             if r["scene"] == scene:
-                kind = r["renderer"] + (" (tolerance)" if r["setting"].startswith("tolerance") else "")
+                kind = r["renderer"] + (" (tolerance)" if r["setting"].startswith("tolerance")
+                                        else " (adaptive steps)" if r["setting"].startswith("adaptive") else "")
                 series.setdefault(kind, []).append(r)
         for kind, pts in series.items():
             ax.loglog([p["ms"] for p in pts], [max(p["rmse"], 1e-7) for p in pts],

@@ -29,7 +29,7 @@ add_executable(volcast_gpu_tests gpu/test_dvr.cpp gpu/test_head.cpp gpu/test_pro
   gpu/test_frames_in_flight.cpp gpu/test_empty_space.cpp gpu/test_exact_values.cpp gpu/test_lighting.cpp
   gpu/test_preintegration.cpp gpu/test_clipping.cpp gpu/test_jitter.cpp
   gpu/test_transfer_2d.cpp gpu/test_step_search.cpp gpu/test_split_volume.cpp gpu/test_footprint.cpp
-  gpu/test_placement.cpp gpu/test_nan_cells.cpp)
+  gpu/test_placement.cpp gpu/test_nan_cells.cpp gpu/test_adaptive_steps.cpp)
 target_link_libraries(volcast_gpu_tests PRIVATE volcast_render volcast_reference volcast_reference_scene
   volcast_bench_support GTest::gtest_main)
 gtest_discover_tests(volcast_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)

@@ -10,6 +10,9 @@
 // of the chord: every one of them would have read an exactly transparent table entry (0, 0, 0, 0), so
 // the image is bit for bit the one without skipping (src/render/occupancy.h).
 //
+// With ADAPTIVE_STEPS the step grows where the transmittance has fallen (step_multiple below); the base
+// grid's positions stay, so the steps before the first coarse one are the uniform march's, bit for bit.
+//
 // With PHONG, each step's emission is lit at its sample point (docs/scene-format.md, "Lighting"), the
 // normal from central differences of the field; a step that absorbs nothing is not lit, so air costs
 // nothing more.
@@ -35,6 +38,7 @@ layout(constant_id = VC_SPEC_TF_IMAGE) const bool TF_IMAGE = false;
 layout(constant_id = VC_SPEC_CROP) const bool CROP = false;
 layout(constant_id = VC_SPEC_CLIP_PLANES) const int CLIP_PLANES = 0;
 layout(constant_id = VC_SPEC_GRADIENT_TEXTURE) const bool GRADIENT_TEXTURE = false;
+layout(constant_id = VC_SPEC_ADAPTIVE_STEPS) const bool ADAPTIVE_STEPS = false;
 
 layout(std140, binding = VC_BINDING_PARAMS) uniform Params { MarchParams p; };
 #include "lib/output.glsl"
@@ -108,10 +112,10 @@ float shape_alpha(int k, float texel, float g) {
     return abs(dv) <= 6.0 && abs(dg) <= 6.0 ? iso.shape_color[k].w * exp(-0.5 * (dv * dv + dg * dg)) : 0.0;
 }
 
-// The step of a medium whose log(1 - alpha) is log_keep and colour rgb, in classify_step's form: alpha
-// held to 1 - 1e-6 like the 1-D TF's.
-vec4 step_of(float log_keep, vec3 rgb) {
-    float tau = -max(log_keep, -13.815510557964274) * iso.shading.y * p.march.x;   // ln(1e-6)
+// The step of a medium whose log(1 - alpha) is log_keep and colour rgb, 2^level base steps long, in
+// classify_step's form: alpha held to 1 - 1e-6 like the 1-D TF's.
+vec4 step_of(float log_keep, vec3 rgb, int level) {
+    float tau = -max(log_keep, -13.815510557964274) * iso.shading.y * p.march.x * float(1 << level);   // ln(1e-6)
     float opacity = one_minus_exp(-tau);
     return vec4(rgb * opacity, opacity <= 0.5 ? opacity : -exp(-tau));
 }
@@ -123,7 +127,7 @@ float gradient_magnitude(vec3 grad) {
 
 // A 2-D TF picture at a texel value and gradient magnitude: bilinear between pixel centres, clamped at
 // the edges; colour and alpha interpolated apart (straight alpha).
-vec4 classify_image(float texel, vec3 grad) {
+vec4 classify_image(float texel, vec3 grad, int level) {
     vec2 x = clamp(vec2(fma(texel, iso.image_value.x, iso.image_value.y),
                         fma(gradient_magnitude(grad), iso.image_gradient.x, iso.image_gradient.y)),
                    vec2(0.0), vec2(iso.image_value.z, iso.image_gradient.z));
@@ -133,12 +137,12 @@ vec4 classify_image(float texel, vec3 grad) {
     int w = int(iso.image_value.w);
     vec4 c = mix(mix(texelFetch(tf_table, i0.y * w + i0.x), texelFetch(tf_table, i0.y * w + i1.x), f.x),
                  mix(texelFetch(tf_table, i1.y * w + i0.x), texelFetch(tf_table, i1.y * w + i1.x), f.x), f.y);
-    return step_of(log_one_minus(c.a), c.rgb);
+    return step_of(log_one_minus(c.a), c.rgb, level);
 }
 
 // One step of the 2-D TF, in classify_step's form: alpha 1 - prod(1 - a_k) (held to 1 - 1e-6, as the
 // 1-D TF), summed as log transmittance so a thin medium keeps its opacity; colour the alpha-weighted mean.
-vec4 classify_shapes(float texel, vec3 grad) {
+vec4 classify_shapes(float texel, vec3 grad, int level) {
     float g = gradient_magnitude(grad);
     float log_keep = 0.0, total = 0.0;
     vec3 weighted = vec3(0.0);
@@ -148,22 +152,23 @@ vec4 classify_shapes(float texel, vec3 grad) {
         weighted += a * iso.shape_color[k].rgb;
         total += a;
     }
-    return step_of(log_keep, total > 0.0 ? weighted / total : vec3(0.0));
+    return step_of(log_keep, total > 0.0 ? weighted / total : vec3(0.0), level);
 }
 
-// A post-classified step at its centre, lit when the scene asks: the 1-D table, or the 2-D TF (which
-// needs the gradient whether lit or not). `partial`, a constant at each call, shortens it to len. A
-// centre in a cell without field (NAN_CELLS) emits and absorbs nothing.
-vec4 centre_step(vec3 centre, vec3 dir, bool partial, float len) {
+// A post-classified step at its centre, 2^level base steps long, lit when the scene asks: the 1-D
+// table, or the 2-D TF (which needs the gradient whether lit or not). `partial`, a constant at each call,
+// shortens a base step to len. A centre in a cell without field (NAN_CELLS) emits and absorbs nothing.
+vec4 centre_step(vec3 centre, vec3 dir, bool partial, float len, int level) {
     if (NAN_CELLS && nan_at(centre, p.texels.xyz)) return vec4(0.0);
     vec4 step;
     if (SHAPES > 0 || TF_IMAGE) {
         vec3 grad = central_gradient(centre);
-        step = TF_IMAGE ? classify_image(field_sample(centre), grad) : classify_shapes(field_sample(centre), grad);
+        step = TF_IMAGE ? classify_image(field_sample(centre), grad, level)
+                        : classify_shapes(field_sample(centre), grad, level);
         if (partial) step = shorten_step(step, len);
         if (PHONG) step = lit_with(step, grad, dir);
     } else {
-        step = classify_step(field_sample(centre));
+        step = ADAPTIVE_STEPS ? classify_step_at_level(field_sample(centre), level) : classify_step(field_sample(centre));
         if (partial) step = shorten_step(step, len);
         if (PHONG) step = lit_step(step, centre, dir);
     }
@@ -250,10 +255,23 @@ void partial_step(vec3 tc_origin, vec3 tc_dir, float t_a, float len, vec3 dir, f
                           nan_at(tc_origin + (t_a + len) * tc_dir, p.texels.xyz)))
             step = vec4(0.0);
     } else {
-        step = centre_step(centre, dir, true, len);
+        step = centre_step(centre, dir, true, len, 0);
     }
     note_depth(t_a - t_min, len, alpha, transmittance, step.w);
     composite_step(step);
+}
+
+// Adaptive steps: whatever a step gets wrong reaches the pixel weighted by the transmittance in front of
+// it, so where that has fallen the step may grow. A midpoint step of length H errs by about H^3 and a
+// chord of length L takes L / H of them, so a step of H at transmittance T costs T H^2 per unit length:
+// for a given number of steps the error is least with H proportional to T^(-1/3), the step doubling each
+// time T falls eightfold. Steps of 2, 4 and 8 base steps below T = 1/8, 1/64 and 1/512; a coarse step of
+// m starts at a multiple of m (the base grid's positions stay) and ends by the last full step (never by
+// the end skipping sets, so that skipping leaves every step as it was).
+uint step_multiple(uint i, uint full_steps) {
+    uint m = transmittance < 0.125 ? (transmittance < 0.015625 ? (transmittance < 0.001953125 ? 8u : 4u) : 2u) : 1u;
+    if (i != 0u) m = min(m, i & (~i + 1u));   // the largest power of two dividing i
+    return i + m <= full_steps ? m : 1u;
 }
 
 // The jittered fraction of a step, in [0, 1): a hash of the image pixel, the frame and the seed (the
@@ -307,10 +325,12 @@ void main() {
         // post-classified ones at the centre.
         float front = PREINTEGRATED ? field_sample(tc_origin + (start + float(first) * h) * tc_dir)
                                     : 0.0;
-        for (uint i = first; i < end; ++i) {
+        for (uint i = first; i < end;) {
             ++taken;
+            uint m = ADAPTIVE_STEPS ? step_multiple(i, full_steps) : 1u;
             float t_a = start + float(i) * h;
-            vec3 centre = tc_origin + (t_a + 0.5 * h) * tc_dir;
+            float h_i = ADAPTIVE_STEPS ? float(m) * h : h;
+            vec3 centre = tc_origin + (t_a + 0.5 * h_i) * tc_dir;
             vec4 step;
             if (PREINTEGRATED) {
                 float back = field_sample(tc_origin + (start + float(i + 1u) * h) * tc_dir);
@@ -322,10 +342,11 @@ void main() {
                                   nan_at(tc_origin + (t_a + h) * tc_dir, p.texels.xyz)))
                     step = vec4(0.0);
             } else {
-                step = centre_step(centre, ray.dir, false, h);
+                step = centre_step(centre, ray.dir, false, h_i, ADAPTIVE_STEPS ? findLSB(m) : 0);
             }
-            note_depth(t_a - ray.t_min, h, alpha, transmittance, step.w);
+            note_depth(t_a - ray.t_min, h_i, alpha, transmittance, step.w);
             composite_step(step);
+            i += m;
             if (EARLY_TERMINATION && transmittance < p.march.y) break;
         }
         // The last, shorter step ends at the box exit.

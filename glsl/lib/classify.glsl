@@ -18,6 +18,13 @@ vec4 classify_step(float texel) {
     return texelFetch(tf_table, int(clamp(fma(texel - p.lookup.x, p.classify.x, p.classify.y), 0.0, p.march.z)));
 }
 
+// The same from the table of steps 2^level base steps long (adaptive steps: the host lays VC_STEP_LEVELS
+// tables of lookup.z entries one after another).
+vec4 classify_step_at_level(float texel, int level) {
+    int entry = int(clamp(fma(texel - p.lookup.x, p.classify.x, p.classify.y), 0.0, p.march.z));
+    return texelFetch(tf_table, entry + level * int(p.lookup.z));
+}
+
 // log(1 - a) and 1 - exp(y), accurate where a and y are small: float's log(1 - a) is 0 below a = 6e-8.
 float log_one_minus(float a) { return a < 1e-3 ? -a * (1.0 + a * (0.5 + a * (1.0 / 3.0))) : log(1.0 - a); }
 float one_minus_exp(float y) { return y > -1e-3 ? -y * (1.0 + y * (0.5 + y * (1.0 / 6.0))) : 1.0 - exp(y); }

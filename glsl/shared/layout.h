@@ -55,6 +55,7 @@
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6
 #define VC_MAX_SHAPES 8
+#define VC_STEP_LEVELS 4         // dvr with ADAPTIVE_STEPS: step tables for 1, 2, 4 and 8 base steps
 #define VC_BRICK_SIZE 8u        // voxels per brick edge of the occupancy grid
 #define VC_BRICK_SHIFT 3        // log2(VC_BRICK_SIZE)
 
@@ -102,6 +103,8 @@
 #define VC_SPEC_CHUNKS_Y 40
 #define VC_SPEC_CHUNKS_Z 41
 #define VC_SPEC_VOXEL_BUFFER 42       // bool: voxels are read by index from VC_BINDING_VOXELS, not the texture
+#define VC_SPEC_ADAPTIVE_STEPS 44     // bool, dvr: steps of 2, 4, 8 base steps where the transmittance is low;
+                                      //   the TF table then holds VC_STEP_LEVELS tables, lookup.z entries each
 #define VC_SPEC_CELL_REACH 43         // bool, mip/minip with VOXEL_BUFFER: the walk passes cells that cannot beat
                                       //   the extremum so far by VC_BINDING_CELL_REACH, without fetching corners
                                       //   (iso, mip, minip on a CPU device: render/gpu_volume.h)
@@ -137,8 +140,8 @@ struct MarchParams {
     vec4 aov;          // x: depth opacity (Z of dvr)
     uvec4 bricks;      // xyz: bricks per axis of the brick grid (every kernel that skips empty space)
     vec4 texels;       // xyz: volume dims: texel coordinates (brick = floor(texel / 8)) = texture coordinates * dims
-    vec4 lookup;       // dvr: x = the texel at step-table entry 0, rounded to float, w = a pre-integrated
-                       // table's resolution; mip/minip/average: y = +1 or -1, the sign that puts texels in
+    vec4 lookup;       // dvr: x = the texel at step-table entry 0, rounded to float, z = entries per step
+                       // length (ADAPTIVE_STEPS), w = a pre-integrated table's resolution; mip/minip/average: y = +1 or -1, the sign that puts texels in
                        // the TF's order, z = the number of TF points
     vec4 light;        // xyz: unit direction toward the directional light, volume frame (DIRECTIONAL_LIGHT)
     vec4 crop_min;     // xyz: the crop box, volume frame (CROP)

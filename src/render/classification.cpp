@@ -246,6 +246,11 @@ double max_emission(const scene::TransferFunction& tf) {
     return m;
 }
 
+bool adaptive_steps(const scene::RenderSettings& settings) {
+    return settings.mode == scene::Mode::dvr && settings.classification == scene::Classification::post &&
+           settings.adaptive_steps.value_or(settings.tolerance.has_value());
+}
+
 double early_termination_threshold(double emission_bound, const scene::RenderSettings& settings) {
     if (settings.early_termination) return *settings.early_termination;
     const glm::dvec4& bg = settings.background;

@@ -37,6 +37,9 @@ struct TransferTable {
     // Non-zero for a pre-integrated table (render/preintegration.h): entries is resolution^2 (front, back)
     // pairs, interpolated bilinearly.
     std::size_t preintegrated_resolution = 0;
+    // entries holds this many tables of equal length one after another, the same values for steps of 1, 2,
+    // 4, ... base steps (adaptive steps); the lookup fields describe each.
+    std::size_t levels = 1;
 };
 
 // How a kernel finds a texel's entry: x = (texel - origin) * scale + offset, entry trunc(clamp(x, 0,
@@ -101,5 +104,11 @@ double max_emission(const scene::TransferFunction& tf);
 // or a quarter of render.tolerance when that is less (the remainder after stopping is at most
 // T * max(emission_bound, background)).
 double early_termination_threshold(double emission_bound, const scene::RenderSettings& settings);
+
+// Whether a dvr march takes adaptive steps (glsl/kernels/dvr.comp, step_multiple): where the transmittance
+// has fallen below 1/8, 1/64 and 1/512, steps of 2, 4 and 8 base steps. The scene's adaptive_steps, else on
+// with a tolerance (the step is volcast's choice there) and off with a step, so that a scene's images do not
+// change under it; never pre-integrated (its table holds one step length).
+bool adaptive_steps(const scene::RenderSettings& settings);
 
 }  // namespace volcast::render

@@ -70,6 +70,7 @@ void dvr_constants(const scene::RenderSettings& settings, const KernelVariant& v
     constants.push_back({VC_SPEC_EXACT_RECONSTRUCTION,
                          on(settings.reconstruction == scene::Reconstruction::exact || variant.native_texels)});
     constants.push_back({VC_SPEC_GRADIENT_TEXTURE, on(variant.gradient_texture)});
+    constants.push_back({VC_SPEC_ADAPTIVE_STEPS, on(variant.adaptive_steps)});
 }
 
 void iso_constants(const scene::RenderSettings& settings, const KernelVariant& variant, Constants& constants) {

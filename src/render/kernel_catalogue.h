@@ -30,6 +30,7 @@ struct KernelVariant {
     bool native_texels = false;     // the volume's texels are in its own 8 or 16 bits (read exactly, by texel)
     bool voxel_buffer = false;      // iso, mip, minip: voxels from a texel buffer, not the texture
     bool cell_reach = false;        // mip, minip with voxel_buffer: cells passed by their corners' extreme
+    bool adaptive_steps = false;    // dvr: coarser steps where the transmittance is low (adaptive_steps())
 };
 
 enum class Classification : std::uint8_t {

@@ -114,8 +114,10 @@ gpu_layout::MarchParams make_params(const scene::Camera& world_camera, const sce
         glm::vec4(float(lookup.scale), float(lookup.offset), float(volume.value_scale), float(volume.value_offset));
     p.lookup = glm::vec4(lookup.origin, points ? points->sign : 1.0f, points ? float(points->count) : 0.0f, 0.0f);
     p.background = glm::vec4(settings.background);
-    p.march = glm::vec4(float(step_world), float(early_termination), float(double(table.entries.size()) - 0.5),
-                        float(1.0 / step_world));
+    const std::size_t per_level = table.entries.size() / table.levels;
+    p.march =
+        glm::vec4(float(step_world), float(early_termination), float(double(per_level) - 0.5), float(1.0 / step_world));
+    if (table.levels > 1) p.lookup.z = float(per_level);
     if (table.preintegrated_resolution > 0) {
         // Bilinear: the fractional index itself (no + 0.5 for rounding), clamped to the last entry.
         const double n = double(table.preintegrated_resolution);

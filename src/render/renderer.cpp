@@ -78,8 +78,8 @@ void check_feasible(const volume::Volume& volume, const scene::RenderSettings& s
 
 std::string describe(const KernelVariant& v, double occupied) {
     std::string text = std::string(scene::to_string(v.mode)) + ", " + scene::to_string(v.projection) +
-                       (v.preintegrated ? ", pre-integrated" : "") + (v.lit ? ", phong shading" : "") +
-                       (v.gradient_texture ? ", gradient texture" : "") +
+                       (v.preintegrated ? ", pre-integrated" : "") + (v.adaptive_steps ? ", adaptive steps" : "") +
+                       (v.lit ? ", phong shading" : "") + (v.gradient_texture ? ", gradient texture" : "") +
                        (v.split_texture ? ", volume texture in chunks" : "") +
                        (v.sparse_bricks ? ", sparse bricks" : "") +
                        (v.native_texels ? ", texels in the volume's own width (read exactly)" : "") +
@@ -114,6 +114,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     variant_.lit = (settings.mode == scene::Mode::dvr || settings.mode == scene::Mode::iso) &&
                    settings.shading == scene::Shading::phong;
     variant_.preintegrated = preintegrated();
+    variant_.adaptive_steps = adaptive_steps(settings);
 
     // What the frames need beside the volume, judged before anything is allocated: per slot in flight,
     // the colour plane and the AOV planes, each a full frame of RGBA32F.
@@ -137,7 +138,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         const VkDeviceSize table_entries =
             preintegrated() ? VkDeviceSize(preintegration_resolution_) * preintegration_resolution_
             : tf.image      ? std::max<VkDeviceSize>(kTableResolution, tf.image->pixels.size())
-                            : kTableResolution;
+                            : kTableResolution * (variant_.adaptive_steps ? VC_STEP_LEVELS : 1);
         const VkDeviceSize table_bytes = table_entries * sizeof(glm::vec4);
         gpu::require_memory(context,
                             volume.origin + (volume.sparse ? ": the volume's bricks, as a float32 atlas,"
@@ -518,7 +519,18 @@ TransferTable Renderer::step_table(double step_world) const {
     if (preintegrated())
         return make_preintegrated_table(tf_, preintegration_resolution_, step_world, geometry_.min_value,
                                         geometry_.max_value);
-    return make_step_table(tf_, kTableResolution, step_world, volume_.value_scale);
+    if (!variant_.adaptive_steps) return make_step_table(tf_, kTableResolution, step_world, volume_.value_scale);
+    TransferTable table;
+    for (int level = 0; level < VC_STEP_LEVELS; ++level) {
+        TransferTable steps =
+            make_step_table(tf_, kTableResolution, std::ldexp(step_world, level), volume_.value_scale);
+        if (level == 0)
+            table = steps;
+        else
+            table.entries.insert(table.entries.end(), steps.entries.begin(), steps.entries.end());
+    }
+    table.levels = VC_STEP_LEVELS;
+    return table;
 }
 
 std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table, double step_world) const {
@@ -528,6 +540,14 @@ std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table, d
                                texel_lookup(support, volume_.value_scale, volume_.value_offset));
     }
     const TexelLookup lookup = texel_lookup(table, volume_.value_scale, volume_.value_offset);
+    if (table.levels > 1) {
+        // The longest step's entries: a medium transparent over it is transparent over every shorter one.
+        TransferTable longest = table;
+        const auto n = std::ptrdiff_t(table.entries.size() / table.levels);
+        longest.entries.assign(table.entries.end() - n, table.entries.end());
+        longest.levels = 1;
+        return brick_occupancy(volume_.bricks, longest, lookup);
+    }
     if (table.preintegrated_resolution > 0) {
         const double min_spacing = std::min({geometry_.spacing.x, geometry_.spacing.y, geometry_.spacing.z});
         return preintegrated_occupancy(volume_.bricks, table, lookup, step_world / min_spacing);

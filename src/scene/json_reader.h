@@ -111,6 +111,11 @@ public:
         return number;
     }
 
+    bool boolean() const {
+        if (!value_->is_boolean()) fail("expected true or false, got " + describe(*value_));
+        return value_->get<bool>();
+    }
+
     // JSON has one number type, so 2.0 is accepted as the integer 2; 1.5 is not.
     std::int64_t integer() const {
         if (value_->is_number_integer() && !value_->is_number_unsigned()) return value_->get<std::int64_t>();

@@ -741,6 +741,13 @@ RenderSettings read_render(ObjectReader render) {
                           "preintegration_resolution applies to \"classification\": "
                           "\"preintegrated\" only");
         }
+        if (auto adaptive = render.optional("adaptive_steps")) {
+            out.adaptive_steps = adaptive->boolean();
+            if (*out.adaptive_steps && out.classification == Classification::preintegrated)
+                adaptive->fail(
+                    "adaptive_steps applies to \"classification\": \"post\" only: a pre-integrated table "
+                    "holds one step length");
+        }
         if (auto jitter = render.optional("jitter")) {
             ObjectReader reader(*jitter, {"seed"});
             Jitter value;
@@ -749,7 +756,7 @@ RenderSettings read_render(ObjectReader render) {
             out.jitter = value;
         }
     } else {
-        for (const char* key : {"classification", "preintegration_resolution", "jitter"})
+        for (const char* key : {"classification", "preintegration_resolution", "jitter", "adaptive_steps"})
             render.reject(key, std::string(key) + " applies to mode \"dvr\" only");
     }
     render.finish();
@@ -825,7 +832,7 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
                                                "isosurfaces",    "shading",        "phong",
                                                "light",          "classification", "preintegration_resolution",
                                                "crop",           "clip_planes",    "jitter",
-                                               "reconstruction", "tolerance"}));
+                                               "reconstruction", "tolerance",      "adaptive_steps"}));
     }
     if (scene.transfer_function.two_dimensional()) {
         // Only the dvr march classifies by gradient; a pre-integrated table is over values alone.

@@ -224,8 +224,11 @@ struct RenderSettings {
     // (render::preintegration_resolution).
     std::optional<std::uint32_t> preintegration_resolution;
     std::optional<Crop> crop;
-    std::vector<ClipPlane> clip_planes;                    // at most 6
-    std::optional<Jitter> jitter;                          // dvr
+    std::vector<ClipPlane> clip_planes;  // at most 6
+    std::optional<Jitter> jitter;        // dvr
+    // dvr, post-classified: the step grows where the transmittance has fallen (render/march_params.h,
+    // adaptive_steps); absent: on with a tolerance, off with a step.
+    std::optional<bool> adaptive_steps;
     Reconstruction reconstruction = Reconstruction::fast;  // dvr, average
 };
 

@@ -745,6 +745,34 @@ TEST(SceneParse, RenderChecks) {
     EXPECT_EQ(*off.render.early_termination, 0.0);
 }
 
+TEST(SceneParse, AdaptiveSteps) {
+    EXPECT_FALSE(parse_scene(scene_with([](json&) {}), kOrigin).render.adaptive_steps.has_value());
+    for (const bool value : {true, false}) {
+        Scene scene = parse_scene(scene_with([&](json& s) { s["render"]["adaptive_steps"] = value; }), kOrigin);
+        ASSERT_TRUE(scene.render.adaptive_steps.has_value());
+        EXPECT_EQ(*scene.render.adaptive_steps, value);
+    }
+    expect_error(scene_with([](json& s) { s["render"]["adaptive_steps"] = 1; }), "/render/adaptive_steps",
+                 "expected true or false");
+    expect_error(scene_with([](json& s) {
+                     s["render"]["mode"] = "mip";
+                     s["render"]["adaptive_steps"] = true;
+                 }),
+                 "/render/adaptive_steps", "applies to mode \"dvr\" only");
+    expect_error(scene_with([](json& s) {
+                     s["render"]["classification"] = "preintegrated";
+                     s["render"]["adaptive_steps"] = true;
+                 }),
+                 "/render/adaptive_steps", "a pre-integrated table holds one step length");
+    // Off is what a pre-integrated march does anyway.
+    EXPECT_FALSE(*parse_scene(scene_with([](json& s) {
+                                  s["render"]["classification"] = "preintegrated";
+                                  s["render"]["adaptive_steps"] = false;
+                              }),
+                              kOrigin)
+                      .render.adaptive_steps);
+}
+
 TEST(SceneParse, OutputChecks) {
     Scene png = parse_scene(scene_with([](json& s) { s["output"]["path"] = "f_####.PNG"; }), kOrigin);
     EXPECT_EQ(png.output.format, ImageFormat::png);
