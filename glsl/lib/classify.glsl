@@ -29,9 +29,13 @@ vec4 classify_step_at_level(float texel, int level) {
 float log_one_minus(float a) { return a < 1e-3 ? -a * (1.0 + a * (0.5 + a * (1.0 / 3.0))) : log(1.0 - a); }
 float one_minus_exp(float y) { return y > -1e-3 ? -y * (1.0 + y * (0.5 + y * (1.0 / 6.0))) : 1.0 - exp(y); }
 
-float step_opacity(float w) { return w >= 0.0 ? w : 1.0 + w; }
-float step_transmittance(float w) { return w >= 0.0 ? 1.0 - w : -w; }
-float step_log_transmittance(float w) { return w >= 0.0 ? log_one_minus(w) : log(-w); }
+// Which of the two w holds, by its sign bit and not by w >= 0: a step so thick that its transmittance is
+// below float's range holds -0.0 (-f rounded), which compares equal to 0 and would read as a transparent
+// step that emits without absorbing.
+bool holds_opacity(float w) { return (floatBitsToUint(w) & 0x80000000u) == 0u; }
+float step_opacity(float w) { return holds_opacity(w) ? w : 1.0 + w; }
+float step_transmittance(float w) { return holds_opacity(w) ? 1.0 - w : -w; }
+float step_log_transmittance(float w) { return holds_opacity(w) ? log_one_minus(w) : log(-w); }
 
 // The same medium over a shorter step of length `rest` (the last one of a chord): transmittance
 // f^(rest/h), emission scaled by the shorter step's opacity over the full step's. A fully transparent entry

@@ -149,7 +149,8 @@ std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const Tran
     std::vector<std::uint32_t> visible_before(n + 1, 0);
     for (std::size_t i = 0; i < n; ++i) {
         const glm::vec4& e = table.entries[i];
-        const bool transparent = e.r == 0.0f && e.g == 0.0f && e.b == 0.0f && e.a == 0.0f;
+        // -0.0 in a: a step whose transmittance is below float's range (glsl/lib/classify.glsl), opaque.
+        const bool transparent = e.r == 0.0f && e.g == 0.0f && e.b == 0.0f && e.a == 0.0f && !std::signbit(e.a);
         visible_before[i + 1] = visible_before[i] + (transparent ? 0u : 1u);
     }
     const double origin = double(lookup.origin);

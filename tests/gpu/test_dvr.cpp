@@ -60,6 +60,38 @@ std::vector<CameraCase> homogeneous_cameras() {
 
 }  // namespace
 
+// A step so thick that its transmittance is below float's range (here exp(-230)) is stored as -0.0, which
+// compares equal to 0: read as "opacity 0" it emitted without absorbing (a white box summed to 43) and a
+// black one was taken for air and skipped. Both must be opaque, with and without skipping.
+TEST_F(GpuTest, AStepTooThickForFloatIsOpaque) {
+    volume::Volume half = volcast::testing::constant_volume({16, 16, 32}, {1, 1, 1}, 1.0f);
+    auto* voxels = reinterpret_cast<float*>(half.voxels.data());
+    for (std::size_t i = 0; i < 16 * 16 * 16; ++i) voxels[i] = 0.0f;  // z < 16: air, behind
+    half.min_value = 0.0f;
+    scene::Camera camera;
+    camera.eye = {0, 0, 60};  // looking down -z: the dense half is in front
+    camera.up = {0, 1, 0};
+    camera.fov_y_degrees = 10;
+    auto s = settings(16, 16);
+    s.background = {1.0, 1.0, 1.0, 1.0};
+    for (const glm::dvec3 rgb : {glm::dvec3(0.9, 0.6, 0.3), glm::dvec3(0.0)}) {
+        scene::TransferFunction tf;
+        tf.points = {{0.0, rgb, 0.0}, {0.5, rgb, 0.0}, {0.5, rgb, 0.99}, {1.0, rgb, 0.99}};
+        tf.opacity_unit = 0.01;  // 4.6 / 0.01 * 0.5 = an optical depth of 230 per step
+        for (const bool skipping : {true, false}) {
+            render::RendererOptions options;
+            options.empty_space_skipping = skipping;
+            render::Renderer r(context(), half, tf, s, camera.projection, options);
+            EXPECT_EQ(r.variant().skip_empty, skipping);
+            const Frame f = r.render(camera);
+            const glm::vec4 centre = f.at(8, 8);
+            for (int c = 0; c < 3; ++c)
+                EXPECT_NEAR(centre[c], rgb[c], 1e-5) << "channel " << c << " skipping " << skipping;
+            EXPECT_NEAR(centre.a, 1.0, 1e-6) << "skipping " << skipping;
+        }
+    }
+}
+
 TEST_F(GpuTest, HomogeneousBoxMatchesClosedForm) {
     const auto volume = volcast::testing::constant_volume({16, 16, 16}, {1, 1, 1}, 1.0f);
     const glm::dvec3 rgb(0.9, 0.6, 0.3);
