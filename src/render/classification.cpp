@@ -69,12 +69,34 @@ TransferTable tabulate(const scene::TransferFunction& tf, std::size_t resolution
 }  // namespace
 
 TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step,
-                              double texel_scale) {
-    return tabulate(tf, resolution, texel_scale, [&](const glm::dvec4& c) {
+                              double texel_scale, std::size_t levels) {
+    // Per entry, the base step's colour, opacity and transmittance in double, for the longer steps.
+    struct Base {
+        glm::dvec3 rgb;
+        double opacity, transmittance;
+    };
+    std::vector<Base> bases;
+    TransferTable table = tabulate(tf, resolution, texel_scale, [&](const glm::dvec4& c) {
         const double depth = extinction(tf, c.a) * step;
         const double opacity = -std::expm1(-depth);
-        return glm::vec4(glm::dvec3(c) * opacity, opacity <= 0.5 ? opacity : -std::exp(-depth));
+        const double transmittance = opacity <= 0.5 ? 1.0 - opacity : std::exp(-depth);
+        if (levels > 1) bases.push_back({glm::dvec3(c), opacity, transmittance});
+        return glm::vec4(glm::dvec3(c) * opacity, opacity <= 0.5 ? opacity : -transmittance);
     });
+    // Twice as long a step: 1 - f^2 = a (2 - a) and f^2, in double to a few ulps, so each float entry is
+    // the one its own exp would give (but for a rare tie) at a few multiplies instead of an exp.
+    const std::size_t n = table.entries.size();
+    table.entries.resize(n * levels);
+    for (std::size_t level = 1; level < levels; ++level)
+        for (std::size_t i = 0; i < n; ++i) {
+            Base& b = bases[i];
+            b.opacity *= 2.0 - b.opacity;
+            b.transmittance *= b.transmittance;
+            table.entries[level * n + i] =
+                glm::vec4(b.rgb * b.opacity, b.opacity <= 0.5 ? b.opacity : -b.transmittance);
+        }
+    table.levels = levels;
+    return table;
 }
 
 namespace {

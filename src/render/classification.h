@@ -61,8 +61,10 @@ TexelLookup texel_lookup(const TransferTable& table, double texel_scale, double 
 // float holds it to full relative precision (thin media, where f rounds to 1; thick ones, where 1 - f
 // does). glsl/lib/classify.glsl reads it.
 // texel_scale: data units per texel of the volume it classifies (GpuVolume::value_scale).
+// With `levels` > 1, the tables for steps of 2, 4, ... 2^(levels-1) times `step` follow the first
+// (TransferTable::levels; adaptive steps).
 TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t resolution, double step,
-                              double texel_scale = 1.0);
+                              double texel_scale = 1.0, std::size_t levels = 1);
 
 // A 2-D TF's support over values: entry i is (1, 1, 1, 1) where some shape is non-zero at value_i for some
 // gradient (a box's [lo, hi], a Gaussian's centre +- 6 sigma, each widened by an entry), else (0, 0, 0, 0);

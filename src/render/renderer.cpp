@@ -519,18 +519,8 @@ TransferTable Renderer::step_table(double step_world) const {
     if (preintegrated())
         return make_preintegrated_table(tf_, preintegration_resolution_, step_world, geometry_.min_value,
                                         geometry_.max_value);
-    if (!variant_.adaptive_steps) return make_step_table(tf_, kTableResolution, step_world, volume_.value_scale);
-    TransferTable table;
-    for (int level = 0; level < VC_STEP_LEVELS; ++level) {
-        TransferTable steps =
-            make_step_table(tf_, kTableResolution, std::ldexp(step_world, level), volume_.value_scale);
-        if (level == 0)
-            table = steps;
-        else
-            table.entries.insert(table.entries.end(), steps.entries.begin(), steps.entries.end());
-    }
-    table.levels = VC_STEP_LEVELS;
-    return table;
+    return make_step_table(tf_, kTableResolution, step_world, volume_.value_scale,
+                           variant_.adaptive_steps ? VC_STEP_LEVELS : 1);
 }
 
 std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table, double step_world) const {
