@@ -44,6 +44,7 @@ std::string settings_json(const scene::Scene& scene, const scene::RenderSettings
     j["step"] = r.step;
     j["step_world"] = step_world;
     j["early_termination"] = early_termination;
+    if (render::adaptive_steps(r)) j["adaptive_steps"] = true;  // step is then the base step
     if (r.mode == scene::Mode::iso) {
         nlohmann::json isovalues = nlohmann::json::array();
         for (const auto& surface : r.isosurfaces) isovalues.push_back(surface.value);

@@ -1405,6 +1405,14 @@ TEST_F(Cli, ToleranceChoosesEachFramesStepAndShardsStillMatchOneRun) {
         EXPECT_LE(j["step"].get<double>(), 4.0) << line;
     }
     EXPECT_EQ(frames, 4u);
+    // Under a tolerance the march takes adaptive steps, and the frame's header says so.
+    EXPECT_NE(all.output.find("adaptive steps"), std::string::npos) << all.output;
+    {
+        auto in = OIIO::ImageInput::open((dir_ / "out" / "all" / "f_0.exr").string());
+        ASSERT_TRUE(in);
+        const std::string settings = in->spec().get_string_attribute("volcast:settings");
+        EXPECT_NE(settings.find(R"("adaptive_steps":true)"), std::string::npos) << settings;
+    }
     // Each frame's step depends on that frame alone: a shard renders what the single run did, bit for bit.
     const CliResult shard =
         run("render -q " + file.string() + " --shard 1/2 -o " + (dir_ / "out" / "shard" / "f_%d.exr").string());

@@ -149,6 +149,8 @@ TEST(Schema, FlagsWhatAnEditorShould) {
     EXPECT_EQ(broken("/camera/view", "sideways"), "/camera/view: enum");
     EXPECT_EQ(broken("/output/path", "a.tiff"), "/output/path: pattern");
     EXPECT_EQ(broken("/render/aovs", json::array({"Z", "Z"})), "/render/aovs: uniqueItems");
+    EXPECT_EQ(broken("/render/adaptive_steps", true), "");
+    EXPECT_EQ(broken("/render/adaptive_steps", 1), "/render/adaptive_steps: type");
     EXPECT_EQ(broken("/transfer_function/window", json::object({{"level", 1}})), "/transfer_function/window: oneOf");
 }
 
