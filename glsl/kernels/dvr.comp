@@ -168,7 +168,7 @@ vec4 centre_step(vec3 centre, vec3 dir, bool partial, float len, int level) {
         if (partial) step = shorten_step(step, len);
         if (PHONG) step = lit_with(step, grad, dir);
     } else {
-        step = ADAPTIVE_STEPS ? classify_step_at_level(field_sample(centre), level) : classify_step(field_sample(centre));
+        step = classify_step(field_sample(centre), level);
         if (partial) step = shorten_step(step, len);
         if (PHONG) step = lit_step(step, centre, dir);
     }

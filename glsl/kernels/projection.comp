@@ -75,8 +75,9 @@ vec4 transfer_function_at(float texel) {
         if (at_or_past(x, mid)) lo = mid; else hi = mid;
     }
     if (lo == n - 1) return texelFetch(tf_table, 2 * lo + 1);
-    float past = (x - texelFetch(tf_table, 2 * lo).x) - texelFetch(tf_table, 2 * lo).y;
-    float w = past > 0.0 ? min(past * texelFetch(tf_table, 2 * lo).z, 1.0) : 0.0;
+    vec4 point = texelFetch(tf_table, 2 * lo);
+    float past = (x - point.x) - point.y;
+    float w = past > 0.0 ? min(past * point.z, 1.0) : 0.0;
     return mix(texelFetch(tf_table, 2 * lo + 1), texelFetch(tf_table, 2 * lo + 3), w);
 }
 

@@ -14,13 +14,9 @@
 // rest): a difference of two nearby floats is exact, so the index keeps float's relative precision even
 // where the TF's range is a millionth of its values (a narrow spike at 128), which texel * scale + offset
 // loses to cancellation.
-vec4 classify_step(float texel) {
-    return texelFetch(tf_table, int(clamp(fma(texel - p.lookup.x, p.classify.x, p.classify.y), 0.0, p.march.z)));
-}
-
-// The same from the table of steps 2^level base steps long (adaptive steps: the host lays VC_STEP_LEVELS
-// tables of lookup.z entries one after another).
-vec4 classify_step_at_level(float texel, int level) {
+// `level` picks the table of steps 2^level base steps long: with adaptive steps the host lays
+// VC_STEP_LEVELS tables of lookup.z entries one after another (lookup.z is 0 otherwise, and level 0).
+vec4 classify_step(float texel, int level) {
     int entry = int(clamp(fma(texel - p.lookup.x, p.classify.x, p.classify.y), 0.0, p.march.z));
     return texelFetch(tf_table, entry + level * int(p.lookup.z));
 }

@@ -103,11 +103,11 @@
 #define VC_SPEC_CHUNKS_Y 40
 #define VC_SPEC_CHUNKS_Z 41
 #define VC_SPEC_VOXEL_BUFFER 42       // bool: voxels are read by index from VC_BINDING_VOXELS, not the texture
-#define VC_SPEC_ADAPTIVE_STEPS 44     // bool, dvr: steps of 2, 4, 8 base steps where the transmittance is low;
-                                      //   the TF table then holds VC_STEP_LEVELS tables, lookup.z entries each
 #define VC_SPEC_CELL_REACH 43         // bool, mip/minip with VOXEL_BUFFER: the walk passes cells that cannot beat
                                       //   the extremum so far by VC_BINDING_CELL_REACH, without fetching corners
                                       //   (iso, mip, minip on a CPU device: render/gpu_volume.h)
+#define VC_SPEC_ADAPTIVE_STEPS 44     // bool, dvr: steps of 2, 4, 8 base steps where the transmittance is low;
+                                      //   the TF table then holds VC_STEP_LEVELS tables, lookup.z entries each
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1
@@ -141,8 +141,9 @@ struct MarchParams {
     uvec4 bricks;      // xyz: bricks per axis of the brick grid (every kernel that skips empty space)
     vec4 texels;       // xyz: volume dims: texel coordinates (brick = floor(texel / 8)) = texture coordinates * dims
     vec4 lookup;       // dvr: x = the texel at step-table entry 0, rounded to float, z = entries per step
-                       // length (ADAPTIVE_STEPS), w = a pre-integrated table's resolution; mip/minip/average: y = +1 or -1, the sign that puts texels in
-                       // the TF's order, z = the number of TF points
+                       // length (ADAPTIVE_STEPS; 0 otherwise), w = a pre-integrated table's resolution;
+                       // mip/minip/average: y = +1 or -1, the sign that puts texels in the TF's order,
+                       // z = the number of TF points
     vec4 light;        // xyz: unit direction toward the directional light, volume frame (DIRECTIONAL_LIGHT)
     vec4 crop_min;     // xyz: the crop box, volume frame (CROP)
     vec4 crop_max;

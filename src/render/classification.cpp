@@ -83,8 +83,8 @@ TransferTable make_step_table(const scene::TransferFunction& tf, std::size_t res
         if (levels > 1) bases.push_back({glm::dvec3(c), opacity, transmittance});
         return glm::vec4(glm::dvec3(c) * opacity, opacity <= 0.5 ? opacity : -transmittance);
     });
-    // Twice as long a step: 1 - f^2 = a (2 - a) and f^2, in double to a few ulps, so each float entry is
-    // the one its own exp would give (but for a rare tie) at a few multiplies instead of an exp.
+    // Twice as long a step: 1 - f^2 = a (2 - a) and f^2, in double within a few ulps of its own exp (far
+    // below float's resolution), at a few multiplies instead of an exp per entry.
     const std::size_t n = table.entries.size();
     table.entries.resize(n * levels);
     for (std::size_t level = 1; level < levels; ++level)

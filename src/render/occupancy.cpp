@@ -144,11 +144,14 @@ BrickRanges brick_ranges(const volume::Volume& volume, double subtract, double m
 
 std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
                                            const TexelLookup& lookup) {
-    const std::size_t n = table.entries.size();
+    // With several step lengths (adaptive steps), the longest step's entries: a medium transparent over
+    // it is transparent over every shorter one.
+    const std::size_t n = table.entries.size() / table.levels;
+    const glm::vec4* longest = table.entries.data() + (table.levels - 1) * n;
     // visible_before[i]: entries before i that are not exactly transparent.
     std::vector<std::uint32_t> visible_before(n + 1, 0);
     for (std::size_t i = 0; i < n; ++i) {
-        const glm::vec4& e = table.entries[i];
+        const glm::vec4& e = longest[i];
         // -0.0 in a: a step whose transmittance is below float's range (glsl/lib/classify.glsl), opaque.
         const bool transparent = e.r == 0.0f && e.g == 0.0f && e.b == 0.0f && e.a == 0.0f && !std::signbit(e.a);
         visible_before[i + 1] = visible_before[i] + (transparent ? 0u : 1u);

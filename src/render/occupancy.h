@@ -33,7 +33,8 @@ BrickRanges brick_ranges(const volume::Volume& volume, double subtract, double m
 
 // Per brick, 1 where a sample may classify as anything but exactly transparent (an entry (0, 0, 0, 0):
 // no emission, no opacity), else 0. A texel t reads the entry `lookup` gives it; the range a brick can
-// reach is widened by two entries for the float rounding of that map.
+// reach is widened by two entries for the float rounding of that map. A table of several step lengths
+// (TransferTable::levels) is judged by its longest step's entries.
 std::vector<std::uint32_t> brick_occupancy(const BrickRanges& bricks, const TransferTable& table,
                                            const TexelLookup& lookup);
 

@@ -530,14 +530,6 @@ std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table, d
                                texel_lookup(support, volume_.value_scale, volume_.value_offset));
     }
     const TexelLookup lookup = texel_lookup(table, volume_.value_scale, volume_.value_offset);
-    if (table.levels > 1) {
-        // The longest step's entries: a medium transparent over it is transparent over every shorter one.
-        TransferTable longest = table;
-        const auto n = std::ptrdiff_t(table.entries.size() / table.levels);
-        longest.entries.assign(table.entries.end() - n, table.entries.end());
-        longest.levels = 1;
-        return brick_occupancy(volume_.bricks, longest, lookup);
-    }
     if (table.preintegrated_resolution > 0) {
         const double min_spacing = std::min({geometry_.spacing.x, geometry_.spacing.y, geometry_.spacing.z});
         return preintegrated_occupancy(volume_.bricks, table, lookup, step_world / min_spacing);

@@ -49,8 +49,6 @@ scene::Camera head_camera() {
 }
 
 TEST_F(AdaptiveSteps, OnlyWhenAskedOrWithATolerance) {
-    const volume::Volume v = volcast::testing::constant_volume({8, 8, 8}, {1, 1, 1}, 0.5f);
-    const scene::TransferFunction tf = volcast::testing::blobs_tf();
     scene::RenderSettings s = settings(8, 0.5, false);
     s.adaptive_steps.reset();
     EXPECT_FALSE(render::adaptive_steps(s)) << "a scene's step means that step";
