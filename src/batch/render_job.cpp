@@ -218,6 +218,7 @@ public:
           writes_(kEncodeWorkers, progress_) {
         write_.format = output.format;
         write_.pixel_type = output.pixel_type;
+        write_.compression = output.compression;
         if (options.stats) {
             errno = 0;
             stats_.open(*options.stats, options.stats_append ? std::ios::app : std::ios::trunc);
@@ -397,7 +398,7 @@ PreparedJob prepare_job(scene::Scene scene, const JobOptions& options, std::opti
         if (!format)
             throw InputError("--output " + name + ": unknown image format \"" +
                              options.output_override->extension().string() + "\" (use " + kImageExtensions + ")");
-        output = {FramePattern::parse(name), *format, scene.output.pixel_type};
+        output = {FramePattern::parse(name), *format, scene.output.pixel_type, scene.output.compression};
     }
     std::vector<std::int64_t> frames = select_frames(scene::frame_count(scene), options.frames);
     check_unique_frame_names(output.pattern, frames);

@@ -84,6 +84,24 @@ struct Pixels {
     }
 };
 
+const char* exr_compression(ExrCompression compression) {
+    switch (compression) {
+        case ExrCompression::none:
+            return "none";
+        case ExrCompression::rle:
+            return "rle";
+        case ExrCompression::zips:
+            return "zips";
+        case ExrCompression::zip:
+            // Deflate at level 1: on a 512x512 RGBA half frame, files 6% larger than the default level's
+            // and a third of its time, which on a CPU device is time the next frame's rays do not get.
+            return "zip:1";
+        case ExrCompression::piz:
+            return "piz";
+    }
+    throw RuntimeError("internal: an EXR compression without a name");
+}
+
 Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
     std::vector<std::string> names = {"R", "G", "B", "A"};
     for (const auto& [name, plane] : frame.aovs) names.push_back(name);
@@ -97,9 +115,7 @@ Pixels exr_pixels(const Frame& frame, const WriteOptions& options) {
     std::vector<OIIO::TypeDesc> formats(channels, px.spec.format);
     for (std::size_t c = 4; c < channels; ++c) formats[c] = OIIO::TypeDesc::FLOAT;
     px.spec.channelformats = formats;
-    // Deflate at level 1: on a 512x512 RGBA half frame, files 6% larger than the default level's and
-    // a third of its time, which on a CPU device is time the next frame's rays do not get.
-    px.spec.attribute("compression", "zip:1");
+    px.spec.attribute("compression", exr_compression(options.compression));
     if (options.world_to_camera)
         px.spec.attribute("worldToCamera", OIIO::TypeMatrix44, options.world_to_camera->data());
     if (options.world_to_ndc) px.spec.attribute("worldToNDC", OIIO::TypeMatrix44, options.world_to_ndc->data());

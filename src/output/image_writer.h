@@ -18,7 +18,8 @@ namespace volcast::output {
 
 struct WriteOptions {
     ImageFormat format = ImageFormat::exr;
-    PixelType pixel_type = PixelType::half;       // EXR colour channels
+    PixelType pixel_type = PixelType::half;  // EXR colour channels
+    ExrCompression compression = ExrCompression::zip;
     std::map<std::string, std::string> metadata;  // recorded in the header as "volcast:<key>"
     // EXR: OpenEXR's standard worldToCamera and worldToNDC attributes (row-major, row vectors), so that
     // a compositor can place Z and N without the scene.

@@ -76,6 +76,11 @@ constexpr std::array<Named<Projection>, 2> kProjections{
 
 constexpr std::array<Named<PixelType>, 2> kPixelTypes{{{"half", PixelType::half}, {"float", PixelType::float32}}};
 constexpr std::array<Named<PixelType>, 2> kPngPixelTypes{{{"uint8", PixelType::uint8}, {"uint16", PixelType::uint16}}};
+constexpr std::array<Named<ExrCompression>, 5> kExrCompressions{{{"none", ExrCompression::none},
+                                                                 {"rle", ExrCompression::rle},
+                                                                 {"zips", ExrCompression::zips},
+                                                                 {"zip", ExrCompression::zip},
+                                                                 {"piz", ExrCompression::piz}}};
 
 // The image sizes we accept; bounds the framebuffer a typo can ask for (16384^2 RGBA float is 4 GiB).
 constexpr std::int64_t kMaxImageSize = 16384;
@@ -789,8 +794,13 @@ OutputSpec read_output(ObjectReader output, const fs::path& base) {
         out.pixel_type = PixelType::uint8;
         if (auto pixel_type = output.optional("pixel_type"))
             out.pixel_type = choice(*pixel_type, kPngPixelTypes, "PNG pixel type");
-    } else if (auto pixel_type = output.optional("pixel_type")) {
-        out.pixel_type = choice(*pixel_type, kPixelTypes, "pixel type");
+        if (auto compression = output.optional("compression"))
+            compression->fail("applies to EXR output only (PNG is always deflated)");
+    } else {
+        if (auto pixel_type = output.optional("pixel_type"))
+            out.pixel_type = choice(*pixel_type, kPixelTypes, "pixel type");
+        if (auto compression = output.optional("compression"))
+            out.compression = choice(*compression, kExrCompressions, "EXR compression");
     }
     output.finish();
     return out;
@@ -848,7 +858,8 @@ Scene build_scene(const JsonDocument& document, const fs::path& origin) {
     }
     // A path given on the command line (--set output.path=...) is the user's, relative to where they are.
     const fs::path output_base = document.is_patched("/output/path") ? fs::current_path() : base;
-    scene.output = read_output(ObjectReader(root.required("output"), {"path", "pixel_type"}), output_base);
+    scene.output =
+        read_output(ObjectReader(root.required("output"), {"path", "pixel_type", "compression"}), output_base);
     if (auto animation = root.optional("animation")) {
         ObjectReader reader(*animation, {"frames", "orbit", "keyframes", "interpolation"});
         Animation out;

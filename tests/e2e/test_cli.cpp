@@ -83,6 +83,28 @@ TEST_F(Cli, RendersExrWithProvenanceUnderValidation) {
     EXPECT_EQ(px[3], 0.0f) << "the corner ray misses the volume: transparent background";
 }
 
+// output.compression reaches the file, also through --output, and leaves the pixels as they were.
+TEST_F(Cli, ExrCompressionReachesTheFileWithTheSamePixels) {
+    const auto file = write("blobs.json", scene(kBlobs));
+    auto pixels_and_compression = [&](const std::string& args, const fs::path& image) {
+        const CliResult r = run("render -q " + file.string() + " " + args);
+        EXPECT_EQ(r.code, 0) << r.output;
+        auto in = OIIO::ImageInput::open(image.string());
+        EXPECT_TRUE(in) << image;
+        if (!in) return std::pair{std::vector<float>(), std::string()};
+        std::vector<float> px(48 * 32 * 4);
+        EXPECT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data()));
+        return std::pair{px, std::string(in->spec().get_string_attribute("compression"))};
+    };
+    const auto [zipped, zip] = pixels_and_compression("", dir_ / "out" / "frame.exr");
+    EXPECT_EQ(zip, "zip");
+    const auto [plain, none] = pixels_and_compression(
+        "--set output.compression='\"none\"' -o " + (dir_ / "plain.exr").string(), dir_ / "plain.exr");
+    EXPECT_EQ(none, "none");
+    EXPECT_EQ(plain, zipped);
+    EXPECT_GT(fs::file_size(dir_ / "plain.exr"), fs::file_size(dir_ / "out" / "frame.exr"));
+}
+
 TEST_F(Cli, SameSceneSameHashAndPngOutput) {
     const auto file = write("blobs.json", scene(kBlobs, "out/frame.png"));
     ASSERT_EQ(run("render -q " + file.string()).code, 0);

@@ -68,6 +68,28 @@ TEST(ImageWriter, HalfIsTheDefaultExrPixelType) {
     EXPECT_EQ(in->spec().channelformat(4), OIIO::TypeDesc::FLOAT);  // AOVs stay float
 }
 
+TEST(ImageWriter, ExrCompressionIsTheOneAskedForAndLossless) {
+    const Frame frame = test_frame();
+    for (const auto& [compression, name] : {std::pair{ExrCompression::zip, "zip"},
+                                            {ExrCompression::none, "none"},
+                                            {ExrCompression::rle, "rle"},
+                                            {ExrCompression::zips, "zips"},
+                                            {ExrCompression::piz, "piz"}}) {
+        const fs::path path = fresh_dir(std::string("compression-") + name) / "frame.exr";
+        output::WriteOptions options;
+        options.pixel_type = PixelType::float32;
+        options.compression = compression;
+        output::write_image(frame, path, options);
+        auto in = OIIO::ImageInput::open(path.string());
+        ASSERT_TRUE(in) << name;
+        EXPECT_EQ(in->spec().get_string_attribute("compression"), name);
+        std::vector<float> pixels(std::size_t(frame.width) * frame.height * 5);
+        ASSERT_TRUE(in->read_image(0, 0, 0, 5, OIIO::TypeDesc::FLOAT, pixels.data())) << name;
+        for (std::size_t i = 0; i < frame.rgba.size(); ++i)
+            for (int c = 0; c < 4; ++c) EXPECT_EQ(pixels[i * 5 + std::size_t(c)], frame.rgba[i][c]) << name << " " << i;
+    }
+}
+
 TEST(ImageWriter, PngIsSrgbWithStraightAlpha) {
     const fs::path path = fresh_dir("png") / "frame.png";
     output::WriteOptions png;

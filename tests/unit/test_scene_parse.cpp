@@ -457,7 +457,7 @@ TEST(SceneParse, UnknownKeyIsReportedAtTheKeyWithAHint) {
 
 TEST(SceneParse, UnknownKeyWithoutACloseMatchListsTheKnownKeys) {
     expect_error(scene_with([](json& s) { s["output"]["colour_space"] = "srgb"; }), "/output/colour_space",
-                 "unknown key \"colour_space\"; known keys here: \"path\", \"pixel_type\"");
+                 "unknown key \"colour_space\"; known keys here: \"path\", \"pixel_type\", \"compression\"");
     expect_error(scene_with([](json& s) { s["camara"] = json::object(); }), "/camara",
                  "unknown key \"camara\" (did you mean \"camera\"?)");
 }
@@ -794,6 +794,21 @@ TEST(SceneParse, OutputChecks) {
     expect_error(scene_with([](json& s) { s["output"]["pixel_type"] = "float32"; }), "/output/pixel_type",
                  "unknown pixel type \"float32\" (did you mean \"float\"?)");
     expect_error(scene_with([](json& s) { s["output"].erase("path"); }), "/output", "missing required key \"path\"");
+}
+
+TEST(SceneParse, ExrCompression) {
+    EXPECT_EQ(parse_scene(scene_with([](json&) {}), kOrigin).output.compression, ExrCompression::zip);
+    EXPECT_EQ(parse_scene(scene_with([](json& s) { s["output"]["compression"] = "none"; }), kOrigin).output.compression,
+              ExrCompression::none);
+    EXPECT_EQ(parse_scene(scene_with([](json& s) { s["output"]["compression"] = "piz"; }), kOrigin).output.compression,
+              ExrCompression::piz);
+    expect_error(scene_with([](json& s) { s["output"]["compression"] = "dwaa"; }), "/output/compression",
+                 "unknown EXR compression \"dwaa\"; expected one of");
+    expect_error(scene_with([](json& s) {
+                     s["output"]["path"] = "f.png";
+                     s["output"]["compression"] = "none";
+                 }),
+                 "/output/compression", "applies to EXR output only");
 }
 
 TEST(SceneParse, ValuesTheFloatRendererCannotHoldAreRejected) {

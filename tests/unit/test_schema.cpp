@@ -151,6 +151,8 @@ TEST(Schema, FlagsWhatAnEditorShould) {
     EXPECT_EQ(broken("/render/aovs", json::array({"Z", "Z"})), "/render/aovs: uniqueItems");
     EXPECT_EQ(broken("/render/adaptive_steps", true), "");
     EXPECT_EQ(broken("/render/adaptive_steps", 1), "/render/adaptive_steps: type");
+    EXPECT_EQ(broken("/output/compression", "piz"), "");
+    EXPECT_EQ(broken("/output/compression", "dwaa"), "/output/compression: enum");
     EXPECT_EQ(broken("/transfer_function/window", json::object({{"level", 1}})), "/transfer_function/window: oneOf");
 }
 
