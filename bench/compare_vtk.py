@@ -37,7 +37,9 @@ import OpenEXR  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-SUITE = ["head-dvr", "head-lit", "head-mip", "head-iso", "blobs-dense", "blobs-sparse"]
+SUITE = ["head-dvr", "head-lit", "head-mip", "head-iso", "blobs-dense", "blobs-sparse", "blobs-512"]
+# Frames per setting where one takes seconds: the 512^3 blobs (512 MiB of float voxels).
+MAX_FRAMES = {"blobs-512": 2}
 VOLCAST_STEPS = [0.5, 1, 2, 4]
 VOLCAST_TOLERANCES = [2e-3, 8e-3]
 VTK_SAMPLE_DISTANCES = [0.5, 1, 2]
@@ -82,7 +84,9 @@ def reference(scene_path, out, tool):
 
 def run_volcast(volcast, scene_path, out, name, frames, setting):
     """volcast renders `frames` frames of the same camera (a 0-degree orbit); the median total_ms of the
-    frames after the first, and frame 0's pixels."""
+    frames after the first, and frame 0's pixels. The frames are uncompressed float EXR: VTK's timed
+    Render() writes no file, and on two cores deflating the previous frame takes time from the next one's
+    rays (10-30 ms a 512x512 frame here)."""
     folder = os.path.join(out, "volcast", name)
     os.makedirs(folder, exist_ok=True)
     stats = os.path.join(folder, "stats.jsonl")
@@ -91,7 +95,8 @@ def run_volcast(volcast, scene_path, out, name, frames, setting):
     if setting.startswith("render.tolerance"):
         command += ["--unset", "render.step"]
     command += ["--set", f"animation={{\"frames\": {frames}, \"orbit\": {{\"degrees\": 0}}}}",
-                f"output.path={json.dumps(pattern)}", "output.pixel_type=\"float\""]
+                f"output.path={json.dumps(pattern)}", "output.pixel_type=\"float\"",
+                "output.compression=\"none\""]
     command += setting.split()  # one or more overrides, none with a space
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     lines = [json.loads(line) for line in open(stats)]
@@ -271,6 +276,7 @@ def main():
         meta, ref, raw = reference(scene_path, args.out, args.tool)
         mode = scene.get("render", {}).get("mode", "dvr")
         vtk_scene = VtkScene(scene, meta, raw)
+        scene_frames = min(frames, MAX_FRAMES.get(name, frames))
         configs = []
         if mode == "dvr":
             configs += [("volcast", f"step {s}", f"render.step={s}") for s in steps]
@@ -285,14 +291,14 @@ def main():
         for sweep in range(sweeps):
             for renderer, label, setting in configs:
                 total, dispatch, image, first = run_volcast(args.volcast, scene_path, args.out,
-                                                            f"{name}-{label.replace(' ', '-')}", frames + 1, setting)
+                                                            f"{name}-{label.replace(' ', '-')}", scene_frames + 1, setting)
                 key = (renderer, label)
                 if key not in best or total < best[key]["ms"]:
                     e, m = rmse(image, ref)
                     best[key] = {"ms": total, "dispatch_ms": dispatch, "rmse": e, "max": m,
                                  "estimate": first["error"].get("rms"), "step": first.get("step")}
             for mapper, distance in vtk_configs:
-                ms, image = vtk_scene.render(mapper, distance, frames)
+                ms, image = vtk_scene.render(mapper, distance, scene_frames)
                 key = ("vtk " + mapper, f"sample distance {distance}")
                 if key not in best or ms < best[key]["ms"]:
                     e, m = rmse(image, ref)

@@ -1,7 +1,8 @@
 // Empty-space skipping drops only steps that would have read an exactly transparent table entry, so
 // with it and without it DVR frames must agree bit for bit: on the real head, and on hard cases made
 // for the brick grid (lone voxels on brick faces, rays along brick faces, a camera inside the volume).
-// Iso, MIP and MinIP jump whole bricks that cannot change a ray, and must agree to float rounding.
+// Iso jumps whole bricks that cannot change a ray, and must agree to float rounding; MIP and MinIP, which
+// also start from the bricks' floor, bit for bit.
 #include <cmath>
 #include <cstring>
 #include <optional>
@@ -275,6 +276,11 @@ TEST_F(EmptySpace, IsoAndProjectionsOfTheHeadAgreeWithAndWithoutSkipping) {
             const Pair r = render_both(head, tf, m.settings, cameras[c]);
             ASSERT_TRUE(r.skipping) << m.name;
             expect_frames_agree(r.skipped, r.dense, std::string(m.name) + ", camera " + std::to_string(c), 255.0);
+            // A projection passes only cells that cannot beat what it holds (from the bricks' floor on): the
+            // image is the walk's without, bit for bit.
+            if (m.settings.mode != scene::Mode::iso) {
+                EXPECT_TRUE(bit_equal(r.skipped, r.dense)) << m.name << ", camera " << c;
+            }
             if (m.settings.mode != scene::Mode::minip) {
                 EXPECT_GT(max_alpha(r.dense), 0.3f) << m.name << ", camera " << c;
             }
@@ -299,6 +305,9 @@ TEST_F(EmptySpace, IsoAndProjectionsOfLoneVoxelsAgreeWithAndWithoutSkipping) {
         for (std::size_t c = 0; c < cameras.size(); ++c) {
             const Pair r = render_both(v, tf, m.settings, cameras[c]);
             expect_frames_agree(r.skipped, r.dense, std::string(m.name) + ", camera " + std::to_string(c), 1.0);
+            if (m.settings.mode != scene::Mode::iso) {
+                EXPECT_TRUE(bit_equal(r.skipped, r.dense)) << m.name << ", camera " << c;
+            }
             if (m.settings.mode != scene::Mode::minip) {
                 EXPECT_GT(max_alpha(r.dense), 0.05f) << m.name << ", camera " << c << " sees the voxels";
             }
