@@ -5,8 +5,10 @@
 // concentrates where the image changes fast (silhouettes, the box's edges, steep TF features), and a
 // fixed pixel per block misses those. The candidates are every other pixel of every other row: an edge
 // between two rows or columns always has candidates on one side of it (a lone pixel at an odd column and
-// row has none and is missed), at a quarter of the reads, which dominate the search's cost on lavapipe
-// (a buffer load per lane: reading every pixel took about 14 ms of a 512x512 frame).
+// row has none and is missed), at a quarter of the reads, which dominate the search's cost on lavapipe.
+// They are texel fetches (FRAME_TEXELS) where the frame fits a texel buffer: lavapipe loads a storage
+// buffer at per-lane indices lane by lane, a texel buffer in one gather. A frame of more pixels than the
+// device's texel buffers hold (16384^2 is twice lavapipe's 128 M) is read from the storage buffer.
 // The last block of a row or column reaches to the image's edge, so every pixel can be chosen. Ties go
 // to the first candidate in row order.
 //
@@ -16,9 +18,15 @@
 #ifndef VOLCAST_PROBE_PIXEL_GLSL
 #define VOLCAST_PROBE_PIXEL_GLSL
 
+layout(constant_id = VC_SPEC_FRAME_TEXELS) const bool FRAME_TEXELS = false;
 layout(std430, binding = VC_BINDING_FRAME_PIXELS) readonly buffer FramePixels { vec4 frame_pixels[]; };
+layout(binding = VC_BINDING_FRAME_TEXELS) uniform samplerBuffer frame_texels;
 
-vec4 frame_pixel(uvec2 q) { return frame_pixels[q.y * p.image.x + q.x]; }
+vec4 frame_pixel(uvec2 q) {
+    uint i = q.y * p.image.x + q.x;
+    if (FRAME_TEXELS) return texelFetch(frame_texels, int(i));
+    return frame_pixels[i];
+}
 
 // How far pixel q's colour is from its four neighbours' (clamped at the image's edge), the largest over RGBA.
 float contrast_at(uvec2 q) {

@@ -28,9 +28,11 @@
                                   //   corner (volume::NanCells, glsl/lib/nan_cells.glsl)
 #define VC_BINDING_VOXELS 13      // texel buffer r32f: with VOXEL_BUFFER, the volume's float32 texels, x fastest
 #define VC_BINDING_FRAME_PIXELS 14 // storage buffer vec4[]: the contrast probe reads its frame's colour plane here
-                                   //   (glsl/lib/probe_pixel.glsl); the pass's own output otherwise
+                                   //   (glsl/lib/probe_pixel.glsl) without FRAME_TEXELS
 #define VC_BINDING_CELL_REACH 15   // texel buffer r32f: with CELL_REACH, per cell (-1 .. dims - 1 per axis, x
                                    //   fastest), the largest corner (mip) or minus the smallest (minip)
+#define VC_BINDING_FRAME_TEXELS 16 // texel buffer rgba32f: with FRAME_TEXELS, the same colour plane, read by the
+                                   //   contrast probe as texels
 
 // Every binding with its descriptor type, in binding order: the host builds its descriptor-set layout from
 // this list (render/kernel_catalogue.cpp), so a binding is declared here once. GLSL never expands it.
@@ -50,7 +52,8 @@
     X(VC_BINDING_NAN_CELLS, UNIFORM_TEXEL_BUFFER) \
     X(VC_BINDING_VOXELS, UNIFORM_TEXEL_BUFFER)    \
     X(VC_BINDING_FRAME_PIXELS, STORAGE_BUFFER)     \
-    X(VC_BINDING_CELL_REACH, UNIFORM_TEXEL_BUFFER)
+    X(VC_BINDING_CELL_REACH, UNIFORM_TEXEL_BUFFER) \
+    X(VC_BINDING_FRAME_TEXELS, UNIFORM_TEXEL_BUFFER)
 
 #define VC_MAX_ISOSURFACES 8
 #define VC_MAX_CLIP_PLANES 6
@@ -108,6 +111,8 @@
                                       //   (iso, mip, minip on a CPU device: render/gpu_volume.h)
 #define VC_SPEC_ADAPTIVE_STEPS 44     // bool, dvr: steps of 2, 4, 8 base steps where the transmittance is low;
                                       //   the TF table then holds VC_STEP_LEVELS tables, lookup.z entries each
+#define VC_SPEC_FRAME_TEXELS 45       // bool: the contrast probe reads its frame's pixels from VC_BINDING_FRAME_TEXELS
+                                      //   (the frame has at most maxTexelBufferElements pixels)
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

@@ -226,6 +226,12 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                                        volume.origin + ": its cells' reach");
     }
 
+    frame_texels_ = options.frame_texels &&
+                    std::uint64_t(settings.width) * settings.height <= context.limits().maxTexelBufferElements;
+    const glm::vec4 nothing(0.0f);
+    no_frame_texels_ = gpu::TexelBuffer(context, std::as_bytes(std::span(&nothing, 1)), VK_FORMAT_R32G32B32A32_SFLOAT,
+                                        "a placeholder");
+
     std::vector<gpu::SpecializationConstant> constants = {
         {VC_SPEC_LOCAL_SIZE_X, kLocalSize},
         {VC_SPEC_LOCAL_SIZE_Y, kLocalSize},
@@ -254,6 +260,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     if (volume_.has_nan_cells) constants.push_back({VC_SPEC_NAN_CELLS, 1u});
     if (volume_.voxels_in_buffer) constants.push_back({VC_SPEC_VOXEL_BUFFER, 1u});
     if (variant_.cell_reach) constants.push_back({VC_SPEC_CELL_REACH, 1u});
+    if (frame_texels_) constants.push_back({VC_SPEC_FRAME_TEXELS, 1u});
     if (volume_.atlas) {
         constants.push_back({VC_SPEC_SPARSE, 1u});
         constants.push_back({VC_SPEC_ATLAS_COLUMNS, volume_.atlas->columns});
@@ -311,9 +318,16 @@ void Renderer::init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_g
     init_pass(slot.frame, std::uint32_t(3 * index));
     init_pass(slot.probe, std::uint32_t(3 * index + 1));
     init_pass(slot.contrast, std::uint32_t(3 * index + 2), 2);
+    // The contrast probe reads the frame's colours as texels where they fit (FRAME_TEXELS); the placeholder
+    // only keeps the binding valid otherwise.
+    if (frame_texels_ && slot.frame.grid.stride == 1)
+        slot.frame_texels =
+            gpu::TexelView(context_, slot.frame.readback, VK_FORMAT_R32G32B32A32_SFLOAT, "the frame's pixels");
+    const gpu::TexelView& frame_texels = slot.frame_texels.handle() ? slot.frame_texels : no_frame_texels_.view();
     for (const Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
         pipeline_->bind_buffer(VC_BINDING_ISO, slot.iso_params, pass->set);
         pipeline_->bind_buffer(VC_BINDING_FRAME_PIXELS, slot.frame.readback, pass->set);
+        pipeline_->bind_texel_buffer(VC_BINDING_FRAME_TEXELS, frame_texels, pass->set);
     }
     slot.step = settings_.step;
     slot.first_query = std::uint32_t(2 * index);
@@ -462,7 +476,8 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_pla
     };
     const auto& aovs = settings_.aovs;
     pass.readback = gpu::Buffer(context_, colour_planes * plane,
-                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
+                                    VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     pass.aov_readback = pixels(aovs.depth || aovs.transmittance || aovs.value);
     pass.normal_readback = pixels(aovs.normal);
     // The kernel's misses depend on the mode and the background alone, which no frame changes.

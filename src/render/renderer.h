@@ -80,6 +80,9 @@ struct RendererOptions {
     // upload_volume) where the float32 texels fit one. Default: on a CPU device (lavapipe), where its fetch
     // costs less than one from the 3-D texture; GPUs keep the texture and its cache. The same image bit for bit.
     std::optional<bool> voxel_buffer;
+    // The contrast probe reads its frame's pixels as texels where the device's texel buffers hold them all,
+    // from the storage buffer otherwise. Off: the storage buffer, as a frame past the limit would. For tests.
+    bool frame_texels = true;
 };
 
 // What no kernel can do for this volume, e.g. more samples per ray than a shader loop may take: the
@@ -191,6 +194,7 @@ private:
         Pass frame;
         Pass probe;
         Pass contrast;                   // the probe at each block's pixel of greatest contrast
+        gpu::TexelView frame_texels;     // what the contrast probe reads the frame's colours through
         bool contrast_probe = false;     // whether it runs with the probe: whole frames of the marching modes
         gpu::Buffer iso_params;          // IsoParams (iso), a placeholder otherwise
         double step = 0.0;               // the settings' step its tables were built for
@@ -255,6 +259,10 @@ private:
     gpu::Image gradient_;           // VariantKernel::gradient_texture only
     gpu::TexelBuffer brick_range_;  // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
     gpu::TexelBuffer cell_reach_;   // KernelVariant::cell_reach (render/gpu_volume.h); one placeholder otherwise
+    // Whether the contrast probe reads the frame's pixels as texels (at most maxTexelBufferElements of them);
+    // the one texel bound in their place otherwise.
+    bool frame_texels_ = false;
+    gpu::TexelBuffer no_frame_texels_;
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     bool box_footprint_ = true;  // RendererOptions::box_footprint
     VkQueryPool timestamps_ = VK_NULL_HANDLE;

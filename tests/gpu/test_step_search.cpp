@@ -157,6 +157,31 @@ TEST_F(GpuTest, TheFramesMaxIsFoundWhereItsContrastIs) {
     }
 }
 
+// The contrast probe reads its frame's pixels as texels where they fit the device's texel buffers and
+// from the storage buffer past them: the same pixels chosen, the same estimate, bit for bit.
+TEST_F(GpuTest, TheContrastProbeChoosesTheSamePixelsFromTexelsAndFromTheStorageBuffer) {
+    Case c = random_faces_case(1e-2);
+    c.settings.tolerance.reset();
+    c.settings.step = 0.7;
+    auto render_with = [&](bool frame_texels, render::ErrorEstimate& estimate, render::ErrorEstimate& centres) {
+        render::RendererOptions options;
+        options.frame_texels = frame_texels;
+        render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection, options);
+        centres = renderer.estimate(c.camera);
+        return renderer.render(c.camera, nullptr, &estimate);
+    };
+    render::ErrorEstimate texels, buffer, centres, buffer_centres;
+    const Frame a = render_with(true, texels, centres);
+    const Frame b = render_with(false, buffer, buffer_centres);
+    EXPECT_TRUE(volcast::testing::bit_equal(a, b));
+    EXPECT_GT(texels.contrast_pixels, 0u);
+    EXPECT_EQ(texels.contrast_pixels, buffer.contrast_pixels);
+    EXPECT_EQ(texels.rms, buffer.rms);
+    EXPECT_EQ(texels.max, buffer.max);
+    // The pixels it chose are not the block centres: its max is above theirs on this case.
+    EXPECT_GT(texels.max, 1.2 * centres.max);  // measured: 0.098 against 0.071
+}
+
 TEST_F(GpuTest, AMaxToleranceIsMetWhereTheFramesContrastIs) {
     for (const double max : {2e-2, 5e-3}) {
         const Case c = random_faces_case(max);
