@@ -37,6 +37,9 @@ constexpr std::uint32_t kContrastBlock = 8;
 constexpr std::uint32_t kMaxStepsPerRay = 65535;
 // Entries in the step table across the TF's value range (see TransferTable): 1 MiB, nearest lookup.
 constexpr std::size_t kTableResolution = 65536;
+// What the step tables kept for the steps a frame's search and a sequence come back to may take: sixteen
+// four-level adaptive tables (4 MiB each), or four pre-integrated ones of 1024^2.
+constexpr std::size_t kStepTablesBytes = std::size_t(64) << 20;
 
 double ms_since(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -181,16 +184,19 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     // The frame's and the probe's tables come first: whether skipping is worth compiling in depends on
     // what the frame's table leaves transparent.
     // The per-value kernels evaluate the TF itself at one value per ray: their table holds its points.
-    TransferTable frame_table;
+    std::shared_ptr<const TransferTable> frame_table;
     if (per_step) {
-        frame_table = step_table(step_world_);
+        frame_table = tables_for(step_world_).table;
     } else {
         points_ = make_point_table(tf, volume_.value_scale, volume_.value_offset);
-        frame_table.entries = points_.entries;
+        TransferTable points;
+        points.entries = points_.entries;
+        frame_table = std::make_shared<const TransferTable>(std::move(points));
     }
-    TransferTable probe_table = per_step ? step_table(0.5 * step_world_) : frame_table;
+    const std::shared_ptr<const TransferTable> probe_table =
+        per_step ? tables_for(0.5 * step_world_).table : frame_table;
     if (kernel.skipping == Skipping::occupancy && options.empty_space_skipping)
-        occupied_fraction_ = render::occupied_fraction(occupancy_for(frame_table, step_world_));
+        occupied_fraction_ = render::occupied_fraction(occupancy_of(tables_for(step_world_)));
     // The brick grids are texel buffers: on a device whose texel buffers cannot hold one per brick the
     // kernels take every step and walk every cell, which gives the same image bit for bit.
     const bool grid_fits = volume_.bricks.min.size() <= context.limits().maxTexelBufferElements;
@@ -300,8 +306,8 @@ PixelGrid Renderer::probe_grid(std::uint32_t block) const {
             (settings_.height - stride / 2 + stride - 1) / stride};
 }
 
-void Renderer::init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_grid, const TransferTable& frame_table,
-                         const TransferTable& probe_table) {
+void Renderer::init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_grid, const SharedTable& frame_table,
+                         const SharedTable& probe_table) {
     slot.frame.step_world = step_world_;
     slot.frame.grid = frame_grid;
     slot.probe.step_world = 0.5 * step_world_;
@@ -334,7 +340,7 @@ void Renderer::init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_g
     slot.commands = std::make_unique<gpu::CommandStream>(context_);
 }
 
-void Renderer::init_slots(const TransferTable& frame_table, const TransferTable& probe_table,
+void Renderer::init_slots(const SharedTable& frame_table, const SharedTable& probe_table,
                           std::size_t second_frame_budget) {
     const scene::RenderSettings& settings = settings_;
     // A frame's planes: colour, and the AOV and normal planes when asked for.
@@ -430,16 +436,17 @@ void Renderer::prepare(Slot& slot) {
             // The contrast probe marches at the probe's step: its tables are the probe's, copied.
             std::vector<std::uint32_t> occupancy;
             for (Pass* pass : {&slot.frame, &slot.probe}) {
-                pass->table = step_table(pass->step_world);
-                pass->table_buffer.stage(context_, std::as_bytes(std::span(pass->table.entries)));
+                StepTables& tables = tables_for(pass->step_world);
+                pass->table = tables.table;
+                pass->table_buffer.stage(context_, std::as_bytes(std::span(pass->table->entries)));
                 if (variant_.skip_empty) {
-                    occupancy = occupancy_for(pass->table, pass->step_world);
+                    occupancy = occupancy_of(tables);
                     pass->occupancy.stage(context_, std::as_bytes(std::span(occupancy)));
                 }
             }
             if (slot.contrast_probe) {
                 slot.contrast.table = slot.probe.table;
-                slot.contrast.table_buffer.stage(context_, std::as_bytes(std::span(slot.contrast.table.entries)));
+                slot.contrast.table_buffer.stage(context_, std::as_bytes(std::span(slot.contrast.table->entries)));
                 if (variant_.skip_empty) slot.contrast.occupancy.stage(context_, std::as_bytes(std::span(occupancy)));
             }
         }
@@ -453,14 +460,14 @@ void Renderer::prepare(Slot& slot) {
 
 void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_planes) {
     pass.set = set;
-    pass.table_buffer = gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table.entries)),
+    pass.table_buffer = gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table->entries)),
                                           VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     pass.table_view = gpu::TexelView(context_, pass.table_buffer.buffer(), VK_FORMAT_R32G32B32A32_SFLOAT,
                                      "the transfer function's table");
     // Without skipping the kernel never reads the grid: one placeholder brick.
     const bool dvr_skipping = variant_.skip_empty && kernel_->skipping == Skipping::occupancy;
     const std::vector<std::uint32_t> occupancy =
-        dvr_skipping ? occupancy_for(pass.table, pass.step_world) : std::vector<std::uint32_t>{1u};
+        dvr_skipping ? occupancy_for(*pass.table, pass.step_world) : std::vector<std::uint32_t>{1u};
     pass.occupancy =
         gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     pass.occupancy_view =
@@ -536,6 +543,27 @@ TransferTable Renderer::step_table(double step_world) const {
                                         geometry_.max_value);
     return make_step_table(tf_, kTableResolution, step_world, volume_.value_scale,
                            variant_.adaptive_steps ? VC_STEP_LEVELS : 1);
+}
+
+Renderer::StepTables& Renderer::tables_for(double step_world) {
+    const auto hit = std::find_if(step_tables_.begin(), step_tables_.end(),
+                                  [&](const StepTables& t) { return t.step_world == step_world; });
+    if (hit != step_tables_.end()) {
+        step_tables_.splice(step_tables_.begin(), step_tables_, hit);
+        return step_tables_.front();
+    }
+    step_tables_.push_front({step_world, std::make_shared<const TransferTable>(step_table(step_world)), std::nullopt});
+    std::size_t bytes = 0;
+    for (auto it = step_tables_.begin(); it != step_tables_.end();) {
+        bytes += it->table->entries.size() * sizeof(glm::vec4);
+        it = it != step_tables_.begin() && bytes > kStepTablesBytes ? step_tables_.erase(it) : std::next(it);
+    }
+    return step_tables_.front();
+}
+
+const std::vector<std::uint32_t>& Renderer::occupancy_of(StepTables& tables) {
+    if (!tables.occupancy) tables.occupancy = occupancy_for(*tables.table, tables.step_world);
+    return *tables.occupancy;
 }
 
 std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table, double step_world) const {
@@ -692,7 +720,7 @@ void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_
     for (Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
         gpu_layout::MarchParams p =
             make_params(camera, settings_, extent_, placement_, pass->step_world, early_termination_, volume_,
-                        pass->table, pass->grid, points_.count > 0 ? &points_ : nullptr);
+                        *pass->table, pass->grid, points_.count > 0 ? &points_ : nullptr);
         if (pass == &slot.contrast)
             p.contrast = glm::uvec4(pass->grid.stride, pass->grid.width * pass->grid.height, 0u, 0u);
         // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
@@ -707,8 +735,8 @@ ErrorEstimate Renderer::estimate(const scene::Camera& camera, std::int64_t frame
     std::unique_ptr<Slot>& trial = whole_frame ? whole_trial_ : trial_;
     if (!trial) {
         trial = std::make_unique<Slot>();
-        const TransferTable frame_table = slots_[0].frame.table;
-        const TransferTable probe_table = slots_[0].probe.table;
+        const SharedTable frame_table = slots_[0].frame.table;
+        const SharedTable probe_table = slots_[0].probe.table;
         const PixelGrid grid =
             whole_frame ? PixelGrid{1, 0, settings_.width, settings_.height} : probe_grid(kProbeStride);
         init_slot(*trial, kMaxFramesInFlight + (whole_frame ? 1 : 0), grid, frame_table, probe_table);

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <list>
 #include <memory>
 #include <optional>
 #include <string>
@@ -174,7 +175,9 @@ private:
     struct Pass {
         double step_world = 0.0;
         PixelGrid grid;
-        TransferTable table;  // dvr: its step table; the per-value kernels: the TF's points (points_)
+        // dvr: its step table; the per-value kernels: the TF's points (points_). Shared with the step tables
+        // kept (StepTables) and the other passes of the same step.
+        std::shared_ptr<const TransferTable> table;
         gpu::StagedBuffer table_buffer;
         gpu::TexelView table_view;      // the kernels read the table through it (rgba32f texels)
         gpu::StagedBuffer occupancy;    // per brick of the volume, from this pass's table (dvr)
@@ -208,11 +211,11 @@ private:
     };
     // `colour_planes`: 2 for the contrast probe, which writes its pixels after its colours.
     void init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_planes = 1);
-    void init_slots(const TransferTable& frame_table, const TransferTable& probe_table,
-                    std::size_t second_frame_budget);
+    using SharedTable = std::shared_ptr<const TransferTable>;
+    void init_slots(const SharedTable& frame_table, const SharedTable& probe_table, std::size_t second_frame_budget);
     // Slot `index` (its descriptor sets 3 index .. 3 index + 2), the frame's pass over `frame_grid`.
-    void init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_grid, const TransferTable& frame_table,
-                   const TransferTable& probe_table);
+    void init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_grid, const SharedTable& frame_table,
+                   const SharedTable& probe_table);
     // One pixel per `block` x `block` block, its centre.
     PixelGrid probe_grid(std::uint32_t block) const;
     void write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const;
@@ -224,6 +227,17 @@ private:
     std::vector<std::uint32_t> occupancy_for(const TransferTable& table, double step_world) const;
     // dvr: the table of one step of `step_world`: post-classified or pre-integrated, as the settings say.
     TransferTable step_table(double step_world) const;
+    // A step's table and occupancy grid, built once: a tolerance's trials come back to the same steps (the
+    // search starts every frame from one step, and the frame renders at one of its trials' steps), and so
+    // does a sequence. Most recently used first; the oldest go past kStepTablesBytes.
+    struct StepTables {
+        double step_world = 0.0;
+        std::shared_ptr<const TransferTable> table;
+        std::optional<std::vector<std::uint32_t>> occupancy;  // made when first asked for
+    };
+    // The reference holds until the next call.
+    StepTables& tables_for(double step_world);
+    const std::vector<std::uint32_t>& occupancy_of(StepTables& tables);
     bool preintegrated() const {
         return settings_.mode == scene::Mode::dvr && settings_.classification == scene::Classification::preintegrated;
     }
@@ -266,7 +280,8 @@ private:
     std::unique_ptr<gpu::ComputePipeline> pipeline_;
     bool box_footprint_ = true;  // RendererOptions::box_footprint
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
-    std::array<Slot, kMaxFramesInFlight> slots_;         // after what their frames use: destroyed first
+    std::array<Slot, kMaxFramesInFlight> slots_;  // after what their frames use: destroyed first
+    std::list<StepTables> step_tables_;
     std::unique_ptr<Slot> trial_;                        // estimate()'s, made on its first call
     std::unique_ptr<Slot> whole_trial_;                  // estimate(.., whole_frame)'s, likewise
     std::size_t frames_in_flight_ = kMaxFramesInFlight;  // slots in use
