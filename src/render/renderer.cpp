@@ -555,7 +555,8 @@ Renderer::StepTables& Renderer::tables_for(double step_world) {
     step_tables_.push_front({step_world, std::make_shared<const TransferTable>(step_table(step_world)), std::nullopt});
     std::size_t bytes = 0;
     for (auto it = step_tables_.begin(); it != step_tables_.end();) {
-        bytes += it->table->entries.size() * sizeof(glm::vec4);
+        bytes += it->table->entries.size() * sizeof(glm::vec4) +
+                 (it->occupancy ? it->occupancy->size() * sizeof(std::uint32_t) : 0);
         it = it != step_tables_.begin() && bytes > kStepTablesBytes ? step_tables_.erase(it) : std::next(it);
     }
     return step_tables_.front();

@@ -166,6 +166,8 @@ public:
     double step_world() const { return step_world_; }
     // Fraction of the occupancy grid's bricks that the frame's kernel cannot step over (1 without skipping).
     double occupied_fraction() const { return occupied_fraction_; }
+    // Whether the contrast probe reads its frame's pixels as texels (RendererOptions::frame_texels).
+    bool frame_texels() const { return frame_texels_; }
     // What creating the kernel's pipeline took, the driver's compile included (the warm-up dispatch): most
     // of a short job's start-up on a CPU device.
     double pipeline_ms() const { return pipeline_ms_; }

@@ -167,6 +167,7 @@ TEST_F(GpuTest, TheContrastProbeChoosesTheSamePixelsFromTexelsAndFromTheStorageB
         render::RendererOptions options;
         options.frame_texels = frame_texels;
         render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection, options);
+        EXPECT_EQ(renderer.frame_texels(), frame_texels);  // 64x64 fits every device's texel buffers
         centres = renderer.estimate(c.camera);
         return renderer.render(c.camera, nullptr, &estimate);
     };

@@ -69,7 +69,20 @@ TEST(ImageWriter, HalfIsTheDefaultExrPixelType) {
 }
 
 TEST(ImageWriter, ExrCompressionIsTheOneAskedForAndLossless) {
-    const Frame frame = test_frame();
+    // Large and noisy enough for every codec to encode something (piz and zip work in blocks of rows).
+    Frame frame;
+    frame.width = 67;
+    frame.height = 41;
+    std::uint32_t state = 12345u;
+    auto next = [&] {
+        state = state * 1664525u + 1013904223u;
+        return float(state >> 8) * (1.0f / 16777216.0f);
+    };
+    for (std::uint32_t i = 0; i < frame.width * frame.height; ++i) {
+        const float a = next();
+        frame.rgba.push_back({next() * a, next() * a, next() * a, a});
+        frame.aovs["T"].push_back(next() * 1e3f);
+    }
     for (const auto& [compression, name] : {std::pair{ExrCompression::zip, "zip"},
                                             {ExrCompression::none, "none"},
                                             {ExrCompression::rle, "rle"},
@@ -85,8 +98,12 @@ TEST(ImageWriter, ExrCompressionIsTheOneAskedForAndLossless) {
         EXPECT_EQ(in->spec().get_string_attribute("compression"), name);
         std::vector<float> pixels(std::size_t(frame.width) * frame.height * 5);
         ASSERT_TRUE(in->read_image(0, 0, 0, 5, OIIO::TypeDesc::FLOAT, pixels.data())) << name;
-        for (std::size_t i = 0; i < frame.rgba.size(); ++i)
-            for (int c = 0; c < 4; ++c) EXPECT_EQ(pixels[i * 5 + std::size_t(c)], frame.rgba[i][c]) << name << " " << i;
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < frame.rgba.size(); ++i) {
+            for (int c = 0; c < 4; ++c) differ += pixels[i * 5 + std::size_t(c)] != frame.rgba[i][c] ? 1 : 0;
+            differ += pixels[i * 5 + 4] != frame.aovs.at("T")[i] ? 1 : 0;  // the AOV plane too
+        }
+        EXPECT_EQ(differ, 0u) << name;
     }
 }
 
