@@ -291,8 +291,9 @@ float jitter_fraction(uvec2 pixel) {
 }
 
 void main() {
-    // The image pixel this invocation renders: all of them, or every image.z-th for the error probe.
-    uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
+    // Its grid's pixel (lib/output.glsl); the contrast probe's search then picks its block's own.
+    if (!place_invocation()) return;
+    uvec2 pixel = grid_pixel();
     if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
     pixel = probe_pixel(pixel);
 
@@ -359,7 +360,7 @@ void main() {
     count_samples(taken);
     output_pixels[grid_index()] =
         vec4(radiance + transmittance * p.background.rgb, alpha + transmittance * p.background.a);
-    note_probe_pixel(pixel, grid_index());
+    note_probe_pixel(pixel);
     // T: the product where it is small (its relative precision), 1 - alpha where it is near 1 (there the
     // product has rounded each (1 - a) to float, 1 - alpha keeps what float can hold).
     if (AOV_DEPTH || AOV_TRANSMITTANCE)

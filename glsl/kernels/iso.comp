@@ -100,7 +100,8 @@ void composite_hit(int s, float t, vec3 n, vec3 dir) {
 }
 
 void main() {
-    uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
+    if (!place_invocation()) return;
+    uvec2 pixel = grid_pixel();
     if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
     Ray ray = camera_ray(pixel, p.image.xy, p.eye, p.right, p.true_up, p.forward, ORTHOGRAPHIC);
     uint taken = 0u;

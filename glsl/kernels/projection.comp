@@ -82,7 +82,8 @@ vec4 transfer_function_at(float texel) {
 }
 
 void main() {
-    uvec2 pixel = gl_GlobalInvocationID.xy * p.image.z + p.image.w;
+    if (!place_invocation()) return;
+    uvec2 pixel = grid_pixel();
     if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
     pixel = probe_pixel(pixel);
 
@@ -215,7 +216,7 @@ void main() {
     }
     count_samples(taken);
     output_pixels[grid_index()] = color + (1.0 - color.a) * p.background;
-    note_probe_pixel(pixel, grid_index());
+    note_probe_pixel(pixel);
     if (AOV_VALUE) {
         // Where no value is seen: -inf for MIP, +inf for MinIP, NaN for the average.
         float none = PROJECTION_MODE == VC_PROJECTION_MAXIMUM   ? uintBitsToFloat(0xff800000u)

@@ -10,10 +10,39 @@ layout(std430, binding = VC_BINDING_OUTPUT) writeonly buffer Output { vec4 outpu
 layout(std430, binding = VC_BINDING_AOV) writeonly buffer Aov { vec4 aov_pixels[]; };
 layout(std430, binding = VC_BINDING_AOV_NORMAL) writeonly buffer Normal { vec4 normal_pixels[]; };
 
-// This invocation's place in the pass's grid: pixels image.w, image.w + image.z, ... of each row.
-uint grid_index() {
-    uint grid_width = (p.image.x - p.image.w + p.image.z - 1u) / p.image.z;
-    return gl_GlobalInvocationID.y * grid_width + gl_GlobalInvocationID.x;
+// The grid this invocation renders, and its place there. A pass renders one grid of pixels: pixel =
+// invocation * image.z + image.w (the whole frame, or the error probe's centre of each block). The error
+// probe's dispatch also carries the contrast probe's grid, from invocation row contrast.z on: on lavapipe
+// every dispatch costs about 2 ms whatever its size, and the two grids march at the same step.
+uvec2 grid_id;
+uvec2 grid_spacing = uvec2(1u, 0u);   // x: stride, y: offset of the grid's pixels
+uint grid_base = 0u;                  // the grid's first pixel in the pass's planes
+bool in_contrast_probe = false;
+
+// First in main: where this invocation's grid and pixels are; false for a contrast probe's workgroup
+// that cannot see the box (its chosen pixel stays all ones, which the host skips).
+bool place_invocation() {
+    grid_id = gl_GlobalInvocationID.xy;
+    grid_spacing = p.image.zw;
+    if (p.contrast.x == 0u || gl_GlobalInvocationID.y < p.contrast.z) return true;
+    in_contrast_probe = true;
+    grid_id.y -= p.contrast.z;
+    grid_spacing = uvec2(p.contrast.x, p.contrast.x / 2u);
+    grid_base = p.contrast.y;
+    uvec2 group = grid_id / gl_WorkGroupSize.xy;
+    return all(greaterThanEqual(group, p.contrast_groups.xy)) && all(lessThan(group, p.contrast_groups.zw));
 }
+
+// The image pixel at this invocation's place in its grid.
+uvec2 grid_pixel() { return grid_id * grid_spacing.x + grid_spacing.y; }
+
+// Its index in its grid: pixels spacing.y, spacing.y + spacing.x, ... of each row.
+uint grid_local_index() {
+    uint grid_width = (p.image.x - grid_spacing.y + grid_spacing.x - 1u) / grid_spacing.x;
+    return grid_id.y * grid_width + grid_id.x;
+}
+
+// Where its pixel goes in the pass's planes.
+uint grid_index() { return grid_base + grid_local_index(); }
 
 #endif

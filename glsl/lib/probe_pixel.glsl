@@ -1,5 +1,6 @@
 // Which image pixel an invocation renders. A frame's pass and the error probe take a grid:
-// pixel = invocation * image.z + image.w (all of them, or the centre of each 8x8 block). The contrast probe
+// pixel = invocation * image.z + image.w (all of them, or the centre of each 8x8 block). The contrast probe,
+// whose grid rides in the error probe's dispatch (lib/output.glsl),
 // takes, in each block of its frame, the pixel whose colour differs most from any of its four neighbours'
 // (over RGBA, the frame's own pixels read back from VC_BINDING_FRAME_PIXELS): the march's error
 // concentrates where the image changes fast (silhouettes, the box's edges, steep TF features), and a
@@ -12,7 +13,7 @@
 // The last block of a row or column reaches to the image's edge, so every pixel can be chosen. Ties go
 // to the first candidate in row order.
 //
-// The search is a loop (contrast.x = 0 outside the contrast probe: no iteration), not an if: lavapipe
+// The search is a loop (side 0 outside the contrast probe: no iteration), not an if: lavapipe
 // runs both sides of an if for every lane, a loop no one enters costs only its test.
 // Needs, declared before inclusion: MarchParams p and the buffer output_pixels.
 #ifndef VOLCAST_PROBE_PIXEL_GLSL
@@ -42,10 +43,10 @@ float chosen_contrast = -1.0;
 
 // `pixel`: the invocation's place in its grid (in the image); the contrast probe's choice in its block.
 uvec2 probe_pixel(uvec2 pixel) {
-    uint side = p.contrast.x;
-    uvec2 grid = (p.image.xy - p.image.w + p.image.z - 1u) / p.image.z;
-    uvec2 block_lo = gl_GlobalInvocationID.xy * side;
-    uvec2 block_hi = mix(min(block_lo + side, p.image.xy), p.image.xy, equal(gl_GlobalInvocationID.xy + 1u, grid));
+    uint side = in_contrast_probe ? p.contrast.x : 0u;
+    uvec2 grid = (p.image.xy - grid_spacing.y + grid_spacing.x - 1u) / grid_spacing.x;
+    uvec2 block_lo = grid_id * side;
+    uvec2 block_hi = mix(min(block_lo + side, p.image.xy), p.image.xy, equal(grid_id + 1u, grid));
     if (side == 0u) block_hi = block_lo;   // not the contrast probe: no iteration
     for (uint y = block_lo.y; y < block_hi.y; y += 2u)
         for (uint x = block_lo.x; x < block_hi.x; x += 2u) {
@@ -58,10 +59,11 @@ uvec2 probe_pixel(uvec2 pixel) {
     return pixel;
 }
 
-// The contrast probe writes, after its grid's colours, each invocation's pixel (as bits) and its contrast.
-void note_probe_pixel(uvec2 pixel, uint index) {
-    if (p.contrast.x != 0u)
-        output_pixels[p.contrast.y + index] = vec4(uintBitsToFloat(pixel.x), uintBitsToFloat(pixel.y), chosen_contrast, 0.0);
+// The contrast probe writes, after both grids' colours, each invocation's pixel (as bits) and its contrast.
+void note_probe_pixel(uvec2 pixel) {
+    if (in_contrast_probe)
+        output_pixels[p.contrast.w + grid_local_index()] =
+            vec4(uintBitsToFloat(pixel.x), uintBitsToFloat(pixel.y), chosen_contrast, 0.0);
 }
 
 #endif

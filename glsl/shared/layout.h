@@ -154,8 +154,11 @@ struct MarchParams {
     vec4 crop_max;
     vec4 clip[VC_MAX_CLIP_PLANES];  // xyz: unit normal toward what is kept; w: -dot(point, normal) (CLIP_PLANES)
     uvec4 jitter;      // x: seed, y: frame number (JITTER)
-    uvec4 contrast;    // the contrast probe (glsl/lib/probe_pixel.glsl): x = the side of the frame's blocks
-                       //   (0: any other pass), y = where in the output its chosen pixels go (the grid's size)
+    uvec4 contrast;    // the contrast probe, dispatched with the error probe after its rows
+                       //   (glsl/lib/output.glsl, probe_pixel.glsl): x = the side of the frame's blocks (0: no
+                       //   contrast probe), y = where in the output its colours go (the probe grid's size),
+                       //   z = its first invocation row, w = where its chosen pixels go
+    uvec4 contrast_groups;  // the contrast probe's workgroups that may see the box: x0, y0, x1, y1 (its own rows)
 };
 
 // The isosurfaces, in the volume's texel units, and what the iso kernel needs of the voxel grid.
@@ -180,7 +183,7 @@ struct IsoParams {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(MarchParams) == (21 + VC_MAX_CLIP_PLANES) * 16, "MarchParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == (22 + VC_MAX_CLIP_PLANES) * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

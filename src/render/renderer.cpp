@@ -281,7 +281,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     }
     const auto pipeline_start = std::chrono::steady_clock::now();
     pipeline_ = std::make_unique<gpu::ComputePipeline>(context, kernel.spirv, kernel_bindings(), constants,
-                                                       std::uint32_t(3 * (kMaxFramesInFlight + 2)));
+                                                       std::uint32_t(2 * (kMaxFramesInFlight + 2)));
     pipeline_ms_ = ms_since(pipeline_start);
     box_footprint_ = options.box_footprint;
 
@@ -316,21 +316,18 @@ void Renderer::init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_g
     slot.probe.table = probe_table;
     // Only a whole frame shows where its contrast is.
     slot.contrast_probe = kernel_->contrast_probe && frame_grid.stride == 1;
-    slot.contrast.step_world = slot.probe.step_world;
-    slot.contrast.grid = probe_grid(kContrastBlock);
-    slot.contrast.table = probe_table;
+    if (slot.contrast_probe) slot.probe.contrast_grid = probe_grid(kContrastBlock);
     slot.iso_params = gpu::Buffer(context_, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     write_iso_params(slot);
-    init_pass(slot.frame, std::uint32_t(3 * index));
-    init_pass(slot.probe, std::uint32_t(3 * index + 1));
-    init_pass(slot.contrast, std::uint32_t(3 * index + 2), 2);
+    init_pass(slot.frame, std::uint32_t(2 * index));
+    init_pass(slot.probe, std::uint32_t(2 * index + 1));
     // The contrast probe reads the frame's colours as texels where they fit (FRAME_TEXELS); the placeholder
     // only keeps the binding valid otherwise.
     if (frame_texels_ && slot.frame.grid.stride == 1)
         slot.frame_texels =
             gpu::TexelView(context_, slot.frame.readback, VK_FORMAT_R32G32B32A32_SFLOAT, "the frame's pixels");
     const gpu::TexelView& frame_texels = slot.frame_texels.handle() ? slot.frame_texels : no_frame_texels_.view();
-    for (const Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
+    for (const Pass* pass : {&slot.frame, &slot.probe}) {
         pipeline_->bind_buffer(VC_BINDING_ISO, slot.iso_params, pass->set);
         pipeline_->bind_buffer(VC_BINDING_FRAME_PIXELS, slot.frame.readback, pass->set);
         pipeline_->bind_texel_buffer(VC_BINDING_FRAME_TEXELS, frame_texels, pass->set);
@@ -430,24 +427,14 @@ void Renderer::prepare(Slot& slot) {
     if (slot.step != settings_.step) {
         slot.frame.step_world = step_world_;
         slot.probe.step_world = 0.5 * step_world_;
-        slot.contrast.step_world = slot.probe.step_world;
         if (kernel_->classification == Classification::per_step) {
             // Staged here, copied by the slot's own submission: the host never waits on the queue for it.
-            // The contrast probe marches at the probe's step: its tables are the probe's, copied.
-            std::vector<std::uint32_t> occupancy;
             for (Pass* pass : {&slot.frame, &slot.probe}) {
                 StepTables& tables = tables_for(pass->step_world);
                 pass->table = tables.table;
                 pass->table_buffer.stage(context_, std::as_bytes(std::span(pass->table->entries)));
-                if (variant_.skip_empty) {
-                    occupancy = occupancy_of(tables);
-                    pass->occupancy.stage(context_, std::as_bytes(std::span(occupancy)));
-                }
-            }
-            if (slot.contrast_probe) {
-                slot.contrast.table = slot.probe.table;
-                slot.contrast.table_buffer.stage(context_, std::as_bytes(std::span(slot.contrast.table->entries)));
-                if (variant_.skip_empty) slot.contrast.occupancy.stage(context_, std::as_bytes(std::span(occupancy)));
+                if (variant_.skip_empty)
+                    pass->occupancy.stage(context_, std::as_bytes(std::span(occupancy_of(tables))));
             }
         }
         slot.step = settings_.step;
@@ -458,7 +445,7 @@ void Renderer::prepare(Slot& slot) {
     if (isovalues_changed) write_iso_params(slot);
 }
 
-void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_planes) {
+void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.set = set;
     pass.table_buffer = gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table->entries)),
                                           VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
@@ -475,14 +462,15 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_pla
 
     pass.params = gpu::Buffer(context_, sizeof(gpu_layout::MarchParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     // The AOV planes are full size only when asked for; otherwise one-pixel placeholders the kernel never
-    // writes.
-    const VkDeviceSize plane = VkDeviceSize(pass.grid.width) * pass.grid.height * sizeof(glm::vec4);
+    // writes. The contrast probe's chosen pixels follow the colours.
+    const VkDeviceSize plane = VkDeviceSize(pass.pixels()) * sizeof(glm::vec4);
+    const VkDeviceSize chosen = VkDeviceSize(pass.contrast_grid.width) * pass.contrast_grid.height * sizeof(glm::vec4);
     auto pixels = [&](bool wanted) {
         return gpu::Buffer(context_, wanted ? plane : sizeof(glm::vec4),
                            VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     };
     const auto& aovs = settings_.aovs;
-    pass.readback = gpu::Buffer(context_, colour_planes * plane,
+    pass.readback = gpu::Buffer(context_, plane + chosen,
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
                                     VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     pass.aov_readback = pixels(aovs.depth || aovs.transmittance || aovs.value);
@@ -620,6 +608,14 @@ void Renderer::record_dispatches(VkCommandBuffer cmd, const Pass& pass) const {
     const PixelGrid& grid = pass.grid;
     const std::uint32_t gx = (grid.width + kLocalSize - 1) / kLocalSize;
     const std::uint32_t gy = (grid.height + kLocalSize - 1) / kLocalSize;
+    if (const PixelGrid& blocks = pass.contrast_grid; blocks.width > 0) {
+        // One dispatch for both grids, whole: the kernel writes its own misses there, and the contrast
+        // probe's workgroups outside its footprint return at once (glsl/lib/output.glsl).
+        const std::uint32_t cx = (blocks.width + kLocalSize - 1) / kLocalSize;
+        const std::uint32_t cy = (blocks.height + kLocalSize - 1) / kLocalSize;
+        pipeline_->record_dispatch(cmd, std::max(gx, cx), gy + cy, pass.set);
+        return;
+    }
     const GroupRect& r = pass.footprint;
     if (!box_footprint_ || (r.x0 == 0 && r.y0 == 0 && r.x1 == gx && r.y1 == gy)) {
         pipeline_->record_dispatch(cmd, gx, gy, pass.set);
@@ -678,36 +674,37 @@ void Renderer::submit(const FrameRequest& request) {
 void Renderer::submit_slot(Slot& slot, bool timed, bool probe) {
     slot.commands->submit([&](VkCommandBuffer cmd) {
         // Tables staged by prepare() are copied by the slot's own submission.
-        for (Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
+        for (Pass* pass : {&slot.frame, &slot.probe}) {
             pass->table_buffer.record(cmd);
             pass->occupancy.record(cmd);
         }
         record_pass(cmd, slot.frame, slot, timed);
-        if (probe) record_pass(cmd, slot.probe, slot, false);
-        if (probe && slot.contrast_probe) record_contrast_probe(cmd, slot);
+        if (probe) record_probe(cmd, slot);
     });
 }
 
-void Renderer::record_contrast_probe(VkCommandBuffer cmd, const Slot& slot) const {
-    // Its pixels' half all ones: what blocks outside the footprint keep. The frame's colours, written by its
-    // kernel and its miss copies, become readable to the search for contrast.
-    const PixelGrid& g = slot.contrast.grid;
-    const VkDeviceSize plane = VkDeviceSize(g.width) * g.height * sizeof(glm::vec4);
-    vkCmdFillBuffer(cmd, slot.contrast.readback.handle(), plane, plane, ~0u);
-    std::array<VkBufferMemoryBarrier, 2> ready{};
-    for (VkBufferMemoryBarrier& b : ready) {
-        b.sType = VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER;
-        b.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-        b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-        b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        b.size = VK_WHOLE_SIZE;
+void Renderer::record_probe(VkCommandBuffer cmd, const Slot& slot) const {
+    if (slot.contrast_probe) {
+        // The contrast probe's chosen pixels start all ones: what its blocks outside the footprint keep.
+        // The frame's colours, written by its kernel and its miss copies, become readable to its search.
+        const Pass& probe = slot.probe;
+        const VkDeviceSize colours = VkDeviceSize(probe.pixels()) * sizeof(glm::vec4);
+        vkCmdFillBuffer(cmd, probe.readback.handle(), colours, VK_WHOLE_SIZE, ~0u);
+        std::array<VkBufferMemoryBarrier, 2> ready{};
+        for (VkBufferMemoryBarrier& b : ready) {
+            b.sType = VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER;
+            b.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+            b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+            b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+            b.size = VK_WHOLE_SIZE;
+        }
+        ready[0].buffer = slot.frame.readback.handle();
+        ready[1].buffer = probe.readback.handle();
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                             VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, std::uint32_t(ready.size()),
+                             ready.data(), 0, nullptr);
     }
-    ready[0].buffer = slot.frame.readback.handle();
-    ready[1].buffer = slot.contrast.readback.handle();
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
-                         VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, std::uint32_t(ready.size()), ready.data(),
-                         0, nullptr);
-    record_pass(cmd, slot.contrast, slot, false);
+    record_pass(cmd, slot.probe, slot, false);
 }
 
 void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_t frame) const {
@@ -718,17 +715,23 @@ void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_
         seen_min = glm::max(seen_min, placement_.point(settings_.crop->min));
         seen_max = glm::min(seen_max, placement_.point(settings_.crop->max));
     }
-    for (Pass* pass : {&slot.frame, &slot.probe, &slot.contrast}) {
+    const PixelRect seen = box_footprint(local, settings_.width, settings_.height, seen_min, seen_max);
+    for (Pass* pass : {&slot.frame, &slot.probe}) {
         gpu_layout::MarchParams p =
             make_params(camera, settings_, extent_, placement_, pass->step_world, early_termination_, volume_,
                         *pass->table, pass->grid, points_.count > 0 ? &points_ : nullptr);
-        if (pass == &slot.contrast)
-            p.contrast = glm::uvec4(pass->grid.stride, pass->grid.width * pass->grid.height, 0u, 0u);
+        pass->footprint = groups_covering(seen, pass->grid, kLocalSize);
+        if (const PixelGrid& blocks = pass->contrast_grid; blocks.width > 0) {
+            pass->contrast_footprint = groups_covering(seen, blocks, kLocalSize);
+            const auto own = std::uint32_t(std::size_t(pass->grid.width) * pass->grid.height);
+            const std::uint32_t own_rows = (pass->grid.height + kLocalSize - 1) / kLocalSize * kLocalSize;
+            p.contrast = glm::uvec4(blocks.stride, own, own_rows, own + blocks.width * blocks.height);
+            const GroupRect& r = pass->contrast_footprint;
+            p.contrast_groups = glm::uvec4(r.x0, r.y0, r.x1, r.y1);
+        }
         // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
         p.jitter.y = std::uint32_t(std::uint64_t(frame));
         std::memcpy(pass->params.mapped(), &p, sizeof p);
-        pass->footprint = groups_covering(box_footprint(local, settings_.width, settings_.height, seen_min, seen_max),
-                                          pass->grid, kLocalSize);
     }
 }
 
@@ -859,8 +862,9 @@ ErrorEstimate Renderer::estimate_error(const Slot& slot,
     if (slot.contrast_probe && frame_at) {
         // Colours first, then each one's pixel as bits; blocks outside the box's footprint were never run
         // (their pixel is still all ones) and show the kernel's misses, exactly.
-        const auto* contrast = reinterpret_cast<const glm::vec4*>(slot.contrast.readback.mapped());
-        const PixelGrid& blocks = slot.contrast.grid;
+        const PixelGrid& blocks = slot.probe.contrast_grid;
+        const auto* contrast =
+            reinterpret_cast<const glm::vec4*>(slot.probe.readback.mapped()) + std::size_t(g.width) * g.height;
         const std::size_t n = std::size_t(blocks.width) * blocks.height;
         for (std::size_t k = 0; k < n; ++k) {
             std::uint32_t at[2];

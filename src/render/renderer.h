@@ -46,7 +46,8 @@ struct ErrorEstimate {
     double max = 0.0;
     std::uint32_t pixels = 0;  // probe pixels it rests on: the centre of every 8x8 block
     // Of a whole frame (not a trial of the probe's pixels alone) of a mode that marches in steps, the max
-    // also covers the pixel of greatest contrast in every 16x16 block (KernelEntry::contrast_probe): this many.
+    // also covers the pixel of greatest contrast in every 8x8 block in the box's footprint
+    // (KernelEntry::contrast_probe): this many.
     std::uint32_t contrast_pixels = 0;
     double early_termination = 0.0;  // bound on what early termination may add (not in rms/max)
 };
@@ -193,12 +194,19 @@ private:
         std::uint32_t set = 0;        // descriptor set of the pipeline
         GroupRect footprint;          // the workgroups that may see the box this frame (write_params)
         gpu::Buffer miss_row;         // one row of the kernel's misses per plane: colour, AOV, normal
+        // The error probe of a whole frame also carries the contrast probe, at the same step: its grid's
+        // workgroups are dispatched after the pass's own rows (glsl/lib/output.glsl), its colours follow
+        // the probe's in the planes and its chosen pixels follow those. Empty (width 0) in any other pass.
+        PixelGrid contrast_grid{1, 0, 0, 0};
+        GroupRect contrast_footprint;  // of contrast_grid's workgroups, those that may see the box
+        std::size_t pixels() const {
+            return std::size_t(grid.width) * grid.height + std::size_t(contrast_grid.width) * contrast_grid.height;
+        }
     };
     // Everything one frame in flight owns, so the next frame never touches it before it is collected.
     struct Slot {
         Pass frame;
-        Pass probe;
-        Pass contrast;                   // the probe at each block's pixel of greatest contrast
+        Pass probe;                      // with the contrast probe in it, where contrast_probe
         gpu::TexelView frame_texels;     // what the contrast probe reads the frame's colours through
         bool contrast_probe = false;     // whether it runs with the probe: whole frames of the marching modes
         gpu::Buffer iso_params;          // IsoParams (iso), a placeholder otherwise
@@ -211,11 +219,10 @@ private:
         std::chrono::steady_clock::time_point submitted;
         std::unique_ptr<gpu::CommandStream> commands;  // last: destroyed (waited for) first
     };
-    // `colour_planes`: 2 for the contrast probe, which writes its pixels after its colours.
-    void init_pass(Pass& pass, std::uint32_t set, std::uint32_t colour_planes = 1);
+    void init_pass(Pass& pass, std::uint32_t set);
     using SharedTable = std::shared_ptr<const TransferTable>;
     void init_slots(const SharedTable& frame_table, const SharedTable& probe_table, std::size_t second_frame_budget);
-    // Slot `index` (its descriptor sets 3 index .. 3 index + 2), the frame's pass over `frame_grid`.
+    // Slot `index` (its descriptor sets 2 index and 2 index + 1), the frame's pass over `frame_grid`.
     void init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_grid, const SharedTable& frame_table,
                    const SharedTable& probe_table);
     // One pixel per `block` x `block` block, its centre.
@@ -246,8 +253,9 @@ private:
     void prepare(Slot& slot);
     void write_iso_params(Slot& slot);
     void record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& slot, bool timed) const;
-    // After the frame's pass: the contrast probe, which reads the frame's colours.
-    void record_contrast_probe(VkCommandBuffer cmd, const Slot& slot) const;
+    // After the frame's pass: the error probe, and the contrast probe in the same dispatch, which reads
+    // the frame's colours.
+    void record_probe(VkCommandBuffer cmd, const Slot& slot) const;
     // The pass's kernel over its footprint's workgroups, and the misses copied to the pixels around them.
     void record_dispatches(VkCommandBuffer cmd, const Pass& pass) const;
     // From the probe's pixels and the frame's at the same places (grid coordinates), and with the contrast

@@ -126,6 +126,26 @@ TEST_F(GpuTest, TheTrialEstimateIsTheFramesOwnBitForBit) {
     EXPECT_EQ(frame.contrast_pixels, frame.pixels);  // the head fills the frame's footprint
 }
 
+// The contrast probe runs in the error probe's dispatch, after its rows: where the box fills part of the
+// frame, its blocks outside the box's footprint are skipped, and the whole-frame trial still is the frame.
+TEST_F(GpuTest, TheContrastProbeSkipsTheBlocksThatCannotSeeTheBox) {
+    Case c = blobs_case(1e-3);
+    c.settings.tolerance.reset();
+    c.settings.step = 0.8;
+    c.settings.width = c.settings.height = 256;  // 4x4 workgroups of blocks, the footprint's unit
+    c.camera.eye *= 4.0;                         // the box in the middle of the frame
+    render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection);
+    const render::ErrorEstimate whole = renderer.estimate(c.camera, 0, true);
+    render::ErrorEstimate frame;
+    (void)renderer.render(c.camera, nullptr, &frame);
+    EXPECT_GT(frame.contrast_pixels, 0u);
+    EXPECT_LT(frame.contrast_pixels, frame.pixels / 2);
+    EXPECT_GT(frame.max, 0.0);
+    EXPECT_EQ(whole.rms, frame.rms);
+    EXPECT_EQ(whole.max, frame.max);
+    EXPECT_EQ(whole.contrast_pixels, frame.contrast_pixels);
+}
+
 TEST_F(GpuTest, TheFramesMaxIsFoundWhereItsContrastIs) {
     Case c = random_faces_case(1e-2);
     c.settings.tolerance.reset();

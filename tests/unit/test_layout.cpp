@@ -93,9 +93,10 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         {"clip", offsetof(MarchParams, clip)},
         {"jitter", offsetof(MarchParams, jitter)},
         {"contrast", offsetof(MarchParams, contrast)},
+        {"contrast_groups", offsetof(MarchParams, contrast_groups)},
     };
     expect_offsets_match(s, host, "MarchParams");
-    EXPECT_EQ(sizeof(MarchParams), (21u + VC_MAX_CLIP_PLANES) * 16u);
+    EXPECT_EQ(sizeof(MarchParams), (22u + VC_MAX_CLIP_PLANES) * 16u);
 }
 
 TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
