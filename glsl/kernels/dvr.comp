@@ -115,7 +115,7 @@ float shape_alpha(int k, float texel, float g) {
 // The step of a medium whose log(1 - alpha) is log_keep and colour rgb, 2^level base steps long, in
 // classify_step's form: alpha held to 1 - 1e-6 like the 1-D TF's.
 vec4 step_of(float log_keep, vec3 rgb, int level) {
-    float tau = -max(log_keep, -13.815510557964274) * iso.shading.y * p.march.x * float(1 << level);   // ln(1e-6)
+    float tau = -max(log_keep, -13.815510557964274) * iso.shading.y * march_h * float(1 << level);   // ln(1e-6)
     float opacity = one_minus_exp(-tau);
     return vec4(rgb * opacity, opacity <= 0.5 ? opacity : -exp(-tau));
 }
@@ -134,9 +134,9 @@ vec4 classify_image(float texel, vec3 grad, int level) {
     ivec2 i0 = ivec2(x);
     ivec2 i1 = min(i0 + 1, ivec2(int(iso.image_value.z), int(iso.image_gradient.z)));
     vec2 f = x - vec2(i0);
-    int w = int(iso.image_value.w);
-    vec4 c = mix(mix(texelFetch(tf_table, i0.y * w + i0.x), texelFetch(tf_table, i0.y * w + i1.x), f.x),
-                 mix(texelFetch(tf_table, i1.y * w + i0.x), texelFetch(tf_table, i1.y * w + i1.x), f.x), f.y);
+    int w = int(iso.image_value.w), b = table_base;
+    vec4 c = mix(mix(texelFetch(tf_table, b + i0.y * w + i0.x), texelFetch(tf_table, b + i0.y * w + i1.x), f.x),
+                 mix(texelFetch(tf_table, b + i1.y * w + i0.x), texelFetch(tf_table, b + i1.y * w + i1.x), f.x), f.y);
     return step_of(log_one_minus(c.a), c.rgb, level);
 }
 
@@ -204,7 +204,7 @@ void composite_step(vec4 step) {
 // brick, cost lavapipe's 8-wide SIMD more in divergence than the skipped steps saved; the air in front
 // of and behind a subject is where most empty steps are.
 ivec3 brick_of_step(uint i, vec3 u_origin, vec3 u_dir, float t0) {
-    vec3 u = u_origin + (t0 + (float(i) + 0.5) * p.march.x) * u_dir;
+    vec3 u = u_origin + (t0 + (float(i) + 0.5) * march_h) * u_dir;
     return clamp_to_grid(ivec3(u) >> VC_BRICK_SHIFT);
 }
 
@@ -225,16 +225,16 @@ void skip_empty_ends(vec3 tc_origin, vec3 tc_dir, float t0, inout uint first, in
     vec3 u_dir = tc_dir * p.texels.xyz;
     while (first < end) {
         ivec3 brick = brick_of_step(first, u_origin, u_dir, t0);
-        if (texelFetch(occupied, brick_index(brick)).r != 0u) break;
+        if (texelFetch(occupied, occupancy_base + brick_index(brick)).r != 0u) break;
         // The first step centred past the brick's far side.
-        float past = floor((brick_span(brick, u_origin, u_dir).y - t0) * p.march.w - 0.5) + 1.0;
+        float past = floor((brick_span(brick, u_origin, u_dir).y - t0) * march_inv_h - 0.5) + 1.0;
         first = max(first + 1u, uint(clamp(past, 0.0, float(end))));
     }
     while (end > first) {
         ivec3 brick = brick_of_step(end - 1u, u_origin, u_dir, t0);
-        if (texelFetch(occupied, brick_index(brick)).r != 0u) break;
+        if (texelFetch(occupied, occupancy_base + brick_index(brick)).r != 0u) break;
         // One past the last step centred before the brick's near side.
-        float before = ceil((brick_span(brick, u_origin, u_dir).x - t0) * p.march.w - 0.5);
+        float before = ceil((brick_span(brick, u_origin, u_dir).x - t0) * march_inv_h - 0.5);
         end = min(end - 1u, uint(clamp(before, float(first), float(end))));
     }
 }
@@ -309,7 +309,7 @@ void main() {
         // March in texture space: tc(t) = tc_origin + t * tc_dir.
         vec3 tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
         vec3 tc_dir = ray.dir * p.inv_extent.xyz;
-        float h = p.march.x;
+        float h = march_h;
         // Jittered, the full steps start a fraction of a step in, after a lead step of that length.
         float lead = JITTER ? min(jitter_fraction(pixel) * h, t1 - t0) : 0.0;
         if (JITTER && lead > 0.0) {
@@ -318,7 +318,7 @@ void main() {
         }
         float start = t0 + lead;   // where the full steps begin
         float chord = t1 - start;
-        uint full_steps = uint(chord * p.march.w);
+        uint full_steps = uint(chord * march_inv_h);
         uint first = 0u, end = full_steps;
         if (SKIP_EMPTY) skip_empty_ends(tc_origin, tc_dir, start, first, end);
         if (EARLY_TERMINATION && transmittance < p.march.y) end = first;

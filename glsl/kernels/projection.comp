@@ -58,7 +58,7 @@ float reach_of(ivec3 cell) {
 // x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the
 // difference dwarfs lo.
 bool at_or_past(float x, int k) {
-    vec4 point = texelFetch(tf_table, 2 * k);
+    vec4 point = texelFetch(tf_table, table_base + 2 * k);
     return x - point.x >= point.y;
 }
 
@@ -67,18 +67,18 @@ bool at_or_past(float x, int k) {
 vec4 transfer_function_at(float texel) {
     float x = texel * p.lookup.y;
     int n = int(p.lookup.z);
-    if (!at_or_past(x, 0)) return texelFetch(tf_table, 1);
+    if (!at_or_past(x, 0)) return texelFetch(tf_table, table_base + 1);
     // The last point at or before x: lo is, hi is not (or is the end).
     int lo = 0, hi = n;
     while (hi - lo > 1) {
         int mid = (lo + hi) / 2;
         if (at_or_past(x, mid)) lo = mid; else hi = mid;
     }
-    if (lo == n - 1) return texelFetch(tf_table, 2 * lo + 1);
-    vec4 point = texelFetch(tf_table, 2 * lo);
+    if (lo == n - 1) return texelFetch(tf_table, table_base + 2 * lo + 1);
+    vec4 point = texelFetch(tf_table, table_base + 2 * lo);
     float past = (x - point.x) - point.y;
     float w = past > 0.0 ? min(past * point.z, 1.0) : 0.0;
-    return mix(texelFetch(tf_table, 2 * lo + 1), texelFetch(tf_table, 2 * lo + 3), w);
+    return mix(texelFetch(tf_table, table_base + 2 * lo + 1), texelFetch(tf_table, table_base + 2 * lo + 3), w);
 }
 
 void main() {
@@ -97,9 +97,9 @@ void main() {
     if (seen) {
         vec3 tc_origin = (ray.origin - p.box_min.xyz) * p.inv_extent.xyz;
         vec3 tc_dir = ray.dir * p.inv_extent.xyz;
-        float h = p.march.x;
+        float h = march_h;
         float chord = t1 - t0;
-        uint steps = uint(ceil(chord * p.march.w));
+        uint steps = uint(ceil(chord * march_inv_h));
         if (PROJECTION_MODE == VC_PROJECTION_AVERAGE) {
             // Trapezoid rule on the samples at step boundaries; with a value range, each step's value is
             // taken as linear between its ends and only the part of it inside [lo, hi] counts.

@@ -18,7 +18,7 @@
 // VC_STEP_LEVELS tables of lookup.z entries one after another (lookup.z is 0 otherwise, and level 0).
 vec4 classify_step(float texel, int level) {
     int entry = int(clamp(fma(texel - p.lookup.x, p.classify.x, p.classify.y), 0.0, p.march.z));
-    return texelFetch(tf_table, entry + level * int(p.lookup.z));
+    return texelFetch(tf_table, table_base + entry + level * int(p.lookup.z));
 }
 
 // log(1 - a) and 1 - exp(y), accurate where a and y are small: float's log(1 - a) is 0 below a = 6e-8.
@@ -38,7 +38,7 @@ float step_log_transmittance(float w) { return holds_opacity(w) ? log_one_minus(
 // emits nothing.
 vec4 shorten_step(vec4 step, float rest) {
     float opacity = step_opacity(step.w);
-    float log_f = step_log_transmittance(step.w) * (rest * p.march.w);
+    float log_f = step_log_transmittance(step.w) * (rest * march_inv_h);
     float rest_opacity = one_minus_exp(log_f);
     vec3 emitted = opacity > 0.0 ? step.rgb * (rest_opacity / opacity) : vec3(0.0);
     return vec4(emitted, rest_opacity <= 0.5 ? rest_opacity : -exp(log_f));
@@ -55,9 +55,9 @@ vec4 preintegrated_step(float front, float back) {
     ivec2 i0 = ivec2(x);
     ivec2 i1 = min(i0 + 1, ivec2(int(p.march.z)));
     vec2 f = x - vec2(i0);
-    int n = int(p.lookup.w);
-    vec4 e = mix(mix(texelFetch(tf_table, i0.y * n + i0.x), texelFetch(tf_table, i0.y * n + i1.x), f.x),
-                 mix(texelFetch(tf_table, i1.y * n + i0.x), texelFetch(tf_table, i1.y * n + i1.x), f.x), f.y);
+    int n = int(p.lookup.w), b = table_base;
+    vec4 e = mix(mix(texelFetch(tf_table, b + i0.y * n + i0.x), texelFetch(tf_table, b + i0.y * n + i1.x), f.x),
+                 mix(texelFetch(tf_table, b + i1.y * n + i0.x), texelFetch(tf_table, b + i1.y * n + i1.x), f.x), f.y);
     float opacity = one_minus_exp(-e.w);
     return vec4(e.rgb, opacity <= 0.5 ? opacity : -exp(-e.w));
 }

@@ -18,12 +18,27 @@ uvec2 grid_id;
 uvec2 grid_spacing = uvec2(1u, 0u);   // x: stride, y: offset of the grid's pixels
 uint grid_base = 0u;                  // the grid's first pixel in the pass's planes
 bool in_contrast_probe = false;
+// The grid's step (h, 1 / h) and where its step table and occupancy grid start in their buffers: a
+// trial's dispatch marches the probe's pixels at two steps (MarchParams::coarse).
+float march_h, march_inv_h;
+int table_base = 0, occupancy_base = 0;
 
 // First in main: where this invocation's grid and pixels are; false for a contrast probe's workgroup
 // that cannot see the box (its chosen pixel stays all ones, which the host skips).
 bool place_invocation() {
     grid_id = gl_GlobalInvocationID.xy;
     grid_spacing = p.image.zw;
+    march_h = p.march.x;
+    march_inv_h = p.march.w;
+    if (p.coarse.x != 0u && gl_GlobalInvocationID.y >= p.coarse.x) {
+        grid_id.y -= p.coarse.x;
+        grid_base = p.coarse.y;
+        table_base = int(p.coarse.z);
+        occupancy_base = int(p.coarse.w);
+        march_h = p.coarse_march.x;
+        march_inv_h = p.coarse_march.y;
+        return true;
+    }
     if (p.contrast.x == 0u || gl_GlobalInvocationID.y < p.contrast.z) return true;
     in_contrast_probe = true;
     grid_id.y -= p.contrast.z;

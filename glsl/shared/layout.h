@@ -159,6 +159,10 @@ struct MarchParams {
                        //   contrast probe), y = where in the output its colours go (the probe grid's size),
                        //   z = its first invocation row, w = where its chosen pixels go
     uvec4 contrast_groups;  // the contrast probe's workgroups that may see the box: x0, y0, x1, y1 (its own rows)
+    uvec4 coarse;      // a trial's frame pass over the probe's pixels, dispatched with the probe after its rows:
+                       //   x = its first invocation row (0: none), y = where its colours go (the probe grid's
+                       //   size), z = its step table's first entry, w = its occupancy grid's first brick
+    vec4 coarse_march; // its step: x = h, y = 1 / h
 };
 
 // The isosurfaces, in the volume's texel units, and what the iso kernel needs of the voxel grid.
@@ -183,7 +187,7 @@ struct IsoParams {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(MarchParams) == (22 + VC_MAX_CLIP_PLANES) * 16, "MarchParams must stay a whole number of vec4s");
+static_assert(sizeof(MarchParams) == (24 + VC_MAX_CLIP_PLANES) * 16, "MarchParams must stay a whole number of vec4s");
 }  // namespace volcast::gpu_layout
 #endif
 

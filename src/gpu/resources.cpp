@@ -84,11 +84,17 @@ StagedBuffer::StagedBuffer(Context& context, std::span<const std::byte> initial,
     device_.upload(context, initial);
 }
 
-void StagedBuffer::stage(Context& context, std::span<const std::byte> bytes) {
-    if (bytes.size() > device_.size()) throw RuntimeError("internal: staged upload larger than the buffer");
+void StagedBuffer::stage(Context& context, std::initializer_list<std::span<const std::byte>> parts) {
+    std::size_t size = 0;
+    for (const auto& part : parts) size += part.size();
+    if (size > device_.size()) throw RuntimeError("internal: staged upload larger than the buffer");
     if (!staging_.handle()) staging_ = Buffer(context, device_.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
-    std::memcpy(staging_.mapped(), bytes.data(), bytes.size());
-    pending_ = bytes.size();
+    auto* at = static_cast<std::byte*>(staging_.mapped());
+    for (const auto& part : parts) {
+        std::memcpy(at, part.data(), part.size());
+        at += part.size();
+    }
+    pending_ = size;
 }
 
 void StagedBuffer::record(VkCommandBuffer cmd) {

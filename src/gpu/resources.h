@@ -136,7 +136,9 @@ public:
 
     const Buffer& buffer() const { return device_; }
     // Copies `bytes` (the buffer's size at most) to a host-side staging buffer; record() moves them.
-    void stage(Context& context, std::span<const std::byte> bytes);
+    void stage(Context& context, std::span<const std::byte> bytes) { stage(context, {bytes}); }
+    // The same for parts laid one after another.
+    void stage(Context& context, std::initializer_list<std::span<const std::byte>> parts);
     // Records the copy of what was staged, if anything, and its barrier to compute shaders.
     void record(VkCommandBuffer cmd);
 

@@ -317,6 +317,14 @@ void Renderer::init_slot(Slot& slot, std::size_t index, const PixelGrid& frame_g
     // Only a whole frame shows where its contrast is.
     slot.contrast_probe = kernel_->contrast_probe && frame_grid.stride == 1;
     if (slot.contrast_probe) slot.probe.contrast_grid = probe_grid(kContrastBlock);
+    // A trial over the probe's pixels marches them at two steps in one dispatch: on lavapipe a dispatch
+    // costs about 2 ms whatever its size, and the two passes are of the same pixels.
+    slot.coarse_in_probe = frame_grid.stride != 1;
+    if (slot.coarse_in_probe) {
+        slot.probe.coarse_grid = frame_grid;
+        slot.probe.coarse_table = frame_table;
+        slot.probe.coarse_step_world = step_world_;
+    }
     slot.iso_params = gpu::Buffer(context_, sizeof(gpu_layout::IsoParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     write_iso_params(slot);
     init_pass(slot.frame, std::uint32_t(2 * index));
@@ -427,14 +435,32 @@ void Renderer::prepare(Slot& slot) {
     if (slot.step != settings_.step) {
         slot.frame.step_world = step_world_;
         slot.probe.step_world = 0.5 * step_world_;
+        if (slot.coarse_in_probe) slot.probe.coarse_step_world = step_world_;
         if (kernel_->classification == Classification::per_step) {
             // Staged here, copied by the slot's own submission: the host never waits on the queue for it.
+            // A trial's probe holds the frame's table and grid after its own (Pass::coarse_grid).
+            std::optional<std::vector<std::uint32_t>> coarse_occupancy;
+            if (slot.coarse_in_probe) {
+                StepTables& tables = tables_for(step_world_);
+                slot.frame.table = slot.probe.coarse_table = tables.table;
+                if (variant_.skip_empty) coarse_occupancy = occupancy_of(tables);
+            }
             for (Pass* pass : {&slot.frame, &slot.probe}) {
+                if (pass == &slot.frame && slot.coarse_in_probe) continue;
                 StepTables& tables = tables_for(pass->step_world);
                 pass->table = tables.table;
-                pass->table_buffer.stage(context_, std::as_bytes(std::span(pass->table->entries)));
-                if (variant_.skip_empty)
-                    pass->occupancy.stage(context_, std::as_bytes(std::span(occupancy_of(tables))));
+                const auto entries = std::as_bytes(std::span(pass->table->entries));
+                if (pass->coarse_table)
+                    pass->table_buffer.stage(context_,
+                                             {entries, std::as_bytes(std::span(pass->coarse_table->entries))});
+                else
+                    pass->table_buffer.stage(context_, entries);
+                if (!variant_.skip_empty) continue;
+                const auto occupancy = std::as_bytes(std::span(occupancy_of(tables)));
+                if (coarse_occupancy && pass == &slot.probe)
+                    pass->occupancy.stage(context_, {occupancy, std::as_bytes(std::span(*coarse_occupancy))});
+                else
+                    pass->occupancy.stage(context_, occupancy);
             }
         }
         slot.step = settings_.step;
@@ -447,14 +473,24 @@ void Renderer::prepare(Slot& slot) {
 
 void Renderer::init_pass(Pass& pass, std::uint32_t set) {
     pass.set = set;
-    pass.table_buffer = gpu::StagedBuffer(context_, std::as_bytes(std::span(pass.table->entries)),
-                                          VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    std::vector<glm::vec4> entries = pass.table->entries;
+    if (pass.coarse_table)
+        entries.insert(entries.end(), pass.coarse_table->entries.begin(), pass.coarse_table->entries.end());
+    pass.table_buffer =
+        gpu::StagedBuffer(context_, std::as_bytes(std::span(entries)), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     pass.table_view = gpu::TexelView(context_, pass.table_buffer.buffer(), VK_FORMAT_R32G32B32A32_SFLOAT,
                                      "the transfer function's table");
     // Without skipping the kernel never reads the grid: one placeholder brick.
     const bool dvr_skipping = variant_.skip_empty && kernel_->skipping == Skipping::occupancy;
-    const std::vector<std::uint32_t> occupancy =
-        dvr_skipping ? occupancy_for(*pass.table, pass.step_world) : std::vector<std::uint32_t>{1u};
+    auto occupancy_at = [&](const TransferTable& table, double step_world) {
+        return dvr_skipping ? occupancy_for(table, step_world) : std::vector<std::uint32_t>{1u};
+    };
+    std::vector<std::uint32_t> occupancy = occupancy_at(*pass.table, pass.step_world);
+    pass.coarse_occupancy_base = std::uint32_t(occupancy.size());
+    if (pass.coarse_table) {
+        const std::vector<std::uint32_t> coarse = occupancy_at(*pass.coarse_table, pass.coarse_step_world);
+        occupancy.insert(occupancy.end(), coarse.begin(), coarse.end());
+    }
     pass.occupancy =
         gpu::StagedBuffer(context_, std::as_bytes(std::span(occupancy)), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     pass.occupancy_view =
@@ -608,7 +644,7 @@ void Renderer::record_dispatches(VkCommandBuffer cmd, const Pass& pass) const {
     const PixelGrid& grid = pass.grid;
     const std::uint32_t gx = (grid.width + kLocalSize - 1) / kLocalSize;
     const std::uint32_t gy = (grid.height + kLocalSize - 1) / kLocalSize;
-    if (const PixelGrid& blocks = pass.contrast_grid; blocks.width > 0) {
+    if (const PixelGrid& blocks = pass.second_grid(); blocks.width > 0) {
         // One dispatch for both grids, whole: the kernel writes its own misses there, and the contrast
         // probe's workgroups outside its footprint return at once (glsl/lib/output.glsl).
         const std::uint32_t cx = (blocks.width + kLocalSize - 1) / kLocalSize;
@@ -678,7 +714,7 @@ void Renderer::submit_slot(Slot& slot, bool timed, bool probe) {
             pass->table_buffer.record(cmd);
             pass->occupancy.record(cmd);
         }
-        record_pass(cmd, slot.frame, slot, timed);
+        if (!slot.coarse_in_probe) record_pass(cmd, slot.frame, slot, timed);
         if (probe) record_probe(cmd, slot);
     });
 }
@@ -729,6 +765,23 @@ void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_
             const GroupRect& r = pass->contrast_footprint;
             p.contrast_groups = glm::uvec4(r.x0, r.y0, r.x1, r.y1);
         }
+        if (pass->coarse_grid.width > 0) {
+            // The frame's pass differs from the probe's in its step and its table's entries alone.
+            gpu_layout::MarchParams q =
+                make_params(camera, settings_, extent_, placement_, pass->coarse_step_world, early_termination_,
+                            volume_, *pass->coarse_table, pass->coarse_grid, points_.count > 0 ? &points_ : nullptr);
+            const glm::vec4 coarse_march(q.march.x, q.march.w, 0.0f, 0.0f);
+            q.march.x = p.march.x;
+            q.march.w = p.march.w;
+            using Bytes = std::array<std::byte, sizeof p>;  // bit for bit: the kernel reads the bits
+            if (std::bit_cast<Bytes>(p) != std::bit_cast<Bytes>(q))
+                throw RuntimeError("internal: a trial's two steps need parameters beyond the step of their own");
+            const auto own = std::uint32_t(std::size_t(pass->grid.width) * pass->grid.height);
+            const std::uint32_t own_rows = (pass->grid.height + kLocalSize - 1) / kLocalSize * kLocalSize;
+            const auto entries = std::uint32_t(pass->table->entries.size());
+            p.coarse = glm::uvec4(own_rows, own, entries, pass->coarse_occupancy_base);
+            p.coarse_march = coarse_march;
+        }
         // The jitter pattern is the frame's: a sequence renders each frame the same way every time.
         p.jitter.y = std::uint32_t(std::uint64_t(frame));
         std::memcpy(pass->params.mapped(), &p, sizeof p);
@@ -751,7 +804,10 @@ ErrorEstimate Renderer::estimate(const scene::Camera& camera, std::int64_t frame
     write_params(slot, camera, frame);
     submit_slot(slot, false, true);
     slot.commands->wait();
-    const auto* coarse = reinterpret_cast<const glm::vec4*>(slot.frame.readback.mapped());
+    // Over the probe's pixels, the frame's pass wrote its colours after the probe's (Pass::coarse_grid).
+    const auto* coarse = slot.coarse_in_probe ? reinterpret_cast<const glm::vec4*>(slot.probe.readback.mapped()) +
+                                                    slot.probe.grid.width * std::size_t(slot.probe.grid.height)
+                                              : reinterpret_cast<const glm::vec4*>(slot.frame.readback.mapped());
     const PixelGrid& g = slot.frame.grid;
     auto grid_at = [&](std::uint32_t x, std::uint32_t y) { return coarse[std::size_t(y) * g.width + x]; };
     if (!whole_frame) return estimate_error(slot, grid_at, nullptr);

@@ -199,8 +199,16 @@ private:
         // the probe's in the planes and its chosen pixels follow those. Empty (width 0) in any other pass.
         PixelGrid contrast_grid{1, 0, 0, 0};
         GroupRect contrast_footprint;  // of contrast_grid's workgroups, those that may see the box
+        // A trial's probe (estimate() over the probe's pixels) carries the frame's pass over the same pixels
+        // in the same way, at the frame's step: its table and occupancy grid follow the probe's in the
+        // pass's buffers. Empty (width 0) in any other pass.
+        PixelGrid coarse_grid{1, 0, 0, 0};
+        std::shared_ptr<const TransferTable> coarse_table;
+        double coarse_step_world = 0.0;
+        std::uint32_t coarse_occupancy_base = 0;  // its occupancy grid's first brick in the pass's buffer
+        const PixelGrid& second_grid() const { return contrast_grid.width > 0 ? contrast_grid : coarse_grid; }
         std::size_t pixels() const {
-            return std::size_t(grid.width) * grid.height + std::size_t(contrast_grid.width) * contrast_grid.height;
+            return std::size_t(grid.width) * grid.height + std::size_t(second_grid().width) * second_grid().height;
         }
     };
     // Everything one frame in flight owns, so the next frame never touches it before it is collected.
@@ -209,6 +217,7 @@ private:
         Pass probe;                      // with the contrast probe in it, where contrast_probe
         gpu::TexelView frame_texels;     // what the contrast probe reads the frame's colours through
         bool contrast_probe = false;     // whether it runs with the probe: whole frames of the marching modes
+        bool coarse_in_probe = false;    // a trial over the probe's pixels: its frame pass is in the probe's
         gpu::Buffer iso_params;          // IsoParams (iso), a placeholder otherwise
         double step = 0.0;               // the settings' step its tables were built for
         std::vector<double> isovalues;   // the isovalues its IsoParams hold

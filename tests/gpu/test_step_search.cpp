@@ -126,6 +126,43 @@ TEST_F(GpuTest, TheTrialEstimateIsTheFramesOwnBitForBit) {
     EXPECT_EQ(frame.contrast_pixels, frame.pixels);  // the head fills the frame's footprint
 }
 
+// A trial marches the probe's pixels at its step and at half of it in one dispatch, each with its own
+// table and occupancy grid: the frame's estimate all the same, in every variant whose tables depend on
+// the step (uniform, adaptive, pre-integrated, jittered) and in average mode.
+TEST_F(GpuTest, TheTrialInOneDispatchIsTheFramesEstimateInEveryMarchingVariant) {
+    struct Variant {
+        const char* name;
+        void (*apply)(scene::RenderSettings&);
+    };
+    const Variant variants[] = {
+        {"uniform", [](scene::RenderSettings&) {}},
+        {"adaptive", [](scene::RenderSettings& s) { s.adaptive_steps = true; }},
+        {"pre-integrated", [](scene::RenderSettings& s) { s.classification = scene::Classification::preintegrated; }},
+        {"jittered", [](scene::RenderSettings& s) { s.jitter = scene::Jitter{}; }},
+        {"average", [](scene::RenderSettings& s) { s.mode = scene::Mode::average; }},
+    };
+    for (const Variant& v : variants) {
+        Case c = head_case(2e-3);
+        c.settings.tolerance.reset();
+        c.settings.step = 1.3;
+        v.apply(c.settings);
+        render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection);
+        const render::ErrorEstimate trial = renderer.estimate(c.camera);
+        render::ErrorEstimate frame;
+        (void)renderer.render(c.camera, nullptr, &frame);
+        EXPECT_GT(trial.rms, 0.0) << v.name;
+        EXPECT_EQ(trial.rms, frame.rms) << v.name;
+        EXPECT_EQ(trial.pixels, frame.pixels) << v.name;
+        // And at a second step, whose tables the trial's pass stages anew.
+        c.settings.step = 0.6;
+        renderer.update(c.settings);
+        const render::ErrorEstimate finer = renderer.estimate(c.camera);
+        (void)renderer.render(c.camera, nullptr, &frame);
+        EXPECT_EQ(finer.rms, frame.rms) << v.name;
+        EXPECT_LT(finer.rms, trial.rms) << v.name;
+    }
+}
+
 // The contrast probe runs in the error probe's dispatch, after its rows: where the box fills part of the
 // frame, its blocks outside the box's footprint are skipped, and the whole-frame trial still is the frame.
 TEST_F(GpuTest, TheContrastProbeSkipsTheBlocksThatCannotSeeTheBox) {

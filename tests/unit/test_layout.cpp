@@ -94,9 +94,11 @@ TEST(Layout, MarchParamsOffsetsMatchCompiledKernel) {
         {"jitter", offsetof(MarchParams, jitter)},
         {"contrast", offsetof(MarchParams, contrast)},
         {"contrast_groups", offsetof(MarchParams, contrast_groups)},
+        {"coarse", offsetof(MarchParams, coarse)},
+        {"coarse_march", offsetof(MarchParams, coarse_march)},
     };
     expect_offsets_match(s, host, "MarchParams");
-    EXPECT_EQ(sizeof(MarchParams), (22u + VC_MAX_CLIP_PLANES) * 16u);
+    EXPECT_EQ(sizeof(MarchParams), (24u + VC_MAX_CLIP_PLANES) * 16u);
 }
 
 TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
