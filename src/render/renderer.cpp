@@ -28,7 +28,7 @@ namespace {
 // 32x32 measured no better than 8x8 within the noise of this machine.
 constexpr std::uint32_t kLocalSize = 8;
 // The error probe renders one pixel per kProbeStride x kProbeStride block: 1/64 of the pixels at twice
-// the samples, about 3% of a frame.
+// the samples (on lavapipe it costs more than that share: docs/rendering.md, "How accurate each frame is").
 constexpr std::uint32_t kProbeStride = 8;
 // The contrast probe takes the pixel of greatest contrast in each kContrastBlock x kContrastBlock block
 // (glsl/lib/probe_pixel.glsl). At 16 (1/256 of the pixels) it missed a random volume's worst pixels by 3x.
@@ -762,7 +762,9 @@ void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_
             const auto own = std::uint32_t(std::size_t(pass->grid.width) * pass->grid.height);
             const std::uint32_t own_rows = (pass->grid.height + kLocalSize - 1) / kLocalSize * kLocalSize;
             p.contrast = glm::uvec4(blocks.stride, own, own_rows, own + blocks.width * blocks.height);
-            const GroupRect& r = pass->contrast_footprint;
+            const GroupRect& r = box_footprint_ ? pass->contrast_footprint
+                                                : GroupRect{0, 0, (blocks.width + kLocalSize - 1) / kLocalSize,
+                                                            (blocks.height + kLocalSize - 1) / kLocalSize};
             p.contrast_groups = glm::uvec4(r.x0, r.y0, r.x1, r.y1);
         }
         if (pass->coarse_grid.width > 0) {
@@ -916,8 +918,8 @@ ErrorEstimate Renderer::estimate_error(const Slot& slot,
         }
     e.rms = e.pixels ? std::sqrt(sum / (4.0 * e.pixels)) : 0.0;
     if (slot.contrast_probe && frame_at) {
-        // Colours first, then each one's pixel as bits; blocks outside the box's footprint were never run
-        // (their pixel is still all ones) and show the kernel's misses, exactly.
+        // Colours after the probe's, then each one's pixel as bits; blocks outside the box's footprint were
+        // never run (their pixel is still all ones, their colour never written) and are left out.
         const PixelGrid& blocks = slot.probe.contrast_grid;
         const auto* contrast =
             reinterpret_cast<const glm::vec4*>(slot.probe.readback.mapped()) + std::size_t(g.width) * g.height;

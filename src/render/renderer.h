@@ -75,8 +75,9 @@ struct RendererOptions {
     // TexelFormat). For tests.
     bool native_texels = false;
     // The kernel runs only on the workgroups the volume box can be seen from (render/march_params.h,
-    // box_footprint); the other pixels are copied from a row of the kernel's misses. The same image bit for
-    // bit. Off: for tests and benchmarks.
+    // box_footprint); the other pixels are copied from a row of the kernel's misses (a frame's pass) or
+    // left out (the contrast probe's blocks). The same image and estimate (rms, max) bit for bit. The error probe and a
+    // trial, which ride in one dispatch with a second grid, run whole. Off: for tests and benchmarks.
     bool box_footprint = true;
     // Iso, mip and minip read voxels from a texel buffer instead of the texture (render/gpu_volume.h,
     // upload_volume) where the float32 texels fit one. Default: on a CPU device (lavapipe), where its fetch

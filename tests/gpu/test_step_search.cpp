@@ -127,25 +127,39 @@ TEST_F(GpuTest, TheTrialEstimateIsTheFramesOwnBitForBit) {
 }
 
 // A trial marches the probe's pixels at its step and at half of it in one dispatch, each with its own
-// table and occupancy grid: the frame's estimate all the same, in every variant whose tables depend on
-// the step (uniform, adaptive, pre-integrated, jittered) and in average mode.
+// table and occupancy grid: the frame's estimate all the same, in the variants whose tables depend on the
+// step (uniform, adaptive, pre-integrated), with jitter (the lead step), a 2-D TF (its image read at the
+// table's base) and in average mode.
 TEST_F(GpuTest, TheTrialInOneDispatchIsTheFramesEstimateInEveryMarchingVariant) {
     struct Variant {
         const char* name;
-        void (*apply)(scene::RenderSettings&);
+        void (*apply)(Case&);
     };
     const Variant variants[] = {
-        {"uniform", [](scene::RenderSettings&) {}},
-        {"adaptive", [](scene::RenderSettings& s) { s.adaptive_steps = true; }},
-        {"pre-integrated", [](scene::RenderSettings& s) { s.classification = scene::Classification::preintegrated; }},
-        {"jittered", [](scene::RenderSettings& s) { s.jitter = scene::Jitter{}; }},
-        {"average", [](scene::RenderSettings& s) { s.mode = scene::Mode::average; }},
+        {"uniform", [](Case&) {}},
+        {"adaptive", [](Case& c) { c.settings.adaptive_steps = true; }},
+        {"pre-integrated", [](Case& c) { c.settings.classification = scene::Classification::preintegrated; }},
+        {"jittered", [](Case& c) { c.settings.jitter = scene::Jitter{}; }},
+        {"2-D TF image",
+         [](Case& c) {
+             // Alpha and colour rise with the value, fall with the gradient: 4x2 pixels over the head's range.
+             scene::TransferImage image;
+             image.value_range = {0.0, 255.0};
+             image.gradient_range = {0.0, 60.0};
+             image.width = 4;
+             image.height = 2;
+             image.pixels = {{0, 0, 0, 0}, {0.8, 0.5, 0.4, 0.3}, {0.9, 0.7, 0.6, 0.6}, {1, 1, 1, 0.9},
+                             {0, 0, 0, 0}, {0.6, 0.4, 0.3, 0.1}, {0.7, 0.6, 0.5, 0.3}, {1, 1, 1, 0.5}};
+             c.tf.points.clear();
+             c.tf.image = image;
+         }},
+        {"average", [](Case& c) { c.settings.mode = scene::Mode::average; }},
     };
     for (const Variant& v : variants) {
         Case c = head_case(2e-3);
         c.settings.tolerance.reset();
         c.settings.step = 1.3;
-        v.apply(c.settings);
+        v.apply(c);
         render::Renderer renderer(context(), c.volume, c.tf, c.settings, c.camera.projection);
         const render::ErrorEstimate trial = renderer.estimate(c.camera);
         render::ErrorEstimate frame;
