@@ -27,6 +27,8 @@ namespace {
 // 8x8 invocations per workgroup: on lavapipe 4x4 doubles the frame time (per-group overhead); 16x16 and
 // 32x32 measured no better than 8x8 within the noise of this machine.
 constexpr std::uint32_t kLocalSize = 8;
+// Workgroups along an axis of `invocations`.
+constexpr std::uint32_t workgroups(std::uint32_t invocations) { return (invocations + kLocalSize - 1) / kLocalSize; }
 // The error probe renders one pixel per kProbeStride x kProbeStride block: 1/64 of the pixels at twice
 // the samples (on lavapipe it costs more than that share: docs/rendering.md, "How accurate each frame is").
 constexpr std::uint32_t kProbeStride = 8;
@@ -642,14 +644,12 @@ void Renderer::record_pass(VkCommandBuffer cmd, const Pass& pass, const Slot& sl
 
 void Renderer::record_dispatches(VkCommandBuffer cmd, const Pass& pass) const {
     const PixelGrid& grid = pass.grid;
-    const std::uint32_t gx = (grid.width + kLocalSize - 1) / kLocalSize;
-    const std::uint32_t gy = (grid.height + kLocalSize - 1) / kLocalSize;
+    const std::uint32_t gx = workgroups(grid.width), gy = workgroups(grid.height);
     if (const PixelGrid& blocks = pass.second_grid(); blocks.width > 0) {
         // One dispatch for both grids, whole: the kernel writes its own misses there, and the contrast
         // probe's workgroups outside its footprint return at once (glsl/lib/output.glsl).
-        const std::uint32_t cx = (blocks.width + kLocalSize - 1) / kLocalSize;
-        const std::uint32_t cy = (blocks.height + kLocalSize - 1) / kLocalSize;
-        pipeline_->record_dispatch(cmd, std::max(gx, cx), gy + cy, pass.set);
+        pipeline_->record_dispatch(cmd, std::max(gx, workgroups(blocks.width)), gy + workgroups(blocks.height),
+                                   pass.set);
         return;
     }
     const GroupRect& r = pass.footprint;
@@ -757,14 +757,15 @@ void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_
             make_params(camera, settings_, extent_, placement_, pass->step_world, early_termination_, volume_,
                         *pass->table, pass->grid, points_.count > 0 ? &points_ : nullptr);
         pass->footprint = groups_covering(seen, pass->grid, kLocalSize);
+        // A second grid starts at the first invocation row after the pass's own workgroups, and its colours
+        // after the pass's own pixels.
+        const auto own = std::uint32_t(std::size_t(pass->grid.width) * pass->grid.height);
+        const std::uint32_t own_rows = workgroups(pass->grid.height) * kLocalSize;
         if (const PixelGrid& blocks = pass->contrast_grid; blocks.width > 0) {
             pass->contrast_footprint = groups_covering(seen, blocks, kLocalSize);
-            const auto own = std::uint32_t(std::size_t(pass->grid.width) * pass->grid.height);
-            const std::uint32_t own_rows = (pass->grid.height + kLocalSize - 1) / kLocalSize * kLocalSize;
             p.contrast = glm::uvec4(blocks.stride, own, own_rows, own + blocks.width * blocks.height);
             const GroupRect& r = box_footprint_ ? pass->contrast_footprint
-                                                : GroupRect{0, 0, (blocks.width + kLocalSize - 1) / kLocalSize,
-                                                            (blocks.height + kLocalSize - 1) / kLocalSize};
+                                                : GroupRect{0, 0, workgroups(blocks.width), workgroups(blocks.height)};
             p.contrast_groups = glm::uvec4(r.x0, r.y0, r.x1, r.y1);
         }
         if (pass->coarse_grid.width > 0) {
@@ -778,8 +779,6 @@ void Renderer::write_params(Slot& slot, const scene::Camera& camera, std::int64_
             using Bytes = std::array<std::byte, sizeof p>;  // bit for bit: the kernel reads the bits
             if (std::bit_cast<Bytes>(p) != std::bit_cast<Bytes>(q))
                 throw RuntimeError("internal: a trial's two steps need parameters beyond the step of their own");
-            const auto own = std::uint32_t(std::size_t(pass->grid.width) * pass->grid.height);
-            const std::uint32_t own_rows = (pass->grid.height + kLocalSize - 1) / kLocalSize * kLocalSize;
             const auto entries = std::uint32_t(pass->table->entries.size());
             p.coarse = glm::uvec4(own_rows, own, entries, pass->coarse_occupancy_base);
             p.coarse_march = coarse_march;
