@@ -118,7 +118,7 @@ void main() {
         bool started = false;
         float t_in = t0;
         CarriedCorners corners = carried_corners_start();
-        // A cell a turn, and a turn more per fresh cell (the first, and one per brick jumped to).
+        // A cell a turn, and a turn more per brick jumped.
         int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + int(p.bricks.x + p.bricks.y + p.bricks.z) + 4;
         for (int n = 0; n < max_cells && !done && t_in < t1; ++n) {
             // The walk to the next cell the ray may cross a surface in, as a loop of its own: on a SIMD
@@ -158,8 +158,8 @@ void main() {
                         continue;
                     }
                 }
-                // The cell's corners, one face a turn (a fresh cell's first face takes a turn of its own).
-                if (!carried_corners_fetch(corners, walk.cell)) continue;
+                // The cell's corners: one face, or a fresh cell's two (lib/cells.glsl).
+                for (int f = 0; f < 2 && !carried_corners_fetch(corners, walk.cell); ++f) {}
                 L = max(t_out - t_in, 0.0);
                 ++taken;
                 k = corners.k;

@@ -154,7 +154,7 @@ void main() {
             int max_cells = iso.dims.x + iso.dims.y + iso.dims.z + 3;
             // Each cell's corners: the previous cell's shared face carried over, the other one fetched.
             CarriedCorners corners = carried_corners_start();
-            max_cells += int(p.bricks.x + p.bricks.y + p.bricks.z) + 1;   // a turn more per fresh cell
+            max_cells += int(p.bricks.x + p.bricks.y + p.bricks.z) + 1;   // a turn more per brick jumped
             for (int n = 0; n < max_cells; ++n) {
                 float t_out = cell_exit(walk, t1);
                 // A brick whose range cannot beat the extremum so far: walk through without fetching.
@@ -171,8 +171,7 @@ void main() {
                 if (CELL_REACH) {
                     // Through the cells that cannot beat the extremum, in a loop of their own: on lavapipe an
                     // if's body is paid by every lane, a loop's only while some lane needs it.
-                    // Its own count: the outer loop's turns are the cells' own, and one more per pass for the
-                    // fresh cell's first face (the host keeps twice the cells within the shader's loop limit).
+                    // Its own count: the cells it passes are turns the outer loop does not take.
                     bool passed = false, done = false;
                     for (int m = 0; reach_of(walk.cell) <= best && m < max_cells; ++m) {
                         if (t_out >= t1) {
@@ -186,12 +185,10 @@ void main() {
                     }
                     if (done) break;
                     // The cell the walk stopped in shares no fetched face.
-                    if (passed) {
-                        carried_corners_jumped(corners);
-                        ++max_cells;
-                    }
+                    if (passed) carried_corners_jumped(corners);
                 }
-                if (!carried_corners_fetch(corners, walk.cell)) continue;   // a fresh cell's first face
+                // The cell's corners: one face, or a fresh cell's two (lib/cells.glsl).
+                for (int f = 0; f < 2 && !carried_corners_fetch(corners, walk.cell); ++f) {}
                 Corners k = corners.k;
                 // A cell without field (NAN_CELLS) holds no value to project.
                 if (!(NAN_CELLS && is_nan_cell(walk.cell, iso.dims.xyz))) {

@@ -81,9 +81,11 @@ Corners with_face(Corners k, vec4 face, int axis, int far) {
 
 // A cell walk's corners, carried from cell to cell: each turn of the walk fetches one face, four texels.
 // Entering a cell across a face, the face it shares with the cell before is carried over and the other
-// one fetched. The first cell, and one a brick jump lands in, share nothing: they take a turn of their
-// own to fetch their lower face across z first (on a SIMD machine a second fetch in the same turn, even
-// under an if, would be paid by every lane on every turn).
+// one fetched. The first cell, and one a jump lands in, share nothing: they fetch their lower face across
+// z first, then the upper one. The kernels take the two in a loop of at most two fetches (a loop is paid
+// while some lane needs it; a second fetch under an if would be paid by every lane on every turn of
+// lavapipe's 8-wide SIMD), not in a turn of the walk each: on the head, MIP passes most cells by their
+// reach and lands in a fresh cell after each pass, and a turn of its own cost it 5% of the frame.
 struct CarriedCorners {
     Corners k;
     int axis, far;   // the face to fetch next: across `axis`, on side `far`

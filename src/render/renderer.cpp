@@ -225,8 +225,7 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
         const bool projection = settings.mode == scene::Mode::mip || settings.mode == scene::Mode::minip;
         variant_.cell_reach = projection && variant_.voxel_buffer && variant_.skip_empty &&
                               cells <= context.limits().maxTexelBufferElements &&
-                              // A walk's turns: a cell each, and a fresh face per pass (at most one per two
-                              // cells) and per brick jump: under twice its cells.
+                              // A walk's turns: a cell each, and one per brick jump: under twice its cells.
                               2.0 * double(volume.dims[0] + volume.dims[1] + volume.dims[2] + 3) <= kMaxStepsPerRay;
         std::vector<float> reach(1);
         if (variant_.cell_reach) reach = cell_reach(volume, volume_, settings.mode == scene::Mode::mip);
