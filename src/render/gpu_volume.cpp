@@ -605,4 +605,57 @@ std::vector<float> cell_reach(const volume::Volume& v, const GpuVolume& uploaded
     return reach;
 }
 
+namespace {
+
+constexpr std::uint8_t kUnpassable = 255;  // the level of a reach no walk may pass: +inf, NaN
+constexpr int kLevels = 255;               // finite levels 0 .. 254
+
+float level_value(float lowest, float step, int q) {
+    const float fused = std::fma(float(q), step, lowest);
+    const float split = float(q) * step + lowest;  // two roundings, as a device without fma contraction does
+    return std::min(fused, split);
+}
+
+}  // namespace
+
+float reach_level_value(const ReachLevels& levels, std::uint8_t q) {
+    return q == kUnpassable ? std::numeric_limits<float>::infinity() : level_value(levels.lowest, levels.step, q);
+}
+
+ReachLevels reach_levels(std::span<const float> reach) {
+    ReachLevels out;
+    out.levels.resize(reach.size());
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    bool integers = true;
+    for (const float r : reach)
+        if (std::isfinite(r)) {
+            lo = std::min(lo, r);
+            hi = std::max(hi, r);
+            integers = integers && r == std::nearbyint(r);
+        }
+    if (!(lo <= hi)) lo = hi = 0.0f;  // nothing finite: every cell is -inf (passed by level 0) or unpassable
+    out.lowest = lo;
+    if (integers && double(hi) - double(lo) <= kLevels - 1 && std::abs(lo) < 0x1p24f && std::abs(hi) < 0x1p24f) {
+        out.step = 1.0f;  // lo + q is exact in float both ways
+    } else {
+        // Grown by ulps until the top level holds the largest reach however it rounds.
+        out.step = float((double(hi) - double(lo)) / double(kLevels - 1));
+        while (!(level_value(lo, out.step, kLevels - 1) >= hi)) out.step = std::nextafter(out.step, HUGE_VALF);
+    }
+    for (std::size_t i = 0; i < reach.size(); ++i) {
+        const float r = reach[i];
+        if (!(r < std::numeric_limits<float>::infinity())) {
+            out.levels[i] = kUnpassable;  // +inf or NaN
+            continue;
+        }
+        int q = r <= lo
+                    ? 0
+                    : int(std::clamp(std::ceil((double(r) - double(lo)) / double(out.step)), 0.0, double(kLevels - 1)));
+        while (q > 0 && level_value(lo, out.step, q - 1) >= r) --q;
+        while (level_value(lo, out.step, q) < r) ++q;  // ends by the top level, which holds hi
+        out.levels[i] = std::uint8_t(q);
+    }
+    return out;
+}
+
 }  // namespace volcast::render
