@@ -47,14 +47,12 @@ layout(binding = VC_BINDING_BRICK_RANGE) uniform samplerBuffer brick_range;
 
 // The largest corner of each cell (mip), or minus the smallest (minip), in the extremum's sign: a cell whose
 // reach is at most the extremum so far cannot change it (what a cell adds is at most its reach), so the
-// walk passes it without fetching its corners, and the image is the one without, bit for bit. One byte a
-// cell, a level at least the reach (render/gpu_volume.h, ReachLevels; 255: +inf).
-layout(binding = VC_BINDING_CELL_REACH) uniform usamplerBuffer cell_reach;
+// walk passes it without fetching its corners, and the image is the one without, bit for bit.
+layout(binding = VC_BINDING_CELL_REACH) uniform samplerBuffer cell_reach;
 float reach_of(ivec3 cell) {
     ivec3 n = iso.dims.xyz + 1;
     ivec3 c = cell + 1;
-    uint level = texelFetch(cell_reach, (c.z * n.y + c.y) * n.x + c.x).r;
-    return level == 255u ? uintBitsToFloat(0x7f800000u) : fma(float(level), iso.reach_levels.y, iso.reach_levels.x);
+    return texelFetch(cell_reach, (c.z * n.y + c.y) * n.x + c.x).r;
 }
 
 // x >= point k, exactly: x - hi is exact where they are close (Sterbenz), and where they are not, the

@@ -29,9 +29,8 @@
 #define VC_BINDING_VOXELS 13      // texel buffer r32f: with VOXEL_BUFFER, the volume's float32 texels, x fastest
 #define VC_BINDING_FRAME_PIXELS 14 // storage buffer vec4[]: the contrast probe reads its frame's colour plane here
                                    //   (glsl/lib/probe_pixel.glsl) without FRAME_TEXELS
-#define VC_BINDING_CELL_REACH 15   // texel buffer r8ui: with CELL_REACH, per cell (-1 .. dims - 1 per axis, x
-                                   //   fastest), the largest corner (mip) or minus the smallest (minip), as a
-                                   //   level of IsoParams::reach_levels
+#define VC_BINDING_CELL_REACH 15   // texel buffer r32f: with CELL_REACH, per cell (-1 .. dims - 1 per axis, x
+                                   //   fastest), the largest corner (mip) or minus the smallest (minip)
 #define VC_BINDING_FRAME_TEXELS 16 // texel buffer rgba32f: with FRAME_TEXELS, the same colour plane, read by the
                                    //   contrast probe as texels
 
@@ -185,8 +184,6 @@ struct IsoParams {
     vec4 image_gradient;
     vec4 grid;                          // xyz: 1 / spacing (world -> voxel-centre grid)
     ivec4 dims;                         // xyz: volume dims
-    vec4 reach_levels;                  // with CELL_REACH: level q < 255 of a cell's reach stands for
-                                        //   x + q * y (at least the reach); 255 for +inf (render/gpu_volume.h)
 };
 
 #ifdef __cplusplus

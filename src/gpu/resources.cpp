@@ -12,10 +12,8 @@ namespace volcast::gpu {
 std::size_t texel_size(VkFormat format) {
     switch (format) {
         case VK_FORMAT_R8_UNORM:
-        case VK_FORMAT_R8_UINT:
             return 1;
         case VK_FORMAT_R16_UNORM:
-        case VK_FORMAT_R16_UINT:
             return 2;
         case VK_FORMAT_R32_SFLOAT:
         case VK_FORMAT_R32_UINT:

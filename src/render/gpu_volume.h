@@ -8,9 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
-#include <span>
 #include <string>
-#include <vector>
 
 #include "gpu/context.h"
 #include "gpu/resources.h"
@@ -127,22 +125,6 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& volume, std
 // (clamped to the volume), or with `maximum` false minus the smallest: what a cell can add to a MIP, or a
 // MinIP in its negated form (glsl/kernels/projection.comp, CELL_REACH). The texels are the voxel buffer's.
 std::vector<float> cell_reach(const volume::Volume& volume, const GpuVolume& uploaded, bool maximum);
-
-// The cells' reach as the kernels read it, one byte a cell: each reach rounded up to one of 255 levels,
-// lowest + q * step for q < 255 (at least the reach however a device rounds that, with or without a fused
-// multiply-add), and 255 for +inf or NaN (a cell no walk may pass). Where the finite reaches are integers
-// spanning at most 254 (8-bit data as stored), the levels are those integers and every reach is exact;
-// elsewhere a reach may read up to a level high, and the walk then fetches a cell it could have passed.
-// On lavapipe a walk through the head's cells, which passes most by their reach, took 22-25% less time
-// than with a float32 reach (four times the bytes to fetch).
-struct ReachLevels {
-    std::vector<std::uint8_t> levels;  // per cell, in cell_reach's order
-    float lowest = 0.0f, step = 1.0f;
-};
-ReachLevels reach_levels(std::span<const float> reach);
-// What level q of `levels` stands for, as a device may round it: the smaller of its fused and unfused
-// evaluation (+inf for 255).
-float reach_level_value(const ReachLevels& levels, std::uint8_t q);
 
 // Bytes of the gradient texture of `volume` (RGBA32F, one texel of padding on every side).
 VkDeviceSize gradient_texture_bytes(const volume::Volume& volume);

@@ -227,12 +227,10 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
                               cells <= context.limits().maxTexelBufferElements &&
                               // A walk's turns: a cell each, and one per brick jump: under twice its cells.
                               2.0 * double(volume.dims[0] + volume.dims[1] + volume.dims[2] + 3) <= kMaxStepsPerRay;
-        ReachLevels reach;
-        reach.levels.assign(1, 0);
-        if (variant_.cell_reach) reach = reach_levels(cell_reach(volume, volume_, settings.mode == scene::Mode::mip));
-        cell_reach_ = gpu::TexelBuffer(context, std::as_bytes(std::span(reach.levels)), VK_FORMAT_R8_UINT,
+        std::vector<float> reach(1);
+        if (variant_.cell_reach) reach = cell_reach(volume, volume_, settings.mode == scene::Mode::mip);
+        cell_reach_ = gpu::TexelBuffer(context, std::as_bytes(std::span(reach)), VK_FORMAT_R32_SFLOAT,
                                        volume.origin + ": its cells' reach");
-        reach_levels_ = glm::vec2(reach.lowest, reach.step);
     }
 
     frame_texels_ = options.frame_texels &&
@@ -384,7 +382,6 @@ void Renderer::write_iso_params(Slot& slot) {
         iso_params.shading = glm::vec4(float(std::abs(volume_.value_scale) / threshold), 0.0f, 0.0f, 0.0f);
     }
     iso_params.shading.y = float(1.0 / tf_.opacity_unit);
-    iso_params.reach_levels = glm::vec4(reach_levels_, 0.0f, 0.0f);
     // The 2-D TF's shapes in texel units: values through the volume's texel map (which may descend),
     // gradient magnitudes scaled by |value_scale|.
     const double scale = volume_.value_scale, magnitude = std::abs(scale);

@@ -17,7 +17,6 @@
 #include <vector>
 
 #include <vulkan/vulkan.h>
-#include <glm/vec2.hpp>
 
 #include "core/frame.h"
 #include "gpu/context.h"
@@ -291,10 +290,9 @@ private:
     double pipeline_ms_ = 0.0;
     std::uint32_t preintegration_resolution_ = 0;  // dvr, preintegrated: table entries per axis
     GpuVolume volume_;
-    gpu::Image gradient_;                 // VariantKernel::gradient_texture only
-    gpu::TexelBuffer brick_range_;        // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
-    gpu::TexelBuffer cell_reach_;         // KernelVariant::cell_reach (render/gpu_volume.h); one placeholder otherwise
-    glm::vec2 reach_levels_{0.0f, 1.0f};  // what its levels stand for (ReachLevels: lowest, step)
+    gpu::Image gradient_;           // VariantKernel::gradient_texture only
+    gpu::TexelBuffer brick_range_;  // (min, max) texel per brick, widened by a few ulps (iso, mip, minip)
+    gpu::TexelBuffer cell_reach_;   // KernelVariant::cell_reach (render/gpu_volume.h); one placeholder otherwise
     // Whether the contrast probe reads the frame's pixels as texels (at most maxTexelBufferElements of them);
     // the one texel bound in their place otherwise.
     bool frame_texels_ = false;

@@ -4,10 +4,8 @@
 // compared on one device.
 #include <cmath>
 #include <cstring>
-#include <limits>
 #include <random>
 #include <tuple>
-#include <vector>
 
 #include "core/error.h"
 #include "gpu_test.h"
@@ -265,40 +263,6 @@ TEST(CellReach, IsTheExtremeOfEachCellsEightClampedCorners) {
                 EXPECT_EQ(highest[i], hi) << x << " " << y << " " << z;
                 EXPECT_EQ(lowest[i], -lo) << x << " " << y << " " << z;
             }
-}
-
-// The reach as the walks read it, one byte a cell: every level at least its reach, the least level that
-// is, exact where the reaches are integers within 254 of each other, and +inf and NaN never passed.
-TEST(CellReach, LevelsHoldEveryReachAndIntegersExactly) {
-    const float inf = std::numeric_limits<float>::infinity();
-    const std::vector<float> integers = {3.0f, 200.0f, 17.0f, 3.0f, 256.0f, -inf, inf, std::nanf("")};
-    const render::ReachLevels exact = render::reach_levels(integers);
-    ASSERT_EQ(exact.levels.size(), integers.size());
-    for (std::size_t i = 0; i < 5; ++i)
-        EXPECT_EQ(render::reach_level_value(exact, exact.levels[i]), integers[i]) << integers[i];
-    EXPECT_EQ(exact.levels[5], 0u);  // -inf: passed whenever the lowest level is
-    EXPECT_EQ(exact.levels[6], 255u);
-    EXPECT_EQ(exact.levels[7], 255u);
-    EXPECT_EQ(render::reach_level_value(exact, 255), inf);
-
-    // Spread floats, and integers spanning more than 254: rounded up, to the least level that holds them.
-    std::mt19937 rng(5u);
-    std::uniform_real_distribution<float> spread(-1234.5f, 98765.25f);
-    std::vector<float> floats(4000);
-    for (float& r : floats) r = spread(rng);
-    floats[0] = -1234.5f;
-    floats[1] = 98765.25f;
-    std::vector<float> wide(1001);
-    for (std::size_t i = 0; i < wide.size(); ++i) wide[i] = float(i);
-    for (const std::vector<float>& reach : {floats, wide}) {
-        const render::ReachLevels levels = render::reach_levels(reach);
-        for (std::size_t i = 0; i < reach.size(); ++i) {
-            const std::uint8_t q = levels.levels[i];
-            ASSERT_LT(q, 255u);
-            EXPECT_GE(render::reach_level_value(levels, q), reach[i]) << i;
-            if (q > 0) EXPECT_LT(render::reach_level_value(levels, std::uint8_t(q - 1)), reach[i]) << i;
-        }
-    }
 }
 
 // An 8- or 16-bit volume in its own texel width (render/gpu_volume.h, TexelFormat) is read by texel and

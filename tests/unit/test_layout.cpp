@@ -116,8 +116,7 @@ TEST(Layout, IsoParamsOffsetsMatchCompiledKernel) {
         {"shape_color", offsetof(IsoParams, shape_color)},
         {"image_value", offsetof(IsoParams, image_value)},
         {"image_gradient", offsetof(IsoParams, image_gradient)},
-        {"reach_levels", offsetof(IsoParams, reach_levels)},
     };
     expect_offsets_match(s, host, "IsoParams");
-    EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 7u + 3u * VC_MAX_SHAPES) * 16u);
+    EXPECT_EQ(sizeof(IsoParams), (2u * VC_MAX_ISOSURFACES + 6u + 3u * VC_MAX_SHAPES) * 16u);
 }
