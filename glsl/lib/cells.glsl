@@ -85,7 +85,7 @@ Corners with_face(Corners k, vec4 face, int axis, int far) {
 // z first, then the upper one. The kernels take the two in a loop of at most two fetches (a loop is paid
 // while some lane needs it; a second fetch under an if would be paid by every lane on every turn of
 // lavapipe's 8-wide SIMD), not in a turn of the walk each: on the head, MIP passes most cells by their
-// reach and lands in a fresh cell after each pass, and a turn of its own cost it 5% of the frame.
+// reach and lands in a fresh cell after each pass, and a turn of its own cost it about 6% of the frame.
 struct CarriedCorners {
     Corners k;
     int axis, far;   // the face to fetch next: across `axis`, on side `far`
