@@ -14,7 +14,7 @@ add_compile_options(-Wall -Wextra -Wno-missing-field-initializers $<$<CXX_COMPIL
 option(VOLCAST_BUILD_TESTS "Build the tests" ON)
 option(VOLCAST_BUILD_BENCH "Build the benchmarks" ON)
 option(VOLCAST_GPU_TESTS "Build the GPU and hard-case tests (the sanitizer build, which runs neither, leaves them out)" ON)
-option(VOLCAST_FUZZ "Build the libFuzzer targets alone (scripts/fuzz.sh; clang with -fsanitize=fuzzer-no-link)" OFF)
+option(VOLCAST_FUZZ "Link the fuzz targets with libFuzzer (scripts/build.sh --sanitize; clang with -fsanitize=fuzzer-no-link)" OFF)
 
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 find_package(glm REQUIRED)
@@ -53,8 +53,8 @@ add_subdirectory(src/batch)
 add_subdirectory(src/compare)
 add_subdirectory(cli)
 
-if(VOLCAST_FUZZ)
-  add_subdirectory(tests/fuzz)
+if(VOLCAST_FUZZ AND NOT VOLCAST_BUILD_TESTS)
+  add_subdirectory(tests/fuzz)   # with the tests, tests/ adds it
 endif()
 if(VOLCAST_BUILD_TESTS OR VOLCAST_BUILD_BENCH)
   add_subdirectory(bench/support)

@@ -5,35 +5,35 @@
 #   scripts/fuzz.sh [SECONDS]   each target for SECONDS (default 30), two at a time; exit 1 on a finding
 # Each starts from its seed corpus (tests/fuzz/corpus/<target>, plus scenes/ for the scene parser and the
 # target's past findings in tests/fuzz/regressions/<target>). A finding is saved under
-# build-fuzz/findings/; copy it into tests/fuzz/regressions/<target>/ with the fix, and ctest replays it
+# build-asan/fuzz/findings/; copy it into tests/fuzz/regressions/<target>/ with the fix, and ctest replays it
 # from then on (fuzz.replay.<target>).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-30}
 targets=(scene override frame_pattern nifti volume_file vdb_file transfer_function)
 
-CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DVOLCAST_FUZZ=ON -DVOLCAST_BUILD_TESTS=OFF -DVOLCAST_BUILD_BENCH=OFF \
-  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
-  >/dev/null
-if ! cmake --build build-fuzz -j2 --target "${targets[@]/#/volcast_fuzz_}" >build-fuzz/build.log 2>&1; then
-  cat build-fuzz/build.log
+# The sanitized build (scripts/build.sh --sanitize: clang, fuzzer-no-link, AddressSanitizer and
+# UndefinedBehaviorSanitizer on everything) holds the targets; its log is shown only when it fails.
+build_log=$(mktemp)
+trap 'rm -f "$build_log"' EXIT
+if ! scripts/build.sh --sanitize "${targets[@]/#/volcast_fuzz_}" >"$build_log" 2>&1; then
+  cat "$build_log"
   exit 1
 fi
 
-mkdir -p build-fuzz/findings
+mkdir -p build-asan/fuzz/findings
 export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 run_target() {
-  local t=$1 work=build-fuzz/corpus/$1 log=build-fuzz/$1.log
+  local t=$1 work=build-asan/fuzz/corpus/$1 log=build-asan/fuzz/$1.log
   mkdir -p "$work"
   local seeds=(tests/fuzz/corpus/"$t")
   [ -d tests/fuzz/regressions/"$t" ] && seeds+=(tests/fuzz/regressions/"$t")
   [ "$t" = scene ] && seeds+=(scenes)
   # -timeout: one input taking 10 s is a hang; -rss_limit_mb: an input that makes a loader allocate past
   # what it declares is a finding too.
-  if build-fuzz/tests/fuzz/volcast_fuzz_"$t" "$work" "${seeds[@]}" -max_total_time="$seconds" -timeout=10 \
-      -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 -artifact_prefix=build-fuzz/findings/"$t"- \
+  if build-asan/tests/fuzz/volcast_fuzz_"$t" "$work" "${seeds[@]}" -max_total_time="$seconds" -timeout=10 \
+      -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 -artifact_prefix=build-asan/fuzz/findings/"$t"- \
       >"$log" 2>&1; then
     local runs corpus
     # The last count is the fuzzer's own: a loader's forked children print theirs when they die.

@@ -4,7 +4,8 @@
 #   scripts/test.sh              the tests on the Release build
 #   scripts/test.sh --sanitize   then the unit, reference, golden and end-to-end tests again on an
 #                                AddressSanitizer + UndefinedBehaviorSanitizer build of the program
-#                                (build-asan/; the end-to-end tests run against its binary)
+#                                (build-asan/, clang; the end-to-end tests run against its binary), the
+#                                build the fuzzing uses too
 # CI (CI=true) always adds the sanitizer pass.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,8 +21,6 @@ scripts/build.sh
 # The Slurm end-to-end test renders through a real single-node cluster on this machine.
 scripts/slurm/local-cluster.sh start
 ctest --test-dir build --output-on-failure -j2
-# Every parser and loader under libFuzzer for a bounded time; any finding fails the run.
-scripts/fuzz.sh 15
 if [ -n "$sanitize" ]; then
   scripts/build.sh --sanitize
   # Any error stops the test that met it. Leaks are checked where only our code allocates (unit and
@@ -48,3 +47,6 @@ if [ -n "$sanitize" ]; then
   VOLCAST_TEST_CLI="$PWD/build-asan/volcast" ASAN_OPTIONS=abort_on_error=1:detect_leaks=0 \
     ctest --test-dir build --output-on-failure -j2 -L e2e -E "$heavy"
 fi
+# Every parser and loader under libFuzzer for a bounded time (the sanitized build's targets, built by the
+# pass above or here); any finding fails the run.
+scripts/fuzz.sh 15

@@ -1,6 +1,6 @@
-# Fuzz targets. With VOLCAST_FUZZ (scripts/fuzz.sh: clang, -fsanitize=fuzzer-no-link,address,undefined
-# on everything) each links libFuzzer; otherwise each links replay_main.cpp, and ctest runs its seed
-# corpus and its past findings through it.
+# Fuzz targets. With VOLCAST_FUZZ (the sanitized build, scripts/build.sh --sanitize: clang,
+# -fsanitize=fuzzer-no-link,address,undefined on everything) each links libFuzzer; otherwise each links
+# replay_main.cpp, and ctest runs its seed corpus and its past findings through it.
 set(_fuzz_targets scene override frame_pattern nifti volume_file vdb_file transfer_function)
 set(_fuzz_libs_scene volcast_scene)
 set(_fuzz_libs_override volcast_scene)

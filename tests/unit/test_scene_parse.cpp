@@ -327,8 +327,9 @@ TEST(SceneParse, TwoDimensionalTransferFunctions) {
     EXPECT_EQ(shapes[1].alpha, 1.0);
     EXPECT_EQ(scene.transfer_function.opacity_unit, 2.0);
 
-    expect_error(scene_with([&](json& s) { s["transfer_function"]["shapes"] = {box}; }), "/transfer_function/points",
-                 "not both");
+    // json::array: braces around one json are that json itself for clang (CWG 1467), an array for gcc.
+    expect_error(scene_with([&](json& s) { s["transfer_function"]["shapes"] = json::array({box}); }),
+                 "/transfer_function/points", "not both");
     expect_error(scene_with([](json& s) { s["transfer_function"] = json::object(); }), "/transfer_function", "shapes");
     expect_error(with_shapes(json::array()), "/transfer_function/shapes", "1 to 8");
     expect_error(with_shapes({{{"value", {0.8, 0.2}}, {"gradient", {0, 1}}}}), "/transfer_function/shapes/0/value",
@@ -337,8 +338,8 @@ TEST(SceneParse, TwoDimensionalTransferFunctions) {
                  "/transfer_function/shapes/0/value/1", "sigma");
     expect_error(with_shapes({{{"kind", "cone"}, {"value", {0, 1}}, {"gradient", {0, 1}}}}),
                  "/transfer_function/shapes/0/kind", "gaussian");
-    expect_error(with_shapes({box}, {{"mode", "mip"}}), "/transfer_function/shapes", "mode \"dvr\" only");
-    expect_error(with_shapes({box}, {{"classification", "preintegrated"}}), "/transfer_function/shapes",
+    expect_error(with_shapes(json::array({box}), {{"mode", "mip"}}), "/transfer_function/shapes", "mode \"dvr\" only");
+    expect_error(with_shapes(json::array({box}), {{"classification", "preintegrated"}}), "/transfer_function/shapes",
                  "post-classified");
 
     Scene picture = parse_scene(
