@@ -208,10 +208,10 @@ ivec3 brick_of_step(uint i, vec3 u_origin, vec3 u_dir, float t0) {
     return clamp_to_grid(ivec3(u) >> VC_BRICK_SHIFT);
 }
 
-// Where the ray u(t) = u_origin + t * u_dir enters (x) and leaves (y) a brick; an axis the ray does not
-// move along bounds nothing.
-vec2 brick_span(ivec3 brick, vec3 u_origin, vec3 u_dir) {
-    vec3 lo = vec3(brick * int(VC_BRICK_SIZE)), hi = lo + float(VC_BRICK_SIZE);
+// Where the ray u(t) = u_origin + t * u_dir enters (x) and leaves (y) the cube of bricks within r - 1 of
+// `brick`; an axis the ray does not move along bounds nothing.
+vec2 cube_span(ivec3 brick, uint r, vec3 u_origin, vec3 u_dir) {
+    vec3 lo = vec3((brick - int(r - 1u)) * int(VC_BRICK_SIZE)), hi = vec3((brick + int(r)) * int(VC_BRICK_SIZE));
     vec3 ta = (lo - u_origin) / u_dir, tb = (hi - u_origin) / u_dir;
     vec3 t_near = mix(min(ta, tb), vec3(-1e30), equal(u_dir, vec3(0.0)));
     vec3 t_far = mix(max(ta, tb), vec3(1e30), equal(u_dir, vec3(0.0)));
@@ -219,22 +219,25 @@ vec2 brick_span(ivec3 brick, vec3 u_origin, vec3 u_dir) {
 }
 
 // Narrows the steps [first, end) to those from the first occupied brick to the last. Step j is centred
-// at t0 + (j + 0.5) h.
+// at t0 + (j + 0.5) h. The grid holds, per brick, 0 where occupied, else r such that every brick within
+// r - 1 of it is empty too (render/occupancy.h, empty_radii): a turn passes that whole cube.
 void skip_empty_ends(vec3 tc_origin, vec3 tc_dir, float t0, inout uint first, inout uint end) {
     vec3 u_origin = tc_origin * p.texels.xyz;
     vec3 u_dir = tc_dir * p.texels.xyz;
     while (first < end) {
         ivec3 brick = brick_of_step(first, u_origin, u_dir, t0);
-        if (texelFetch(occupied, occupancy_base + brick_index(brick)).r != 0u) break;
-        // The first step centred past the brick's far side.
-        float past = floor((brick_span(brick, u_origin, u_dir).y - t0) * march_inv_h - 0.5) + 1.0;
+        uint r = texelFetch(occupied, occupancy_base + brick_index(brick)).r;
+        if (r == 0u) break;
+        // The first step centred past the cube's far side.
+        float past = floor((cube_span(brick, r, u_origin, u_dir).y - t0) * march_inv_h - 0.5) + 1.0;
         first = max(first + 1u, uint(clamp(past, 0.0, float(end))));
     }
     while (end > first) {
         ivec3 brick = brick_of_step(end - 1u, u_origin, u_dir, t0);
-        if (texelFetch(occupied, occupancy_base + brick_index(brick)).r != 0u) break;
-        // One past the last step centred before the brick's near side.
-        float before = ceil((brick_span(brick, u_origin, u_dir).x - t0) * march_inv_h - 0.5);
+        uint r = texelFetch(occupied, occupancy_base + brick_index(brick)).r;
+        if (r == 0u) break;
+        // One past the last step centred before the cube's near side.
+        float before = ceil((cube_span(brick, r, u_origin, u_dir).x - t0) * march_inv_h - 0.5);
         end = min(end - 1u, uint(clamp(before, float(first), float(end))));
     }
 }

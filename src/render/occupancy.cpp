@@ -266,6 +266,39 @@ void open_bricks_with_nan_cells(std::vector<glm::vec2>& ranges, const std::array
                     ranges[brick_of(x, 0) + grid[0] * (brick_of(y, 1) + grid[1] * brick_of(z, 2))] = {-inf, inf};
 }
 
+std::vector<std::uint32_t> empty_radii(std::span<const std::uint32_t> occupancy,
+                                       const std::array<std::uint32_t, 3>& grid) {
+    const std::int64_t gx = grid[0], gy = grid[1], gz = grid[2];
+    const std::uint32_t none = std::max({grid[0], grid[1], grid[2]});
+    std::vector<std::uint32_t> radius(occupancy.size(), none);
+    // Breadth first from the occupied bricks over the 26 neighbours: ring k of the search is the bricks
+    // at Chebyshev distance k.
+    std::vector<std::size_t> ring, next;
+    for (std::size_t b = 0; b < occupancy.size(); ++b)
+        if (occupancy[b] != 0) {
+            radius[b] = 0;
+            ring.push_back(b);
+        }
+    for (std::uint32_t k = 1; !ring.empty() && k < none; ++k, ring.swap(next)) {
+        next.clear();
+        for (const std::size_t b : ring) {
+            const std::int64_t x = std::int64_t(b) % gx, y = std::int64_t(b) / gx % gy, z = std::int64_t(b) / (gx * gy);
+            for (std::int64_t dz = -1; dz <= 1; ++dz)
+                for (std::int64_t dy = -1; dy <= 1; ++dy)
+                    for (std::int64_t dx = -1; dx <= 1; ++dx) {
+                        const std::int64_t nx = x + dx, ny = y + dy, nz = z + dz;
+                        if (nx < 0 || ny < 0 || nz < 0 || nx >= gx || ny >= gy || nz >= gz) continue;
+                        const std::size_t n = std::size_t((nz * gy + ny) * gx + nx);
+                        if (radius[n] > k) {
+                            radius[n] = k;
+                            next.push_back(n);
+                        }
+                    }
+        }
+    }
+    return radius;
+}
+
 double occupied_fraction(std::span<const std::uint32_t> occupancy) {
     if (occupancy.empty()) return 1.0;
     std::size_t occupied = 0;

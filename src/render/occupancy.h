@@ -57,6 +57,13 @@ std::vector<glm::vec2> widened_brick_ranges(const BrickRanges& bricks);
 void open_bricks_with_nan_cells(std::vector<glm::vec2>& ranges, const std::array<std::uint32_t, 3>& grid,
                                 const volume::NanCells& cells);
 
+// What the DVR kernel's skipping reads per brick (glsl/kernels/dvr.comp): 0 where `occupancy` holds a
+// brick occupied, else its Chebyshev distance r >= 1 to the nearest occupied brick (the grid's largest
+// side where none is), so that the (2r - 1)^3 bricks around it are all empty and a ray passes them in
+// one turn of the walk instead of one turn per brick.
+std::vector<std::uint32_t> empty_radii(std::span<const std::uint32_t> occupancy,
+                                       const std::array<std::uint32_t, 3>& grid);
+
 // Fraction of bricks that are occupied (1 for an empty grid).
 double occupied_fraction(std::span<const std::uint32_t> occupancy);
 

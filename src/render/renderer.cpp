@@ -444,7 +444,7 @@ void Renderer::prepare(Slot& slot) {
             if (slot.coarse_in_probe) {
                 StepTables& tables = tables_for(step_world_);
                 slot.frame.table = slot.probe.coarse_table = tables.table;
-                if (variant_.skip_empty) coarse_occupancy = occupancy_of(tables);
+                if (variant_.skip_empty) coarse_occupancy = empty_radii_of(tables);
             }
             for (Pass* pass : {&slot.frame, &slot.probe}) {
                 if (pass == &slot.frame && slot.coarse_in_probe) continue;
@@ -457,7 +457,7 @@ void Renderer::prepare(Slot& slot) {
                 else
                     pass->table_buffer.stage(context_, entries);
                 if (!variant_.skip_empty) continue;
-                const auto occupancy = std::as_bytes(std::span(occupancy_of(tables)));
+                const auto occupancy = std::as_bytes(std::span(empty_radii_of(tables)));
                 if (coarse_occupancy && pass == &slot.probe)
                     pass->occupancy.stage(context_, {occupancy, std::as_bytes(std::span(*coarse_occupancy))});
                 else
@@ -481,10 +481,11 @@ void Renderer::init_pass(Pass& pass, std::uint32_t set) {
         gpu::StagedBuffer(context_, std::as_bytes(std::span(entries)), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     pass.table_view = gpu::TexelView(context_, pass.table_buffer.buffer(), VK_FORMAT_R32G32B32A32_SFLOAT,
                                      "the transfer function's table");
-    // Without skipping the kernel never reads the grid: one placeholder brick.
+    // The grid as the kernel reads it (empty_radii). Without skipping it is never read: one placeholder brick.
     const bool dvr_skipping = variant_.skip_empty && kernel_->skipping == Skipping::occupancy;
     auto occupancy_at = [&](const TransferTable& table, double step_world) {
-        return dvr_skipping ? occupancy_for(table, step_world) : std::vector<std::uint32_t>{1u};
+        return dvr_skipping ? empty_radii(occupancy_for(table, step_world), volume_.bricks.grid)
+                            : std::vector<std::uint32_t>{0u};
     };
     std::vector<std::uint32_t> occupancy = occupancy_at(*pass.table, pass.step_world);
     pass.coarse_occupancy_base = std::uint32_t(occupancy.size());
@@ -581,7 +582,8 @@ Renderer::StepTables& Renderer::tables_for(double step_world) {
     std::size_t bytes = 0;
     for (auto it = step_tables_.begin(); it != step_tables_.end();) {
         bytes += it->table->entries.size() * sizeof(glm::vec4) +
-                 (it->occupancy ? it->occupancy->size() * sizeof(std::uint32_t) : 0);
+                 (it->occupancy ? it->occupancy->size() * sizeof(std::uint32_t) : 0) +
+                 (it->radii ? it->radii->size() * sizeof(std::uint32_t) : 0);
         it = it != step_tables_.begin() && bytes > kStepTablesBytes ? step_tables_.erase(it) : std::next(it);
     }
     return step_tables_.front();
@@ -590,6 +592,11 @@ Renderer::StepTables& Renderer::tables_for(double step_world) {
 const std::vector<std::uint32_t>& Renderer::occupancy_of(StepTables& tables) {
     if (!tables.occupancy) tables.occupancy = occupancy_for(*tables.table, tables.step_world);
     return *tables.occupancy;
+}
+
+const std::vector<std::uint32_t>& Renderer::empty_radii_of(StepTables& tables) {
+    if (!tables.radii) tables.radii = empty_radii(occupancy_of(tables), volume_.bricks.grid);
+    return *tables.radii;
 }
 
 std::vector<std::uint32_t> Renderer::occupancy_for(const TransferTable& table, double step_world) const {

@@ -253,10 +253,12 @@ private:
         double step_world = 0.0;
         std::shared_ptr<const TransferTable> table;
         std::optional<std::vector<std::uint32_t>> occupancy;  // made when first asked for
+        std::optional<std::vector<std::uint32_t>> radii;      // empty_radii of it, what the kernel reads
     };
     // The reference holds until the next call.
     StepTables& tables_for(double step_world);
     const std::vector<std::uint32_t>& occupancy_of(StepTables& tables);
+    const std::vector<std::uint32_t>& empty_radii_of(StepTables& tables);
     bool preintegrated() const {
         return settings_.mode == scene::Mode::dvr && settings_.classification == scene::Classification::preintegrated;
     }

@@ -94,6 +94,36 @@ TEST(Occupancy, TheRoundingMarginGrowsWhenTheMapsTermsCancel) {
                 1u);
 }
 
+// Every brick's radius against a brute-force search for its nearest occupied brick (Chebyshev distance),
+// on a random grid with partial rows, on a grid with one occupied brick, and on an empty one.
+TEST(Occupancy, EmptyRadiiAreTheChebyshevDistanceToTheNearestOccupiedBrick) {
+    const std::array<std::uint32_t, 3> grid = {7, 5, 9};
+    const std::size_t count = std::size_t(grid[0]) * grid[1] * grid[2];
+    auto brute_force = [&](const std::vector<std::uint32_t>& occupancy) {
+        std::vector<std::uint32_t> radius(count, std::max({grid[0], grid[1], grid[2]}));
+        for (std::size_t a = 0; a < count; ++a)
+            for (std::size_t b = 0; b < count; ++b) {
+                if (occupancy[b] == 0) continue;
+                const std::int64_t dx = std::int64_t(a % grid[0]) - std::int64_t(b % grid[0]);
+                const std::int64_t dy = std::int64_t(a / grid[0] % grid[1]) - std::int64_t(b / grid[0] % grid[1]);
+                const std::int64_t dz = std::int64_t(a / (grid[0] * grid[1])) - std::int64_t(b / (grid[0] * grid[1]));
+                radius[a] = std::min(radius[a], std::uint32_t(std::max({std::abs(dx), std::abs(dy), std::abs(dz)})));
+            }
+        return radius;
+    };
+    std::mt19937 rng(7);
+    std::vector<std::uint32_t> sparse(count, 0);
+    for (auto& o : sparse) o = rng() % 23 == 0 ? 1u : 0u;
+    EXPECT_EQ(render::empty_radii(sparse, grid), brute_force(sparse));
+    std::vector<std::uint32_t> lone(count, 0);
+    lone[(4 * grid[1] + 1) * grid[0] + 6] = 1;
+    const auto radii = render::empty_radii(lone, grid);
+    EXPECT_EQ(radii, brute_force(lone));
+    EXPECT_EQ(radii[0], 6u);  // x: 6 away, y: 1, z: 4
+    EXPECT_EQ(render::empty_radii(std::vector<std::uint32_t>(count, 0), grid),
+              std::vector<std::uint32_t>(count, 9u));  // nothing occupied: the grid's largest side
+}
+
 TEST(Occupancy, OccupiedFraction) {
     EXPECT_EQ(render::occupied_fraction(std::vector<std::uint32_t>{1, 0, 0, 1}), 0.5);
     EXPECT_EQ(render::occupied_fraction({}), 1.0);
