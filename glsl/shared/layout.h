@@ -14,8 +14,9 @@
 #define VC_BINDING_AOV 4        // storage buffer vec4[]: x = Z, y = T, z = value (only the AOVs asked for)
 #define VC_BINDING_ISO 5        // uniform IsoParams (iso kernel; lit dvr: the lighting and the grid)
 #define VC_BINDING_AOV_NORMAL 6 // storage buffer vec4[]: xyz = world normal (iso with N)
-#define VC_BINDING_OCCUPANCY 7  // texel buffer r32ui: per 8^3 brick, x fastest, 0 when no sample in it
-                                //   can change a ray (dvr with empty-space skipping)
+#define VC_BINDING_OCCUPANCY 7  // texel buffer r32ui: per 8^3 brick, x fastest, 0 where a sample in it may
+                                //   change a ray, else its distance to the nearest such brick
+                                //   (render/occupancy.h, empty_radii; dvr with empty-space skipping)
 #define VC_BINDING_BRICK_RANGE 8 // texel buffer rg32f: per 8^3 brick, x fastest, the (min, max) texel a
                                  //   cell of it can reach, widened by a few ulps (iso, mip, minip skipping)
 #define VC_BINDING_COUNTERS 9   // storage buffer uint[2]: samples taken by the dispatch, low and high word
