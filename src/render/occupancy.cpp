@@ -14,6 +14,20 @@ constexpr std::int64_t kApron = 2;
 
 std::uint32_t bricks_along(std::int64_t n) { return std::uint32_t((n + kBrickSize - 1) / kBrickSize); }
 
+// Calls visit(index) for brick (x, y, z) and each of its up to 26 neighbours in a grid of gx x gy x gz
+// bricks, x fastest.
+template <typename Visit>
+void for_each_neighbourhood_brick(std::int64_t x, std::int64_t y, std::int64_t z, std::int64_t gx, std::int64_t gy,
+                                  std::int64_t gz, Visit visit) {
+    for (std::int64_t dz = -1; dz <= 1; ++dz)
+        for (std::int64_t dy = -1; dy <= 1; ++dy)
+            for (std::int64_t dx = -1; dx <= 1; ++dx) {
+                const std::int64_t nx = x + dx, ny = y + dy, nz = z + dz;
+                if (nx < 0 || ny < 0 || nz < 0 || nx >= gx || ny >= gy || nz >= gz) continue;
+                visit(std::size_t((nz * gy + ny) * gx + nx));
+            }
+}
+
 std::pair<std::int64_t, std::int64_t> window(std::uint32_t brick, std::int64_t n) {
     const std::int64_t lo = std::max<std::int64_t>(0, std::int64_t(brick) * kBrickSize - kApron);
     const std::int64_t hi = std::min<std::int64_t>(n, (std::int64_t(brick) + 1) * kBrickSize + kApron);
@@ -229,15 +243,10 @@ std::vector<std::uint32_t> preintegrated_occupancy(const BrickRanges& bricks, co
         for (std::int64_t y = 0; y < gy; ++y)
             for (std::int64_t x = 0; x < gx; ++x) {
                 std::int64_t l = std::int64_t(n), h = -1;
-                for (std::int64_t dz = -1; dz <= 1; ++dz)
-                    for (std::int64_t dy = -1; dy <= 1; ++dy)
-                        for (std::int64_t dx = -1; dx <= 1; ++dx) {
-                            const std::int64_t nx = x + dx, ny = y + dy, nz = z + dz;
-                            if (nx < 0 || ny < 0 || nz < 0 || nx >= gx || ny >= gy || nz >= gz) continue;
-                            const std::size_t b = std::size_t((nz * gy + ny) * gx + nx);
-                            l = std::min(l, lo[b]);
-                            h = std::max(h, hi[b]);
-                        }
+                for_each_neighbourhood_brick(x, y, z, gx, gy, gz, [&](std::size_t b) {
+                    l = std::min(l, lo[b]);
+                    h = std::max(h, hi[b]);
+                });
                 occupancy[std::size_t((z * gy + y) * gx + x)] = visible_in(l, h) > 0 ? 1u : 0u;
             }
     return occupancy;
@@ -283,17 +292,12 @@ std::vector<std::uint32_t> empty_radii(std::span<const std::uint32_t> occupancy,
         next.clear();
         for (const std::size_t b : ring) {
             const std::int64_t x = std::int64_t(b) % gx, y = std::int64_t(b) / gx % gy, z = std::int64_t(b) / (gx * gy);
-            for (std::int64_t dz = -1; dz <= 1; ++dz)
-                for (std::int64_t dy = -1; dy <= 1; ++dy)
-                    for (std::int64_t dx = -1; dx <= 1; ++dx) {
-                        const std::int64_t nx = x + dx, ny = y + dy, nz = z + dz;
-                        if (nx < 0 || ny < 0 || nz < 0 || nx >= gx || ny >= gy || nz >= gz) continue;
-                        const std::size_t n = std::size_t((nz * gy + ny) * gx + nx);
-                        if (radius[n] > k) {
-                            radius[n] = k;
-                            next.push_back(n);
-                        }
-                    }
+            for_each_neighbourhood_brick(x, y, z, gx, gy, gz, [&](std::size_t n) {
+                if (radius[n] > k) {
+                    radius[n] = k;
+                    next.push_back(n);
+                }
+            });
         }
     }
     return radius;
