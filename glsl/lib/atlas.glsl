@@ -36,6 +36,11 @@ const int kAtlasSlot = 9;
 // which lavapipe makes one lane at a time. The texture is then a placeholder nothing reads.
 layout(constant_id = VC_SPEC_VOXEL_BUFFER) const bool VOXEL_BUFFER = false;
 layout(binding = VC_BINDING_VOXELS) uniform samplerBuffer voxel_texels;
+// With CORNER_QUADS (and VOXEL_BUFFER) that buffer holds an 8-bit volume's corner quads instead: texel
+// (x, y, z) is voxels (x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1) of plane z, clamped, as RGBA8 codes
+// (render/gpu_volume.h): a cell's corners are two fetches, each one gather per lane-group on a CPU device
+// where a float32 texel's trilinear filter makes eight.
+layout(constant_id = VC_SPEC_CORNER_QUADS) const bool CORNER_QUADS = false;
 
 layout(constant_id = VC_SPEC_SPLIT) const bool SPLIT = false;
 layout(constant_id = VC_SPEC_STACK_AXIS) const int STACK_AXIS = 1;
@@ -99,7 +104,10 @@ ivec3 slot_origin(uint slot) {
 
 // Voxel v of the volume of `dims` voxels.
 float volume_voxel(ivec3 v, ivec3 dims) {
-    if (VOXEL_BUFFER) return texelFetch(voxel_texels, v.x + dims.x * (v.y + dims.y * v.z)).r;
+    if (VOXEL_BUFFER) {
+        float t = texelFetch(voxel_texels, v.x + dims.x * (v.y + dims.y * v.z)).r;
+        return CORNER_QUADS ? round(t * 255.0) + NATIVE_LOWEST : t;
+    }
     if (SPARSE) {
         ivec3 g = v + sparse_shift();
         uvec2 entry = sparse_cell(g, dims);
@@ -108,6 +116,27 @@ float volume_voxel(ivec3 v, ivec3 dims) {
     }
     float t = texelFetch(volume_texture, image_texel(v, dims), 0).r;
     return NATIVE_SCALE > 0.0 ? round(t * NATIVE_SCALE) + NATIVE_LOWEST : t;
+}
+
+// The stored numbers of corner quad texel `index` (x, x + 1 along x; y, y + 1 in the second pair).
+vec4 corner_quad(int index) { return round(texelFetch(voxel_texels, index) * 255.0) + NATIVE_LOWEST; }
+
+// The trilinear field at volume texture coordinate tc from the corner quads, blended as exact
+// reconstruction blends its eight fetches (lib/field.glsl), in the same operations: the same value bit for
+// bit. Past the outer voxel centres the lower corner clamps and its weight is 0 (or the quad's clamped
+// neighbour equals it), which is the clamp-to-edge field.
+float corner_quad_sample(vec3 tc, vec3 dims) {
+    vec3 g = tc * dims - 0.5;
+    ivec3 n = ivec3(dims), a = clamp(ivec3(floor(g)), ivec3(0), n - 1);
+    vec3 f = clamp(g - vec3(a), 0.0, 1.0);
+    int plane = a.x + n.x * (a.y + n.y * a.z);
+    vec4 lower = corner_quad(plane), upper = corner_quad(plane + (a.z < n.z - 1 ? n.x * n.y : 0));
+    // a + w (b - a): exact where the corners are equal.
+    float y0 = fma(fma(lower.w - lower.z, f.x, lower.z) - fma(lower.y - lower.x, f.x, lower.x), f.y,
+                   fma(lower.y - lower.x, f.x, lower.x));
+    float y1 = fma(fma(upper.w - upper.z, f.x, upper.z) - fma(upper.y - upper.x, f.x, upper.x), f.y,
+                   fma(upper.y - upper.x, f.x, upper.x));
+    return fma(y1 - y0, f.z, y0);
 }
 
 // The trilinear field at volume texture coordinate tc, through the texture unit's filter.

@@ -296,6 +296,44 @@ void upload_voxel_buffer(gpu::Context& context, const volume::Volume& v, GpuVolu
         VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
 }
 
+// An 8-bit volume's corner quads (GpuVolume::corner_quads) as an RGBA8 texel buffer, and a one-texel image
+// for the binding nothing then reads. Codes as fill_texels writes them for unorm8: stored - lowest.
+void upload_corner_quads(gpu::Context& context, const volume::Volume& v, GpuVolume& out) {
+    const std::size_t nx = std::size_t(v.dims[0]), ny = std::size_t(v.dims[1]), nz = std::size_t(v.dims[2]);
+    const double lowest = native_lowest(v.type, TexelFormat::unorm8);
+    std::vector<std::uint8_t> quads(4 * v.voxel_count());
+    volume::with_stored_type(v.type, [&](auto tag) {
+        const auto* stored = reinterpret_cast<const decltype(tag)*>(v.voxels.data());
+        const auto code = [&](std::size_t x, std::size_t y, std::size_t z) {
+            return std::uint8_t(double(stored[(z * ny + y) * nx + x]) - lowest);
+        };
+        std::uint8_t* quad = quads.data();
+        for (std::size_t z = 0; z < nz; ++z)
+            for (std::size_t y = 0; y < ny; ++y) {
+                const std::size_t y1 = std::min(y + 1, ny - 1);
+                for (std::size_t x = 0; x < nx; ++x, quad += 4) {
+                    const std::size_t x1 = std::min(x + 1, nx - 1);
+                    quad[0] = code(x, y, z);
+                    quad[1] = code(x1, y, z);
+                    quad[2] = code(x, y1, z);
+                    quad[3] = code(x1, y1, z);
+                }
+            }
+    });
+    out.voxels = gpu::TexelBuffer(context, std::as_bytes(std::span(quads)), VK_FORMAT_R8G8B8A8_UNORM,
+                                  v.origin + ": the volume's corner quads, read by index");
+    out.voxels_in_buffer = true;
+    out.corner_quads = true;
+    gpu::ImageDesc desc;
+    desc.type = VK_IMAGE_TYPE_3D;
+    desc.format = VK_FORMAT_R32_SFLOAT;
+    desc.width = desc.height = desc.depth = 1;
+    out.image = gpu::Image(context, desc, true);
+    out.image.upload_slabs(
+        context, [](std::uint32_t, std::uint32_t, std::byte* staging) { std::memset(staging, 0, sizeof(float)); },
+        VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+}
+
 // The float32 texels of a sparse volume's bricks in their atlas slots, and its brick table.
 void upload_sparse(gpu::Context& context, const volume::Volume& v, std::uint32_t limit, GpuVolume& out) {
     const volume::SparseBricks& sparse = *v.sparse;
@@ -368,6 +406,9 @@ std::string describe_residency(const GpuVolume& v) {
         return std::string(text);
     };
     const double dense = double(v.dims[0]) * double(v.dims[1]) * double(v.dims[2]) * sizeof(float);
+    if (v.corner_quads)
+        return "a texel buffer of corner quads (four 8-bit voxels a texel) of " +
+               mib(double(v.voxels.buffer().size())) + " (voxels read by index; a trilinear sample is two fetches)";
     if (v.voxels_in_buffer)
         return "a float32 texel buffer of " + mib(double(v.voxels.buffer().size())) +
                " (the cell walk reads voxels by index)";
@@ -436,7 +477,7 @@ void fill_texels(gpu::Context& context, const volume::Volume& v, const TextureLa
 }  // namespace
 
 GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uint32_t max_image_3d, bool force_native,
-                        bool voxel_buffer) {
+                        VoxelReads reads) {
     const std::uint32_t limit = max_image_3d ? std::min(max_image_3d, context.limits().maxImageDimension3D)
                                              : context.limits().maxImageDimension3D;
     const TextureLayout layout = v.sparse ? TextureLayout{} : plan_texture(v.dims, limit, v.origin);
@@ -487,10 +528,16 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
     upload_nan_cells(context, v, out);
     // The kernels' table binding reads nothing of a dense volume's.
     if (!v.sparse) out.brick_table = placeholder_words(context, VK_FORMAT_R32G32_UINT);
-    if (voxel_buffer && !v.sparse && out.format == TexelFormat::float32 &&
+    if (reads != VoxelReads::texture && !v.sparse && out.format == TexelFormat::float32 &&
         VkDeviceSize(v.voxel_count()) <= context.limits().maxTexelBufferElements) {
-        upload_voxel_buffer(context, v, out);
-        return out;
+        if (reads == VoxelReads::by_index) {
+            upload_voxel_buffer(context, v, out);
+            return out;
+        }
+        if (voxel_size(v.type) == 1) {
+            upload_corner_quads(context, v, out);
+            return out;
+        }
     }
     out.voxels = placeholder_words(context, VK_FORMAT_R32_SFLOAT);
     if (v.sparse) {

@@ -28,7 +28,8 @@ struct KernelVariant {
     bool split_texture = false;     // the volume texture holds chunks of a volume too long for one image
     bool sparse_bricks = false;     // the volume texture is a sparse volume's brick atlas
     bool native_texels = false;     // the volume's texels are in its own 8 or 16 bits (read exactly, by texel)
-    bool voxel_buffer = false;      // iso, mip, minip: voxels from a texel buffer, not the texture
+    bool voxel_buffer = false;      // voxels from a texel buffer, not the texture (RendererOptions::voxel_buffer)
+    bool corner_quads = false;      // with voxel_buffer: an 8-bit volume's corner quads (render/gpu_volume.h)
     bool cell_reach = false;        // mip, minip with voxel_buffer: cells passed by their corners' extreme
     bool adaptive_steps = false;    // dvr: coarser steps where the transmittance is low (adaptive_steps())
 };

@@ -80,8 +80,10 @@ struct RendererOptions {
     // trial, which ride in one dispatch with a second grid, run whole. Off: for tests and benchmarks.
     bool box_footprint = true;
     // Iso, mip and minip read voxels from a texel buffer instead of the texture (render/gpu_volume.h,
-    // upload_volume) where the float32 texels fit one. Default: on a CPU device (lavapipe), where its fetch
-    // costs less than one from the 3-D texture; GPUs keep the texture and its cache. The same image bit for bit.
+    // upload_volume) where the float32 texels fit one, and so do dvr and average of an 8-bit volume, as its
+    // corner quads. Default: on a CPU device (lavapipe), where its fetch costs less than one from the 3-D
+    // texture; GPUs keep the texture and its cache. The same image bit for bit (dvr and average: the image of
+    // exact reconstruction, whichever the scene asks for).
     std::optional<bool> voxel_buffer;
     // The contrast probe reads its frame's pixels as texels where the device's texel buffers hold them all,
     // from the storage buffer otherwise. Off: the storage buffer, as a frame past the limit would. For tests.

@@ -225,7 +225,7 @@ TEST_F(GpuTest, CellWalksReadTheSameVoxelsFromABufferAsFromTheTexture) {
                     << scene::to_string(mode) << ", AOV " << name;
         }
     }
-    // Average and DVR filter the field through the texture: never a buffer.
+    // DVR (and the average) of a float volume filter the field through the texture: never a buffer.
     scene::RenderSettings dvr;
     dvr.width = dvr.height = 8;
     render::RendererOptions buffer;
@@ -233,6 +233,69 @@ TEST_F(GpuTest, CellWalksReadTheSameVoxelsFromABufferAsFromTheTexture) {
     EXPECT_FALSE(render::Renderer(context(), floats, ramp_tf(), dvr, scene::Projection::perspective, buffer)
                      .variant()
                      .voxel_buffer);
+}
+
+// DVR and the average of an 8-bit volume read its corner quads from a buffer (render/gpu_volume.h; the
+// default on a CPU device) and blend them as exact reconstruction blends the texture's eight texels: every
+// image is the float32 texture's with exact reconstruction, bit for bit, whichever reconstruction the scene
+// asks for, lit (six samples a gradient), pre-integrated, with adaptive steps, and for a signed type's codes.
+TEST_F(GpuTest, CornerQuadsGiveTheImageOfExactReconstructionBitForBit) {
+    volume::Volume signed8 = random_uint8({12, 9, 8}, 41u);
+    signed8.type = VoxelType::int8;  // the same bytes, -128 .. 127: codes offset by 128
+    volume::finish_volume(signed8);
+    for (const volume::Volume& v : {random_uint8({12, 9, 8}, 40u), signed8}) {
+        scene::TransferFunction tf;
+        tf.points = {{v.min_value, {0.1, 0.2, 0.9}, 0.0},
+                     {0.5 * (v.min_value + v.max_value), {0.9, 0.5, 0.1}, 0.4},
+                     {v.max_value, {1.0, 1.0, 0.8}, 0.9}};
+        tf.opacity_unit = 4.0;
+        const scene::Camera camera = slanted(v, 0);
+        struct QuadCase {
+            const char* name;
+            scene::Mode mode;
+            scene::Reconstruction reconstruction;
+            scene::Shading shading;
+            scene::Classification classification;
+            bool adaptive;
+        };
+        using scene::Classification, scene::Mode, scene::Reconstruction, scene::Shading;
+        for (const QuadCase& c : std::array<QuadCase, 6>{{
+                 {"dvr", Mode::dvr, Reconstruction::fast, Shading::none, Classification::post, false},
+                 {"dvr exact", Mode::dvr, Reconstruction::exact, Shading::none, Classification::post, false},
+                 {"dvr lit", Mode::dvr, Reconstruction::fast, Shading::phong, Classification::post, false},
+                 {"dvr pre-integrated", Mode::dvr, Reconstruction::fast, Shading::none, Classification::preintegrated,
+                  false},
+                 {"dvr adaptive", Mode::dvr, Reconstruction::fast, Shading::none, Classification::post, true},
+                 {"average", Mode::average, Reconstruction::fast, Shading::none, Classification::post, false},
+             }}) {
+            scene::RenderSettings s;
+            s.width = s.height = 40;
+            s.step = 0.5;
+            s.mode = c.mode;
+            s.reconstruction = c.reconstruction;
+            s.shading = c.shading;
+            s.classification = c.classification;
+            s.adaptive_steps = c.adaptive;
+            scene::RenderSettings exact = s;
+            exact.reconstruction = scene::Reconstruction::exact;
+            render::RendererOptions texture;
+            texture.voxel_buffer = false;
+            texture.gradient_texture = false;  // lit: six exact samples on both sides
+            render::RendererOptions quads = texture;
+            quads.voxel_buffer = true;
+            render::Renderer reference(context(), v, tf, exact, camera.projection, texture);
+            render::Renderer buffered(context(), v, tf, s, camera.projection, quads);
+            ASSERT_FALSE(reference.variant().corner_quads) << c.name;
+            ASSERT_TRUE(buffered.variant().corner_quads) << c.name;
+            const Frame a = reference.render(camera);
+            const Frame b = buffered.render(camera);
+            double alpha = 0.0;
+            for (const auto& px : a.rgba) alpha += px.a;
+            EXPECT_GT(alpha, 0.05 * double(a.rgba.size())) << c.name << ": the view shows too little to compare";
+            EXPECT_TRUE(testing::bit_equal(a, b))
+                << c.name << " of " << to_string(v.type) << ": max " << testing::compare(a, b).max_abs;
+        }
+    }
 }
 
 TEST(CellReach, IsTheExtremeOfEachCellsEightClampedCorners) {
