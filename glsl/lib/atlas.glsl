@@ -36,11 +36,12 @@ const int kAtlasSlot = 9;
 // which lavapipe makes one lane at a time. The texture is then a placeholder nothing reads.
 layout(constant_id = VC_SPEC_VOXEL_BUFFER) const bool VOXEL_BUFFER = false;
 layout(binding = VC_BINDING_VOXELS) uniform samplerBuffer voxel_texels;
-// With CORNER_QUADS (and VOXEL_BUFFER) that buffer holds an 8-bit volume's corner quads instead: texel
-// (x, y, z) is voxels (x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1) of plane z, clamped, as RGBA8 codes
-// (render/gpu_volume.h): a cell's corners are two fetches, each one gather per lane-group on a CPU device
+// With CORNERS_PER_TEXEL (and VOXEL_BUFFER) that buffer holds corner texels instead (render/gpu_volume.h):
+// an 8-bit volume's quads, texel (x, y, z) being voxels (x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1) of
+// plane z as RGBA8 codes (4), or a 16-bit volume's pairs, voxels x and x + 1 of row (y, z) as RG16 (2),
+// clamped: a cell's corners are two or four fetches, each one gather per group of lanes on a CPU device,
 // where a float32 texel's trilinear filter makes eight.
-layout(constant_id = VC_SPEC_CORNER_QUADS) const bool CORNER_QUADS = false;
+layout(constant_id = VC_SPEC_CORNERS_PER_TEXEL) const int CORNERS_PER_TEXEL = 0;
 
 layout(constant_id = VC_SPEC_SPLIT) const bool SPLIT = false;
 layout(constant_id = VC_SPEC_STACK_AXIS) const int STACK_AXIS = 1;
@@ -102,11 +103,14 @@ ivec3 slot_origin(uint slot) {
     return ivec3(s % ATLAS_COLUMNS, (s / ATLAS_COLUMNS) % ATLAS_ROWS, s / (ATLAS_COLUMNS * ATLAS_ROWS)) * kAtlasSlot;
 }
 
+// A corner texel's UNORM value to its code.
+float corner_code_scale() { return CORNERS_PER_TEXEL == 4 ? 255.0 : 65535.0; }
+
 // Voxel v of the volume of `dims` voxels.
 float volume_voxel(ivec3 v, ivec3 dims) {
     if (VOXEL_BUFFER) {
         float t = texelFetch(voxel_texels, v.x + dims.x * (v.y + dims.y * v.z)).r;
-        return CORNER_QUADS ? round(t * 255.0) + NATIVE_LOWEST : t;
+        return CORNERS_PER_TEXEL > 0 ? round(t * corner_code_scale()) + NATIVE_LOWEST : t;
     }
     if (SPARSE) {
         ivec3 g = v + sparse_shift();
@@ -118,19 +122,28 @@ float volume_voxel(ivec3 v, ivec3 dims) {
     return NATIVE_SCALE > 0.0 ? round(t * NATIVE_SCALE) + NATIVE_LOWEST : t;
 }
 
-// The stored numbers of corner quad texel `index` (x, x + 1 along x; y, y + 1 in the second pair).
-vec4 corner_quad(int index) { return round(texelFetch(voxel_texels, index) * 255.0) + NATIVE_LOWEST; }
+// The stored numbers of corner texel `index`: x, x + 1 along x (and, in a quad, the same in the next row).
+vec4 corner_texel(int index) { return round(texelFetch(voxel_texels, index) * corner_code_scale()) + NATIVE_LOWEST; }
 
-// The trilinear field at volume texture coordinate tc from the corner quads, blended as exact
+// The trilinear field at volume texture coordinate tc from the corner texels, blended as exact
 // reconstruction blends its eight fetches (lib/field.glsl), in the same operations: the same value bit for
-// bit. Past the outer voxel centres the lower corner clamps and its weight is 0 (or the quad's clamped
-// neighbour equals it), which is the clamp-to-edge field.
-float corner_quad_sample(vec3 tc, vec3 dims) {
+// bit. Past the outer voxel centres the lower corner clamps and its weight is 0 (or its clamped neighbour
+// equals it), which is the clamp-to-edge field.
+float corner_sample(vec3 tc, vec3 dims) {
     vec3 g = tc * dims - 0.5;
     ivec3 n = ivec3(dims), a = clamp(ivec3(floor(g)), ivec3(0), n - 1);
     vec3 f = clamp(g - vec3(a), 0.0, 1.0);
-    int plane = a.x + n.x * (a.y + n.y * a.z);
-    vec4 lower = corner_quad(plane), upper = corner_quad(plane + (a.z < n.z - 1 ? n.x * n.y : 0));
+    int index = a.x + n.x * (a.y + n.y * a.z);
+    int next_plane = a.z < n.z - 1 ? n.x * n.y : 0;
+    vec4 lower, upper;   // the cell's corners in planes z and z + 1: (x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1)
+    if (CORNERS_PER_TEXEL == 4) {
+        lower = corner_texel(index);
+        upper = corner_texel(index + next_plane);
+    } else {
+        int next_row = a.y < n.y - 1 ? n.x : 0;
+        lower = vec4(corner_texel(index).xy, corner_texel(index + next_row).xy);
+        upper = vec4(corner_texel(index + next_plane).xy, corner_texel(index + next_plane + next_row).xy);
+    }
     // a + w (b - a): exact where the corners are equal.
     float y0 = fma(fma(lower.w - lower.z, f.x, lower.z) - fma(lower.y - lower.x, f.x, lower.x), f.y,
                    fma(lower.y - lower.x, f.x, lower.x));

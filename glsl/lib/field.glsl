@@ -10,8 +10,8 @@
 #include "lib/atlas.glsl"
 
 float field_sample(vec3 tc) {
-    // Exact whichever reconstruction the scene asks for: the quads are blended as the eight fetches below.
-    if (CORNER_QUADS) return corner_quad_sample(tc, p.texels.xyz);
+    // Exact whichever reconstruction the scene asks for: corner texels are blended as the eight fetches below.
+    if (CORNERS_PER_TEXEL > 0) return corner_sample(tc, p.texels.xyz);
     if (!EXACT_RECONSTRUCTION) return volume_sample(tc, p.texels.xyz);
     vec3 g = tc * p.texels.xyz - 0.5;
     vec3 c = floor(g);

@@ -28,7 +28,7 @@
 #define VC_BINDING_NAN_CELLS 12   // texel buffer r32ui: with NAN_CELLS, a bit per cell, set where it has a NaN
                                   //   corner (volume::NanCells, glsl/lib/nan_cells.glsl)
 #define VC_BINDING_VOXELS 13      // texel buffer r32f: with VOXEL_BUFFER, the volume's float32 texels, x fastest
-                                  //   (rgba8 with CORNER_QUADS: an 8-bit volume's corner quads)
+                                  //   (rgba8 or rg16 with CORNERS_PER_TEXEL: an 8- or 16-bit volume's corner texels)
 #define VC_BINDING_FRAME_PIXELS 14 // storage buffer vec4[]: the contrast probe reads its frame's colour plane here
                                    //   (glsl/lib/probe_pixel.glsl) without FRAME_TEXELS
 #define VC_BINDING_CELL_REACH 15   // texel buffer r32f: with CELL_REACH, per cell (-1 .. dims - 1 per axis, x
@@ -98,7 +98,7 @@
 #define VC_SPEC_SPARSE_SHIFT_Z 32
 #define VC_SPEC_NATIVE_SCALE 33       // float: 255 or 65535 when the texels are UNORM codes of the volume's own
                                       //   width (render/gpu_volume.h, TexelFormat); 0: float32 texels
-#define VC_SPEC_NATIVE_LOWEST 34      // float, with NATIVE_SCALE or CORNER_QUADS: the texel code 0 stands for
+#define VC_SPEC_NATIVE_LOWEST 34      // float, with NATIVE_SCALE or CORNERS_PER_TEXEL: the texel code 0 stands for
                                       //   (-32768, -128 or 0)
 #define VC_SPEC_NAN_CELLS 35          // bool: the volume kept NaN voxels ("nan": "transparent"): the cells they
                                       //   touch hold no field (VC_BINDING_NAN_CELLS)
@@ -116,8 +116,9 @@
                                       //   the TF table then holds VC_STEP_LEVELS tables, lookup.z entries each
 #define VC_SPEC_FRAME_TEXELS 45       // bool: the contrast probe reads its frame's pixels from VC_BINDING_FRAME_TEXELS
                                       //   (the frame has at most maxTexelBufferElements pixels)
-#define VC_SPEC_CORNER_QUADS 46       // bool, with VOXEL_BUFFER: it holds an 8-bit volume's corner quads, RGBA8 codes
-                                      //   (render/gpu_volume.h, GpuVolume::corner_quads)
+#define VC_SPEC_CORNERS_PER_TEXEL 46  // int, with VOXEL_BUFFER: it holds an 8-bit volume's corner quads (4, RGBA8
+                                      //   codes) or a 16-bit one's corner pairs (2, RG16); 0: float32 texels
+                                      //   (render/gpu_volume.h, GpuVolume::corners_per_texel)
 
 #define VC_PROJECTION_MAXIMUM 0
 #define VC_PROJECTION_MINIMUM 1

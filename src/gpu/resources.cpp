@@ -17,6 +17,7 @@ std::size_t texel_size(VkFormat format) {
             return 2;
         case VK_FORMAT_R32_SFLOAT:
         case VK_FORMAT_R32_UINT:
+        case VK_FORMAT_R16G16_UNORM:
         case VK_FORMAT_R8G8B8A8_UNORM:
             return 4;
         case VK_FORMAT_R32G32_SFLOAT:

@@ -296,34 +296,38 @@ void upload_voxel_buffer(gpu::Context& context, const volume::Volume& v, GpuVolu
         VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
 }
 
-// An 8-bit volume's corner quads (GpuVolume::corner_quads) as an RGBA8 texel buffer, and a one-texel image
-// for the binding nothing then reads. Codes as fill_texels writes them for unorm8: stored - lowest.
-void upload_corner_quads(gpu::Context& context, const volume::Volume& v, GpuVolume& out) {
+// An 8- or 16-bit volume's corner texels (GpuVolume::corners_per_texel) as a texel buffer of quads (RGBA8)
+// or pairs (RG16), and a one-texel image for the binding nothing then reads. Codes as fill_texels writes
+// them in the volume's own width: stored - lowest.
+template <class Code, std::size_t kCorners>
+void fill_corner_texels(gpu::Context& context, const volume::Volume& v, VkFormat format, GpuVolume& out) {
     const std::size_t nx = std::size_t(v.dims[0]), ny = std::size_t(v.dims[1]), nz = std::size_t(v.dims[2]);
-    const double lowest = native_lowest(v.type, TexelFormat::unorm8);
-    std::vector<std::uint8_t> quads(4 * v.voxel_count());
+    const double lowest = native_lowest(v.type, sizeof(Code) == 1 ? TexelFormat::unorm8 : TexelFormat::unorm16);
+    std::vector<Code> corners(kCorners * v.voxel_count());
     volume::with_stored_type(v.type, [&](auto tag) {
         const auto* stored = reinterpret_cast<const decltype(tag)*>(v.voxels.data());
         const auto code = [&](std::size_t x, std::size_t y, std::size_t z) {
-            return std::uint8_t(double(stored[(z * ny + y) * nx + x]) - lowest);
+            return Code(double(stored[(z * ny + y) * nx + x]) - lowest);
         };
-        std::uint8_t* quad = quads.data();
+        Code* texel = corners.data();
         for (std::size_t z = 0; z < nz; ++z)
             for (std::size_t y = 0; y < ny; ++y) {
                 const std::size_t y1 = std::min(y + 1, ny - 1);
-                for (std::size_t x = 0; x < nx; ++x, quad += 4) {
+                for (std::size_t x = 0; x < nx; ++x, texel += kCorners) {
                     const std::size_t x1 = std::min(x + 1, nx - 1);
-                    quad[0] = code(x, y, z);
-                    quad[1] = code(x1, y, z);
-                    quad[2] = code(x, y1, z);
-                    quad[3] = code(x1, y1, z);
+                    texel[0] = code(x, y, z);
+                    texel[1] = code(x1, y, z);
+                    if constexpr (kCorners == 4) {
+                        texel[2] = code(x, y1, z);
+                        texel[3] = code(x1, y1, z);
+                    }
                 }
             }
     });
-    out.voxels = gpu::TexelBuffer(context, std::as_bytes(std::span(quads)), VK_FORMAT_R8G8B8A8_UNORM,
-                                  v.origin + ": the volume's corner quads, read by index");
+    out.voxels = gpu::TexelBuffer(context, std::as_bytes(std::span(corners)), format,
+                                  v.origin + ": the volume's corner texels, read by index");
     out.voxels_in_buffer = true;
-    out.corner_quads = true;
+    out.corners_per_texel = int(kCorners);
     gpu::ImageDesc desc;
     desc.type = VK_IMAGE_TYPE_3D;
     desc.format = VK_FORMAT_R32_SFLOAT;
@@ -406,9 +410,12 @@ std::string describe_residency(const GpuVolume& v) {
         return std::string(text);
     };
     const double dense = double(v.dims[0]) * double(v.dims[1]) * double(v.dims[2]) * sizeof(float);
-    if (v.corner_quads)
+    if (v.corners_per_texel == 4)
         return "a texel buffer of corner quads (four 8-bit voxels a texel) of " +
                mib(double(v.voxels.buffer().size())) + " (voxels read by index; a trilinear sample is two fetches)";
+    if (v.corners_per_texel == 2)
+        return "a texel buffer of corner pairs (two 16-bit voxels a texel) of " +
+               mib(double(v.voxels.buffer().size())) + " (voxels read by index; a trilinear sample is four fetches)";
     if (v.voxels_in_buffer)
         return "a float32 texel buffer of " + mib(double(v.voxels.buffer().size())) +
                " (the cell walk reads voxels by index)";
@@ -535,7 +542,11 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
             return out;
         }
         if (voxel_size(v.type) == 1) {
-            upload_corner_quads(context, v, out);
+            fill_corner_texels<std::uint8_t, 4>(context, v, VK_FORMAT_R8G8B8A8_UNORM, out);
+            return out;
+        }
+        if (voxel_size(v.type) == 2) {
+            fill_corner_texels<std::uint16_t, 2>(context, v, VK_FORMAT_R16G16_UNORM, out);
             return out;
         }
     }

@@ -102,12 +102,13 @@ struct GpuVolume {
     // one-texel placeholder. One placeholder texel otherwise.
     gpu::TexelBuffer voxels;
     bool voxels_in_buffer = false;
-    // An 8-bit volume's buffer holds, instead, the corner quads: texel (x, y, z) is voxels (x, y), (x + 1, y),
-    // (x, y + 1) and (x + 1, y + 1) of plane z, clamped to the volume, as RGBA8 codes of the stored number
-    // minus its type's lowest value (native_lowest, as unorm8 texels). A cell's eight corners are two texels,
-    // so a trilinear sample is two fetches where the texture's filter makes eight (each a gather on a CPU
-    // device): glsl/lib/atlas.glsl, corner_quad_sample.
-    bool corner_quads = false;
+    // An 8- or 16-bit volume's buffer holds, instead, corner texels (VoxelReads::corners): for 8 bits quads,
+    // texel (x, y, z) being voxels (x, y), (x + 1, y), (x, y + 1) and (x + 1, y + 1) of plane z as RGBA8; for
+    // 16 bits pairs, voxels x and x + 1 of row (y, z) as RG16; clamped to the volume, as codes of the stored
+    // number minus its type's lowest value (native_lowest). A cell's eight corners are then two texels or
+    // four, each one 32-bit gather on a CPU device, where the texture's trilinear filter makes eight:
+    // glsl/lib/atlas.glsl, corner_sample. 4 (quads), 2 (pairs) or 0 (none).
+    int corners_per_texel = 0;
     double value_scale = 1.0;  // data value = value_scale * texel + value_offset
     double value_offset = 0.0;
     BrickRanges bricks;  // texel ranges per 8^3 brick, for empty-space skipping
@@ -122,10 +123,11 @@ std::string describe_residency(const GpuVolume& volume);
 
 // How the kernels will read the voxels: through the 3-D texture; by index from a texel buffer of the
 // float32 texels (the cell walks of iso, mip and minip: on a CPU device a texel-buffer fetch costs less than
-// one through the 3-D texture's sampler); or, for an 8-bit volume, as its corner quads (dvr and average,
-// which blend them themselves: two fetches a sample, where float32 texels by index would take the eight the
-// texture's filter takes). A buffer is made where the float32 texels fit one, and then no texture.
-enum class VoxelReads : std::uint8_t { texture, by_index, corner_quads };
+// one through the 3-D texture's sampler); or, for an 8- or 16-bit volume, as its corner texels (dvr and
+// average, which blend them themselves: two or four fetches a sample, where float32 texels by index would
+// take the eight the texture's filter takes). A buffer is made where the float32 texels fit one, and then
+// no texture.
+enum class VoxelReads : std::uint8_t { texture, by_index, corners };
 
 // `max_image_3d` below the device's limit (0: the device's) forces a split layout, and `force_native`
 // an 8- or 16-bit volume's own texel width, for tests.

@@ -29,7 +29,7 @@ struct KernelVariant {
     bool sparse_bricks = false;     // the volume texture is a sparse volume's brick atlas
     bool native_texels = false;     // the volume's texels are in its own 8 or 16 bits (read exactly, by texel)
     bool voxel_buffer = false;      // voxels from a texel buffer, not the texture (RendererOptions::voxel_buffer)
-    bool corner_quads = false;      // with voxel_buffer: an 8-bit volume's corner quads (render/gpu_volume.h)
+    int corners_per_texel = 0;      // with voxel_buffer: an 8- or 16-bit volume's corner texels (render/gpu_volume.h)
     bool cell_reach = false;        // mip, minip with voxel_buffer: cells passed by their corners' extreme
     bool adaptive_steps = false;    // dvr: coarser steps where the transmittance is low (adaptive_steps())
 };

@@ -88,7 +88,9 @@ std::string describe(const KernelVariant& v, double occupied) {
                        (v.split_texture ? ", volume texture in chunks" : "") +
                        (v.sparse_bricks ? ", sparse bricks" : "") +
                        (v.native_texels ? ", texels in the volume's own width (read exactly)" : "") +
-                       (v.corner_quads ? ", corner quads (read exactly, two fetches a sample)" : "") +
+                       (v.corners_per_texel == 4   ? ", corner quads (read exactly, two fetches a sample)"
+                        : v.corners_per_texel == 2 ? ", corner pairs (read exactly, four fetches a sample)"
+                                                   : "") +
                        ", early termination " + (v.early_termination ? "on" : "off") + ", empty-space skipping ";
     if (!v.skip_empty) return text + "off";
     if (v.mode != scene::Mode::dvr) return text + "on (bricks that cannot change a ray)";
@@ -161,11 +163,11 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     const VoxelReads reads = !options.voxel_buffer.value_or(context.device_info().kind == gpu::DeviceKind::cpu)
                                  ? VoxelReads::texture
                              : cell_walk                    ? VoxelReads::by_index
-                             : voxel_size(volume.type) == 1 ? VoxelReads::corner_quads
+                             : voxel_size(volume.type) <= 2 ? VoxelReads::corners
                                                             : VoxelReads::texture;
     volume_ = upload_volume(context, volume, options.max_image_3d, options.native_texels, reads);
     variant_.voxel_buffer = volume_.voxels_in_buffer;
-    variant_.corner_quads = volume_.corner_quads;
+    variant_.corners_per_texel = volume_.corners_per_texel;
     variant_.split_texture = volume_.layout.split();
     variant_.sparse_bricks = volume_.atlas.has_value();
     variant_.native_texels = volume_.format != TexelFormat::float32;
@@ -271,10 +273,11 @@ Renderer::Renderer(gpu::Context& context, const volume::Volume& volume, const sc
     }
     if (volume_.has_nan_cells) constants.push_back({VC_SPEC_NAN_CELLS, 1u});
     if (volume_.voxels_in_buffer) constants.push_back({VC_SPEC_VOXEL_BUFFER, 1u});
-    if (volume_.corner_quads) {
-        constants.push_back({VC_SPEC_CORNER_QUADS, 1u});
-        constants.push_back({VC_SPEC_NATIVE_LOWEST,
-                             std::bit_cast<std::uint32_t>(float(native_lowest(volume.type, TexelFormat::unorm8)))});
+    if (volume_.corners_per_texel > 0) {
+        constants.push_back({VC_SPEC_CORNERS_PER_TEXEL, std::uint32_t(volume_.corners_per_texel)});
+        const TexelFormat codes = volume_.corners_per_texel == 4 ? TexelFormat::unorm8 : TexelFormat::unorm16;
+        constants.push_back(
+            {VC_SPEC_NATIVE_LOWEST, std::bit_cast<std::uint32_t>(float(native_lowest(volume.type, codes)))});
     }
     if (variant_.cell_reach) constants.push_back({VC_SPEC_CELL_REACH, 1u});
     if (frame_texels_) constants.push_back({VC_SPEC_FRAME_TEXELS, 1u});

@@ -80,8 +80,8 @@ struct RendererOptions {
     // trial, which ride in one dispatch with a second grid, run whole. Off: for tests and benchmarks.
     bool box_footprint = true;
     // Iso, mip and minip read voxels from a texel buffer instead of the texture (render/gpu_volume.h,
-    // upload_volume) where the float32 texels fit one, and so do dvr and average of an 8-bit volume, as its
-    // corner quads. Default: on a CPU device (lavapipe), where its fetch costs less than one from the 3-D
+    // upload_volume) where the float32 texels fit one, and so do dvr and average of an 8- or 16-bit volume, as
+    // its corner texels. Default: on a CPU device (lavapipe), where its fetch costs less than one from the 3-D
     // texture; GPUs keep the texture and its cache. The same image bit for bit (dvr and average: the image of
     // exact reconstruction, whichever the scene asks for).
     std::optional<bool> voxel_buffer;

@@ -594,19 +594,19 @@ TEST_F(Formats, ARegionAndADownsampleRenderAsTheVolumeTheyMake) {
 }
 
 TEST_F(Formats, AVolumeLongerThanTheDevicesImagesOnTwoAxesRenders) {
-    // 4100 x 4100 x 2 uint16 (67 MB): past lavapipe's 4096 texels per 3-D image axis along x and y, well
+    // 4100 x 4100 x 2 float32 (134 MB): past lavapipe's 4096 texels per 3-D image axis along x and y, well
     // within its memory. It goes to the device in 2 x 2 chunks side by side along z, and renders: blocks of
-    // 512 voxels alternate 20 and 220, so seen from above the frame shows both. (16 bits: an 8-bit volume's
-    // DVR on a CPU device reads its corner quads from a texel buffer, which no image limit cuts.)
+    // 512 voxels alternate 20 and 220, so seen from above the frame shows both. (Floats: an 8- or 16-bit
+    // volume's DVR on a CPU device reads its corner texels from a texel buffer, which no image limit cuts.)
     constexpr std::int64_t n = 4100;
-    std::vector<std::uint16_t> voxels(std::size_t(n * n * 2));
+    std::vector<float> voxels(std::size_t(n * n * 2));
     for (std::int64_t k = 0; k < 2; ++k)
         for (std::int64_t j = 0; j < n; ++j)
             for (std::int64_t i = 0; i < n; ++i)
                 voxels[std::size_t(i + n * (j + n * k))] = ((i / 512 + j / 512) % 2) ? 220 : 20;
     write_raw("wide.raw", voxels);
     const fs::path scene =
-        write("wide.json", R"({"volume": {"file": "wide.raw", "dims": [4100, 4100, 2], "type": "uint16"},
+        write("wide.json", R"({"volume": {"file": "wide.raw", "dims": [4100, 4100, 2], "type": "float32"},
       "transfer_function": {"points": [[0, 0, 0, 0, 0], [255, 1, 0.8, 0.5, 1]], "opacity_unit": 0.5},
       "camera": {"frame": "auto", "view": "top"}, "render": {"width": 32, "height": 32},
       "output": {"path": "out/f.exr", "pixel_type": "float"}})");

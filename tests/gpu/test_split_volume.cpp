@@ -235,15 +235,33 @@ TEST_F(GpuTest, CellWalksReadTheSameVoxelsFromABufferAsFromTheTexture) {
                      .voxel_buffer);
 }
 
-// DVR and the average of an 8-bit volume read its corner quads from a buffer (render/gpu_volume.h; the
-// default on a CPU device) and blend them as exact reconstruction blends the texture's eight texels: every
-// image is the float32 texture's with exact reconstruction, bit for bit, whichever reconstruction the scene
-// asks for, lit (six samples a gradient), pre-integrated, with adaptive steps, and for a signed type's codes.
-TEST_F(GpuTest, CornerQuadsGiveTheImageOfExactReconstructionBitForBit) {
-    volume::Volume signed8 = random_uint8({12, 9, 8}, 41u);
-    signed8.type = VoxelType::int8;  // the same bytes, -128 .. 127: codes offset by 128
-    volume::finish_volume(signed8);
-    for (const volume::Volume& v : {random_uint8({12, 9, 8}, 40u), signed8}) {
+// An 8- or 16-bit volume of `type` from random bytes: 8 bits as they are (int8: -128 .. 127), 16 bits
+// spread over the type's range, its lowest value included.
+volume::Volume random_integers(VoxelType type, unsigned seed) {
+    volume::Volume v = random_uint8({12, 9, 8}, seed);
+    if (voxel_size(type) == 2) {
+        std::vector<std::byte> wide(v.voxels.size() * 2);
+        for (std::size_t i = 0; i < v.voxels.size(); ++i) {
+            const int byte = std::to_integer<int>(v.voxels[i]);
+            const auto code = std::uint16_t(i == 0 ? 0 : byte * 257);
+            const auto value = type == VoxelType::int16 ? std::uint16_t(code ^ 0x8000u) : code;  // int16: -32768 ..
+            std::memcpy(wide.data() + 2 * i, &value, 2);
+        }
+        v.voxels = std::move(wide);
+    }
+    v.type = type;
+    volume::finish_volume(v);
+    return v;
+}
+
+// DVR and the average of an 8- or 16-bit volume read its corner texels from a buffer (render/gpu_volume.h;
+// the default on a CPU device) and blend them as exact reconstruction blends the texture's eight texels:
+// every image is the float32 texture's with exact reconstruction, bit for bit, whichever reconstruction the
+// scene asks for, lit (six samples a gradient), pre-integrated, with adaptive steps, and for signed types'
+// codes.
+TEST_F(GpuTest, CornerTexelsGiveTheImageOfExactReconstructionBitForBit) {
+    for (const VoxelType type : {VoxelType::uint8, VoxelType::int8, VoxelType::uint16, VoxelType::int16}) {
+        const volume::Volume v = random_integers(type, 40u + unsigned(type));
         scene::TransferFunction tf;
         tf.points = {{v.min_value, {0.1, 0.2, 0.9}, 0.0},
                      {0.5 * (v.min_value + v.max_value), {0.9, 0.5, 0.1}, 0.4},
@@ -285,8 +303,8 @@ TEST_F(GpuTest, CornerQuadsGiveTheImageOfExactReconstructionBitForBit) {
             quads.voxel_buffer = true;
             render::Renderer reference(context(), v, tf, exact, camera.projection, texture);
             render::Renderer buffered(context(), v, tf, s, camera.projection, quads);
-            ASSERT_FALSE(reference.variant().corner_quads) << c.name;
-            ASSERT_TRUE(buffered.variant().corner_quads) << c.name;
+            ASSERT_EQ(reference.variant().corners_per_texel, 0) << c.name;
+            ASSERT_EQ(buffered.variant().corners_per_texel, voxel_size(type) == 1 ? 4 : 2) << c.name;
             const Frame a = reference.render(camera);
             const Frame b = buffered.render(camera);
             double alpha = 0.0;
