@@ -36,6 +36,12 @@ bool format_supports(const Context& context, VkFormat format, VkFormatFeatureFla
     return (fp.optimalTilingFeatures & features) == features;
 }
 
+bool texel_buffer_supports(const Context& context, VkFormat format) {
+    VkFormatProperties fp;
+    vkGetPhysicalDeviceFormatProperties(context.physical_device(), format, &fp);
+    return (fp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT) != 0;
+}
+
 // ---- Buffer ----
 
 Buffer::Buffer(Context& context, VkDeviceSize size, VkBufferUsageFlags usage, MemoryLocation location)

@@ -162,5 +162,7 @@ void require_memory(const Context& context, const std::string& what, VkDeviceSiz
 
 // Whether `format` supports `features` in optimal tiling on this device.
 bool format_supports(const Context& context, VkFormat format, VkFormatFeatureFlags features);
+// Whether a uniform texel buffer of `format` can be read (beyond the formats every device reads).
+bool texel_buffer_supports(const Context& context, VkFormat format);
 
 }  // namespace volcast::gpu

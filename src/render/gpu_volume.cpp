@@ -541,11 +541,12 @@ GpuVolume upload_volume(gpu::Context& context, const volume::Volume& v, std::uin
             upload_voxel_buffer(context, v, out);
             return out;
         }
+        // RGBA8 is a texel-buffer format every device reads; RG16 is not (else: the texture).
         if (voxel_size(v.type) == 1) {
             fill_corner_texels<std::uint8_t, 4>(context, v, VK_FORMAT_R8G8B8A8_UNORM, out);
             return out;
         }
-        if (voxel_size(v.type) == 2) {
+        if (voxel_size(v.type) == 2 && gpu::texel_buffer_supports(context, VK_FORMAT_R16G16_UNORM)) {
             fill_corner_texels<std::uint16_t, 2>(context, v, VK_FORMAT_R16G16_UNORM, out);
             return out;
         }
