@@ -279,6 +279,19 @@ std::vector<float> float_texels(const volume::Volume& v, const GpuVolume& out) {
 
 }  // namespace
 
+// A one-texel image for the volume binding when the kernels read the voxels from a buffer.
+gpu::Image placeholder_image(gpu::Context& context) {
+    gpu::ImageDesc desc;
+    desc.type = VK_IMAGE_TYPE_3D;
+    desc.format = VK_FORMAT_R32_SFLOAT;
+    desc.width = desc.height = desc.depth = 1;
+    gpu::Image image(context, desc, true);
+    image.upload_slabs(
+        context, [](std::uint32_t, std::uint32_t, std::byte* staging) { std::memset(staging, 0, sizeof(float)); },
+        VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    return image;
+}
+
 // The float32 texels as a texel buffer the cell walks read by index, and a one-texel image for the
 // binding nothing then reads.
 void upload_voxel_buffer(gpu::Context& context, const volume::Volume& v, GpuVolume& out) {
@@ -286,14 +299,7 @@ void upload_voxel_buffer(gpu::Context& context, const volume::Volume& v, GpuVolu
     out.voxels = gpu::TexelBuffer(context, std::as_bytes(std::span(texels)), VK_FORMAT_R32_SFLOAT,
                                   v.origin + ": the volume's voxels, read by index");
     out.voxels_in_buffer = true;
-    gpu::ImageDesc desc;
-    desc.type = VK_IMAGE_TYPE_3D;
-    desc.format = VK_FORMAT_R32_SFLOAT;
-    desc.width = desc.height = desc.depth = 1;
-    out.image = gpu::Image(context, desc, true);
-    out.image.upload_slabs(
-        context, [](std::uint32_t, std::uint32_t, std::byte* staging) { std::memset(staging, 0, sizeof(float)); },
-        VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    out.image = placeholder_image(context);
 }
 
 // An 8- or 16-bit volume's corner texels (GpuVolume::corners_per_texel) as a texel buffer of quads (RGBA8)
@@ -328,14 +334,7 @@ void fill_corner_texels(gpu::Context& context, const volume::Volume& v, VkFormat
                                   v.origin + ": the volume's corner texels, read by index");
     out.voxels_in_buffer = true;
     out.corners_per_texel = int(kCorners);
-    gpu::ImageDesc desc;
-    desc.type = VK_IMAGE_TYPE_3D;
-    desc.format = VK_FORMAT_R32_SFLOAT;
-    desc.width = desc.height = desc.depth = 1;
-    out.image = gpu::Image(context, desc, true);
-    out.image.upload_slabs(
-        context, [](std::uint32_t, std::uint32_t, std::byte* staging) { std::memset(staging, 0, sizeof(float)); },
-        VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    out.image = placeholder_image(context);
 }
 
 // The float32 texels of a sparse volume's bricks in their atlas slots, and its brick table.

@@ -36,6 +36,13 @@ scene::Camera slanted(const volume::Volume& v, int long_axis) {
     return c;
 }
 
+// The frames compared must show something: alpha over 5% of the pixels on average.
+void expect_shows_enough(const Frame& frame, const char* name) {
+    double alpha = 0.0;
+    for (const auto& px : frame.rgba) alpha += px.a;
+    EXPECT_GT(alpha, 0.05 * double(frame.rgba.size())) << name << ": the view shows too little to compare";
+}
+
 struct Case {
     const char* name;
     scene::Mode mode;
@@ -175,9 +182,7 @@ TEST_F(GpuTest, EveryKernelReadsASplitVolumeAsOneImage) {
             const auto e = testing::compare(a, b);
             std::printf("[ figures ] split %s, %s: RMSE %.3g, max %.3g\n", volume::dims_string(dims).c_str(), c.name,
                         e.rmse, e.max_abs);
-            double alpha = 0.0;
-            for (const auto& px : a.rgba) alpha += px.a;
-            EXPECT_GT(alpha, 0.05 * double(a.rgba.size())) << c.name << ": the view shows too little to compare";
+            expect_shows_enough(a, c.name);
             if (c.bit_equal)
                 EXPECT_TRUE(testing::bit_equal(a, b))
                     << c.name << " of " << volume::dims_string(dims) << ": max " << e.max_abs;
@@ -237,8 +242,8 @@ TEST_F(GpuTest, CellWalksReadTheSameVoxelsFromABufferAsFromTheTexture) {
 
 // An 8- or 16-bit volume of `type` from random bytes: 8 bits as they are (int8: -128 .. 127), 16 bits
 // spread over the type's range, its lowest value included.
-volume::Volume random_integers(VoxelType type, unsigned seed) {
-    volume::Volume v = random_uint8({12, 9, 8}, seed);
+volume::Volume random_integers(VoxelType type, std::array<std::int64_t, 3> dims, unsigned seed) {
+    volume::Volume v = random_uint8(dims, seed);
     if (voxel_size(type) == 2) {
         std::vector<std::byte> wide(v.voxels.size() * 2);
         for (std::size_t i = 0; i < v.voxels.size(); ++i) {
@@ -261,7 +266,7 @@ volume::Volume random_integers(VoxelType type, unsigned seed) {
 // codes.
 TEST_F(GpuTest, CornerTexelsGiveTheImageOfExactReconstructionBitForBit) {
     for (const VoxelType type : {VoxelType::uint8, VoxelType::int8, VoxelType::uint16, VoxelType::int16}) {
-        const volume::Volume v = random_integers(type, 40u + unsigned(type));
+        const volume::Volume v = random_integers(type, {12, 9, 8}, 40u + unsigned(type));
         scene::TransferFunction tf;
         tf.points = {{v.min_value, {0.1, 0.2, 0.9}, 0.0},
                      {0.5 * (v.min_value + v.max_value), {0.9, 0.5, 0.1}, 0.4},
@@ -307,9 +312,7 @@ TEST_F(GpuTest, CornerTexelsGiveTheImageOfExactReconstructionBitForBit) {
             ASSERT_EQ(buffered.variant().corners_per_texel, voxel_size(type) == 1 ? 4 : 2) << c.name;
             const Frame a = reference.render(camera);
             const Frame b = buffered.render(camera);
-            double alpha = 0.0;
-            for (const auto& px : a.rgba) alpha += px.a;
-            EXPECT_GT(alpha, 0.05 * double(a.rgba.size())) << c.name << ": the view shows too little to compare";
+            expect_shows_enough(a, c.name);
             EXPECT_TRUE(testing::bit_equal(a, b))
                 << c.name << " of " << to_string(v.type) << ": max " << testing::compare(a, b).max_abs;
         }
@@ -350,18 +353,7 @@ TEST(CellReach, IsTheExtremeOfEachCellsEightClampedCorners) {
 // blended as exact reconstruction does: every kernel's image is the float32 texture's with exact
 // reconstruction, bit for bit (the integers come back exactly from their UNORM codes).
 TEST_F(GpuTest, EveryKernelReadsTexelsInTheVolumesOwnWidthExactly) {
-    volume::Volume signed16 = random_uint8({9, 8, 7}, 21u);
-    {
-        std::vector<std::byte> wide(signed16.voxels.size() * 2);
-        for (std::size_t i = 0; i < signed16.voxels.size(); ++i) {
-            // Spread over int16, negative values and the type's lowest included.
-            const auto value = std::int16_t(i == 0 ? -32768 : (int(signed16.voxels[i]) - 100) * 97);
-            std::memcpy(wide.data() + 2 * i, &value, 2);
-        }
-        signed16.voxels = std::move(wide);
-        signed16.type = VoxelType::int16;
-        volume::finish_volume(signed16);
-    }
+    const volume::Volume signed16 = random_integers(VoxelType::int16, {9, 8, 7}, 21u);
     for (const volume::Volume& v : {random_uint8({9, 8, 7}, 20u), signed16}) {
         scene::TransferFunction tf;
         tf.points = {{v.min_value, {0.1, 0.2, 0.9}, 0.0},
@@ -395,9 +387,7 @@ TEST_F(GpuTest, EveryKernelReadsTexelsInTheVolumesOwnWidthExactly) {
             ASSERT_TRUE(narrow.variant().native_texels) << c.name;
             const Frame a = reference.render(camera);
             const Frame b = narrow.render(camera);
-            double alpha = 0.0;
-            for (const auto& px : a.rgba) alpha += px.a;
-            EXPECT_GT(alpha, 0.05 * double(a.rgba.size())) << c.name << ": the view shows too little to compare";
+            expect_shows_enough(a, c.name);
             EXPECT_TRUE(testing::bit_equal(a, b))
                 << c.name << " of " << to_string(v.type) << ": max " << testing::compare(a, b).max_abs;
         }
